@@ -1,0 +1,32 @@
+# Third-party dependencies, all from Debian packages (scripts/deps.sh installs them; for aarch64 they
+# come from the arm64 sysroot the cross toolchain file points CMake at).
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+
+# yaml-cpp: the one parser for calibration and config. Debian ships libyaml-cpp.a; we link it
+# statically so the firmware carries no libyaml-cpp.so dependency.
+find_path(POINTACT_YAMLCPP_INCLUDE_DIR yaml-cpp/yaml.h REQUIRED)
+find_library(POINTACT_YAMLCPP_STATIC NAMES libyaml-cpp.a REQUIRED)
+add_library(pointact_yaml_cpp STATIC IMPORTED GLOBAL)
+set_target_properties(pointact_yaml_cpp PROPERTIES
+  IMPORTED_LOCATION "${POINTACT_YAMLCPP_STATIC}"
+  INTERFACE_INCLUDE_DIRECTORIES "${POINTACT_YAMLCPP_INCLUDE_DIR}")
+add_library(pointact::yaml_cpp ALIAS pointact_yaml_cpp)
+
+# Cyclone DDS 0.10 (C API). Shared only: Debian has no libddsc.a (shared/docs/dds.md §1).
+find_package(CycloneDDS 0.10 REQUIRED CONFIG)
+
+if(POINTACT_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+  if(POINTACT_OPENCV_TESTS)
+    # Debian's per-module -dev packages ship no OpenCVConfig.cmake (only libopencv-dev, which pulls
+    # in every module), so the two modules the tests need are found directly.
+    find_path(POINTACT_OPENCV_INCLUDE_DIR opencv2/calib3d.hpp PATH_SUFFIXES opencv4 REQUIRED)
+    foreach(_m core calib3d)
+      find_library(POINTACT_OPENCV_${_m} NAMES opencv_${_m} REQUIRED)
+      add_library(pointact_opencv_${_m} SHARED IMPORTED GLOBAL)
+      set_target_properties(pointact_opencv_${_m} PROPERTIES IMPORTED_LOCATION "${POINTACT_OPENCV_${_m}}"
+                            INTERFACE_INCLUDE_DIRECTORIES "${POINTACT_OPENCV_INCLUDE_DIR}")
+    endforeach()
+  endif()
+endif()

@@ -1,0 +1,41 @@
+# pointactd: the on-robot binary. Links no OpenCV and no EGL (DESIGN.md §2).
+add_executable(pointactd
+  pointactd/main.cpp
+  pointactd/dds_probe.cpp)
+target_link_libraries(pointactd PRIVATE pointact::geometry CycloneDDS::ddsc pointact_warnings)
+target_compile_definitions(pointactd PRIVATE
+  POINTACT_VERSION="${PROJECT_VERSION}" POINTACT_GIT_REVISION="${POINTACT_GIT_REVISION}")
+
+if(CMAKE_LIBRARY_ARCHITECTURE)
+  set(POINTACT_MULTIARCH "${CMAKE_LIBRARY_ARCHITECTURE}")
+elseif(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  set(POINTACT_MULTIARCH "x86_64-linux-gnu")
+else()
+  set(POINTACT_MULTIARCH "${CMAKE_SYSTEM_PROCESSOR}-linux-gnu")
+endif()
+set(POINTACT_MULTIARCH "${POINTACT_MULTIARCH}" PARENT_SCOPE)
+
+if(POINTACT_STATIC_FIRMWARE)
+  # Everything Debian ships as a static archive is linked in (libstdc++, libgcc, yaml-cpp, our own
+  # libraries); glibc and Cyclone DDS stay shared. DT_RPATH (not RUNPATH) so that the bundled lib/
+  # is also searched for libddsc's own dependencies.
+  target_link_options(pointactd PRIVATE -static-libstdc++ -static-libgcc -Wl,--as-needed -Wl,--disable-new-dtags)
+  set_target_properties(pointactd PROPERTIES INSTALL_RPATH "$ORIGIN/../lib")
+endif()
+
+install(TARGETS pointactd RUNTIME DESTINATION bin COMPONENT firmware)
+if(POINTACT_STATIC_FIRMWARE)
+  if(CMAKE_CROSSCOMPILING)
+    set(_search ${POINTACT_CROSS_LIBDIRS})
+  else()
+    set(_search /usr/lib/${POINTACT_MULTIARCH} /lib/${POINTACT_MULTIARCH} /usr/lib /lib)
+  endif()
+  install(CODE "
+    execute_process(COMMAND \"${CMAKE_COMMAND}\"
+      -DEXE=\${CMAKE_INSTALL_PREFIX}/bin/pointactd -DDEST=\${CMAKE_INSTALL_PREFIX}/lib
+      -DREADELF=${CMAKE_READELF} \"-DSEARCH_DIRS=${_search}\" -DMULTIARCH=${POINTACT_MULTIARCH}
+      -P \"${PROJECT_SOURCE_DIR}/cmake/BundleRuntimeLibs.cmake\" RESULT_VARIABLE _rc)
+    if(NOT _rc EQUAL 0)
+      message(FATAL_ERROR \"bundling pointactd's shared libraries failed\")
+    endif()" COMPONENT firmware)
+endif()

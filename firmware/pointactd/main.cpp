@@ -1,0 +1,128 @@
+// pointactd: the on-robot pointact daemon. This revision carries the geometry core and the
+// start-up checks; the control loop over DDS arrives with the pipeline.
+#include <dds/version.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+#include <string_view>
+
+#include "dds_probe.h"
+#include "pointact/geometry/calibration_file.h"
+#include "pointact/geometry/self_check.h"
+
+namespace {
+
+#if defined(__aarch64__)
+constexpr const char* kArch = "aarch64";
+#elif defined(__x86_64__)
+constexpr const char* kArch = "x86-64";
+#else
+constexpr const char* kArch = "unknown-arch";
+#endif
+
+void print_usage(std::FILE* out) {
+  std::fprintf(out,
+               "Usage: pointactd [OPTION]...\n"
+               "On-robot runtime of a grounded-point VLA action head (pointact).\n"
+               "\n"
+               "  --self-check             check the camera geometry chain on synthetic data and that\n"
+               "                           Cyclone DDS starts (loopback only); exit 0 if all pass\n"
+               "  --calibration FILE       with --self-check: also load and validate FILE and print it\n"
+               "  --dds-domain N           DDS domain for the self-check participant (default 0)\n"
+               "  --version                print version, build and architecture\n"
+               "  --help                   show this help\n"
+               "\n"
+               "Exit status: 0 success, 1 a check failed, 2 usage error.\n");
+}
+
+void print_version() {
+  std::printf("pointactd %s (git %s) %s, Cyclone DDS %s\n", POINTACT_VERSION, POINTACT_GIT_REVISION, kArch,
+              DDS_VERSION);
+}
+
+int self_check(const std::string& calibration_path, int domain) {
+  bool ok = true;
+  const pointact::geometry::SelfCheckReport geom = pointact::geometry::run_geometry_self_check();
+  std::printf("geometry self-check:\n");
+  for (const auto& line : geom.lines) std::printf("  %s\n", line.c_str());
+  ok = ok && geom.ok;
+
+  if (!calibration_path.empty()) {
+    pointact::geometry::Calibration calib;
+    const std::string err = pointact::geometry::load_calibration(calibration_path, &calib);
+    if (!err.empty()) {
+      std::printf("calibration: FAIL %s\n", err.c_str());
+      ok = false;
+    } else {
+      const auto& k = calib.color;
+      const auto t = calib.T_base_cam.translation();
+      std::printf("calibration: ok   %s: camera '%s' %dx%d fx=%.3f fy=%.3f model=%s, depth scale %.6g m, "
+                  "T_base_cam t=(%.4f, %.4f, %.4f) m via %s\n",
+                  calibration_path.c_str(), calib.camera_name.c_str(), k.width, k.height, k.fx, k.fy,
+                  pointact::geometry::model_name(k.model), calib.depth_scale_m, t.x(), t.y(), t.z(),
+                  calib.base_extrinsic.method.c_str());
+    }
+  }
+
+  const std::string dds_err = pointact::firmware::probe_dds(domain, pointact::firmware::loopback_dds_config());
+  if (dds_err.empty()) {
+    std::printf("dds: ok   participant created on domain %d (loopback profile)\n", domain);
+  } else {
+    std::printf("dds: FAIL %s\n", dds_err.c_str());
+    ok = false;
+  }
+  std::printf("%s\n", ok ? "self-check passed" : "self-check FAILED");
+  return ok ? 0 : 1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  bool run_self_check = false;
+  std::string calibration_path;
+  int domain = 0;
+  for (int i = 1; i < argc; ++i) {
+    const std::string_view arg = argv[i];
+    auto value = [&](const char* name) -> const char* {
+      if (i + 1 >= argc) {
+        std::fprintf(stderr, "pointactd: %s needs a value (see --help)\n", name);
+        std::exit(2);
+      }
+      return argv[++i];
+    };
+    if (arg == "--help" || arg == "-h") {
+      print_usage(stdout);
+      return 0;
+    } else if (arg == "--version") {
+      print_version();
+      return 0;
+    } else if (arg == "--self-check") {
+      run_self_check = true;
+    } else if (arg == "--calibration") {
+      calibration_path = value("--calibration");
+    } else if (arg == "--dds-domain") {
+      const char* v = value("--dds-domain");
+      char* end = nullptr;
+      const long d = std::strtol(v, &end, 10);
+      if (end == v || *end != '\0' || d < 0 || d > 232) {
+        std::fprintf(stderr, "pointactd: --dds-domain expects an integer in [0, 232], got '%s'\n", v);
+        return 2;
+      }
+      domain = static_cast<int>(d);
+    } else {
+      std::fprintf(stderr, "pointactd: unknown option '%s' (see --help)\n", argv[i]);
+      return 2;
+    }
+  }
+  if (!run_self_check) {
+    if (!calibration_path.empty()) {
+      std::fprintf(stderr, "pointactd: --calibration is only used with --self-check in this version\n");
+      return 2;
+    }
+    print_usage(stderr);
+    return 2;
+  }
+  return self_check(calibration_path, domain);
+}

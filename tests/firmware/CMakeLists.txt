@@ -1,0 +1,39 @@
+# Tests of the pointactd binary as shipped: its command line, its dynamic dependencies, and the
+# self-contained install tree. In cross builds every run goes through CMAKE_CROSSCOMPILING_EMULATOR.
+set(_emu ${CMAKE_CROSSCOMPILING_EMULATOR})
+string(REPLACE ";" "|" _emu_arg "${_emu}")
+
+function(pointactd_cli_test name rc regex)
+  add_test(NAME ${name}
+           COMMAND ${CMAKE_COMMAND} "-DCMD=${_emu_arg}|$<TARGET_FILE:pointactd>|${ARGN}"
+                   -DEXPECT_RC=${rc} "-DEXPECT_REGEX=${regex}" -P ${CMAKE_CURRENT_SOURCE_DIR}/run_and_check.cmake)
+  set_tests_properties(${name} PROPERTIES LABELS "firmware")
+endfunction()
+
+set(_data ${CMAKE_CURRENT_SOURCE_DIR}/data)
+pointactd_cli_test(pointactd_version 0 "pointactd ${PROJECT_VERSION} \\(git [^)]+\\) (x86-64|aarch64), Cyclone DDS 0\\.10" --version)
+pointactd_cli_test(pointactd_help 0 "Usage: pointactd.*--self-check" --help)
+pointactd_cli_test(pointactd_unknown_option 2 "unknown option '--frobnicate'" --frobnicate)
+pointactd_cli_test(pointactd_missing_value 2 "--calibration needs a value" --self-check --calibration)
+pointactd_cli_test(pointactd_bad_domain 2 "--dds-domain expects an integer" --self-check --dds-domain 999)
+pointactd_cli_test(pointactd_self_check 0 "round trip brown_conrady.*lift of a tilted plane.*dds: ok.*self-check passed"
+                   --self-check --dds-domain 71)
+pointactd_cli_test(pointactd_self_check_good_calibration 0 "calibration: ok .*d435_front.*self-check passed"
+                   --self-check --dds-domain 72 --calibration ${_data}/calibration_good.yaml)
+pointactd_cli_test(pointactd_self_check_bad_calibration 1
+                   "calibration: FAIL .*calibration_negative_fx.yaml:6: field 'color.fx': expected a positive number.*self-check FAILED"
+                   --self-check --dds-domain 73 --calibration ${_data}/calibration_negative_fx.yaml)
+pointactd_cli_test(pointactd_self_check_missing_calibration 1 "calibration: FAIL .*no_such_file.yaml: cannot open"
+                   --self-check --dds-domain 74 --calibration ${_data}/no_such_file.yaml)
+
+if(POINTACT_STATIC_FIRMWARE)
+  add_test(NAME pointactd_needed_allowlist
+           COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:pointactd> -DREADELF=${CMAKE_READELF}
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/check_needed.cmake)
+  add_test(NAME pointactd_install_tree
+           COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${CMAKE_BINARY_DIR}
+                   -DPREFIX=${CMAKE_CURRENT_BINARY_DIR}/install-tree -DREADELF=${CMAKE_READELF}
+                   -DCROSS=${CMAKE_CROSSCOMPILING} -DMULTIARCH=${POINTACT_MULTIARCH}
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/check_install_tree.cmake)
+  set_tests_properties(pointactd_needed_allowlist pointactd_install_tree PROPERTIES LABELS "firmware")
+endif()
