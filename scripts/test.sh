@@ -1,0 +1,55 @@
+#!/usr/bin/env bash
+# Installs what is missing, builds, and runs every test:
+#   1. x86-64 Debug build (preset dev) and its ctest suite;
+#   2. aarch64 cross build (preset aarch64) and its ctest suite under qemu-aarch64-static;
+#   3. the flashable install trees (presets static, static-aarch64): pointactd --version from each.
+# Options: --no-aarch64 (skip 2 and the aarch64 half of 3), --asan (also the ASan+UBSan suite).
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+aarch64=1 asan=0
+for a in "$@"; do
+  case "$a" in
+    --no-aarch64) aarch64=0 ;;
+    --asan) asan=1 ;;
+    -h|--help) sed -n '2,7p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    *) echo "test.sh: unknown option '$a' (see --help)" >&2; exit 2 ;;
+  esac
+done
+export CTEST_OUTPUT_ON_FAILURE=1
+
+step() { printf '\n=== %s ===\n' "$*"; }
+
+step "dependencies"
+if [[ $aarch64 == 1 ]]; then scripts/deps.sh; else scripts/deps.sh --host; fi
+
+step "x86-64: configure, build, test (preset dev)"
+cmake --preset dev >/dev/null
+cmake --build --preset dev
+ctest --preset dev
+
+if [[ $asan == 1 ]]; then
+  step "x86-64 ASan + UBSan (preset asan)"
+  cmake --preset asan >/dev/null
+  cmake --build --preset asan
+  ctest --preset asan
+fi
+
+if [[ $aarch64 == 1 ]]; then
+  step "aarch64: cross build, tests under qemu-aarch64-static (preset aarch64)"
+  cmake --preset aarch64 >/dev/null
+  cmake --build --preset aarch64
+  ctest --preset aarch64
+fi
+
+step "flashable install trees"
+for preset in static $([[ $aarch64 == 1 ]] && echo static-aarch64); do
+  cmake --preset "$preset" -DPOINTACT_BUILD_TESTS=OFF >/dev/null
+  cmake --build --preset "$preset" --target pointactd
+  cmake --install "build/$preset" --component firmware >/dev/null
+  tree="build/$preset/pointact"
+  if [[ $preset == static-aarch64 ]]; then run=(qemu-aarch64-static -L /usr/aarch64-linux-gnu); else run=(); fi
+  echo "$tree: $(ls "$tree/lib" | tr '\n' ' ')"
+  env -u LD_LIBRARY_PATH "${run[@]}" "$tree/bin/pointactd" --version
+done
+
+step "all tests passed"
