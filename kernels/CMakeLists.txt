@@ -1,3 +1,36 @@
-# kernels/: quantised SIMD compute (int8 GEMM/GEMV, fp32 reference ops, norms, attention), one file per
-# micro-kernel and ISA behind one dispatch table. Depends on libc only. Filled by the kernels issue;
-# nothing is built here yet.
+# kernels/: quantised SIMD compute for the action head. One file per micro-kernel and ISA, each compiled
+# with its own flags, behind one dispatch table (src/common/dispatch.cpp). Depends on libc only.
+set(_common
+  src/common/isa.cpp src/common/thread_pool.cpp src/common/dispatch.cpp src/common/qgemm.cpp
+  src/common/wgemm.cpp src/common/sgemm.cpp src/common/ops.cpp src/common/attention.cpp
+  src/ref/kernels_scalar.cpp src/ref/ops_ref.cpp)
+
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  set(_isa_sources
+    src/x86/quantize_avx2.cpp src/x86/qgemm_avx2.cpp src/x86/wgemm_avx2.cpp src/x86/sgemm_avx2.cpp
+    src/x86/qgemm_avxvnni.cpp src/x86/qgemm_avx512vnni.cpp src/x86/wgemm_avx512.cpp src/x86/sgemm_avx512.cpp)
+  set_source_files_properties(src/x86/quantize_avx2.cpp src/x86/qgemm_avx2.cpp src/x86/wgemm_avx2.cpp
+    src/x86/sgemm_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")
+  set_source_files_properties(src/x86/qgemm_avxvnni.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma;-mavxvnni")
+  set_source_files_properties(src/x86/qgemm_avx512vnni.cpp src/x86/wgemm_avx512.cpp src/x86/sgemm_avx512.cpp
+    PROPERTIES COMPILE_OPTIONS "-mavx512f;-mavx512bw;-mavx512vl;-mavx512vnni;-mfma;-Wno-maybe-uninitialized")
+  # -Wno-maybe-uninitialized: GCC 12's own AVX-512 headers trip it (_mm512_undefined_* in the masked
+  # builtins, GCC bug 105593); our code in these files is still checked by every other warning.
+elseif(CMAKE_SYSTEM_PROCESSOR MATCHES "aarch64|arm64")
+  set(_isa_sources
+    src/arm/qgemm_neon.cpp src/arm/qgemm_neondot.cpp src/arm/qgemm_neoni8mm.cpp src/arm/wgemm_neon.cpp
+    src/arm/sgemm_neon.cpp)
+  set_source_files_properties(src/arm/qgemm_neondot.cpp PROPERTIES COMPILE_OPTIONS "-march=armv8.2-a+dotprod")
+  set_source_files_properties(src/arm/qgemm_neoni8mm.cpp PROPERTIES COMPILE_OPTIONS "-march=armv8.2-a+dotprod+i8mm")
+else()
+  message(FATAL_ERROR "kernels: unsupported processor ${CMAKE_SYSTEM_PROCESSOR} (x86_64 or aarch64)")
+endif()
+
+pointact_library(kernels SOURCES ${_common} ${_isa_sources})
+target_include_directories(kernels PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+# Kernels are always optimised (also in Debug test builds, whose exhaustive shape sweeps would crawl at
+# -O0); -O2 comes after the build type's flags, so it wins. Contraction stays off (ISO C++ mode) so the
+# fp32 epilogues are identical on every path.
+target_compile_options(kernels PRIVATE -O2 -ffp-contract=off)
+find_package(Threads REQUIRED)
+target_link_libraries(kernels PUBLIC Threads::Threads)

@@ -12,5 +12,6 @@ function(pointact_test name)
                        PROPERTIES LABELS "unit")
 endfunction()
 
+add_subdirectory(kernels)
 add_subdirectory(runtime)
 add_subdirectory(firmware)

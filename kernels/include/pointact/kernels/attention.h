@@ -1,0 +1,32 @@
+// Scaled-dot-product attention in fp32 for the DiT head: ≤ 64 queries over ≤ 1024 keys, multi-head,
+// optional boolean key mask. Allocation-free: the caller passes the score scratch.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "pointact/kernels/thread_pool.h"
+
+namespace pointact::kernels {
+
+inline constexpr int kMaxAttentionQueries = 64;
+inline constexpr int kMaxAttentionKeys = 1024;
+
+struct AttentionShape {
+  int num_queries = 0;  ///< ≤ kMaxAttentionQueries
+  int num_keys = 0;     ///< ≤ kMaxAttentionKeys
+  int num_heads = 0;
+  int head_dim = 0;     ///< any; 48 and 64 in the GR00T head
+  int ldq = 0, ldk = 0, ldv = 0, ldo = 0;  ///< row strides in floats (head h starts at column h·head_dim)
+};
+
+/// Scratch floats per thread: num_queries × num_keys.
+std::size_t attention_scratch_floats(const AttentionShape& shape);
+
+/// out = softmax(q kᵀ · scale, masked) v per head. key_mask[j] = 0 excludes key j (nullptr: all keys);
+/// a query whose keys are all masked gets zeros. `scratch`: attention_scratch_floats × pool threads.
+/// Returns false (and writes nothing) on an invalid shape.
+bool attention(const AttentionShape& shape, const float* q, const float* k, const float* v,
+               const std::uint8_t* key_mask, float scale, float* out, float* scratch, ThreadPool* pool);
+
+}  // namespace pointact::kernels

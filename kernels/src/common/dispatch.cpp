@@ -1,0 +1,67 @@
+// The one place that maps an ISA level to its micro-kernels. Kernels never probe the CPU themselves.
+#include "ukernels.h"
+
+namespace pointact::kernels::internal {
+
+extern const QKernel kQKernelScalar;
+extern const WKernel kWKernelScalar;
+extern const SKernel kSKernelScalar;
+#if defined(__x86_64__)
+extern const QKernel kQKernelAvx2, kQKernelAvxVnni, kQKernelAvx512Vnni;
+extern const WKernel kWKernelAvx2, kWKernelAvx512;
+extern const SKernel kSKernelAvx2, kSKernelAvx512;
+#elif defined(__aarch64__)
+extern const QKernel kQKernelNeon, kQKernelNeonDot, kQKernelNeonI8mm;
+extern const WKernel kWKernelNeon;
+extern const SKernel kSKernelNeon;
+#endif
+
+const QKernel* qkernel(Isa isa) {
+  switch (isa) {
+    case Isa::kScalar: return &kQKernelScalar;
+#if defined(__x86_64__)
+    case Isa::kAvx2: return &kQKernelAvx2;
+    case Isa::kAvxVnni: return &kQKernelAvxVnni;
+    case Isa::kAvx512Vnni: return &kQKernelAvx512Vnni;
+#elif defined(__aarch64__)
+    case Isa::kNeon: return &kQKernelNeon;
+    case Isa::kNeonDot: return &kQKernelNeonDot;
+    case Isa::kNeonI8mm: return &kQKernelNeonI8mm;
+#endif
+    default: return nullptr;
+  }
+}
+
+const WKernel* wkernel(Isa isa) {
+  switch (isa) {
+    case Isa::kScalar: return &kWKernelScalar;
+#if defined(__x86_64__)
+    case Isa::kAvx2:
+    case Isa::kAvxVnni: return &kWKernelAvx2;  // no int8 dot product in this op: same as AVX2
+    case Isa::kAvx512Vnni: return &kWKernelAvx512;
+#elif defined(__aarch64__)
+    case Isa::kNeon:
+    case Isa::kNeonDot:
+    case Isa::kNeonI8mm: return &kWKernelNeon;
+#endif
+    default: return nullptr;
+  }
+}
+
+const SKernel* skernel(Isa isa) {
+  switch (isa) {
+    case Isa::kScalar: return &kSKernelScalar;
+#if defined(__x86_64__)
+    case Isa::kAvx2:
+    case Isa::kAvxVnni: return &kSKernelAvx2;
+    case Isa::kAvx512Vnni: return &kSKernelAvx512;
+#elif defined(__aarch64__)
+    case Isa::kNeon:
+    case Isa::kNeonDot:
+    case Isa::kNeonI8mm: return &kSKernelNeon;
+#endif
+    default: return nullptr;
+  }
+}
+
+}  // namespace pointact::kernels::internal

@@ -1,0 +1,47 @@
+// Internal: exp and the activations built on it, in plain float arithmetic that the compiler can
+// vectorise. Only +, ×, / and exact bit operations, so every ISA computes identical results.
+#pragma once
+
+#include <cstdint>
+#include <cstring>
+
+namespace pointact::kernels::internal {
+
+/// e^x for x in float range; relative error < 2e-7 on [-87, 88], clamped outside.
+inline float exp_approx(float x) {
+  x = x < -87.0f ? -87.0f : (x > 88.0f ? 88.0f : x);
+  const float log2e = 1.44269504088896341f;
+  // n = round(x·log2e) via the 1.5·2²³ trick (exact for |x·log2e| < 2²²).
+  const float shifter = 12582912.0f;
+  const float t = x * log2e + shifter;
+  const float n = t - shifter;
+  // r = x − n·ln2 in two parts (Cody–Waite), |r| ≤ ln2/2.
+  const float r = (x - n * 0.693145751953125f) - n * 1.428606765330187045e-06f;
+  // Degree-6 Taylor polynomial of e^r on [-ln2/2, ln2/2].
+  float p = 1.0f / 720.0f;
+  p = p * r + 1.0f / 120.0f;
+  p = p * r + 1.0f / 24.0f;
+  p = p * r + 1.0f / 6.0f;
+  p = p * r + 0.5f;
+  p = p * r + 1.0f;
+  p = p * r + 1.0f;
+  std::int32_t ni;
+  std::memcpy(&ni, &t, sizeof ni);
+  ni = (ni - 0x4B400000) << 23;  // n as an integer, moved into the exponent field
+  std::int32_t pi;
+  std::memcpy(&pi, &p, sizeof pi);
+  pi += ni;
+  float out;
+  std::memcpy(&out, &pi, sizeof out);
+  return out;
+}
+
+/// GELU, tanh form: 0.5·x·(1 + tanh(u)) = x / (1 + e^(−2u)), u = √(2/π)·(x + 0.044715·x³).
+inline float gelu_tanh_approx(float x) {
+  const float u = 0.7978845608028654f * (x + 0.044715f * x * x * x);
+  return x / (1.0f + exp_approx(-2.0f * u));
+}
+
+inline float silu_approx(float x) { return x / (1.0f + exp_approx(-x)); }
+
+}  // namespace pointact::kernels::internal

@@ -1,0 +1,227 @@
+#include "pointact/kernels/qgemm.h"
+
+#include <cmath>
+#include <cstring>
+
+#include "pointact/kernels/ops.h"
+#include "ukernels.h"
+
+namespace pointact::kernels {
+namespace {
+
+constexpr std::size_t kAlign = 64;
+std::size_t align_up(std::size_t v) { return (v + kAlign - 1) / kAlign * kAlign; }
+int round_up(int v, int to) { return (v + to - 1) / to * to; }
+
+struct QLayoutSizes {
+  int n_padded, k_padded;
+  std::size_t data, col_sum, scale, bias;
+};
+
+QLayoutSizes q_sizes(Isa isa, int n, int k) {
+  const PackLayout l = qgemm_layout(isa);
+  QLayoutSizes s{};
+  s.n_padded = round_up(n, l.nr);
+  s.k_padded = qgemm_k_padded(k);
+  s.data = align_up(static_cast<std::size_t>(s.n_padded) * s.k_padded);
+  s.col_sum = align_up(sizeof(std::int32_t) * s.n_padded);
+  s.scale = align_up(sizeof(float) * s.n_padded);
+  s.bias = align_up(sizeof(float) * s.n_padded);
+  return s;
+}
+
+// Splits m rows into the fewest tiles of at most mr rows, as even as possible.
+struct RowTiles {
+  int count, base, rem;
+  int start(int t) const { return t * base + (t < rem ? t : rem); }
+  int rows(int t) const { return base + (t < rem ? 1 : 0); }
+};
+RowTiles row_tiles(int m, int mr) {
+  const int count = (m + mr - 1) / mr;
+  return {count, m / count, m % count};
+}
+
+struct QJob {
+  const QActivations* a;
+  const PackedQWeights* w;
+  const internal::QKernel* kern;
+  float* y;
+  std::int32_t* c;  // raw int32 output instead of y
+  int ld_out;
+  Activation act;
+  std::int32_t* scratch;
+  std::size_t scratch_stride;  // int32 per thread
+};
+
+void q_panel_task(void* ctx, int panel, int thread) {
+  const QJob& j = *static_cast<const QJob*>(ctx);
+  const PackedQWeights& w = *j.w;
+  const QActivations& a = *j.a;
+  const int nr = w.layout.nr, kr = w.layout.kr;
+  std::int32_t* acc = j.scratch + j.scratch_stride * thread;
+  const RowTiles tiles = row_tiles(a.m, j.kern->mr);
+  const std::int8_t* panel_data = w.data + static_cast<std::size_t>(panel) * w.k_padded * nr;
+  for (int k0 = 0; k0 < w.k_padded; k0 += internal::kQKBlock) {
+    const int kc = (w.k_padded - k0 < internal::kQKBlock) ? w.k_padded - k0 : internal::kQKBlock;
+    const std::int8_t* wp = panel_data + static_cast<std::size_t>(k0) * nr;
+    for (int t = 0; t < tiles.count; ++t) {
+      const int r0 = tiles.start(t);
+      j.kern->tile(a.data + static_cast<std::size_t>(r0) * a.k_padded + k0, a.k_padded, tiles.rows(t), wp, kc / kr,
+                   acc + static_cast<std::size_t>(r0) * nr, nr, k0 > 0);
+    }
+  }
+  // Epilogue: the same operations in the same order on every ISA, so results are bit-identical.
+  const int n0 = panel * nr;
+  const int ncols = (w.n - n0 < nr) ? w.n - n0 : nr;
+  const std::int32_t* col_sum = w.col_sum + n0;
+  for (int r = 0; r < a.m; ++r) {
+    const std::int32_t* ar = acc + static_cast<std::size_t>(r) * nr;
+    if (j.c != nullptr) {
+      std::int32_t* cr = j.c + static_cast<std::size_t>(r) * j.ld_out + n0;
+      for (int c = 0; c < ncols; ++c) cr[c] = ar[c] - (a.offset_u8 ? 128 * col_sum[c] : 0);
+      continue;
+    }
+    float* yr = j.y + static_cast<std::size_t>(r) * j.ld_out + n0;
+    const float sa = a.scale[r];
+    const float* sw = w.scale + n0;
+    for (int c = 0; c < ncols; ++c) {
+      const std::int32_t v = ar[c] - (a.offset_u8 ? 128 * col_sum[c] : 0);
+      float f = static_cast<float>(v) * sa;
+      f = f * sw[c];
+      yr[c] = f;
+    }
+    if (w.bias != nullptr) {
+      const float* b = w.bias + n0;
+      for (int c = 0; c < ncols; ++c) yr[c] = yr[c] + b[c];
+    }
+    apply_activation(j.act, yr, static_cast<std::size_t>(ncols));
+  }
+}
+
+void run_qgemm(const QActivations& a, const PackedQWeights& w, float* y, std::int32_t* c, int ld_out, Activation act,
+               void* scratch, ThreadPool* pool) {
+  const internal::QKernel* kern = internal::qkernel(w.isa);
+  if (kern == nullptr || a.m <= 0 || a.k != w.k || a.offset_u8 != kern->offset_u8) return;
+  QJob job{&a, &w, kern, y, c, ld_out, act, static_cast<std::int32_t*>(scratch),
+           static_cast<std::size_t>(align_up(sizeof(std::int32_t) * a.m * internal::kMaxNr) / sizeof(std::int32_t))};
+  parallel_run(pool, w.n_padded / w.layout.nr, q_panel_task, &job);
+}
+
+}  // namespace
+
+int qgemm_k_padded(int k) { return round_up(k < 1 ? 1 : k, 8); }
+
+PackLayout qgemm_layout(Isa isa) {
+  const internal::QKernel* kern = internal::qkernel(isa);
+  return kern != nullptr ? kern->layout : PackLayout{};
+}
+
+std::size_t packed_qweights_bytes(Isa isa, int n, int k) {
+  const QLayoutSizes s = q_sizes(isa, n, k);
+  return s.data + s.col_sum + s.scale + s.bias;
+}
+
+PackedQWeights pack_qweights(Isa isa, const std::int8_t* w, const float* scale, const float* bias, int n, int k,
+                             void* buffer) {
+  const QLayoutSizes s = q_sizes(isa, n, k);
+  PackedQWeights p;
+  p.isa = isa;
+  p.n = n;
+  p.k = k;
+  p.n_padded = s.n_padded;
+  p.k_padded = s.k_padded;
+  p.layout = qgemm_layout(isa);
+  auto* bytes = static_cast<unsigned char*>(buffer);
+  auto* data = reinterpret_cast<std::int8_t*>(bytes);
+  auto* col_sum = reinterpret_cast<std::int32_t*>(bytes + s.data);
+  auto* sc = reinterpret_cast<float*>(bytes + s.data + s.col_sum);
+  auto* bi = reinterpret_cast<float*>(bytes + s.data + s.col_sum + s.scale);
+  std::memset(buffer, 0, packed_qweights_bytes(isa, n, k));
+  const int nr = p.layout.nr, kr = p.layout.kr, ksteps = s.k_padded / kr;
+  for (int c = 0; c < n; ++c) {
+    const int panel = c / nr, j = c % nr;
+    std::int32_t sum = 0;
+    for (int kk = 0; kk < k; ++kk) {
+      const std::int8_t v = w[static_cast<std::size_t>(c) * k + kk];
+      const std::size_t off = ((static_cast<std::size_t>(panel) * ksteps + kk / kr) * nr + j) * kr + kk % kr;
+      data[off] = v;
+      sum += v;
+    }
+    col_sum[c] = sum;
+    sc[c] = scale[c];
+    if (bias != nullptr) bi[c] = bias[c];
+  }
+  p.data = data;
+  p.col_sum = col_sum;
+  p.scale = sc;
+  p.bias = bias != nullptr ? bi : nullptr;
+  return p;
+}
+
+std::size_t qactivations_bytes(int m, int k) {
+  return align_up(static_cast<std::size_t>(m) * qgemm_k_padded(k)) + align_up(sizeof(float) * m);
+}
+
+std::size_t qgemm_scratch_bytes(int m, int num_threads) {
+  const int threads = num_threads < 1 ? 1 : num_threads;
+  return align_up(sizeof(std::int32_t) * static_cast<std::size_t>(m) * internal::kMaxNr) * threads;
+}
+
+QActivations quantize_rows(Isa isa, const float* x, int m, int k, int ldx, void* buffer) {
+  const internal::QKernel* kern = internal::qkernel(isa);
+  QActivations a;
+  a.m = m;
+  a.k = k;
+  a.k_padded = qgemm_k_padded(k);
+  a.offset_u8 = kern != nullptr && kern->offset_u8;
+  auto* bytes = static_cast<unsigned char*>(buffer);
+  a.data = reinterpret_cast<std::int8_t*>(bytes);
+  a.scale = reinterpret_cast<float*>(bytes + align_up(static_cast<std::size_t>(m) * a.k_padded));
+  if (kern != nullptr) kern->quantize(x, m, k, ldx, a.data, a.k_padded, a.scale);
+  return a;
+}
+
+void qgemm(const QActivations& a, const PackedQWeights& w, float* y, int ldy, Activation act, void* scratch,
+           ThreadPool* pool) {
+  run_qgemm(a, w, y, nullptr, ldy, act, scratch, pool);
+}
+
+void qgemm_s32(const QActivations& a, const PackedQWeights& w, std::int32_t* c, int ldc, void* scratch,
+               ThreadPool* pool) {
+  run_qgemm(a, w, nullptr, c, ldc, Activation::kNone, scratch, pool);
+}
+
+std::size_t qlinear_workspace_bytes(int m, int k, int num_threads) {
+  return qactivations_bytes(m, k) + qgemm_scratch_bytes(m, num_threads);
+}
+
+void qlinear(const float* x, int m, int ldx, const PackedQWeights& w, float* y, int ldy, Activation act,
+             void* workspace, ThreadPool* pool) {
+  const QActivations a = quantize_rows(w.isa, x, m, w.k, ldx, workspace);
+  qgemm(a, w, y, ldy, act, static_cast<unsigned char*>(workspace) + qactivations_bytes(m, w.k), pool);
+}
+
+namespace internal {
+
+void quantize_rows_portable(const float* x, int m, int k, int ldx, std::int8_t* data, int k_padded, float* scale,
+                            bool offset_u8) {
+  for (int r = 0; r < m; ++r) {
+    const float* xr = x + static_cast<std::size_t>(r) * ldx;
+    std::int8_t* qr = data + static_cast<std::size_t>(r) * k_padded;
+    float amax = 0;
+    for (int c = 0; c < k; ++c) amax = std::fabs(xr[c]) > amax ? std::fabs(xr[c]) : amax;
+    const float inv = amax > 0 ? 127.0f / amax : 0.0f;
+    scale[r] = amax / 127.0f;
+    for (int c = 0; c < k; ++c) {
+      float q = std::nearbyint(xr[c] * inv);
+      q = q > 127.0f ? 127.0f : (q < -127.0f ? -127.0f : q);
+      if (q != q) q = 0.0f;  // NaN: callers validate inputs; this only avoids undefined conversion
+      const int qi = static_cast<int>(q);
+      qr[c] = offset_u8 ? static_cast<std::int8_t>(static_cast<std::uint8_t>(qi + 128)) : static_cast<std::int8_t>(qi);
+    }
+    for (int c = k; c < k_padded; ++c) qr[c] = offset_u8 ? static_cast<std::int8_t>(0x80) : 0;
+  }
+}
+
+}  // namespace internal
+}  // namespace pointact::kernels

@@ -1,0 +1,60 @@
+// Internal: the micro-kernel signatures every ISA file implements, and the per-ISA tables the drivers
+// read. A micro-kernel computes one tile of at most `mr` rows by one packed panel of `nr` columns over a
+// range of k and adds (or stores) it into an accumulator tile; drivers own blocking, threads, epilogue.
+#pragma once
+
+#include <cstdint>
+
+#include "pointact/kernels/isa.h"
+#include "pointact/kernels/qgemm.h"
+
+namespace pointact::kernels::internal {
+
+/// int8: acc[r][c] (+)= Σ_{k in block} a[r][k] · w[c][k], a rows `lda` bytes apart (u8 or s8 per ISA),
+/// w = the panel at the block's first k (k_steps steps of kr), acc rows `ldacc` int32 apart.
+using QTileFn = void (*)(const std::int8_t* a, int lda, int m, const std::int8_t* w, int k_steps, std::int32_t* acc,
+                         int ldacc, bool accumulate);
+/// int8 activations: x[m][ldx] fp32 → data[m][k_padded], scale[m]. Writes q + 128 when offset_u8.
+using QuantizeFn = void (*)(const float* x, int m, int k, int ldx, std::int8_t* data, int k_padded, float* scale);
+/// weight-only: acc[r][c] (+)= Σ x[r][k] · float(w[k][c]) for the panel's k range.
+using WTileFn = void (*)(const float* x, int ldx, int m, const std::int8_t* w, int k_count, float* acc, int ldacc,
+                         bool accumulate);
+/// fp32: acc[r][c] (+)= Σ x[r][k] · w[k][c].
+using STileFn = void (*)(const float* x, int ldx, int m, const float* w, int k_count, float* acc, int ldacc,
+                         bool accumulate);
+
+struct QKernel {
+  int mr;
+  PackLayout layout;
+  bool offset_u8;
+  QTileFn tile;
+  QuantizeFn quantize;
+};
+struct WKernel {
+  int mr;
+  PackLayout layout;
+  WTileFn tile;
+};
+struct SKernel {
+  int mr;
+  PackLayout layout;
+  STileFn tile;
+};
+
+/// nullptr when `isa` is not compiled for this architecture.
+const QKernel* qkernel(Isa isa);
+const WKernel* wkernel(Isa isa);
+const SKernel* skernel(Isa isa);
+
+/// The largest nr and mr of any kernel (scratch sizing).
+inline constexpr int kMaxNr = 64;
+inline constexpr int kMaxMr = 16;
+/// k per cache block: a 512 × 32 int8 panel slice is 16 KiB, resident in L1 across the row tiles.
+inline constexpr int kQKBlock = 512;
+inline constexpr int kSKBlock = 256;
+
+/// Shared scalar quantiser (the reference semantics every ISA reproduces exactly).
+void quantize_rows_portable(const float* x, int m, int k, int ldx, std::int8_t* data, int k_padded, float* scale,
+                            bool offset_u8);
+
+}  // namespace pointact::kernels::internal

@@ -1,0 +1,12 @@
+// Internal: x86-64 micro-kernels shared between the per-ISA kernel tables.
+#pragma once
+
+#include <cstdint>
+
+namespace pointact::kernels::internal {
+
+/// AVX2 activation quantiser; writes q + 128 when offset_u8 (VNNI's u8 × s8 operands).
+void quantize_avx2_s8(const float* x, int m, int k, int ldx, std::int8_t* data, int k_padded, float* scale);
+void quantize_avx2_u8(const float* x, int m, int k, int ldx, std::int8_t* data, int k_padded, float* scale);
+
+}  // namespace pointact::kernels::internal

@@ -1,0 +1,69 @@
+#include "pointact/kernels/attention.h"
+
+#include <gtest/gtest.h>
+
+#include "kernel_test_util.h"
+#include "pointact/kernels/ops_ref.h"
+
+namespace pointact::kernels {
+namespace {
+
+TEST(Attention, MatchesFp64ReferenceWithAndWithoutMask) {
+  ThreadPool pool(2);
+  for (int head_dim : {48, 64, 17}) {
+    for (int nq : {1, 17, 51, 64}) {
+      for (int nk : {1, 17, 122, 1024}) {
+        const int heads = 3, width = heads * head_dim;
+        const auto q = testing::random_floats(static_cast<std::size_t>(nq) * width, nq + head_dim);
+        const auto k = testing::random_floats(static_cast<std::size_t>(nk) * width, nk + 1);
+        const auto v = testing::random_floats(static_cast<std::size_t>(nk) * width, nk + 2);
+        std::vector<std::uint8_t> mask(static_cast<std::size_t>(nk));
+        for (int t = 0; t < nk; ++t) mask[t] = (t * 7 + 3) % 5 != 0;
+        mask[0] = 1;
+        for (const std::uint8_t* m : {static_cast<const std::uint8_t*>(nullptr), static_cast<const std::uint8_t*>(mask.data())}) {
+          AttentionShape s{nq, nk, heads, head_dim, width, width, width, width};
+          std::vector<float> out(static_cast<std::size_t>(nq) * width), scratch(attention_scratch_floats(s) * 2);
+          const float scale = 1.0f / std::sqrt(static_cast<float>(head_dim));
+          ASSERT_TRUE(attention(s, q.data(), k.data(), v.data(), m, scale, out.data(), scratch.data(), &pool));
+          std::vector<double> want(out.size());
+          const std::vector<double> qd(q.begin(), q.end()), kd(k.begin(), k.end()), vd(v.begin(), v.end());
+          ref::attention(qd.data(), kd.data(), vd.data(), m, nq, nk, heads, head_dim, scale, want.data());
+          EXPECT_LE(testing::rel_frobenius(out, want), 2e-6)
+              << "dh=" << head_dim << " nq=" << nq << " nk=" << nk << " mask=" << (m != nullptr);
+        }
+      }
+    }
+  }
+}
+
+TEST(Attention, MaskedKeysHaveNoInfluenceAndAllMaskedGivesZeros) {
+  const int nq = 2, nk = 4, heads = 1, dh = 8;
+  auto q = testing::random_floats(nq * dh, 1), k = testing::random_floats(nk * dh, 2),
+       v = testing::random_floats(nk * dh, 3);
+  const std::uint8_t mask[4] = {1, 0, 1, 0};
+  AttentionShape s{nq, nk, heads, dh, dh, dh, dh, dh};
+  std::vector<float> a(nq * dh), b(nq * dh), scratch(attention_scratch_floats(s));
+  ASSERT_TRUE(attention(s, q.data(), k.data(), v.data(), mask, 0.3f, a.data(), scratch.data(), nullptr));
+  for (int d = 0; d < dh; ++d) {  // change the masked keys and values: output must not move
+    k[1 * dh + d] = 1e3f;
+    v[3 * dh + d] = -1e3f;
+  }
+  ASSERT_TRUE(attention(s, q.data(), k.data(), v.data(), mask, 0.3f, b.data(), scratch.data(), nullptr));
+  EXPECT_EQ(a, b);
+  const std::uint8_t none[4] = {0, 0, 0, 0};
+  ASSERT_TRUE(attention(s, q.data(), k.data(), v.data(), none, 0.3f, b.data(), scratch.data(), nullptr));
+  for (float x : b) EXPECT_EQ(x, 0.0f);
+}
+
+TEST(Attention, RejectsShapesBeyondTheLimits) {
+  std::vector<float> buf(16);
+  AttentionShape s{kMaxAttentionQueries + 1, 4, 1, 4, 4, 4, 4, 4};
+  EXPECT_FALSE(attention(s, buf.data(), buf.data(), buf.data(), nullptr, 1, buf.data(), buf.data(), nullptr));
+  s = {4, kMaxAttentionKeys + 1, 1, 4, 4, 4, 4, 4};
+  EXPECT_FALSE(attention(s, buf.data(), buf.data(), buf.data(), nullptr, 1, buf.data(), buf.data(), nullptr));
+  s = {4, 4, 2, 4, 4, 8, 8, 8};  // ldq narrower than heads · head_dim
+  EXPECT_FALSE(attention(s, buf.data(), buf.data(), buf.data(), nullptr, 1, buf.data(), buf.data(), nullptr));
+}
+
+}  // namespace
+}  // namespace pointact::kernels

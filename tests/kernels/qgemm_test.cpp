@@ -1,0 +1,186 @@
+#include "pointact/kernels/qgemm.h"
+
+#include <gtest/gtest.h>
+
+#include <cstring>
+
+#include "kernel_test_util.h"
+#include "pointact/kernels/ops_ref.h"
+
+namespace pointact::kernels {
+namespace {
+
+using testing::AlignedBuffer;
+
+// Awkward shapes: K and N not multiples of any tile (nr ∈ {8, 16, 32}, kr ∈ {4, 8}, k-block 512),
+// plus K = 1 and K = 6144.
+const int kMs[] = {1, 3, 17, 49, 64};
+const std::pair<int, int> kKNs[] = {{1, 1}, {1, 37}, {3, 5}, {13, 29}, {67, 45}, {130, 33}, {515, 70}, {1031, 19},
+                                    {6144, 21}};
+
+struct Problem {
+  int m, k, n;
+  std::vector<float> x;
+  std::vector<std::int8_t> w;
+  std::vector<float> w_scale, bias;
+};
+
+Problem make_problem(int m, int k, int n, unsigned seed) {
+  Problem p{m, k, n, testing::random_floats(static_cast<std::size_t>(m) * k, seed),
+            testing::random_s8(static_cast<std::size_t>(n) * k, seed + 1), {}, {}};
+  p.w_scale = testing::random_floats(static_cast<std::size_t>(n), seed + 2, 0.01f);
+  for (auto& s : p.w_scale) s = std::fabs(s) + 1e-3f;
+  p.bias = testing::random_floats(static_cast<std::size_t>(n), seed + 3);
+  // A few extreme activations so some values saturate at ±127 and others round to 0.
+  if (m * k > 4) {
+    p.x[0] = 50.0f;
+    p.x[1] = -50.0f;
+  }
+  return p;
+}
+
+std::vector<std::int8_t> signed_q(const QActivations& a) {
+  std::vector<std::int8_t> q(static_cast<std::size_t>(a.m) * a.k);
+  for (int r = 0; r < a.m; ++r) {
+    for (int c = 0; c < a.k; ++c) {
+      const std::int8_t v = a.data[static_cast<std::size_t>(r) * a.k_padded + c];
+      q[static_cast<std::size_t>(r) * a.k + c] =
+          a.offset_u8 ? static_cast<std::int8_t>(static_cast<int>(static_cast<std::uint8_t>(v)) - 128) : v;
+    }
+  }
+  return q;
+}
+
+TEST(Qgemm, Int32AccumulatorsEqualTheScalarReferenceExactlyOnEveryPath) {
+  ThreadPool pool(2);
+  for (Isa isa : testing::runnable_isas()) {
+    for (auto [k, n] : kKNs) {
+      for (int m : kMs) {
+        const Problem p = make_problem(m, k, n, static_cast<unsigned>(m * 7919 + k * 31 + n));
+        AlignedBuffer packed(packed_qweights_bytes(isa, n, k));
+        const PackedQWeights w = pack_qweights(isa, p.w.data(), p.w_scale.data(), p.bias.data(), n, k, packed.ptr);
+        AlignedBuffer act(qactivations_bytes(m, k));
+        AlignedBuffer scratch(qgemm_scratch_bytes(m, 2));
+        const QActivations a = quantize_rows(isa, p.x.data(), m, k, k, act.ptr);
+        std::vector<std::int32_t> c(static_cast<std::size_t>(m) * n, -1);
+        qgemm_s32(a, w, c.data(), n, scratch.ptr, (m + n) % 2 ? &pool : nullptr);
+        std::vector<std::int64_t> ref(static_cast<std::size_t>(m) * n);
+        const std::vector<std::int8_t> q = signed_q(a);
+        ref::gemm_s8s8s32(q.data(), p.w.data(), m, n, k, ref.data());
+        for (std::size_t i = 0; i < ref.size(); ++i) {
+          ASSERT_EQ(c[i], ref[i]) << testing::name(isa) << " m=" << m << " k=" << k << " n=" << n << " at " << i;
+        }
+      }
+    }
+  }
+}
+
+TEST(Qgemm, QuantisationIsIdenticalOnEveryPath) {
+  for (auto [k, n] : kKNs) {
+    (void)n;
+    for (int m : kMs) {
+      const std::vector<float> x = testing::random_floats(static_cast<std::size_t>(m) * k, m + k);
+      AlignedBuffer ref_buf(qactivations_bytes(m, k));
+      const QActivations ref = quantize_rows(Isa::kScalar, x.data(), m, k, k, ref_buf.ptr);
+      const std::vector<std::int8_t> ref_q = signed_q(ref);
+      for (Isa isa : testing::runnable_isas()) {
+        AlignedBuffer buf(qactivations_bytes(m, k));
+        const QActivations a = quantize_rows(isa, x.data(), m, k, k, buf.ptr);
+        EXPECT_EQ(signed_q(a), ref_q) << testing::name(isa) << " m=" << m << " k=" << k;
+        EXPECT_EQ(std::memcmp(a.scale, ref.scale, sizeof(float) * m), 0) << testing::name(isa);
+        for (int r = 0; r < m; ++r) {  // padding must contribute nothing
+          for (int c = k; c < a.k_padded; ++c) {
+            const int v = a.offset_u8 ? static_cast<std::uint8_t>(a.data[r * a.k_padded + c]) - 128
+                                      : a.data[r * a.k_padded + c];
+            ASSERT_EQ(v, 0);
+          }
+        }
+      }
+    }
+  }
+}
+
+TEST(Qgemm, QuantiserSemantics) {
+  const float x[4] = {1.0f, -0.5f, 0.25f / 127.0f * 2.0f, 0.0f};
+  AlignedBuffer buf(qactivations_bytes(1, 4));
+  const QActivations a = quantize_rows(Isa::kScalar, x, 1, 4, 4, buf.ptr);
+  EXPECT_FLOAT_EQ(a.scale[0], 1.0f / 127.0f);
+  EXPECT_EQ(a.data[0], 127);
+  EXPECT_EQ(a.data[1], -64) << "-63.5 rounds half to even";
+  EXPECT_EQ(a.data[2], 0) << "0.5 rounds half to even";
+  EXPECT_EQ(a.data[3], 0);
+  const float zeros[3] = {0, 0, 0};
+  const QActivations z = quantize_rows(Isa::kScalar, zeros, 1, 3, 3, buf.ptr);
+  EXPECT_EQ(z.scale[0], 0.0f);
+}
+
+TEST(Qgemm, Fp32OutputIsBitIdenticalAcrossPathsForEveryActivation) {
+  ThreadPool pool(2);
+  for (Activation act : {Activation::kNone, Activation::kRelu, Activation::kGeluTanh, Activation::kSilu}) {
+    for (auto [k, n] : {std::pair{67, 45}, std::pair{1536, 70}}) {
+      for (int m : {1, 17, 51}) {
+        const Problem p = make_problem(m, k, n, 11u + static_cast<unsigned>(act));
+        std::vector<float> ref_y;
+        for (Isa isa : testing::runnable_isas()) {
+          AlignedBuffer packed(packed_qweights_bytes(isa, n, k));
+          const PackedQWeights w = pack_qweights(isa, p.w.data(), p.w_scale.data(), p.bias.data(), n, k, packed.ptr);
+          AlignedBuffer ws(qlinear_workspace_bytes(m, k, 2));
+          std::vector<float> y(static_cast<std::size_t>(m) * n);
+          qlinear(p.x.data(), m, k, w, y.data(), n, act, ws.ptr, &pool);
+          if (isa == Isa::kScalar) {
+            ref_y = y;
+            // And the scalar path equals the definition in fp64 up to fp32 rounding.
+            AlignedBuffer abuf(qactivations_bytes(m, k));
+            const QActivations a = quantize_rows(Isa::kScalar, p.x.data(), m, k, k, abuf.ptr);
+            const std::vector<std::int8_t> q = signed_q(a);
+            std::vector<std::int64_t> c(static_cast<std::size_t>(m) * n);
+            ref::gemm_s8s8s32(q.data(), p.w.data(), m, n, k, c.data());
+            std::vector<double> want(c.size());
+            for (int r = 0; r < m; ++r) {
+              for (int j = 0; j < n; ++j) {
+                want[r * n + j] = static_cast<double>(c[r * n + j]) * a.scale[r] * p.w_scale[j] + p.bias[j];
+              }
+            }
+            ref::activation(act, want.data(), want.size());
+            EXPECT_LE(testing::rel_frobenius(y, want), 2e-6) << "activation " << static_cast<int>(act);
+          } else {
+            ASSERT_EQ(std::memcmp(y.data(), ref_y.data(), sizeof(float) * y.size()), 0)
+                << testing::name(isa) << " act " << static_cast<int>(act) << " m=" << m << " k=" << k;
+          }
+        }
+      }
+    }
+  }
+}
+
+TEST(Qgemm, W8A8ErrorAgainstFp64IsMeasured) {
+  // The quantisation error the head pays: per-channel int8 weights (absmax / 127) and per-row dynamic
+  // int8 activations, against the fp64 product of the unquantised operands. Gaussian data, head shapes.
+  const int m = 17, k = 1536, n = 1536;
+  const std::vector<float> x = testing::random_floats(static_cast<std::size_t>(m) * k, 5);
+  const std::vector<float> wf = testing::random_floats(static_cast<std::size_t>(n) * k, 6, 0.02f);
+  std::vector<std::int8_t> wq(wf.size());
+  std::vector<float> scale(static_cast<std::size_t>(n));
+  for (int j = 0; j < n; ++j) {
+    float amax = 0;
+    for (int t = 0; t < k; ++t) amax = std::max(amax, std::fabs(wf[j * k + t]));
+    scale[j] = amax / 127.0f;
+    for (int t = 0; t < k; ++t) wq[j * k + t] = static_cast<std::int8_t>(std::nearbyint(wf[j * k + t] / scale[j]));
+  }
+  const Isa isa = testing::runnable_isas().back();
+  AlignedBuffer packed(packed_qweights_bytes(isa, n, k));
+  const PackedQWeights w = pack_qweights(isa, wq.data(), scale.data(), nullptr, n, k, packed.ptr);
+  AlignedBuffer ws(qlinear_workspace_bytes(m, k, 1));
+  std::vector<float> y(static_cast<std::size_t>(m) * n);
+  qlinear(x.data(), m, k, w, y.data(), n, Activation::kNone, ws.ptr, nullptr);
+  std::vector<double> xd(x.begin(), x.end()), wd(wf.begin(), wf.end()), want(y.size());
+  ref::linear(xd.data(), wd.data(), nullptr, m, n, k, want.data());
+  const double err = testing::rel_frobenius(y, want);
+  ::testing::Test::RecordProperty("w8a8_rel_frobenius", std::to_string(err));
+  std::printf("W8A8 relative Frobenius error vs fp64 (M=%d K=%d N=%d, Gaussian): %.4f %%\n", m, k, n, 100 * err);
+  EXPECT_LT(err, 0.02);
+  EXPECT_GT(err, 1e-4) << "an error this small means the test is not quantising";
+}
+
+}  // namespace
+}  // namespace pointact::kernels
