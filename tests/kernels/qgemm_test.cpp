@@ -167,7 +167,7 @@ TEST(Qgemm, W8A8ErrorAgainstFp64IsMeasured) {
     scale[j] = amax / 127.0f;
     for (int t = 0; t < k; ++t) wq[j * k + t] = static_cast<std::int8_t>(std::nearbyint(wf[j * k + t] / scale[j]));
   }
-  const Isa isa = testing::runnable_isas().back();
+  const Isa isa = detect_isa_support().best();
   AlignedBuffer packed(packed_qweights_bytes(isa, n, k));
   const PackedQWeights w = pack_qweights(isa, wq.data(), scale.data(), nullptr, n, k, packed.ptr);
   AlignedBuffer ws(qlinear_workspace_bytes(m, k, 1));

@@ -41,7 +41,7 @@ TEST(Sgemm, MatchesFp64ReferenceOnEveryPath) {
 }
 
 TEST(Sgemm, StridedInputAndOutput) {
-  const Isa isa = testing::runnable_isas().back();
+  const Isa isa = detect_isa_support().best();
   const int m = 5, k = 40, n = 19, ldx = 47, ldy = 23;
   const std::vector<float> x = testing::random_floats(m * ldx, 1);
   const std::vector<float> wf = testing::random_floats(n * k, 2);

@@ -45,7 +45,7 @@ TEST(Wgemm, MatchesFp64ReferenceOnEveryPath) {
 }
 
 TEST(Wgemm, NoBiasMeansZeroBias) {
-  const Isa isa = testing::runnable_isas().back();
+  const Isa isa = detect_isa_support().best();
   const int m = 2, k = 9, n = 5;
   const std::vector<float> x = testing::random_floats(m * k, 1);
   const std::vector<std::int8_t> wq = testing::random_s8(n * k, 2);

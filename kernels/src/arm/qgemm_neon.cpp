@@ -5,6 +5,7 @@
 #include <cstring>
 
 #include "common/ukernels.h"
+#include "common/unroll.h"
 
 namespace pointact::kernels::internal {
 namespace {
@@ -20,13 +21,11 @@ void tile(const std::int8_t* a, int lda, const std::int8_t* w, int k_steps, std:
           bool accumulate) {
   // Per row: pairs of partial sums for columns 0–1, 2–3, 4–5, 6–7.
   int32x4_t p[M][4];
-  for (int r = 0; r < M; ++r) {
-    for (int q = 0; q < 4; ++q) p[r][q] = vdupq_n_s32(0);
-  }
+  unroll<M>([&](auto r) { unroll<4>([&](auto q) { p[r][q] = vdupq_n_s32(0); }); });
   for (int s = 0; s < k_steps; ++s) {
     const int8x16_t w0 = vld1q_s8(w + s * kNr * kKr);       // columns 0–3
     const int8x16_t w1 = vld1q_s8(w + s * kNr * kKr + 16);  // columns 4–7
-    for (int r = 0; r < M; ++r) {
+    unroll<M>([&](auto r) {
       std::int32_t a4;
       std::memcpy(&a4, a + static_cast<std::size_t>(r) * lda + s * kKr, 4);
       const int8x16_t av = vreinterpretq_s8_s32(vdupq_n_s32(a4));
@@ -34,9 +33,9 @@ void tile(const std::int8_t* a, int lda, const std::int8_t* w, int k_steps, std:
       p[r][1] = vpadalq_s16(p[r][1], vmull_high_s8(av, w0));
       p[r][2] = vpadalq_s16(p[r][2], vmull_s8(vget_low_s8(av), vget_low_s8(w1)));
       p[r][3] = vpadalq_s16(p[r][3], vmull_high_s8(av, w1));
-    }
+    });
   }
-  for (int r = 0; r < M; ++r) {
+  unroll<M>([&](auto r) {
     // [c0a c0b c1a c1b] + [c2a c2b c3a c3b] → [c0 c1 c2 c3]
     int32x4_t lo = vpaddq_s32(p[r][0], p[r][1]);
     int32x4_t hi = vpaddq_s32(p[r][2], p[r][3]);
@@ -47,16 +46,24 @@ void tile(const std::int8_t* a, int lda, const std::int8_t* w, int k_steps, std:
     }
     vst1q_s32(out, lo);
     vst1q_s32(out + 4, hi);
-  }
+  });
 }
 
 void qtile_neon(const std::int8_t* a, int lda, int m, const std::int8_t* w, int k_steps, std::int32_t* acc, int ldacc,
                 bool accumulate) {
   switch (m) {
-    case 1: tile<1>(a, lda, w, k_steps, acc, ldacc, accumulate); break;
-    case 2: tile<2>(a, lda, w, k_steps, acc, ldacc, accumulate); break;
-    case 3: tile<3>(a, lda, w, k_steps, acc, ldacc, accumulate); break;
-    default: tile<4>(a, lda, w, k_steps, acc, ldacc, accumulate); break;
+    case 1:
+      tile<1>(a, lda, w, k_steps, acc, ldacc, accumulate);
+      break;
+    case 2:
+      tile<2>(a, lda, w, k_steps, acc, ldacc, accumulate);
+      break;
+    case 3:
+      tile<3>(a, lda, w, k_steps, acc, ldacc, accumulate);
+      break;
+    default:
+      tile<4>(a, lda, w, k_steps, acc, ldacc, accumulate);
+      break;
   }
 }
 

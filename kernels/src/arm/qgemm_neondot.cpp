@@ -5,6 +5,7 @@
 #include <cstring>
 
 #include "common/ukernels.h"
+#include "common/unroll.h"
 
 namespace pointact::kernels::internal {
 namespace {
@@ -19,26 +20,26 @@ template <int M>
 void tile(const std::int8_t* a, int lda, const std::int8_t* w, int k_steps, std::int32_t* acc, int ldacc,
           bool accumulate) {
   int32x4_t c[M][4];
-  for (int r = 0; r < M; ++r) {
-    for (int q = 0; q < 4; ++q) {
+  unroll<M>([&](auto r) {
+    unroll<4>([&](auto q) {
       c[r][q] = accumulate ? vld1q_s32(acc + static_cast<std::size_t>(r) * ldacc + 4 * q) : vdupq_n_s32(0);
-    }
-  }
+    });
+  });
   int s = 0;
   for (; s + 4 <= k_steps; s += 4) {
     int8x16_t av[M];
-    for (int r = 0; r < M; ++r) av[r] = vld1q_s8(a + static_cast<std::size_t>(r) * lda + s * kKr);
-#define POINTACT_SDOT_STEP(LANE)                                                    \
-  {                                                                                 \
-    const std::int8_t* ws = w + (s + LANE) * kNr * kKr;                             \
-    const int8x16_t w0 = vld1q_s8(ws), w1 = vld1q_s8(ws + 16);                      \
-    const int8x16_t w2 = vld1q_s8(ws + 32), w3 = vld1q_s8(ws + 48);                 \
-    for (int r = 0; r < M; ++r) {                                                   \
-      c[r][0] = vdotq_laneq_s32(c[r][0], w0, av[r], LANE);                          \
-      c[r][1] = vdotq_laneq_s32(c[r][1], w1, av[r], LANE);                          \
-      c[r][2] = vdotq_laneq_s32(c[r][2], w2, av[r], LANE);                          \
-      c[r][3] = vdotq_laneq_s32(c[r][3], w3, av[r], LANE);                          \
-    }                                                                               \
+    unroll<M>([&](auto r) { av[r] = vld1q_s8(a + static_cast<std::size_t>(r) * lda + s * kKr); });
+#define POINTACT_SDOT_STEP(LANE)                                    \
+  {                                                                 \
+    const std::int8_t* ws = w + (s + LANE) * kNr * kKr;             \
+    const int8x16_t w0 = vld1q_s8(ws), w1 = vld1q_s8(ws + 16);      \
+    const int8x16_t w2 = vld1q_s8(ws + 32), w3 = vld1q_s8(ws + 48); \
+    unroll<M>([&](auto r) {                                         \
+      c[r][0] = vdotq_laneq_s32(c[r][0], w0, av[r], LANE);          \
+      c[r][1] = vdotq_laneq_s32(c[r][1], w1, av[r], LANE);          \
+      c[r][2] = vdotq_laneq_s32(c[r][2], w2, av[r], LANE);          \
+      c[r][3] = vdotq_laneq_s32(c[r][3], w3, av[r], LANE);          \
+    });                                                             \
   }
     POINTACT_SDOT_STEP(0)
     POINTACT_SDOT_STEP(1)
@@ -49,7 +50,7 @@ void tile(const std::int8_t* a, int lda, const std::int8_t* w, int k_steps, std:
   for (; s < k_steps; ++s) {
     const std::int8_t* ws = w + s * kNr * kKr;
     const int8x16_t w0 = vld1q_s8(ws), w1 = vld1q_s8(ws + 16), w2 = vld1q_s8(ws + 32), w3 = vld1q_s8(ws + 48);
-    for (int r = 0; r < M; ++r) {
+    unroll<M>([&](auto r) {
       std::int32_t a4;
       std::memcpy(&a4, a + static_cast<std::size_t>(r) * lda + s * kKr, 4);
       const int8x16_t av = vreinterpretq_s8_s32(vdupq_n_s32(a4));
@@ -57,20 +58,28 @@ void tile(const std::int8_t* a, int lda, const std::int8_t* w, int k_steps, std:
       c[r][1] = vdotq_s32(c[r][1], w1, av);
       c[r][2] = vdotq_s32(c[r][2], w2, av);
       c[r][3] = vdotq_s32(c[r][3], w3, av);
-    }
+    });
   }
-  for (int r = 0; r < M; ++r) {
-    for (int q = 0; q < 4; ++q) vst1q_s32(acc + static_cast<std::size_t>(r) * ldacc + 4 * q, c[r][q]);
-  }
+  unroll<M>([&](auto r) {
+    unroll<4>([&](auto q) { vst1q_s32(acc + static_cast<std::size_t>(r) * ldacc + 4 * q, c[r][q]); });
+  });
 }
 
 void qtile_neondot(const std::int8_t* a, int lda, int m, const std::int8_t* w, int k_steps, std::int32_t* acc,
                    int ldacc, bool accumulate) {
   switch (m) {
-    case 1: tile<1>(a, lda, w, k_steps, acc, ldacc, accumulate); break;
-    case 2: tile<2>(a, lda, w, k_steps, acc, ldacc, accumulate); break;
-    case 3: tile<3>(a, lda, w, k_steps, acc, ldacc, accumulate); break;
-    default: tile<4>(a, lda, w, k_steps, acc, ldacc, accumulate); break;
+    case 1:
+      tile<1>(a, lda, w, k_steps, acc, ldacc, accumulate);
+      break;
+    case 2:
+      tile<2>(a, lda, w, k_steps, acc, ldacc, accumulate);
+      break;
+    case 3:
+      tile<3>(a, lda, w, k_steps, acc, ldacc, accumulate);
+      break;
+    default:
+      tile<4>(a, lda, w, k_steps, acc, ldacc, accumulate);
+      break;
   }
 }
 

@@ -3,6 +3,7 @@
 #include <arm_neon.h>
 
 #include "common/ukernels.h"
+#include "common/unroll.h"
 
 namespace pointact::kernels::internal {
 namespace {
@@ -19,23 +20,21 @@ void tile(const std::int8_t* a, int lda, int m, const std::int8_t* w, int k_step
           bool accumulate) {
   int32x4_t c[P][4];
   const std::int8_t* rows[2 * P];
-  for (int r = 0; r < 2 * P; ++r) rows[r] = a + static_cast<std::size_t>(r < m ? r : m - 1) * lda;
-  for (int p = 0; p < P; ++p) {
-    for (int q = 0; q < 4; ++q) c[p][q] = vdupq_n_s32(0);
-  }
+  unroll<2 * P>([&](auto r) { rows[r] = a + static_cast<std::size_t>(r < m ? r : m - 1) * lda; });
+  unroll<P>([&](auto p) { unroll<4>([&](auto q) { c[p][q] = vdupq_n_s32(0); }); });
   for (int s = 0; s < k_steps; ++s) {
     const std::int8_t* ws = w + s * kNr * kKr;
     const int8x16_t w0 = vld1q_s8(ws), w1 = vld1q_s8(ws + 16), w2 = vld1q_s8(ws + 32), w3 = vld1q_s8(ws + 48);
-    for (int p = 0; p < P; ++p) {
+    unroll<P>([&](auto p) {
       const int8x16_t ap = vcombine_s8(vld1_s8(rows[2 * p] + s * kKr), vld1_s8(rows[2 * p + 1] + s * kKr));
       c[p][0] = vmmlaq_s32(c[p][0], ap, w0);
       c[p][1] = vmmlaq_s32(c[p][1], ap, w1);
       c[p][2] = vmmlaq_s32(c[p][2], ap, w2);
       c[p][3] = vmmlaq_s32(c[p][3], ap, w3);
-    }
+    });
   }
-  for (int p = 0; p < P; ++p) {
-    for (int q = 0; q < 4; ++q) {
+  unroll<P>([&](auto p) {
+    unroll<4>([&](auto q) {
       // c = [r0·c0, r0·c1, r1·c0, r1·c1] for columns 2q, 2q + 1.
       const int r0 = 2 * p, r1 = 2 * p + 1;
       std::int32_t* o0 = acc + static_cast<std::size_t>(r0) * ldacc + 2 * q;
@@ -48,17 +47,25 @@ void tile(const std::int8_t* a, int lda, int m, const std::int8_t* w, int k_step
         if (accumulate) v1 = vadd_s32(v1, vld1_s32(o1));
         vst1_s32(o1, v1);
       }
-    }
-  }
+    });
+  });
 }
 
 void qtile_neoni8mm(const std::int8_t* a, int lda, int m, const std::int8_t* w, int k_steps, std::int32_t* acc,
                     int ldacc, bool accumulate) {
   switch ((m + 1) / 2) {
-    case 1: tile<1>(a, lda, m, w, k_steps, acc, ldacc, accumulate); break;
-    case 2: tile<2>(a, lda, m, w, k_steps, acc, ldacc, accumulate); break;
-    case 3: tile<3>(a, lda, m, w, k_steps, acc, ldacc, accumulate); break;
-    default: tile<4>(a, lda, m, w, k_steps, acc, ldacc, accumulate); break;
+    case 1:
+      tile<1>(a, lda, m, w, k_steps, acc, ldacc, accumulate);
+      break;
+    case 2:
+      tile<2>(a, lda, m, w, k_steps, acc, ldacc, accumulate);
+      break;
+    case 3:
+      tile<3>(a, lda, m, w, k_steps, acc, ldacc, accumulate);
+      break;
+    default:
+      tile<4>(a, lda, m, w, k_steps, acc, ldacc, accumulate);
+      break;
   }
 }
 

@@ -2,6 +2,7 @@
 #include <arm_neon.h>
 
 #include "common/ukernels.h"
+#include "common/unroll.h"
 
 namespace pointact::kernels::internal {
 namespace {
@@ -20,35 +21,32 @@ inline void load_w(const std::int8_t* w, float32x4_t out[4]) {
 template <int M>
 void tile(const float* x, int ldx, const std::int8_t* w, int k_count, float* acc, int ldacc, bool accumulate) {
   float32x4_t e[M][4], o[M][4];
-  for (int r = 0; r < M; ++r) {
-    for (int q = 0; q < 4; ++q) {
+  unroll<M>([&](auto r) {
+    unroll<4>([&](auto q) {
       e[r][q] = accumulate ? vld1q_f32(acc + r * ldacc + 4 * q) : vdupq_n_f32(0);
       o[r][q] = vdupq_n_f32(0);
-    }
-  }
+    });
+  });
   int kk = 0;
   for (; kk + 2 <= k_count; kk += 2) {
     float32x4_t we[4], wo[4];
     load_w(w + kk * kNr, we);
     load_w(w + (kk + 1) * kNr, wo);
-    for (int r = 0; r < M; ++r) {
+    unroll<M>([&](auto r) {
       const float xe = x[r * ldx + kk], xo = x[r * ldx + kk + 1];
-      for (int q = 0; q < 4; ++q) {
+      unroll<4>([&](auto q) {
         e[r][q] = vfmaq_n_f32(e[r][q], we[q], xe);
         o[r][q] = vfmaq_n_f32(o[r][q], wo[q], xo);
-      }
-    }
+      });
+    });
   }
   if (kk < k_count) {
     float32x4_t we[4];
     load_w(w + kk * kNr, we);
-    for (int r = 0; r < M; ++r) {
-      for (int q = 0; q < 4; ++q) e[r][q] = vfmaq_n_f32(e[r][q], we[q], x[r * ldx + kk]);
-    }
+    unroll<M>([&](auto r) { unroll<4>([&](auto q) { e[r][q] = vfmaq_n_f32(e[r][q], we[q], x[r * ldx + kk]); }); });
   }
-  for (int r = 0; r < M; ++r) {
-    for (int q = 0; q < 4; ++q) vst1q_f32(acc + r * ldacc + 4 * q, vaddq_f32(e[r][q], o[r][q]));
-  }
+  unroll<M>(
+      [&](auto r) { unroll<4>([&](auto q) { vst1q_f32(acc + r * ldacc + 4 * q, vaddq_f32(e[r][q], o[r][q])); }); });
 }
 
 void wtile_neon(const float* x, int ldx, int m, const std::int8_t* w, int k_count, float* acc, int ldacc,

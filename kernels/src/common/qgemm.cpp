@@ -51,10 +51,21 @@ struct QJob {
   Activation act;
   std::int32_t* scratch;
   std::size_t scratch_stride;  // int32 per thread
+  int chunks;
 };
 
-void q_panel_task(void* ctx, int panel, int thread) {
+void q_panel(const QJob& j, int panel, int thread);
+
+// A task is a run of consecutive panels, so each thread streams one contiguous stretch of weights.
+void q_chunk_task(void* ctx, int chunk, int thread) {
   const QJob& j = *static_cast<const QJob*>(ctx);
+  const int panels = j.w->n_padded / j.w->layout.nr;
+  const int begin = static_cast<int>(static_cast<long>(panels) * chunk / j.chunks);
+  const int end = static_cast<int>(static_cast<long>(panels) * (chunk + 1) / j.chunks);
+  for (int p = begin; p < end; ++p) q_panel(j, p, thread);
+}
+
+void q_panel(const QJob& j, int panel, int thread) {
   const PackedQWeights& w = *j.w;
   const QActivations& a = *j.a;
   const int nr = w.layout.nr, kr = w.layout.kr;
@@ -102,9 +113,14 @@ void run_qgemm(const QActivations& a, const PackedQWeights& w, float* y, std::in
                void* scratch, ThreadPool* pool) {
   const internal::QKernel* kern = internal::qkernel(w.isa);
   if (kern == nullptr || a.m <= 0 || a.k != w.k || a.offset_u8 != kern->offset_u8) return;
+  const int panels = w.n_padded / w.layout.nr;
+  const int threads = pool != nullptr ? pool->size() : 1;
+  // A few chunks per thread: contiguous weight streams, still some balancing if one thread is slowed.
+  const int chunks = panels < 4 * threads ? panels : 4 * threads;
   QJob job{&a, &w, kern, y, c, ld_out, act, static_cast<std::int32_t*>(scratch),
-           static_cast<std::size_t>(align_up(sizeof(std::int32_t) * a.m * internal::kMaxNr) / sizeof(std::int32_t))};
-  parallel_run(pool, w.n_padded / w.layout.nr, q_panel_task, &job);
+           static_cast<std::size_t>(align_up(sizeof(std::int32_t) * a.m * internal::kMaxNr) / sizeof(std::int32_t)),
+           chunks};
+  parallel_run(pool, chunks, q_chunk_task, &job);
 }
 
 }  // namespace

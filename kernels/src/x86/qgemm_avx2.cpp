@@ -5,6 +5,7 @@
 #include <cstring>
 
 #include "common/ukernels.h"
+#include "common/unroll.h"
 #include "x86_kernels.h"
 
 namespace pointact::kernels::internal {
@@ -16,7 +17,7 @@ template <int M>
 void tile(const std::int8_t* a, int lda, const std::int8_t* w, int k_steps, std::int32_t* acc, int ldacc,
           bool accumulate) {
   __m256i c0[M], c1[M];
-  for (int r = 0; r < M; ++r) {
+  unroll<M>([&](auto r) {
     if (accumulate) {
       c0[r] = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(acc + r * ldacc));
       c1[r] = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(acc + r * ldacc + 8));
@@ -24,13 +25,12 @@ void tile(const std::int8_t* a, int lda, const std::int8_t* w, int k_steps, std:
       c0[r] = _mm256_setzero_si256();
       c1[r] = _mm256_setzero_si256();
     }
-  }
+  });
   const __m256i ones = _mm256_set1_epi16(1);
   for (int s = 0; s < k_steps; ++s) {
     const __m256i w0 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(w + s * kNr * kKr));
     const __m256i w1 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(w + s * kNr * kKr + 32));
-#pragma GCC unroll 4
-    for (int r = 0; r < M; ++r) {
+    unroll<M>([&](auto r) {
       std::int32_t a4;
       std::memcpy(&a4, a + static_cast<std::size_t>(r) * lda + s * kKr, 4);
       const __m256i av = _mm256_set1_epi32(a4);
@@ -39,21 +39,29 @@ void tile(const std::int8_t* a, int lda, const std::int8_t* w, int k_steps, std:
       const __m256i p1 = _mm256_madd_epi16(_mm256_maddubs_epi16(aa, _mm256_sign_epi8(w1, av)), ones);
       c0[r] = _mm256_add_epi32(c0[r], p0);
       c1[r] = _mm256_add_epi32(c1[r], p1);
-    }
+    });
   }
-  for (int r = 0; r < M; ++r) {
+  unroll<M>([&](auto r) {
     _mm256_storeu_si256(reinterpret_cast<__m256i*>(acc + r * ldacc), c0[r]);
     _mm256_storeu_si256(reinterpret_cast<__m256i*>(acc + r * ldacc + 8), c1[r]);
-  }
+  });
 }
 
 void qtile_avx2(const std::int8_t* a, int lda, int m, const std::int8_t* w, int k_steps, std::int32_t* acc, int ldacc,
                 bool accumulate) {
   switch (m) {
-    case 1: tile<1>(a, lda, w, k_steps, acc, ldacc, accumulate); break;
-    case 2: tile<2>(a, lda, w, k_steps, acc, ldacc, accumulate); break;
-    case 3: tile<3>(a, lda, w, k_steps, acc, ldacc, accumulate); break;
-    default: tile<4>(a, lda, w, k_steps, acc, ldacc, accumulate); break;
+    case 1:
+      tile<1>(a, lda, w, k_steps, acc, ldacc, accumulate);
+      break;
+    case 2:
+      tile<2>(a, lda, w, k_steps, acc, ldacc, accumulate);
+      break;
+    case 3:
+      tile<3>(a, lda, w, k_steps, acc, ldacc, accumulate);
+      break;
+    default:
+      tile<4>(a, lda, w, k_steps, acc, ldacc, accumulate);
+      break;
   }
 }
 

@@ -6,6 +6,7 @@
 #include <cstring>
 
 #include "common/ukernels.h"
+#include "common/unroll.h"
 #include "x86_kernels.h"
 
 namespace pointact::kernels::internal {
@@ -17,48 +18,66 @@ template <int M>
 void tile(const std::int8_t* a, int lda, const std::int8_t* w, int k_steps, std::int32_t* acc, int ldacc,
           bool accumulate) {
   __m512i c0[M], c1[M];
-  for (int r = 0; r < M; ++r) {
-    if (accumulate) {
-      c0[r] = _mm512_loadu_si512(acc + r * ldacc);
-      c1[r] = _mm512_loadu_si512(acc + r * ldacc + 16);
-    } else {
-      c0[r] = _mm512_setzero_si512();
-      c1[r] = _mm512_setzero_si512();
-    }
-  }
+  unroll<M>([&](auto r) {
+    c0[r] = accumulate ? _mm512_loadu_si512(acc + r * ldacc) : _mm512_setzero_si512();
+    c1[r] = accumulate ? _mm512_loadu_si512(acc + r * ldacc + 16) : _mm512_setzero_si512();
+  });
   for (int s = 0; s < k_steps; ++s) {
     const __m512i w0 = _mm512_loadu_si512(w + s * kNr * kKr);
     const __m512i w1 = _mm512_loadu_si512(w + s * kNr * kKr + 64);
-#pragma GCC unroll 12
-    for (int r = 0; r < M; ++r) {
+    unroll<M>([&](auto r) {
       std::int32_t a4;
       std::memcpy(&a4, a + static_cast<std::size_t>(r) * lda + s * kKr, 4);
       const __m512i av = _mm512_set1_epi32(a4);
       c0[r] = _mm512_dpbusd_epi32(c0[r], av, w0);
       c1[r] = _mm512_dpbusd_epi32(c1[r], av, w1);
-    }
+    });
   }
-  for (int r = 0; r < M; ++r) {
+  unroll<M>([&](auto r) {
     _mm512_storeu_si512(acc + r * ldacc, c0[r]);
     _mm512_storeu_si512(acc + r * ldacc + 16, c1[r]);
-  }
+  });
 }
 
 void qtile_avx512vnni(const std::int8_t* a, int lda, int m, const std::int8_t* w, int k_steps, std::int32_t* acc,
                       int ldacc, bool accumulate) {
   switch (m) {
-    case 1: tile<1>(a, lda, w, k_steps, acc, ldacc, accumulate); break;
-    case 2: tile<2>(a, lda, w, k_steps, acc, ldacc, accumulate); break;
-    case 3: tile<3>(a, lda, w, k_steps, acc, ldacc, accumulate); break;
-    case 4: tile<4>(a, lda, w, k_steps, acc, ldacc, accumulate); break;
-    case 5: tile<5>(a, lda, w, k_steps, acc, ldacc, accumulate); break;
-    case 6: tile<6>(a, lda, w, k_steps, acc, ldacc, accumulate); break;
-    case 7: tile<7>(a, lda, w, k_steps, acc, ldacc, accumulate); break;
-    case 8: tile<8>(a, lda, w, k_steps, acc, ldacc, accumulate); break;
-    case 9: tile<9>(a, lda, w, k_steps, acc, ldacc, accumulate); break;
-    case 10: tile<10>(a, lda, w, k_steps, acc, ldacc, accumulate); break;
-    case 11: tile<11>(a, lda, w, k_steps, acc, ldacc, accumulate); break;
-    default: tile<12>(a, lda, w, k_steps, acc, ldacc, accumulate); break;
+    case 1:
+      tile<1>(a, lda, w, k_steps, acc, ldacc, accumulate);
+      break;
+    case 2:
+      tile<2>(a, lda, w, k_steps, acc, ldacc, accumulate);
+      break;
+    case 3:
+      tile<3>(a, lda, w, k_steps, acc, ldacc, accumulate);
+      break;
+    case 4:
+      tile<4>(a, lda, w, k_steps, acc, ldacc, accumulate);
+      break;
+    case 5:
+      tile<5>(a, lda, w, k_steps, acc, ldacc, accumulate);
+      break;
+    case 6:
+      tile<6>(a, lda, w, k_steps, acc, ldacc, accumulate);
+      break;
+    case 7:
+      tile<7>(a, lda, w, k_steps, acc, ldacc, accumulate);
+      break;
+    case 8:
+      tile<8>(a, lda, w, k_steps, acc, ldacc, accumulate);
+      break;
+    case 9:
+      tile<9>(a, lda, w, k_steps, acc, ldacc, accumulate);
+      break;
+    case 10:
+      tile<10>(a, lda, w, k_steps, acc, ldacc, accumulate);
+      break;
+    case 11:
+      tile<11>(a, lda, w, k_steps, acc, ldacc, accumulate);
+      break;
+    default:
+      tile<12>(a, lda, w, k_steps, acc, ldacc, accumulate);
+      break;
   }
 }
 

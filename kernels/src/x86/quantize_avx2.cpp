@@ -30,15 +30,15 @@ void quantize_rows(const float* x, int m, int k, int ldx, std::int8_t* data, int
     const __m256 lo = _mm256_set1_ps(-127.0f), hi = _mm256_set1_ps(127.0f);
     c = 0;
     for (; c + 8 <= k; c += 8) {
-      __m256 q = _mm256_round_ps(_mm256_mul_ps(_mm256_loadu_ps(xr + c), vinv),
-                                 _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
+      __m256 q =
+          _mm256_round_ps(_mm256_mul_ps(_mm256_loadu_ps(xr + c), vinv), _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
       q = _mm256_min_ps(_mm256_max_ps(q, lo), hi);
       __m256i qi = _mm256_cvtps_epi32(q);
       if (kOffset) qi = _mm256_add_epi32(qi, _mm256_set1_epi32(128));
       // Narrow 8 × int32 to bytes (values fit in 8 bits either way).
-      const __m256i bytes = _mm256_shuffle_epi8(
-          qi, _mm256_setr_epi8(0, 4, 8, 12, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, 0, 4, 8, 12, -1, -1, -1,
-                               -1, -1, -1, -1, -1, -1, -1, -1, -1));
+      const __m256i bytes =
+          _mm256_shuffle_epi8(qi, _mm256_setr_epi8(0, 4, 8, 12, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, 0, 4, 8,
+                                                   12, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1));
       const std::uint32_t lo4 = static_cast<std::uint32_t>(_mm256_extract_epi32(bytes, 0));
       const std::uint32_t hi4 = static_cast<std::uint32_t>(_mm256_extract_epi32(bytes, 4));
       std::memcpy(qr + c, &lo4, 4);

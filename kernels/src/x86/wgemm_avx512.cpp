@@ -3,6 +3,7 @@
 #include <immintrin.h>
 
 #include "common/ukernels.h"
+#include "common/unroll.h"
 
 namespace pointact::kernels::internal {
 namespace {
@@ -16,35 +17,41 @@ inline __m512 load_w(const std::int8_t* w) {
 template <int M>
 void tile(const float* x, int ldx, const std::int8_t* w, int k_count, float* acc, int ldacc, bool accumulate) {
   __m512 c[M][kSplit];
-  for (int r = 0; r < M; ++r) {
-    for (int s = 0; s < kSplit; ++s) c[r][s] = _mm512_setzero_ps();
+  unroll<M>([&](auto r) {
+    unroll<kSplit>([&](auto s) { c[r][s] = _mm512_setzero_ps(); });
     if (accumulate) c[r][0] = _mm512_loadu_ps(acc + r * ldacc);
-  }
+  });
   int kk = 0;
   for (; kk + kSplit <= k_count; kk += kSplit) {
-#pragma GCC unroll 4
-    for (int s = 0; s < kSplit; ++s) {
+    unroll<kSplit>([&](auto s) {
       const __m512 wf = load_w(w + (kk + s) * kNr);
-#pragma GCC unroll 4
       for (int r = 0; r < M; ++r) c[r][s] = _mm512_fmadd_ps(_mm512_set1_ps(x[r * ldx + kk + s]), wf, c[r][s]);
-    }
+    });
   }
   for (; kk < k_count; ++kk) {
     const __m512 wf = load_w(w + kk * kNr);
-    for (int r = 0; r < M; ++r) c[r][0] = _mm512_fmadd_ps(_mm512_set1_ps(x[r * ldx + kk]), wf, c[r][0]);
+    unroll<M>([&](auto r) { c[r][0] = _mm512_fmadd_ps(_mm512_set1_ps(x[r * ldx + kk]), wf, c[r][0]); });
   }
-  for (int r = 0; r < M; ++r) {
+  unroll<M>([&](auto r) {
     _mm512_storeu_ps(acc + r * ldacc, _mm512_add_ps(_mm512_add_ps(c[r][0], c[r][1]), _mm512_add_ps(c[r][2], c[r][3])));
-  }
+  });
 }
 
 void wtile_avx512(const float* x, int ldx, int m, const std::int8_t* w, int k_count, float* acc, int ldacc,
                   bool accumulate) {
   switch (m) {
-    case 1: tile<1>(x, ldx, w, k_count, acc, ldacc, accumulate); break;
-    case 2: tile<2>(x, ldx, w, k_count, acc, ldacc, accumulate); break;
-    case 3: tile<3>(x, ldx, w, k_count, acc, ldacc, accumulate); break;
-    default: tile<4>(x, ldx, w, k_count, acc, ldacc, accumulate); break;
+    case 1:
+      tile<1>(x, ldx, w, k_count, acc, ldacc, accumulate);
+      break;
+    case 2:
+      tile<2>(x, ldx, w, k_count, acc, ldacc, accumulate);
+      break;
+    case 3:
+      tile<3>(x, ldx, w, k_count, acc, ldacc, accumulate);
+      break;
+    default:
+      tile<4>(x, ldx, w, k_count, acc, ldacc, accumulate);
+      break;
   }
 }
 

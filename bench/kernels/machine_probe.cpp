@@ -1,0 +1,74 @@
+#include "machine_probe.h"
+
+#include <chrono>
+#include <cstdint>
+#include <cstdlib>
+#include <cstring>
+
+#include "peak_loops.h"
+
+namespace pointact::bench {
+namespace {
+
+double now_s() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
+
+struct PeakJob {
+  PeakFn fn;
+  std::int64_t iterations;
+  std::int64_t macs_per_iteration;
+};
+
+void peak_task(void* ctx, int /*task*/, int /*thread*/) {
+  const auto* j = static_cast<const PeakJob*>(ctx);
+  j->fn(j->iterations);
+}
+
+struct ReadJob {
+  const std::uint64_t* data;
+  std::size_t words_per_task;
+  std::uint64_t sink[64];
+};
+
+void read_task(void* ctx, int task, int /*thread*/) {
+  auto* j = static_cast<ReadJob*>(ctx);
+  const std::uint64_t* p = j->data + j->words_per_task * static_cast<std::size_t>(task);
+  j->sink[task % 64] = read_sum(p, j->words_per_task);
+}
+
+}  // namespace
+
+PeakResult measure_int8_peak(kernels::Isa isa, kernels::ThreadPool& pool) {
+  const PeakLoop loop = peak_loop_for(isa);
+  if (loop.fn == nullptr) return {0, "none (scalar)"};
+  PeakJob job{loop.fn, 2'000'000, loop.macs_per_iteration};
+  pool.run(pool.size(), peak_task, &job);  // warm up (clocks, page-in)
+  double best = 0;
+  for (int rep = 0; rep < 5; ++rep) {
+    const double t0 = now_s();
+    pool.run(pool.size(), peak_task, &job);
+    const double dt = now_s() - t0;
+    const double gmacs = static_cast<double>(job.iterations) * job.macs_per_iteration * pool.size() / dt / 1e9;
+    best = gmacs > best ? gmacs : best;
+  }
+  return {best, loop.instruction};
+}
+
+double measure_read_bandwidth_gbs(kernels::ThreadPool& pool, std::size_t bytes, int repeats) {
+  const int tasks = pool.size();
+  const std::size_t words = bytes / 8 / static_cast<std::size_t>(tasks) * tasks;
+  auto* data = static_cast<std::uint64_t*>(std::aligned_alloc(64, words * 8));
+  std::memset(data, 1, words * 8);
+  ReadJob job{data, words / tasks, {}};
+  pool.run(tasks, read_task, &job);
+  double best = 0;
+  for (int rep = 0; rep < repeats; ++rep) {
+    const double t0 = now_s();
+    pool.run(tasks, read_task, &job);
+    const double gbs = static_cast<double>(words * 8) / (now_s() - t0) / 1e9;
+    best = gbs > best ? gbs : best;
+  }
+  std::free(data);
+  return best;
+}
+
+}  // namespace pointact::bench

@@ -1,0 +1,30 @@
+// Internal to the probe: per-ISA throughput loops (one translation unit each, with its own flags).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "pointact/kernels/isa.h"
+
+namespace pointact::bench {
+
+using PeakFn = void (*)(std::int64_t iterations);
+struct PeakLoop {
+  PeakFn fn = nullptr;
+  std::int64_t macs_per_iteration = 0;
+  const char* instruction = "";
+};
+
+PeakLoop peak_loop_for(kernels::Isa isa);
+
+// One per ISA file, compiled with that ISA's flags.
+void peak_vnni512_loop(std::int64_t iterations);
+void peak_avxvnni_loop(std::int64_t iterations);
+void peak_avx2_loop(std::int64_t iterations);
+void peak_sdot_loop(std::int64_t iterations);
+void peak_smmla_loop(std::int64_t iterations);
+
+/// Sums `words` 64-bit words with wide loads; returns the sum so the reads cannot be elided.
+std::uint64_t read_sum(const std::uint64_t* p, std::size_t words);
+
+}  // namespace pointact::bench

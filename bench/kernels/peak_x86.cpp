@@ -1,0 +1,64 @@
+// x86 probe dispatch, the AVX2 int8 sequence loop and the bandwidth reader (AVX2: every x86 target has it).
+#include <immintrin.h>
+
+#include <utility>
+
+#include "peak_loops.h"
+
+namespace pointact::bench {
+namespace {
+
+// Calls f(integral_constant<int, i>) for i < N: constant indices keep the accumulator arrays in registers.
+template <int N, class F>
+inline __attribute__((always_inline)) void unroll(F&& f) {
+  [&]<int... I>(std::integer_sequence<int, I...>) { (f(std::integral_constant<int, I>{}), ...); }
+  (std::make_integer_sequence<int, N>{});
+}
+
+}  // namespace
+
+void peak_avx2_loop(std::int64_t iterations) {
+  // vpmaddubsw + vpmaddwd + vpaddd: the AVX2 int8 path's inner sequence (32 MAC per 3 instructions).
+  __m256i acc[8];
+  // Distinct start values: identical accumulators would be merged by the compiler.
+  unroll<sizeof(acc) / sizeof(acc[0])>([&](auto j) { acc[j] = _mm256_set1_epi32(j); });
+  const __m256i x = _mm256_set1_epi8(3), y = _mm256_set1_epi8(5), ones = _mm256_set1_epi16(1);
+  for (std::int64_t i = 0; i < iterations; ++i) {
+    unroll<8>([&](auto j) { acc[j] = _mm256_add_epi32(acc[j], _mm256_madd_epi16(_mm256_maddubs_epi16(x, y), ones)); });
+  }
+  __m256i s = acc[0];
+  for (int j = 1; j < 8; ++j) s = _mm256_add_epi32(s, acc[j]);
+  volatile int sink = _mm256_extract_epi32(s, 0);
+  (void)sink;
+}
+
+PeakLoop peak_loop_for(kernels::Isa isa) {
+  switch (isa) {
+    case kernels::Isa::kAvx512Vnni:
+      return {peak_vnni512_loop, 24 * 64, "vpdpbusd zmm"};
+    case kernels::Isa::kAvxVnni:
+      return {peak_avxvnni_loop, 12 * 32, "vpdpbusd ymm (AVX-VNNI)"};
+    case kernels::Isa::kAvx2:
+      return {peak_avx2_loop, 8 * 32, "vpmaddubsw+vpmaddwd ymm"};
+    default:
+      return {};
+  }
+}
+
+std::uint64_t read_sum(const std::uint64_t* p, std::size_t words) {
+  __m256i s0 = _mm256_setzero_si256(), s1 = s0, s2 = s0, s3 = s0;
+  std::size_t i = 0;
+  for (; i + 16 <= words; i += 16) {
+    s0 = _mm256_add_epi64(s0, _mm256_load_si256(reinterpret_cast<const __m256i*>(p + i)));
+    s1 = _mm256_add_epi64(s1, _mm256_load_si256(reinterpret_cast<const __m256i*>(p + i + 4)));
+    s2 = _mm256_add_epi64(s2, _mm256_load_si256(reinterpret_cast<const __m256i*>(p + i + 8)));
+    s3 = _mm256_add_epi64(s3, _mm256_load_si256(reinterpret_cast<const __m256i*>(p + i + 12)));
+  }
+  const __m256i s = _mm256_add_epi64(_mm256_add_epi64(s0, s1), _mm256_add_epi64(s2, s3));
+  std::uint64_t out = static_cast<std::uint64_t>(_mm256_extract_epi64(s, 0) + _mm256_extract_epi64(s, 1) +
+                                                 _mm256_extract_epi64(s, 2) + _mm256_extract_epi64(s, 3));
+  for (; i < words; ++i) out += p[i];
+  return out;
+}
+
+}  // namespace pointact::bench
