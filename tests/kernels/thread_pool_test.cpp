@@ -35,6 +35,25 @@ TEST(ThreadPool, RunsEveryTaskExactlyOnceAcrossManyJobs) {
   }
 }
 
+TEST(ThreadPool, RunOnEachRunsOncePerThreadWithMatchingIndex) {
+  for (int threads : {1, 2, 3}) {
+    ThreadPool pool(threads);
+    for (int job = 0; job < 300; ++job) {
+      Counts c(threads, threads);
+      pool.run_on_each(
+          [](void* ctx, int task, int thread) {
+            auto* cc = static_cast<Counts*>(ctx);
+            if (task != thread) cc->bad_thread.fetch_add(1);
+            count_task(ctx, task, thread);
+          },
+          &c);
+      for (int i = 0; i < threads; ++i) ASSERT_EQ(c.hits[static_cast<std::size_t>(i)].load(), 1);
+      ASSERT_EQ(c.bad_thread.load(), 0);
+      pool.run(threads, count_task, &c);  // interleaving both kinds of job must work
+    }
+  }
+}
+
 TEST(ThreadPool, NullPoolRunsInline) {
   Counts c(5, 1);
   parallel_run(nullptr, 5, count_task, &c);

@@ -20,10 +20,10 @@ struct SJob {
   float* y;
   int ldy;
   Activation act;
+  int chunks;  // contiguous runs of panels, one per thread
 };
 
-void s_panel_task(void* ctx, int panel, int /*thread*/) {
-  const SJob& j = *static_cast<const SJob*>(ctx);
+void panel_work(const SJob& j, int panel) {
   const PackedSWeights& w = *j.w;
   const int nr = w.layout.nr, mr = j.kern->mr;
   // Accumulators for every row of this panel: 64 rows × 64 columns at most per pass.
@@ -53,6 +53,15 @@ void s_panel_task(void* ctx, int panel, int /*thread*/) {
       apply_activation(j.act, yr, static_cast<std::size_t>(ncols));
     }
   }
+}
+
+// Each thread streams one contiguous stretch of weights, the same on every call.
+void s_panel_task(void* ctx, int chunk, int /*thread*/) {
+  const SJob& j = *static_cast<const SJob*>(ctx);
+  const int panels = j.w->n_padded / j.w->layout.nr;
+  const int begin = static_cast<int>(static_cast<long>(panels) * chunk / j.chunks);
+  const int end = static_cast<int>(static_cast<long>(panels) * (chunk + 1) / j.chunks);
+  for (int p = begin; p < end; ++p) panel_work(j, p);
 }
 
 }  // namespace
@@ -95,8 +104,15 @@ void sgemm(const float* x, int m, int ldx, const PackedSWeights& w, float* y, in
            ThreadPool* pool) {
   const internal::SKernel* kern = internal::skernel(w.isa);
   if (kern == nullptr || m <= 0) return;
-  SJob job{x, m, ldx, &w, kern, y, ldy, act};
-  parallel_run(pool, w.n_padded / w.layout.nr, s_panel_task, &job);
+  const int panels = w.n_padded / w.layout.nr;
+  const int threads = pool != nullptr ? pool->size() : 1;
+  if (panels >= threads) {
+    SJob job{x, m, ldx, &w, kern, y, ldy, act, threads};
+    parallel_run_on_each(pool, s_panel_task, &job);
+  } else {
+    SJob job{x, m, ldx, &w, kern, y, ldy, act, panels};
+    parallel_run(pool, panels, s_panel_task, &job);
+  }
 }
 
 }  // namespace pointact::kernels

@@ -44,7 +44,11 @@ void ThreadPool::worker_main(int thread) {
     }
     seen = now;
     if (stop_.load(std::memory_order_acquire)) return;
-    drain(thread);
+    if (per_thread_) {
+      fn_(ctx_, thread, thread);
+    } else {
+      drain(thread);
+    }
     // The caller waits for every worker, so no worker can still be inside a job when the next is set up.
     finished_.fetch_add(1, std::memory_order_acq_rel);
   }
@@ -59,6 +63,7 @@ void ThreadPool::run(int num_tasks, TaskFn fn, void* ctx) {
   fn_ = fn;
   ctx_ = ctx;
   num_tasks_ = num_tasks;
+  per_thread_ = false;
   next_task_.store(0, std::memory_order_relaxed);
   finished_.store(0, std::memory_order_relaxed);
   epoch_.fetch_add(1, std::memory_order_acq_rel);
@@ -70,6 +75,36 @@ void ThreadPool::run(int num_tasks, TaskFn fn, void* ctx) {
 #elif defined(__aarch64__)
     __asm__ volatile("yield");
 #endif
+  }
+}
+
+void ThreadPool::run_on_each(TaskFn fn, void* ctx) {
+  if (num_threads_ == 1) {
+    fn(ctx, 0, 0);
+    return;
+  }
+  fn_ = fn;
+  ctx_ = ctx;
+  num_tasks_ = num_threads_;
+  per_thread_ = true;
+  finished_.store(0, std::memory_order_relaxed);
+  epoch_.fetch_add(1, std::memory_order_acq_rel);
+  epoch_.notify_all();
+  fn(ctx, 0, 0);
+  while (finished_.load(std::memory_order_acquire) != num_threads_ - 1) {
+#if defined(__x86_64__)
+    __builtin_ia32_pause();
+#elif defined(__aarch64__)
+    __asm__ volatile("yield");
+#endif
+  }
+}
+
+void parallel_run_on_each(ThreadPool* pool, TaskFn fn, void* ctx) {
+  if (pool != nullptr) {
+    pool->run_on_each(fn, ctx);
+  } else {
+    fn(ctx, 0, 0);
   }
 }
 

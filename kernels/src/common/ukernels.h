@@ -49,8 +49,9 @@ const SKernel* skernel(Isa isa);
 /// The largest nr and mr of any kernel (scratch sizing).
 inline constexpr int kMaxNr = 64;
 inline constexpr int kMaxMr = 16;
-/// k per cache block: a 512 × 32 int8 panel slice is 16 KiB, resident in L1 across the row tiles.
-inline constexpr int kQKBlock = 512;
+/// k per cache block: the panel slice (256 × 32 = 8 KiB) and the activation rows' slice (≤ 64 × 256 =
+/// 16 KiB) stay in L1 together across the row tiles (512 measured slower at M = 51).
+inline constexpr int kQKBlock = 256;
 inline constexpr int kSKBlock = 256;
 
 /// Shared scalar quantiser (the reference semantics every ISA reproduces exactly).

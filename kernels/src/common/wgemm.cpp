@@ -20,10 +20,10 @@ struct WJob {
   float* y;
   int ldy;
   Activation act;
+  int chunks;  // contiguous runs of panels, one per thread
 };
 
-void w_panel_task(void* ctx, int panel, int /*thread*/) {
-  const WJob& j = *static_cast<const WJob*>(ctx);
+void panel_work(const WJob& j, int panel) {
   const PackedWWeights& w = *j.w;
   const int nr = w.layout.nr;
   alignas(64) float acc[internal::kMaxMr * internal::kMaxNr];
@@ -43,6 +43,15 @@ void w_panel_task(void* ctx, int panel, int /*thread*/) {
       apply_activation(j.act, yr, static_cast<std::size_t>(ncols));
     }
   }
+}
+
+// Each thread streams one contiguous stretch of weights, the same on every call.
+void w_panel_task(void* ctx, int chunk, int /*thread*/) {
+  const WJob& j = *static_cast<const WJob*>(ctx);
+  const int panels = j.w->n_padded / j.w->layout.nr;
+  const int begin = static_cast<int>(static_cast<long>(panels) * chunk / j.chunks);
+  const int end = static_cast<int>(static_cast<long>(panels) * (chunk + 1) / j.chunks);
+  for (int p = begin; p < end; ++p) panel_work(j, p);
 }
 
 }  // namespace
@@ -90,8 +99,15 @@ void wgemm(const float* x, int m, int ldx, const PackedWWeights& w, float* y, in
            ThreadPool* pool) {
   const internal::WKernel* kern = internal::wkernel(w.isa);
   if (kern == nullptr || m <= 0) return;
-  WJob job{x, m, ldx, &w, kern, y, ldy, act};
-  parallel_run(pool, w.n_padded / w.layout.nr, w_panel_task, &job);
+  const int panels = w.n_padded / w.layout.nr;
+  const int threads = pool != nullptr ? pool->size() : 1;
+  if (panels >= threads) {
+    WJob job{x, m, ldx, &w, kern, y, ldy, act, threads};
+    parallel_run_on_each(pool, w_panel_task, &job);
+  } else {
+    WJob job{x, m, ldx, &w, kern, y, ldy, act, panels};
+    parallel_run(pool, panels, w_panel_task, &job);
+  }
 }
 
 }  // namespace pointact::kernels

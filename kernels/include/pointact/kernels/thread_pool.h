@@ -24,6 +24,10 @@ class ThreadPool {
   /// `thread` is in [0, size()) and unique among concurrently running tasks (for per-thread scratch).
   void run(int num_tasks, TaskFn fn, void* ctx);
 
+  /// Runs fn(ctx, t, t) exactly once on each thread t in [0, size()): a static partition, so a thread
+  /// touches the same slice of weights on every call and finds it in its own cache.
+  void run_on_each(TaskFn fn, void* ctx);
+
  private:
   void worker_main(int thread);
   void drain(int thread);
@@ -38,7 +42,11 @@ class ThreadPool {
   TaskFn fn_ = nullptr;
   void* ctx_ = nullptr;
   int num_tasks_ = 0;
+  bool per_thread_ = false;
 };
+
+/// pool->run_on_each() if non-null, else fn(ctx, 0, 0).
+void parallel_run_on_each(ThreadPool* pool, TaskFn fn, void* ctx);
 
 /// Runs on `pool` if non-null, else inline on the calling thread.
 void parallel_run(ThreadPool* pool, int num_tasks, TaskFn fn, void* ctx);
