@@ -1,2 +1,5 @@
-# models/: safetensors container, the device model file, the GR00T N1.6 head graph with the spatial MLP,
-# memory planning and pointact-convert. Filled by the models issue; nothing is built here yet.
+# models/: the weight container (safetensors) first; the device model format, the GR00T N1.6 head graph
+# with the spatial MLP, memory planning and pointact-convert build on it (models issue).
+pointact_library(models
+  SOURCES src/safetensors.cpp
+  PRIVATE_DEPS pointact::yaml_cpp)

@@ -13,5 +13,6 @@ function(pointact_test name)
 endfunction()
 
 add_subdirectory(kernels)
+add_subdirectory(models)
 add_subdirectory(runtime)
 add_subdirectory(firmware)

@@ -1,0 +1,401 @@
+#include "pointact/models/safetensors.h"
+
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <charconv>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <limits>
+#include <sstream>
+
+namespace pointact::models {
+namespace {
+
+// The reference implementation refuses headers above 100 MB; so do we, before parsing.
+constexpr std::uint64_t kMaxHeaderBytes = 100'000'000;
+
+bool parse_dtype(const std::string& s, DType* out) {
+  if (s == "F32") *out = DType::kF32;
+  else if (s == "BF16") *out = DType::kBF16;
+  else if (s == "F16") *out = DType::kF16;
+  else if (s == "I8") *out = DType::kI8;
+  else return false;
+  return true;
+}
+
+bool parse_u64(const YAML::Node& n, std::uint64_t* out) {
+  if (!n.IsScalar()) return false;
+  const std::string& t = n.Scalar();
+  const auto [p, ec] = std::from_chars(t.data(), t.data() + t.size(), *out);
+  return ec == std::errc() && p == t.data() + t.size() && !t.empty();
+}
+
+std::string shape_string(const std::vector<std::int64_t>& shape) {
+  std::string s = "[";
+  for (std::size_t i = 0; i < shape.size(); ++i) s += (i ? ", " : "") + std::to_string(shape[i]);
+  return s + "]";
+}
+
+}  // namespace
+
+const char* dtype_name(DType d) {
+  switch (d) {
+    case DType::kF32: return "F32";
+    case DType::kBF16: return "BF16";
+    case DType::kF16: return "F16";
+    case DType::kI8: return "I8";
+  }
+  return "?";
+}
+
+std::size_t dtype_bytes(DType d) {
+  switch (d) {
+    case DType::kF32: return 4;
+    case DType::kBF16:
+    case DType::kF16: return 2;
+    case DType::kI8: return 1;
+  }
+  return 0;
+}
+
+std::int64_t TensorView::numel() const {
+  std::int64_t n = 1;
+  for (std::int64_t d : shape) n *= d;
+  return n;
+}
+
+std::string TensorView::describe() const { return std::string(dtype_name(dtype)) + " " + shape_string(shape); }
+
+std::unique_ptr<SafetensorsFile> SafetensorsFile::open(const std::string& path, std::string* error) {
+  std::unique_ptr<SafetensorsFile> f(new SafetensorsFile());
+  f->path_ = path;
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) {
+    *error = path + ": cannot open: " + std::strerror(errno);
+    return nullptr;
+  }
+  struct stat st {};
+  if (::fstat(fd, &st) != 0) {
+    *error = path + ": cannot stat: " + std::strerror(errno);
+    ::close(fd);
+    return nullptr;
+  }
+  const auto file_bytes = static_cast<std::uint64_t>(st.st_size);
+  if (file_bytes < 8) {
+    ::close(fd);
+    *error = path + ": truncated: " + std::to_string(file_bytes) + " bytes, less than the 8-byte header length";
+    return nullptr;
+  }
+  void* map = ::mmap(nullptr, file_bytes, PROT_READ, MAP_PRIVATE, fd, 0);
+  ::close(fd);
+  if (map == MAP_FAILED) {
+    *error = path + ": cannot mmap: " + std::strerror(errno);
+    return nullptr;
+  }
+  f->map_ = map;
+  f->map_bytes_ = file_bytes;
+  const auto* bytes = static_cast<const unsigned char*>(map);
+  std::uint64_t header_bytes = 0;
+  for (int i = 7; i >= 0; --i) header_bytes = (header_bytes << 8) | bytes[i];  // little-endian u64
+  if (header_bytes > kMaxHeaderBytes) {
+    *error = path + ": header length " + std::to_string(header_bytes) + " exceeds the 100 MB limit (not a safetensors "
+             "file, or corrupt)";
+    return nullptr;
+  }
+  if (header_bytes > file_bytes - 8) {
+    *error = path + ": truncated: header length " + std::to_string(header_bytes) + " but only " +
+             std::to_string(file_bytes - 8) + " bytes follow";
+    return nullptr;
+  }
+  const std::string header(reinterpret_cast<const char*>(bytes + 8), header_bytes);
+  const std::uint64_t data_bytes = file_bytes - 8 - header_bytes;
+  const unsigned char* data = bytes + 8 + header_bytes;
+
+  YAML::Node root;
+  try {
+    root = YAML::Load(header);  // JSON is YAML; the project's one parser reads both
+  } catch (const YAML::Exception& e) {
+    *error = path + ": header is not valid JSON: " + e.msg;
+    return nullptr;
+  }
+  if (!root.IsMap()) {
+    *error = path + ": header is not a JSON object";
+    return nullptr;
+  }
+  for (const auto& kv : root) {
+    const std::string name = kv.first.as<std::string>();
+    const YAML::Node& v = kv.second;
+    if (name == "__metadata__") {
+      if (!v.IsMap()) {
+        *error = path + ": __metadata__ is not an object of strings";
+        return nullptr;
+      }
+      for (const auto& m : v) {
+        if (!m.second.IsScalar()) {
+          *error = path + ": __metadata__ entry '" + m.first.as<std::string>() + "' is not a string";
+          return nullptr;
+        }
+        f->metadata_[m.first.as<std::string>()] = m.second.Scalar();
+      }
+      continue;
+    }
+    const std::string where = path + ": tensor '" + name + "': ";
+    if (!v.IsMap() || !v["dtype"] || !v["shape"] || !v["data_offsets"]) {
+      *error = where + "expected {dtype, shape, data_offsets}";
+      return nullptr;
+    }
+    TensorView t;
+    t.name = name;
+    if (!v["dtype"].IsScalar() || !parse_dtype(v["dtype"].Scalar(), &t.dtype)) {
+      *error = where + "dtype " + (v["dtype"].IsScalar() ? "'" + v["dtype"].Scalar() + "'" : "?") +
+               " is not supported (expected F32, BF16, F16 or I8)";
+      return nullptr;
+    }
+    if (!v["shape"].IsSequence()) {
+      *error = where + "shape is not a list";
+      return nullptr;
+    }
+    std::uint64_t numel = 1;
+    for (const auto& d : v["shape"]) {
+      std::uint64_t dim = 0;
+      if (!parse_u64(d, &dim) || dim > (std::uint64_t{1} << 40)) {
+        *error = where + "shape entry is not a non-negative integer";
+        return nullptr;
+      }
+      t.shape.push_back(static_cast<std::int64_t>(dim));
+      if (dim != 0 && numel > std::numeric_limits<std::uint64_t>::max() / dim / 8) {
+        *error = where + "shape " + shape_string(t.shape) + " overflows";
+        return nullptr;
+      }
+      numel *= dim;
+    }
+    std::uint64_t begin = 0, end = 0;
+    if (!v["data_offsets"].IsSequence() || v["data_offsets"].size() != 2 || !parse_u64(v["data_offsets"][0], &begin) ||
+        !parse_u64(v["data_offsets"][1], &end) || begin > end) {
+      *error = where + "data_offsets must be [begin, end] with begin <= end";
+      return nullptr;
+    }
+    const std::uint64_t want = numel * dtype_bytes(t.dtype);
+    if (end - begin != want) {
+      *error = where + t.describe() + " needs " + std::to_string(want) + " bytes but data_offsets [" +
+               std::to_string(begin) + ", " + std::to_string(end) + "] hold " + std::to_string(end - begin);
+      return nullptr;
+    }
+    if (end > data_bytes) {
+      *error = where + "data_offsets [" + std::to_string(begin) + ", " + std::to_string(end) +
+               "] run past the end of the data (" + std::to_string(data_bytes) + " bytes): truncated file";
+      return nullptr;
+    }
+    t.data = data + begin;
+    t.bytes = static_cast<std::size_t>(want);
+    f->tensors_.push_back(std::move(t));
+  }
+  // The format requires the tensors to tile the data buffer exactly: no overlaps, no holes.
+  std::vector<std::size_t> order(f->tensors_.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  auto off = [&](std::size_t i) {
+    return static_cast<const unsigned char*>(f->tensors_[i].data) - data;
+  };
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return off(a) < off(b); });
+  std::ptrdiff_t cursor = 0;
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    const TensorView& t = f->tensors_[order[k]];
+    if (off(order[k]) < cursor) {
+      *error = path + ": tensor '" + t.name + "' overlaps tensor '" + f->tensors_[order[k - 1]].name + "'";
+      return nullptr;
+    }
+    if (off(order[k]) > cursor) {
+      *error = path + ": " + std::to_string(off(order[k]) - cursor) + " unindexed bytes before tensor '" + t.name +
+               "' (the format forbids holes in the data)";
+      return nullptr;
+    }
+    cursor = off(order[k]) + static_cast<std::ptrdiff_t>(t.bytes);
+  }
+  if (static_cast<std::uint64_t>(cursor) != data_bytes) {
+    *error = path + ": " + std::to_string(data_bytes - static_cast<std::uint64_t>(cursor)) +
+             " trailing bytes after the last tensor (oversized or corrupt file)";
+    return nullptr;
+  }
+  for (std::size_t i = 0; i < f->tensors_.size(); ++i) f->index_[f->tensors_[i].name] = i;
+  return f;
+}
+
+SafetensorsFile::~SafetensorsFile() {
+  if (map_ != nullptr) ::munmap(map_, map_bytes_);
+}
+
+const TensorView* SafetensorsFile::find(const std::string& name) const {
+  const auto it = index_.find(name);
+  return it == index_.end() ? nullptr : &tensors_[it->second];
+}
+
+std::unique_ptr<Checkpoint> Checkpoint::open(const std::string& path, std::string* error) {
+  auto ck = std::make_unique<Checkpoint>();
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) {
+    *error = path + ": " + std::strerror(errno);
+    return nullptr;
+  }
+  std::string index_path;
+  std::vector<std::string> shard_paths;
+  if (S_ISDIR(st.st_mode)) {
+    const std::string idx = path + "/model.safetensors.index.json";
+    const std::string single = path + "/model.safetensors";
+    if (::stat(idx.c_str(), &st) == 0) {
+      index_path = idx;
+    } else if (::stat(single.c_str(), &st) == 0) {
+      shard_paths.push_back(single);
+    } else {
+      *error = path + ": neither model.safetensors.index.json nor model.safetensors in this folder";
+      return nullptr;
+    }
+  } else if (path.size() > 5 && path.compare(path.size() - 5, 5, ".json") == 0) {
+    index_path = path;
+  } else {
+    shard_paths.push_back(path);
+  }
+  std::map<std::string, std::string> weight_map;
+  if (!index_path.empty()) {
+    const std::string dir = index_path.substr(0, index_path.find_last_of('/') == std::string::npos
+                                                     ? 0
+                                                     : index_path.find_last_of('/') + 1);
+    YAML::Node root;
+    try {
+      root = YAML::LoadFile(index_path);
+    } catch (const YAML::Exception& e) {
+      *error = index_path + ": not valid JSON: " + e.msg;
+      return nullptr;
+    }
+    if (!root.IsMap() || !root["weight_map"] || !root["weight_map"].IsMap()) {
+      *error = index_path + ": expected an object with a \"weight_map\" object";
+      return nullptr;
+    }
+    for (const auto& kv : root["weight_map"]) {
+      const std::string shard = kv.second.as<std::string>();
+      weight_map[kv.first.as<std::string>()] = shard;
+      if (std::find(shard_paths.begin(), shard_paths.end(), dir + shard) == shard_paths.end()) {
+        shard_paths.push_back(dir + shard);
+      }
+    }
+  }
+  for (const std::string& sp : shard_paths) {
+    auto shard = SafetensorsFile::open(sp, error);
+    if (!shard) return nullptr;
+    for (const TensorView& t : shard->tensors()) {
+      if (ck->by_name_.count(t.name) != 0) {
+        *error = sp + ": tensor '" + t.name + "' also appears in another shard";
+        return nullptr;
+      }
+      ck->by_name_[t.name] = &t;
+    }
+    ck->shards_.push_back(std::move(shard));
+  }
+  for (const auto& [name, shard] : weight_map) {
+    const auto it = ck->by_name_.find(name);
+    if (it == ck->by_name_.end()) {
+      *error = index_path + ": weight_map names tensor '" + name + "' in " + shard + ", which does not hold it";
+      return nullptr;
+    }
+  }
+  return ck;
+}
+
+const TensorView* Checkpoint::find(const std::string& name) const {
+  const auto it = by_name_.find(name);
+  return it == by_name_.end() ? nullptr : it->second;
+}
+
+std::vector<const TensorView*> Checkpoint::tensors() const {
+  std::vector<const TensorView*> out;
+  for (const auto& s : shards_) {
+    for (const auto& t : s->tensors()) out.push_back(&t);
+  }
+  return out;
+}
+
+std::string json_quote(const std::string& s) {
+  std::string q = "\"";
+  for (const char c : s) {
+    switch (c) {
+      case '"': q += "\\\""; break;
+      case '\\': q += "\\\\"; break;
+      case '\n': q += "\\n"; break;
+      case '\t': q += "\\t"; break;
+      case '\r': q += "\\r"; break;
+      default:
+        if (static_cast<unsigned char>(c) < 0x20) {
+          char buf[8];
+          std::snprintf(buf, sizeof buf, "\\u%04x", static_cast<unsigned char>(c));
+          q += buf;
+        } else {
+          q += c;
+        }
+    }
+  }
+  return q + "\"";
+}
+
+std::string write_safetensors(const std::string& path, const std::vector<TensorToWrite>& tensors,
+                              const std::map<std::string, std::string>& metadata) {
+  std::vector<const TensorToWrite*> order;
+  for (const auto& t : tensors) order.push_back(&t);
+  std::stable_sort(order.begin(), order.end(),
+                   [](const TensorToWrite* a, const TensorToWrite* b) { return dtype_bytes(a->dtype) > dtype_bytes(b->dtype); });
+  std::ostringstream h;
+  h << "{";
+  bool first = true;
+  if (!metadata.empty()) {
+    h << "\"__metadata__\":{";
+    bool mfirst = true;
+    for (const auto& [k, v] : metadata) {
+      h << (mfirst ? "" : ",") << json_quote(k) << ":" << json_quote(v);
+      mfirst = false;
+    }
+    h << "}";
+    first = false;
+  }
+  std::uint64_t offset = 0;
+  for (const TensorToWrite* t : order) {
+    std::uint64_t numel = 1;
+    for (std::int64_t d : t->shape) {
+      if (d < 0) return path + ": tensor '" + t->name + "' has a negative dimension";
+      numel *= static_cast<std::uint64_t>(d);
+    }
+    const std::uint64_t bytes = numel * dtype_bytes(t->dtype);
+    h << (first ? "" : ",") << json_quote(t->name) << ":{\"dtype\":\"" << dtype_name(t->dtype) << "\",\"shape\":[";
+    for (std::size_t i = 0; i < t->shape.size(); ++i) h << (i ? "," : "") << t->shape[i];
+    h << "],\"data_offsets\":[" << offset << "," << offset + bytes << "]}";
+    offset += bytes;
+    first = false;
+  }
+  h << "}";
+  std::string header = h.str();
+  while ((8 + header.size()) % 8 != 0) header += ' ';  // data starts 8-byte aligned
+  const std::string tmp = path + ".tmp";
+  std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+  if (!out) return path + ": cannot write: " + std::strerror(errno);
+  unsigned char len[8];
+  std::uint64_t n = header.size();
+  for (int i = 0; i < 8; ++i) len[i] = static_cast<unsigned char>(n >> (8 * i));
+  out.write(reinterpret_cast<const char*>(len), 8);
+  out.write(header.data(), static_cast<std::streamsize>(header.size()));
+  for (const TensorToWrite* t : order) {
+    std::uint64_t numel = 1;
+    for (std::int64_t d : t->shape) numel *= static_cast<std::uint64_t>(d);
+    out.write(static_cast<const char*>(t->data), static_cast<std::streamsize>(numel * dtype_bytes(t->dtype)));
+  }
+  out.flush();
+  if (!out) return path + ": write failed";
+  out.close();
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) return path + ": cannot replace: " + std::strerror(errno);
+  return "";
+}
+
+}  // namespace pointact::models
