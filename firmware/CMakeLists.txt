@@ -32,7 +32,8 @@ if(POINTACT_STATIC_FIRMWARE)
   endif()
   install(CODE "
     execute_process(COMMAND \"${CMAKE_COMMAND}\"
-      -DEXE=\${CMAKE_INSTALL_PREFIX}/bin/pointactd -DDEST=\${CMAKE_INSTALL_PREFIX}/lib
+      \"-DEXE=\$ENV{DESTDIR}\${CMAKE_INSTALL_PREFIX}/bin/pointactd\"
+      \"-DDEST=\$ENV{DESTDIR}\${CMAKE_INSTALL_PREFIX}/lib\"
       -DREADELF=${CMAKE_READELF} \"-DSEARCH_DIRS=${_search}\" -DMULTIARCH=${POINTACT_MULTIARCH}
       -P \"${PROJECT_SOURCE_DIR}/cmake/BundleRuntimeLibs.cmake\" RESULT_VARIABLE _rc)
     if(NOT _rc EQUAL 0)

@@ -87,8 +87,8 @@ if [[ $want_cross == 1 ]]; then
     # apt downloads as user _apt; the folder must be writable for it.
     chmod 777 "$here/.deps/debs-aarch64"
     (cd "$here/.deps/debs-aarch64" && apt-get download -q "${sysroot_pkgs[@]/%/:arm64}" "${sysroot_all_pkgs[@]}" 2>&1 |
-       grep -v '^W: Download is performed unsandboxed' || true)
-    n=$(ls "$here"/.deps/debs-aarch64/*.deb 2>/dev/null | wc -l)
+       grep -v 'unsandboxed' || true)
+    n=$(find "$here/.deps/debs-aarch64" -name '*.deb' | wc -l)
     if (( n != ${#sysroot_pkgs[@]} + ${#sysroot_all_pkgs[@]} )); then
       echo "deps: expected $(( ${#sysroot_pkgs[@]} + ${#sysroot_all_pkgs[@]} )) arm64 packages, got $n" >&2; exit 1
     fi

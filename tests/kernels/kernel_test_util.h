@@ -20,8 +20,9 @@ inline std::vector<Isa> runnable_isas() {
 /// 64-byte aligned, zero-initialised byte buffer (packed weights and workspaces need the alignment).
 struct AlignedBuffer {
   explicit AlignedBuffer(std::size_t bytes) : size(bytes) {
-    ptr = std::aligned_alloc(64, (bytes + 63) / 64 * 64 + 64);
-    std::fill_n(static_cast<unsigned char*>(ptr), (bytes + 63) / 64 * 64 + 64, 0);
+    // No slack beyond the 64-byte rounding aligned_alloc needs, so ASan sees any overrun.
+    ptr = std::aligned_alloc(64, (bytes + 63) / 64 * 64 + (bytes == 0 ? 64 : 0));
+    std::fill_n(static_cast<unsigned char*>(ptr), (bytes + 63) / 64 * 64, 0);
   }
   ~AlignedBuffer() { std::free(ptr); }
   AlignedBuffer(const AlignedBuffer&) = delete;

@@ -12,7 +12,7 @@ namespace {
 
 using testing::AlignedBuffer;
 
-// Awkward shapes: K and N not multiples of any tile (nr ∈ {8, 16, 32}, kr ∈ {4, 8}, k-block 512),
+// Awkward shapes: K and N not multiples of any tile (nr ∈ {8, 16, 32}, kr ∈ {4, 8}, k-block 256),
 // plus K = 1 and K = 6144.
 const int kMs[] = {1, 3, 17, 49, 64};
 const std::pair<int, int> kKNs[] = {{1, 1}, {1, 37}, {3, 5}, {13, 29}, {67, 45}, {130, 33}, {515, 70}, {1031, 19},
@@ -97,6 +97,55 @@ TEST(Qgemm, QuantisationIsIdenticalOnEveryPath) {
         }
       }
     }
+  }
+}
+
+TEST(Qgemm, MismatchedOperandsAreRefusedNotComputed) {
+  const int m = 2, k = 16, n = 8;
+  const std::vector<std::int8_t> w = testing::random_s8(n * k, 1);
+  const std::vector<float> s(n, 1.0f), x = testing::random_floats(m * 24, 2);
+  const Isa isa = detect_isa_support().best();
+  AlignedBuffer packed(packed_qweights_bytes(isa, n, k)), act(qactivations_bytes(m, 24)), scratch(qgemm_scratch_bytes(m, 1));
+  const PackedQWeights pw = pack_qweights(isa, w.data(), s.data(), nullptr, n, k, packed.ptr);
+  const QActivations wrong_k = quantize_rows(isa, x.data(), m, 24, 24, act.ptr);
+  std::vector<float> y(m * n, 42.0f);
+  EXPECT_FALSE(qgemm(wrong_k, pw, y.data(), n, Activation::kNone, scratch.ptr, nullptr));
+  for (float v : y) EXPECT_EQ(v, 42.0f);
+  for (Isa other : testing::runnable_isas()) {
+    const QActivations a = quantize_rows(other, x.data(), m, k, 24, act.ptr);
+    if (a.offset_u8 != (isa == Isa::kAvxVnni || isa == Isa::kAvx512Vnni)) {
+      EXPECT_FALSE(qgemm(a, pw, y.data(), n, Activation::kNone, scratch.ptr, nullptr)) << testing::name(other);
+    } else {
+      EXPECT_TRUE(qgemm(a, pw, y.data(), n, Activation::kNone, scratch.ptr, nullptr)) << testing::name(other);
+    }
+  }
+}
+
+TEST(Qgemm, Minus128IsStoredAsMinus127OnEveryPath) {
+  const int m = 1, k = 4, n = 1;
+  const std::int8_t w[4] = {-128, -128, 3, 0};
+  const float s[1] = {1.0f}, x[4] = {127.0f, -127.0f, 127.0f, 1.0f};
+  for (Isa isa : testing::runnable_isas()) {
+    AlignedBuffer packed(packed_qweights_bytes(isa, n, k)), ws(qgemm_scratch_bytes(m, 1) + qactivations_bytes(m, k));
+    const PackedQWeights pw = pack_qweights(isa, w, s, nullptr, n, k, packed.ptr);
+    const QActivations a = quantize_rows(isa, x, m, k, k, ws.ptr);
+    std::int32_t c = 0;
+    ASSERT_TRUE(qgemm_s32(a, pw, &c, 1, static_cast<char*>(ws.ptr) + qactivations_bytes(m, k), nullptr));
+    EXPECT_EQ(c, 127 * -127 + -127 * -127 + 127 * 3) << testing::name(isa);
+  }
+}
+
+TEST(Qgemm, NaNInputsQuantiseTheSameOnEveryPath) {
+  // Callers reject non-finite inputs first; should one slip through, every path still agrees.
+  std::vector<float> x = testing::random_floats(2 * 40, 3);
+  x[5] = std::nanf("");
+  x[47] = -std::nanf("");
+  AlignedBuffer ref_buf(qactivations_bytes(2, 40));
+  const std::vector<std::int8_t> ref_q = signed_q(quantize_rows(Isa::kScalar, x.data(), 2, 40, 40, ref_buf.ptr));
+  EXPECT_EQ(ref_q[5], 0);
+  for (Isa isa : testing::runnable_isas()) {
+    AlignedBuffer buf(qactivations_bytes(2, 40));
+    EXPECT_EQ(signed_q(quantize_rows(isa, x.data(), 2, 40, 40, buf.ptr)), ref_q) << testing::name(isa);
   }
 }
 

@@ -50,6 +50,7 @@ TEST(ThreadPool, RunOnEachRunsOncePerThreadWithMatchingIndex) {
       for (int i = 0; i < threads; ++i) ASSERT_EQ(c.hits[static_cast<std::size_t>(i)].load(), 1);
       ASSERT_EQ(c.bad_thread.load(), 0);
       pool.run(threads, count_task, &c);  // interleaving both kinds of job must work
+      for (int i = 0; i < threads; ++i) ASSERT_EQ(c.hits[static_cast<std::size_t>(i)].load(), 2);
     }
   }
 }

@@ -29,10 +29,17 @@ std::uint64_t xgetbv0() {
 }
 #endif
 
-bool same_architecture(Isa a, Isa b) {
-  const bool a_arm = static_cast<int>(a) >= 10;
-  const bool b_arm = static_cast<int>(b) >= 10;
-  return a == Isa::kScalar || b == Isa::kScalar || a_arm == b_arm;
+// Whether `isa` belongs to the architecture this binary was built for (scalar belongs to all).
+bool of_this_architecture(Isa isa) {
+  if (isa == Isa::kScalar) return true;
+  const bool arm = static_cast<int>(isa) >= 10;
+#if defined(__aarch64__)
+  return arm;
+#elif defined(__x86_64__)
+  return !arm;
+#else
+  return false;
+#endif
 }
 
 }  // namespace
@@ -75,6 +82,7 @@ IsaSupport detect_isa_support() {
   const bool os_ymm = (xcr0 & 0x6) == 0x6;      // SSE + AVX state
   const bool os_zmm = (xcr0 & 0xE6) == 0xE6;    // + opmask, ZMM_Hi256, Hi16_ZMM
   unsigned eax7 = 0, ebx7 = 0, ecx7 = 0, edx7 = 0;
+  if (__get_cpuid_max(0, nullptr) < 7) return s;
   __cpuid_count(7, 0, eax7, ebx7, ecx7, edx7);
   unsigned eax71 = 0, ebx71 = 0, ecx71 = 0, edx71 = 0;
   if (eax7 >= 1) __cpuid_count(7, 1, eax71, ebx71, ecx71, edx71);
@@ -113,8 +121,7 @@ IsaChoice choose_isa(const char* max_isa_name) {
     c.error = "POINTACT_MAX_ISA is not one of scalar, avx2, avxvnni, avx512vnni, neon, neondot, neoni8mm";
     return c;
   }
-  if (!same_architecture(cap, c.detected) || (cap != Isa::kScalar && c.detected == Isa::kScalar &&
-                                              !support.has(cap))) {
+  if (!of_this_architecture(cap)) {
     c.error = "POINTACT_MAX_ISA names an instruction set of another architecture";
     return c;
   }

@@ -109,10 +109,10 @@ void q_panel(const QJob& j, int panel, int thread) {
   }
 }
 
-void run_qgemm(const QActivations& a, const PackedQWeights& w, float* y, std::int32_t* c, int ld_out, Activation act,
+bool run_qgemm(const QActivations& a, const PackedQWeights& w, float* y, std::int32_t* c, int ld_out, Activation act,
                void* scratch, ThreadPool* pool) {
   const internal::QKernel* kern = internal::qkernel(w.isa);
-  if (kern == nullptr || a.m <= 0 || a.k != w.k || a.offset_u8 != kern->offset_u8) return;
+  if (kern == nullptr || a.m <= 0 || a.k != w.k || a.offset_u8 != kern->offset_u8 || w.data == nullptr) return false;
   const int panels = w.n_padded / w.layout.nr;
   const int threads = pool != nullptr ? pool->size() : 1;
   // One contiguous run of panels per thread, the same on every call: each thread streams one stretch of
@@ -127,6 +127,7 @@ void run_qgemm(const QActivations& a, const PackedQWeights& w, float* y, std::in
   } else {
     parallel_run(pool, chunks, q_chunk_task, &job);
   }
+  return true;
 }
 
 }  // namespace
@@ -164,7 +165,10 @@ PackedQWeights pack_qweights(Isa isa, const std::int8_t* w, const float* scale, 
     const int panel = c / nr, j = c % nr;
     std::int32_t sum = 0;
     for (int kk = 0; kk < k; ++kk) {
-      const std::int8_t v = w[static_cast<std::size_t>(c) * k + kk];
+      // −128 is outside symmetric quantisation's range (and breaks the AVX2 sign trick): stored as −127
+      // on every path so all paths still agree.
+      const std::int8_t v = w[static_cast<std::size_t>(c) * k + kk] == -128 ? static_cast<std::int8_t>(-127)
+                                                                            : w[static_cast<std::size_t>(c) * k + kk];
       const std::size_t off = ((static_cast<std::size_t>(panel) * ksteps + kk / kr) * nr + j) * kr + kk % kr;
       data[off] = v;
       sum += v;
@@ -203,24 +207,25 @@ QActivations quantize_rows(Isa isa, const float* x, int m, int k, int ldx, void*
   return a;
 }
 
-void qgemm(const QActivations& a, const PackedQWeights& w, float* y, int ldy, Activation act, void* scratch,
+bool qgemm(const QActivations& a, const PackedQWeights& w, float* y, int ldy, Activation act, void* scratch,
            ThreadPool* pool) {
-  run_qgemm(a, w, y, nullptr, ldy, act, scratch, pool);
+  return run_qgemm(a, w, y, nullptr, ldy, act, scratch, pool);
 }
 
-void qgemm_s32(const QActivations& a, const PackedQWeights& w, std::int32_t* c, int ldc, void* scratch,
+bool qgemm_s32(const QActivations& a, const PackedQWeights& w, std::int32_t* c, int ldc, void* scratch,
                ThreadPool* pool) {
-  run_qgemm(a, w, nullptr, c, ldc, Activation::kNone, scratch, pool);
+  return run_qgemm(a, w, nullptr, c, ldc, Activation::kNone, scratch, pool);
 }
 
 std::size_t qlinear_workspace_bytes(int m, int k, int num_threads) {
   return qactivations_bytes(m, k) + qgemm_scratch_bytes(m, num_threads);
 }
 
-void qlinear(const float* x, int m, int ldx, const PackedQWeights& w, float* y, int ldy, Activation act,
+bool qlinear(const float* x, int m, int ldx, const PackedQWeights& w, float* y, int ldy, Activation act,
              void* workspace, ThreadPool* pool) {
+  if (internal::qkernel(w.isa) == nullptr) return false;
   const QActivations a = quantize_rows(w.isa, x, m, w.k, ldx, workspace);
-  qgemm(a, w, y, ldy, act, static_cast<unsigned char*>(workspace) + qactivations_bytes(m, w.k), pool);
+  return qgemm(a, w, y, ldy, act, static_cast<unsigned char*>(workspace) + qactivations_bytes(m, w.k), pool);
 }
 
 namespace internal {

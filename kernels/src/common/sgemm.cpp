@@ -33,6 +33,7 @@ void panel_work(const SJob& j, int panel) {
   const int ncols = (w.n - n0 < nr) ? w.n - n0 : nr;
   for (int m0 = 0; m0 < j.m; m0 += 64) {
     const int mrows = (j.m - m0 < 64) ? j.m - m0 : 64;
+    if (w.k == 0) std::memset(acc, 0, sizeof acc);  // no k: the output is the bias alone
     for (int k0 = 0; k0 < w.k; k0 += internal::kSKBlock) {
       const int kc = (w.k - k0 < internal::kSKBlock) ? w.k - k0 : internal::kSKBlock;
       for (int r0 = 0; r0 < mrows; r0 += mr) {
@@ -100,10 +101,10 @@ PackedSWeights pack_sweights(Isa isa, const float* w, const float* bias, int n, 
   return p;
 }
 
-void sgemm(const float* x, int m, int ldx, const PackedSWeights& w, float* y, int ldy, Activation act,
+bool sgemm(const float* x, int m, int ldx, const PackedSWeights& w, float* y, int ldy, Activation act,
            ThreadPool* pool) {
   const internal::SKernel* kern = internal::skernel(w.isa);
-  if (kern == nullptr || m <= 0) return;
+  if (kern == nullptr || m <= 0) return false;
   const int panels = w.n_padded / w.layout.nr;
   const int threads = pool != nullptr ? pool->size() : 1;
   if (panels >= threads) {
@@ -113,6 +114,7 @@ void sgemm(const float* x, int m, int ldx, const PackedSWeights& w, float* y, in
     SJob job{x, m, ldx, &w, kern, y, ldy, act, panels};
     parallel_run(pool, panels, s_panel_task, &job);
   }
+  return true;
 }
 
 }  // namespace pointact::kernels

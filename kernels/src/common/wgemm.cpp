@@ -95,10 +95,10 @@ PackedWWeights pack_wweights(Isa isa, const std::int8_t* w, const float* scale, 
   return p;
 }
 
-void wgemm(const float* x, int m, int ldx, const PackedWWeights& w, float* y, int ldy, Activation act,
+bool wgemm(const float* x, int m, int ldx, const PackedWWeights& w, float* y, int ldy, Activation act,
            ThreadPool* pool) {
   const internal::WKernel* kern = internal::wkernel(w.isa);
-  if (kern == nullptr || m <= 0) return;
+  if (kern == nullptr || m <= 0) return false;
   const int panels = w.n_padded / w.layout.nr;
   const int threads = pool != nullptr ? pool->size() : 1;
   if (panels >= threads) {
@@ -108,6 +108,7 @@ void wgemm(const float* x, int m, int ldx, const PackedWWeights& w, float* y, in
     WJob job{x, m, ldx, &w, kern, y, ldy, act, panels};
     parallel_run(pool, panels, w_panel_task, &job);
   }
+  return true;
 }
 
 }  // namespace pointact::kernels

@@ -32,6 +32,7 @@ void quantize_rows(const float* x, int m, int k, int ldx, std::int8_t* data, int
     for (; c + 8 <= k; c += 8) {
       __m256 q =
           _mm256_round_ps(_mm256_mul_ps(_mm256_loadu_ps(xr + c), vinv), _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
+      q = _mm256_and_ps(q, _mm256_cmp_ps(q, q, _CMP_ORD_Q));  // NaN → 0, as the portable quantiser
       q = _mm256_min_ps(_mm256_max_ps(q, lo), hi);
       __m256i qi = _mm256_cvtps_epi32(q);
       if (kOffset) qi = _mm256_add_epi32(qi, _mm256_set1_epi32(128));

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <system_error>
 
@@ -193,8 +194,16 @@ MapReader MapReader::map(const std::string& key) {
 void MapReader::finish() const {
   std::string unknown;
   YAML::Node first;
+  // yaml-cpp keeps one of two equal keys without a word; a repeated key is an error here.
+  std::map<std::string, int> seen_line;
   for (const auto& kv : node_) {
     const std::string k = kv.first.as<std::string>();
+    const int line = kv.first.Mark().line + 1;
+    if (const auto it = seen_line.find(k); it != seen_line.end()) {
+      throw YamlError(where(kv.first) + "field '" + field_path(k) + "' appears twice (lines " +
+                      std::to_string(it->second) + " and " + std::to_string(line) + ")");
+    }
+    seen_line[k] = line;
     if (consumed_.count(k) == 0) {
       if (unknown.empty()) first = kv.first;
       unknown += (unknown.empty() ? "'" : ", '") + field_path(k) + "'";

@@ -45,6 +45,10 @@ Intrinsics read_intrinsics(MapReader& r) {
   k.model = *model_from_name(r.choice("model", model_names()));
   const std::vector<double> c = r.numbers("coeffs", 5);
   for (int i = 0; i < 5; ++i) k.coeffs[i] = c[i];
+  if (k.model == DistortionModel::kModifiedBrownConrady) {
+    r.fail("model", "modified_brown_conrady can only project, not deproject, so no pixel could be lifted; "
+                    "use the camera's inverse_brown_conrady or brown_conrady intrinsics");
+  }
   if (k.model == DistortionModel::kFTheta && !(k.coeffs[0] > 0)) {
     r.fail("coeffs", "expected a positive field-of-view parameter coeffs[0] for model ftheta, found " +
                          format_double(k.coeffs[0]));

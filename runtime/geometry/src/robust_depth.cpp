@@ -72,6 +72,7 @@ GeomStatus robust_depth_at(const DepthImageView& depth, int u, int v, const Robu
     std::copy(z.begin(), z.begin() + n, scratch.begin());
   }
   out->inlier_count = inliers;
+  if (inliers == 0) return GeomStatus::kLowCoverage;  // only possible with mad_k < 1/1.4826
   out->depth_m = median_in_place(scratch.data(), inliers);
   if (out->depth_m < p.min_depth_m || out->depth_m > p.max_depth_m) return GeomStatus::kDepthOutOfRange;
   return GeomStatus::kOk;

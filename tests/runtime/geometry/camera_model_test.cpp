@@ -60,6 +60,30 @@ TEST(CameraModel, ProjectDeprojectRoundTripFromPoints) {
   }
 }
 
+TEST(CameraModel, ProjectionMatchesValuesComputedFromTheSdkFormulas) {
+  // Expected pixels computed outside this code base (Python, straight from camera.md §1's formulas) for
+  // p = (0.31, −0.17, 0.9) m, so a consistent mistake in both directions (say swapped p1/p2) fails here.
+  const Eigen::Vector3d p(0.31, -0.17, 0.9);
+  const std::array<double, 5> brown{-0.055, 0.065, 0.004, -0.003, -0.02};
+  struct Case {
+    DistortionModel model;
+    std::array<double, 5> coeffs;
+    double u, v;
+  };
+  const Case cases[] = {
+      {DistortionModel::kBrownConrady, brown, 522.6729268927148, 124.03174525211455},
+      {DistortionModel::kInverseBrownConrady, brown, 522.6834753988674, 124.02597717430234},
+      {DistortionModel::kFTheta, {0.92, 0, 0, 0, 0}, 530.9130323801969, 119.30402428732764},
+      {DistortionModel::kKannalaBrandt4, {-0.0074, 0.0414, -0.0386, 0.0068, 0}, 515.1796121502556, 127.90728913129622},
+  };
+  for (const Case& c : cases) {
+    Eigen::Vector2d uv;
+    ASSERT_EQ(project(d435_color(c.model, c.coeffs), p, &uv), GeomStatus::kOk);
+    EXPECT_NEAR(uv.x(), c.u, 1e-9) << model_name(c.model);
+    EXPECT_NEAR(uv.y(), c.v, 1e-9) << model_name(c.model);
+  }
+}
+
 TEST(CameraModel, PinholeMatchesTheClosedForm) {
   const Intrinsics k = d435_color(DistortionModel::kNone);
   Eigen::Vector2d uv;

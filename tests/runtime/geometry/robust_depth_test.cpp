@@ -141,6 +141,20 @@ TEST(RobustDepth, InvalidParameters) {
   EXPECT_EQ(robust_depth_at(img.view(0.0), 32, 24, RobustDepthParams{}, &d), GeomStatus::kInvalidParams);
 }
 
+TEST(RobustDepth, TooTightMadBoundIsLowCoverageNotAGuess) {
+  Image img(0);
+  // Two valid values far apart: the median lies between them and a bound below one MAD rejects both.
+  img.at(32, 24) = 800;
+  img.at(33, 24) = 900;
+  RobustDepthParams p;
+  p.window_px = 3;
+  p.min_valid_fraction = 0.2;
+  p.mad_k = 0.5;
+  RobustDepth d;
+  EXPECT_EQ(robust_depth_at(img.view(), 32, 24, p, &d), GeomStatus::kLowCoverage);
+  EXPECT_EQ(d.inlier_count, 0);
+}
+
 TEST(RobustDepth, HonoursDepthScale) {
   const Image img(8000);
   RobustDepth d;

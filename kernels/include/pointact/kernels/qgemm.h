@@ -62,16 +62,17 @@ int qgemm_k_padded(int k);
 QActivations quantize_rows(Isa isa, const float* x, int m, int k, int ldx, void* buffer);
 
 /// y[m][ldy] = act((a · wᵀ) ⊙ (a.scale ⊗ w.scale) + bias). `scratch`: qgemm_scratch_bytes(m, threads).
-/// Bit-identical across ISAs (exact int32 sums, the same fp32 epilogue order).
-void qgemm(const QActivations& a, const PackedQWeights& w, float* y, int ldy, Activation act, void* scratch,
+/// Bit-identical across ISAs (exact int32 sums, the same fp32 epilogue order). Returns false, writing
+/// nothing, when `a` does not fit `w` (other k, or quantised for another ISA's activation format).
+bool qgemm(const QActivations& a, const PackedQWeights& w, float* y, int ldy, Activation act, void* scratch,
            ThreadPool* pool);
 
 /// The raw int32 accumulators c[m][ldc] = Σ_k q_a[m, k] · w[n, k] (signed, compensation applied).
-void qgemm_s32(const QActivations& a, const PackedQWeights& w, std::int32_t* c, int ldc, void* scratch,
+bool qgemm_s32(const QActivations& a, const PackedQWeights& w, std::int32_t* c, int ldc, void* scratch,
                ThreadPool* pool);
 
 /// quantize_rows + qgemm. `workspace`: qactivations_bytes(m, k) + qgemm_scratch_bytes(m, threads).
-void qlinear(const float* x, int m, int ldx, const PackedQWeights& w, float* y, int ldy, Activation act,
+bool qlinear(const float* x, int m, int ldx, const PackedQWeights& w, float* y, int ldy, Activation act,
              void* workspace, ThreadPool* pool);
 std::size_t qlinear_workspace_bytes(int m, int k, int num_threads);
 

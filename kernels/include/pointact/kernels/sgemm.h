@@ -24,7 +24,8 @@ std::size_t packed_sweights_bytes(Isa isa, int n, int k);
 PackedSWeights pack_sweights(Isa isa, const float* w, const float* bias, int n, int k, void* buffer);
 
 /// y[m][ldy] = act(x[m][ldx] · wᵀ + bias).
-void sgemm(const float* x, int m, int ldx, const PackedSWeights& w, float* y, int ldy, Activation act,
+/// Returns false (writing nothing) when w was packed for an ISA this build lacks.
+bool sgemm(const float* x, int m, int ldx, const PackedSWeights& w, float* y, int ldy, Activation act,
            ThreadPool* pool);
 
 }  // namespace pointact::kernels

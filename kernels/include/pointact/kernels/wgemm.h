@@ -28,7 +28,8 @@ PackedWWeights pack_wweights(Isa isa, const std::int8_t* w, const float* scale, 
                              void* buffer);
 
 /// y[m][ldy] = act(x[m][ldx] · wᵀ ⊙ scale + bias), fp32 accumulation.
-void wgemm(const float* x, int m, int ldx, const PackedWWeights& w, float* y, int ldy, Activation act,
+/// Returns false (writing nothing) when w was packed for an ISA this build lacks.
+bool wgemm(const float* x, int m, int ldx, const PackedWWeights& w, float* y, int ldy, Activation act,
            ThreadPool* pool);
 
 }  // namespace pointact::kernels
