@@ -21,7 +21,8 @@ if [[ $want_host == 0 && $want_cross == 0 ]]; then want_host=1 want_cross=1; fi
 # tests need GoogleTest and OpenCV's calib3d (reference for the camera models).
 host_pkgs=(build-essential cmake ninja-build pkg-config file binutils
   libeigen3-dev libyaml-cpp-dev cyclonedds-dev cyclonedds-tools
-  libgtest-dev libgmock-dev libopencv-calib3d-dev libopencv-core-dev)
+  libgtest-dev libgmock-dev libopencv-calib3d-dev libopencv-core-dev
+  python3 python3-numpy)  # the independent NumPy reference of the head (tests/models)
 cross_pkgs=(g++-aarch64-linux-gnu binutils-aarch64-linux-gnu qemu-user-static)
 
 # arm64 packages unpacked into the sysroot: the same Debian builds the firmware links against on

@@ -1,1 +1,46 @@
 pointact_test(models_test SOURCES safetensors_test.cpp DEPS pointact::models)
+
+add_executable(run_head_chunk run_head_chunk.cpp)
+target_link_libraries(run_head_chunk PRIVATE pointact::models pointact_warnings)
+
+# Parity against the independent float64 NumPy reference (tests/models/reference_head.py), on the scaled-down
+# fixture (4 blocks: both VL masks in use; 2 embodiments). Host only: the reference runs in Debian's Python.
+if(NOT CMAKE_CROSSCOMPILING)
+  set(_py /usr/bin/python3)
+  set(_fx ${CMAKE_CURRENT_BINARY_DIR}/fixture_small)
+  set(_fx_bf16 ${CMAKE_CURRENT_BINARY_DIR}/fixture_small_bf16)
+  set(_ref ${CMAKE_CURRENT_SOURCE_DIR}/reference_head.py)
+  add_test(NAME head_fixture_small
+           COMMAND ${_py} ${PROJECT_SOURCE_DIR}/models/tools/make_fixture.py --size small --out ${_fx} --seed 3)
+  add_test(NAME head_fixture_small_bf16
+           COMMAND ${_py} ${PROJECT_SOURCE_DIR}/models/tools/make_fixture.py --size small --out ${_fx_bf16}
+                   --seed 4 --dtype bf16)
+  add_test(NAME head_inputs COMMAND ${_py} ${_ref} make-inputs --checkpoint ${_fx} --out ${_fx}/inputs.safetensors)
+  add_test(NAME head_fixture_zero_fc2
+           COMMAND ${_py} ${PROJECT_SOURCE_DIR}/models/tools/make_fixture.py --size small
+                   --out ${CMAKE_CURRENT_BINARY_DIR}/fixture_zero_fc2 --seed 3 --spatial zero-fc2)
+  add_test(NAME head_fixture_no_spatial
+           COMMAND ${_py} ${PROJECT_SOURCE_DIR}/models/tools/make_fixture.py --size small
+                   --out ${CMAKE_CURRENT_BINARY_DIR}/fixture_no_spatial --seed 3 --spatial none)
+  set_tests_properties(head_fixture_small head_fixture_small_bf16 head_fixture_zero_fc2 head_fixture_no_spatial
+                       PROPERTIES FIXTURES_SETUP head_fixture)
+  add_executable(gr00t_head_test gr00t_head_test.cpp)
+  target_link_libraries(gr00t_head_test PRIVATE pointact::models GTest::gtest GTest::gtest_main pointact_warnings)
+  gtest_discover_tests(gr00t_head_test DISCOVERY_MODE PRE_TEST
+                       PROPERTIES ENVIRONMENT "POINTACT_FIXTURE_DIR=${CMAKE_CURRENT_BINARY_DIR}"
+                                  FIXTURES_REQUIRED head_fixture LABELS "models")
+  set_tests_properties(head_inputs PROPERTIES FIXTURES_SETUP head_fixture DEPENDS head_fixture_small)
+  foreach(_case "0;${_fx};" "1;${_fx};" "1;${_fx_bf16};" "1;${_fx};--no-spatial")
+    list(GET _case 0 _eid)
+    list(GET _case 1 _dir)
+    list(GET _case 2 _flag)
+    get_filename_component(_dname ${_dir} NAME)
+    set(_name head_parity_${_dname}_e${_eid}${_flag})
+    string(REPLACE "-" "_" _name "${_name}")
+    set(_out ${CMAKE_CURRENT_BINARY_DIR}/${_name}.safetensors)
+    add_test(NAME ${_name}
+             COMMAND ${CMAKE_COMMAND} -E env
+               sh -c "$<TARGET_FILE:run_head_chunk> ${_dir} ${_eid} ${_fx}/inputs.safetensors ${_out} ${_flag} && ${_py} ${_ref} compare --checkpoint ${_dir} --inputs ${_fx}/inputs.safetensors --embodiment ${_eid} --actual ${_out} --tolerance 1e-4 ${_flag}")
+    set_tests_properties(${_name} PROPERTIES FIXTURES_REQUIRED head_fixture LABELS "models")
+  endforeach()
+endif()

@@ -1,0 +1,69 @@
+// The GR00T N1.6 flow-matching action head with the paper's spatial injection: cond = temb + MLP(d) feeds
+// every AdaLN consumer (all DiT blocks and the final layer). fp32 path over the kernels; weights are
+// sliced to one embodiment and packed at load, all buffers are sized at load, run() allocates nothing.
+// Spec: shared/docs/gr00t-n1.6-action-head.md; method: shared/docs/method.md.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "pointact/kernels/isa.h"
+#include "pointact/kernels/sgemm.h"
+#include "pointact/kernels/thread_pool.h"
+#include "pointact/models/safetensors.h"
+
+namespace pointact::models {
+
+struct Gr00tHeadDims {
+  int hidden = 0;          ///< DiT width (input_embedding_dim), 1536 in N1.6
+  int heads = 0, head_dim = 0;
+  int ffn = 0;             ///< 6144
+  int vl_width = 0;        ///< backbone_embedding_dim, 2048
+  int layers = 0;          ///< 32; even blocks cross-attend to VL, odd blocks self-attend
+  int out_dim = 0;         ///< DiT output_dim, 1024
+  int state_dim = 0, action_dim = 0;
+  int state_hidden = 0, decoder_hidden = 0;
+  int timestep_in = 0;     ///< 256 (proj256)
+  int horizon = 0;         ///< action tokens H; T = 1 + H
+  int num_steps = 0;       ///< Euler steps, 4
+  int num_buckets = 0;     ///< 1000
+  int spatial_hidden = 0;  ///< 0 when the checkpoint has no spatial MLP
+  int max_vl_tokens = 0;   ///< capacity chosen at load
+};
+
+struct Gr00tHeadInputs {
+  const float* state = nullptr;                 ///< [state_dim], normalised, zero-padded
+  const float* vl = nullptr;                    ///< [num_vl][vl_width], raw backbone features
+  int num_vl = 0;
+  const std::uint8_t* image_mask = nullptr;     ///< [num_vl], 1 = image token
+  const std::uint8_t* attention_mask = nullptr; ///< [num_vl], 1 = real token (0 = padding)
+  const float* noise = nullptr;                 ///< [horizon][action_dim], the flow's start
+  const float* displacement_m = nullptr;        ///< d = p_t − p_g [3] in the base frame; nullptr = no spatial term
+};
+
+class Gr00tHead {
+ public:
+  /// Loads the head from a GR00T N1.6 checkpoint folder (safetensors + config.json), sliced to
+  /// `embodiment`, packed for `isa`, with buffers for up to `max_vl_tokens` VL tokens and `threads` threads.
+  /// Every tensor's presence, dtype and shape is checked; errors name the tensor, expected and found.
+  static std::unique_ptr<Gr00tHead> load(const std::string& checkpoint_dir, int embodiment, kernels::Isa isa,
+                                         int max_vl_tokens, int threads, std::string* error);
+
+  /// One action chunk, normalised, [horizon][action_dim]. False (and *error) on inputs outside the
+  /// capacity; non-finite inputs are the caller's to reject.
+  bool run(const Gr00tHeadInputs& in, float* chunk, kernels::ThreadPool* pool, std::string* error);
+
+  const Gr00tHeadDims& dims() const { return dims_; }
+  ~Gr00tHead();
+
+  struct Impl;
+
+ private:
+  Gr00tHead() = default;
+  Gr00tHeadDims dims_;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace pointact::models

@@ -1,0 +1,187 @@
+// Head properties that need no reference: the paper's zero-init identity, that d drives the output, and
+// that broken checkpoints are refused with a precise message. Fixtures come from make_fixture.py (ctest
+// fixtures); their folders arrive in POINTACT_FIXTURE_DIR.
+#include "pointact/models/gr00t_head.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <random>
+
+namespace pointact::models {
+namespace {
+
+std::string fixture(const char* name) {
+  const char* dir = std::getenv("POINTACT_FIXTURE_DIR");
+  return std::string(dir != nullptr ? dir : ".") + "/" + name;
+}
+
+struct Inputs {
+  std::vector<float> state, vl, noise;
+  std::vector<std::uint8_t> img, att;
+  Gr00tHeadInputs view(const float* d) const {
+    Gr00tHeadInputs in;
+    in.state = state.data();
+    in.vl = vl.data();
+    in.num_vl = static_cast<int>(img.size());
+    in.image_mask = img.data();
+    in.attention_mask = att.data();
+    in.noise = noise.data();
+    in.displacement_m = d;
+    return in;
+  }
+};
+
+Inputs make_inputs(const Gr00tHeadDims& d, int num_vl) {
+  std::mt19937 rng(5);
+  std::normal_distribution<float> n(0, 1);
+  Inputs in;
+  in.state.resize(d.state_dim);
+  in.vl.resize(static_cast<std::size_t>(num_vl) * d.vl_width);
+  in.noise.resize(static_cast<std::size_t>(d.horizon) * d.action_dim);
+  for (auto* v : {&in.state, &in.vl, &in.noise}) {
+    for (float& x : *v) x = n(rng);
+  }
+  in.img.assign(num_vl, 0);
+  in.att.assign(num_vl, 1);
+  for (int i = 2; i < num_vl / 2; ++i) in.img[i] = 1;
+  return in;
+}
+
+std::vector<float> run(Gr00tHead& head, const Inputs& in, const float* d) {
+  std::vector<float> out(static_cast<std::size_t>(head.dims().horizon) * head.dims().action_dim);
+  std::string err;
+  EXPECT_TRUE(head.run(in.view(d), out.data(), nullptr, &err)) << err;
+  return out;
+}
+
+std::unique_ptr<Gr00tHead> load(const std::string& dir, std::string* err) {
+  return Gr00tHead::load(dir, 1, kernels::detect_isa_support().best(), 20, 1, err);
+}
+
+TEST(Gr00tHead, ZeroSecondLayerIsBitIdenticalToTheHeadWithoutSpatialPath) {
+  std::string err;
+  auto zero = load(fixture("fixture_zero_fc2"), &err);
+  ASSERT_NE(zero, nullptr) << err;
+  auto none = load(fixture("fixture_no_spatial"), &err);
+  ASSERT_NE(none, nullptr) << err;
+  EXPECT_GT(zero->dims().spatial_hidden, 0);
+  EXPECT_EQ(none->dims().spatial_hidden, 0);
+  const Inputs in = make_inputs(zero->dims(), 20);
+  const float d[3] = {0.3f, -0.2f, 0.1f};
+  const std::vector<float> with_mlp = run(*zero, in, d);
+  const std::vector<float> without = run(*none, in, d);
+  ASSERT_EQ(with_mlp.size(), without.size());
+  EXPECT_EQ(std::memcmp(with_mlp.data(), without.data(), sizeof(float) * with_mlp.size()), 0);
+}
+
+TEST(Gr00tHead, DisplacementDrivesTheChunkAndRunsAreRepeatable) {
+  std::string err;
+  auto head = load(fixture("fixture_small"), &err);
+  ASSERT_NE(head, nullptr) << err;
+  const Inputs in = make_inputs(head->dims(), 20);
+  const float d1[3] = {0.12f, -0.05f, 0.2f}, d2[3] = {-0.3f, 0.1f, 0.05f};
+  const auto a = run(*head, in, d1), b = run(*head, in, d1), c = run(*head, in, d2);
+  EXPECT_EQ(a, b) << "the same inputs give the identical chunk";
+  double diff = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) diff += std::fabs(a[i] - c[i]);
+  EXPECT_GT(diff, 1e-3) << "a different d must change the chunk";
+}
+
+// Copies the small fixture with one tensor edited (or dropped) through `edit`.
+std::string broken_copy(const std::string& name,
+                        const std::function<bool(const TensorView&, TensorToWrite*, std::vector<float>*)>& edit,
+                        const std::string& config_patch_from = "", const std::string& config_patch_to = "") {
+  const std::string src = fixture("fixture_small");
+  const std::string dst = ::testing::TempDir() + "pointact_broken_" + name;
+  std::filesystem::create_directories(dst);
+  for (const char* f : {"config.json", "statistics.json", "embodiment_id.json", "processor_config.json"}) {
+    std::filesystem::copy_file(src + "/" + f, dst + "/" + f, std::filesystem::copy_options::overwrite_existing);
+  }
+  if (!config_patch_from.empty()) {
+    std::ifstream in(dst + "/config.json");
+    std::string cfg((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const auto at = cfg.find(config_patch_from);
+    EXPECT_NE(at, std::string::npos);
+    cfg.replace(at, config_patch_from.size(), config_patch_to);
+    std::ofstream(dst + "/config.json", std::ios::trunc) << cfg;
+  }
+  std::string err;
+  auto file = SafetensorsFile::open(src + "/model.safetensors", &err);
+  EXPECT_NE(file, nullptr) << err;
+  std::vector<TensorToWrite> out;
+  std::vector<std::vector<float>> storage;
+  storage.reserve(file->tensors().size());
+  for (const TensorView& t : file->tensors()) {
+    TensorToWrite w{t.name, t.dtype, t.shape, t.data};
+    storage.emplace_back();
+    if (!edit(t, &w, &storage.back())) continue;
+    if (!storage.back().empty()) w.data = storage.back().data();
+    out.push_back(w);
+  }
+  EXPECT_EQ(write_safetensors(dst + "/model.safetensors", out, {}), "");
+  return dst;
+}
+
+TEST(Gr00tHead, BrokenCheckpointsAreRefusedWithAPreciseMessage) {
+  const std::string q = "action_head.model.transformer_blocks.2.attn1.to_q.weight";
+  struct Case {
+    const char* name;
+    std::string dir;
+    std::vector<std::string> expect;
+  };
+  const std::vector<Case> cases = {
+      {"missing tensor", broken_copy("missing", [&](const TensorView& t, TensorToWrite*, std::vector<float>*) {
+         return t.name != q;
+       }), {"'" + q + "' is missing", "expected [64, 64]"}},
+      {"wrong shape", broken_copy("shape", [&](const TensorView& t, TensorToWrite* w, std::vector<float>* s) {
+         if (t.name == q) {
+           w->shape = {64, 32};
+           s->assign(static_cast<const float*>(t.data), static_cast<const float*>(t.data) + 64 * 32);
+         }
+         return true;
+       }), {"'" + q + "'", "expected shape [64, 64], found F32 [64, 32]"}},
+      {"wrong dtype", broken_copy("dtype", [&](const TensorView& t, TensorToWrite* w, std::vector<float>*) {
+         if (t.name == q) {
+           w->dtype = DType::kI8;
+           w->shape = {64, 64};
+         }
+         return true;
+       }), {"'" + q + "'", "found I8"}},
+      {"NaN weight", broken_copy("nan", [&](const TensorView& t, TensorToWrite*, std::vector<float>* s) {
+         if (t.name == q) {
+           s->assign(static_cast<const float*>(t.data), static_cast<const float*>(t.data) + t.numel());
+           (*s)[17] = std::nanf("");
+         }
+         return true;
+       }), {"'" + q + "'", "non-finite"}},
+      {"config mismatch", broken_copy("config", [](const TensorView&, TensorToWrite*, std::vector<float>*) { return true; },
+                                      "\"num_attention_heads\": 4", "\"num_attention_heads\": 5"),
+       {"config.json", "num_attention_heads × attention_head_dim = 80", "64 wide"}},
+  };
+  for (const Case& c : cases) {
+    std::string err;
+    EXPECT_EQ(load(c.dir, &err), nullptr) << c.name << " was accepted";
+    for (const auto& part : c.expect) EXPECT_NE(err.find(part), std::string::npos) << c.name << ": " << err;
+  }
+  std::string err;
+  EXPECT_EQ(Gr00tHead::load(fixture("fixture_small"), 7, kernels::Isa::kScalar, 20, 1, &err), nullptr);
+  EXPECT_NE(err.find("embodiment id 7 outside the checkpoint's 2"), std::string::npos) << err;
+}
+
+TEST(Gr00tHead, InputsBeyondCapacityAreRefused) {
+  std::string err;
+  auto head = load(fixture("fixture_small"), &err);
+  ASSERT_NE(head, nullptr) << err;
+  const Inputs in = make_inputs(head->dims(), 21);
+  std::vector<float> out(static_cast<std::size_t>(head->dims().horizon) * head->dims().action_dim);
+  EXPECT_FALSE(head->run(in.view(nullptr), out.data(), nullptr, &err));
+  EXPECT_NE(err.find("VL token count 21 outside [1, 20]"), std::string::npos) << err;
+}
+
+}  // namespace
+}  // namespace pointact::models
