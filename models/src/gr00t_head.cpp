@@ -9,6 +9,8 @@
 
 #include "pointact/kernels/attention.h"
 #include "pointact/kernels/ops.h"
+#include "pointact/kernels/qgemm.h"
+#include "pointact/kernels/wgemm.h"
 
 namespace pointact::models {
 namespace {
@@ -26,12 +28,43 @@ AlignedBytes aligned_bytes(std::size_t n) {
   return AlignedBytes(p);
 }
 
-// A packed fp32 linear layer y = x · Wᵀ + b, W canonical [out, in].
+// A packed linear layer y = x · Wᵀ + b, W canonical [out, in], in one of three numeric forms.
+enum class Kind { kF32, kW8A8, kInt8WeightOnly };
 struct Linear {
+  Kind kind = Kind::kF32;
   kernels::PackedSWeights w;
+  kernels::PackedQWeights qw;
+  kernels::PackedWWeights ww;
   AlignedBytes storage;
   int in = 0, out = 0;
 };
+
+// Symmetric per-output-channel int8: scale = max|w_row| / 127 (the converter's scheme, kernels.md §3).
+void quantize_per_channel(const std::vector<float>& w, int out, int in, std::vector<std::int8_t>* q,
+                          std::vector<float>* scale) {
+  q->resize(static_cast<std::size_t>(out) * in);
+  scale->resize(out);
+  for (int o = 0; o < out; ++o) {
+    float amax = 0;
+    for (int i = 0; i < in; ++i) amax = std::max(amax, std::fabs(w[static_cast<std::size_t>(o) * in + i]));
+    (*scale)[o] = amax / 127.0f;
+    const float inv = amax > 0 ? 127.0f / amax : 0.0f;
+    for (int i = 0; i < in; ++i) {
+      const float v = std::nearbyint(w[static_cast<std::size_t>(o) * in + i] * inv);
+      (*q)[static_cast<std::size_t>(o) * in + i] = static_cast<std::int8_t>(std::clamp(v, -127.0f, 127.0f));
+    }
+  }
+}
+
+bool apply(const Linear& l, const float* x, int m, int ldx, float* y, int ldy, Activation act, void* qws,
+           kernels::ThreadPool* pool) {
+  switch (l.kind) {
+    case Kind::kF32: return kernels::sgemm(x, m, ldx, l.w, y, ldy, act, pool);
+    case Kind::kW8A8: return kernels::qlinear(x, m, ldx, l.qw, y, ldy, act, qws, pool);
+    case Kind::kInt8WeightOnly: return kernels::wgemm(x, m, ldx, l.ww, y, ldy, act, pool);
+  }
+  return false;
+}
 
 std::string shape_str(const std::vector<std::int64_t>& s) {
   std::string r = "[";
@@ -87,25 +120,41 @@ struct Loader {
 
   std::vector<float> vec(const std::string& name, std::int64_t n) { return floats(get(name, {n}), 0, n); }
 
-  Linear pack(kernels::Isa isa, const std::vector<float>& w_out_in, const std::vector<float>& bias, int out, int in) {
+  Linear pack(kernels::Isa isa, const std::vector<float>& w_out_in, const std::vector<float>& bias, int out, int in,
+              Kind kind) {
     Linear l;
     l.in = in;
     l.out = out;
-    l.storage = aligned_bytes(kernels::packed_sweights_bytes(isa, out, in));
-    l.w = kernels::pack_sweights(isa, w_out_in.data(), bias.data(), out, in, l.storage.get());
+    l.kind = kind;
+    if (kind == Kind::kF32) {
+      l.storage = aligned_bytes(kernels::packed_sweights_bytes(isa, out, in));
+      l.w = kernels::pack_sweights(isa, w_out_in.data(), bias.data(), out, in, l.storage.get());
+      return l;
+    }
+    std::vector<std::int8_t> q;
+    std::vector<float> scale;
+    quantize_per_channel(w_out_in, out, in, &q, &scale);
+    if (kind == Kind::kW8A8) {
+      l.storage = aligned_bytes(kernels::packed_qweights_bytes(isa, out, in));
+      l.qw = kernels::pack_qweights(isa, q.data(), scale.data(), bias.data(), out, in, l.storage.get());
+    } else {
+      l.storage = aligned_bytes(kernels::packed_wweights_bytes(isa, out, in));
+      l.ww = kernels::pack_wweights(isa, q.data(), scale.data(), bias.data(), out, in, l.storage.get());
+    }
     return l;
   }
 
   // nn.Linear: prefix.weight [out, in], prefix.bias [out].
-  Linear linear(kernels::Isa isa, const std::string& prefix, int out, int in) {
+  Linear linear(kernels::Isa isa, const std::string& prefix, int out, int in, Kind kind = Kind::kF32) {
     const TensorView* w = get(prefix + ".weight", {out, in});
     const std::vector<float> wf = floats(w, 0, static_cast<std::size_t>(out) * in);
     const std::vector<float> b = vec(prefix + ".bias", out);
-    return pack(isa, wf, b, out, in);
+    return pack(isa, wf, b, out, in, kind);
   }
 
   // CategorySpecificLinear: prefix.W [E, in, out], prefix.b [E, out]; slice `eid`, transpose to [out, in].
-  Linear category(kernels::Isa isa, const std::string& prefix, int E, int eid, int in, int out) {
+  Linear category(kernels::Isa isa, const std::string& prefix, int E, int eid, int in, int out,
+                  Kind kind = Kind::kF32) {
     const TensorView* w = get(prefix + ".W", {E, in, out});
     const TensorView* b = get(prefix + ".b", {E, out});
     const std::vector<float> slice = floats(w, static_cast<std::size_t>(eid) * in * out, static_cast<std::size_t>(in) * out);
@@ -113,7 +162,7 @@ struct Loader {
     for (int i = 0; i < in; ++i) {
       for (int o = 0; o < out; ++o) t[static_cast<std::size_t>(o) * in + i] = slice[static_cast<std::size_t>(i) * out + o];
     }
-    return pack(isa, t, floats(b, static_cast<std::size_t>(eid) * out, out), out, in);
+    return pack(isa, t, floats(b, static_cast<std::size_t>(eid) * out, out), out, in, kind);
   }
 };
 
@@ -134,12 +183,13 @@ struct Gr00tHead::Impl {
       y, dec_h, vel, scratch, proj, tau, spatial_h, zspatial;
   std::vector<std::vector<float>> cross_k, cross_v;  // per cross block, [max_vl][hidden]
   std::vector<std::uint8_t> mask_text, mask_image;
+  AlignedBytes qws;  // W8A8 activation quantisation + int32 scratch
 };
 
 Gr00tHead::~Gr00tHead() = default;
 
 std::unique_ptr<Gr00tHead> Gr00tHead::load(const std::string& dir, int embodiment, kernels::Isa isa, int max_vl_tokens,
-                                           int threads, std::string* error) {
+                                           int threads, std::string* error, Precision precision) {
   auto ck = Checkpoint::open(dir, error);
   if (!ck) return nullptr;
   YAML::Node cfg;
@@ -215,8 +265,13 @@ std::unique_ptr<Gr00tHead> Gr00tHead::load(const std::string& dir, int embodimen
   m.state1 = L.category(isa, P + "state_encoder.layer1", E, embodiment, d.state_dim, d.state_hidden);
   m.state2 = L.category(isa, P + "state_encoder.layer2", E, embodiment, d.state_hidden, hd);
   m.act1 = L.category(isa, P + "action_encoder.W1", E, embodiment, d.action_dim, hd);
-  m.act2 = L.category(isa, P + "action_encoder.W2", E, embodiment, 2 * hd, hd);
-  m.act3 = L.category(isa, P + "action_encoder.W3", E, embodiment, hd, hd);
+  // int8: the DiT's and action encoder's token linears are W8A8; the M = 1 AdaLN regressions are int8
+  // weight-only (fp32 activations); timestep encoder, final projection, small MLPs stay fp32 (DESIGN §6).
+  const bool q8 = precision == Precision::kInt8;
+  const Kind w8a8 = q8 ? Kind::kW8A8 : Kind::kF32;
+  const Kind wonly = q8 ? Kind::kInt8WeightOnly : Kind::kF32;
+  m.act2 = L.category(isa, P + "action_encoder.W2", E, embodiment, 2 * hd, hd, w8a8);
+  m.act3 = L.category(isa, P + "action_encoder.W3", E, embodiment, hd, hd, w8a8);
   const std::string te = P + "model.timestep_encoder.timestep_embedder.";
   m.t1 = L.linear(isa, te + "linear_1", hd, d.timestep_in);
   m.t2 = L.linear(isa, te + "linear_2", hd, hd);
@@ -226,16 +281,16 @@ std::unique_ptr<Gr00tHead> Gr00tHead::load(const std::string& dir, int embodimen
     blk.cross = i % 2 == 0;
     blk.mask_kind = blk.cross ? (i % 4 == 0 ? 1 : 2) : 0;
     const int kv_in = blk.cross ? d.vl_width : hd;
-    blk.ada = L.linear(isa, b + "norm1.linear", 2 * hd, hd);
-    blk.q = L.linear(isa, b + "attn1.to_q", hd, hd);
-    blk.k = L.linear(isa, b + "attn1.to_k", hd, kv_in);
-    blk.v = L.linear(isa, b + "attn1.to_v", hd, kv_in);
-    blk.o = L.linear(isa, b + "attn1.to_out.0", hd, hd);
-    blk.ff0 = L.linear(isa, b + "ff.net.0.proj", d.ffn, hd);
-    blk.ff2 = L.linear(isa, b + "ff.net.2", hd, d.ffn);
+    blk.ada = L.linear(isa, b + "norm1.linear", 2 * hd, hd, wonly);
+    blk.q = L.linear(isa, b + "attn1.to_q", hd, hd, w8a8);
+    blk.k = L.linear(isa, b + "attn1.to_k", hd, kv_in, w8a8);
+    blk.v = L.linear(isa, b + "attn1.to_v", hd, kv_in, w8a8);
+    blk.o = L.linear(isa, b + "attn1.to_out.0", hd, hd, w8a8);
+    blk.ff0 = L.linear(isa, b + "ff.net.0.proj", d.ffn, hd, w8a8);
+    blk.ff2 = L.linear(isa, b + "ff.net.2", hd, d.ffn, w8a8);
     m.blocks.push_back(std::move(blk));
   }
-  m.proj_out_1 = L.linear(isa, P + "model.proj_out_1", 2 * hd, hd);
+  m.proj_out_1 = L.linear(isa, P + "model.proj_out_1", 2 * hd, hd, wonly);
   m.proj_out_2 = L.linear(isa, P + "model.proj_out_2", d.out_dim, hd);
   m.dec1 = L.category(isa, P + "action_decoder.layer1", E, embodiment, d.out_dim, d.decoder_hidden);
   m.dec2 = L.category(isa, P + "action_decoder.layer2", E, embodiment, d.decoder_hidden, d.action_dim);
@@ -280,6 +335,8 @@ std::unique_ptr<Gr00tHead> Gr00tHead::load(const std::string& dir, int embodimen
     m.cross_k.emplace_back(static_cast<std::size_t>(V) * hd, 0.0f);
     m.cross_v.emplace_back(static_cast<std::size_t>(V) * hd, 0.0f);
   }
+  const int max_rows = std::max(T, V), max_k = std::max({d.ffn, d.vl_width, 2 * hd});
+  m.qws = aligned_bytes(kernels::qlinear_workspace_bytes(max_rows, max_k, threads < 1 ? 1 : threads));
   m.mask_text.assign(V, 0);
   m.mask_image.assign(V, 0);
   std::unique_ptr<Gr00tHead> head(new Gr00tHead());
@@ -301,6 +358,7 @@ bool Gr00tHead::run(const Gr00tHeadInputs& in, float* chunk, kernels::ThreadPool
     return false;
   }
   const int hd = d.hidden, H = d.horizon, T = 1 + H, Lv = in.num_vl;
+  bool ok = true;  // every kernel call must accept its operands (they were all packed for one ISA)
 
   // Once per call: vlln, masks, state token, cross-attention K/V, the spatial embedding.
   kernels::layer_norm(in.vl, Lv, d.vl_width, d.vl_width, m.vlln_w.data(), m.vlln_b.data(), 1e-5f, m.vl.data(),
@@ -310,21 +368,21 @@ bool Gr00tHead::run(const Gr00tHeadInputs& in, float* chunk, kernels::ThreadPool
     m.mask_text[t] = (!img && att) ? 1 : 0;
     m.mask_image[t] = (img && att) ? 1 : 0;
   }
-  kernels::sgemm(in.state, 1, d.state_dim, m.state1.w, m.h.data(), d.state_hidden, Activation::kRelu, pool);
-  kernels::sgemm(m.h.data(), 1, d.state_hidden, m.state2.w, m.state_feat.data(), hd, Activation::kNone, pool);
+  ok &= apply(m.state1, in.state, 1, d.state_dim, m.h.data(), d.state_hidden, Activation::kRelu, m.qws.get(), pool);
+  ok &= apply(m.state2, m.h.data(), 1, d.state_hidden, m.state_feat.data(), hd, Activation::kNone, m.qws.get(), pool);
   {
     int c = 0;
     for (const auto& blk : m.blocks) {
       if (!blk.cross) continue;
-      kernels::sgemm(m.vl.data(), Lv, d.vl_width, blk.k.w, m.cross_k[c].data(), hd, Activation::kNone, pool);
-      kernels::sgemm(m.vl.data(), Lv, d.vl_width, blk.v.w, m.cross_v[c].data(), hd, Activation::kNone, pool);
+      ok &= apply(blk.k, m.vl.data(), Lv, d.vl_width, m.cross_k[c].data(), hd, Activation::kNone, m.qws.get(), pool);
+      ok &= apply(blk.v, m.vl.data(), Lv, d.vl_width, m.cross_v[c].data(), hd, Activation::kNone, m.qws.get(), pool);
       ++c;
     }
   }
   std::fill(m.zspatial.begin(), m.zspatial.end(), 0.0f);
   if (in.displacement_m != nullptr && d.spatial_hidden > 0) {
-    kernels::sgemm(in.displacement_m, 1, 3, m.sp1.w, m.spatial_h.data(), d.spatial_hidden, Activation::kRelu, pool);
-    kernels::sgemm(m.spatial_h.data(), 1, d.spatial_hidden, m.sp2.w, m.zspatial.data(), hd, Activation::kNone, pool);
+    ok &= apply(m.sp1, in.displacement_m, 1, 3, m.spatial_h.data(), d.spatial_hidden, Activation::kRelu, m.qws.get(), pool);
+    ok &= apply(m.sp2, m.spatial_h.data(), 1, d.spatial_hidden, m.zspatial.data(), hd, Activation::kNone, m.qws.get(), pool);
   }
 
   std::copy(in.noise, in.noise + static_cast<std::size_t>(H) * d.action_dim, m.x.begin());
@@ -339,15 +397,15 @@ bool Gr00tHead::run(const Gr00tHeadInputs& in, float* chunk, kernels::ThreadPool
       m.proj[i] = std::cos(tb * f);
       m.proj[half_t + i] = std::sin(tb * f);
     }
-    kernels::sgemm(m.proj.data(), 1, d.timestep_in, m.t1.w, m.h.data(), hd, Activation::kSilu, pool);
-    kernels::sgemm(m.h.data(), 1, hd, m.t2.w, m.temb.data(), hd, Activation::kNone, pool);
+    ok &= apply(m.t1, m.proj.data(), 1, d.timestep_in, m.h.data(), hd, Activation::kSilu, m.qws.get(), pool);
+    ok &= apply(m.t2, m.h.data(), 1, hd, m.temb.data(), hd, Activation::kNone, m.qws.get(), pool);
     // The paper's injection: every AdaLN consumer regresses from cond = temb + z_spatial.
     for (int c = 0; c < hd; ++c) m.cond[c] = m.temb[c] + m.zspatial[c];
     std::copy(m.cond.begin(), m.cond.end(), m.silu_cond.begin());
     kernels::silu(m.silu_cond.data(), m.silu_cond.size());
 
     // Action encoder: W3(swish(W2([W1(x), τ]))) + pos; τ = [sin, cos], f_i = e^(−i·ln(1e4)/half).
-    kernels::sgemm(m.x.data(), H, d.action_dim, m.act1.w, m.a.data(), hd, Activation::kNone, pool);
+    ok &= apply(m.act1, m.x.data(), H, d.action_dim, m.a.data(), hd, Activation::kNone, m.qws.get(), pool);
     const int half = hd / 2;
     for (int i = 0; i < half; ++i) {
       const float f = std::exp(-static_cast<float>(i) * std::log(10000.0f) / static_cast<float>(half));
@@ -359,19 +417,19 @@ bool Gr00tHead::run(const Gr00tHeadInputs& in, float* chunk, kernels::ThreadPool
                 m.catbuf.begin() + static_cast<std::ptrdiff_t>(r) * 2 * hd);
       std::copy(m.tau.begin(), m.tau.end(), m.catbuf.begin() + static_cast<std::ptrdiff_t>(r) * 2 * hd + hd);
     }
-    kernels::sgemm(m.catbuf.data(), H, 2 * hd, m.act2.w, m.h.data(), hd, Activation::kSilu, pool);
+    ok &= apply(m.act2, m.catbuf.data(), H, 2 * hd, m.h.data(), hd, Activation::kSilu, m.qws.get(), pool);
     float* af = m.z.data() + hd;  // action tokens follow the state token
-    kernels::sgemm(m.h.data(), H, hd, m.act3.w, af, hd, Activation::kNone, pool);
+    ok &= apply(m.act3, m.h.data(), H, hd, af, hd, Activation::kNone, m.qws.get(), pool);
     kernels::add_inplace(af, m.pos_emb.data(), static_cast<std::size_t>(H) * hd);
     std::copy(m.state_feat.begin(), m.state_feat.end(), m.z.begin());
 
     int cross_index = 0;
     for (const auto& blk : m.blocks) {
-      kernels::sgemm(m.silu_cond.data(), 1, hd, blk.ada.w, m.mod.data(), 2 * hd, Activation::kNone, pool);
+      ok &= apply(blk.ada, m.silu_cond.data(), 1, hd, m.mod.data(), 2 * hd, Activation::kNone, m.qws.get(), pool);
       // Blocks: scale = e[:hidden], shift = e[hidden:].
       kernels::layer_norm(m.z.data(), T, hd, hd, nullptr, nullptr, 1e-5f, m.hn.data(), hd);
       kernels::adaln_modulate(m.hn.data(), T, hd, hd, m.mod.data(), m.mod.data() + hd);
-      kernels::sgemm(m.hn.data(), T, hd, blk.q.w, m.q.data(), hd, Activation::kNone, pool);
+      ok &= apply(blk.q, m.hn.data(), T, hd, m.q.data(), hd, Activation::kNone, m.qws.get(), pool);
       kernels::AttentionShape shape{T, T, d.heads, d.head_dim, hd, hd, hd, hd};
       const float* kk = m.kv_k.data();
       const float* vv = m.kv_v.data();
@@ -383,30 +441,34 @@ bool Gr00tHead::run(const Gr00tHeadInputs& in, float* chunk, kernels::ThreadPool
         mask = blk.mask_kind == 1 ? m.mask_text.data() : m.mask_image.data();
         ++cross_index;
       } else {
-        kernels::sgemm(m.hn.data(), T, hd, blk.k.w, m.kv_k.data(), hd, Activation::kNone, pool);
-        kernels::sgemm(m.hn.data(), T, hd, blk.v.w, m.kv_v.data(), hd, Activation::kNone, pool);
+        ok &= apply(blk.k, m.hn.data(), T, hd, m.kv_k.data(), hd, Activation::kNone, m.qws.get(), pool);
+        ok &= apply(blk.v, m.hn.data(), T, hd, m.kv_v.data(), hd, Activation::kNone, m.qws.get(), pool);
       }
       if (!kernels::attention(shape, m.q.data(), kk, vv, mask, scale, m.attn.data(), m.scratch.data(), pool)) {
         *error = "attention shape out of range";
         return false;
       }
-      kernels::sgemm(m.attn.data(), T, hd, blk.o.w, m.tmp.data(), hd, Activation::kNone, pool);
+      ok &= apply(blk.o, m.attn.data(), T, hd, m.tmp.data(), hd, Activation::kNone, m.qws.get(), pool);
       kernels::add_inplace(m.z.data(), m.tmp.data(), static_cast<std::size_t>(T) * hd);
       kernels::layer_norm(m.z.data(), T, hd, hd, nullptr, nullptr, 1e-5f, m.hn.data(), hd);
-      kernels::sgemm(m.hn.data(), T, hd, blk.ff0.w, m.ff.data(), d.ffn, Activation::kGeluTanh, pool);
-      kernels::sgemm(m.ff.data(), T, d.ffn, blk.ff2.w, m.tmp.data(), hd, Activation::kNone, pool);
+      ok &= apply(blk.ff0, m.hn.data(), T, hd, m.ff.data(), d.ffn, Activation::kGeluTanh, m.qws.get(), pool);
+      ok &= apply(blk.ff2, m.ff.data(), T, d.ffn, m.tmp.data(), hd, Activation::kNone, m.qws.get(), pool);
       kernels::add_inplace(m.z.data(), m.tmp.data(), static_cast<std::size_t>(T) * hd);
     }
     // Final layer: shift = e[:hidden], scale = e[hidden:] (the opposite order from the blocks).
-    kernels::sgemm(m.silu_cond.data(), 1, hd, m.proj_out_1.w, m.mod.data(), 2 * hd, Activation::kNone, pool);
+    ok &= apply(m.proj_out_1, m.silu_cond.data(), 1, hd, m.mod.data(), 2 * hd, Activation::kNone, m.qws.get(), pool);
     kernels::layer_norm(m.z.data(), T, hd, hd, nullptr, nullptr, 1e-6f, m.hn.data(), hd);
     kernels::adaln_modulate(m.hn.data(), T, hd, hd, m.mod.data() + hd, m.mod.data());
     // Only the action tokens are decoded (per-token identical to decoding all T and keeping the last H).
-    kernels::sgemm(m.hn.data() + hd, H, hd, m.proj_out_2.w, m.y.data(), d.out_dim, Activation::kNone, pool);
-    kernels::sgemm(m.y.data(), H, d.out_dim, m.dec1.w, m.dec_h.data(), d.decoder_hidden, Activation::kRelu, pool);
-    kernels::sgemm(m.dec_h.data(), H, d.decoder_hidden, m.dec2.w, m.vel.data(), d.action_dim, Activation::kNone, pool);
+    ok &= apply(m.proj_out_2, m.hn.data() + hd, H, hd, m.y.data(), d.out_dim, Activation::kNone, m.qws.get(), pool);
+    ok &= apply(m.dec1, m.y.data(), H, d.out_dim, m.dec_h.data(), d.decoder_hidden, Activation::kRelu, m.qws.get(), pool);
+    ok &= apply(m.dec2, m.dec_h.data(), H, d.decoder_hidden, m.vel.data(), d.action_dim, Activation::kNone, m.qws.get(), pool);
     const float dt = 1.0f / static_cast<float>(d.num_steps);
     for (std::size_t i = 0; i < m.x.size(); ++i) m.x[i] += dt * m.vel[i];
+  }
+  if (!ok) {
+    *error = "a kernel refused its operands (weights packed for an ISA this build lacks?)";
+    return false;
   }
   std::copy(m.x.begin(), m.x.end(), chunk);
   return true;

@@ -30,17 +30,25 @@ if(NOT CMAKE_CROSSCOMPILING)
                        PROPERTIES ENVIRONMENT "POINTACT_FIXTURE_DIR=${CMAKE_CURRENT_BINARY_DIR}"
                                   FIXTURES_REQUIRED head_fixture LABELS "models")
   set_tests_properties(head_inputs PROPERTIES FIXTURES_SETUP head_fixture DEPENDS head_fixture_small)
-  foreach(_case "0;${_fx};" "1;${_fx};" "1;${_fx_bf16};" "1;${_fx};--no-spatial")
+  # fp32 against float64: 1e-4 (issue 4). int8 (W8A8 + int8 weight-only AdaLN): 2e-2, the stated bound;
+  # measured 0.8 % on this fixture.
+  foreach(_case "0;${_fx};;1e-4" "1;${_fx};;1e-4" "1;${_fx_bf16};;1e-4" "1;${_fx};--no-spatial;1e-4"
+                "0;${_fx};--int8;2e-2" "1;${_fx};--int8;2e-2")
     list(GET _case 0 _eid)
     list(GET _case 1 _dir)
     list(GET _case 2 _flag)
+    list(GET _case 3 _tol)
+    set(_ref_flag "")
+    if(_flag STREQUAL "--no-spatial")
+      set(_ref_flag "--no-spatial")
+    endif()
     get_filename_component(_dname ${_dir} NAME)
     set(_name head_parity_${_dname}_e${_eid}${_flag})
     string(REPLACE "-" "_" _name "${_name}")
     set(_out ${CMAKE_CURRENT_BINARY_DIR}/${_name}.safetensors)
     add_test(NAME ${_name}
              COMMAND ${CMAKE_COMMAND} -E env
-               sh -c "$<TARGET_FILE:run_head_chunk> ${_dir} ${_eid} ${_fx}/inputs.safetensors ${_out} ${_flag} && ${_py} ${_ref} compare --checkpoint ${_dir} --inputs ${_fx}/inputs.safetensors --embodiment ${_eid} --actual ${_out} --tolerance 1e-4 ${_flag}")
+               sh -c "$<TARGET_FILE:run_head_chunk> ${_dir} ${_eid} ${_fx}/inputs.safetensors ${_out} ${_flag} && ${_py} ${_ref} compare --checkpoint ${_dir} --inputs ${_fx}/inputs.safetensors --embodiment ${_eid} --actual ${_out} --tolerance ${_tol} ${_ref_flag}")
     set_tests_properties(${_name} PROPERTIES FIXTURES_REQUIRED head_fixture LABELS "models")
   endforeach()
 endif()

@@ -1,6 +1,6 @@
 // Runs one action chunk of a GR00T-layout checkpoint on an inputs file (tensor names as in
 // reference_head.py) and writes `action_chunk` [H, A] F32, for the parity test against the NumPy reference.
-//   run_head_chunk CHECKPOINT_DIR EMBODIMENT INPUTS.safetensors OUT.safetensors [--no-spatial]
+//   run_head_chunk CHECKPOINT_DIR EMBODIMENT INPUTS.safetensors OUT.safetensors [--no-spatial] [--int8]
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -15,10 +15,20 @@ using namespace pointact;
 
 int main(int argc, char** argv) {
   if (argc < 5) {
-    std::fprintf(stderr, "usage: run_head_chunk CHECKPOINT_DIR EMBODIMENT INPUTS OUT [--no-spatial]\n");
+    std::fprintf(stderr, "usage: run_head_chunk CHECKPOINT_DIR EMBODIMENT INPUTS OUT [--no-spatial] [--int8]\n");
     return 2;
   }
-  const bool no_spatial = argc > 5 && std::strcmp(argv[5], "--no-spatial") == 0;
+  bool no_spatial = false, int8 = false;
+  for (int i = 5; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--no-spatial") == 0) {
+      no_spatial = true;
+    } else if (std::strcmp(argv[i], "--int8") == 0) {
+      int8 = true;
+    } else {
+      std::fprintf(stderr, "run_head_chunk: unknown option '%s'\n", argv[i]);
+      return 2;
+    }
+  }
   std::string err;
   auto in = models::SafetensorsFile::open(argv[3], &err);
   if (!in) {
@@ -53,7 +63,8 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "%s\n", isa.error);
     return 2;
   }
-  auto head = models::Gr00tHead::load(argv[1], std::atoi(argv[2]), isa.isa, num_vl, 2, &err);
+  auto head = models::Gr00tHead::load(argv[1], std::atoi(argv[2]), isa.isa, num_vl, 2, &err,
+                                      int8 ? models::Precision::kInt8 : models::Precision::kFp32);
   if (!head) {
     std::fprintf(stderr, "%s\n", err.c_str());
     return 1;
@@ -84,7 +95,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "%s\n", err.c_str());
     return 1;
   }
-  std::printf("%s: chunk [%d, %d] on %s, %d blocks, %d VL tokens\n", argv[4], dims.horizon, dims.action_dim,
-              kernels::isa_name(isa.isa), dims.layers, num_vl);
+  std::printf("%s: chunk [%d, %d] on %s, %s, %d blocks, %d VL tokens\n", argv[4], dims.horizon, dims.action_dim,
+              kernels::isa_name(isa.isa), int8 ? "int8" : "fp32", dims.layers, num_vl);
   return 0;
 }

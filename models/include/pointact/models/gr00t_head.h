@@ -43,13 +43,19 @@ struct Gr00tHeadInputs {
   const float* displacement_m = nullptr;        ///< d = p_t − p_g [3] in the base frame; nullptr = no spatial term
 };
 
+enum class Precision {
+  kFp32,  ///< every linear in fp32
+  kInt8,  ///< W8A8 token linears, int8 weight-only AdaLN regressions, the rest fp32
+};
+
 class Gr00tHead {
  public:
   /// Loads the head from a GR00T N1.6 checkpoint folder (safetensors + config.json), sliced to
   /// `embodiment`, packed for `isa`, with buffers for up to `max_vl_tokens` VL tokens and `threads` threads.
   /// Every tensor's presence, dtype and shape is checked; errors name the tensor, expected and found.
   static std::unique_ptr<Gr00tHead> load(const std::string& checkpoint_dir, int embodiment, kernels::Isa isa,
-                                         int max_vl_tokens, int threads, std::string* error);
+                                         int max_vl_tokens, int threads, std::string* error,
+                                         Precision precision = Precision::kFp32);
 
   /// One action chunk, normalised, [horizon][action_dim]. False (and *error) on inputs outside the
   /// capacity; non-finite inputs are the caller's to reject.
