@@ -4,3 +4,7 @@ pointact_library(models
   SOURCES src/safetensors.cpp src/gr00t_head.cpp
   DEPS pointact::kernels
   PRIVATE_DEPS pointact::yaml_cpp)
+
+add_executable(pointact-convert tools/pointact_convert.cpp)
+target_link_libraries(pointact-convert PRIVATE pointact::models pointact_warnings)
+install(TARGETS pointact-convert RUNTIME DESTINATION bin COMPONENT tools)

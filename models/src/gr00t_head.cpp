@@ -184,6 +184,11 @@ struct Gr00tHead::Impl {
   std::vector<std::vector<float>> cross_k, cross_v;  // per cross block, [max_vl][hidden]
   std::vector<std::uint8_t> mask_text, mask_image;
   AlignedBytes qws;  // W8A8 activation quantisation + int32 scratch
+  std::size_t qws_bytes = 0;
+  std::uint64_t cached_vl_sample = 0;  // 0: nothing cached
+  int cached_num_vl = 0;
+  std::int64_t dit_params = 0;
+  std::size_t weight_bytes = 0;
 };
 
 Gr00tHead::~Gr00tHead() = default;
@@ -336,7 +341,29 @@ std::unique_ptr<Gr00tHead> Gr00tHead::load(const std::string& dir, int embodimen
     m.cross_v.emplace_back(static_cast<std::size_t>(V) * hd, 0.0f);
   }
   const int max_rows = std::max(T, V), max_k = std::max({d.ffn, d.vl_width, 2 * hd});
-  m.qws = aligned_bytes(kernels::qlinear_workspace_bytes(max_rows, max_k, threads < 1 ? 1 : threads));
+  m.qws_bytes = kernels::qlinear_workspace_bytes(max_rows, max_k, threads < 1 ? 1 : threads);
+  m.qws = aligned_bytes(m.qws_bytes);
+  // Parameter count of the DiT as the spec counts it (timestep encoder, blocks, final layer).
+  auto lin_params = [](const Linear& l) { return static_cast<std::int64_t>(l.out) * l.in + l.out; };
+  m.dit_params = lin_params(m.t1) + lin_params(m.t2) + lin_params(m.proj_out_1) + lin_params(m.proj_out_2);
+  for (const auto& blk : m.blocks) {
+    for (const Linear* l : {&blk.ada, &blk.q, &blk.k, &blk.v, &blk.o, &blk.ff0, &blk.ff2}) m.dit_params += lin_params(*l);
+  }
+  auto packed = [&](const Linear& l) -> std::size_t {
+    switch (l.kind) {
+      case Kind::kF32: return kernels::packed_sweights_bytes(isa, l.out, l.in);
+      case Kind::kW8A8: return kernels::packed_qweights_bytes(isa, l.out, l.in);
+      case Kind::kInt8WeightOnly: return kernels::packed_wweights_bytes(isa, l.out, l.in);
+    }
+    return 0;
+  };
+  for (const Linear* l : {&m.state1, &m.state2, &m.act1, &m.act2, &m.act3, &m.t1, &m.t2, &m.proj_out_1, &m.proj_out_2,
+                          &m.dec1, &m.dec2, &m.sp1, &m.sp2}) {
+    if (l->out > 0) m.weight_bytes += packed(*l);
+  }
+  for (const auto& blk : m.blocks) {
+    for (const Linear* l : {&blk.ada, &blk.q, &blk.k, &blk.v, &blk.o, &blk.ff0, &blk.ff2}) m.weight_bytes += packed(*l);
+  }
   m.mask_text.assign(V, 0);
   m.mask_image.assign(V, 0);
   std::unique_ptr<Gr00tHead> head(new Gr00tHead());
@@ -360,9 +387,13 @@ bool Gr00tHead::run(const Gr00tHeadInputs& in, float* chunk, kernels::ThreadPool
   const int hd = d.hidden, H = d.horizon, T = 1 + H, Lv = in.num_vl;
   bool ok = true;  // every kernel call must accept its operands (they were all packed for one ISA)
 
-  // Once per call: vlln, masks, state token, cross-attention K/V, the spatial embedding.
-  kernels::layer_norm(in.vl, Lv, d.vl_width, d.vl_width, m.vlln_w.data(), m.vlln_b.data(), 1e-5f, m.vl.data(),
-                      d.vl_width);
+  // Once per VL sample: vlln and the cross-attention K/V (constant across the Euler steps and across ticks
+  // until the backbone sends a new sample). Once per call: masks, state token, the spatial embedding.
+  const bool new_vl = in.vl_sample_id == 0 || in.vl_sample_id != m.cached_vl_sample || in.num_vl != m.cached_num_vl;
+  if (new_vl) {
+    kernels::layer_norm(in.vl, Lv, d.vl_width, d.vl_width, m.vlln_w.data(), m.vlln_b.data(), 1e-5f, m.vl.data(),
+                        d.vl_width);
+  }
   for (int t = 0; t < Lv; ++t) {
     const bool att = in.attention_mask[t] != 0, img = in.image_mask[t] != 0;
     m.mask_text[t] = (!img && att) ? 1 : 0;
@@ -370,7 +401,7 @@ bool Gr00tHead::run(const Gr00tHeadInputs& in, float* chunk, kernels::ThreadPool
   }
   ok &= apply(m.state1, in.state, 1, d.state_dim, m.h.data(), d.state_hidden, Activation::kRelu, m.qws.get(), pool);
   ok &= apply(m.state2, m.h.data(), 1, d.state_hidden, m.state_feat.data(), hd, Activation::kNone, m.qws.get(), pool);
-  {
+  if (new_vl) {
     int c = 0;
     for (const auto& blk : m.blocks) {
       if (!blk.cross) continue;
@@ -378,6 +409,8 @@ bool Gr00tHead::run(const Gr00tHeadInputs& in, float* chunk, kernels::ThreadPool
       ok &= apply(blk.v, m.vl.data(), Lv, d.vl_width, m.cross_v[c].data(), hd, Activation::kNone, m.qws.get(), pool);
       ++c;
     }
+    m.cached_vl_sample = in.vl_sample_id;
+    m.cached_num_vl = Lv;
   }
   std::fill(m.zspatial.begin(), m.zspatial.end(), 0.0f);
   if (in.displacement_m != nullptr && d.spatial_hidden > 0) {
@@ -467,11 +500,27 @@ bool Gr00tHead::run(const Gr00tHeadInputs& in, float* chunk, kernels::ThreadPool
     for (std::size_t i = 0; i < m.x.size(); ++i) m.x[i] += dt * m.vel[i];
   }
   if (!ok) {
+    m.cached_vl_sample = 0;
     *error = "a kernel refused its operands (weights packed for an ISA this build lacks?)";
     return false;
   }
   std::copy(m.x.begin(), m.x.end(), chunk);
   return true;
+}
+
+std::int64_t Gr00tHead::dit_parameters() const { return impl_->dit_params; }
+std::size_t Gr00tHead::weight_bytes() const { return impl_->weight_bytes; }
+std::size_t Gr00tHead::activation_bytes() const {
+  const Impl& m = *impl_;
+  std::size_t floats = 0;
+  for (const std::vector<float>* v : {&m.vl, &m.state_feat, &m.temb, &m.cond, &m.silu_cond, &m.mod, &m.x, &m.a, &m.catbuf,
+                                      &m.h, &m.z, &m.hn, &m.q, &m.kv_k, &m.kv_v, &m.attn, &m.tmp, &m.ff, &m.y, &m.dec_h,
+                                      &m.vel, &m.scratch, &m.proj, &m.tau, &m.spatial_h, &m.zspatial}) {
+    floats += v->size();
+  }
+  for (const auto& v : m.cross_k) floats += v.size();
+  for (const auto& v : m.cross_v) floats += v.size();
+  return floats * sizeof(float) + m.qws_bytes + m.mask_text.size() + m.mask_image.size();
 }
 
 }  // namespace pointact::models

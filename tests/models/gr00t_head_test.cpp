@@ -173,6 +173,44 @@ TEST(Gr00tHead, BrokenCheckpointsAreRefusedWithAPreciseMessage) {
   EXPECT_NE(err.find("embodiment id 7 outside the checkpoint's 2"), std::string::npos) << err;
 }
 
+TEST(Gr00tHead, CrossAttentionCacheFollowsTheVlSampleId) {
+  std::string err;
+  auto head = load(fixture("fixture_small"), &err);
+  ASSERT_NE(head, nullptr) << err;
+  Inputs in = make_inputs(head->dims(), 20);
+  const float d[3] = {0.1f, 0.0f, 0.2f};
+  auto run_id = [&](std::uint64_t id) {
+    Gr00tHeadInputs v = in.view(d);
+    v.vl_sample_id = id;
+    std::vector<float> out(static_cast<std::size_t>(head->dims().horizon) * head->dims().action_dim);
+    EXPECT_TRUE(head->run(v, out.data(), nullptr, &err)) << err;
+    return out;
+  };
+  const auto first = run_id(5);
+  for (float& x : in.vl) x *= 1.5f;  // new features under the same id: the cached K/V must be reused
+  EXPECT_EQ(run_id(5), first);
+  const auto fresh = run_id(6);
+  EXPECT_NE(fresh, first);
+  EXPECT_EQ(run_id(0), fresh) << "id 0 always recomputes, from the current features";
+}
+
+TEST(Gr00tHead, CountsItsDitParameters) {
+  std::string err;
+  auto head = load(fixture("fixture_small"), &err);
+  ASSERT_NE(head, nullptr) << err;
+  const auto& d = head->dims();
+  const std::int64_t h = d.hidden;
+  // Per spec §4: timestep encoder + blocks (cross: K/V from the VL width) + final layer.
+  std::int64_t want = (h * d.timestep_in + h) + (h * h + h) + (2 * h * h + 2 * h) + (d.out_dim * h + d.out_dim);
+  for (int i = 0; i < d.layers; ++i) {
+    const std::int64_t kv_in = i % 2 == 0 ? d.vl_width : h;
+    want += (2 * h * h + 2 * h) + 2 * (h * h + h) + 2 * (h * kv_in + h) + (d.ffn * h + d.ffn) + (h * d.ffn + h);
+  }
+  EXPECT_EQ(head->dit_parameters(), want);
+  EXPECT_GT(head->weight_bytes(), static_cast<std::size_t>(want) * 4 / 2);
+  EXPECT_GT(head->activation_bytes(), 0u);
+}
+
 TEST(Gr00tHead, InputsBeyondCapacityAreRefused) {
   std::string err;
   auto head = load(fixture("fixture_small"), &err);

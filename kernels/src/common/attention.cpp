@@ -8,6 +8,20 @@
 namespace pointact::kernels {
 namespace {
 
+// Sum of a[i]·b[i] in 16 independent lanes, so the compiler vectorises it without reassociating
+// (a plain running sum stays scalar under ISO floating-point rules).
+float dot_product(const float* a, const float* b, int n) {
+  float lanes[16] = {};
+  int i = 0;
+  for (; i + 16 <= n; i += 16) {
+    for (int l = 0; l < 16; ++l) lanes[l] += a[i + l] * b[i + l];
+  }
+  for (; i < n; ++i) lanes[i & 15] += a[i] * b[i];
+  float sum = 0;
+  for (float l : lanes) sum += l;
+  return sum;
+}
+
 struct AttnJob {
   const AttentionShape* s;
   const float *q, *k, *v;
@@ -34,8 +48,7 @@ void head_task(void* ctx, int h, int thread) {
         continue;
       }
       const float* kt = j.k + static_cast<std::size_t>(t) * s.ldk + h * dh;
-      float dot = 0;
-      for (int d = 0; d < dh; ++d) dot += qi[d] * kt[d];
+      const float dot = dot_product(qi, kt, dh);
       si[t] = dot * j.scale;
       mx = si[t] > mx ? si[t] : mx;
     }

@@ -95,11 +95,11 @@ void q_panel(const QJob& j, int panel, int thread) {
     float* yr = j.y + static_cast<std::size_t>(r) * j.ld_out + n0;
     const float sa = a.scale[r];
     const float* sw = w.scale + n0;
-    for (int c = 0; c < ncols; ++c) {
-      const std::int32_t v = ar[c] - (a.offset_u8 ? 128 * col_sum[c] : 0);
-      float f = static_cast<float>(v) * sa;
-      f = f * sw[c];
-      yr[c] = f;
+    // Two branch-free loops (rather than one with the offset test inside) so both vectorise.
+    if (a.offset_u8) {
+      for (int c = 0; c < ncols; ++c) yr[c] = static_cast<float>(ar[c] - 128 * col_sum[c]) * sa * sw[c];
+    } else {
+      for (int c = 0; c < ncols; ++c) yr[c] = static_cast<float>(ar[c]) * sa * sw[c];
     }
     if (w.bias != nullptr) {
       const float* b = w.bias + n0;

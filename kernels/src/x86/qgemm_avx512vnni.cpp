@@ -13,6 +13,7 @@ namespace pointact::kernels::internal {
 namespace {
 
 constexpr int kNr = 32, kKr = 4, kMr = 12;
+constexpr int kPrefetchSteps = 64;  // 8 KiB ahead
 
 template <int M>
 void tile(const std::int8_t* a, int lda, const std::int8_t* w, int k_steps, std::int32_t* acc, int ldacc,
@@ -25,6 +26,10 @@ void tile(const std::int8_t* a, int lda, const std::int8_t* w, int k_steps, std:
   for (int s = 0; s < k_steps; ++s) {
     const __m512i w0 = _mm512_loadu_si512(w + s * kNr * kKr);
     const __m512i w1 = _mm512_loadu_si512(w + s * kNr * kKr + 64);
+    // Weights stream from DRAM in the head (1 GB per step): fetch a few steps ahead, or the hardware
+    // prefetcher alone leaves the loop waiting (measured 10 → see bench/README.md). Prefetch never faults.
+    _mm_prefetch(reinterpret_cast<const char*>(w + (s + kPrefetchSteps) * kNr * kKr), _MM_HINT_T0);
+    _mm_prefetch(reinterpret_cast<const char*>(w + (s + kPrefetchSteps) * kNr * kKr + 64), _MM_HINT_T0);
     unroll<M>([&](auto r) {
       std::int32_t a4;
       std::memcpy(&a4, a + static_cast<std::size_t>(r) * lda + s * kKr, 4);

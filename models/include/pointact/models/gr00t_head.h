@@ -41,6 +41,9 @@ struct Gr00tHeadInputs {
   const std::uint8_t* attention_mask = nullptr; ///< [num_vl], 1 = real token (0 = padding)
   const float* noise = nullptr;                 ///< [horizon][action_dim], the flow's start
   const float* displacement_m = nullptr;        ///< d = p_t − p_g [3] in the base frame; nullptr = no spatial term
+  /// Identifies the VL sample (backbone output): vlln and the cross-attention K/V are recomputed only when
+  /// it changes (or is 0), since the backbone runs at ~10 Hz and the head every tick.
+  std::uint64_t vl_sample_id = 0;
 };
 
 enum class Precision {
@@ -62,6 +65,11 @@ class Gr00tHead {
   bool run(const Gr00tHeadInputs& in, float* chunk, kernels::ThreadPool* pool, std::string* error);
 
   const Gr00tHeadDims& dims() const { return dims_; }
+  /// Parameters of the DiT (timestep encoder + blocks + final layer), as gr00t-n1.6-action-head.md §4 counts.
+  std::int64_t dit_parameters() const;
+  /// Bytes of packed weights and of activation buffers held by this head.
+  std::size_t weight_bytes() const;
+  std::size_t activation_bytes() const;
   ~Gr00tHead();
 
   struct Impl;

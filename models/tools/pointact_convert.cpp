@@ -1,0 +1,190 @@
+// pointact-convert: inspect a GR00T N1.6 checkpoint and run its action head on recorded inputs, so a user
+// can prove the runtime matches their PyTorch policy. (Conversion into the device model file comes with it.)
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "pointact/kernels/isa.h"
+#include "pointact/models/gr00t_head.h"
+#include "pointact/models/safetensors.h"
+
+namespace {
+
+using namespace pointact;
+
+void usage(std::FILE* out) {
+  std::fprintf(out,
+               "Usage:\n"
+               "  pointact-convert inspect --checkpoint DIR [--embodiment ID] [--vl-tokens N] [--precision fp32|int8]\n"
+               "      dimensions, DiT parameter count, packed weight and activation bytes of the head\n"
+               "  pointact-convert run --checkpoint DIR --embodiment ID --inputs IN.safetensors --out OUT.safetensors\n"
+               "                       [--precision fp32|int8] [--threads N] [--no-spatial] [--repeat N]\n"
+               "      one action chunk (normalised) written as 'action_chunk' [horizon, action_dim] F32\n"
+               "\n"
+               "IN tensors: state [S] F32, vl_features [L, VL] F32, image_mask [L] I8, attention_mask [L] I8,\n"
+               "noise [H, A] F32, and displacement [3] F32 or target_point + gripper_point [3] F32 (metres, base frame).\n"
+               "POINTACT_MAX_ISA caps the kernels' instruction set. Exit: 0 ok, 1 failure, 2 usage.\n");
+}
+
+struct Args {
+  std::string cmd, checkpoint, inputs, out;
+  int embodiment = 0, vl_tokens = 122, threads = 2, repeat = 1;
+  bool int8 = false, no_spatial = false;
+};
+
+bool parse(int argc, char** argv, Args* a) {
+  if (argc < 2) return false;
+  a->cmd = argv[1];
+  for (int i = 2; i < argc; ++i) {
+    const std::string k = argv[i];
+    auto val = [&]() -> const char* {
+      if (i + 1 >= argc) {
+        std::fprintf(stderr, "pointact-convert: %s needs a value\n", k.c_str());
+        std::exit(2);
+      }
+      return argv[++i];
+    };
+    if (k == "--checkpoint") a->checkpoint = val();
+    else if (k == "--inputs") a->inputs = val();
+    else if (k == "--out") a->out = val();
+    else if (k == "--embodiment") a->embodiment = std::atoi(val());
+    else if (k == "--vl-tokens") a->vl_tokens = std::atoi(val());
+    else if (k == "--threads") a->threads = std::atoi(val());
+    else if (k == "--repeat") a->repeat = std::atoi(val());
+    else if (k == "--no-spatial") a->no_spatial = true;
+    else if (k == "--precision") {
+      const std::string p = val();
+      if (p != "fp32" && p != "int8") {
+        std::fprintf(stderr, "pointact-convert: --precision is fp32 or int8, not '%s'\n", p.c_str());
+        std::exit(2);
+      }
+      a->int8 = p == "int8";
+    } else if (k == "--help" || k == "-h") {
+      usage(stdout);
+      std::exit(0);
+    } else {
+      std::fprintf(stderr, "pointact-convert: unknown option '%s' (see --help)\n", k.c_str());
+      std::exit(2);
+    }
+  }
+  return !a->checkpoint.empty();
+}
+
+double now_s() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc >= 2 && (std::strcmp(argv[1], "--help") == 0 || std::strcmp(argv[1], "-h") == 0)) {
+    usage(stdout);
+    return 0;
+  }
+  Args a;
+  if (!parse(argc, argv, &a) || (a.cmd != "inspect" && a.cmd != "run")) {
+    usage(stderr);
+    return 2;
+  }
+  const kernels::IsaChoice isa = kernels::choose_isa_from_env();
+  if (isa.error != nullptr) {
+    std::fprintf(stderr, "pointact-convert: %s\n", isa.error);
+    return 2;
+  }
+  std::string err;
+  std::unique_ptr<models::SafetensorsFile> in;
+  int num_vl = a.vl_tokens;
+  if (a.cmd == "run") {
+    if (a.inputs.empty() || a.out.empty()) {
+      std::fprintf(stderr, "pointact-convert run: --inputs and --out are required\n");
+      return 2;
+    }
+    in = models::SafetensorsFile::open(a.inputs, &err);
+    if (!in) {
+      std::fprintf(stderr, "%s\n", err.c_str());
+      return 1;
+    }
+    if (const auto* vl = in->find("vl_features"); vl != nullptr && vl->shape.size() == 2) {
+      num_vl = static_cast<int>(vl->shape[0]);
+    }
+  }
+  std::fprintf(stderr, "loading %s (embodiment %d, %s, %s) ...\n", a.checkpoint.c_str(), a.embodiment,
+               a.int8 ? "int8" : "fp32", kernels::isa_name(isa.isa));
+  const double t0 = now_s();
+  auto head = models::Gr00tHead::load(a.checkpoint, a.embodiment, isa.isa, num_vl, a.threads, &err,
+                                      a.int8 ? models::Precision::kInt8 : models::Precision::kFp32);
+  if (!head) {
+    std::fprintf(stderr, "%s\n", err.c_str());
+    return 1;
+  }
+  const auto& d = head->dims();
+  std::fprintf(stderr, "loaded in %.1f s\n", now_s() - t0);
+  if (a.cmd == "inspect") {
+    std::printf("GR00T N1.6 head: %d blocks, %d wide (%d heads x %d), FFN %d, VL width %d, output %d\n", d.layers,
+                d.hidden, d.heads, d.head_dim, d.ffn, d.vl_width, d.out_dim);
+    std::printf("state %d, action %d, horizon %d (T = %d tokens), %d Euler steps, spatial MLP %s\n", d.state_dim,
+                d.action_dim, d.horizon, d.horizon + 1, d.num_steps,
+                d.spatial_hidden > 0 ? ("hidden " + std::to_string(d.spatial_hidden)).c_str() : "absent");
+    std::printf("DiT parameters: %lld (%.3f B)\n", static_cast<long long>(head->dit_parameters()),
+                head->dit_parameters() / 1e9);
+    std::printf("packed weights: %.1f MB (%s), activations for %d VL tokens, %d threads: %.2f MB\n",
+                head->weight_bytes() / 1e6, a.int8 ? "int8" : "fp32", num_vl, a.threads, head->activation_bytes() / 1e6);
+    return 0;
+  }
+  auto need = [&](const char* name) -> const models::TensorView* {
+    const models::TensorView* t = in->find(name);
+    if (t == nullptr) std::fprintf(stderr, "%s: no tensor '%s'\n", a.inputs.c_str(), name);
+    return t;
+  };
+  const auto *state = need("state"), *vl = need("vl_features"), *img = need("image_mask"),
+             *att = need("attention_mask"), *noise = need("noise");
+  if (!state || !vl || !img || !att || !noise) return 1;
+  float disp[3];
+  bool has_d = false;
+  if (const auto* dv = in->find("displacement")) {
+    std::memcpy(disp, dv->data, sizeof disp);
+    has_d = true;
+  } else if (in->find("target_point") && in->find("gripper_point")) {
+    const auto* pt = static_cast<const float*>(in->find("target_point")->data);
+    const auto* pg = static_cast<const float*>(in->find("gripper_point")->data);
+    for (int i = 0; i < 3; ++i) disp[i] = pt[i] - pg[i];
+    has_d = true;
+  }
+  std::vector<std::uint8_t> im(num_vl), am(num_vl);
+  for (int i = 0; i < num_vl; ++i) {
+    im[i] = static_cast<const std::int8_t*>(img->data)[i] != 0;
+    am[i] = static_cast<const std::int8_t*>(att->data)[i] != 0;
+  }
+  models::Gr00tHeadInputs hin;
+  hin.state = static_cast<const float*>(state->data);
+  hin.vl = static_cast<const float*>(vl->data);
+  hin.num_vl = num_vl;
+  hin.image_mask = im.data();
+  hin.attention_mask = am.data();
+  hin.noise = static_cast<const float*>(noise->data);
+  hin.displacement_m = (has_d && !a.no_spatial) ? disp : nullptr;
+  hin.vl_sample_id = 1;  // one VL sample: the first chunk computes the cross-attention K/V, repeats reuse them
+  std::vector<float> chunk(static_cast<std::size_t>(d.horizon) * d.action_dim);
+  kernels::ThreadPool pool(a.threads);
+  for (int r = 0; r < a.repeat; ++r) {
+    const double t1 = now_s();
+    if (!head->run(hin, chunk.data(), &pool, &err)) {
+      std::fprintf(stderr, "%s\n", err.c_str());
+      return 1;
+    }
+    std::fprintf(stderr, "chunk %d: %.1f ms%s\n", r, 1e3 * (now_s() - t1),
+                 r == 0 ? " (cross-attention K/V computed)" : " (K/V cached)");
+  }
+  err = models::write_safetensors(a.out, {{"action_chunk", models::DType::kF32, {d.horizon, d.action_dim}, chunk.data()}},
+                                  {});
+  if (!err.empty()) {
+    std::fprintf(stderr, "%s\n", err.c_str());
+    return 1;
+  }
+  std::printf("%s: chunk [%d, %d], %s, %s\n", a.out.c_str(), d.horizon, d.action_dim, a.int8 ? "int8" : "fp32",
+              kernels::isa_name(isa.isa));
+  return 0;
+}
