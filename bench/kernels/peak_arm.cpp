@@ -1,21 +1,10 @@
 // aarch64 probe dispatch and the bandwidth reader (baseline NEON).
 #include <arm_neon.h>
 
-#include <utility>
-
 #include "peak_loops.h"
+#include "unroll_util.h"
 
 namespace pointact::bench {
-namespace {
-
-// Calls f(integral_constant<int, i>) for i < N: constant indices keep the accumulator arrays in registers.
-template <int N, class F>
-inline __attribute__((always_inline)) void unroll(F&& f) {
-  [&]<int... I>(std::integer_sequence<int, I...>) { (f(std::integral_constant<int, I>{}), ...); }
-  (std::make_integer_sequence<int, N>{});
-}
-
-}  // namespace
 
 PeakLoop peak_loop_for(kernels::Isa isa) {
   switch (isa) {

@@ -1,21 +1,10 @@
 // Throughput loop for sdot: 24 independent accumulators.
 #include <arm_neon.h>
 
-#include <utility>
-
 #include "peak_loops.h"
+#include "unroll_util.h"
 
 namespace pointact::bench {
-namespace {
-
-// Calls f(integral_constant<int, i>) for i < N: constant indices keep the accumulator arrays in registers.
-template <int N, class F>
-inline __attribute__((always_inline)) void unroll(F&& f) {
-  [&]<int... I>(std::integer_sequence<int, I...>) { (f(std::integral_constant<int, I>{}), ...); }
-  (std::make_integer_sequence<int, N>{});
-}
-
-}  // namespace
 
 void peak_sdot_loop(std::int64_t iterations) {
   int32x4_t acc[24];

@@ -1,21 +1,10 @@
 // x86 probe dispatch, the AVX2 int8 sequence loop and the bandwidth reader (AVX2: every x86 target has it).
 #include <immintrin.h>
 
-#include <utility>
-
 #include "peak_loops.h"
+#include "unroll_util.h"
 
 namespace pointact::bench {
-namespace {
-
-// Calls f(integral_constant<int, i>) for i < N: constant indices keep the accumulator arrays in registers.
-template <int N, class F>
-inline __attribute__((always_inline)) void unroll(F&& f) {
-  [&]<int... I>(std::integer_sequence<int, I...>) { (f(std::integral_constant<int, I>{}), ...); }
-  (std::make_integer_sequence<int, N>{});
-}
-
-}  // namespace
 
 void peak_avx2_loop(std::int64_t iterations) {
   // vpmaddubsw + vpmaddwd + vpaddd: the AVX2 int8 path's inner sequence (32 MAC per 3 instructions).

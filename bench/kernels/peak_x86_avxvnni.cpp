@@ -1,21 +1,10 @@
 // Throughput loop for VEX vpdpbusd ymm (AVX-VNNI): 12 independent accumulators.
 #include <immintrin.h>
 
-#include <utility>
-
 #include "peak_loops.h"
+#include "unroll_util.h"
 
 namespace pointact::bench {
-namespace {
-
-// Calls f(integral_constant<int, i>) for i < N: constant indices keep the accumulator arrays in registers.
-template <int N, class F>
-inline __attribute__((always_inline)) void unroll(F&& f) {
-  [&]<int... I>(std::integer_sequence<int, I...>) { (f(std::integral_constant<int, I>{}), ...); }
-  (std::make_integer_sequence<int, N>{});
-}
-
-}  // namespace
 
 void peak_avxvnni_loop(std::int64_t iterations) {
   __m256i acc[12];

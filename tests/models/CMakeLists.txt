@@ -1,8 +1,5 @@
 pointact_test(models_test SOURCES safetensors_test.cpp DEPS pointact::models)
 
-add_executable(run_head_chunk run_head_chunk.cpp)
-target_link_libraries(run_head_chunk PRIVATE pointact::models pointact_warnings)
-
 # Parity against the independent float64 NumPy reference (tests/models/reference_head.py), on the scaled-down
 # fixture (4 blocks: both VL masks in use; 2 embodiments). Host only: the reference runs in Debian's Python.
 if(NOT CMAKE_CROSSCOMPILING)
@@ -39,8 +36,12 @@ if(NOT CMAKE_CROSSCOMPILING)
     list(GET _case 2 _flag)
     list(GET _case 3 _tol)
     set(_ref_flag "")
+    set(_run_flag "")
     if(_flag STREQUAL "--no-spatial")
       set(_ref_flag "--no-spatial")
+      set(_run_flag "--no-spatial")
+    elseif(_flag STREQUAL "--int8")
+      set(_run_flag "--precision int8")
     endif()
     get_filename_component(_dname ${_dir} NAME)
     set(_name head_parity_${_dname}_e${_eid}${_flag})
@@ -48,7 +49,7 @@ if(NOT CMAKE_CROSSCOMPILING)
     set(_out ${CMAKE_CURRENT_BINARY_DIR}/${_name}.safetensors)
     add_test(NAME ${_name}
              COMMAND ${CMAKE_COMMAND} -E env
-               sh -c "$<TARGET_FILE:run_head_chunk> ${_dir} ${_eid} ${_fx}/inputs.safetensors ${_out} ${_flag} && ${_py} ${_ref} compare --checkpoint ${_dir} --inputs ${_fx}/inputs.safetensors --embodiment ${_eid} --actual ${_out} --tolerance ${_tol} ${_ref_flag}")
+               sh -c "$<TARGET_FILE:pointact-convert> run --checkpoint ${_dir} --embodiment ${_eid} --inputs ${_fx}/inputs.safetensors --out ${_out} ${_run_flag} && ${_py} ${_ref} compare --checkpoint ${_dir} --inputs ${_fx}/inputs.safetensors --embodiment ${_eid} --actual ${_out} --tolerance ${_tol} ${_ref_flag}")
     set_tests_properties(${_name} PROPERTIES FIXTURES_REQUIRED head_fixture LABELS "models")
   endforeach()
 endif()

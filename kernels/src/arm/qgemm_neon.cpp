@@ -51,20 +51,7 @@ void tile(const std::int8_t* a, int lda, const std::int8_t* w, int k_steps, std:
 
 void qtile_neon(const std::int8_t* a, int lda, int m, const std::int8_t* w, int k_steps, std::int32_t* acc, int ldacc,
                 bool accumulate) {
-  switch (m) {
-    case 1:
-      tile<1>(a, lda, w, k_steps, acc, ldacc, accumulate);
-      break;
-    case 2:
-      tile<2>(a, lda, w, k_steps, acc, ldacc, accumulate);
-      break;
-    case 3:
-      tile<3>(a, lda, w, k_steps, acc, ldacc, accumulate);
-      break;
-    default:
-      tile<4>(a, lda, w, k_steps, acc, ldacc, accumulate);
-      break;
-  }
+  with_rows<kMr>(m, [&](auto rows) { tile<decltype(rows)::value>(a, lda, w, k_steps, acc, ldacc, accumulate); });
 }
 
 }  // namespace

@@ -53,20 +53,8 @@ void tile(const std::int8_t* a, int lda, int m, const std::int8_t* w, int k_step
 
 void qtile_neoni8mm(const std::int8_t* a, int lda, int m, const std::int8_t* w, int k_steps, std::int32_t* acc,
                     int ldacc, bool accumulate) {
-  switch ((m + 1) / 2) {
-    case 1:
-      tile<1>(a, lda, m, w, k_steps, acc, ldacc, accumulate);
-      break;
-    case 2:
-      tile<2>(a, lda, m, w, k_steps, acc, ldacc, accumulate);
-      break;
-    case 3:
-      tile<3>(a, lda, m, w, k_steps, acc, ldacc, accumulate);
-      break;
-    default:
-      tile<4>(a, lda, m, w, k_steps, acc, ldacc, accumulate);
-      break;
-  }
+  with_rows<kMr / 2>((m + 1) / 2,
+                     [&](auto pairs) { tile<decltype(pairs)::value>(a, lda, m, w, k_steps, acc, ldacc, accumulate); });
 }
 
 }  // namespace

@@ -30,20 +30,7 @@ void tile(const float* x, int ldx, const float* w, int k_count, float* acc, int 
 }
 
 void stile_neon(const float* x, int ldx, int m, const float* w, int k_count, float* acc, int ldacc, bool accumulate) {
-  switch (m) {
-    case 1:
-      tile<1>(x, ldx, w, k_count, acc, ldacc, accumulate);
-      break;
-    case 2:
-      tile<2>(x, ldx, w, k_count, acc, ldacc, accumulate);
-      break;
-    case 3:
-      tile<3>(x, ldx, w, k_count, acc, ldacc, accumulate);
-      break;
-    default:
-      tile<4>(x, ldx, w, k_count, acc, ldacc, accumulate);
-      break;
-  }
+  with_rows<kMr>(m, [&](auto rows) { tile<decltype(rows)::value>(x, ldx, w, k_count, acc, ldacc, accumulate); });
 }
 
 }  // namespace

@@ -59,9 +59,8 @@ void q_panel(const QJob& j, int panel, int thread);
 // A task is a run of consecutive panels, so each thread streams one contiguous stretch of weights.
 void q_chunk_task(void* ctx, int chunk, int thread) {
   const QJob& j = *static_cast<const QJob*>(ctx);
-  const int panels = j.w->n_padded / j.w->layout.nr;
-  const int begin = static_cast<int>(static_cast<long>(panels) * chunk / j.chunks);
-  const int end = static_cast<int>(static_cast<long>(panels) * (chunk + 1) / j.chunks);
+  int begin = 0, end = 0;
+  internal::chunk_panels(j.w->n_padded / j.w->layout.nr, chunk, j.chunks, &begin, &end);
   for (int p = begin; p < end; ++p) q_panel(j, p, thread);
 }
 

@@ -1,6 +1,17 @@
 #include "pointact/kernels/thread_pool.h"
 
 namespace pointact::kernels {
+namespace {
+
+inline void cpu_relax() {
+#if defined(__x86_64__)
+  __builtin_ia32_pause();
+#elif defined(__aarch64__)
+  __asm__ volatile("yield");
+#endif
+}
+
+}  // namespace
 
 ThreadPool::ThreadPool(int num_threads) : num_threads_(num_threads < 1 ? 1 : num_threads) {
   if (num_threads_ > 1) {
@@ -31,11 +42,7 @@ void ThreadPool::worker_main(int thread) {
     // Spin briefly (the head issues thousands of short jobs per chunk), then sleep on the futex.
     std::uint32_t now = epoch_.load(std::memory_order_acquire);
     for (int spin = 0; now == seen && spin < 20000; ++spin) {
-#if defined(__x86_64__)
-      __builtin_ia32_pause();
-#elif defined(__aarch64__)
-      __asm__ volatile("yield");
-#endif
+      cpu_relax();
       now = epoch_.load(std::memory_order_acquire);
     }
     if (now == seen) {
@@ -54,28 +61,30 @@ void ThreadPool::worker_main(int thread) {
   }
 }
 
+void ThreadPool::publish(TaskFn fn, void* ctx, int num_tasks, bool per_thread) {
+  fn_ = fn;
+  ctx_ = ctx;
+  num_tasks_ = num_tasks;
+  per_thread_ = per_thread;
+  next_task_.store(0, std::memory_order_relaxed);
+  finished_.store(0, std::memory_order_relaxed);
+  epoch_.fetch_add(1, std::memory_order_acq_rel);  // release: the fields above are visible to the workers
+  epoch_.notify_all();
+}
+
+void ThreadPool::wait_for_workers() {
+  while (finished_.load(std::memory_order_acquire) != num_threads_ - 1) cpu_relax();
+}
+
 void ThreadPool::run(int num_tasks, TaskFn fn, void* ctx) {
   if (num_tasks <= 0) return;
   if (num_threads_ == 1 || num_tasks == 1) {
     for (int t = 0; t < num_tasks; ++t) fn(ctx, t, 0);
     return;
   }
-  fn_ = fn;
-  ctx_ = ctx;
-  num_tasks_ = num_tasks;
-  per_thread_ = false;
-  next_task_.store(0, std::memory_order_relaxed);
-  finished_.store(0, std::memory_order_relaxed);
-  epoch_.fetch_add(1, std::memory_order_acq_rel);
-  epoch_.notify_all();
+  publish(fn, ctx, num_tasks, false);
   drain(0);
-  while (finished_.load(std::memory_order_acquire) != num_threads_ - 1) {
-#if defined(__x86_64__)
-    __builtin_ia32_pause();
-#elif defined(__aarch64__)
-    __asm__ volatile("yield");
-#endif
-  }
+  wait_for_workers();
 }
 
 void ThreadPool::run_on_each(TaskFn fn, void* ctx) {
@@ -83,21 +92,9 @@ void ThreadPool::run_on_each(TaskFn fn, void* ctx) {
     fn(ctx, 0, 0);
     return;
   }
-  fn_ = fn;
-  ctx_ = ctx;
-  num_tasks_ = num_threads_;
-  per_thread_ = true;
-  finished_.store(0, std::memory_order_relaxed);
-  epoch_.fetch_add(1, std::memory_order_acq_rel);
-  epoch_.notify_all();
+  publish(fn, ctx, num_threads_, true);
   fn(ctx, 0, 0);
-  while (finished_.load(std::memory_order_acquire) != num_threads_ - 1) {
-#if defined(__x86_64__)
-    __builtin_ia32_pause();
-#elif defined(__aarch64__)
-    __asm__ volatile("yield");
-#endif
-  }
+  wait_for_workers();
 }
 
 void parallel_run_on_each(ThreadPool* pool, TaskFn fn, void* ctx) {

@@ -54,6 +54,12 @@ inline constexpr int kMaxMr = 16;
 inline constexpr int kQKBlock = 256;
 inline constexpr int kSKBlock = 256;
 
+/// Panels [*begin, *end) of chunk `chunk` when `panels` are split into `chunks` contiguous runs.
+inline void chunk_panels(int panels, int chunk, int chunks, int* begin, int* end) {
+  *begin = static_cast<int>(static_cast<long>(panels) * chunk / chunks);
+  *end = static_cast<int>(static_cast<long>(panels) * (chunk + 1) / chunks);
+}
+
 /// Shared scalar quantiser (the reference semantics every ISA reproduces exactly).
 void quantize_rows_portable(const float* x, int m, int k, int ldx, std::int8_t* data, int k_padded, float* scale,
                             bool offset_u8);

@@ -14,4 +14,15 @@ inline __attribute__((always_inline)) void unroll(F&& f) {
   (std::make_integer_sequence<int, N>{});
 }
 
+/// Calls f(integral_constant<int, M>) with M = m for m in [1, MaxM] (MaxM for anything larger): turns a
+/// runtime row count into the template argument of a fully unrolled tile.
+template <int MaxM, class F>
+inline __attribute__((always_inline)) void with_rows(int m, F&& f) {
+  [&]<int... I>(std::integer_sequence<int, I...>) {
+    bool done = false;
+    ((!done && (m == I + 1 || I + 1 == MaxM) ? (f(std::integral_constant<int, I + 1>{}), done = true) : false), ...);
+  }
+  (std::make_integer_sequence<int, MaxM>{});
+}
+
 }  // namespace pointact::kernels::internal

@@ -48,9 +48,8 @@ void panel_work(const WJob& j, int panel) {
 // Each thread streams one contiguous stretch of weights, the same on every call.
 void w_panel_task(void* ctx, int chunk, int /*thread*/) {
   const WJob& j = *static_cast<const WJob*>(ctx);
-  const int panels = j.w->n_padded / j.w->layout.nr;
-  const int begin = static_cast<int>(static_cast<long>(panels) * chunk / j.chunks);
-  const int end = static_cast<int>(static_cast<long>(panels) * (chunk + 1) / j.chunks);
+  int begin = 0, end = 0;
+  internal::chunk_panels(j.w->n_padded / j.w->layout.nr, chunk, j.chunks, &begin, &end);
   for (int p = begin; p < end; ++p) panel_work(j, p);
 }
 

@@ -56,11 +56,7 @@ void tile(const float* x, int ldx, const std::int8_t* w, int k_count, float* acc
 
 void wtile_avx2(const float* x, int ldx, int m, const std::int8_t* w, int k_count, float* acc, int ldacc,
                 bool accumulate) {
-  if (m == 1) {
-    tile<1>(x, ldx, w, k_count, acc, ldacc, accumulate);
-  } else {
-    tile<2>(x, ldx, w, k_count, acc, ldacc, accumulate);
-  }
+  with_rows<kMr>(m, [&](auto rows) { tile<decltype(rows)::value>(x, ldx, w, k_count, acc, ldacc, accumulate); });
 }
 
 }  // namespace

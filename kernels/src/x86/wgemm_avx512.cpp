@@ -39,20 +39,7 @@ void tile(const float* x, int ldx, const std::int8_t* w, int k_count, float* acc
 
 void wtile_avx512(const float* x, int ldx, int m, const std::int8_t* w, int k_count, float* acc, int ldacc,
                   bool accumulate) {
-  switch (m) {
-    case 1:
-      tile<1>(x, ldx, w, k_count, acc, ldacc, accumulate);
-      break;
-    case 2:
-      tile<2>(x, ldx, w, k_count, acc, ldacc, accumulate);
-      break;
-    case 3:
-      tile<3>(x, ldx, w, k_count, acc, ldacc, accumulate);
-      break;
-    default:
-      tile<4>(x, ldx, w, k_count, acc, ldacc, accumulate);
-      break;
-  }
+  with_rows<kMr>(m, [&](auto rows) { tile<decltype(rows)::value>(x, ldx, w, k_count, acc, ldacc, accumulate); });
 }
 
 }  // namespace

@@ -30,6 +30,8 @@ class ThreadPool {
 
  private:
   void worker_main(int thread);
+  void publish(TaskFn fn, void* ctx, int num_tasks, bool per_thread);
+  void wait_for_workers();
   void drain(int thread);
 
   int num_threads_;
