@@ -28,6 +28,44 @@ AlignedBytes aligned_bytes(std::size_t n) {
   return AlignedBytes(p);
 }
 
+// A view of arena floats that reads like the std::vector it replaces.
+struct FloatSpan {
+  float* ptr = nullptr;
+  std::size_t n = 0;
+  float* data() const { return ptr; }
+  std::size_t size() const { return n; }
+  float* begin() const { return ptr; }
+  float* end() const { return ptr + n; }
+  float& operator[](std::size_t i) const { return ptr[i]; }
+};
+
+// Plans every activation buffer of the head into one 64-byte aligned arena: add() while sizing, then
+// commit() hands out the addresses. Nothing is allocated after load (TFLM-style plan → commit → run).
+struct ArenaPlan {
+  struct Entry {
+    FloatSpan* span;
+    void** raw;
+    std::size_t bytes, offset;
+  };
+  std::vector<Entry> entries;
+  std::size_t bytes = 0;
+  void reserve(std::size_t n, FloatSpan* span, void** raw) {
+    entries.push_back({span, raw, n, bytes});
+    bytes += (n + 63) / 64 * 64;
+  }
+  void add(FloatSpan* span, std::size_t floats) {
+    span->n = floats;
+    reserve(floats * sizeof(float), span, nullptr);
+  }
+  void add_bytes(void** raw, std::size_t n) { reserve(n, nullptr, raw); }
+  void commit(unsigned char* base) const {
+    for (const Entry& e : entries) {
+      if (e.span != nullptr) e.span->ptr = reinterpret_cast<float*>(base + e.offset);
+      if (e.raw != nullptr) *e.raw = base + e.offset;
+    }
+  }
+};
+
 // A packed linear layer y = x · Wᵀ + b, W canonical [out, in], in one of three numeric forms.
 enum class Kind { kF32, kW8A8, kInt8WeightOnly };
 struct Linear {
@@ -179,12 +217,18 @@ struct Gr00tHead::Impl {
   };
   std::vector<Block> blocks;
   // Buffers, sized at load.
-  std::vector<float> vl, state_feat, temb, cond, silu_cond, mod, x, a, catbuf, h, z, hn, q, kv_k, kv_v, attn, tmp, ff,
+  FloatSpan vl, state_feat, temb, cond, silu_cond, mod, x, a, catbuf, h, z, hn, q, kv_k, kv_v, attn, tmp, ff,
       y, dec_h, vel, scratch, proj, tau, spatial_h, zspatial;
-  std::vector<std::vector<float>> cross_k, cross_v;  // per cross block, [max_vl][hidden]
-  std::vector<std::uint8_t> mask_text, mask_image;
-  AlignedBytes qws;  // W8A8 activation quantisation + int32 scratch
-  std::size_t qws_bytes = 0;
+  std::vector<FloatSpan> cross_k, cross_v;  // per cross block, [max_vl][hidden]
+  std::uint8_t* mask_text = nullptr;
+  std::uint8_t* mask_image = nullptr;
+  void* qws_ptr = nullptr;  // W8A8 activation quantisation + int32 scratch
+  struct Qws {
+    void* p;
+    void* get() const { return p; }
+  } qws{nullptr};
+  AlignedBytes arena;
+  std::size_t arena_bytes = 0;
   std::uint64_t cached_vl_sample = 0;  // 0: nothing cached
   int cached_num_vl = 0;
   std::int64_t dit_params = 0;
@@ -308,7 +352,8 @@ std::unique_ptr<Gr00tHead> Gr00tHead::load(const std::string& dir, int embodimen
     return nullptr;
   }
   const int T = 1 + d.horizon, H = d.horizon, V = max_vl_tokens;
-  auto buf = [](std::vector<float>& v, std::size_t n) { v.assign(n, 0.0f); };
+  ArenaPlan plan;
+  auto buf = [&plan](FloatSpan& v, std::size_t n) { plan.add(&v, n); };
   buf(m.vl, static_cast<std::size_t>(V) * d.vl_width);
   buf(m.state_feat, hd);
   buf(m.temb, hd);
@@ -335,14 +380,22 @@ std::unique_ptr<Gr00tHead> Gr00tHead::load(const std::string& dir, int embodimen
   buf(m.tau, hd);
   buf(m.spatial_h, d.spatial_hidden > 0 ? d.spatial_hidden : 1);
   buf(m.zspatial, hd);
-  for (const auto& blk : m.blocks) {
-    if (!blk.cross) continue;
-    m.cross_k.emplace_back(static_cast<std::size_t>(V) * hd, 0.0f);
-    m.cross_v.emplace_back(static_cast<std::size_t>(V) * hd, 0.0f);
+  int num_cross = 0;
+  for (const auto& blk : m.blocks) num_cross += blk.cross ? 1 : 0;
+  m.cross_k.resize(num_cross);
+  m.cross_v.resize(num_cross);
+  for (int c = 0; c < num_cross; ++c) {
+    buf(m.cross_k[c], static_cast<std::size_t>(V) * hd);
+    buf(m.cross_v[c], static_cast<std::size_t>(V) * hd);
   }
   const int max_rows = std::max(T, V), max_k = std::max({d.ffn, d.vl_width, 2 * hd});
-  m.qws_bytes = kernels::qlinear_workspace_bytes(max_rows, max_k, threads < 1 ? 1 : threads);
-  m.qws = aligned_bytes(m.qws_bytes);
+  plan.add_bytes(&m.qws_ptr, kernels::qlinear_workspace_bytes(max_rows, max_k, threads < 1 ? 1 : threads));
+  plan.add_bytes(reinterpret_cast<void**>(&m.mask_text), static_cast<std::size_t>(V));
+  plan.add_bytes(reinterpret_cast<void**>(&m.mask_image), static_cast<std::size_t>(V));
+  m.arena_bytes = plan.bytes;
+  m.arena = aligned_bytes(plan.bytes);
+  plan.commit(m.arena.get());
+  m.qws.p = m.qws_ptr;
   // Parameter count of the DiT as the spec counts it (timestep encoder, blocks, final layer).
   auto lin_params = [](const Linear& l) { return static_cast<std::int64_t>(l.out) * l.in + l.out; };
   m.dit_params = lin_params(m.t1) + lin_params(m.t2) + lin_params(m.proj_out_1) + lin_params(m.proj_out_2);
@@ -364,8 +417,6 @@ std::unique_ptr<Gr00tHead> Gr00tHead::load(const std::string& dir, int embodimen
   for (const auto& blk : m.blocks) {
     for (const Linear* l : {&blk.ada, &blk.q, &blk.k, &blk.v, &blk.o, &blk.ff0, &blk.ff2}) m.weight_bytes += packed(*l);
   }
-  m.mask_text.assign(V, 0);
-  m.mask_image.assign(V, 0);
   std::unique_ptr<Gr00tHead> head(new Gr00tHead());
   head->dims_ = d;
   head->impl_ = std::move(impl);
@@ -471,7 +522,7 @@ bool Gr00tHead::run(const Gr00tHeadInputs& in, float* chunk, kernels::ThreadPool
         shape.num_keys = Lv;
         kk = m.cross_k[cross_index].data();
         vv = m.cross_v[cross_index].data();
-        mask = blk.mask_kind == 1 ? m.mask_text.data() : m.mask_image.data();
+        mask = blk.mask_kind == 1 ? m.mask_text : m.mask_image;
         ++cross_index;
       } else {
         ok &= apply(blk.k, m.hn.data(), T, hd, m.kv_k.data(), hd, Activation::kNone, m.qws.get(), pool);
@@ -510,17 +561,6 @@ bool Gr00tHead::run(const Gr00tHeadInputs& in, float* chunk, kernels::ThreadPool
 
 std::int64_t Gr00tHead::dit_parameters() const { return impl_->dit_params; }
 std::size_t Gr00tHead::weight_bytes() const { return impl_->weight_bytes; }
-std::size_t Gr00tHead::activation_bytes() const {
-  const Impl& m = *impl_;
-  std::size_t floats = 0;
-  for (const std::vector<float>* v : {&m.vl, &m.state_feat, &m.temb, &m.cond, &m.silu_cond, &m.mod, &m.x, &m.a, &m.catbuf,
-                                      &m.h, &m.z, &m.hn, &m.q, &m.kv_k, &m.kv_v, &m.attn, &m.tmp, &m.ff, &m.y, &m.dec_h,
-                                      &m.vel, &m.scratch, &m.proj, &m.tau, &m.spatial_h, &m.zspatial}) {
-    floats += v->size();
-  }
-  for (const auto& v : m.cross_k) floats += v.size();
-  for (const auto& v : m.cross_v) floats += v.size();
-  return floats * sizeof(float) + m.qws_bytes + m.mask_text.size() + m.mask_image.size();
-}
+std::size_t Gr00tHead::activation_bytes() const { return impl_->arena_bytes; }
 
 }  // namespace pointact::models

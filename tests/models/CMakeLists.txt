@@ -52,4 +52,12 @@ if(NOT CMAKE_CROSSCOMPILING)
                sh -c "$<TARGET_FILE:pointact-convert> run --checkpoint ${_dir} --embodiment ${_eid} --inputs ${_fx}/inputs.safetensors --out ${_out} ${_run_flag} && ${_py} ${_ref} compare --checkpoint ${_dir} --inputs ${_fx}/inputs.safetensors --embodiment ${_eid} --actual ${_out} --tolerance ${_tol} ${_ref_flag}")
     set_tests_properties(${_name} PROPERTIES FIXTURES_REQUIRED head_fixture LABELS "models")
   endforeach()
+
+  # Displacement semantics (method.md §1.3): the head sees only d = p_t − p_g. Two different point pairs
+  # with the same (exactly representable) d, and d given directly, must give bit-identical chunks.
+  set(_d 0.125 -0.25 0.5)
+  set(_sem ${CMAKE_CURRENT_BINARY_DIR}/semantics)
+  add_test(NAME head_displacement_semantics
+           COMMAND sh -c "mkdir -p ${_sem} && ${_py} ${_ref} make-inputs --checkpoint ${_fx} --out ${_sem}/d.safetensors --displacement 0.125 -0.25 0.5 && ${_py} ${_ref} make-inputs --checkpoint ${_fx} --out ${_sem}/p1.safetensors --points --displacement 0.125 -0.25 0.5 --gripper 0.5 0.25 0.75 && ${_py} ${_ref} make-inputs --checkpoint ${_fx} --out ${_sem}/p2.safetensors --points --displacement 0.125 -0.25 0.5 --gripper -1.0 2.0 0.0625 && for f in d p1 p2; do $<TARGET_FILE:pointact-convert> run --checkpoint ${_fx} --embodiment 1 --inputs ${_sem}/$f.safetensors --out ${_sem}/$f.out.safetensors || exit 1; done && cmp ${_sem}/d.out.safetensors ${_sem}/p1.out.safetensors && cmp ${_sem}/d.out.safetensors ${_sem}/p2.out.safetensors")
+  set_tests_properties(head_displacement_semantics PROPERTIES FIXTURES_REQUIRED head_fixture LABELS "models")
 endif()

@@ -168,6 +168,8 @@ def main():
     mk.add_argument("--seed", type=int, default=7)
     mk.add_argument("--points", action="store_true", help="write target_point/gripper_point instead of d")
     mk.add_argument("--displacement", type=float, nargs=3, default=None)
+    mk.add_argument("--gripper", type=float, nargs=3, default=[0.4, 0.1, 0.3],
+                    help="gripper point with --points; target = gripper + displacement")
     cmp_ = sub.add_parser("compare")
     cmp_.add_argument("--checkpoint", required=True)
     cmp_.add_argument("--inputs", required=True)
@@ -190,7 +192,7 @@ def main():
              "noise": ("F32", rng.standard_normal((H, A)).astype(np.float32))}
         d = np.array(args.displacement if args.displacement else [0.12, -0.05, 0.2], np.float32)
         if args.points:
-            g = np.array([0.4, 0.1, 0.3], np.float32)
+            g = np.array(args.gripper, np.float32)
             t["target_point"] = ("F32", (g + d).astype(np.float32))
             t["gripper_point"] = ("F32", g)
         else:
