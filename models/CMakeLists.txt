@@ -1,7 +1,7 @@
 # models/: the weight container (safetensors) first; the device model format, the GR00T N1.6 head graph
 # with the spatial MLP, memory planning and pointact-convert build on it (models issue).
 pointact_library(models
-  SOURCES src/safetensors.cpp src/gr00t_head.cpp
+  SOURCES src/safetensors.cpp src/gr00t_head.cpp src/sha256.cpp
   DEPS pointact::kernels
   PRIVATE_DEPS pointact::yaml_cpp)
 

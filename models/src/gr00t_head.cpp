@@ -5,12 +5,15 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <cstdio>
 #include <cstring>
+#include <set>
 
 #include "pointact/kernels/attention.h"
 #include "pointact/kernels/ops.h"
 #include "pointact/kernels/qgemm.h"
 #include "pointact/kernels/wgemm.h"
+#include "pointact/models/sha256.h"
 
 namespace pointact::models {
 namespace {
@@ -110,24 +113,49 @@ std::string shape_str(const std::vector<std::int64_t>& s) {
   return r + "]";
 }
 
-// Reads checkpoint tensors as fp32, checking shapes; the first failure is kept in `error`.
+// Tensors recorded while converting, written as the device model.
+struct Recorder {
+  struct Owned {
+    std::string name;
+    DType dtype;
+    std::vector<std::int64_t> shape;
+    std::vector<unsigned char> bytes;
+  };
+  std::vector<Owned> tensors;
+  std::vector<std::pair<std::string, double>> quant_error;  // relative Frobenius, per quantised linear
+  template <class T>
+  void add(const std::string& name, DType dtype, std::vector<std::int64_t> shape, const std::vector<T>& v) {
+    Owned o{name, dtype, std::move(shape), {}};
+    o.bytes.resize(v.size() * sizeof(T));
+    std::memcpy(o.bytes.data(), v.data(), o.bytes.size());
+    tensors.push_back(std::move(o));
+  }
+};
+
+// Reads weights as fp32, checking names, shapes and dtypes; the first failure is kept in `error`.
+// Two sources: a GR00T checkpoint (embodiment layers W[E, in, out]) or a pointact device model
+// (`device`: every linear canonical [out, in] as `.weight` F32 or `.qweight` I8 + `.scale`).
 struct Loader {
   const Checkpoint& ck;
   std::string error;
+  bool device = false;
+  Recorder* recorder = nullptr;
+  std::set<std::string> used;
 
-  const TensorView* get(const std::string& name, const std::vector<std::int64_t>& shape) {
+  const TensorView* get(const std::string& name, const std::vector<std::int64_t>& shape, bool int8 = false) {
     if (!error.empty()) return nullptr;
     const TensorView* t = ck.find(name);
     if (t == nullptr) {
       error = "tensor '" + name + "' is missing (expected " + shape_str(shape) + ")";
       return nullptr;
     }
+    used.insert(name);
     if (t->shape != shape) {
       error = "tensor '" + name + "': expected shape " + shape_str(shape) + ", found " + t->describe();
       return nullptr;
     }
-    if (t->dtype == DType::kI8) {
-      error = "tensor '" + name + "': expected F32, BF16 or F16 weights, found I8 (a quantised device model?)";
+    if (int8 != (t->dtype == DType::kI8)) {
+      error = "tensor '" + name + "': expected " + (int8 ? "I8" : "F32, BF16 or F16") + ", found " + t->describe();
       return nullptr;
     }
     return t;
@@ -156,10 +184,15 @@ struct Loader {
     return out;
   }
 
-  std::vector<float> vec(const std::string& name, std::int64_t n) { return floats(get(name, {n}), 0, n); }
+  std::vector<float> vec(const std::string& name, std::int64_t n) {
+    std::vector<float> v = floats(get(name, {n}), 0, n);
+    if (recorder != nullptr) recorder->add(name, DType::kF32, {n}, v);
+    return v;
+  }
 
-  Linear pack(kernels::Isa isa, const std::vector<float>& w_out_in, const std::vector<float>& bias, int out, int in,
-              Kind kind) {
+  // Packs (and, converting, records) one linear from fp32 weights, quantising when `kind` asks for int8.
+  Linear pack(kernels::Isa isa, const std::string& prefix, const std::vector<float>& w_out_in,
+              const std::vector<float>& bias, int out, int in, Kind kind) {
     Linear l;
     l.in = in;
     l.out = out;
@@ -167,11 +200,39 @@ struct Loader {
     if (kind == Kind::kF32) {
       l.storage = aligned_bytes(kernels::packed_sweights_bytes(isa, out, in));
       l.w = kernels::pack_sweights(isa, w_out_in.data(), bias.data(), out, in, l.storage.get());
+      if (recorder != nullptr) {
+        recorder->add(prefix + ".weight", DType::kF32, {out, in}, w_out_in);
+        recorder->add(prefix + ".bias", DType::kF32, {out}, bias);
+      }
       return l;
     }
     std::vector<std::int8_t> q;
     std::vector<float> scale;
     quantize_per_channel(w_out_in, out, in, &q, &scale);
+    if (recorder != nullptr) {
+      double num = 0, den = 0;
+      for (int o = 0; o < out; ++o) {
+        for (int i = 0; i < in; ++i) {
+          const double w = w_out_in[static_cast<std::size_t>(o) * in + i];
+          const double e = w - static_cast<double>(q[static_cast<std::size_t>(o) * in + i]) * scale[o];
+          num += e * e;
+          den += w * w;
+        }
+      }
+      recorder->quant_error.emplace_back(prefix, den > 0 ? std::sqrt(num / den) : 0.0);
+      recorder->add(prefix + ".qweight", DType::kI8, {out, in}, q);
+      recorder->add(prefix + ".scale", DType::kF32, {out}, scale);
+      recorder->add(prefix + ".bias", DType::kF32, {out}, bias);
+    }
+    return pack_int8(isa, q, scale, bias, out, in, kind);
+  }
+
+  static Linear pack_int8(kernels::Isa isa, const std::vector<std::int8_t>& q, const std::vector<float>& scale,
+                          const std::vector<float>& bias, int out, int in, Kind kind) {
+    Linear l;
+    l.in = in;
+    l.out = out;
+    l.kind = kind;
     if (kind == Kind::kW8A8) {
       l.storage = aligned_bytes(kernels::packed_qweights_bytes(isa, out, in));
       l.qw = kernels::pack_qweights(isa, q.data(), scale.data(), bias.data(), out, in, l.storage.get());
@@ -182,17 +243,45 @@ struct Loader {
     return l;
   }
 
+  // A device model's linear: int8 as stored (no requantisation), dequantised for the fp32 path.
+  Linear device_linear(kernels::Isa isa, const std::string& prefix, int out, int in, Kind kind) {
+    if (error.empty() && ck.find(prefix + ".qweight") == nullptr && ck.find(prefix + ".weight") == nullptr) {
+      error = "tensor '" + prefix + ".qweight' (int8) or '" + prefix + ".weight' (fp32) is missing (expected [" +
+              std::to_string(out) + ", " + std::to_string(in) + "])";
+      return Linear{};
+    }
+    const std::vector<float> bias = floats(get(prefix + ".bias", {out}), 0, out);
+    if (ck.find(prefix + ".qweight") == nullptr) {
+      const TensorView* w = get(prefix + ".weight", {out, in});
+      return pack(isa, prefix, floats(w, 0, static_cast<std::size_t>(out) * in), bias, out, in, kind);
+    }
+    const TensorView* qt = get(prefix + ".qweight", {out, in}, true);
+    const std::vector<float> scale = floats(get(prefix + ".scale", {out}), 0, out);
+    if (qt == nullptr || !error.empty()) return Linear{};
+    const auto* qd = static_cast<const std::int8_t*>(qt->data);
+    std::vector<std::int8_t> q(qd, qd + static_cast<std::size_t>(out) * in);
+    if (kind != Kind::kF32) return pack_int8(isa, q, scale, bias, out, in, kind);
+    std::vector<float> w(q.size());
+    for (int o = 0; o < out; ++o) {
+      for (int i = 0; i < in; ++i) w[static_cast<std::size_t>(o) * in + i] = q[static_cast<std::size_t>(o) * in + i] * scale[o];
+    }
+    return pack(isa, prefix, w, bias, out, in, Kind::kF32);
+  }
+
   // nn.Linear: prefix.weight [out, in], prefix.bias [out].
   Linear linear(kernels::Isa isa, const std::string& prefix, int out, int in, Kind kind = Kind::kF32) {
+    if (device) return device_linear(isa, prefix, out, in, kind);
     const TensorView* w = get(prefix + ".weight", {out, in});
     const std::vector<float> wf = floats(w, 0, static_cast<std::size_t>(out) * in);
-    const std::vector<float> b = vec(prefix + ".bias", out);
-    return pack(isa, wf, b, out, in, kind);
+    const std::vector<float> b = floats(get(prefix + ".bias", {out}), 0, out);
+    return pack(isa, prefix, wf, b, out, in, kind);
   }
 
   // CategorySpecificLinear: prefix.W [E, in, out], prefix.b [E, out]; slice `eid`, transpose to [out, in].
+  // In a device model the slice is already stored as a canonical linear under the same prefix.
   Linear category(kernels::Isa isa, const std::string& prefix, int E, int eid, int in, int out,
                   Kind kind = Kind::kF32) {
+    if (device) return device_linear(isa, prefix, out, in, kind);
     const TensorView* w = get(prefix + ".W", {E, in, out});
     const TensorView* b = get(prefix + ".b", {E, out});
     const std::vector<float> slice = floats(w, static_cast<std::size_t>(eid) * in * out, static_cast<std::size_t>(in) * out);
@@ -200,7 +289,7 @@ struct Loader {
     for (int i = 0; i < in; ++i) {
       for (int o = 0; o < out; ++o) t[static_cast<std::size_t>(o) * in + i] = slice[static_cast<std::size_t>(i) * out + o];
     }
-    return pack(isa, t, floats(b, static_cast<std::size_t>(eid) * out, out), out, in, kind);
+    return pack(isa, prefix, t, floats(b, static_cast<std::size_t>(eid) * out, out), out, in, kind);
   }
 };
 
@@ -237,47 +326,149 @@ struct Gr00tHead::Impl {
 
 Gr00tHead::~Gr00tHead() = default;
 
+namespace {
+
+// Re-emits a YAML/JSON node as compact JSON (numbers stay numbers, everything else is quoted).
+std::string to_json(const YAML::Node& n) {
+  switch (n.Type()) {
+    case YAML::NodeType::Map: {
+      std::string s = "{";
+      bool first = true;
+      for (const auto& kv : n) {
+        s += (first ? "" : ",") + json_quote(kv.first.as<std::string>()) + ":" + to_json(kv.second);
+        first = false;
+      }
+      return s + "}";
+    }
+    case YAML::NodeType::Sequence: {
+      std::string s = "[";
+      for (std::size_t i = 0; i < n.size(); ++i) s += (i ? "," : "") + to_json(n[i]);
+      return s + "]";
+    }
+    case YAML::NodeType::Scalar: {
+      const std::string& t = n.Scalar();
+      char* end = nullptr;
+      std::strtod(t.c_str(), &end);
+      const bool number = !t.empty() && end == t.c_str() + t.size() && t != "nan" && t != "inf";
+      return number ? t : json_quote(t);
+    }
+    default: return "null";
+  }
+}
+
+}  // namespace
+
+struct Gr00tHead::LoadContext {
+  Recorder* recorder = nullptr;     // converting: record every tensor for the device model
+  std::string spatial_mlp_path;     // spatial MLP tensors from this file instead of the checkpoint
+  int resolved_embodiment = -1;     // out: the embodiment the weights were sliced to
+};
+
 std::unique_ptr<Gr00tHead> Gr00tHead::load(const std::string& dir, int embodiment, kernels::Isa isa, int max_vl_tokens,
                                            int threads, std::string* error, Precision precision) {
+  LoadContext ctx;
+  return load_impl(dir, embodiment, isa, max_vl_tokens, threads, error, precision, &ctx);
+}
+
+std::unique_ptr<Gr00tHead> Gr00tHead::load_impl(const std::string& dir, int embodiment, kernels::Isa isa,
+                                                int max_vl_tokens, int threads, std::string* error, Precision precision,
+                                                LoadContext* ctx) {
   auto ck = Checkpoint::open(dir, error);
   if (!ck) return nullptr;
-  YAML::Node cfg;
-  const std::string cfg_path = dir + "/config.json";
-  try {
-    cfg = YAML::LoadFile(cfg_path);
-  } catch (const YAML::Exception& e) {
-    *error = cfg_path + ": " + e.what();
-    return nullptr;
-  }
-  Gr00tHeadDims d;
-  try {
-    d.horizon = cfg["action_horizon"].as<int>();
-    d.state_dim = cfg["max_state_dim"].as<int>();
-    d.action_dim = cfg["max_action_dim"].as<int>();
-    d.num_steps = cfg["num_inference_timesteps"].as<int>();
-    d.num_buckets = cfg["num_timestep_buckets"].as<int>();
-    d.heads = cfg["diffusion_model_cfg"]["num_attention_heads"].as<int>();
-    d.head_dim = cfg["diffusion_model_cfg"]["attention_head_dim"].as<int>();
-  } catch (const YAML::Exception& e) {
-    *error = cfg_path + ": missing or malformed field (" + e.what() + ")";
-    return nullptr;
-  }
   const std::string P = "action_head.";
   auto shape_of = [&](const std::string& name, std::size_t dim) -> int {
     const TensorView* t = ck->find(name);
     return (t != nullptr && t->shape.size() > dim) ? static_cast<int>(t->shape[dim]) : -1;
   };
-  d.hidden = shape_of(P + "position_embedding.weight", 1);
-  d.vl_width = shape_of(P + "vlln.weight", 0);
-  d.ffn = shape_of(P + "model.transformer_blocks.0.ff.net.0.proj.weight", 0);
-  d.out_dim = shape_of(P + "model.proj_out_2.weight", 0);
-  d.state_hidden = shape_of(P + "state_encoder.layer1.W", 2);
-  d.decoder_hidden = shape_of(P + "action_decoder.layer1.W", 2);
-  d.timestep_in = shape_of(P + "model.timestep_encoder.timestep_embedder.linear_1.weight", 1);
-  d.spatial_hidden = ck->find(P + "spatial_mlp.fc1.weight") != nullptr ? shape_of(P + "spatial_mlp.fc1.weight", 0) : 0;
-  const int E = shape_of(P + "state_encoder.layer1.W", 0);
-  while (ck->find(P + "model.transformer_blocks." + std::to_string(d.layers) + ".norm1.linear.weight") != nullptr) {
-    ++d.layers;
+  // A pointact device model carries its configuration in the safetensors metadata.
+  const bool device = ck->shards().size() == 1 && ck->shards()[0]->metadata().count("pointact") != 0;
+  Gr00tHeadDims d;
+  int E = 0;
+  std::string cfg_path = dir + "/config.json";
+  if (device) {
+    cfg_path = ck->shards()[0]->path() + " (metadata 'pointact')";
+    try {
+      const YAML::Node meta = YAML::Load(ck->shards()[0]->metadata().at("pointact"));
+      if (meta["format"].as<std::string>() != "pointact-device-model" || meta["format_version"].as<int>() != 1) {
+        *error = cfg_path + ": not a format-1 pointact device model";
+        return nullptr;
+      }
+      if (meta["architecture"].as<std::string>() != "gr00t_n1.6") {
+        *error = cfg_path + ": architecture '" + meta["architecture"].as<std::string>() + "' is not gr00t_n1.6";
+        return nullptr;
+      }
+      const YAML::Node dm = meta["dims"];
+      d.hidden = dm["hidden"].as<int>();
+      d.heads = dm["heads"].as<int>();
+      d.head_dim = dm["head_dim"].as<int>();
+      d.ffn = dm["ffn"].as<int>();
+      d.vl_width = dm["vl_width"].as<int>();
+      d.layers = dm["layers"].as<int>();
+      d.out_dim = dm["out_dim"].as<int>();
+      d.state_dim = dm["state_dim"].as<int>();
+      d.action_dim = dm["action_dim"].as<int>();
+      d.state_hidden = dm["state_hidden"].as<int>();
+      d.decoder_hidden = dm["decoder_hidden"].as<int>();
+      d.timestep_in = dm["timestep_in"].as<int>();
+      d.horizon = dm["horizon"].as<int>();
+      d.num_steps = dm["num_steps"].as<int>();
+      d.num_buckets = dm["num_buckets"].as<int>();
+      d.spatial_hidden = meta["spatial_mlp"]["present"].as<bool>() ? meta["spatial_mlp"]["hidden"].as<int>() : 0;
+      const int stored = meta["embodiment"]["id"].as<int>();
+      if (embodiment >= 0 && embodiment != stored) {
+        *error = cfg_path + ": converted for embodiment " + std::to_string(stored) + ", asked for " +
+                 std::to_string(embodiment);
+        return nullptr;
+      }
+      embodiment = stored;
+      E = 1;
+    } catch (const YAML::Exception& e) {
+      *error = cfg_path + ": missing or malformed field (" + e.what() + ")";
+      return nullptr;
+    }
+  } else {
+    YAML::Node cfg;
+    try {
+      cfg = YAML::LoadFile(cfg_path);
+    } catch (const YAML::Exception& e) {
+      *error = cfg_path + ": " + e.what();
+      return nullptr;
+    }
+    try {
+      d.horizon = cfg["action_horizon"].as<int>();
+      d.state_dim = cfg["max_state_dim"].as<int>();
+      d.action_dim = cfg["max_action_dim"].as<int>();
+      d.num_steps = cfg["num_inference_timesteps"].as<int>();
+      d.num_buckets = cfg["num_timestep_buckets"].as<int>();
+      d.heads = cfg["diffusion_model_cfg"]["num_attention_heads"].as<int>();
+      d.head_dim = cfg["diffusion_model_cfg"]["attention_head_dim"].as<int>();
+    } catch (const YAML::Exception& e) {
+      *error = cfg_path + ": missing or malformed field (" + e.what() + ")";
+      return nullptr;
+    }
+    d.hidden = shape_of(P + "position_embedding.weight", 1);
+    d.vl_width = shape_of(P + "vlln.weight", 0);
+    d.ffn = shape_of(P + "model.transformer_blocks.0.ff.net.0.proj.weight", 0);
+    d.out_dim = shape_of(P + "model.proj_out_2.weight", 0);
+    d.state_hidden = shape_of(P + "state_encoder.layer1.W", 2);
+    d.decoder_hidden = shape_of(P + "action_decoder.layer1.W", 2);
+    d.timestep_in = shape_of(P + "model.timestep_encoder.timestep_embedder.linear_1.weight", 1);
+    d.spatial_hidden = ck->find(P + "spatial_mlp.fc1.weight") != nullptr ? shape_of(P + "spatial_mlp.fc1.weight", 0) : 0;
+    E = shape_of(P + "state_encoder.layer1.W", 0);
+    while (ck->find(P + "model.transformer_blocks." + std::to_string(d.layers) + ".norm1.linear.weight") != nullptr) {
+      ++d.layers;
+    }
+  }
+  std::unique_ptr<Checkpoint> spatial_ck;
+  if (!ctx->spatial_mlp_path.empty()) {
+    spatial_ck = Checkpoint::open(ctx->spatial_mlp_path, error);
+    if (!spatial_ck) return nullptr;
+    const TensorView* fc1 = spatial_ck->find(P + "spatial_mlp.fc1.weight");
+    if (fc1 == nullptr || fc1->shape.size() != 2) {
+      *error = ctx->spatial_mlp_path + ": no tensor 'action_head.spatial_mlp.fc1.weight' [h, 3]";
+      return nullptr;
+    }
+    d.spatial_hidden = static_cast<int>(fc1->shape[0]);
   }
   d.max_vl_tokens = max_vl_tokens;
   if (d.hidden <= 0 || d.vl_width <= 0 || d.ffn <= 0 || d.out_dim <= 0 || d.state_hidden <= 0 ||
@@ -291,8 +482,9 @@ std::unique_ptr<Gr00tHead> Gr00tHead::load(const std::string& dir, int embodimen
              " but the DiT is " + std::to_string(d.hidden) + " wide";
     return nullptr;
   }
-  if (embodiment < 0 || embodiment >= E) {
-    *error = "embodiment id " + std::to_string(embodiment) + " outside the checkpoint's " + std::to_string(E);
+  if (!device && (embodiment < 0 || embodiment >= E)) {
+    *error = "embodiment id " + std::to_string(embodiment) + " outside the checkpoint's " + std::to_string(E) +
+             " (a GR00T checkpoint holds all embodiments: choose one)";
     return nullptr;
   }
   if (d.horizon + 1 > kernels::kMaxAttentionQueries || max_vl_tokens > kernels::kMaxAttentionKeys || max_vl_tokens < 1) {
@@ -300,31 +492,41 @@ std::unique_ptr<Gr00tHead> Gr00tHead::load(const std::string& dir, int embodimen
              std::to_string(kernels::kMaxAttentionKeys) + "]";
     return nullptr;
   }
+  ctx->resolved_embodiment = embodiment;
+  const int eid = device ? 0 : embodiment;
 
   auto impl = std::make_unique<Impl>();
   Impl& m = *impl;
   m.d = d;
-  Loader L{*ck, {}};
+  Loader L{*ck, {}, device, ctx->recorder, {}};
   const int hd = d.hidden;
   m.vlln_w = L.vec(P + "vlln.weight", d.vl_width);
   m.vlln_b = L.vec(P + "vlln.bias", d.vl_width);
-  const TensorView* pos = L.get(P + "position_embedding.weight", {shape_of(P + "position_embedding.weight", 0), hd});
+  const int pos_rows = device ? d.horizon : shape_of(P + "position_embedding.weight", 0);
+  const TensorView* pos = L.get(P + "position_embedding.weight", {pos_rows, hd});
   if (pos != nullptr && pos->shape[0] < d.horizon) L.error = "position_embedding has fewer rows than the horizon";
   m.pos_emb = L.floats(pos, 0, static_cast<std::size_t>(d.horizon) * hd);
-  m.state1 = L.category(isa, P + "state_encoder.layer1", E, embodiment, d.state_dim, d.state_hidden);
-  m.state2 = L.category(isa, P + "state_encoder.layer2", E, embodiment, d.state_hidden, hd);
-  m.act1 = L.category(isa, P + "action_encoder.W1", E, embodiment, d.action_dim, hd);
+  if (ctx->recorder != nullptr) ctx->recorder->add(P + "position_embedding.weight", DType::kF32, {d.horizon, hd}, m.pos_emb);
+  m.state1 = L.category(isa, P + "state_encoder.layer1", E, eid, d.state_dim, d.state_hidden);
+  m.state2 = L.category(isa, P + "state_encoder.layer2", E, eid, d.state_hidden, hd);
+  m.act1 = L.category(isa, P + "action_encoder.W1", E, eid, d.action_dim, hd);
   // int8: the DiT's and action encoder's token linears are W8A8; the M = 1 AdaLN regressions are int8
   // weight-only (fp32 activations); timestep encoder, final projection, small MLPs stay fp32 (DESIGN §6).
   const bool q8 = precision == Precision::kInt8;
   const Kind w8a8 = q8 ? Kind::kW8A8 : Kind::kF32;
   const Kind wonly = q8 ? Kind::kInt8WeightOnly : Kind::kF32;
-  m.act2 = L.category(isa, P + "action_encoder.W2", E, embodiment, 2 * hd, hd, w8a8);
-  m.act3 = L.category(isa, P + "action_encoder.W3", E, embodiment, hd, hd, w8a8);
+  m.act2 = L.category(isa, P + "action_encoder.W2", E, eid, 2 * hd, hd, w8a8);
+  m.act3 = L.category(isa, P + "action_encoder.W3", E, eid, hd, hd, w8a8);
   const std::string te = P + "model.timestep_encoder.timestep_embedder.";
   m.t1 = L.linear(isa, te + "linear_1", hd, d.timestep_in);
   m.t2 = L.linear(isa, te + "linear_2", hd, hd);
   for (int i = 0; i < d.layers; ++i) {
+    if (ctx->recorder != nullptr) {  // converting: a progress bar on stderr, one step per block
+      const int filled = 32 * (i + 1) / d.layers;
+      std::fprintf(stderr, "\r[%.*s%*s] block %d/%d", filled, "################################", 32 - filled, "", i + 1,
+                   d.layers);
+      if (i + 1 == d.layers) std::fprintf(stderr, "\n");
+    }
     const std::string b = P + "model.transformer_blocks." + std::to_string(i) + ".";
     Impl::Block blk;
     blk.cross = i % 2 == 0;
@@ -341,11 +543,24 @@ std::unique_ptr<Gr00tHead> Gr00tHead::load(const std::string& dir, int embodimen
   }
   m.proj_out_1 = L.linear(isa, P + "model.proj_out_1", 2 * hd, hd, wonly);
   m.proj_out_2 = L.linear(isa, P + "model.proj_out_2", d.out_dim, hd);
-  m.dec1 = L.category(isa, P + "action_decoder.layer1", E, embodiment, d.out_dim, d.decoder_hidden);
-  m.dec2 = L.category(isa, P + "action_decoder.layer2", E, embodiment, d.decoder_hidden, d.action_dim);
+  m.dec1 = L.category(isa, P + "action_decoder.layer1", E, eid, d.out_dim, d.decoder_hidden);
+  m.dec2 = L.category(isa, P + "action_decoder.layer2", E, eid, d.decoder_hidden, d.action_dim);
   if (d.spatial_hidden > 0) {
-    m.sp1 = L.linear(isa, P + "spatial_mlp.fc1", d.spatial_hidden, 3);
-    m.sp2 = L.linear(isa, P + "spatial_mlp.fc2", hd, d.spatial_hidden);
+    Loader Ls{spatial_ck ? *spatial_ck : *ck, {}, device && !spatial_ck, ctx->recorder, {}};
+    m.sp1 = Ls.linear(isa, P + "spatial_mlp.fc1", d.spatial_hidden, 3);
+    m.sp2 = Ls.linear(isa, P + "spatial_mlp.fc2", hd, d.spatial_hidden);
+    if (L.error.empty() && !Ls.error.empty()) L.error = (spatial_ck ? ctx->spatial_mlp_path + ": " : "") + Ls.error;
+    if (!spatial_ck) L.used.insert(Ls.used.begin(), Ls.used.end());
+  }
+  if (L.error.empty() && device) {
+    // Every tensor of a device model must be one the head consumed: anything else means the file and its
+    // metadata disagree.
+    for (const TensorView* t : ck->tensors()) {
+      if (L.used.count(t->name) == 0) {
+        L.error = "tensor '" + t->name + "' is not part of the model its metadata describes";
+        break;
+      }
+    }
   }
   if (!L.error.empty()) {
     *error = dir + ": " + L.error;
@@ -562,5 +777,110 @@ bool Gr00tHead::run(const Gr00tHeadInputs& in, float* chunk, kernels::ThreadPool
 std::int64_t Gr00tHead::dit_parameters() const { return impl_->dit_params; }
 std::size_t Gr00tHead::weight_bytes() const { return impl_->weight_bytes; }
 std::size_t Gr00tHead::activation_bytes() const { return impl_->arena_bytes; }
+
+bool Gr00tHead::convert(const std::string& dir, const std::string& embodiment, Precision precision,
+                        const std::string& spatial_mlp_path, const std::string& out_path, std::string* report,
+                        std::string* error) {
+  // Embodiment: a tag of embodiment_id.json, or a number.
+  YAML::Node ids, stats;
+  try {
+    ids = YAML::LoadFile(dir + "/embodiment_id.json");
+    stats = YAML::LoadFile(dir + "/statistics.json");
+  } catch (const YAML::Exception& e) {
+    *error = dir + ": embodiment_id.json or statistics.json unreadable: " + e.what();
+    return false;
+  }
+  std::string tag;
+  int id = -1;
+  for (const auto& kv : ids) {
+    if (kv.first.as<std::string>() == embodiment) {
+      tag = embodiment;
+      id = kv.second.as<int>();
+    }
+  }
+  if (id < 0) {
+    char* end = nullptr;
+    const long v = std::strtol(embodiment.c_str(), &end, 10);
+    if (embodiment.empty() || *end != '\0') {
+      std::string known;
+      for (const auto& kv : ids) known += (known.empty() ? "" : ", ") + kv.first.as<std::string>();
+      *error = dir + "/embodiment_id.json: no embodiment '" + embodiment + "' (known: " + known + ")";
+      return false;
+    }
+    id = static_cast<int>(v);
+    for (const auto& kv : ids) {
+      if (kv.second.as<int>() == id) tag = kv.first.as<std::string>();
+    }
+  }
+  if (tag.empty() || !stats[tag]) {
+    *error = dir + "/statistics.json: no statistics for embodiment '" + (tag.empty() ? embodiment : tag) + "'";
+    return false;
+  }
+  // The source's identity: SHA-256 over its safetensors files in order.
+  std::string sha;
+  {
+    auto ck = Checkpoint::open(dir, error);
+    if (!ck) return false;
+    Sha256 h;
+    std::vector<char> buf(1 << 20);
+    for (const auto& shard : ck->shards()) {
+      std::FILE* f = std::fopen(shard->path().c_str(), "rb");
+      if (f == nullptr) {
+        *error = shard->path() + ": cannot read";
+        return false;
+      }
+      std::size_t n;
+      while ((n = std::fread(buf.data(), 1, buf.size(), f)) > 0) h.update(buf.data(), n);
+      std::fclose(f);
+    }
+    sha = h.hex_digest();
+  }
+  Recorder rec;
+  LoadContext ctx;
+  ctx.recorder = &rec;
+  ctx.spatial_mlp_path = spatial_mlp_path;
+  auto head = load_impl(dir, id, kernels::Isa::kScalar, 1, 1, error, precision, &ctx);
+  if (!head) return false;
+  const Gr00tHeadDims& d = head->dims();
+  std::string meta = "{\"format\":\"pointact-device-model\",\"format_version\":1,\"architecture\":\"gr00t_n1.6\",";
+  meta += "\"dims\":{\"hidden\":" + std::to_string(d.hidden) + ",\"heads\":" + std::to_string(d.heads) +
+          ",\"head_dim\":" + std::to_string(d.head_dim) + ",\"ffn\":" + std::to_string(d.ffn) +
+          ",\"vl_width\":" + std::to_string(d.vl_width) + ",\"layers\":" + std::to_string(d.layers) +
+          ",\"out_dim\":" + std::to_string(d.out_dim) + ",\"state_dim\":" + std::to_string(d.state_dim) +
+          ",\"action_dim\":" + std::to_string(d.action_dim) + ",\"state_hidden\":" + std::to_string(d.state_hidden) +
+          ",\"decoder_hidden\":" + std::to_string(d.decoder_hidden) + ",\"timestep_in\":" +
+          std::to_string(d.timestep_in) + ",\"horizon\":" + std::to_string(d.horizon) +
+          ",\"num_steps\":" + std::to_string(d.num_steps) + ",\"num_buckets\":" + std::to_string(d.num_buckets) + "},";
+  meta += "\"embodiment\":{\"tag\":" + json_quote(tag) + ",\"id\":" + std::to_string(id) + "},";
+  meta += "\"spatial_mlp\":{\"present\":" + std::string(d.spatial_hidden > 0 ? "true" : "false") +
+          ",\"hidden\":" + std::to_string(d.spatial_hidden) +
+          ",\"input\":\"displacement d = p_target - p_gripper, metres, base frame\","
+          "\"injection\":[\"all_blocks\",\"final_layer\"]},";
+  meta += "\"quantization\":{\"scheme\":" +
+          std::string(precision == Precision::kInt8
+                          ? "\"int8 per-output-channel symmetric; W8A8 token linears, weight-only AdaLN\""
+                          : "\"none (fp32)\"") +
+          "},";
+  meta += "\"normalization\":" + to_json(stats[tag]) + ",";
+  meta += "\"source\":{\"path\":" + json_quote(dir) + ",\"sha256\":\"" + sha + "\"}}";
+  std::vector<TensorToWrite> out;
+  out.reserve(rec.tensors.size());
+  for (const auto& t : rec.tensors) out.push_back({t.name, t.dtype, t.shape, t.bytes.data()});
+  if (std::string e = write_safetensors(out_path, out, {{"pointact", meta}}); !e.empty()) {
+    *error = e;
+    return false;
+  }
+  if (report != nullptr) {
+    char line[256];
+    for (const auto& [name, err] : rec.quant_error) {
+      std::snprintf(line, sizeof line, "%-70s int8 error %.3f %%\n", name.c_str(), 100 * err);
+      *report += line;
+    }
+    std::snprintf(line, sizeof line, "%zu tensors, embodiment '%s' (id %d), source sha256 %s\n", out.size(),
+                  tag.c_str(), id, sha.c_str());
+    *report += line;
+  }
+  return true;
+}
 
 }  // namespace pointact::models

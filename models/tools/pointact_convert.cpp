@@ -18,20 +18,25 @@ using namespace pointact;
 void usage(std::FILE* out) {
   std::fprintf(out,
                "Usage:\n"
-               "  pointact-convert inspect --checkpoint DIR [--embodiment ID] [--vl-tokens N] [--precision fp32|int8]\n"
+               "  pointact-convert convert --checkpoint DIR --embodiment TAG|ID --out MODEL.safetensors\n"
+               "                           [--precision int8|fp32] [--spatial-mlp FILE.safetensors]\n"
+               "      writes the device model: one embodiment, its statistics, quantised linears, a report\n"
+               "  pointact-convert inspect --checkpoint DIR|MODEL [--embodiment ID] [--vl-tokens N] [--precision fp32|int8]\n"
                "      dimensions, DiT parameter count, packed weight and activation bytes of the head\n"
-               "  pointact-convert run --checkpoint DIR --embodiment ID --inputs IN.safetensors --out OUT.safetensors\n"
+               "  pointact-convert run --checkpoint DIR|MODEL [--embodiment ID] --inputs IN.safetensors --out OUT.safetensors\n"
                "                       [--precision fp32|int8] [--threads N] [--no-spatial] [--repeat N]\n"
                "      one action chunk (normalised) written as 'action_chunk' [horizon, action_dim] F32\n"
                "\n"
+               "--checkpoint takes a GR00T N1.6 checkpoint folder (then --embodiment is required) or a device model\n"
+               "file (--model is the same option).\n"
                "IN tensors: state [S] F32, vl_features [L, VL] F32, image_mask [L] I8, attention_mask [L] I8,\n"
                "noise [H, A] F32, and displacement [3] F32 or target_point + gripper_point [3] F32 (metres, base frame).\n"
                "POINTACT_MAX_ISA caps the kernels' instruction set. Exit: 0 ok, 1 failure, 2 usage.\n");
 }
 
 struct Args {
-  std::string cmd, checkpoint, inputs, out;
-  int embodiment = 0, vl_tokens = 122, threads = 2, repeat = 1;
+  std::string cmd, checkpoint, inputs, out, embodiment_arg, spatial_mlp;
+  int embodiment = -1, vl_tokens = 122, threads = 2, repeat = 1;
   bool int8 = false, no_spatial = false;
 };
 
@@ -47,10 +52,16 @@ bool parse(int argc, char** argv, Args* a) {
       }
       return argv[++i];
     };
-    if (k == "--checkpoint") a->checkpoint = val();
+    if (k == "--checkpoint" || k == "--model") a->checkpoint = val();
+    else if (k == "--spatial-mlp") a->spatial_mlp = val();
     else if (k == "--inputs") a->inputs = val();
     else if (k == "--out") a->out = val();
-    else if (k == "--embodiment") a->embodiment = std::atoi(val());
+    else if (k == "--embodiment") {
+      a->embodiment_arg = val();
+      char* end = nullptr;
+      const long v = std::strtol(a->embodiment_arg.c_str(), &end, 10);
+      a->embodiment = (*end == '\0' && !a->embodiment_arg.empty()) ? static_cast<int>(v) : -2;  // -2: a tag
+    }
     else if (k == "--vl-tokens") a->vl_tokens = std::atoi(val());
     else if (k == "--threads") a->threads = std::atoi(val());
     else if (k == "--repeat") a->repeat = std::atoi(val());
@@ -85,8 +96,30 @@ int main(int argc, char** argv) {
     return 0;
   }
   Args a;
-  if (!parse(argc, argv, &a) || (a.cmd != "inspect" && a.cmd != "run")) {
+  if (!parse(argc, argv, &a) || (a.cmd != "inspect" && a.cmd != "run" && a.cmd != "convert")) {
     usage(stderr);
+    return 2;
+  }
+  if (a.cmd == "convert") {
+    if (a.out.empty() || a.embodiment_arg.empty()) {
+      std::fprintf(stderr, "pointact-convert convert: --embodiment and --out are required\n");
+      return 2;
+    }
+    std::string report, error;
+    std::fprintf(stderr, "converting %s (embodiment %s, %s) ...\n", a.checkpoint.c_str(), a.embodiment_arg.c_str(),
+                 a.int8 ? "int8" : "fp32");
+    const double c0 = now_s();
+    if (!models::Gr00tHead::convert(a.checkpoint, a.embodiment_arg, a.int8 ? models::Precision::kInt8 : models::Precision::kFp32,
+                                    a.spatial_mlp, a.out, &report, &error)) {
+      std::fprintf(stderr, "%s\n", error.c_str());
+      return 1;
+    }
+    std::printf("%s", report.c_str());
+    std::printf("wrote %s in %.1f s\n", a.out.c_str(), now_s() - c0);
+    return 0;
+  }
+  if (a.embodiment == -2) {
+    std::fprintf(stderr, "pointact-convert %s: --embodiment takes a number here (tags are for convert)\n", a.cmd.c_str());
     return 2;
   }
   const kernels::IsaChoice isa = kernels::choose_isa_from_env();

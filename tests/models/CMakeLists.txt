@@ -60,4 +60,12 @@ if(NOT CMAKE_CROSSCOMPILING)
   add_test(NAME head_displacement_semantics
            COMMAND sh -c "mkdir -p ${_sem} && ${_py} ${_ref} make-inputs --checkpoint ${_fx} --out ${_sem}/d.safetensors --displacement 0.125 -0.25 0.5 && ${_py} ${_ref} make-inputs --checkpoint ${_fx} --out ${_sem}/p1.safetensors --points --displacement 0.125 -0.25 0.5 --gripper 0.5 0.25 0.75 && ${_py} ${_ref} make-inputs --checkpoint ${_fx} --out ${_sem}/p2.safetensors --points --displacement 0.125 -0.25 0.5 --gripper -1.0 2.0 0.0625 && for f in d p1 p2; do $<TARGET_FILE:pointact-convert> run --checkpoint ${_fx} --embodiment 1 --inputs ${_sem}/$f.safetensors --out ${_sem}/$f.out.safetensors || exit 1; done && cmp ${_sem}/d.out.safetensors ${_sem}/p1.out.safetensors && cmp ${_sem}/d.out.safetensors ${_sem}/p2.out.safetensors")
   set_tests_properties(head_displacement_semantics PROPERTIES FIXTURES_REQUIRED head_fixture LABELS "models")
+
+  # The device model runs exactly like the checkpoint it was converted from (same weights, same packing).
+  set(_dm ${CMAKE_CURRENT_BINARY_DIR}/device_model)
+  foreach(_prec fp32 int8)
+    add_test(NAME head_device_model_${_prec}
+             COMMAND sh -c "mkdir -p ${_dm} && $<TARGET_FILE:pointact-convert> convert --checkpoint ${_fx} --embodiment libero_panda --precision ${_prec} --out ${_dm}/${_prec}.safetensors && $<TARGET_FILE:pointact-convert> run --model ${_dm}/${_prec}.safetensors --inputs ${_fx}/inputs.safetensors --out ${_dm}/${_prec}.out.safetensors --precision ${_prec} && $<TARGET_FILE:pointact-convert> run --checkpoint ${_fx} --embodiment 1 --inputs ${_fx}/inputs.safetensors --out ${_dm}/${_prec}.ck.safetensors --precision ${_prec} && cmp ${_dm}/${_prec}.out.safetensors ${_dm}/${_prec}.ck.safetensors")
+    set_tests_properties(head_device_model_${_prec} PROPERTIES FIXTURES_REQUIRED head_fixture LABELS "models")
+  endforeach()
 endif()

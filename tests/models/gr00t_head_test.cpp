@@ -211,6 +211,78 @@ TEST(Gr00tHead, CountsItsDitParameters) {
   EXPECT_GT(head->activation_bytes(), 0u);
 }
 
+// Rewrites a device model with `edit` applied to its tensors and `meta_edit` to its metadata.
+std::string edited_device_model(const std::string& src, const std::string& name,
+                                const std::function<bool(const TensorView&, TensorToWrite*)>& edit,
+                                const std::function<void(std::string*)>& meta_edit) {
+  std::string err;
+  auto f = SafetensorsFile::open(src, &err);
+  EXPECT_NE(f, nullptr) << err;
+  std::vector<TensorToWrite> out;
+  for (const TensorView& t : f->tensors()) {
+    TensorToWrite w{t.name, t.dtype, t.shape, t.data};
+    if (edit(t, &w)) out.push_back(w);
+  }
+  std::string meta = f->metadata().at("pointact");
+  meta_edit(&meta);
+  const std::string dst = ::testing::TempDir() + "pointact_dm_" + name + ".safetensors";
+  EXPECT_EQ(write_safetensors(dst, out, {{"pointact", meta}}), "");
+  return dst;
+}
+
+TEST(Gr00tHead, DeviceModelsAreValidatedAgainstTheirMetadata) {
+  const std::string model = ::testing::TempDir() + "pointact_dm_good.safetensors";
+  std::string report, err;
+  ASSERT_TRUE(Gr00tHead::convert(fixture("fixture_small"), "libero_panda", Precision::kInt8, "", model, &report, &err))
+      << err;
+  EXPECT_NE(report.find("attn1.to_q"), std::string::npos) << "per-tensor quantisation error is reported";
+  auto good = Gr00tHead::load(model, -1, kernels::detect_isa_support().best(), 20, 1, &err, Precision::kInt8);
+  ASSERT_NE(good, nullptr) << err;
+  EXPECT_EQ(good->dims().layers, 4);
+  EXPECT_EQ(Gr00tHead::load(model, 0, kernels::Isa::kScalar, 20, 1, &err), nullptr);
+  EXPECT_NE(err.find("converted for embodiment 1, asked for 0"), std::string::npos) << err;
+
+  const std::string q = "action_head.model.transformer_blocks.1.ff.net.0.proj.qweight";
+  auto keep = [](const TensorView&, TensorToWrite*) { return true; };
+  auto same = [](std::string*) {};
+  struct Case {
+    const char* what;
+    std::string path;
+    std::string expect;
+  };
+  const std::vector<Case> cases = {
+      {"missing tensor", edited_device_model(model, "missing", [&](const TensorView& t, TensorToWrite*) { return t.name != q; }, same),
+       "'" + q + "' (int8) or 'action_head.model.transformer_blocks.1.ff.net.0.proj.weight' (fp32) is missing"},
+      {"extra tensor", edited_device_model(model, "extra", [&](const TensorView& t, TensorToWrite* w) {
+         if (t.name == "action_head.vlln.bias") w->name = "action_head.vlln.extra";
+         return true;
+       }, same), "'action_head.vlln.bias' is missing"},
+      {"metadata disagrees", edited_device_model(model, "meta", keep, [](std::string* m) {
+         const auto at = m->find("\"ffn\":256");
+         ASSERT_NE(at, std::string::npos);
+         m->replace(at, 9, "\"ffn\":512");
+       }), "expected shape [512], found F32 [256]"},
+      {"wrong format", edited_device_model(model, "format", keep, [](std::string* m) {
+         const auto at = m->find("\"format_version\":1");
+         m->replace(at, 18, "\"format_version\":7");
+       }), "not a format-1 pointact device model"},
+  };
+  for (const Case& c : cases) {
+    EXPECT_EQ(Gr00tHead::load(c.path, -1, kernels::Isa::kScalar, 20, 1, &err, Precision::kInt8), nullptr) << c.what;
+    EXPECT_NE(err.find(c.expect), std::string::npos) << c.what << ": " << err;
+  }
+  // Truncated: the container itself refuses it, naming the file.
+  std::ifstream in(model, std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string cut = ::testing::TempDir() + "pointact_dm_cut.safetensors";
+  std::ofstream(cut, std::ios::binary | std::ios::trunc) << bytes.substr(0, bytes.size() / 2);
+  EXPECT_EQ(Gr00tHead::load(cut, -1, kernels::Isa::kScalar, 20, 1, &err), nullptr);
+  EXPECT_NE(err.find("truncated"), std::string::npos) << err;
+  // An unknown embodiment tag is refused with the known ones listed.
+  EXPECT_FALSE(Gr00tHead::convert(fixture("fixture_small"), "franka", Precision::kInt8, "", model + ".x", &report, &err));
+  EXPECT_NE(err.find("no embodiment 'franka' (known: "), std::string::npos) << err;
+}
+
 TEST(Gr00tHead, InputsBeyondCapacityAreRefused) {
   std::string err;
   auto head = load(fixture("fixture_small"), &err);

@@ -54,8 +54,9 @@ enum class Precision {
 class Gr00tHead {
  public:
   /// Loads the head from a GR00T N1.6 checkpoint folder (safetensors + config.json), sliced to
-  /// `embodiment`, packed for `isa`, with buffers for up to `max_vl_tokens` VL tokens and `threads` threads.
-  /// Every tensor's presence, dtype and shape is checked; errors name the tensor, expected and found.
+  /// `embodiment`, or from a pointact device model file (its embodiment; pass −1 or that id), packed for
+  /// `isa`, with buffers for up to `max_vl_tokens` VL tokens and `threads` threads. Every tensor's
+  /// presence, dtype and shape is checked; errors name the tensor, expected and found.
   static std::unique_ptr<Gr00tHead> load(const std::string& checkpoint_dir, int embodiment, kernels::Isa isa,
                                          int max_vl_tokens, int threads, std::string* error,
                                          Precision precision = Precision::kFp32);
@@ -73,8 +74,20 @@ class Gr00tHead {
   ~Gr00tHead();
 
   struct Impl;
+  struct LoadContext;
+
+  /// Converts a GR00T N1.6 checkpoint folder into a pointact device model (one safetensors file, see
+  /// models/README.md): one embodiment (`embodiment` = tag from embodiment_id.json, or its number), its
+  /// normalisation statistics, the spatial MLP from the checkpoint or from `spatial_mlp_path`, linears
+  /// quantised per channel for kInt8. `report` receives one line per quantised linear with its error.
+  static bool convert(const std::string& checkpoint_dir, const std::string& embodiment, Precision precision,
+                      const std::string& spatial_mlp_path, const std::string& out_path, std::string* report,
+                      std::string* error);
 
  private:
+  static std::unique_ptr<Gr00tHead> load_impl(const std::string& dir, int embodiment, kernels::Isa isa,
+                                              int max_vl_tokens, int threads, std::string* error, Precision precision,
+                                              LoadContext* ctx);
   Gr00tHead() = default;
   Gr00tHeadDims dims_;
   std::unique_ptr<Impl> impl_;
