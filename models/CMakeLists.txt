@@ -6,5 +6,5 @@ pointact_library(models
   PRIVATE_DEPS pointact::yaml_cpp)
 
 add_executable(pointact-convert tools/pointact_convert.cpp)
-target_link_libraries(pointact-convert PRIVATE pointact::models pointact_warnings)
+target_link_libraries(pointact-convert PRIVATE pointact::models pointact::yaml_cpp pointact_warnings)
 install(TARGETS pointact-convert RUNTIME DESTINATION bin COMPONENT tools)

@@ -318,6 +318,8 @@ struct Gr00tHead::Impl {
   } qws{nullptr};
   AlignedBytes arena;
   std::size_t arena_bytes = 0;
+  FloatSpan temb_steps, tau_steps;  // per Euler step, computed on the first run
+  bool step_constants_ready = false;
   std::uint64_t cached_vl_sample = 0;  // 0: nothing cached
   int cached_num_vl = 0;
   std::int64_t dit_params = 0;
@@ -595,6 +597,8 @@ std::unique_ptr<Gr00tHead> Gr00tHead::load_impl(const std::string& dir, int embo
   buf(m.tau, hd);
   buf(m.spatial_h, d.spatial_hidden > 0 ? d.spatial_hidden : 1);
   buf(m.zspatial, hd);
+  buf(m.temb_steps, static_cast<std::size_t>(d.num_steps) * hd);
+  buf(m.tau_steps, static_cast<std::size_t>(d.num_steps) * hd);
   int num_cross = 0;
   for (const auto& blk : m.blocks) num_cross += blk.cross ? 1 : 0;
   m.cross_k.resize(num_cross);
@@ -684,37 +688,48 @@ bool Gr00tHead::run(const Gr00tHeadInputs& in, float* chunk, kernels::ThreadPool
     ok &= apply(m.sp2, m.spatial_h.data(), 1, d.spatial_hidden, m.zspatial.data(), hd, Activation::kNone, m.qws.get(), pool);
   }
 
+  if (!m.step_constants_ready) {
+    // Per-step constants (only num_steps distinct buckets): the timestep embedding and the action
+    // encoder's sinusoid, computed on the first call and kept.
+    for (int step = 0; step < d.num_steps; ++step) {
+      const float tb = static_cast<float>(static_cast<int>(static_cast<double>(step) / d.num_steps * d.num_buckets));
+      // diffusers Timesteps(flip_sin_to_cos, shift 1): [cos, sin], f_i = e^(−ln(1e4)·i/(half−1)).
+      const int half_t = d.timestep_in / 2;
+      for (int i = 0; i < half_t; ++i) {
+        const float f = std::exp(-std::log(10000.0f) * static_cast<float>(i) / static_cast<float>(half_t - 1));
+        m.proj[i] = std::cos(tb * f);
+        m.proj[half_t + i] = std::sin(tb * f);
+      }
+      float* temb = m.temb_steps.data() + static_cast<std::size_t>(step) * hd;
+      ok &= apply(m.t1, m.proj.data(), 1, d.timestep_in, m.h.data(), hd, Activation::kSilu, m.qws.get(), pool);
+      ok &= apply(m.t2, m.h.data(), 1, hd, temb, hd, Activation::kNone, m.qws.get(), pool);
+      // Action encoder τ = [sin, cos], f_i = e^(−i·ln(1e4)/half).
+      float* tau = m.tau_steps.data() + static_cast<std::size_t>(step) * hd;
+      const int half = hd / 2;
+      for (int i = 0; i < half; ++i) {
+        const float f = std::exp(-static_cast<float>(i) * std::log(10000.0f) / static_cast<float>(half));
+        tau[i] = std::sin(tb * f);
+        tau[half + i] = std::cos(tb * f);
+      }
+    }
+    m.step_constants_ready = ok;
+  }
   std::copy(in.noise, in.noise + static_cast<std::size_t>(H) * d.action_dim, m.x.begin());
   const float scale = 1.0f / std::sqrt(static_cast<float>(d.head_dim));
   for (int step = 0; step < d.num_steps; ++step) {
-    const int bucket = static_cast<int>(static_cast<double>(step) / d.num_steps * d.num_buckets);
-    const float tb = static_cast<float>(bucket);
-    // Timestep embedding: diffusers Timesteps(flip_sin_to_cos, shift 1): [cos, sin], f_i = e^(−ln(1e4)·i/(half−1)).
-    const int half_t = d.timestep_in / 2;
-    for (int i = 0; i < half_t; ++i) {
-      const float f = std::exp(-std::log(10000.0f) * static_cast<float>(i) / static_cast<float>(half_t - 1));
-      m.proj[i] = std::cos(tb * f);
-      m.proj[half_t + i] = std::sin(tb * f);
-    }
-    ok &= apply(m.t1, m.proj.data(), 1, d.timestep_in, m.h.data(), hd, Activation::kSilu, m.qws.get(), pool);
-    ok &= apply(m.t2, m.h.data(), 1, hd, m.temb.data(), hd, Activation::kNone, m.qws.get(), pool);
+    const float* temb = m.temb_steps.data() + static_cast<std::size_t>(step) * hd;
+    const float* tau = m.tau_steps.data() + static_cast<std::size_t>(step) * hd;
     // The paper's injection: every AdaLN consumer regresses from cond = temb + z_spatial.
-    for (int c = 0; c < hd; ++c) m.cond[c] = m.temb[c] + m.zspatial[c];
+    for (int c = 0; c < hd; ++c) m.cond[c] = temb[c] + m.zspatial[c];
     std::copy(m.cond.begin(), m.cond.end(), m.silu_cond.begin());
     kernels::silu(m.silu_cond.data(), m.silu_cond.size());
 
     // Action encoder: W3(swish(W2([W1(x), τ]))) + pos; τ = [sin, cos], f_i = e^(−i·ln(1e4)/half).
     ok &= apply(m.act1, m.x.data(), H, d.action_dim, m.a.data(), hd, Activation::kNone, m.qws.get(), pool);
-    const int half = hd / 2;
-    for (int i = 0; i < half; ++i) {
-      const float f = std::exp(-static_cast<float>(i) * std::log(10000.0f) / static_cast<float>(half));
-      m.tau[i] = std::sin(tb * f);
-      m.tau[half + i] = std::cos(tb * f);
-    }
     for (int r = 0; r < H; ++r) {
       std::copy(m.a.begin() + static_cast<std::ptrdiff_t>(r) * hd, m.a.begin() + static_cast<std::ptrdiff_t>(r + 1) * hd,
                 m.catbuf.begin() + static_cast<std::ptrdiff_t>(r) * 2 * hd);
-      std::copy(m.tau.begin(), m.tau.end(), m.catbuf.begin() + static_cast<std::ptrdiff_t>(r) * 2 * hd + hd);
+      std::copy(tau, tau + hd, m.catbuf.begin() + static_cast<std::ptrdiff_t>(r) * 2 * hd + hd);
     }
     ok &= apply(m.act2, m.catbuf.data(), H, 2 * hd, m.h.data(), hd, Activation::kSilu, m.qws.get(), pool);
     float* af = m.z.data() + hd;  // action tokens follow the state token

@@ -1,5 +1,8 @@
 // pointact-convert: inspect a GR00T N1.6 checkpoint and run its action head on recorded inputs, so a user
 // can prove the runtime matches their PyTorch policy. (Conversion into the device model file comes with it.)
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -24,8 +27,10 @@ void usage(std::FILE* out) {
                "  pointact-convert inspect --checkpoint DIR|MODEL [--embodiment ID] [--vl-tokens N] [--precision fp32|int8]\n"
                "      dimensions, DiT parameter count, packed weight and activation bytes of the head\n"
                "  pointact-convert run --checkpoint DIR|MODEL [--embodiment ID] --inputs IN.safetensors --out OUT.safetensors\n"
-               "                       [--precision fp32|int8] [--threads N] [--no-spatial] [--repeat N]\n"
-               "      one action chunk (normalised) written as 'action_chunk' [horizon, action_dim] F32\n"
+               "                       [--precision fp32|int8] [--threads N] [--no-spatial] [--repeat N] [--unnormalise]\n"
+               "      one action chunk (normalised) written as 'action_chunk' [horizon, action_dim] F32; with\n"
+               "      --unnormalise (device models: they carry the statistics) also 'action_chunk_unnormalised'\n"
+               "      [horizon, D]: each action key min-max inverted, (clip(x, -1, 1) + 1) / 2 * (max - min) + min\n"
                "\n"
                "--checkpoint takes a GR00T N1.6 checkpoint folder (then --embodiment is required) or a device model\n"
                "file (--model is the same option).\n"
@@ -37,7 +42,7 @@ void usage(std::FILE* out) {
 struct Args {
   std::string cmd, checkpoint, inputs, out, embodiment_arg, spatial_mlp;
   int embodiment = -1, vl_tokens = 122, threads = 2, repeat = 1;
-  bool int8 = false, no_spatial = false;
+  bool int8 = false, no_spatial = false, unnormalise = false;
 };
 
 bool parse(int argc, char** argv, Args* a) {
@@ -66,6 +71,7 @@ bool parse(int argc, char** argv, Args* a) {
     else if (k == "--threads") a->threads = std::atoi(val());
     else if (k == "--repeat") a->repeat = std::atoi(val());
     else if (k == "--no-spatial") a->no_spatial = true;
+    else if (k == "--unnormalise") a->unnormalise = true;
     else if (k == "--precision") {
       const std::string p = val();
       if (p != "fp32" && p != "int8") {
@@ -211,8 +217,49 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "chunk %d: %.1f ms%s\n", r, 1e3 * (now_s() - t1),
                  r == 0 ? " (cross-attention K/V computed)" : " (K/V cached)");
   }
-  err = models::write_safetensors(a.out, {{"action_chunk", models::DType::kF32, {d.horizon, d.action_dim}, chunk.data()}},
-                                  {});
+  std::vector<models::TensorToWrite> outs = {{"action_chunk", models::DType::kF32, {d.horizon, d.action_dim}, chunk.data()}};
+  std::vector<float> unnorm;
+  if (a.unnormalise) {
+    // GR00T's min-max inverse per action key, keys in the statistics' order (gr00t-n1.6-action-head.md §3).
+    auto model = models::SafetensorsFile::open(a.checkpoint, &err);
+    if (!model || model->metadata().count("pointact") == 0) {
+      std::fprintf(stderr, "pointact-convert: --unnormalise needs a device model (it carries the statistics)\n");
+      return 2;
+    }
+    std::vector<float> lo, hi;
+    try {
+      const YAML::Node action = YAML::Load(model->metadata().at("pointact"))["normalization"]["action"];
+      for (const auto& kv : action) {
+        const YAML::Node mn = kv.second["min"], mx = kv.second["max"];
+        if (!mn.IsSequence() || !mx.IsSequence() || mn.size() != mx.size()) {
+          std::fprintf(stderr, "%s: action statistics '%s' lack matching min/max lists\n", a.checkpoint.c_str(),
+                       kv.first.as<std::string>().c_str());
+          return 1;
+        }
+        for (std::size_t i = 0; i < mn.size(); ++i) {
+          lo.push_back(mn[i].as<float>());
+          hi.push_back(mx[i].as<float>());
+        }
+      }
+    } catch (const YAML::Exception& e) {
+      std::fprintf(stderr, "%s: malformed normalisation metadata: %s\n", a.checkpoint.c_str(), e.what());
+      return 1;
+    }
+    const int D = static_cast<int>(lo.size());
+    if (D == 0 || D > d.action_dim) {
+      std::fprintf(stderr, "%s: %d action statistics for a %d-wide action\n", a.checkpoint.c_str(), D, d.action_dim);
+      return 1;
+    }
+    unnorm.resize(static_cast<std::size_t>(d.horizon) * D);
+    for (int t = 0; t < d.horizon; ++t) {
+      for (int c = 0; c < D; ++c) {
+        const float x = std::clamp(chunk[static_cast<std::size_t>(t) * d.action_dim + c], -1.0f, 1.0f);
+        unnorm[static_cast<std::size_t>(t) * D + c] = (x + 1.0f) / 2.0f * (hi[c] - lo[c]) + lo[c];
+      }
+    }
+    outs.push_back({"action_chunk_unnormalised", models::DType::kF32, {d.horizon, D}, unnorm.data()});
+  }
+  err = models::write_safetensors(a.out, outs, {});
   if (!err.empty()) {
     std::fprintf(stderr, "%s\n", err.c_str());
     return 1;

@@ -23,6 +23,8 @@ if(NOT CMAKE_CROSSCOMPILING)
                        PROPERTIES FIXTURES_SETUP head_fixture)
   add_executable(gr00t_head_test gr00t_head_test.cpp)
   target_link_libraries(gr00t_head_test PRIVATE pointact::models GTest::gtest GTest::gtest_main pointact_warnings)
+  add_dependencies(gr00t_head_test pointact-convert)
+  target_compile_definitions(gr00t_head_test PRIVATE POINTACT_CONVERT_PATH="$<TARGET_FILE:pointact-convert>")
   gtest_discover_tests(gr00t_head_test DISCOVERY_MODE PRE_TEST
                        PROPERTIES ENVIRONMENT "POINTACT_FIXTURE_DIR=${CMAKE_CURRENT_BINARY_DIR}"
                                   FIXTURES_REQUIRED head_fixture LABELS "models")
@@ -64,8 +66,13 @@ if(NOT CMAKE_CROSSCOMPILING)
   # The device model runs exactly like the checkpoint it was converted from (same weights, same packing).
   set(_dm ${CMAKE_CURRENT_BINARY_DIR}/device_model)
   foreach(_prec fp32 int8)
+    set(_conv $<TARGET_FILE:pointact-convert>)
     add_test(NAME head_device_model_${_prec}
-             COMMAND sh -c "mkdir -p ${_dm} && $<TARGET_FILE:pointact-convert> convert --checkpoint ${_fx} --embodiment libero_panda --precision ${_prec} --out ${_dm}/${_prec}.safetensors && $<TARGET_FILE:pointact-convert> run --model ${_dm}/${_prec}.safetensors --inputs ${_fx}/inputs.safetensors --out ${_dm}/${_prec}.out.safetensors --precision ${_prec} && $<TARGET_FILE:pointact-convert> run --checkpoint ${_fx} --embodiment 1 --inputs ${_fx}/inputs.safetensors --out ${_dm}/${_prec}.ck.safetensors --precision ${_prec} && cmp ${_dm}/${_prec}.out.safetensors ${_dm}/${_prec}.ck.safetensors")
+             COMMAND sh -c "mkdir -p ${_dm} && \
+${_conv} convert --checkpoint ${_fx} --embodiment libero_panda --precision ${_prec} --out ${_dm}/${_prec}.safetensors && \
+${_conv} run --model ${_dm}/${_prec}.safetensors --inputs ${_fx}/inputs.safetensors --out ${_dm}/${_prec}.out.safetensors --precision ${_prec} --unnormalise && \
+${_conv} run --checkpoint ${_fx} --embodiment 1 --inputs ${_fx}/inputs.safetensors --out ${_dm}/${_prec}.ck.safetensors --precision ${_prec} && \
+${_py} ${CMAKE_CURRENT_SOURCE_DIR}/check_unnormalise.py ${_dm}/${_prec}.out.safetensors ${_fx}/statistics.json libero_panda --same-chunk-as ${_dm}/${_prec}.ck.safetensors")
     set_tests_properties(head_device_model_${_prec} PROPERTIES FIXTURES_REQUIRED head_fixture LABELS "models")
   endforeach()
 endif()

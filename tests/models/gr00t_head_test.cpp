@@ -283,6 +283,48 @@ TEST(Gr00tHead, DeviceModelsAreValidatedAgainstTheirMetadata) {
   EXPECT_NE(err.find("no embodiment 'franka' (known: "), std::string::npos) << err;
 }
 
+TEST(Gr00tHead, ParityToolOutputEqualsTheInProcessChunkBitForBit) {
+  const char* tool = POINTACT_CONVERT_PATH;  // the pointact-convert binary of this build
+  const std::string inputs = fixture("fixture_small") + "/inputs.safetensors";
+  const std::string out = ::testing::TempDir() + "pointact_parity_out.safetensors";
+  for (const char* precision : {"fp32", "int8"}) {
+    const std::string cmd = std::string(tool) + " run --checkpoint " + fixture("fixture_small") +
+                            " --embodiment 1 --threads 2 --precision " + precision + " --inputs " + inputs + " --out " +
+                            out + " > /dev/null 2>&1";
+    ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+    std::string err;
+    auto tool_out = SafetensorsFile::open(out, &err);
+    ASSERT_NE(tool_out, nullptr) << err;
+    auto in = SafetensorsFile::open(inputs, &err);
+    ASSERT_NE(in, nullptr) << err;
+    auto head = Gr00tHead::load(fixture("fixture_small"), 1, kernels::choose_isa_from_env().isa,
+                                static_cast<int>(in->find("vl_features")->shape[0]), 2, &err,
+                                std::string(precision) == "int8" ? Precision::kInt8 : Precision::kFp32);
+    ASSERT_NE(head, nullptr) << err;
+    const int L = static_cast<int>(in->find("vl_features")->shape[0]);
+    std::vector<std::uint8_t> img(L), att(L);
+    for (int i = 0; i < L; ++i) {
+      img[i] = static_cast<const std::int8_t*>(in->find("image_mask")->data)[i] != 0;
+      att[i] = static_cast<const std::int8_t*>(in->find("attention_mask")->data)[i] != 0;
+    }
+    Gr00tHeadInputs hin;
+    hin.state = static_cast<const float*>(in->find("state")->data);
+    hin.vl = static_cast<const float*>(in->find("vl_features")->data);
+    hin.num_vl = L;
+    hin.image_mask = img.data();
+    hin.attention_mask = att.data();
+    hin.noise = static_cast<const float*>(in->find("noise")->data);
+    hin.displacement_m = static_cast<const float*>(in->find("displacement")->data);
+    std::vector<float> chunk(static_cast<std::size_t>(head->dims().horizon) * head->dims().action_dim);
+    kernels::ThreadPool pool(2);
+    ASSERT_TRUE(head->run(hin, chunk.data(), &pool, &err)) << err;
+    const TensorView* t = tool_out->find("action_chunk");
+    ASSERT_NE(t, nullptr);
+    ASSERT_EQ(t->bytes, chunk.size() * sizeof(float));
+    EXPECT_EQ(std::memcmp(t->data, chunk.data(), t->bytes), 0) << precision;
+  }
+}
+
 TEST(Gr00tHead, InputsBeyondCapacityAreRefused) {
   std::string err;
   auto head = load(fixture("fixture_small"), &err);
