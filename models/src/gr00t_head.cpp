@@ -3,6 +3,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdlib>
 #include <cstdio>
@@ -303,6 +304,7 @@ struct Gr00tHead::Impl {
     Linear ada, q, k, v, o, ff0, ff2;
     bool cross = false;
     int mask_kind = 0;  // 0 self; 1 text (¬image ∧ attn); 2 image (image ∧ attn)
+    bool spatial = true;  // this block's AdaLN regresses from temb + z_spatial (else from temb alone)
   };
   std::vector<Block> blocks;
   // Buffers, sized at load.
@@ -318,6 +320,8 @@ struct Gr00tHead::Impl {
   } qws{nullptr};
   AlignedBytes arena;
   std::size_t arena_bytes = 0;
+  bool final_spatial = true;  // the final layer's AdaLN takes z_spatial
+  FloatSpan silu_temb;
   FloatSpan temb_steps, tau_steps;  // per Euler step, computed on the first run
   bool step_constants_ready = false;
   std::uint64_t cached_vl_sample = 0;  // 0: nothing cached
@@ -387,6 +391,7 @@ std::unique_ptr<Gr00tHead> Gr00tHead::load_impl(const std::string& dir, int embo
   Gr00tHeadDims d;
   int E = 0;
   std::string cfg_path = dir + "/config.json";
+  std::vector<std::string> injection = {"all_blocks", "final_layer"};  // method.md §1.5 default
   if (device) {
     cfg_path = ck->shards()[0]->path() + " (metadata 'pointact')";
     try {
@@ -416,6 +421,12 @@ std::unique_ptr<Gr00tHead> Gr00tHead::load_impl(const std::string& dir, int embo
       d.num_steps = dm["num_steps"].as<int>();
       d.num_buckets = dm["num_buckets"].as<int>();
       d.spatial_hidden = meta["spatial_mlp"]["present"].as<bool>() ? meta["spatial_mlp"]["hidden"].as<int>() : 0;
+      // Which AdaLN consumers receive cond = temb + z_spatial: "all_blocks", "block:<i>", "final_layer".
+      injection.assign(1, "none");
+      if (const YAML::Node inj = meta["spatial_mlp"]["injection"]; inj && inj.IsSequence()) {
+        injection.clear();
+        for (const auto& e : inj) injection.push_back(e.as<std::string>());
+      }
       const int stored = meta["embodiment"]["id"].as<int>();
       if (embodiment >= 0 && embodiment != stored) {
         *error = cfg_path + ": converted for embodiment " + std::to_string(stored) + ", asked for " +
@@ -500,6 +511,23 @@ std::unique_ptr<Gr00tHead> Gr00tHead::load_impl(const std::string& dir, int embo
   auto impl = std::make_unique<Impl>();
   Impl& m = *impl;
   m.d = d;
+  bool all_blocks = false;
+  std::set<int> injected_blocks;
+  m.final_spatial = false;
+  for (const std::string& e : injection) {
+    if (e == "all_blocks") {
+      all_blocks = true;
+    } else if (e == "final_layer") {
+      m.final_spatial = true;
+    } else if (e.rfind("block:", 0) == 0 && e.size() > 6 && std::isdigit(static_cast<unsigned char>(e[6])) &&
+               std::atoi(e.c_str() + 6) < d.layers) {
+      injected_blocks.insert(std::atoi(e.c_str() + 6));
+    } else if (e != "none") {
+      *error = cfg_path + ": spatial_mlp.injection entry '" + e + "' is not all_blocks, final_layer or block:<0.." +
+               std::to_string(d.layers - 1) + ">";
+      return nullptr;
+    }
+  }
   Loader L{*ck, {}, device, ctx->recorder, {}};
   const int hd = d.hidden;
   m.vlln_w = L.vec(P + "vlln.weight", d.vl_width);
@@ -533,6 +561,7 @@ std::unique_ptr<Gr00tHead> Gr00tHead::load_impl(const std::string& dir, int embo
     Impl::Block blk;
     blk.cross = i % 2 == 0;
     blk.mask_kind = blk.cross ? (i % 4 == 0 ? 1 : 2) : 0;
+    blk.spatial = all_blocks || injected_blocks.count(i) != 0;
     const int kv_in = blk.cross ? d.vl_width : hd;
     blk.ada = L.linear(isa, b + "norm1.linear", 2 * hd, hd, wonly);
     blk.q = L.linear(isa, b + "attn1.to_q", hd, hd, w8a8);
@@ -576,6 +605,7 @@ std::unique_ptr<Gr00tHead> Gr00tHead::load_impl(const std::string& dir, int embo
   buf(m.temb, hd);
   buf(m.cond, hd);
   buf(m.silu_cond, hd);
+  buf(m.silu_temb, hd);
   buf(m.mod, 2 * hd);
   buf(m.x, static_cast<std::size_t>(H) * d.action_dim);
   buf(m.a, static_cast<std::size_t>(H) * hd);
@@ -723,6 +753,8 @@ bool Gr00tHead::run(const Gr00tHeadInputs& in, float* chunk, kernels::ThreadPool
     for (int c = 0; c < hd; ++c) m.cond[c] = temb[c] + m.zspatial[c];
     std::copy(m.cond.begin(), m.cond.end(), m.silu_cond.begin());
     kernels::silu(m.silu_cond.data(), m.silu_cond.size());
+    std::copy(temb, temb + hd, m.silu_temb.begin());  // for consumers the metadata leaves without injection
+    kernels::silu(m.silu_temb.data(), m.silu_temb.size());
 
     // Action encoder: W3(swish(W2([W1(x), τ]))) + pos; τ = [sin, cos], f_i = e^(−i·ln(1e4)/half).
     ok &= apply(m.act1, m.x.data(), H, d.action_dim, m.a.data(), hd, Activation::kNone, m.qws.get(), pool);
@@ -739,7 +771,7 @@ bool Gr00tHead::run(const Gr00tHeadInputs& in, float* chunk, kernels::ThreadPool
 
     int cross_index = 0;
     for (const auto& blk : m.blocks) {
-      ok &= apply(blk.ada, m.silu_cond.data(), 1, hd, m.mod.data(), 2 * hd, Activation::kNone, m.qws.get(), pool);
+      ok &= apply(blk.ada, blk.spatial ? m.silu_cond.data() : m.silu_temb.data(), 1, hd, m.mod.data(), 2 * hd, Activation::kNone, m.qws.get(), pool);
       // Blocks: scale = e[:hidden], shift = e[hidden:].
       kernels::layer_norm(m.z.data(), T, hd, hd, nullptr, nullptr, 1e-5f, m.hn.data(), hd);
       kernels::adaln_modulate(m.hn.data(), T, hd, hd, m.mod.data(), m.mod.data() + hd);
@@ -770,7 +802,7 @@ bool Gr00tHead::run(const Gr00tHeadInputs& in, float* chunk, kernels::ThreadPool
       kernels::add_inplace(m.z.data(), m.tmp.data(), static_cast<std::size_t>(T) * hd);
     }
     // Final layer: shift = e[:hidden], scale = e[hidden:] (the opposite order from the blocks).
-    ok &= apply(m.proj_out_1, m.silu_cond.data(), 1, hd, m.mod.data(), 2 * hd, Activation::kNone, m.qws.get(), pool);
+    ok &= apply(m.proj_out_1, m.final_spatial ? m.silu_cond.data() : m.silu_temb.data(), 1, hd, m.mod.data(), 2 * hd, Activation::kNone, m.qws.get(), pool);
     kernels::layer_norm(m.z.data(), T, hd, hd, nullptr, nullptr, 1e-6f, m.hn.data(), hd);
     kernels::adaln_modulate(m.hn.data(), T, hd, hd, m.mod.data() + hd, m.mod.data());
     // Only the action tokens are decoded (per-token identical to decoding all T and keeping the last H).

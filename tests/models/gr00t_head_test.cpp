@@ -15,6 +15,8 @@
 namespace pointact::models {
 namespace {
 
+using kernels::Isa;
+
 std::string fixture(const char* name) {
   const char* dir = std::getenv("POINTACT_FIXTURE_DIR");
   return std::string(dir != nullptr ? dir : ".") + "/" + name;
@@ -323,6 +325,68 @@ TEST(Gr00tHead, ParityToolOutputEqualsTheInProcessChunkBitForBit) {
     ASSERT_EQ(t->bytes, chunk.size() * sizeof(float));
     EXPECT_EQ(std::memcmp(t->data, chunk.data(), t->bytes), 0) << precision;
   }
+}
+
+TEST(Gr00tHead, InjectionPointsFollowTheMetadata) {
+  const std::string model = ::testing::TempDir() + "pointact_dm_inj.safetensors";
+  std::string report, err;
+  ASSERT_TRUE(Gr00tHead::convert(fixture("fixture_small"), "1", Precision::kFp32, "", model, &report, &err)) << err;
+  auto keep = [](const TensorView&, TensorToWrite*) { return true; };
+  auto set_injection = [](const std::string& list) {
+    return [list](std::string* m) {
+      const std::string from = "\"injection\":[\"all_blocks\",\"final_layer\"]";
+      const auto at = m->find(from);
+      ASSERT_NE(at, std::string::npos);
+      m->replace(at, from.size(), "\"injection\":" + list);
+    };
+  };
+  const Isa isa = kernels::detect_isa_support().best();
+  auto run_model = [&](const std::string& path, const float* d) {
+    auto head = Gr00tHead::load(path, -1, isa, 20, 1, &err);
+    EXPECT_NE(head, nullptr) << err;
+    const Inputs in = make_inputs(head->dims(), 20);
+    return run(*head, in, d);
+  };
+  const float d[3] = {0.2f, -0.1f, 0.3f};
+  const auto all = run_model(model, d);
+  const auto none = run_model(edited_device_model(model, "inj_none", keep, set_injection("[]")), d);
+  const auto block0 = run_model(edited_device_model(model, "inj_b0", keep, set_injection("[\"block:0\"]")), d);
+  const auto no_d = run_model(model, nullptr);
+  EXPECT_EQ(none, no_d) << "no consumer: the spatial MLP must have no effect";
+  EXPECT_NE(block0, all);
+  EXPECT_NE(block0, none);
+  EXPECT_EQ(Gr00tHead::load(edited_device_model(model, "inj_bad", keep, set_injection("[\"block:99\"]")), -1, isa, 20,
+                            1, &err),
+            nullptr);
+  EXPECT_NE(err.find("injection entry 'block:99'"), std::string::npos) << err;
+}
+
+TEST(Gr00tHead, SpatialMlpCanComeFromASeparateFile) {
+  // fixture_no_spatial has fixture_small's weights without the spatial MLP (same seed): adding the MLP
+  // from a separate file must reproduce fixture_small exactly.
+  std::string err;
+  auto src = SafetensorsFile::open(fixture("fixture_small") + "/model.safetensors", &err);
+  ASSERT_NE(src, nullptr) << err;
+  std::vector<TensorToWrite> mlp;
+  for (const TensorView& t : src->tensors()) {
+    if (t.name.find("spatial_mlp") != std::string::npos) mlp.push_back({t.name, t.dtype, t.shape, t.data});
+  }
+  ASSERT_EQ(mlp.size(), 4u);
+  const std::string mlp_file = ::testing::TempDir() + "pointact_spatial_mlp.safetensors";
+  ASSERT_EQ(write_safetensors(mlp_file, mlp, {}), "");
+  const std::string a = ::testing::TempDir() + "pointact_dm_with_mlp.safetensors";
+  const std::string b = ::testing::TempDir() + "pointact_dm_sep_mlp.safetensors";
+  std::string report;
+  ASSERT_TRUE(Gr00tHead::convert(fixture("fixture_small"), "1", Precision::kFp32, "", a, &report, &err)) << err;
+  ASSERT_TRUE(Gr00tHead::convert(fixture("fixture_no_spatial"), "1", Precision::kFp32, mlp_file, b, &report, &err)) << err;
+  const Isa isa = kernels::detect_isa_support().best();
+  auto ha = Gr00tHead::load(a, -1, isa, 20, 1, &err);
+  auto hb = Gr00tHead::load(b, -1, isa, 20, 1, &err);
+  ASSERT_NE(ha, nullptr);
+  ASSERT_NE(hb, nullptr) << err;
+  const Inputs in = make_inputs(ha->dims(), 20);
+  const float d[3] = {0.05f, 0.1f, -0.2f};
+  EXPECT_EQ(run(*ha, in, d), run(*hb, in, d));
 }
 
 TEST(Gr00tHead, InputsBeyondCapacityAreRefused) {
