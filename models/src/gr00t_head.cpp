@@ -308,8 +308,8 @@ struct Gr00tHead::Impl {
   };
   std::vector<Block> blocks;
   // Buffers, sized at load.
-  FloatSpan vl, state_feat, temb, cond, silu_cond, mod, x, a, catbuf, h, z, hn, q, kv_k, kv_v, attn, tmp, ff,
-      y, dec_h, vel, scratch, proj, tau, spatial_h, zspatial;
+  FloatSpan vl, state_feat, cond, silu_cond, mod, x, a, catbuf, h, z, hn, q, kv_k, kv_v, attn, tmp, ff,
+      y, dec_h, vel, scratch, proj, spatial_h, zspatial;
   std::vector<FloatSpan> cross_k, cross_v;  // per cross block, [max_vl][hidden]
   std::uint8_t* mask_text = nullptr;
   std::uint8_t* mask_image = nullptr;
@@ -322,8 +322,7 @@ struct Gr00tHead::Impl {
   std::size_t arena_bytes = 0;
   bool final_spatial = true;  // the final layer's AdaLN takes z_spatial
   FloatSpan silu_temb;
-  FloatSpan temb_steps, tau_steps;  // per Euler step, computed on the first run
-  bool step_constants_ready = false;
+  FloatSpan temb_steps, tau_steps;  // per Euler step, computed at load
   std::uint64_t cached_vl_sample = 0;  // 0: nothing cached
   int cached_num_vl = 0;
   std::int64_t dit_params = 0;
@@ -369,6 +368,38 @@ struct Gr00tHead::LoadContext {
   std::string spatial_mlp_path;     // spatial MLP tensors from this file instead of the checkpoint
   int resolved_embodiment = -1;     // out: the embodiment the weights were sliced to
 };
+
+// Per-step constants (only num_steps distinct buckets): the timestep embedding and the action encoder's
+// sinusoid, computed once at load so no tick pays for them.
+bool compute_step_constants(Gr00tHead::Impl& m) {
+  const Gr00tHeadDims& d = m.d;
+  const int hd = d.hidden;
+  kernels::ThreadPool* pool = nullptr;
+  bool ok = true;
+  for (int step = 0; step < d.num_steps; ++step) {
+    const float tb = static_cast<float>(static_cast<int>(static_cast<double>(step) / d.num_steps * d.num_buckets));
+    // diffusers Timesteps(flip_sin_to_cos, shift 1): [cos, sin], f_i = e^(−ln(1e4)·i/(half−1)).
+    const int half_t = d.timestep_in / 2;
+    for (int i = 0; i < half_t; ++i) {
+      const float f = std::exp(-std::log(10000.0f) * static_cast<float>(i) / static_cast<float>(half_t - 1));
+      m.proj[i] = std::cos(tb * f);
+      m.proj[half_t + i] = std::sin(tb * f);
+    }
+    float* temb = m.temb_steps.data() + static_cast<std::size_t>(step) * hd;
+    ok &= apply(m.t1, m.proj.data(), 1, d.timestep_in, m.h.data(), hd, Activation::kSilu, m.qws.get(), pool);
+    ok &= apply(m.t2, m.h.data(), 1, hd, temb, hd, Activation::kNone, m.qws.get(), pool);
+    // Action encoder τ = [sin, cos], f_i = e^(−i·ln(1e4)/half).
+    float* tau = m.tau_steps.data() + static_cast<std::size_t>(step) * hd;
+    const int half = hd / 2;
+    for (int i = 0; i < half; ++i) {
+      const float f = std::exp(-static_cast<float>(i) * std::log(10000.0f) / static_cast<float>(half));
+      tau[i] = std::sin(tb * f);
+      tau[half + i] = std::cos(tb * f);
+    }
+  }
+
+  return ok;
+}
 
 std::unique_ptr<Gr00tHead> Gr00tHead::load(const std::string& dir, int embodiment, kernels::Isa isa, int max_vl_tokens,
                                            int threads, std::string* error, Precision precision) {
@@ -602,7 +633,6 @@ std::unique_ptr<Gr00tHead> Gr00tHead::load_impl(const std::string& dir, int embo
   auto buf = [&plan](FloatSpan& v, std::size_t n) { plan.add(&v, n); };
   buf(m.vl, static_cast<std::size_t>(V) * d.vl_width);
   buf(m.state_feat, hd);
-  buf(m.temb, hd);
   buf(m.cond, hd);
   buf(m.silu_cond, hd);
   buf(m.silu_temb, hd);
@@ -624,7 +654,6 @@ std::unique_ptr<Gr00tHead> Gr00tHead::load_impl(const std::string& dir, int embo
   buf(m.vel, static_cast<std::size_t>(H) * d.action_dim);
   buf(m.scratch, static_cast<std::size_t>(T) * (V > T ? V : T) * (threads < 1 ? 1 : threads));
   buf(m.proj, d.timestep_in);
-  buf(m.tau, hd);
   buf(m.spatial_h, d.spatial_hidden > 0 ? d.spatial_hidden : 1);
   buf(m.zspatial, hd);
   buf(m.temb_steps, static_cast<std::size_t>(d.num_steps) * hd);
@@ -645,6 +674,10 @@ std::unique_ptr<Gr00tHead> Gr00tHead::load_impl(const std::string& dir, int embo
   m.arena = aligned_bytes(plan.bytes);
   plan.commit(m.arena.get());
   m.qws.p = m.qws_ptr;
+  if (!compute_step_constants(m)) {
+    *error = dir + ": the timestep encoder could not run (weights packed for an ISA this build lacks?)";
+    return nullptr;
+  }
   // Parameter count of the DiT as the spec counts it (timestep encoder, blocks, final layer).
   auto lin_params = [](const Linear& l) { return static_cast<std::int64_t>(l.out) * l.in + l.out; };
   m.dit_params = lin_params(m.t1) + lin_params(m.t2) + lin_params(m.proj_out_1) + lin_params(m.proj_out_2);
@@ -718,32 +751,6 @@ bool Gr00tHead::run(const Gr00tHeadInputs& in, float* chunk, kernels::ThreadPool
     ok &= apply(m.sp2, m.spatial_h.data(), 1, d.spatial_hidden, m.zspatial.data(), hd, Activation::kNone, m.qws.get(), pool);
   }
 
-  if (!m.step_constants_ready) {
-    // Per-step constants (only num_steps distinct buckets): the timestep embedding and the action
-    // encoder's sinusoid, computed on the first call and kept.
-    for (int step = 0; step < d.num_steps; ++step) {
-      const float tb = static_cast<float>(static_cast<int>(static_cast<double>(step) / d.num_steps * d.num_buckets));
-      // diffusers Timesteps(flip_sin_to_cos, shift 1): [cos, sin], f_i = e^(−ln(1e4)·i/(half−1)).
-      const int half_t = d.timestep_in / 2;
-      for (int i = 0; i < half_t; ++i) {
-        const float f = std::exp(-std::log(10000.0f) * static_cast<float>(i) / static_cast<float>(half_t - 1));
-        m.proj[i] = std::cos(tb * f);
-        m.proj[half_t + i] = std::sin(tb * f);
-      }
-      float* temb = m.temb_steps.data() + static_cast<std::size_t>(step) * hd;
-      ok &= apply(m.t1, m.proj.data(), 1, d.timestep_in, m.h.data(), hd, Activation::kSilu, m.qws.get(), pool);
-      ok &= apply(m.t2, m.h.data(), 1, hd, temb, hd, Activation::kNone, m.qws.get(), pool);
-      // Action encoder τ = [sin, cos], f_i = e^(−i·ln(1e4)/half).
-      float* tau = m.tau_steps.data() + static_cast<std::size_t>(step) * hd;
-      const int half = hd / 2;
-      for (int i = 0; i < half; ++i) {
-        const float f = std::exp(-static_cast<float>(i) * std::log(10000.0f) / static_cast<float>(half));
-        tau[i] = std::sin(tb * f);
-        tau[half + i] = std::cos(tb * f);
-      }
-    }
-    m.step_constants_ready = ok;
-  }
   std::copy(in.noise, in.noise + static_cast<std::size_t>(H) * d.action_dim, m.x.begin());
   const float scale = 1.0f / std::sqrt(static_cast<float>(d.head_dim));
   for (int step = 0; step < d.num_steps; ++step) {
