@@ -28,7 +28,7 @@ using AlignedBytes = std::unique_ptr<unsigned char, FreeDeleter>;
 
 AlignedBytes aligned_bytes(std::size_t n) {
   auto* p = static_cast<unsigned char*>(std::aligned_alloc(64, (n + 63) / 64 * 64 + 64));
-  std::memset(p, 0, (n + 63) / 64 * 64 + 64);
+  if (p != nullptr) std::memset(p, 0, (n + 63) / 64 * 64 + 64);
   return AlignedBytes(p);
 }
 
@@ -164,8 +164,8 @@ struct Loader {
 
   // Element `index` … `index + count` of a tensor, converted to fp32.
   std::vector<float> floats(const TensorView* t, std::size_t index, std::size_t count) {
+    if (t == nullptr || !error.empty()) return std::vector<float>();
     std::vector<float> out(count);
-    if (t == nullptr) return out;
     switch (t->dtype) {
       case DType::kF32: std::memcpy(out.data(), static_cast<const float*>(t->data) + index, 4 * count); break;
       case DType::kBF16:
@@ -195,6 +195,7 @@ struct Loader {
   Linear pack(kernels::Isa isa, const std::string& prefix, const std::vector<float>& w_out_in,
               const std::vector<float>& bias, int out, int in, Kind kind) {
     Linear l;
+    if (!error.empty()) return l;  // the weights were not read: never pack from them
     l.in = in;
     l.out = out;
     l.kind = kind;
@@ -252,6 +253,7 @@ struct Loader {
       return Linear{};
     }
     const std::vector<float> bias = floats(get(prefix + ".bias", {out}), 0, out);
+    if (!error.empty()) return Linear{};
     if (ck.find(prefix + ".qweight") == nullptr) {
       const TensorView* w = get(prefix + ".weight", {out, in});
       return pack(isa, prefix, floats(w, 0, static_cast<std::size_t>(out) * in), bias, out, in, kind);
@@ -275,6 +277,7 @@ struct Loader {
     const TensorView* w = get(prefix + ".weight", {out, in});
     const std::vector<float> wf = floats(w, 0, static_cast<std::size_t>(out) * in);
     const std::vector<float> b = floats(get(prefix + ".bias", {out}), 0, out);
+    if (!error.empty()) return Linear{};
     return pack(isa, prefix, wf, b, out, in, kind);
   }
 
@@ -285,6 +288,7 @@ struct Loader {
     if (device) return device_linear(isa, prefix, out, in, kind);
     const TensorView* w = get(prefix + ".W", {E, in, out});
     const TensorView* b = get(prefix + ".b", {E, out});
+    if (!error.empty()) return Linear{};
     const std::vector<float> slice = floats(w, static_cast<std::size_t>(eid) * in * out, static_cast<std::size_t>(in) * out);
     std::vector<float> t(static_cast<std::size_t>(out) * in);
     for (int i = 0; i < in; ++i) {
@@ -321,6 +325,7 @@ struct Gr00tHead::Impl {
   AlignedBytes arena;
   std::size_t arena_bytes = 0;
   bool final_spatial = true;  // the final layer's AdaLN takes z_spatial
+  int threads = 1;             // the largest pool run() accepts (scratch is sized for it)
   FloatSpan silu_temb;
   FloatSpan temb_steps, tau_steps;  // per Euler step, computed at load
   std::uint64_t cached_vl_sample = 0;  // 0: nothing cached
@@ -351,11 +356,27 @@ std::string to_json(const YAML::Node& n) {
       return s + "]";
     }
     case YAML::NodeType::Scalar: {
+      // Only JSON's own number grammar passes unquoted (no nan, inf, hex or ".5"); true/false stay booleans.
       const std::string& t = n.Scalar();
-      char* end = nullptr;
-      std::strtod(t.c_str(), &end);
-      const bool number = !t.empty() && end == t.c_str() + t.size() && t != "nan" && t != "inf";
-      return number ? t : json_quote(t);
+      if (t == "true" || t == "false") return t;
+      std::size_t i = 0;
+      if (i < t.size() && t[i] == '-') ++i;
+      const std::size_t int_start = i;
+      while (i < t.size() && std::isdigit(static_cast<unsigned char>(t[i]))) ++i;
+      bool number = i > int_start && !(t[int_start] == '0' && i - int_start > 1);
+      if (number && i < t.size() && t[i] == '.') {
+        const std::size_t f = ++i;
+        while (i < t.size() && std::isdigit(static_cast<unsigned char>(t[i]))) ++i;
+        number = i > f;
+      }
+      if (number && i < t.size() && (t[i] == 'e' || t[i] == 'E')) {
+        ++i;
+        if (i < t.size() && (t[i] == '+' || t[i] == '-')) ++i;
+        const std::size_t e = i;
+        while (i < t.size() && std::isdigit(static_cast<unsigned char>(t[i]))) ++i;
+        number = i > e;
+      }
+      return number && i == t.size() ? t : json_quote(t);
     }
     default: return "null";
   }
@@ -521,6 +542,36 @@ std::unique_ptr<Gr00tHead> Gr00tHead::load_impl(const std::string& dir, int embo
              "action_decoder or timestep_encoder tensors missing)";
     return nullptr;
   }
+  {
+    // Every dimension in a sane range before anything is sized from it: a bad config or metadata must be
+    // refused, never turned into a huge or negative allocation.
+    struct Range {
+      const char* name;
+      int value, lo, hi;
+    };
+    const Range ranges[] = {
+        {"hidden", d.hidden, 2, 65536},           {"heads", d.heads, 1, 1024},
+        {"head_dim", d.head_dim, 1, 4096},        {"ffn", d.ffn, 1, 262144},
+        {"vl_width", d.vl_width, 1, 65536},       {"layers", d.layers, 1, 1024},
+        {"out_dim", d.out_dim, 1, 65536},         {"state_dim", d.state_dim, 1, 4096},
+        {"action_dim", d.action_dim, 1, 4096},    {"state_hidden", d.state_hidden, 1, 65536},
+        {"decoder_hidden", d.decoder_hidden, 1, 65536}, {"timestep_in", d.timestep_in, 4, 65536},
+        {"horizon", d.horizon, 1, kernels::kMaxAttentionQueries - 1}, {"num_buckets", d.num_buckets, 1, 1000000},
+        {"num_steps", d.num_steps, 1, d.num_buckets > 0 ? d.num_buckets : 1},
+        {"spatial_hidden", d.spatial_hidden, 0, 65536},
+    };
+    for (const Range& r : ranges) {
+      if (r.value < r.lo || r.value > r.hi) {
+        *error = cfg_path + ": " + r.name + " = " + std::to_string(r.value) + " outside [" + std::to_string(r.lo) +
+                 ", " + std::to_string(r.hi) + "]";
+        return nullptr;
+      }
+    }
+    if (d.hidden % 2 != 0 || d.timestep_in % 2 != 0) {
+      *error = cfg_path + ": hidden and timestep_in must be even (their sinusoids have two halves)";
+      return nullptr;
+    }
+  }
   if (d.heads * d.head_dim != d.hidden) {
     *error = cfg_path + ": num_attention_heads × attention_head_dim = " + std::to_string(d.heads * d.head_dim) +
              " but the DiT is " + std::to_string(d.hidden) + " wide";
@@ -542,6 +593,7 @@ std::unique_ptr<Gr00tHead> Gr00tHead::load_impl(const std::string& dir, int embo
   auto impl = std::make_unique<Impl>();
   Impl& m = *impl;
   m.d = d;
+  m.threads = threads < 1 ? 1 : threads;
   bool all_blocks = false;
   std::set<int> injected_blocks;
   m.final_spatial = false;
@@ -550,9 +602,9 @@ std::unique_ptr<Gr00tHead> Gr00tHead::load_impl(const std::string& dir, int embo
       all_blocks = true;
     } else if (e == "final_layer") {
       m.final_spatial = true;
-    } else if (e.rfind("block:", 0) == 0 && e.size() > 6 && std::isdigit(static_cast<unsigned char>(e[6])) &&
-               std::atoi(e.c_str() + 6) < d.layers) {
-      injected_blocks.insert(std::atoi(e.c_str() + 6));
+    } else if (e.rfind("block:", 0) == 0 && e.size() > 6 && e.size() <= 10 &&
+               e.find_first_not_of("0123456789", 6) == std::string::npos && std::stoi(e.substr(6)) < d.layers) {
+      injected_blocks.insert(std::stoi(e.substr(6)));
     } else if (e != "none") {
       *error = cfg_path + ": spatial_mlp.injection entry '" + e + "' is not all_blocks, final_layer or block:<0.." +
                std::to_string(d.layers - 1) + ">";
@@ -566,7 +618,7 @@ std::unique_ptr<Gr00tHead> Gr00tHead::load_impl(const std::string& dir, int embo
   const int pos_rows = device ? d.horizon : shape_of(P + "position_embedding.weight", 0);
   const TensorView* pos = L.get(P + "position_embedding.weight", {pos_rows, hd});
   if (pos != nullptr && pos->shape[0] < d.horizon) L.error = "position_embedding has fewer rows than the horizon";
-  m.pos_emb = L.floats(pos, 0, static_cast<std::size_t>(d.horizon) * hd);
+  m.pos_emb = L.floats(pos, 0, static_cast<std::size_t>(d.horizon) * hd);  // empty once an error is set
   if (ctx->recorder != nullptr) ctx->recorder->add(P + "position_embedding.weight", DType::kF32, {d.horizon, hd}, m.pos_emb);
   m.state1 = L.category(isa, P + "state_encoder.layer1", E, eid, d.state_dim, d.state_hidden);
   m.state2 = L.category(isa, P + "state_encoder.layer2", E, eid, d.state_hidden, hd);
@@ -672,6 +724,10 @@ std::unique_ptr<Gr00tHead> Gr00tHead::load_impl(const std::string& dir, int embo
   plan.add_bytes(reinterpret_cast<void**>(&m.mask_image), static_cast<std::size_t>(V));
   m.arena_bytes = plan.bytes;
   m.arena = aligned_bytes(plan.bytes);
+  if (!m.arena) {
+    *error = "cannot allocate the " + std::to_string(plan.bytes) + "-byte activation arena";
+    return nullptr;
+  }
   plan.commit(m.arena.get());
   m.qws.p = m.qws_ptr;
   if (!compute_step_constants(m)) {
@@ -712,8 +768,7 @@ bool Gr00tHead::run(const Gr00tHeadInputs& in, float* chunk, kernels::ThreadPool
     *error = "VL token count " + std::to_string(in.num_vl) + " outside [1, " + std::to_string(d.max_vl_tokens) + "]";
     return false;
   }
-  if (pool != nullptr && static_cast<std::size_t>(pool->size()) * (1 + d.horizon) *
-                                 std::max(in.num_vl, 1 + d.horizon) > m.scratch.size()) {
+  if (pool != nullptr && pool->size() > m.threads) {
     *error = "thread pool larger than the head was loaded for";
     return false;
   }

@@ -129,6 +129,7 @@ std::unique_ptr<SafetensorsFile> SafetensorsFile::open(const std::string& path, 
     *error = path + ": header is not a JSON object";
     return nullptr;
   }
+  try {
   for (const auto& kv : root) {
     const std::string name = kv.first.as<std::string>();
     const YAML::Node& v = kv.second;
@@ -197,6 +198,10 @@ std::unique_ptr<SafetensorsFile> SafetensorsFile::open(const std::string& path, 
     t.bytes = static_cast<std::size_t>(want);
     f->tensors_.push_back(std::move(t));
   }
+  } catch (const YAML::Exception& e) {
+    *error = path + ": header is not a JSON object of tensor entries: " + e.msg;
+    return nullptr;
+  }
   // The format requires the tensors to tile the data buffer exactly: no overlaps, no holes.
   std::vector<std::size_t> order(f->tensors_.size());
   for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
@@ -223,7 +228,13 @@ std::unique_ptr<SafetensorsFile> SafetensorsFile::open(const std::string& path, 
              " trailing bytes after the last tensor (oversized or corrupt file)";
     return nullptr;
   }
-  for (std::size_t i = 0; i < f->tensors_.size(); ++i) f->index_[f->tensors_[i].name] = i;
+  for (std::size_t i = 0; i < f->tensors_.size(); ++i) {
+    // JSON allows repeated keys and parsers disagree on which wins: refuse the ambiguity.
+    if (!f->index_.emplace(f->tensors_[i].name, i).second) {
+      *error = path + ": tensor '" + f->tensors_[i].name + "' appears twice in the header";
+      return nullptr;
+    }
+  }
   return f;
 }
 
@@ -261,28 +272,36 @@ std::unique_ptr<Checkpoint> Checkpoint::open(const std::string& path, std::strin
   } else {
     shard_paths.push_back(path);
   }
-  std::map<std::string, std::string> weight_map;
+  std::map<std::string, std::string> weight_map;  // tensor → shard file name
+  std::string dir;
   if (!index_path.empty()) {
-    const std::string dir = index_path.substr(0, index_path.find_last_of('/') == std::string::npos
-                                                     ? 0
-                                                     : index_path.find_last_of('/') + 1);
-    YAML::Node root;
+    const std::size_t slash = index_path.find_last_of('/');
+    dir = slash == std::string::npos ? "" : index_path.substr(0, slash + 1);
     try {
-      root = YAML::LoadFile(index_path);
-    } catch (const YAML::Exception& e) {
-      *error = index_path + ": not valid JSON: " + e.msg;
-      return nullptr;
-    }
-    if (!root.IsMap() || !root["weight_map"] || !root["weight_map"].IsMap()) {
-      *error = index_path + ": expected an object with a \"weight_map\" object";
-      return nullptr;
-    }
-    for (const auto& kv : root["weight_map"]) {
-      const std::string shard = kv.second.as<std::string>();
-      weight_map[kv.first.as<std::string>()] = shard;
-      if (std::find(shard_paths.begin(), shard_paths.end(), dir + shard) == shard_paths.end()) {
-        shard_paths.push_back(dir + shard);
+      const YAML::Node root = YAML::LoadFile(index_path);
+      if (!root.IsMap() || !root["weight_map"] || !root["weight_map"].IsMap()) {
+        *error = index_path + ": expected an object with a \"weight_map\" object";
+        return nullptr;
       }
+      for (const auto& kv : root["weight_map"]) {
+        const std::string name = kv.first.as<std::string>();
+        const std::string shard = kv.second.as<std::string>();
+        // Shards live beside the index: no paths, so an index cannot point the loader elsewhere.
+        if (shard.empty() || shard.find('/') != std::string::npos || shard[0] == '.') {
+          *error = index_path + ": shard '" + shard + "' of tensor '" + name + "' is not a plain file name";
+          return nullptr;
+        }
+        if (!weight_map.emplace(name, shard).second) {
+          *error = index_path + ": tensor '" + name + "' appears twice in weight_map";
+          return nullptr;
+        }
+        if (std::find(shard_paths.begin(), shard_paths.end(), dir + shard) == shard_paths.end()) {
+          shard_paths.push_back(dir + shard);
+        }
+      }
+    } catch (const YAML::Exception& e) {
+      *error = index_path + ": not a valid index (" + e.msg + ")";
+      return nullptr;
     }
   }
   for (const std::string& sp : shard_paths) {
@@ -298,8 +317,11 @@ std::unique_ptr<Checkpoint> Checkpoint::open(const std::string& path, std::strin
     ck->shards_.push_back(std::move(shard));
   }
   for (const auto& [name, shard] : weight_map) {
-    const auto it = ck->by_name_.find(name);
-    if (it == ck->by_name_.end()) {
+    const SafetensorsFile* holder = nullptr;
+    for (const auto& sh : ck->shards_) {
+      if (sh->path() == dir + shard) holder = sh.get();
+    }
+    if (holder == nullptr || holder->find(name) == nullptr) {
       *error = index_path + ": weight_map names tensor '" + name + "' in " + shard + ", which does not hold it";
       return nullptr;
     }

@@ -189,7 +189,9 @@ TEST(Gr00tHead, CrossAttentionCacheFollowsTheVlSampleId) {
     return out;
   };
   const auto first = run_id(5);
-  for (float& x : in.vl) x *= 1.5f;  // new features under the same id: the cached K/V must be reused
+  std::mt19937 rng(99);
+  std::normal_distribution<float> n(0, 1);
+  for (float& x : in.vl) x = n(rng);  // new features under the same id: the cached K/V must be reused
   EXPECT_EQ(run_id(5), first);
   const auto fresh = run_id(6);
   EXPECT_NE(fresh, first);
@@ -209,6 +211,17 @@ TEST(Gr00tHead, CountsItsDitParameters) {
     want += (2 * h * h + 2 * h) + 2 * (h * h + h) + 2 * (h * kv_in + h) + (d.ffn * h + d.ffn) + (h * d.ffn + h);
   }
   EXPECT_EQ(head->dit_parameters(), want);
+  // The same formula at the N1.6 envelope gives the spec's count (gr00t-n1.6-action-head.md §4).
+  auto dit = [](std::int64_t hh, std::int64_t t_in, std::int64_t out, std::int64_t ffn, std::int64_t vl, int layers) {
+    std::int64_t p = (hh * t_in + hh) + (hh * hh + hh) + (2 * hh * hh + 2 * hh) + (out * hh + out);
+    for (int i = 0; i < layers; ++i) {
+      const std::int64_t kv_in = i % 2 == 0 ? vl : hh;
+      p += (2 * hh * hh + 2 * hh) + 2 * (hh * hh + hh) + 2 * (hh * kv_in + hh) + (ffn * hh + ffn) + (hh * ffn + hh);
+    }
+    return p;
+  };
+  EXPECT_EQ(dit(h, d.timestep_in, d.out_dim, d.ffn, d.vl_width, d.layers), want);
+  EXPECT_EQ(dit(1536, 256, 1024, 6144, 2048, 32), 1091722240);
   EXPECT_GT(head->weight_bytes(), static_cast<std::size_t>(want) * 4 / 2);
   EXPECT_GT(head->activation_bytes(), 0u);
 }
@@ -225,6 +238,8 @@ std::string edited_device_model(const std::string& src, const std::string& name,
     TensorToWrite w{t.name, t.dtype, t.shape, t.data};
     if (edit(t, &w)) out.push_back(w);
   }
+  static const float extra_value[2] = {1.0f, 2.0f};
+  if (name == "extra") out.push_back({"action_head.unexpected", DType::kF32, {2}, extra_value});
   std::string meta = f->metadata().at("pointact");
   meta_edit(&meta);
   const std::string dst = ::testing::TempDir() + "pointact_dm_" + name + ".safetensors";
@@ -255,15 +270,24 @@ TEST(Gr00tHead, DeviceModelsAreValidatedAgainstTheirMetadata) {
   const std::vector<Case> cases = {
       {"missing tensor", edited_device_model(model, "missing", [&](const TensorView& t, TensorToWrite*) { return t.name != q; }, same),
        "'" + q + "' (int8) or 'action_head.model.transformer_blocks.1.ff.net.0.proj.weight' (fp32) is missing"},
-      {"extra tensor", edited_device_model(model, "extra", [&](const TensorView& t, TensorToWrite* w) {
-         if (t.name == "action_head.vlln.bias") w->name = "action_head.vlln.extra";
+      {"extra tensor", edited_device_model(model, "extra", [&](const TensorView&, TensorToWrite*) {
          return true;
-       }, same), "'action_head.vlln.bias' is missing"},
+       }, same), "'action_head.unexpected' is not part of the model"},
       {"metadata disagrees", edited_device_model(model, "meta", keep, [](std::string* m) {
          const auto at = m->find("\"ffn\":256");
          ASSERT_NE(at, std::string::npos);
          m->replace(at, 9, "\"ffn\":512");
        }), "expected shape [512], found F32 [256]"},
+      {"negative horizon", edited_device_model(model, "horizon", keep, [](std::string* m) {
+         const auto at = m->find("\"horizon\":6");
+         ASSERT_NE(at, std::string::npos);
+         m->replace(at, 11, "\"horizon\":-1");
+       }), "horizon = -1 outside [1, 63]"},
+      {"absurd step count", edited_device_model(model, "steps", keep, [](std::string* m) {
+         const auto at = m->find("\"num_steps\":4");
+         ASSERT_NE(at, std::string::npos);
+         m->replace(at, 13, "\"num_steps\":1000000000");
+       }), "num_steps = 1000000000 outside [1, 1000]"},
       {"wrong format", edited_device_model(model, "format", keep, [](std::string* m) {
          const auto at = m->find("\"format_version\":1");
          m->replace(at, 18, "\"format_version\":7");
@@ -387,6 +411,21 @@ TEST(Gr00tHead, SpatialMlpCanComeFromASeparateFile) {
   const Inputs in = make_inputs(ha->dims(), 20);
   const float d[3] = {0.05f, 0.1f, -0.2f};
   EXPECT_EQ(run(*ha, in, d), run(*hb, in, d));
+}
+
+TEST(Gr00tHead, FewerVlTokensThanCapacityAndPoolLimits) {
+  std::string err;
+  auto big = Gr00tHead::load(fixture("fixture_small"), 1, kernels::detect_isa_support().best(), 30, 2, &err);
+  auto exact = Gr00tHead::load(fixture("fixture_small"), 1, kernels::detect_isa_support().best(), 12, 2, &err);
+  ASSERT_NE(big, nullptr) << err;
+  ASSERT_NE(exact, nullptr) << err;
+  const Inputs in = make_inputs(big->dims(), 12);
+  const float d[3] = {0.1f, 0.2f, 0.3f};
+  EXPECT_EQ(run(*big, in, d), run(*exact, in, d)) << "capacity must not change the result";
+  kernels::ThreadPool pool3(3);
+  std::vector<float> out(static_cast<std::size_t>(big->dims().horizon) * big->dims().action_dim);
+  EXPECT_FALSE(big->run(in.view(d), out.data(), &pool3, &err));
+  EXPECT_NE(err.find("thread pool larger"), std::string::npos) << err;
 }
 
 TEST(Gr00tHead, InputsBeyondCapacityAreRefused) {

@@ -131,6 +131,8 @@ TEST(Safetensors, OtherMalformedHeaders) {
       {R"({"t":{"dtype":"F32","shape":[1],"data_offsets":[0,4]}})", std::string(8, '\0'), "trailing bytes"},
       {R"({"__metadata__":{"k":[1]},"t":{"dtype":"I8","shape":[1],"data_offsets":[0,1]}})", std::string(1, '\0'),
        "not a string"},
+      {R"({"t":{"dtype":"I8","shape":[1],"data_offsets":[0,1]},"t":{"dtype":"I8","shape":[1],"data_offsets":[1,2]}})",
+       std::string(2, '\0'), "appears twice"},
   };
   int i = 0;
   for (const Case& c : cases) {
@@ -161,6 +163,18 @@ TEST(Checkpoint, ShardedThroughTheIndex) {
       << R"({"weight_map":{"x.a":"model-00001-of-00002.safetensors","x.c":"model-00002-of-00002.safetensors"}})";
   EXPECT_EQ(Checkpoint::open(idx, &err), nullptr);
   EXPECT_NE(err.find("'x.c'"), std::string::npos) << err;
+  // The index names the wrong shard for a tensor that exists elsewhere.
+  std::ofstream(idx, std::ios::trunc)
+      << R"({"weight_map":{"x.a":"model-00002-of-00002.safetensors","x.b":"model-00002-of-00002.safetensors"}})";
+  EXPECT_EQ(Checkpoint::open(idx, &err), nullptr);
+  EXPECT_NE(err.find("'x.a'"), std::string::npos) << err;
+  // Shards must be plain names beside the index, and values must be strings.
+  std::ofstream(idx, std::ios::trunc) << R"({"weight_map":{"x.a":"../elsewhere.safetensors"}})";
+  EXPECT_EQ(Checkpoint::open(idx, &err), nullptr);
+  EXPECT_NE(err.find("not a plain file name"), std::string::npos) << err;
+  std::ofstream(idx, std::ios::trunc) << R"({"weight_map":{"x.a":[1]}})";
+  EXPECT_EQ(Checkpoint::open(idx, &err), nullptr);
+  EXPECT_NE(err.find("not a valid index"), std::string::npos) << err;
 }
 
 }  // namespace
