@@ -60,4 +60,8 @@ double rel_frobenius(const A& a, const B& b) {
 
 inline std::string name(Isa isa) { return isa_name(isa); }
 
+/// fp32 accumulation vs fp64, relative Frobenius: rounding errors of K sequential additions grow like
+/// √K · 2⁻²⁴ on random-sign data; the bound leaves a factor ~7 of margin.
+inline double fp32_tolerance(int k) { return 1e-6 + 4e-7 * std::sqrt(static_cast<double>(k)); }
+
 }  // namespace pointact::kernels::testing

@@ -10,9 +10,6 @@ namespace {
 
 using testing::AlignedBuffer;
 
-// fp32 accumulation vs fp64, relative Frobenius: rounding errors of K sequential additions grow like
-// √K · 2⁻²⁴ on random-sign data; the bound leaves a factor ~7 of margin.
-double tolerance(int k) { return 1e-6 + 4e-7 * std::sqrt(static_cast<double>(k)); }
 
 TEST(Sgemm, MatchesFp64ReferenceOnEveryPath) {
   ThreadPool pool(2);
@@ -32,7 +29,7 @@ TEST(Sgemm, MatchesFp64ReferenceOnEveryPath) {
           std::vector<double> want(y.size());
           ref::linear(xd.data(), wd.data(), bd.data(), m, n, k, want.data());
           ref::activation(act, want.data(), want.size());
-          EXPECT_LE(testing::rel_frobenius(y, want), tolerance(k))
+          EXPECT_LE(testing::rel_frobenius(y, want), testing::fp32_tolerance(k))
               << testing::name(isa) << " m=" << m << " k=" << k << " n=" << n;
         }
       }
