@@ -317,11 +317,7 @@ struct Gr00tHead::Impl {
   std::vector<FloatSpan> cross_k, cross_v;  // per cross block, [max_vl][hidden]
   std::uint8_t* mask_text = nullptr;
   std::uint8_t* mask_image = nullptr;
-  void* qws_ptr = nullptr;  // W8A8 activation quantisation + int32 scratch
-  struct Qws {
-    void* p;
-    void* get() const { return p; }
-  } qws{nullptr};
+  void* qws = nullptr;  // W8A8 activation quantisation + int32 scratch
   AlignedBytes arena;
   std::size_t arena_bytes = 0;
   bool final_spatial = true;  // the final layer's AdaLN takes z_spatial
@@ -407,8 +403,8 @@ bool compute_step_constants(Gr00tHead::Impl& m) {
       m.proj[half_t + i] = std::sin(tb * f);
     }
     float* temb = m.temb_steps.data() + static_cast<std::size_t>(step) * hd;
-    ok &= apply(m.t1, m.proj.data(), 1, d.timestep_in, m.h.data(), hd, Activation::kSilu, m.qws.get(), pool);
-    ok &= apply(m.t2, m.h.data(), 1, hd, temb, hd, Activation::kNone, m.qws.get(), pool);
+    ok &= apply(m.t1, m.proj.data(), 1, d.timestep_in, m.h.data(), hd, Activation::kSilu, m.qws, pool);
+    ok &= apply(m.t2, m.h.data(), 1, hd, temb, hd, Activation::kNone, m.qws, pool);
     // Action encoder τ = [sin, cos], f_i = e^(−i·ln(1e4)/half).
     float* tau = m.tau_steps.data() + static_cast<std::size_t>(step) * hd;
     const int half = hd / 2;
@@ -719,7 +715,7 @@ std::unique_ptr<Gr00tHead> Gr00tHead::load_impl(const std::string& dir, int embo
     buf(m.cross_v[c], static_cast<std::size_t>(V) * hd);
   }
   const int max_rows = std::max(T, V), max_k = std::max({d.ffn, d.vl_width, 2 * hd});
-  plan.add_bytes(&m.qws_ptr, kernels::qlinear_workspace_bytes(max_rows, max_k, threads < 1 ? 1 : threads));
+  plan.add_bytes(&m.qws, kernels::qlinear_workspace_bytes(max_rows, max_k, threads < 1 ? 1 : threads));
   plan.add_bytes(reinterpret_cast<void**>(&m.mask_text), static_cast<std::size_t>(V));
   plan.add_bytes(reinterpret_cast<void**>(&m.mask_image), static_cast<std::size_t>(V));
   m.arena_bytes = plan.bytes;
@@ -729,7 +725,6 @@ std::unique_ptr<Gr00tHead> Gr00tHead::load_impl(const std::string& dir, int embo
     return nullptr;
   }
   plan.commit(m.arena.get());
-  m.qws.p = m.qws_ptr;
   if (!compute_step_constants(m)) {
     *error = dir + ": the timestep encoder could not run (weights packed for an ISA this build lacks?)";
     return nullptr;
@@ -787,14 +782,14 @@ bool Gr00tHead::run(const Gr00tHeadInputs& in, float* chunk, kernels::ThreadPool
     m.mask_text[t] = (!img && att) ? 1 : 0;
     m.mask_image[t] = (img && att) ? 1 : 0;
   }
-  ok &= apply(m.state1, in.state, 1, d.state_dim, m.h.data(), d.state_hidden, Activation::kRelu, m.qws.get(), pool);
-  ok &= apply(m.state2, m.h.data(), 1, d.state_hidden, m.state_feat.data(), hd, Activation::kNone, m.qws.get(), pool);
+  ok &= apply(m.state1, in.state, 1, d.state_dim, m.h.data(), d.state_hidden, Activation::kRelu, m.qws, pool);
+  ok &= apply(m.state2, m.h.data(), 1, d.state_hidden, m.state_feat.data(), hd, Activation::kNone, m.qws, pool);
   if (new_vl) {
     int c = 0;
     for (const auto& blk : m.blocks) {
       if (!blk.cross) continue;
-      ok &= apply(blk.k, m.vl.data(), Lv, d.vl_width, m.cross_k[c].data(), hd, Activation::kNone, m.qws.get(), pool);
-      ok &= apply(blk.v, m.vl.data(), Lv, d.vl_width, m.cross_v[c].data(), hd, Activation::kNone, m.qws.get(), pool);
+      ok &= apply(blk.k, m.vl.data(), Lv, d.vl_width, m.cross_k[c].data(), hd, Activation::kNone, m.qws, pool);
+      ok &= apply(blk.v, m.vl.data(), Lv, d.vl_width, m.cross_v[c].data(), hd, Activation::kNone, m.qws, pool);
       ++c;
     }
     m.cached_vl_sample = in.vl_sample_id;
@@ -802,8 +797,8 @@ bool Gr00tHead::run(const Gr00tHeadInputs& in, float* chunk, kernels::ThreadPool
   }
   std::fill(m.zspatial.begin(), m.zspatial.end(), 0.0f);
   if (in.displacement_m != nullptr && d.spatial_hidden > 0) {
-    ok &= apply(m.sp1, in.displacement_m, 1, 3, m.spatial_h.data(), d.spatial_hidden, Activation::kRelu, m.qws.get(), pool);
-    ok &= apply(m.sp2, m.spatial_h.data(), 1, d.spatial_hidden, m.zspatial.data(), hd, Activation::kNone, m.qws.get(), pool);
+    ok &= apply(m.sp1, in.displacement_m, 1, 3, m.spatial_h.data(), d.spatial_hidden, Activation::kRelu, m.qws, pool);
+    ok &= apply(m.sp2, m.spatial_h.data(), 1, d.spatial_hidden, m.zspatial.data(), hd, Activation::kNone, m.qws, pool);
   }
 
   std::copy(in.noise, in.noise + static_cast<std::size_t>(H) * d.action_dim, m.x.begin());
@@ -819,25 +814,25 @@ bool Gr00tHead::run(const Gr00tHeadInputs& in, float* chunk, kernels::ThreadPool
     kernels::silu(m.silu_temb.data(), m.silu_temb.size());
 
     // Action encoder: W3(swish(W2([W1(x), τ]))) + pos; τ = [sin, cos], f_i = e^(−i·ln(1e4)/half).
-    ok &= apply(m.act1, m.x.data(), H, d.action_dim, m.a.data(), hd, Activation::kNone, m.qws.get(), pool);
+    ok &= apply(m.act1, m.x.data(), H, d.action_dim, m.a.data(), hd, Activation::kNone, m.qws, pool);
     for (int r = 0; r < H; ++r) {
       std::copy(m.a.begin() + static_cast<std::ptrdiff_t>(r) * hd, m.a.begin() + static_cast<std::ptrdiff_t>(r + 1) * hd,
                 m.catbuf.begin() + static_cast<std::ptrdiff_t>(r) * 2 * hd);
       std::copy(tau, tau + hd, m.catbuf.begin() + static_cast<std::ptrdiff_t>(r) * 2 * hd + hd);
     }
-    ok &= apply(m.act2, m.catbuf.data(), H, 2 * hd, m.h.data(), hd, Activation::kSilu, m.qws.get(), pool);
+    ok &= apply(m.act2, m.catbuf.data(), H, 2 * hd, m.h.data(), hd, Activation::kSilu, m.qws, pool);
     float* af = m.z.data() + hd;  // action tokens follow the state token
-    ok &= apply(m.act3, m.h.data(), H, hd, af, hd, Activation::kNone, m.qws.get(), pool);
+    ok &= apply(m.act3, m.h.data(), H, hd, af, hd, Activation::kNone, m.qws, pool);
     kernels::add_inplace(af, m.pos_emb.data(), static_cast<std::size_t>(H) * hd);
     std::copy(m.state_feat.begin(), m.state_feat.end(), m.z.begin());
 
     int cross_index = 0;
     for (const auto& blk : m.blocks) {
-      ok &= apply(blk.ada, blk.spatial ? m.silu_cond.data() : m.silu_temb.data(), 1, hd, m.mod.data(), 2 * hd, Activation::kNone, m.qws.get(), pool);
+      ok &= apply(blk.ada, blk.spatial ? m.silu_cond.data() : m.silu_temb.data(), 1, hd, m.mod.data(), 2 * hd, Activation::kNone, m.qws, pool);
       // Blocks: scale = e[:hidden], shift = e[hidden:].
       kernels::layer_norm(m.z.data(), T, hd, hd, nullptr, nullptr, 1e-5f, m.hn.data(), hd);
       kernels::adaln_modulate(m.hn.data(), T, hd, hd, m.mod.data(), m.mod.data() + hd);
-      ok &= apply(blk.q, m.hn.data(), T, hd, m.q.data(), hd, Activation::kNone, m.qws.get(), pool);
+      ok &= apply(blk.q, m.hn.data(), T, hd, m.q.data(), hd, Activation::kNone, m.qws, pool);
       kernels::AttentionShape shape{T, T, d.heads, d.head_dim, hd, hd, hd, hd};
       const float* kk = m.kv_k.data();
       const float* vv = m.kv_v.data();
@@ -849,28 +844,28 @@ bool Gr00tHead::run(const Gr00tHeadInputs& in, float* chunk, kernels::ThreadPool
         mask = blk.mask_kind == 1 ? m.mask_text : m.mask_image;
         ++cross_index;
       } else {
-        ok &= apply(blk.k, m.hn.data(), T, hd, m.kv_k.data(), hd, Activation::kNone, m.qws.get(), pool);
-        ok &= apply(blk.v, m.hn.data(), T, hd, m.kv_v.data(), hd, Activation::kNone, m.qws.get(), pool);
+        ok &= apply(blk.k, m.hn.data(), T, hd, m.kv_k.data(), hd, Activation::kNone, m.qws, pool);
+        ok &= apply(blk.v, m.hn.data(), T, hd, m.kv_v.data(), hd, Activation::kNone, m.qws, pool);
       }
       if (!kernels::attention(shape, m.q.data(), kk, vv, mask, scale, m.attn.data(), m.scratch.data(), pool)) {
         *error = "attention shape out of range";
         return false;
       }
-      ok &= apply(blk.o, m.attn.data(), T, hd, m.tmp.data(), hd, Activation::kNone, m.qws.get(), pool);
+      ok &= apply(blk.o, m.attn.data(), T, hd, m.tmp.data(), hd, Activation::kNone, m.qws, pool);
       kernels::add_inplace(m.z.data(), m.tmp.data(), static_cast<std::size_t>(T) * hd);
       kernels::layer_norm(m.z.data(), T, hd, hd, nullptr, nullptr, 1e-5f, m.hn.data(), hd);
-      ok &= apply(blk.ff0, m.hn.data(), T, hd, m.ff.data(), d.ffn, Activation::kGeluTanh, m.qws.get(), pool);
-      ok &= apply(blk.ff2, m.ff.data(), T, d.ffn, m.tmp.data(), hd, Activation::kNone, m.qws.get(), pool);
+      ok &= apply(blk.ff0, m.hn.data(), T, hd, m.ff.data(), d.ffn, Activation::kGeluTanh, m.qws, pool);
+      ok &= apply(blk.ff2, m.ff.data(), T, d.ffn, m.tmp.data(), hd, Activation::kNone, m.qws, pool);
       kernels::add_inplace(m.z.data(), m.tmp.data(), static_cast<std::size_t>(T) * hd);
     }
     // Final layer: shift = e[:hidden], scale = e[hidden:] (the opposite order from the blocks).
-    ok &= apply(m.proj_out_1, m.final_spatial ? m.silu_cond.data() : m.silu_temb.data(), 1, hd, m.mod.data(), 2 * hd, Activation::kNone, m.qws.get(), pool);
+    ok &= apply(m.proj_out_1, m.final_spatial ? m.silu_cond.data() : m.silu_temb.data(), 1, hd, m.mod.data(), 2 * hd, Activation::kNone, m.qws, pool);
     kernels::layer_norm(m.z.data(), T, hd, hd, nullptr, nullptr, 1e-6f, m.hn.data(), hd);
     kernels::adaln_modulate(m.hn.data(), T, hd, hd, m.mod.data() + hd, m.mod.data());
     // Only the action tokens are decoded (per-token identical to decoding all T and keeping the last H).
-    ok &= apply(m.proj_out_2, m.hn.data() + hd, H, hd, m.y.data(), d.out_dim, Activation::kNone, m.qws.get(), pool);
-    ok &= apply(m.dec1, m.y.data(), H, d.out_dim, m.dec_h.data(), d.decoder_hidden, Activation::kRelu, m.qws.get(), pool);
-    ok &= apply(m.dec2, m.dec_h.data(), H, d.decoder_hidden, m.vel.data(), d.action_dim, Activation::kNone, m.qws.get(), pool);
+    ok &= apply(m.proj_out_2, m.hn.data() + hd, H, hd, m.y.data(), d.out_dim, Activation::kNone, m.qws, pool);
+    ok &= apply(m.dec1, m.y.data(), H, d.out_dim, m.dec_h.data(), d.decoder_hidden, Activation::kRelu, m.qws, pool);
+    ok &= apply(m.dec2, m.dec_h.data(), H, d.decoder_hidden, m.vel.data(), d.action_dim, Activation::kNone, m.qws, pool);
     const float dt = 1.0f / static_cast<float>(d.num_steps);
     for (std::size_t i = 0; i < m.x.size(); ++i) m.x[i] += dt * m.vel[i];
   }

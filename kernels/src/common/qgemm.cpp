@@ -9,9 +9,8 @@
 namespace pointact::kernels {
 namespace {
 
-constexpr std::size_t kAlign = 64;
-std::size_t align_up(std::size_t v) { return (v + kAlign - 1) / kAlign * kAlign; }
-int round_up(int v, int to) { return (v + to - 1) / to * to; }
+using internal::align_up;
+using internal::round_up;
 
 struct QLayoutSizes {
   int n_padded, k_padded;
@@ -112,20 +111,10 @@ bool run_qgemm(const QActivations& a, const PackedQWeights& w, float* y, std::in
                void* scratch, ThreadPool* pool) {
   const internal::QKernel* kern = internal::qkernel(w.isa);
   if (kern == nullptr || a.m <= 0 || a.k != w.k || a.offset_u8 != kern->offset_u8 || w.data == nullptr) return false;
-  const int panels = w.n_padded / w.layout.nr;
-  const int threads = pool != nullptr ? pool->size() : 1;
-  // One contiguous run of panels per thread, the same on every call: each thread streams one stretch of
-  // weights and, where a layer fits, finds it in its own L2 next time (measured: 1.1 → 1.35 TOPS at
-  // M = 17, K = N = 1536 on 2 threads against dynamic per-panel tasks).
-  const int chunks = panels < threads ? panels : threads;
+  const int chunks = internal::panel_chunks(pool, w.n_padded / w.layout.nr);
   QJob job{&a, &w, kern, y, c, ld_out, act, static_cast<std::int32_t*>(scratch),
-           static_cast<std::size_t>(align_up(sizeof(std::int32_t) * a.m * internal::kMaxNr) / sizeof(std::int32_t)),
-           chunks};
-  if (chunks == threads) {
-    parallel_run_on_each(pool, q_chunk_task, &job);
-  } else {
-    parallel_run(pool, chunks, q_chunk_task, &job);
-  }
+           align_up(sizeof(std::int32_t) * a.m * internal::kMaxNr) / sizeof(std::int32_t), chunks};
+  internal::run_chunks(pool, chunks, q_chunk_task, &job);
   return true;
 }
 

@@ -3,10 +3,12 @@
 // range of k and adds (or stores) it into an accumulator tile; drivers own blocking, threads, epilogue.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 
 #include "pointact/kernels/isa.h"
 #include "pointact/kernels/qgemm.h"
+#include "pointact/kernels/thread_pool.h"
 
 namespace pointact::kernels::internal {
 
@@ -53,6 +55,26 @@ inline constexpr int kMaxMr = 16;
 /// 16 KiB) stay in L1 together across the row tiles (512 measured slower at M = 51).
 inline constexpr int kQKBlock = 256;
 inline constexpr int kSKBlock = 256;
+
+inline std::size_t align_up(std::size_t v) { return (v + 63) / 64 * 64; }  ///< packed sections are 64-aligned
+inline int round_up(int v, int to) { return (v + to - 1) / to * to; }
+
+/// How the GEMM drivers split `panels` over the pool: one contiguous run per thread, the same on every
+/// call, so each thread streams one stretch of weights and finds it in its own L2 next time where a layer
+/// fits (measured 1.1 → 1.35 TOPS at M = 17, K = N = 1536 on 2 threads against dynamic per-panel tasks).
+inline int panel_chunks(const ThreadPool* pool, int panels) {
+  const int threads = pool != nullptr ? pool->size() : 1;
+  return panels < threads ? panels : threads;
+}
+
+/// Runs fn over `chunks` chunks: pinned one per thread when there is one for each, else as tasks.
+inline void run_chunks(ThreadPool* pool, int chunks, TaskFn fn, void* ctx) {
+  if (chunks == (pool != nullptr ? pool->size() : 1)) {
+    parallel_run_on_each(pool, fn, ctx);
+  } else {
+    parallel_run(pool, chunks, fn, ctx);
+  }
+}
 
 /// Panels [*begin, *end) of chunk `chunk` when `panels` are split into `chunks` contiguous runs.
 inline void chunk_panels(int panels, int chunk, int chunks, int* begin, int* end) {

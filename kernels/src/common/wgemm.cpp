@@ -8,9 +8,8 @@
 namespace pointact::kernels {
 namespace {
 
-constexpr std::size_t kAlign = 64;
-std::size_t align_up(std::size_t v) { return (v + kAlign - 1) / kAlign * kAlign; }
-int round_up(int v, int to) { return (v + to - 1) / to * to; }
+using internal::align_up;
+using internal::round_up;
 
 struct WJob {
   const float* x;
@@ -98,15 +97,9 @@ bool wgemm(const float* x, int m, int ldx, const PackedWWeights& w, float* y, in
            ThreadPool* pool) {
   const internal::WKernel* kern = internal::wkernel(w.isa);
   if (kern == nullptr || m <= 0) return false;
-  const int panels = w.n_padded / w.layout.nr;
-  const int threads = pool != nullptr ? pool->size() : 1;
-  if (panels >= threads) {
-    WJob job{x, m, ldx, &w, kern, y, ldy, act, threads};
-    parallel_run_on_each(pool, w_panel_task, &job);
-  } else {
-    WJob job{x, m, ldx, &w, kern, y, ldy, act, panels};
-    parallel_run(pool, panels, w_panel_task, &job);
-  }
+  const int chunks = internal::panel_chunks(pool, w.n_padded / w.layout.nr);
+  WJob job{x, m, ldx, &w, kern, y, ldy, act, chunks};
+  internal::run_chunks(pool, chunks, w_panel_task, &job);
   return true;
 }
 
