@@ -2,6 +2,22 @@
 # come from the arm64 sysroot the cross toolchain file points CMake at).
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(Threads REQUIRED)
+
+# Image files and the VLM's JPEG stream: libpng (16-bit depth PNG of replay folders; OpenCV is not
+# allowed in the firmware) with zlib, and libjpeg-turbo's libjpeg API. All three linked statically.
+function(pointact_static_import name header lib)
+  find_path(POINTACT_${name}_INCLUDE_DIR ${header} REQUIRED)
+  find_library(POINTACT_${name}_STATIC NAMES ${lib} REQUIRED)
+  add_library(pointact_${name} STATIC IMPORTED GLOBAL)
+  set_target_properties(pointact_${name} PROPERTIES IMPORTED_LOCATION "${POINTACT_${name}_STATIC}"
+                        INTERFACE_INCLUDE_DIRECTORIES "${POINTACT_${name}_INCLUDE_DIR}")
+  add_library(pointact::${name} ALIAS pointact_${name})
+endfunction()
+pointact_static_import(zlib zlib.h libz.a)
+pointact_static_import(png png.h libpng16.a)
+set_property(TARGET pointact_png PROPERTY INTERFACE_LINK_LIBRARIES pointact::zlib m)
+pointact_static_import(jpeg jpeglib.h libjpeg.a)
 
 # yaml-cpp: the one parser for calibration and config. Debian ships libyaml-cpp.a; we link it
 # statically so the firmware carries no libyaml-cpp.so dependency.

@@ -2,7 +2,7 @@
 add_executable(pointactd
   pointactd/main.cpp
   pointactd/dds_probe.cpp)
-target_link_libraries(pointactd PRIVATE pointact::geometry CycloneDDS::ddsc pointact_warnings)
+target_link_libraries(pointactd PRIVATE pointact::node pointact::geometry CycloneDDS::ddsc pointact_warnings)
 target_compile_definitions(pointactd PRIVATE
   POINTACT_VERSION="${PROJECT_VERSION}" POINTACT_GIT_REVISION="${POINTACT_GIT_REVISION}")
 
@@ -24,6 +24,7 @@ if(POINTACT_STATIC_FIRMWARE)
 endif()
 
 install(TARGETS pointactd RUNTIME DESTINATION bin COMPONENT firmware)
+install(FILES pointactd/pointactd.yaml DESTINATION share/pointact COMPONENT firmware)
 if(POINTACT_STATIC_FIRMWARE)
   if(CMAKE_CROSSCOMPILING)
     set(_search ${POINTACT_CROSS_LIBDIRS})

@@ -21,6 +21,7 @@ if [[ $want_host == 0 && $want_cross == 0 ]]; then want_host=1 want_cross=1; fi
 # tests need GoogleTest and OpenCV's calib3d (reference for the camera models).
 host_pkgs=(build-essential cmake ninja-build pkg-config file binutils
   libeigen3-dev libyaml-cpp-dev cyclonedds-dev cyclonedds-tools
+  libpng-dev zlib1g-dev libjpeg62-turbo-dev
   libgtest-dev libgmock-dev libopencv-calib3d-dev libopencv-core-dev
   python3 python3-numpy)  # the independent NumPy reference of the head (tests/models)
 cross_pkgs=(g++-aarch64-linux-gnu binutils-aarch64-linux-gnu qemu-user-static)
@@ -30,7 +31,8 @@ cross_pkgs=(g++-aarch64-linux-gnu binutils-aarch64-linux-gnu qemu-user-static)
 sysroot_pkgs=(cyclonedds-dev libddsc0debian libcycloneddsidl0
   libiceoryx-binding-c-dev libiceoryx-binding-c2 libiceoryx-posh-dev libiceoryx-posh2
   libiceoryx-hoofs-dev libiceoryx-hoofs2 libiceoryx-platform2 libacl1 libssl3 libssl-dev
-  libyaml-cpp-dev libyaml-cpp0.7 libgtest-dev libgmock-dev)
+  libyaml-cpp-dev libyaml-cpp0.7 libgtest-dev libgmock-dev
+  libpng-dev libpng16-16 zlib1g-dev zlib1g libjpeg62-turbo-dev libjpeg62-turbo)
 sysroot_all_pkgs=(libeigen3-dev)  # Architecture: all
 
 if [[ $(id -u) != 0 ]]; then SUDO=sudo; else SUDO=; fi

@@ -1,6 +1,10 @@
-// pointactd: the on-robot pointact daemon. This revision carries the geometry core and the
-// start-up checks; the control loop over DDS arrives with the pipeline.
+// pointactd: the on-robot pointact daemon. `--config FILE` runs the control loop over DDS until
+// SIGINT/SIGTERM; `--check` validates config, calibration and model and exits; `--self-check` checks
+// the geometry chain and that Cyclone DDS starts.
 #include <dds/version.h>
+
+#include <atomic>
+#include <csignal>
 
 #include <cstdio>
 #include <cstdlib>
@@ -11,6 +15,7 @@
 #include "dds_probe.h"
 #include "pointact/geometry/calibration_file.h"
 #include "pointact/geometry/self_check.h"
+#include "pointact/node/node.h"
 
 namespace {
 
@@ -27,6 +32,9 @@ void print_usage(std::FILE* out) {
                "Usage: pointactd [OPTION]...\n"
                "On-robot runtime of a grounded-point VLA action head (pointact).\n"
                "\n"
+               "  --config FILE            run the control loop with this config (see pointactd.yaml)\n"
+               "  --check                  with --config: load and validate config, calibration and model,\n"
+               "                           print a summary, exit 0 if all are usable, 1 if not\n"
                "  --self-check             check the camera geometry chain on synthetic data and that\n"
                "                           Cyclone DDS starts (loopback only); exit 0 if all pass\n"
                "  --calibration FILE       with --self-check: also load and validate FILE and print it\n"
@@ -77,11 +85,52 @@ int self_check(const std::string& calibration_path, int domain) {
   return ok ? 0 : 1;
 }
 
+std::atomic<bool> g_stop{false};
+void on_signal(int) { g_stop.store(true); }
+
+int run_config(const std::string& path, bool check_only) {
+  pointact::node::NodeConfig cfg;
+  std::string err = pointact::node::load_node_config(path, &cfg);
+  if (!err.empty()) {
+    std::fprintf(stderr, "pointactd: config: %s\n", err.c_str());
+    return 1;
+  }
+  std::string summary;
+  auto node = pointact::node::Node::create(cfg, &err, &summary);
+  if (!node) {
+    std::fprintf(stderr, "pointactd: %s\n", err.c_str());
+    return 1;
+  }
+  std::printf("config: %s\n%s", path.c_str(), summary.c_str());
+  if (check_only) {
+    std::printf("check passed\n");
+    return 0;
+  }
+  std::fflush(stdout);
+  struct sigaction sa {};
+  sa.sa_handler = on_signal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+  std::fprintf(stderr, "pointactd: running (SIGINT or SIGTERM stops)\n");
+  const int rc = node->run(&g_stop);
+  double p50 = 0, p50m = 0, p50h = 0, p50n = 0, p99 = 0, p99m = 0, p99h = 0, p99n = 0;
+  node->latency_us(50, &p50, &p50m, &p50h, &p50n);
+  node->latency_us(99, &p99, &p99m, &p99h, &p99n);
+  const auto& st = node->stats();
+  std::fprintf(stderr,
+               "pointactd: stopped after %llu ticks, %llu chunks (%llu with motion); tick p50/p99 %.0f/%.0f us, "
+               "with head %.0f/%.0f us, head %.0f/%.0f us\n",
+               static_cast<unsigned long long>(st.ticks.load()), static_cast<unsigned long long>(st.chunks.load()),
+               static_cast<unsigned long long>(st.motion_chunks.load()), p50, p99, p50m, p99m, p50h, p99h);
+  return rc;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  bool run_self_check = false;
-  std::string calibration_path;
+  bool run_self_check = false, check_only = false;
+  std::string calibration_path, config_path;
   int domain = 0;
   for (int i = 1; i < argc; ++i) {
     const std::string_view arg = argv[i];
@@ -98,6 +147,10 @@ int main(int argc, char** argv) {
     } else if (arg == "--version") {
       print_version();
       return 0;
+    } else if (arg == "--config") {
+      config_path = value("--config");
+    } else if (arg == "--check") {
+      check_only = true;
     } else if (arg == "--self-check") {
       run_self_check = true;
     } else if (arg == "--calibration") {
@@ -116,9 +169,20 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
+  if (!config_path.empty()) {
+    if (run_self_check || !calibration_path.empty()) {
+      std::fprintf(stderr, "pointactd: --config does not combine with --self-check/--calibration (see --help)\n");
+      return 2;
+    }
+    return run_config(config_path, check_only);
+  }
+  if (check_only) {
+    std::fprintf(stderr, "pointactd: --check needs --config FILE\n");
+    return 2;
+  }
   if (!run_self_check) {
     if (!calibration_path.empty()) {
-      std::fprintf(stderr, "pointactd: --calibration is only used with --self-check in this version\n");
+      std::fprintf(stderr, "pointactd: --calibration is only used with --self-check\n");
       return 2;
     }
     print_usage(stderr);

@@ -37,3 +37,25 @@ if(POINTACT_STATIC_FIRMWARE)
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/check_install_tree.cmake)
   set_tests_properties(pointactd_needed_allowlist pointactd_install_tree PROPERTIES LABELS "firmware")
 endif()
+
+# pointactd --config FILE --check: exit 1 naming the problem on a broken config, a missing model and a
+# malformed calibration; exit 0 with a summary on good inputs (the generated fixture device model).
+set(_cfg ${CMAKE_CURRENT_BINARY_DIR}/check_configs)
+set(_node_model ${CMAKE_BINARY_DIR}/tests/runtime/node/node_model.safetensors)
+file(WRITE ${_cfg}/broken.yaml "model:\n  path: m.safetensors\ncalibration: ${_data}/calibration_good.yaml\ncontrol:\n  rate_hz: fast\n")
+file(WRITE ${_cfg}/unknown_key.yaml "model:\n  path: m.safetensors\n  treads: 2\ncalibration: ${_data}/calibration_good.yaml\n")
+file(WRITE ${_cfg}/missing_model.yaml "model:\n  path: ${_cfg}/no_such_model.safetensors\ncalibration: ${_data}/calibration_good.yaml\n")
+file(WRITE ${_cfg}/bad_calibration.yaml "model:\n  path: ${_node_model}\ncalibration: ${_data}/calibration_negative_fx.yaml\n")
+file(WRITE ${_cfg}/good.yaml "model:\n  path: ${_node_model}\n  threads: 1\ncalibration: ${_data}/calibration_good.yaml\ndds:\n  domain: 77\n")
+pointactd_cli_test(pointactd_check_broken_config 1 "config: .*broken.yaml:5: field 'control.rate_hz'" --config ${_cfg}/broken.yaml --check)
+pointactd_cli_test(pointactd_check_unknown_key 1 "unknown_key.yaml.*model.treads" --config ${_cfg}/unknown_key.yaml --check)
+pointactd_cli_test(pointactd_check_missing_model 1 "no_such_model.safetensors" --config ${_cfg}/missing_model.yaml --check)
+pointactd_cli_test(pointactd_check_bad_calibration 1 "calibration_negative_fx.yaml:6: field 'color.fx'"
+                   --config ${_cfg}/bad_calibration.yaml --check)
+pointactd_cli_test(pointactd_check_missing_config 1 "no_such_config.yaml" --config ${_cfg}/no_such_config.yaml --check)
+pointactd_cli_test(pointactd_check_without_config 2 "--check needs --config" --check)
+if(NOT CMAKE_CROSSCOMPILING)
+  pointactd_cli_test(pointactd_check_good 0 "calibration: .*model: .*int8.*horizon 6.*dds: domain 77.*check passed"
+                     --config ${_cfg}/good.yaml --check)
+  set_tests_properties(pointactd_check_good PROPERTIES FIXTURES_REQUIRED node_model)
+endif()

@@ -1,1 +1,6 @@
 add_subdirectory(geometry)
+add_subdirectory(core)
+add_subdirectory(msgs)
+add_subdirectory(sensors)
+add_subdirectory(pipeline)
+add_subdirectory(node)

@@ -1,0 +1,7 @@
+# Time, lock-free hand-off between threads, latency statistics, real-time thread settings.
+pointact_library(core
+  SOURCES
+    src/clock.cpp
+    src/latency_stats.cpp
+    src/realtime.cpp
+  DEPS Threads::Threads)

@@ -1,0 +1,41 @@
+// The process's one DDS participant (dds.md §7.5: create/delete are slow and tear down the domain's
+// threads). The domain is created from an XML profile first, because a bad profile otherwise makes
+// Cyclone silently fall back to its defaults (dds.md §4).
+#pragma once
+
+#include <dds/dds.h>
+
+#include <string>
+
+namespace pointact::dds {
+
+/// Where the participant's Cyclone configuration comes from: "loopback" and "robot" are the shipped
+/// profiles (runtime/dds/profiles), "default" is Cyclone's own (CYCLONEDDS_URI if set), anything else
+/// is the path of an XML file.
+struct DdsSettings {
+  int domain_id = 0;
+  std::string profile = "loopback";
+};
+
+/// The XML of a shipped profile (compiled in, so the binary needs no data files), or "" if unknown.
+const char* builtin_profile_xml(const std::string& name);
+
+class Participant {
+ public:
+  Participant() = default;
+  ~Participant();
+  Participant(const Participant&) = delete;
+  Participant& operator=(const Participant&) = delete;
+
+  /// Creates the domain and participant; false with *error naming the profile or the Cyclone error.
+  bool create(const DdsSettings& settings, std::string* error);
+  void destroy();
+  dds_entity_t handle() const { return participant_; }
+  bool valid() const { return participant_ > 0; }
+
+ private:
+  dds_entity_t domain_ = 0;
+  dds_entity_t participant_ = 0;
+};
+
+}  // namespace pointact::dds

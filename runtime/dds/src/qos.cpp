@@ -1,0 +1,31 @@
+#include "pointact/dds/qos.h"
+
+namespace pointact::dds {
+
+dds_qos_t* make_qos(TopicKind kind) {
+  dds_qos_t* q = dds_create_qos();
+  dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 1);
+  dds_qset_durability(q, DDS_DURABILITY_VOLATILE);
+  switch (kind) {
+    case TopicKind::kInstruction:
+      dds_qset_durability(q, DDS_DURABILITY_TRANSIENT_LOCAL);  // a late joiner still learns the task
+      dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_MSECS(100));
+      break;
+    case TopicKind::kGrounding:
+    case TopicKind::kActionChunk:
+      dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_MSECS(100));
+      break;
+    case TopicKind::kVlFeatures:
+      dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_MSECS(200));
+      break;
+    case TopicKind::kRobotState:
+    case TopicKind::kVlmImage:
+    case TopicKind::kHealth:
+    case TopicKind::kCamera:
+      dds_qset_reliability(q, DDS_RELIABILITY_BEST_EFFORT, 0);
+      break;
+  }
+  return q;
+}
+
+}  // namespace pointact::dds

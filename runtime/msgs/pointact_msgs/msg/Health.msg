@@ -1,0 +1,43 @@
+# pointactd -> all: why there is or is not motion. reasons is a bitmask of REASON_*; detail is a
+# NUL-terminated human-readable sentence about the first blocking reason.
+uint8 STATE_OK=0
+uint8 STATE_DEGRADED=1
+uint8 STATE_HOLDING=2
+uint8 STATE_FAULT=3
+uint32 REASON_STATE_MISSING=1
+uint32 REASON_STATE_STALE=2
+uint32 REASON_STATE_INVALID=4
+uint32 REASON_FEATURES_MISSING=8
+uint32 REASON_FEATURES_STALE=16
+uint32 REASON_FEATURES_INVALID=32
+uint32 REASON_INSTRUCTION_MISSING=64
+uint32 REASON_GROUNDING_MISSING=128
+uint32 REASON_GROUNDING_OTHER_EPISODE=256
+uint32 REASON_GROUNDING_MALFORMED=512
+uint32 REASON_GROUNDING_OUTSIDE_IMAGE=1024
+uint32 REASON_GROUNDING_NO_DEPTH=2048
+uint32 REASON_GROUNDING_NO_FRAME=4096
+uint32 REASON_DEPTH_STALE=8192
+uint32 REASON_ROBOT_FAULT=16384
+uint32 REASON_HEAD_FAILED=32768
+uint32 REASON_OVERRUN=65536
+uint32 REASON_FEATURES_OTHER_EPISODE=131072
+uint32 DETAIL_CAPACITY=160
+
+int64 stamp_ns
+uint8 state
+uint32 reasons
+int64 state_age_ns
+int64 features_age_ns
+int64 grounding_age_ns
+int64 depth_age_ns
+uint64 episode_id
+uint8 subgoal
+uint64 ticks
+uint64 chunks_published
+uint64 rejected_inputs
+uint32 tick_latency_p50_us
+uint32 tick_latency_p99_us
+uint32 head_latency_p50_us
+uint32 head_latency_p99_us
+uint8[160] detail

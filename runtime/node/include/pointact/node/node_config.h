@@ -1,0 +1,42 @@
+// pointactd's configuration file (YAML; every key documented in firmware/pointactd/pointactd.yaml,
+// unknown keys are errors). Relative paths are resolved against the config file's folder.
+#pragma once
+
+#include <string>
+
+#include "pointact/core/realtime.h"
+#include "pointact/dds/participant.h"
+#include "pointact/pipeline/pipeline.h"
+#include "pointact/sensors/sensor_source.h"
+
+namespace pointact::node {
+
+struct NodeConfig {
+  std::string model_path;
+  std::string precision = "int8";       ///< int8 | fp32
+  int threads = 2;                      ///< kernel threads, counting the control thread
+  int max_vl_tokens = 256;
+  std::string calibration_path;
+  dds::DdsSettings dds;
+  std::string control_mode = "fixed_rate";  ///< fixed_rate | back_to_back
+  double rate_hz = 10.0;
+  bool publish_hold = false;            ///< on blocked ticks publish an explicit hold chunk
+  pipeline::PipelineConfig pipeline;
+  int depth_history_frames = 30;
+  std::string sensor_source = "replay";  ///< replay | dds_camera | none
+  sensors::ReplaySettings replay;
+  sensors::DdsCameraSettings dds_camera;
+  double vlm_image_rate_hz = 2.0;       ///< 0 disables VLM images
+  int jpeg_quality = 85;
+  double health_rate_hz = 5.0;
+  bool log_ticks = false;
+  core::RealtimeSettings realtime;
+};
+
+/// Reads and validates `path`. "" on success, else "file:line: field 'a.b': ..." .
+std::string load_node_config(const std::string& path, NodeConfig* out);
+/// The same from text (named `file` in messages; relative paths against `base_dir`).
+std::string parse_node_config(const std::string& text, const std::string& file, const std::string& base_dir,
+                              NodeConfig* out);
+
+}  // namespace pointact::node

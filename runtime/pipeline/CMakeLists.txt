@@ -1,0 +1,12 @@
+# The control tick (DESIGN.md §1): input checks, sub-goal switching, lift, displacement, head inference,
+# unnormalisation into the relative-EE action layout. No DDS here: the node feeds it plain samples,
+# so tests and benchmarks drive it directly.
+pointact_library(pipeline
+  SOURCES
+    src/subgoal.cpp
+    src/vlm_reply.cpp
+    src/normalization.cpp
+    src/vl_features.cpp
+    src/pipeline.cpp
+  DEPS pointact::msgs pointact::geometry pointact::sensors pointact::models pointact::core
+  PRIVATE_DEPS pointact::yaml_cpp)

@@ -1,0 +1,13 @@
+# Camera frames into pointactd: a stamped depth history (the grounding is lifted with the frame of its
+# source image), the newest color frame for the VLM, and the sources behind one interface: a recorded
+# replay folder, or a realsense-ros style camera over DDS (the rig's synthetic camera publishes that way).
+pointact_library(sensors
+  SOURCES
+    src/depth_history.cpp
+    src/png_io.cpp
+    src/jpeg_encoder.cpp
+    src/replay_folder.cpp
+    src/replay_source.cpp
+    src/dds_camera_source.cpp
+  DEPS pointact::core pointact::geometry pointact::dds
+  PRIVATE_DEPS pointact::png pointact::jpeg)

@@ -1,0 +1,218 @@
+// realsense-ros style camera over DDS: aligned depth (16UC1/mono16), color (rgb8/bgr8) and the color
+// CameraInfo, taken on this source's own thread. ROS's Image type has unbounded strings and sequences:
+// the sequence buffers point at our own storage (_release = false) and the strings are Cyclone-allocated
+// once, so steady-state takes reuse them (dds.md §2).
+#include <dds/dds.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstring>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include "pointact/dds/endpoint.h"
+#include "pointact/msgs/msgs.h"
+#include "pointact/sensors/sensor_source.h"
+
+namespace pointact::sensors {
+
+namespace {
+
+std::int64_t stamp_of(const builtin_interfaces_msg_dds__Time_& t) {
+  return static_cast<std::int64_t>(t.sec) * 1'000'000'000 + t.nanosec;
+}
+
+struct ImageSample {
+  msgs::RosImage msg{};
+  std::vector<std::uint8_t> storage;
+  explicit ImageSample(std::size_t capacity) : storage(capacity) {
+    msg.data._buffer = storage.data();
+    msg.data._maximum = static_cast<std::uint32_t>(capacity);
+    msg.data._length = 0;
+    msg.data._release = false;
+    msg.encoding = static_cast<char*>(dds_alloc(32));
+    msg.header.frame_id = static_cast<char*>(dds_alloc(64));
+    msg.encoding[0] = msg.header.frame_id[0] = '\0';
+  }
+  ~ImageSample() {
+    dds_free(msg.encoding);
+    dds_free(msg.header.frame_id);
+  }
+};
+
+class DdsCameraSource final : public SensorSource {
+ public:
+  DdsCameraSource(DdsCameraSettings s, dds_entity_t pp, geometry::Intrinsics k)
+      : settings_(std::move(s)), participant_(pp), k_(k),
+        depth_(static_cast<std::size_t>(k.width) * k.height * 2), color_(static_cast<std::size_t>(k.width) * k.height * 3) {
+    info_.header.frame_id = static_cast<char*>(dds_alloc(64));
+    info_.distortion_model = static_cast<char*>(dds_alloc(32));
+    info_.header.frame_id[0] = info_.distortion_model[0] = '\0';
+    info_.d._buffer = d_storage_;
+    info_.d._maximum = 16;
+    info_.d._release = false;
+  }
+  ~DdsCameraSource() override {
+    stop();
+    dds_free(info_.header.frame_id);
+    dds_free(info_.distortion_model);
+  }
+
+  bool start(const SensorSink& sink, std::string* error) override {
+    if (sink.depth == nullptr || sink.depth->width() != k_.width || sink.depth->height() != k_.height) {
+      *error = "dds camera: depth history size differs from the calibration";
+      return false;
+    }
+    sink_ = sink;
+    if (!depth_reader_.create(participant_, &sensor_msgs_msg_dds__Image__desc, settings_.depth_topic.c_str(),
+                              dds::TopicKind::kCamera, error) ||
+        !color_reader_.create(participant_, &sensor_msgs_msg_dds__Image__desc, settings_.color_topic.c_str(),
+                              dds::TopicKind::kCamera, error) ||
+        !info_reader_.create(participant_, &sensor_msgs_msg_dds__CameraInfo__desc, settings_.info_topic.c_str(),
+                             dds::TopicKind::kCamera, error)) {
+      return false;
+    }
+    waitset_ = dds_create_waitset(participant_);
+    guard_ = dds_create_guardcondition(participant_);
+    dds_waitset_attach(waitset_, guard_, 0);
+    for (dds_entity_t rd : {depth_reader_.handle(), color_reader_.handle(), info_reader_.handle()}) {
+      const dds_entity_t rc = dds_create_readcondition(rd, DDS_NOT_READ_SAMPLE_STATE);
+      dds_waitset_attach(waitset_, rc, rd);
+    }
+    stop_ = false;
+    thread_ = std::thread([this] { run(); });
+    return true;
+  }
+  void stop() override {
+    stop_ = true;
+    if (guard_ > 0) dds_set_guardcondition(guard_, true);
+    if (thread_.joinable()) thread_.join();
+    if (waitset_ > 0) dds_delete(waitset_);
+    if (guard_ > 0) dds_delete(guard_);
+    waitset_ = guard_ = 0;
+  }
+  std::string describe() const override {
+    return "DDS camera (" + settings_.depth_topic + ", " + settings_.color_topic + ", " + settings_.info_topic + ")";
+  }
+  std::string last_problem() const override {
+    std::lock_guard<std::mutex> lock(problem_mutex_);
+    return problem_;
+  }
+
+ private:
+  void set_problem(const std::string& p) {
+    std::lock_guard<std::mutex> lock(problem_mutex_);
+    if (problem_ != p) problem_ = p;
+  }
+  bool check_image(const msgs::RosImage& m, const char* what, int bytes_per_px) {
+    if (static_cast<int>(m.width) != k_.width || static_cast<int>(m.height) != k_.height) {
+      set_problem(std::string(what) + " image is " + std::to_string(m.width) + "x" + std::to_string(m.height) +
+                  ", the calibration's " + std::to_string(k_.width) + "x" + std::to_string(k_.height));
+      return false;
+    }
+    const std::size_t need = static_cast<std::size_t>(m.step) * m.height;
+    if (m.step < m.width * static_cast<std::uint32_t>(bytes_per_px) || m.data._length < need) {
+      set_problem(std::string(what) + " image data is shorter than step x height (truncated or bad step)");
+      return false;
+    }
+    return true;
+  }
+  void on_depth() {
+    while (depth_reader_.take(&depth_.msg)) {
+      const msgs::RosImage& m = depth_.msg;
+      if (std::strcmp(m.encoding, "16UC1") != 0 && std::strcmp(m.encoding, "mono16") != 0) {
+        set_problem(std::string("depth encoding '") + m.encoding + "', expected 16UC1 (aligned depth, z16)");
+        counters_.rejected.fetch_add(1);
+        continue;
+      }
+      if (!check_image(m, "depth", 2) || m.is_bigendian != 0) {
+        if (m.is_bigendian != 0) set_problem("big-endian depth images are not supported");
+        counters_.rejected.fetch_add(1);
+        continue;
+      }
+      std::uint16_t* dst = sink_.depth->begin_write();
+      for (int y = 0; y < k_.height; ++y) {
+        std::memcpy(dst + static_cast<std::size_t>(y) * k_.width, m.data._buffer + static_cast<std::size_t>(y) * m.step,
+                    static_cast<std::size_t>(k_.width) * 2);
+      }
+      sink_.depth->end_write(stamp_of(m.header.stamp));
+      counters_.frames.fetch_add(1);
+    }
+  }
+  void on_color() {
+    while (color_reader_.take(&color_.msg)) {
+      const msgs::RosImage& m = color_.msg;
+      const bool rgb = std::strcmp(m.encoding, "rgb8") == 0, bgr = std::strcmp(m.encoding, "bgr8") == 0;
+      if ((!rgb && !bgr) || !check_image(m, "color", 3)) {
+        if (!rgb && !bgr) set_problem(std::string("color encoding '") + m.encoding + "', expected rgb8 or bgr8");
+        counters_.rejected.fetch_add(1);
+        continue;
+      }
+      if (sink_.color == nullptr) continue;
+      ColorFrame& c = sink_.color->back();
+      c.stamp_ns = stamp_of(m.header.stamp);
+      c.width = k_.width;
+      c.height = k_.height;
+      c.rgb.resize(static_cast<std::size_t>(k_.width) * k_.height * 3);
+      for (int y = 0; y < k_.height; ++y) {
+        const std::uint8_t* src = m.data._buffer + static_cast<std::size_t>(y) * m.step;
+        std::uint8_t* dst = c.rgb.data() + static_cast<std::size_t>(y) * k_.width * 3;
+        if (rgb) {
+          std::memcpy(dst, src, static_cast<std::size_t>(k_.width) * 3);
+        } else {
+          for (int x = 0; x < k_.width; ++x) dst[3 * x] = src[3 * x + 2], dst[3 * x + 1] = src[3 * x + 1], dst[3 * x + 2] = src[3 * x];
+        }
+      }
+      sink_.color->publish();
+    }
+  }
+  void on_info() {
+    while (info_reader_.take(&info_)) {
+      const double fx = info_.k[0], fy = info_.k[4], cx = info_.k[2], cy = info_.k[5];
+      if (static_cast<int>(info_.width) != k_.width || static_cast<int>(info_.height) != k_.height ||
+          !(std::fabs(fx - k_.fx) < 0.5 && std::fabs(fy - k_.fy) < 0.5 && std::fabs(cx - k_.ppx) < 0.5 &&
+            std::fabs(cy - k_.ppy) < 0.5)) {
+        set_problem("camera_info disagrees with the calibration file (size or fx/fy/cx/cy by >= 0.5 px): "
+                    "is the calibration for this camera and resolution?");
+      }
+    }
+  }
+  void run() {
+    dds_attach_t triggered[4];
+    while (!stop_) {
+      const dds_return_t n = dds_waitset_wait(waitset_, triggered, 4, DDS_MSECS(200));
+      if (n < 0 || stop_) break;
+      on_depth();
+      on_color();
+      on_info();
+    }
+  }
+
+  DdsCameraSettings settings_;
+  dds_entity_t participant_;
+  geometry::Intrinsics k_;
+  ImageSample depth_, color_;
+  msgs::RosCameraInfo info_{};
+  double d_storage_[16]{};
+  dds::Reader depth_reader_, color_reader_, info_reader_;
+  dds_entity_t waitset_ = 0, guard_ = 0;
+  SensorSink sink_;
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+  mutable std::mutex problem_mutex_;
+  std::string problem_;
+};
+
+}  // namespace
+
+std::unique_ptr<SensorSource> make_dds_camera_source(const DdsCameraSettings& settings, int participant,
+                                                     const geometry::Intrinsics& color, std::string* error) {
+  if (participant <= 0) {
+    *error = "dds camera: no DDS participant";
+    return nullptr;
+  }
+  return std::make_unique<DdsCameraSource>(settings, static_cast<dds_entity_t>(participant), color);
+}
+
+}  // namespace pointact::sensors

@@ -1,0 +1,1 @@
+pointact_test(core_test SOURCES core_test.cpp DEPS pointact::core)

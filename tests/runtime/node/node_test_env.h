@@ -1,0 +1,238 @@
+// Test world for the node: a small camera (64 × 48, a flat table 0.8 m away with a hole of zero depth
+// on the left), its calibration and replay folder, a node config on a private DDS domain, and a peer
+// that plays VLM, backbone, arm and operator over the loopback profile.
+#pragma once
+
+#include <dds/dds.h>
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <functional>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "pointact/core/clock.h"
+#include "pointact/dds/endpoint.h"
+#include "pointact/geometry/calibration_file.h"
+#include "pointact/msgs/msgs.h"
+#include "pointact/node/node.h"
+#include "pointact/sensors/png_io.h"
+#include "pointact/sensors/replay_folder.h"
+
+namespace pointact::testing {
+
+inline constexpr int kW = 64, kH = 48;
+inline constexpr int kHoleCols = 12;         // u < 12: zero depth
+inline constexpr std::uint16_t kTableMm = 800;
+inline constexpr int kVlTokens = 10, kVlWidth = 48;  // the small fixture's VL width
+
+inline std::string model_path() {
+  const char* m = std::getenv("POINTACT_NODE_MODEL");
+  return m != nullptr ? m : "";
+}
+
+inline std::string make_world(const std::string& name) {
+  const std::string dir = std::string(::testing::TempDir()) + "/pointact_node_" + name;
+  std::system(("rm -rf '" + dir + "' && mkdir -p '" + dir + "/replay/depth' '" + dir + "/replay/color'").c_str());
+  geometry::Calibration c;
+  c.camera_name = "test_cam";
+  c.color.width = kW;
+  c.color.height = kH;
+  c.color.fx = c.color.fy = 60.0;
+  c.color.ppx = 31.5;
+  c.color.ppy = 23.5;
+  c.color.model = geometry::DistortionModel::kNone;
+  c.depth_scale_m = 0.001;
+  Eigen::Matrix3d R;
+  R << 0, 0, 1, -1, 0, 0, 0, -1, 0;  // camera looking along base +x
+  c.T_base_cam = geometry::make_transform(R, Eigen::Vector3d(0.0, 0.0, 0.5));
+  c.base_extrinsic.method = "manual";
+  EXPECT_EQ(geometry::save_calibration(dir + "/calibration.yaml", c), "");
+  EXPECT_EQ(geometry::save_calibration(dir + "/replay/calibration.yaml", c), "");
+  std::vector<std::uint16_t> depth(kW * kH, kTableMm);
+  for (int v = 0; v < kH; ++v)
+    for (int u = 0; u < kHoleCols; ++u) depth[v * kW + u] = 0;
+  std::vector<std::uint8_t> rgb(kW * kH * 3, 128);
+  std::vector<sensors::ReplayFrame> frames;
+  for (int i = 0; i < 10; ++i) {
+    char n[32];
+    std::snprintf(n, sizeof n, "%06d.png", i);
+    EXPECT_EQ(sensors::write_png_z16(dir + "/replay/depth/" + n, kW, kH, depth.data()), "");
+    EXPECT_EQ(sensors::write_png_rgb8(dir + "/replay/color/" + n, kW, kH, rgb.data()), "");
+    frames.push_back({1'000'000'000 + i * 33'333'333LL, std::string("depth/") + n, std::string("color/") + n});
+  }
+  EXPECT_EQ(sensors::write_replay_index(dir + "/replay", frames), "");
+  return dir;
+}
+
+inline node::NodeConfig make_config(const std::string& dir, int domain) {
+  node::NodeConfig cfg;
+  cfg.model_path = model_path();
+  cfg.calibration_path = dir + "/calibration.yaml";
+  cfg.threads = 2;
+  cfg.max_vl_tokens = 32;
+  cfg.dds.domain_id = domain;
+  cfg.dds.profile = "loopback";
+  cfg.control_mode = "fixed_rate";
+  cfg.rate_hz = 50;
+  cfg.sensor_source = "replay";
+  cfg.replay.folder = dir + "/replay";
+  cfg.vlm_image_rate_hz = 20;
+  cfg.health_rate_hz = 50;
+  cfg.pipeline.state_max_age_ns = 200'000'000;
+  cfg.pipeline.features_max_age_ns = 2'000'000'000;
+  cfg.pipeline.grounding_frame_tolerance_ns = 20'000'000;
+  return cfg;
+}
+
+/// VLM, backbone, arm and operator in one participant on the node's domain.
+class Peer {
+ public:
+  explicit Peer(int domain) { start(domain); }
+  ~Peer() { stop(); }
+
+  void start(int domain) {
+    pp_ = dds_create_participant(static_cast<dds_domainid_t>(domain), nullptr, nullptr);
+    ASSERT_GT(pp_, 0);
+    std::string err;
+    using dds::TopicKind;
+    ASSERT_TRUE(state_wr_.create(pp_, &pointact_msgs_msg_dds__RobotState__desc, msgs::kRobotStateTopic, TopicKind::kRobotState, &err)) << err;
+    ASSERT_TRUE(instr_wr_.create(pp_, &pointact_msgs_msg_dds__Instruction__desc, msgs::kInstructionTopic, TopicKind::kInstruction, &err)) << err;
+    ASSERT_TRUE(ground_wr_.create(pp_, &pointact_msgs_msg_dds__Grounding__desc, msgs::kGroundingTopic, TopicKind::kGrounding, &err)) << err;
+    ASSERT_TRUE(feat_wr_.create(pp_, &pointact_msgs_msg_dds__VlFeatures__desc, msgs::kVlFeaturesTopic, TopicKind::kVlFeatures, &err)) << err;
+    ASSERT_TRUE(chunk_rd_.create(pp_, &pointact_msgs_msg_dds__ActionChunk__desc, msgs::kActionChunkTopic, TopicKind::kActionChunk, &err)) << err;
+    ASSERT_TRUE(health_rd_.create(pp_, &pointact_msgs_msg_dds__Health__desc, msgs::kHealthTopic, TopicKind::kHealth, &err)) << err;
+    ASSERT_TRUE(image_rd_.create(pp_, &pointact_msgs_msg_dds__CompressedImage__desc, msgs::kVlmImageTopic, TopicKind::kVlmImage, &err)) << err;
+    feat_ = std::make_unique<msgs::VlFeatures>();
+    image_ = std::make_unique<msgs::CompressedImage>();
+    stop_arm_ = false;
+    arm_ = std::thread([this] {
+      while (!stop_arm_) {
+        msgs::RobotState s;
+        {
+          std::lock_guard<std::mutex> lock(mu_);
+          s = state_;
+        }
+        s.stamp_ns = core::now_ns() + state_stamp_offset_ns.load();
+        state_wr_.write(&s);
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      }
+    });
+  }
+  void stop() {
+    stop_arm_ = true;
+    if (arm_.joinable()) arm_.join();
+    if (pp_ > 0) dds_delete(pp_);
+    pp_ = 0;
+  }
+
+  void set_state(const std::function<void(msgs::RobotState*)>& f) {
+    std::lock_guard<std::mutex> lock(mu_);
+    f(&state_);
+  }
+  void instruction(std::uint64_t episode, const char* text) {
+    msgs::Instruction m{};
+    m.stamp_ns = core::now_ns();
+    m.episode_id = episode;
+    m.text_length = msgs::set_text(m.text, sizeof m.text, text);
+    instr_wr_.write(&m);
+  }
+  void features(std::uint64_t episode, std::int64_t stamp_offset_ns = 0, float value = 0.1f) {
+    std::memset(feat_.get(), 0, sizeof(msgs::VlFeatures));
+    feat_->stamp_ns = core::now_ns() + stamp_offset_ns;
+    feat_->episode_id = episode;
+    feat_->num_tokens = kVlTokens;
+    feat_->width = kVlWidth;
+    feat_->dtype = pointact_msgs_msg_VlFeatures_Constants_DTYPE_F32;
+    auto* data = reinterpret_cast<float*>(feat_->data);
+    for (int i = 0; i < kVlTokens * kVlWidth; ++i) data[i] = value * std::sin(0.37f * i);
+    for (int i = 0; i < kVlTokens; ++i) feat_->image_mask[i] = i < 6, feat_->attention_mask[i] = 1;
+    feat_->data_length = kVlTokens * kVlWidth * 4;
+    feat_wr_.write(feat_.get());
+  }
+  /// Waits for a VLM image from the node and returns its stamp (0 on timeout).
+  std::int64_t wait_image(double timeout_s = 5) {
+    for (auto t0 = std::chrono::steady_clock::now(); std::chrono::steady_clock::now() - t0 < std::chrono::duration<double>(timeout_s);) {
+      if (image_rd_.take(image_.get())) return image_->stamp_ns;
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    return 0;
+  }
+  const msgs::CompressedImage& last_image() const { return *image_; }
+  /// A grounding in normalised [0, 1000] coordinates for the image stamped `stamp`.
+  void grounding(std::uint64_t episode, std::int64_t stamp, double tx, double ty, double px, double py) {
+    msgs::Grounding g{};
+    g.source_stamp_ns = stamp;
+    g.episode_id = episode;
+    g.image_width = kW;
+    g.image_height = kH;
+    g.coord_mode = pointact_msgs_msg_Grounding_Constants_COORD_NORMALIZED_1000;
+    g.num_points = 2;
+    g.points[0] = {tx, ty, pointact_msgs_msg_GroundingPoint_Constants_ROLE_TARGET, {}, 0.9f};
+    g.points[1] = {px, py, pointact_msgs_msg_GroundingPoint_Constants_ROLE_PLACEMENT, {}, 0.9f};
+    ground_wr_.write(&g);
+  }
+  /// A grounding carrying the VLM's raw reply text.
+  void grounding_reply(std::uint64_t episode, std::int64_t stamp, const char* reply) {
+    msgs::Grounding g{};
+    g.source_stamp_ns = stamp;
+    g.episode_id = episode;
+    g.reply_length = msgs::set_text(g.reply, sizeof g.reply, reply);
+    ground_wr_.write(&g);
+  }
+  bool take_chunk(msgs::ActionChunk* c) { return chunk_rd_.take(c); }
+  bool take_health(msgs::Health* h) { return health_rd_.take(h); }
+
+  std::atomic<std::int64_t> state_stamp_offset_ns{0};
+
+ private:
+  dds_entity_t pp_ = 0;
+  dds::Writer state_wr_, instr_wr_, ground_wr_, feat_wr_;
+  dds::Reader chunk_rd_, health_rd_, image_rd_;
+  std::unique_ptr<msgs::VlFeatures> feat_;
+  std::unique_ptr<msgs::CompressedImage> image_;
+  std::mutex mu_;
+  msgs::RobotState state_{};
+  std::thread arm_;
+  std::atomic<bool> stop_arm_{false};
+};
+
+/// Runs a node on its own thread until destroyed.
+struct RunningNode {
+  std::unique_ptr<node::Node> node;
+  std::atomic<bool> stop{false};
+  std::thread thread;
+  int rc = -1;
+  explicit RunningNode(std::unique_ptr<node::Node> n) : node(std::move(n)) {
+    thread = std::thread([this] { rc = node->run(&stop); });
+  }
+  ~RunningNode() { shutdown(); }
+  void shutdown() {
+    stop = true;
+    if (thread.joinable()) thread.join();
+  }
+};
+
+/// Polls `cond` every 5 ms for up to `timeout_s`.
+inline bool eventually(const std::function<bool()>& cond, double timeout_s = 10) {
+  for (auto t0 = std::chrono::steady_clock::now(); std::chrono::steady_clock::now() - t0 < std::chrono::duration<double>(timeout_s);) {
+    if (cond()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return false;
+}
+
+inline void default_state(msgs::RobotState* s) {
+  *s = msgs::RobotState{};
+  s->tcp_position_m[0] = 0.4;
+  s->tcp_position_m[2] = 0.3;
+  s->finger_width_m[0] = s->finger_width_m[1] = 0.04;  // open
+}
+
+}  // namespace pointact::testing

@@ -1,0 +1,1 @@
+pointact_test(sensors_test SOURCES sensors_test.cpp DEPS pointact::sensors)
