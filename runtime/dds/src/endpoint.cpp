@@ -34,7 +34,7 @@ bool Reader::take(void* sample, std::int64_t* source_stamp_ns) {
   // KEEP_LAST 1: at most one sample waits; a take returns 0 when nothing new arrived. Only samples
   // with valid data are taken: an "instance has no writers" notification (a peer left) would
   // otherwise overwrite the caller's last good sample with an empty one.
-  const dds_return_t n = dds_take_mask(reader_, buf, &info, 1, 1, DDS_ALIVE_INSTANCE_STATE | DDS_NOT_READ_SAMPLE_STATE | DDS_ANY_VIEW_STATE);
+  const dds_return_t n = dds_take_mask(reader_, buf, &info, 1, 1, kTakeMask);
   if (n <= 0 || !info.valid_data) return false;
   if (source_stamp_ns != nullptr) *source_stamp_ns = info.source_timestamp;
   return true;

@@ -71,7 +71,8 @@ struct Node::Impl {
   msgs::RobotState state{};
   msgs::Instruction instruction{};
   msgs::Grounding grounding{};
-  bool have_state = false, have_instruction = false;
+  bool have_state = false, have_instruction = false, have_features = false;
+  bool moved_last_tick = false;
   std::unique_ptr<msgs::VlFeatures> features_sample;     // ingest thread
   std::unique_ptr<msgs::CompressedImage> image_sample;   // VLM image thread
   NodeStats stats;
@@ -203,10 +204,12 @@ void Node::Impl::ingest_main() {
 
 void Node::Impl::publisher_main() {
   call_hook("publisher");
-  std::uint32_t seen = publish_signal.load(std::memory_order_acquire);
-  while (!helpers_stop.load(std::memory_order_acquire)) {
+  // Starts from 0, not the current count: a signal sent before this thread ran is not lost.
+  std::uint32_t seen = 0;
+  for (bool last = false; !last;) {
     publish_signal.wait(seen, std::memory_order_acquire);
     seen = publish_signal.load(std::memory_order_acquire);
+    last = helpers_stop.load(std::memory_order_acquire);  // after stop: one final drain (the closing hold)
     if (chunk_out.update()) {
       const dds_return_t rc = chunk_wr.write(&chunk_out.front());
       if (rc != DDS_RETCODE_OK) log_line("pointactd: writing action_chunk failed: %s", dds_strretcode(rc));
@@ -253,7 +256,7 @@ void Node::Impl::control_loop(const std::atomic<bool>* stop) {
   std::int64_t next_tick = core::monotonic_ns(), next_health = next_tick;
   std::uint32_t last_blocking = 0xFFFFFFFFu;
   std::uint8_t last_subgoal = 0;
-  std::uint64_t last_episode = 0;
+  std::uint64_t last_episode = 0, last_seq = 0;
   pipeline::TickReport rep;
   msgs::ActionChunk* chunk = &chunk_out.back();
   char text[160];
@@ -262,8 +265,8 @@ void Node::Impl::control_loop(const std::atomic<bool>* stop) {
     if (state_rd.take(&state)) have_state = true;
     if (instruction_rd.take(&instruction)) have_instruction = true;
     const bool new_grounding = grounding_rd.take(&grounding);
-    features.update();
-    const pipeline::VlFeaturesFrame* f = features.front().stamp_ns != 0 || features.front().valid ? &features.front() : nullptr;
+    if (features.update()) have_features = true;
+    const pipeline::VlFeaturesFrame* f = have_features ? &features.front() : nullptr;
 
     pipeline::TickInputs in;
     in.now_ns = now;
@@ -281,7 +284,18 @@ void Node::Impl::control_loop(const std::atomic<bool>* stop) {
       head_lat.add(rep.timing.head_ns);
       non_head_lat.add(rep.timing.total_ns - rep.timing.head_ns);
     }
-    if (motion || cfg.publish_hold) {
+    // A hold goes out on every blocked tick with on_blocked: hold, and always once when motion stops,
+    // so the arm's newest command is never a motion chunk computed from inputs that are now bad.
+    const bool stopped_moving = !motion && moved_last_tick;
+    moved_last_tick = motion;
+    if (motion || cfg.publish_hold || stopped_moving) {
+      const std::uint64_t seq = chunk->seq;
+      last_seq = seq;
+      const double d0 = chunk->displacement_m[0], d1 = chunk->displacement_m[1], d2 = chunk->displacement_m[2];
+      if (cfg.log_ticks && motion) {
+        log_line("pointactd: chunk %llu: head %.2f ms, tick %.2f ms, d = (%.3f, %.3f, %.3f) m",
+                 static_cast<unsigned long long>(seq), rep.timing.head_ns / 1e6, rep.timing.total_ns / 1e6, d0, d1, d2);
+      }
       chunk->publish_stamp_ns = core::now_ns();
       chunk_out.publish();
       chunk = &chunk_out.back();
@@ -321,12 +335,6 @@ void Node::Impl::control_loop(const std::atomic<bool>* stop) {
         log_line("pointactd: moving (sub-goal %s)", pipeline::to_string(pipe->subgoal()));
       }
       last_blocking = rep.blocking;
-    }
-    if (cfg.log_ticks && motion) {
-      log_line("pointactd: chunk %llu: head %.2f ms, tick %.2f ms, d = (%.3f, %.3f, %.3f) m",
-               static_cast<unsigned long long>(chunk_out.front().seq), rep.timing.head_ns / 1e6,
-               rep.timing.total_ns / 1e6, chunk_out.front().displacement_m[0], chunk_out.front().displacement_m[1],
-               chunk_out.front().displacement_m[2]);
     }
 
     const std::int64_t mono = core::monotonic_ns();
@@ -370,6 +378,14 @@ void Node::Impl::control_loop(const std::atomic<bool>* stop) {
       next_tick = core::monotonic_ns();
     }
   }
+  // Shutting down: leave a hold as the arm's newest command.
+  msgs::ActionChunk& last = chunk_out.back();
+  last = msgs::ActionChunk{};
+  last.seq = last_seq + 1;  // the pipeline's next seq: no tick follows
+  last.kind = pointact_msgs_msg_ActionChunk_Constants_KIND_HOLD;
+  last.episode_id = pipe->episode_id();
+  last.publish_stamp_ns = core::now_ns();
+  chunk_out.publish();
 }
 
 int Node::run(const std::atomic<bool>* stop) {
@@ -380,7 +396,6 @@ int Node::run(const std::atomic<bool>* stop) {
       if (thread != 0) impl->call_hook("kernel");  // thread 0 is the caller (the control thread)
     }, &m);
   }
-  for (const std::string& w : core::apply_realtime(m.cfg.realtime)) log_line("pointactd: warning: %s", w.c_str());
   std::string err;
   if (m.source && !m.source->start({m.depth.get(), m.color.get()}, &err)) {
     log_line("pointactd: sensor source: %s", err.c_str());
@@ -389,12 +404,26 @@ int Node::run(const std::atomic<bool>* stop) {
   m.ingest_ws = dds_create_waitset(m.participant.handle());
   m.ingest_guard = dds_create_guardcondition(m.participant.handle());
   dds_waitset_attach(m.ingest_ws, m.ingest_guard, 0);
-  const dds_entity_t rc = dds_create_readcondition(m.features_rd.handle(), DDS_NOT_READ_SAMPLE_STATE);
+  // The same mask as Reader::take: an unread "writer gone" notification must not keep the waitset
+  // triggered while the take ignores it (a busy loop until the backbone returns).
+  const dds_entity_t rc = dds_create_readcondition(m.features_rd.handle(), dds::kTakeMask);
   dds_waitset_attach(m.ingest_ws, rc, 1);
   m.helpers_stop = false;
   std::thread ingest([&m] { m.ingest_main(); });
   std::thread publisher([&m] { m.publisher_main(); });
   std::thread images([&m] { m.vlm_image_main(); });
+
+  // Real-time settings after the helper threads exist (they must not inherit SCHED_FIFO or the pinning),
+  // for the control thread and the kernel workers it waits on (same priority: no inversion).
+  for (const std::string& w : core::apply_realtime(m.cfg.realtime)) log_line("pointactd: warning: %s", w.c_str());
+  if (m.cfg.realtime.sched_fifo_priority > 0 || !m.cfg.realtime.cpus.empty()) {
+    m.pool->run_on_each([](void* ctx, int, int thread) {
+      if (thread == 0) return;
+      core::RealtimeSettings s = static_cast<Impl*>(ctx)->cfg.realtime;
+      s.lock_memory = false;
+      for (const std::string& w : core::apply_realtime(s)) log_line("pointactd: warning: kernel worker %d: %s", thread, w.c_str());
+    }, &m);
+  }
 
   m.control_loop(stop);
 

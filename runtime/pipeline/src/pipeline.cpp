@@ -71,9 +71,13 @@ std::unique_ptr<Pipeline> Pipeline::create(const PipelineConfig& config, const g
   const models::Gr00tHeadDims& d = head->dims();
   // The robot state pointactd feeds is method.md §3's 8-D layout; the model must have been trained on it.
   constexpr int kRawState = 8;
-  if (static_cast<int>(norm.state_min.size()) != kRawState || d.state_dim < kRawState) {
+  if (static_cast<int>(norm.state_min.size()) != kRawState) {
     *error = "model statistics describe a " + std::to_string(norm.state_min.size()) +
              "-D state; pointactd feeds 8-D robot state (TCP position 3, rotation vector 3, finger widths 2)";
+    return nullptr;
+  }
+  if (d.state_dim < kRawState) {
+    *error = "the model's state input is " + std::to_string(d.state_dim) + " wide, below pointactd's 8-D robot state";
     return nullptr;
   }
   if (config.action_dim < 7 || config.action_dim > static_cast<int>(norm.action_min.size()) ||
@@ -214,13 +218,31 @@ void Pipeline::handle_grounding(const msgs::Grounding& g, const sensors::DepthHi
   double target[3], placement[3];
   if (grounding_reject_ == 0) {
     std::int64_t found = 0;
-    if (g.source_stamp_ns <= 0 || depth == nullptr ||
-        !depth->copy_nearest(g.source_stamp_ns, config_.grounding_frame_tolerance_ns, depth_scratch_.data(), &found)) {
+    if (g.source_stamp_ns <= 0) {
+      grounding_reject_ = kGroundingMalformed;
+      std::snprintf(grounding_detail_, sizeof grounding_detail_,
+                    "grounding has no source image stamp (source_stamp_ns = %lld): it must name the VLM image it answers",
+                    static_cast<long long>(g.source_stamp_ns));
+    } else if (depth == nullptr) {
       grounding_reject_ = kGroundingNoFrame;
       std::snprintf(grounding_detail_, sizeof grounding_detail_,
-                    "no depth frame within %.0f ms of the grounding's image stamp %lld (nearest %s%.0f ms away)",
-                    config_.grounding_frame_tolerance_ns / 1e6, static_cast<long long>(g.source_stamp_ns),
-                    found == 0 ? "frame: none, " : "", found == 0 ? 0.0 : std::fabs(static_cast<double>(found - g.source_stamp_ns)) / 1e6);
+                    "no camera configured (sensor.source: none): a grounding cannot be lifted without depth");
+    } else if (!depth->copy_nearest(g.source_stamp_ns, config_.grounding_frame_tolerance_ns, depth_scratch_.data(), &found)) {
+      grounding_reject_ = kGroundingNoFrame;
+      const double off_ms = std::fabs(static_cast<double>(found - g.source_stamp_ns)) / 1e6;
+      if (found == 0) {
+        std::snprintf(grounding_detail_, sizeof grounding_detail_, "no depth frame received yet for grounding image %lld",
+                      static_cast<long long>(g.source_stamp_ns));
+      } else if (off_ms * 1e6 > static_cast<double>(config_.grounding_frame_tolerance_ns)) {
+        std::snprintf(grounding_detail_, sizeof grounding_detail_,
+                      "no depth frame within %.0f ms of the grounding's image stamp %lld (nearest %.0f ms away; "
+                      "history too short or the stamp is not one pointactd published?)",
+                      config_.grounding_frame_tolerance_ns / 1e6, static_cast<long long>(g.source_stamp_ns), off_ms);
+      } else {
+        std::snprintf(grounding_detail_, sizeof grounding_detail_,
+                      "the depth frame of grounding image %lld was overwritten while being read (camera faster than "
+                      "the depth history can hold?)", static_cast<long long>(g.source_stamp_ns));
+      }
     } else if (lift_point(pts[0][0], pts[0][1], coord_mode, g, target, "target") &&
                lift_point(pts[1][0], pts[1][1], coord_mode, g, placement, "placement")) {
       std::memcpy(p_target_m_, target, sizeof target);
@@ -246,6 +268,12 @@ bool Pipeline::tick(const TickInputs& in, msgs::ActionChunk* chunk, TickReport* 
   chunk->action_dim = static_cast<std::uint16_t>(config_.action_dim);
   chunk->dt_s = config_.dt_s;
   chunk->inference_latency_us = 0;
+  // A hold carries no stale numbers from the slot's previous use.
+  std::memset(chunk->actions, 0, sizeof chunk->actions);
+  std::memset(chunk->displacement_m, 0, sizeof chunk->displacement_m);
+  std::memset(chunk->reference_position_m, 0, sizeof chunk->reference_position_m);
+  std::memset(chunk->reference_rotvec_rad, 0, sizeof chunk->reference_rotvec_rad);
+  chunk->observation_stamp_ns = 0;
 
   // Episode: a new instruction (new episode id) resets the sub-goal and forgets the held points.
   if (in.instruction == nullptr) {
@@ -281,7 +309,7 @@ bool Pipeline::tick(const TickInputs& in, msgs::ActionChunk* chunk, TickReport* 
     block(r, kFeaturesMissing, "no VL features received yet");
   } else if (!f->valid) {
     block(r, kFeaturesInvalid, "%s", f->problem);
-  } else if (in.now_ns - f->stamp_ns > config_.features_max_age_ns) {
+  } else if (in.now_ns - f->stamp_ns > config_.features_max_age_ns || f->stamp_ns - in.now_ns > config_.features_max_age_ns) {
     block(r, kFeaturesStale, "VL features are %.1f ms old (limit %.1f ms)", (in.now_ns - f->stamp_ns) / 1e6,
           config_.features_max_age_ns / 1e6);
   } else if (have_episode_ && f->episode_id != subgoal_.episode_id()) {
@@ -355,6 +383,15 @@ bool Pipeline::tick(const TickInputs& in, msgs::ActionChunk* chunk, TickReport* 
     block(r, kHeadFailed, "head: %s", head_error_.c_str());
     r->timing.total_ns = core::monotonic_ns() - t0;
     return false;
+  }
+  // Finite inputs can still overflow inside the head (e.g. VL features near FLT_MAX): never publish NaN.
+  for (int i = 0; i < d.horizon * d.action_dim; ++i) {
+    if (!std::isfinite(raw_chunk_[static_cast<std::size_t>(i)])) {
+      block(r, kHeadFailed, "head output holds a NaN or infinity (step %d, dimension %d): inputs out of range?",
+            i / d.action_dim, i % d.action_dim);
+      r->timing.total_ns = core::monotonic_ns() - t0;
+      return false;
+    }
   }
 
   // Unnormalise into method.md §3's layout: relative EE (position, rotation vector), then gripper.

@@ -39,7 +39,16 @@ void convert_vl_features(const msgs::VlFeatures& msg, int width, int max_tokens,
       std::snprintf(f->problem, sizeof f->problem, "vl_features dtype %u is not f32/bf16/f16", msg.dtype);
       return;
   }
+  if (msg.stamp_ns <= 0) {
+    std::snprintf(f->problem, sizeof f->problem, "vl_features stamp_ns %lld is not a time", static_cast<long long>(msg.stamp_ns));
+    return;
+  }
   const std::size_t n = static_cast<std::size_t>(msg.num_tokens) * msg.width;
+  if (n * elem > sizeof msg.data) {
+    std::snprintf(f->problem, sizeof f->problem, "vl_features %u tokens x %u x %zu B exceed the %zu-byte sample",
+                  msg.num_tokens, msg.width, elem, sizeof msg.data);
+    return;
+  }
   if (msg.data_length != n * elem) {
     std::snprintf(f->problem, sizeof f->problem, "vl_features data_length %u, expected %zu (%u tokens x %u x %zu B)",
                   msg.data_length, n * elem, msg.num_tokens, msg.width, elem);
@@ -66,6 +75,19 @@ void convert_vl_features(const msgs::VlFeatures& msg, int width, int max_tokens,
                     i % msg.width);
       return;
     }
+  }
+  int attended = 0;
+  for (std::uint32_t i = 0; i < msg.num_tokens; ++i) {
+    if (msg.image_mask[i] > 1 || msg.attention_mask[i] > 1) {
+      std::snprintf(f->problem, sizeof f->problem, "vl_features token %u: masks must be 0 or 1 (image %u, attention %u)", i,
+                    msg.image_mask[i], msg.attention_mask[i]);
+      return;
+    }
+    attended += msg.attention_mask[i];
+  }
+  if (attended == 0) {
+    std::snprintf(f->problem, sizeof f->problem, "vl_features attention_mask is all zero: no token to attend to");
+    return;
   }
   std::memcpy(f->image_mask, msg.image_mask, msg.num_tokens);
   std::memcpy(f->attention_mask, msg.attention_mask, msg.num_tokens);

@@ -43,7 +43,18 @@ bool read_string(Cursor& c, char* out, std::size_t cap) {
     if (ch == '\\') {
       if (c.p >= c.end) return false;
       ch = *c.p++;
-      if (ch != '"' && ch != '\\' && ch != '/') return false;
+      switch (ch) {
+        case '"': case '\\': case '/': break;
+        case 'b': case 'f': case 'n': case 'r': case 't': ch = ' '; break;
+        case 'u':  // \uXXXX: labels are only shown, so a non-ASCII character becomes '?'
+          for (int i = 0; i < 4; ++i) {
+            if (c.p >= c.end || std::strchr("0123456789abcdefABCDEF", *c.p) == nullptr) return false;
+            ++c.p;
+          }
+          ch = '?';
+          break;
+        default: return false;
+      }
     } else if (static_cast<unsigned char>(ch) < 0x20) {
       return false;
     }
@@ -137,7 +148,12 @@ bool parse_vlm_reply(const char* text, std::size_t length, VlmReply* out, char* 
     skip_ws(c);
   }
   if (c.p != c.end) return c.fail("trailing text after the array");
-  if (out->count != 2 || out->points[0].role == out->points[1].role) {
+  if (out->count == 2 && out->points[0].role == out->points[1].role) {
+    std::snprintf(error, cap, "VLM reply: both entries have role \"%s\"; needs one \"target\" and one \"placement\"",
+                  out->points[0].role == 0 ? "target" : "placement");
+    return false;
+  }
+  if (out->count != 2) {
     std::snprintf(error, cap, "VLM reply: needs exactly one \"target\" and one \"placement\" entry, found %d entr%s",
                   out->count, out->count == 1 ? "y" : "ies");
     return false;

@@ -77,7 +77,7 @@ class DdsCameraSource final : public SensorSource {
     guard_ = dds_create_guardcondition(participant_);
     dds_waitset_attach(waitset_, guard_, 0);
     for (dds_entity_t rd : {depth_reader_.handle(), color_reader_.handle(), info_reader_.handle()}) {
-      const dds_entity_t rc = dds_create_readcondition(rd, DDS_NOT_READ_SAMPLE_STATE);
+      const dds_entity_t rc = dds_create_readcondition(rd, dds::kTakeMask);  // as Reader::take (no busy loop)
       dds_waitset_attach(waitset_, rc, rd);
     }
     stop_ = false;

@@ -157,13 +157,23 @@ struct BadCase {
   std::function<void(Fixture&)> make_bad;
 };
 
-void expect_no_motion_with(Fixture& fx, std::uint32_t reason, const char* name) {
+void expect_no_motion_with(Fixture& fx, std::uint32_t reason, const char* name, bool was_moving = true) {
   msgs::Health h;
   ASSERT_TRUE(fx.wait_health(reason, &h)) << name << ": health never reported the reason";
   EXPECT_EQ(h.state, pointact_msgs_msg_Health_Constants_STATE_HOLDING) << name;
   EXPECT_NE(h.detail[0], 0) << name;
-  // Drain, then check that no motion chunk arrives while the condition holds.
   msgs::ActionChunk c;
+  if (was_moving) {
+    // The arm's newest command must not stay a motion chunk: one hold goes out when motion stops.
+    EXPECT_TRUE(eventually([&] {
+      while (fx.peer->take_chunk(&c)) {
+        if (c.kind == pointact_msgs_msg_ActionChunk_Constants_KIND_HOLD) return true;
+      }
+      return false;
+    }, 2)) << name << ": no hold chunk after motion stopped";
+    EXPECT_EQ(c.horizon, 0) << name;
+  }
+  // Drain, then check that no motion chunk arrives while the condition holds.
   while (fx.peer->take_chunk(&c)) {
   }
   const std::uint64_t before = fx.motion_chunks();
@@ -178,7 +188,7 @@ TEST(NodeLoopback, EveryBadInputYieldsNoMotionAndItsReason) {
   ASSERT_TRUE(fx.running);
   fx.start_episode(1);
   // No grounding yet.
-  expect_no_motion_with(fx, pointact_msgs_msg_Health_Constants_REASON_GROUNDING_MISSING, "no grounding yet");
+  expect_no_motion_with(fx, pointact_msgs_msg_Health_Constants_REASON_GROUNDING_MISSING, "no grounding yet", false);
 
   auto good = [&] {
     fx.peer->set_state(default_state);
@@ -199,6 +209,10 @@ TEST(NodeLoopback, EveryBadInputYieldsNoMotionAndItsReason) {
        [](Fixture& f) { f.peer->state_stamp_offset_ns = -2'000'000'000; }},
       {"stale features", pointact_msgs_msg_Health_Constants_REASON_FEATURES_STALE,
        [](Fixture& f) { f.peer->features(1, -5'000'000'000LL); }},
+      {"features stamped in the future (clock skew)", pointact_msgs_msg_Health_Constants_REASON_FEATURES_STALE,
+       [](Fixture& f) { f.peer->features(1, 5'000'000'000LL); }},
+      {"features that are not finite", pointact_msgs_msg_Health_Constants_REASON_FEATURES_INVALID,
+       [](Fixture& f) { f.peer->features(1, 0, std::nanf("")); }},
       {"NaN in state", pointact_msgs_msg_Health_Constants_REASON_STATE_INVALID,
        [](Fixture& f) { f.peer->set_state([](msgs::RobotState* s) { s->tcp_position_m[1] = std::nan(""); }); }},
       {"grounding on zero depth", pointact_msgs_msg_Health_Constants_REASON_GROUNDING_NO_DEPTH,

@@ -119,6 +119,8 @@ TEST(NodeZeroAlloc, ControlThreadAndKernelWorkersAllocateNothingOver1000Ticks) {
   ASSERT_TRUE(eventually([&] { return st.motion_chunks.load() >= 100; })) << "no motion";
   EXPECT_EQ(g_tracked_threads.load(), 2) << "control + 1 kernel worker expected";
 
+  g_allocs = 0;
+  g_frees = 0;
   g_counting = true;
   const std::uint64_t start = st.motion_chunks.load(), start_ticks = st.ticks.load();
   const std::uint64_t accepted0 = st.groundings_accepted.load(), features0 = st.features_received.load();
@@ -131,6 +133,7 @@ TEST(NodeZeroAlloc, ControlThreadAndKernelWorkersAllocateNothingOver1000Ticks) {
   peer.set_state([](msgs::RobotState* s) { s->finger_width_m[0] = s->finger_width_m[1] = 0.012; });
   std::this_thread::sleep_for(std::chrono::milliseconds(50));
   peer.set_state([](msgs::RobotState* s) { s->tcp_position_m[2] += 0.02; });
+  ASSERT_TRUE(eventually([&] { return st.subgoal_switches.load() == 1; }, 30)) << "no sub-goal switch";
   ASSERT_TRUE(eventually([&] { return st.motion_chunks.load() >= start + 1000; }, 120));
   g_counting = false;
   const std::uint64_t ticks = st.ticks.load() - start_ticks;

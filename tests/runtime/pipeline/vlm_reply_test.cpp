@@ -31,6 +31,10 @@ TEST(VlmReply, ParsesThePapersFormatFencedOrNot) {
   EXPECT_DOUBLE_EQ(r.points[1].y, 900);
   ASSERT_TRUE(parse("```json\n" + body + "\n```\n", &r, &err)) << err;
   ASSERT_TRUE(parse("```" + body + "```", &r, &err)) << err;
+  // Python's json.dumps escapes non-ASCII and control characters.
+  ASSERT_TRUE(parse("[{\"point_2d\": [1, 2], \"label\": \"caf\\u00e9\\tmug\", \"role\": \"target\"},"
+                    " {\"point_2d\": [3, 4], \"label\": \"tray\", \"role\": \"placement\"}]", &r, &err)) << err;
+  EXPECT_STREQ(r.points[0].label, "caf? mug");
 }
 
 TEST(VlmReply, RejectsEverythingElseWithAReason) {
@@ -44,7 +48,8 @@ TEST(VlmReply, RejectsEverythingElseWithAReason) {
       {"[" + t + "," + p + "] thanks", "trailing text"},
       {"[" + t + "," + p, "expected ',' or ']'"},
       {"[" + t + "]", "exactly one \"target\" and one \"placement\""},
-      {"[" + t + "," + t + "]", "exactly one"},
+      {"[" + t + "," + t + "]", "both entries have role \"target\""},
+      {"[{\"point_2d\": [1, 2], \"label\": \"a\\q\", \"role\": \"target\"}," + p + "]", "label must be a string"},
       {"[" + t + "," + p + "," + t + "]", "more than two"},
       {"[{\"point_2d\": [1], \"role\": \"target\"}," + p + "]", "point_2d must be [x, y]"},
       {"[{\"point_2d\": [1, NaN], \"role\": \"target\"}," + p + "]", "point_2d must be [x, y]"},

@@ -1,9 +1,9 @@
 # pointactd -> arm: one action chunk. actions is horizon x action_dim, row-major; per step
 # [dx dy dz rx ry rz gripper]: an EE transform relative to the reference pose (the observation's TCP
 # pose), rotation as a rotation vector composed in SO(3), then an absolute gripper width (m).
-# KIND_HOLD: an explicit "stay where you are" (horizon 0).
-uint8 KIND_MOTION=0
-uint8 KIND_HOLD=1
+# KIND_HOLD (0, so a zeroed chunk never moves): an explicit "stay where you are" (horizon 0).
+uint8 KIND_HOLD=0
+uint8 KIND_MOTION=1
 uint8 SUBGOAL_REACH_TARGET=0
 uint8 SUBGOAL_TRANSPORT_TO_PLACEMENT=1
 uint32 ACTIONS_CAPACITY=1024

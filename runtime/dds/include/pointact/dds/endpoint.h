@@ -12,6 +12,10 @@
 
 namespace pointact::dds {
 
+/// What Reader::take takes: unread samples of live instances. Waitset read conditions use the same
+/// mask, or a "writer left" notification (never taken) would keep them triggered.
+inline constexpr std::uint32_t kTakeMask = DDS_NOT_READ_SAMPLE_STATE | DDS_ANY_VIEW_STATE | DDS_ALIVE_INSTANCE_STATE;
+
 class Reader {
  public:
   Reader() = default;

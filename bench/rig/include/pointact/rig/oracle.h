@@ -1,0 +1,46 @@
+// The paper's oracle grounding (method.md §1, issue 6): the target is the innermost pixel of its
+// instance mask (distance transform), a placement region is its 3D top centre projected into the image
+// (pointactd re-lifts it through depth). Answers in the VLM's contract: a JSON reply with points
+// normalised to [0, 1000], or, in "realistic" mode, with pixel noise, latency and broken replies.
+#pragma once
+
+#include <cstdint>
+#include <random>
+#include <string>
+
+#include "pointact/rig/renderer.h"
+#include "pointact/rig/scene.h"
+
+namespace pointact::rig {
+
+struct PixelPoint {
+  double u = 0, v = 0;  ///< continuous pixel coordinates (centres at integers)
+};
+
+/// Innermost pixel of the pixels whose mask equals `instance_id`. False if none is visible.
+bool oracle_target_pixel(const RgbdFrame& frame, std::uint8_t instance_id, PixelPoint* out);
+/// Projection of the region's top centre. False if it falls outside the image or behind the camera.
+bool oracle_region_pixel(const Scene& scene, const Body& region, PixelPoint* out);
+
+/// Pixel → the VLM's normalised coordinate (inverse of pointact's normalized_to_pixel).
+double pixel_to_normalized(double px, int size);
+
+/// The reply text a VLM answering the paper's prompt writes (a JSON array, fenced like Qwen does).
+std::string vlm_reply_json(const PixelPoint& target, const std::string& target_label, const PixelPoint& placement,
+                           const std::string& placement_label, int width, int height);
+
+struct VlmRealism {
+  double pixel_noise_px = 0;       ///< Gaussian σ added to both points
+  double latency_s = 0.3;          ///< reply delay after the image
+  double malformed_probability = 0;
+  double missing_probability = 0;
+};
+
+enum class VlmOutcome { kGood, kMalformed, kMissing };
+
+/// Draws the outcome of one VLM call and perturbs the points (deterministic for the generator's state).
+VlmOutcome realistic_vlm(const VlmRealism& r, std::mt19937_64* rng, PixelPoint* target, PixelPoint* placement);
+/// A broken reply of the kinds VLMs produce (truncated JSON, prose, a missing role).
+std::string malformed_reply(std::mt19937_64* rng);
+
+}  // namespace pointact::rig

@@ -1,0 +1,76 @@
+#include "pointact/rig/oracle.h"
+
+#include <opencv2/imgproc.hpp>
+
+#include <cstdio>
+
+namespace pointact::rig {
+
+bool oracle_target_pixel(const RgbdFrame& f, std::uint8_t id, PixelPoint* out) {
+  cv::Mat mask(f.height, f.width, CV_8U);
+  int count = 0;
+  for (int i = 0; i < f.width * f.height; ++i) {
+    const bool in = f.mask[static_cast<std::size_t>(i)] == id;
+    mask.data[i] = in ? 255 : 0;
+    count += in;
+  }
+  if (count == 0) return false;
+  // Distance to the nearest non-object pixel; the image border counts as outside (padding).
+  cv::Mat padded;
+  cv::copyMakeBorder(mask, padded, 1, 1, 1, 1, cv::BORDER_CONSTANT, 0);
+  cv::Mat dist;
+  cv::distanceTransform(padded, dist, cv::DIST_L2, cv::DIST_MASK_PRECISE);
+  cv::Point best;
+  cv::minMaxLoc(dist, nullptr, nullptr, nullptr, &best);
+  out->u = best.x - 1;
+  out->v = best.y - 1;
+  return true;
+}
+
+bool oracle_region_pixel(const Scene& s, const Body& region, PixelPoint* out) {
+  const Eigen::Vector3d p = s.T_base_cam.inverse() * top_center(region);
+  if (p.z() <= 0) return false;
+  out->u = s.color.fx * p.x() / p.z() + s.color.ppx;
+  out->v = s.color.fy * p.y() / p.z() + s.color.ppy;
+  return out->u >= -0.5 && out->v >= -0.5 && out->u <= s.color.width - 0.5 && out->v <= s.color.height - 0.5;
+}
+
+double pixel_to_normalized(double px, int size) { return (px + 0.5) / size * 1000.0; }
+
+std::string vlm_reply_json(const PixelPoint& t, const std::string& tl, const PixelPoint& p, const std::string& pl, int w,
+                           int h) {
+  char buf[512];
+  std::snprintf(buf, sizeof buf,
+                "```json\n[\n  {\"point_2d\": [%d, %d], \"label\": \"%s\", \"role\": \"target\"},\n"
+                "  {\"point_2d\": [%d, %d], \"label\": \"%s\", \"role\": \"placement\"}\n]\n```",
+                static_cast<int>(std::lround(pixel_to_normalized(t.u, w))), static_cast<int>(std::lround(pixel_to_normalized(t.v, h))),
+                tl.c_str(), static_cast<int>(std::lround(pixel_to_normalized(p.u, w))),
+                static_cast<int>(std::lround(pixel_to_normalized(p.v, h))), pl.c_str());
+  return buf;
+}
+
+VlmOutcome realistic_vlm(const VlmRealism& r, std::mt19937_64* rng, PixelPoint* t, PixelPoint* p) {
+  std::uniform_real_distribution<double> uni(0, 1);
+  std::normal_distribution<double> g(0, 1);
+  const double x = uni(*rng);
+  if (x < r.missing_probability) return VlmOutcome::kMissing;
+  if (x < r.missing_probability + r.malformed_probability) return VlmOutcome::kMalformed;
+  t->u += r.pixel_noise_px * g(*rng);
+  t->v += r.pixel_noise_px * g(*rng);
+  p->u += r.pixel_noise_px * g(*rng);
+  p->v += r.pixel_noise_px * g(*rng);
+  return VlmOutcome::kGood;
+}
+
+std::string malformed_reply(std::mt19937_64* rng) {
+  static const char* kReplies[] = {
+      "[{\"point_2d\": [512, 430], \"label\": \"red cube\", \"role\": \"target\"},",  // cut off
+      "The red cube is on the left of the table and the plate is on the right.",
+      "[{\"point_2d\": [512, 430], \"label\": \"red cube\", \"role\": \"target\"}]",  // no placement
+      "[{\"point_2d\": [512], \"role\": \"target\"}, {\"point_2d\": [700, 300], \"role\": \"placement\"}]",
+  };
+  std::uniform_int_distribution<int> pick(0, 3);
+  return kReplies[pick(*rng)];
+}
+
+}  // namespace pointact::rig

@@ -1,0 +1,495 @@
+// pointact-rig demo: starts pointactd (a child process) on loopback DDS and plays camera, VLM,
+// backbone, arm and operator against it for a few pick-and-place episodes, then reports.
+#include <dds/dds.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <deque>
+#include <fstream>
+#include <memory>
+#include <random>
+#include <sstream>
+#include <thread>
+
+#include "demo_types.h"
+#include "pointact/core/clock.h"
+#include "pointact/dds/endpoint.h"
+#include "pointact/dds/participant.h"
+#include "pointact/geometry/calibration_file.h"
+#include "pointact/msgs/msgs.h"
+#include "pointact/rig/backbone_sim.h"
+#include "rig_tool.h"
+
+namespace pointact::rig {
+
+namespace {
+
+struct Options {
+  std::string pointactd, model, out;
+  bool short_run = false, check = false;
+  int domain = 90;
+  int vl_width = 48;
+};
+
+std::string read_file(const std::string& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+struct Camera {
+  dds::Writer depth, color, info;
+  char depth_enc[8] = "16UC1", color_enc[8] = "rgb8", frame_id[32] = "camera_color_optical_frame", plumb[16] = "plumb_bob";
+  double d[5] = {0, 0, 0, 0, 0};
+  void publish(const RgbdFrame& f, const geometry::Intrinsics& k, std::int64_t stamp_ns) {
+    msgs::RosImage img{};
+    img.header.stamp.sec = static_cast<std::int32_t>(stamp_ns / 1'000'000'000);
+    img.header.stamp.nanosec = static_cast<std::uint32_t>(stamp_ns % 1'000'000'000);
+    img.header.frame_id = frame_id;
+    img.height = static_cast<std::uint32_t>(f.height);
+    img.width = static_cast<std::uint32_t>(f.width);
+    img.encoding = depth_enc;
+    img.step = img.width * 2;
+    img.data._buffer = reinterpret_cast<std::uint8_t*>(const_cast<std::uint16_t*>(f.depth_mm.data()));
+    img.data._length = img.data._maximum = img.step * img.height;
+    img.data._release = false;
+    depth.write(&img);
+    img.encoding = color_enc;
+    img.step = img.width * 3;
+    img.data._buffer = const_cast<std::uint8_t*>(f.rgb.data());
+    img.data._length = img.data._maximum = img.step * img.height;
+    color.write(&img);
+    msgs::RosCameraInfo ci{};
+    ci.header = img.header;
+    ci.height = img.height;
+    ci.width = img.width;
+    ci.distortion_model = plumb;
+    ci.d._buffer = d;
+    ci.d._length = ci.d._maximum = 5;
+    ci.d._release = false;
+    ci.k[0] = k.fx, ci.k[2] = k.ppx, ci.k[4] = k.fy, ci.k[5] = k.ppy, ci.k[8] = 1;
+    ci.r[0] = ci.r[4] = ci.r[8] = 1;
+    ci.p[0] = k.fx, ci.p[2] = k.ppx, ci.p[5] = k.fy, ci.p[6] = k.ppy, ci.p[10] = 1;
+    info.write(&ci);
+  }
+};
+
+struct StoredFrame {
+  std::int64_t stamp_ns = 0;
+  std::vector<std::uint8_t> mask;
+  std::vector<std::uint8_t> rgb;
+  Scene scene;
+};
+
+class Demo {
+ public:
+  explicit Demo(Options o) : opt_(std::move(o)) {}
+  int run();
+
+ private:
+  bool start_pointactd(std::string* error);
+  void stop_pointactd();
+  bool run_episode(const EpisodeSpec& spec, std::uint64_t id, EpisodeResult* r, std::string* error);
+  void print(const EpisodeResult& r) const;
+
+  Options opt_;
+  pid_t child_ = -1;
+  dds::Participant pp_;
+  dds::Writer state_wr_, instr_wr_, ground_wr_, feat_wr_;
+  dds::Reader chunk_rd_, health_rd_, image_rd_;
+  Camera cam_;
+  std::unique_ptr<Renderer> renderer_;
+  std::unique_ptr<msgs::VlFeatures> feat_ = std::make_unique<msgs::VlFeatures>();
+  std::unique_ptr<msgs::CompressedImage> image_ = std::make_unique<msgs::CompressedImage>();
+  std::mt19937_64 rng_{7};
+  msgs::Grounding ground_{};
+};
+
+bool Demo::start_pointactd(std::string* error) {
+  // The calibration pointactd reads is the rig camera's ground truth.
+  const Scene s = make_tabletop_scene();
+  geometry::Calibration cal;
+  cal.camera_name = "rig_d435";
+  cal.color = s.color;
+  cal.intrinsics_source = "rig ground truth";
+  cal.T_base_cam = s.T_base_cam;
+  cal.base_extrinsic.method = "rig ground truth";
+  *error = geometry::save_calibration(opt_.out + "/calibration.yaml", cal);
+  if (!error->empty()) return false;
+  std::ofstream cfg(opt_.out + "/pointactd.yaml");
+  cfg << "# written by pointact-rig demo\nmodel:\n  path: " << opt_.model << "\n  threads: 2\n  max_vl_tokens: 64\n"
+      << "calibration: calibration.yaml\ndds:\n  domain: " << opt_.domain << "\n  profile: loopback\n"
+      << "control:\n  mode: fixed_rate\n  rate_hz: 10\n  dt_s: 0.1\n"
+      << "limits:\n  state_max_age_ms: 100\n  features_max_age_ms: 1000\n  grounding_frame_tolerance_ms: 20\n"
+      << "subgoal:\n  closed_width_m: 0.07\n  empty_width_m: 0.004\n  rise_m: 0.01\n"
+      << "sensor:\n  source: dds_camera\nvlm_image:\n  rate_hz: 5\nhealth:\n  rate_hz: 10\n";
+  cfg.close();
+  std::fflush(stdout);  // or the child inherits (and prints again) what is still buffered
+  std::fflush(stderr);
+  child_ = fork();
+  if (child_ < 0) {
+    *error = "fork failed";
+    return false;
+  }
+  if (child_ == 0) {
+    const std::string log = opt_.out + "/pointactd.log", conf = opt_.out + "/pointactd.yaml";
+    std::FILE* f = std::freopen(log.c_str(), "w", stdout);
+    if (f != nullptr) dup2(fileno(stdout), 2);
+    execl(opt_.pointactd.c_str(), opt_.pointactd.c_str(), "--config", conf.c_str(), static_cast<char*>(nullptr));
+    std::perror("exec pointactd");
+    _exit(127);
+  }
+  return true;
+}
+
+void Demo::stop_pointactd() {
+  if (child_ <= 0) return;
+  kill(child_, SIGTERM);
+  int status = 0;
+  waitpid(child_, &status, 0);
+  child_ = -1;
+}
+
+bool Demo::run_episode(const EpisodeSpec& spec, std::uint64_t id, EpisodeResult* r, std::string* error) {
+  r->spec = spec;
+  r->episode_id = id;
+  Scene scene = make_tabletop_scene(spec.objects_shift_m);
+  const int target_idx = scene.find(spec.target), place_idx = scene.find(spec.placement);
+  if (target_idx < 0 || place_idx < 0) {
+    *error = "episode '" + spec.name + "': unknown body";
+    return false;
+  }
+  ArmSim arm(ArmConfig{}, Eigen::Vector3d(0.45, 0.0, 0.30));
+  arm.set_mode(spec.mode);
+  msgs::Instruction ins{};
+  ins.stamp_ns = core::now_ns();
+  ins.episode_id = id;
+  ins.text_length = msgs::set_text(ins.text, sizeof ins.text, spec.instruction.c_str());
+  instr_wr_.write(&ins);
+  std::deque<StoredFrame> frames;
+  RgbdFrame frame;
+  const auto t0 = std::chrono::steady_clock::now();
+  double last_state = -1, last_render = -1, last_features = -1, last_step = 0;
+  bool reply_scheduled = false, good_sent = false;
+  double reply_due = 0;
+  std::string reply_text;
+  double malformed_t = -1;
+  std::uint64_t last_seq = 0;
+  msgs::ActionChunk chunk;
+  msgs::Health health;
+  BackboneConfig bb;
+  bb.width = opt_.vl_width;
+  std::uniform_real_distribution<double> jitter(0.9, 1.1);
+  for (;;) {
+    const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (t > spec.max_s || (spec.mode == ArmMode::kServoToTarget && arm.servo_done())) break;
+    arm.step(t, t - last_step, &scene);
+    last_step = t;
+    const std::int64_t now = core::now_ns();
+    if (t - last_state >= 0.01) {
+      msgs::RobotState st{};
+      arm.fill_state(&st);
+      st.stamp_ns = now;
+      state_wr_.write(&st);
+      last_state = t;
+    }
+    if (t - last_features >= 0.1) {
+      make_vl_features(bb, spec.instruction, id, now, feat_.get());
+      feat_wr_.write(feat_.get());
+      last_features = t;
+    }
+    if (t - last_render >= 1.0 / 15) {
+      if (!renderer_->render(scene, &frame, error)) return false;
+      cam_.publish(frame, scene.color, now);
+      frames.push_back({now, frame.mask, frame.rgb, scene});
+      if (frames.size() > 40) frames.pop_front();
+      last_render = t;
+    }
+    // VLM: answers about an image pointactd sent, from the mask of exactly that frame.
+    if (image_rd_.take(image_.get()) && !good_sent && !reply_scheduled) {
+      for (const StoredFrame& f : frames) {
+        if (f.stamp_ns != image_->stamp_ns) continue;
+        RgbdFrame fm;
+        fm.width = scene.color.width;
+        fm.height = scene.color.height;
+        fm.mask = f.mask;
+        PixelPoint tp, pp;
+        if (!oracle_target_pixel(fm, f.scene.bodies[static_cast<std::size_t>(target_idx)].instance_id, &tp) ||
+            !oracle_region_pixel(f.scene, f.scene.bodies[static_cast<std::size_t>(place_idx)], &pp)) {
+          break;
+        }
+        const bool malformed = spec.malformed_first && r->malformed_sent == 0;
+        if (!malformed && realistic_vlm(spec.vlm, &rng_, &tp, &pp) != VlmOutcome::kGood) break;
+        reply_text = malformed ? malformed_reply(&rng_)
+                               : vlm_reply_json(tp, spec.target, pp, spec.placement, fm.width, fm.height);
+        if (!malformed) {
+          r->target_px = tp;
+          r->placement_px = pp;
+          int b = -1;
+          raycast(f.scene, tp.u, tp.v, &r->truth_target_m, &b);
+          raycast(f.scene, pp.u, pp.v, &r->truth_placement_m, &b);
+          r->snapshot.width = fm.width;
+          r->snapshot.height = fm.height;
+          r->snapshot.rgb = f.rgb;
+          r->scene_at_grounding = f.scene;
+        }
+        reply_due = t + spec.vlm.latency_s * jitter(rng_);
+        reply_scheduled = true;
+        ground_.source_stamp_ns = f.stamp_ns;
+        break;
+      }
+    }
+    if (reply_scheduled && t >= reply_due) {
+      ground_.episode_id = id;
+      ground_.image_width = static_cast<std::uint32_t>(scene.color.width);
+      ground_.image_height = static_cast<std::uint32_t>(scene.color.height);
+      ground_.num_points = 0;
+      ground_.reply_length = msgs::set_text(ground_.reply, sizeof ground_.reply, reply_text.c_str());
+      ground_wr_.write(&ground_);
+      reply_scheduled = false;
+      if (spec.malformed_first && r->malformed_sent == 0) {
+        ++r->malformed_sent;
+        malformed_t = t;
+      } else {
+        good_sent = true;
+        r->grounded = true;
+      }
+    }
+    while (chunk_rd_.take(&chunk)) {
+      if (chunk.episode_id != id) continue;
+      ++r->chunks;
+      if (chunk.seq <= last_seq) r->seq_increasing = false;
+      last_seq = chunk.seq;
+      if (chunk.kind != pointact_msgs_msg_ActionChunk_Constants_KIND_MOTION) continue;
+      ++r->motion_chunks;
+      if (malformed_t >= 0 && !good_sent) ++r->motion_while_malformed;
+      r->inference_us.push_back(chunk.inference_latency_us);
+      r->chunk_age_ms.push_back((now - chunk.observation_stamp_ns) / 1e6);
+      const Eigen::Vector3d tp(chunk.target_point_m[0], chunk.target_point_m[1], chunk.target_point_m[2]);
+      if (chunk.subgoal == 0 && !r->have_target) r->target_m = tp, r->have_target = true;
+      if (chunk.subgoal == 1 && !r->have_placement) {
+        r->placement_m = tp;
+        r->have_placement = true;
+        r->switch_time_s = t;
+      }
+      arm.on_chunk(chunk, t);
+    }
+    while (health_rd_.take(&health)) {
+      if (health.episode_id != id) continue;
+      if ((health.reasons & pointact_msgs_msg_Health_Constants_REASON_GROUNDING_MALFORMED) != 0) r->malformed_reason_seen = true;
+      r->tick_p50_us = health.tick_latency_p50_us;
+      r->tick_p99_us = health.tick_latency_p99_us;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  r->duration_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  r->final_tcp_m = arm.position();
+  r->final_object_m = scene.bodies[static_cast<std::size_t>(target_idx)].T_base_body.translation();
+  const Eigen::Vector3d pc = top_center(scene.bodies[static_cast<std::size_t>(place_idx)]);
+  r->object_to_placement_mm = 1e3 * std::hypot(r->final_object_m.x() - pc.x(), r->final_object_m.y() - pc.y());
+  for (const TrajectorySample& s : arm.trajectory()) r->tcp_path.push_back(s.p_base_m);
+  if (r->snapshot.rgb.empty() && !frames.empty()) {
+    r->snapshot.width = scene.color.width;
+    r->snapshot.height = scene.color.height;
+    r->snapshot.rgb = frames.back().rgb;
+    r->scene_at_grounding = frames.back().scene;
+  }
+  return true;
+}
+
+void Demo::print(const EpisodeResult& e) const {
+  std::printf("\n== episode %llu: %s — \"%s\" (arm: %s)\n", static_cast<unsigned long long>(e.episode_id), e.spec.name.c_str(),
+              e.spec.instruction.c_str(),
+              e.spec.mode == ArmMode::kServoToTarget ? "servo to pointactd's target point (scripted, not the policy)"
+                                                     : "executing pointactd's action chunks");
+  if (e.malformed_sent > 0) {
+    std::printf("   malformed VLM replies: %d sent, motion chunks while only those existed: %d, health said grounding_malformed: %s\n",
+                e.malformed_sent, e.motion_while_malformed, e.malformed_reason_seen ? "yes" : "no");
+  }
+  if (!e.grounded) {
+    std::printf("   not grounded (no usable VLM reply)\n");
+  } else {
+    std::printf("   grounded pixels: target (%.1f, %.1f), placement (%.1f, %.1f)\n", e.target_px.u, e.target_px.v,
+                e.placement_px.u, e.placement_px.v);
+  }
+  if (e.have_target) {
+    std::printf("   target 3D    (%.4f, %.4f, %.4f) m vs truth (%.4f, %.4f, %.4f): %.2f mm\n", e.target_m.x(), e.target_m.y(),
+                e.target_m.z(), e.truth_target_m.x(), e.truth_target_m.y(), e.truth_target_m.z(),
+                1e3 * (e.target_m - e.truth_target_m).norm());
+  }
+  if (e.have_placement) {
+    std::printf("   placement 3D (%.4f, %.4f, %.4f) m vs truth (%.4f, %.4f, %.4f): %.2f mm\n", e.placement_m.x(),
+                e.placement_m.y(), e.placement_m.z(), e.truth_placement_m.x(), e.truth_placement_m.y(),
+                e.truth_placement_m.z(), 1e3 * (e.placement_m - e.truth_placement_m).norm());
+    std::printf("   sub-goal switch to placement at %.2f s\n", e.switch_time_s);
+  } else {
+    std::printf("   no sub-goal switch\n");
+  }
+  std::printf("   chunks %d (%d with motion, seq increasing: %s); head p50/p99 %.0f/%.0f us; chunk age at the arm p50/p99 %.1f/%.1f ms; tick p50/p99 %u/%u us\n",
+              e.chunks, e.motion_chunks, e.seq_increasing ? "yes" : "NO", percentile(e.inference_us, 50),
+              percentile(e.inference_us, 99), percentile(e.chunk_age_ms, 50), percentile(e.chunk_age_ms, 99), e.tick_p50_us,
+              e.tick_p99_us);
+  std::printf("   gripper ended at (%.3f, %.3f, %.3f) m; the object is %.0f mm (xy) from the placement centre after %.1f s\n",
+              e.final_tcp_m.x(), e.final_tcp_m.y(), e.final_tcp_m.z(), e.object_to_placement_mm, e.duration_s);
+}
+
+int Demo::run() {
+  std::string err;
+  if (std::system(("mkdir -p '" + opt_.out + "'").c_str()) != 0) return 1;
+  const Scene s0 = make_tabletop_scene();
+  renderer_ = Renderer::create(s0.color.width, s0.color.height, &err);
+  if (!renderer_) {
+    std::fprintf(stderr, "pointact-rig demo: %s\n", err.c_str());
+    return 1;
+  }
+  dds::DdsSettings dds_settings;
+  dds_settings.domain_id = opt_.domain;
+  dds_settings.profile = "loopback";
+  if (!pp_.create(dds_settings, &err)) {
+    std::fprintf(stderr, "pointact-rig demo: %s\n", err.c_str());
+    return 1;
+  }
+  const dds_entity_t pp = pp_.handle();
+  using dds::TopicKind;
+  bool ok = state_wr_.create(pp, &pointact_msgs_msg_dds__RobotState__desc, msgs::kRobotStateTopic, TopicKind::kRobotState, &err) &&
+            instr_wr_.create(pp, &pointact_msgs_msg_dds__Instruction__desc, msgs::kInstructionTopic, TopicKind::kInstruction, &err) &&
+            ground_wr_.create(pp, &pointact_msgs_msg_dds__Grounding__desc, msgs::kGroundingTopic, TopicKind::kGrounding, &err) &&
+            feat_wr_.create(pp, &pointact_msgs_msg_dds__VlFeatures__desc, msgs::kVlFeaturesTopic, TopicKind::kVlFeatures, &err) &&
+            chunk_rd_.create(pp, &pointact_msgs_msg_dds__ActionChunk__desc, msgs::kActionChunkTopic, TopicKind::kActionChunk, &err) &&
+            health_rd_.create(pp, &pointact_msgs_msg_dds__Health__desc, msgs::kHealthTopic, TopicKind::kHealth, &err) &&
+            image_rd_.create(pp, &pointact_msgs_msg_dds__CompressedImage__desc, msgs::kVlmImageTopic, TopicKind::kVlmImage, &err) &&
+            cam_.depth.create(pp, &sensor_msgs_msg_dds__Image__desc, "rt/camera/camera/aligned_depth_to_color/image_raw", TopicKind::kCamera, &err) &&
+            cam_.color.create(pp, &sensor_msgs_msg_dds__Image__desc, "rt/camera/camera/color/image_raw", TopicKind::kCamera, &err) &&
+            cam_.info.create(pp, &sensor_msgs_msg_dds__CameraInfo__desc, "rt/camera/camera/color/camera_info", TopicKind::kCamera, &err);
+  if (!ok) {
+    std::fprintf(stderr, "pointact-rig demo: %s\n", err.c_str());
+    return 1;
+  }
+  std::printf("pointact demo: the rig (EGL camera on %s, oracle VLM, backbone, arm) and pointactd on loopback DDS domain %d\n",
+              renderer_->description().c_str(), opt_.domain);
+  std::printf("NOTE: the head's weights are RANDOM (no trained demo policy exists yet). Its action chunks are real\n"
+              "      inference but carry no skill; the grasp episodes move the simulated arm with a scripted servo to\n"
+              "      the 3D target pointactd grounded, so the sub-goal logic runs for real. No task success is claimed.\n");
+  if (!start_pointactd(&err)) {
+    std::fprintf(stderr, "pointact-rig demo: %s\n", err.c_str());
+    return 1;
+  }
+  // pointactd is up when its chunk writer and health writer match our readers.
+  bool up = false;
+  for (int i = 0; i < 300 && !up; ++i) {
+    up = chunk_rd_.matched_writers() > 0 && health_rd_.matched_writers() > 0;
+    int status = 0;
+    if (waitpid(child_, &status, WNOHANG) == child_) {
+      child_ = -1;
+      std::fprintf(stderr, "pointact-rig demo: pointactd exited at start-up:\n%s", read_file(opt_.out + "/pointactd.log").c_str());
+      return 1;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  if (!up) {
+    std::fprintf(stderr, "pointact-rig demo: pointactd did not come up within 15 s:\n%s", read_file(opt_.out + "/pointactd.log").c_str());
+    stop_pointactd();
+    return 1;
+  }
+  VlmRealism realistic;
+  realistic.pixel_noise_px = 2.0;
+  realistic.latency_s = 0.35;
+  VlmRealism oracle;
+  oracle.latency_s = 0.2;
+  std::vector<EpisodeSpec> specs;
+  specs.push_back({"grasp (realistic VLM: first reply malformed, 2 px noise)", "put the red cube on the plate", "red cube", "plate",
+                   Eigen::Vector2d::Zero(), ArmMode::kServoToTarget, 15, true, realistic});
+  if (!opt_.short_run) {
+    specs.push_back({"position perturbation (objects moved 6 cm, 8 cm)", "put the red cube on the plate", "red cube", "plate",
+                     Eigen::Vector2d(-0.06, 0.08), ArmMode::kServoToTarget, 15, false, oracle});
+    specs.push_back({"task perturbation (same scene, new instruction)", "put the blue cylinder in the tray", "blue cylinder",
+                     "tray", Eigen::Vector2d::Zero(), ArmMode::kServoToTarget, 15, false, oracle});
+  }
+  specs.push_back({"policy chunks executed (random weights)", "put the green box in the tray", "green box", "tray",
+                   Eigen::Vector2d::Zero(), ArmMode::kExecuteChunks, opt_.short_run ? 2.0 : 4.0, false, oracle});
+  std::vector<EpisodeResult> results(specs.size());
+  for (std::size_t i = 0; i < specs.size(); ++i) {
+    if (!run_episode(specs[i], 100 + i, &results[i], &err)) {
+      std::fprintf(stderr, "pointact-rig demo: %s\n", err.c_str());
+      stop_pointactd();
+      return 1;
+    }
+    print(results[i]);
+  }
+  stop_pointactd();
+  char host[128] = "unknown";
+  gethostname(host, sizeof host);
+  std::string machine = std::string(host) + ", " + std::to_string(std::thread::hardware_concurrency()) + " CPUs";
+  std::ifstream cpuinfo("/proc/cpuinfo");
+  for (std::string line; std::getline(cpuinfo, line);) {
+    if (line.rfind("model name", 0) == 0) {
+      machine = line.substr(line.find(':') + 2) + ", " + std::to_string(std::thread::hardware_concurrency()) + " CPUs";
+      break;
+    }
+  }
+  if (!write_report_json(opt_.out + "/report.json", results, machine, renderer_->description(), true, &err) ||
+      !write_contact_sheet(opt_.out + "/contact_sheet.png", results, &err)) {
+    std::fprintf(stderr, "pointact-rig demo: %s\n", err.c_str());
+    return 1;
+  }
+  std::printf("\nwrote %s/report.json, %s/contact_sheet.png, pointactd log %s/pointactd.log\n", opt_.out.c_str(),
+              opt_.out.c_str(), opt_.out.c_str());
+  if (opt_.check) {
+    std::vector<std::string> fails;
+    for (const EpisodeResult& e : results) {
+      if (e.motion_chunks == 0) fails.push_back(e.spec.name + ": no motion chunks flowed");
+      if (!e.seq_increasing) fails.push_back(e.spec.name + ": chunk seq did not increase");
+    }
+    const EpisodeResult& g = results.front();
+    if (g.switch_time_s < 0) fails.push_back("grasp episode: no sub-goal switch");
+    if (g.malformed_sent == 0 || g.motion_while_malformed != 0 || !g.malformed_reason_seen) {
+      fails.push_back("grasp episode: malformed VLM reply not rejected without motion");
+    }
+    if (g.have_target && (g.target_m - g.truth_target_m).norm() > 0.02) fails.push_back("grasp episode: target > 2 cm off");
+    for (const std::string& f : fails) std::printf("CHECK FAILED: %s\n", f.c_str());
+    if (!fails.empty()) return 1;
+    std::printf("checks passed: chunks flowed with increasing seq, the grasp episode switched sub-goal, the malformed "
+                "VLM reply gave no motion\n");
+  }
+  return 0;
+}
+
+}  // namespace
+
+int demo_main(const std::vector<std::string>& args) {
+  Options o;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    auto value = [&]() -> std::string {
+      if (i + 1 >= args.size()) {
+        std::fprintf(stderr, "pointact-rig demo: %s needs a value\n", args[i].c_str());
+        std::exit(2);
+      }
+      return args[++i];
+    };
+    if (args[i] == "--pointactd") o.pointactd = value();
+    else if (args[i] == "--model") o.model = value();
+    else if (args[i] == "--out") o.out = value();
+    else if (args[i] == "--domain") o.domain = std::atoi(value().c_str());
+    else if (args[i] == "--vl-width") o.vl_width = std::atoi(value().c_str());
+    else if (args[i] == "--short") o.short_run = true;
+    else if (args[i] == "--check") o.check = true;
+    else {
+      std::fprintf(stderr, "pointact-rig demo: unknown option '%s'\n", args[i].c_str());
+      return 2;
+    }
+  }
+  if (o.pointactd.empty() || o.model.empty() || o.out.empty()) {
+    std::fprintf(stderr, "pointact-rig demo: --pointactd, --model and --out are required (see pointact-rig --help)\n");
+    return 2;
+  }
+  if (o.model[0] != '/') o.model = std::string(std::getenv("PWD") ? std::getenv("PWD") : ".") + "/" + o.model;
+  return Demo(o).run();
+}
+
+}  // namespace pointact::rig

@@ -1,0 +1,53 @@
+// What the demo records per episode, for the printed report, report.json and the contact sheet.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "pointact/rig/arm_sim.h"
+#include "pointact/rig/oracle.h"
+#include "pointact/rig/renderer.h"
+#include "pointact/rig/scene.h"
+
+namespace pointact::rig {
+
+struct EpisodeSpec {
+  std::string name, instruction, target, placement;
+  Eigen::Vector2d objects_shift_m = Eigen::Vector2d::Zero();
+  ArmMode mode = ArmMode::kServoToTarget;
+  double max_s = 15;
+  bool malformed_first = false;  ///< the VLM's first reply is broken (must give no motion)
+  VlmRealism vlm;
+};
+
+struct EpisodeResult {
+  EpisodeSpec spec;
+  std::uint64_t episode_id = 0;
+  bool grounded = false;
+  PixelPoint target_px, placement_px;
+  Eigen::Vector3d truth_target_m = Eigen::Vector3d::Zero(), truth_placement_m = Eigen::Vector3d::Zero();
+  bool have_target = false, have_placement = false;
+  Eigen::Vector3d target_m = Eigen::Vector3d::Zero(), placement_m = Eigen::Vector3d::Zero();
+  double switch_time_s = -1;
+  int chunks = 0, motion_chunks = 0;
+  bool seq_increasing = true;
+  std::vector<double> inference_us, chunk_age_ms;
+  std::uint32_t tick_p50_us = 0, tick_p99_us = 0;
+  int malformed_sent = 0, motion_while_malformed = 0;
+  bool malformed_reason_seen = false;
+  Eigen::Vector3d final_tcp_m = Eigen::Vector3d::Zero(), final_object_m = Eigen::Vector3d::Zero();
+  double object_to_placement_mm = -1;
+  double duration_s = 0;
+  RgbdFrame snapshot;
+  Scene scene_at_grounding;
+  std::vector<Eigen::Vector3d> tcp_path;
+};
+
+double percentile(std::vector<double> v, double p);
+bool write_contact_sheet(const std::string& path, const std::vector<EpisodeResult>& episodes, std::string* error);
+bool write_report_json(const std::string& path, const std::vector<EpisodeResult>& episodes, const std::string& machine,
+                       const std::string& renderer, bool random_weights, std::string* error);
+
+}  // namespace pointact::rig

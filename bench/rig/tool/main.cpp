@@ -1,0 +1,154 @@
+// pointact-rig: the simulated peers that let pointactd run end to end on one machine.
+//   render   write a replay folder of the tabletop scene (pointactd's replay format)
+//   bench    rendering throughput
+//   demo     start pointactd and run pick-and-place episodes against it over loopback DDS
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+#include <vector>
+
+#include "pointact/geometry/calibration_file.h"
+#include "pointact/rig/renderer.h"
+#include "pointact/rig/scene.h"
+#include "pointact/sensors/png_io.h"
+#include "pointact/sensors/replay_folder.h"
+#include "rig_tool.h"
+
+namespace {
+
+void usage(std::FILE* out) {
+  std::fprintf(out,
+               "Usage: pointact-rig COMMAND [OPTION]...\n"
+               "Simulated camera, VLM, backbone and arm for pointactd (no robot, camera or GPU needed).\n"
+               "\n"
+               "  render --out DIR [--frames N] [--noise] [--seed S]\n"
+               "      render the tabletop scene into a replay folder (frames.csv, depth/, color/,\n"
+               "      calibration.yaml with the true intrinsics and T_base_cam)\n"
+               "  bench [--frames N]\n"
+               "      640x480 colour + depth + mask renders per second, with the renderer's name\n"
+               "  demo --pointactd BIN --model MODEL --out DIR [--short] [--domain N] [--check]\n"
+               "      start pointactd on loopback DDS and run pick-and-place episodes; prints a report,\n"
+               "      writes DIR/report.json and DIR/contact_sheet.png; --check exits 1 unless chunks\n"
+               "      flowed, the grasp episode switched sub-goal and malformed VLM replies gave no motion\n"
+               "\n"
+               "Exit status: 0 success, 1 failure, 2 usage error.\n");
+}
+
+int render_main(const std::vector<std::string>& args) {
+  std::string out;
+  int frames = 10;
+  bool noise = false;
+  std::uint64_t seed = 1;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    auto value = [&]() -> std::string {
+      if (i + 1 >= args.size()) {
+        std::fprintf(stderr, "pointact-rig render: %s needs a value\n", args[i].c_str());
+        std::exit(2);
+      }
+      return args[++i];
+    };
+    if (args[i] == "--out") out = value();
+    else if (args[i] == "--frames") frames = std::atoi(value().c_str());
+    else if (args[i] == "--seed") seed = std::strtoull(value().c_str(), nullptr, 10);
+    else if (args[i] == "--noise") noise = true;
+    else {
+      std::fprintf(stderr, "pointact-rig render: unknown option '%s'\n", args[i].c_str());
+      return 2;
+    }
+  }
+  if (out.empty() || frames < 1) {
+    std::fprintf(stderr, "pointact-rig render: --out DIR is required and --frames must be >= 1\n");
+    return 2;
+  }
+  using namespace pointact;
+  rig::Scene scene = rig::make_tabletop_scene();
+  std::string err;
+  auto r = rig::Renderer::create(scene.color.width, scene.color.height, &err);
+  if (!r) {
+    std::fprintf(stderr, "pointact-rig: %s\n", err.c_str());
+    return 1;
+  }
+  if (std::system(("mkdir -p '" + out + "/depth' '" + out + "/color'").c_str()) != 0) {
+    std::fprintf(stderr, "pointact-rig: cannot create %s\n", out.c_str());
+    return 1;
+  }
+  geometry::Calibration cal;
+  cal.camera_name = "rig_d435";
+  cal.color = scene.color;
+  cal.intrinsics_source = "rig ground truth";
+  cal.T_base_cam = scene.T_base_cam;
+  cal.base_extrinsic.method = "rig ground truth";
+  err = geometry::save_calibration(out + "/calibration.yaml", cal);
+  std::vector<sensors::ReplayFrame> index;
+  rig::RgbdFrame f;
+  for (int i = 0; i < frames && err.empty(); ++i) {
+    if (!r->render(scene, &f, &err)) break;
+    if (noise) rig::apply_depth_noise(rig::DepthNoise{}, seed + static_cast<std::uint64_t>(i), &f);
+    char n[32];
+    std::snprintf(n, sizeof n, "%06d.png", i);
+    err = sensors::write_png_z16(out + "/depth/" + n, f.width, f.height, f.depth_mm.data());
+    if (err.empty()) err = sensors::write_png_rgb8(out + "/color/" + n, f.width, f.height, f.rgb.data());
+    index.push_back({1'700'000'000'000'000'000LL + i * 33'333'333LL, std::string("depth/") + n, std::string("color/") + n});
+    std::fprintf(stderr, "\rrendered %d/%d", i + 1, frames);
+  }
+  std::fprintf(stderr, "\n");
+  if (err.empty()) err = sensors::write_replay_index(out, index);
+  if (!err.empty()) {
+    std::fprintf(stderr, "pointact-rig: %s\n", err.c_str());
+    return 1;
+  }
+  std::printf("wrote %s: %d frames 640x480 (%s), calibration.yaml\n", out.c_str(), frames, r->description().c_str());
+  return 0;
+}
+
+int bench_main(const std::vector<std::string>& args) {
+  int frames = 120;
+  if (args.size() == 2 && args[0] == "--frames") frames = std::atoi(args[1].c_str());
+  else if (!args.empty()) {
+    std::fprintf(stderr, "pointact-rig bench: usage: bench [--frames N]\n");
+    return 2;
+  }
+  using namespace pointact;
+  rig::Scene scene = rig::make_tabletop_scene();
+  std::string err;
+  auto r = rig::Renderer::create(scene.color.width, scene.color.height, &err);
+  if (!r) {
+    std::fprintf(stderr, "pointact-rig: %s\n", err.c_str());
+    return 1;
+  }
+  rig::RgbdFrame f;
+  r->render(scene, &f, &err);  // warm-up (shader JIT)
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int i = 0; i < frames; ++i) {
+    scene.bodies[1].T_base_body.translation().x() += 1e-4;  // a changing scene, as in the demo
+    if (!r->render(scene, &f, &err)) {
+      std::fprintf(stderr, "pointact-rig: %s\n", err.c_str());
+      return 1;
+    }
+  }
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::printf("render 640x480 colour + depth + mask: %.1f frames/s (%d frames, %.2f ms each) on %s\n", frames / s, frames,
+              1e3 * s / frames, r->description().c_str());
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    usage(stderr);
+    return 2;
+  }
+  const std::string cmd = argv[1];
+  const std::vector<std::string> args(argv + 2, argv + argc);
+  if (cmd == "--help" || cmd == "-h" || cmd == "help") {
+    usage(stdout);
+    return 0;
+  }
+  if (cmd == "render") return render_main(args);
+  if (cmd == "bench") return bench_main(args);
+  if (cmd == "demo") return pointact::rig::demo_main(args);
+  std::fprintf(stderr, "pointact-rig: unknown command '%s' (see --help)\n", cmd.c_str());
+  return 2;
+}

@@ -1,0 +1,11 @@
+// Subcommands of pointact-rig (tool/main.cpp dispatches).
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace pointact::rig {
+
+int demo_main(const std::vector<std::string>& args);
+
+}  // namespace pointact::rig

@@ -1,0 +1,210 @@
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+
+#include "pointact/geometry/lift.h"
+#include "pointact/rig/arm_sim.h"
+#include "pointact/rig/oracle.h"
+#include "pointact/rig/renderer.h"
+#include "pointact/rig/scene.h"
+
+namespace pointact::rig {
+namespace {
+
+std::unique_ptr<Renderer> make_renderer() {
+  std::string err;
+  auto r = Renderer::create(640, 480, &err);
+  EXPECT_TRUE(r) << err;
+  return r;
+}
+
+TEST(Rig, RendersHeadlessAndEveryBodyIsVisible) {
+  auto r = make_renderer();
+  ASSERT_TRUE(r);
+  Scene s = make_tabletop_scene();
+  RgbdFrame f;
+  std::string err;
+  ASSERT_TRUE(r->render(s, &f, &err)) << err;
+  ASSERT_EQ(f.rgb.size(), 640u * 480 * 3);
+  for (const Body& b : s.bodies) {
+    if (b.instance_id == 0) continue;
+    int n = 0;
+    for (std::uint8_t m : f.mask) n += m == b.instance_id;
+    EXPECT_GT(n, 100) << b.name << " covers " << n << " pixels";
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int i = 0; i < 30; ++i) r->render(s, &f, &err);
+  const double fps = 30 / std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::printf("render 640x480 colour+depth+mask: %.1f frames/s on %s\n", fps, r->description().c_str());
+}
+
+TEST(Rig, RenderedDepthMatchesTheAnalyticSurface) {
+  auto r = make_renderer();
+  ASSERT_TRUE(r);
+  Scene s = make_tabletop_scene();
+  RgbdFrame f;
+  std::string err;
+  ASSERT_TRUE(r->render(s, &f, &err)) << err;
+  // Every 7th pixel: rendered z16 within 1 mm (0.5 mm rounding + raster precision) of the ray-cast
+  // surface and the mask naming the body the ray hits; only pixels on a silhouette (polygonised
+  // cylinders, edges) may disagree, and they must be rare.
+  int hits = 0, misses = 0, bad = 0;
+  for (int v = 0; v < 480; v += 7) {
+    for (int u = 0; u < 640; u += 7) {
+      Eigen::Vector3d p;
+      int idx = -1;
+      const std::uint16_t rendered = f.depth_mm[static_cast<std::size_t>(v) * 640 + u];
+      if (!raycast(s, u, v, &p, &idx)) {
+        ++misses;
+        bad += rendered != 0;
+        continue;
+      }
+      ++hits;
+      const double z_mm = 1e3 * (s.T_base_cam.inverse() * p).z();
+      if (std::fabs(rendered - z_mm) > 1.0 ||
+          f.mask[static_cast<std::size_t>(v) * 640 + u] != s.bodies[static_cast<std::size_t>(idx)].instance_id) {
+        ++bad;
+      }
+    }
+  }
+  EXPECT_GT(hits, 3000);
+  EXPECT_GT(misses, 100);  // the background above the table
+  EXPECT_LT(bad, (hits + misses) / 200) << bad << " of " << hits + misses << " pixels disagree";
+}
+
+// Issue 6: lifting the oracle pixel through the rendered depth with the rendered intrinsics and
+// extrinsic lands within 2 mm of the true surface point, for every object and region.
+TEST(Rig, OracleGroundingLiftsWithin2mmOfTheTrueSurfaceForEveryBody) {
+  auto r = make_renderer();
+  ASSERT_TRUE(r);
+  for (const Eigen::Vector2d& shift : {Eigen::Vector2d(0, 0), Eigen::Vector2d(-0.06, 0.08)}) {
+    Scene s = make_tabletop_scene(shift);
+    RgbdFrame f;
+    std::string err;
+    ASSERT_TRUE(r->render(s, &f, &err)) << err;
+    const geometry::DepthImageView view{f.depth_mm.data(), 640, 480, 640, 0.001};
+    for (const Body& b : s.bodies) {
+      if (!b.graspable && !b.region) continue;
+      PixelPoint px;
+      if (b.graspable) {
+        ASSERT_TRUE(oracle_target_pixel(f, b.instance_id, &px)) << b.name;
+      } else {
+        ASSERT_TRUE(oracle_region_pixel(s, b, &px)) << b.name;
+        px.u = std::round(px.u);
+        px.v = std::round(px.v);
+      }
+      geometry::LiftResult lr;
+      geometry::RobustDepthParams rdp;
+      rdp.window_px = 3;  // noise-free depth: a small window keeps curved surfaces (cylinders) exact
+      ASSERT_EQ(geometry::lift({px.u, px.v}, view, s.color, s.T_base_cam, rdp, &lr),
+                geometry::GeomStatus::kOk) << b.name;
+      Eigen::Vector3d truth;
+      int idx = -1;
+      ASSERT_TRUE(raycast(s, px.u, px.v, &truth, &idx));
+      EXPECT_EQ(s.bodies[static_cast<std::size_t>(idx)].name, b.name);
+      EXPECT_LT((lr.p_base_m - truth).norm(), 0.002) << b.name << ": " << 1e3 * (lr.p_base_m - truth).norm() << " mm";
+      std::printf("%-14s pixel (%.0f, %.0f): lifted %.2f mm from the true surface\n", b.name.c_str(), px.u, px.v,
+                  1e3 * (lr.p_base_m - truth).norm());
+    }
+  }
+}
+
+TEST(Rig, DepthNoiseRmsMatchesTheFormulaAtHalfOneAndTwoMetres) {
+  auto r = make_renderer();
+  ASSERT_TRUE(r);
+  for (double z : {0.5, 1.0, 2.0}) {
+    Scene s;
+    s.color = d435_color_640x480();
+    s.T_base_cam = geometry::Isometry3d::Identity();  // camera = base; a wall facing it at z
+    Body wall;
+    wall.name = "wall";
+    wall.size_m = Eigen::Vector3d(10, 10, 0.01);
+    wall.T_base_body = geometry::make_transform(Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 0, z + 0.005));
+    s.bodies.push_back(wall);
+    RgbdFrame f;
+    std::string err;
+    ASSERT_TRUE(r->render(s, &f, &err)) << err;
+    const RgbdFrame clean = f;
+    DepthNoise n;
+    apply_depth_noise(n, 42, &f);
+    double se = 0;
+    int count = 0;
+    for (std::size_t i = 0; i < f.depth_mm.size(); ++i) {
+      const double e = static_cast<double>(f.depth_mm[i]) - clean.depth_mm[i];
+      se += e * e;
+      ++count;
+    }
+    const double rms = std::sqrt(se / count), expect = depth_noise_rms_mm(n, 1e3 * z);
+    std::printf("depth noise at %.1f m: measured RMS %.2f mm, formula %.2f mm\n", z, rms, expect);
+    EXPECT_NEAR(rms, expect, 0.2 * expect) << z;
+  }
+}
+
+TEST(Rig, NoiseIsDeterministicForASeedAndHolesAreZero) {
+  RgbdFrame a;
+  a.width = 64, a.height = 48;
+  a.depth_mm.assign(64 * 48, 1000);
+  RgbdFrame b = a, c = a;
+  DepthNoise n;
+  n.hole_fraction = 0.2;
+  apply_depth_noise(n, 7, &a);
+  apply_depth_noise(n, 7, &b);
+  apply_depth_noise(n, 8, &c);
+  EXPECT_EQ(a.depth_mm, b.depth_mm);
+  EXPECT_NE(a.depth_mm, c.depth_mm);
+  int holes = 0;
+  for (auto d : a.depth_mm) holes += d == 0;
+  EXPECT_NEAR(holes / (64.0 * 48), 0.2, 0.05);
+}
+
+TEST(Rig, ArmExecutesChunksAsRelativeTransformsFromTheReferencePose) {
+  Scene s = make_tabletop_scene();
+  ArmSim arm(ArmConfig{}, Eigen::Vector3d(0.4, 0, 0.3));
+  msgs::ActionChunk c{};
+  c.kind = pointact_msgs_msg_ActionChunk_Constants_KIND_MOTION;
+  c.horizon = 2;
+  c.action_dim = 7;
+  c.dt_s = 0.5f;
+  c.reference_position_m[0] = 0.4, c.reference_position_m[2] = 0.3;
+  c.reference_rotvec_rad[2] = M_PI / 2;  // EE yawed 90°: its x axis is base +y
+  const float step0[7] = {0.02f, 0, 0, 0, 0, 0, 0.08f}, step1[7] = {0.05f, 0, -0.01f, 0, 0, 0.3f, 0.03f};
+  std::copy(step0, step0 + 7, c.actions);
+  std::copy(step1, step1 + 7, c.actions + 7);
+  arm.on_chunk(c, 0.0);
+  for (double t = 0; t < 2.0; t += 0.01) arm.step(t, 0.01, &s);
+  // Last step: p = p_ref + R_ref · (0.05, 0, −0.01) = (0.4, 0.05, 0.29); width 0.03.
+  EXPECT_NEAR(arm.position().x(), 0.4, 1e-6);
+  EXPECT_NEAR(arm.position().y(), 0.05, 1e-6);
+  EXPECT_NEAR(arm.position().z(), 0.29, 1e-6);
+  EXPECT_NEAR(arm.width(), 0.03, 1e-6);
+  msgs::RobotState st{};
+  arm.fill_state(&st);
+  EXPECT_NEAR(st.tcp_rotvec_rad[2], M_PI / 2 + 0.3, 1e-6);  // rotations composed in SO(3)
+  EXPECT_NEAR(st.finger_width_m[0] + st.finger_width_m[1], 0.03, 1e-6);
+}
+
+TEST(Rig, ArmCarriesABodyItClosesOn) {
+  Scene s = make_tabletop_scene();
+  const int cube = s.find("red cube");
+  const Eigen::Vector3d c0 = s.bodies[static_cast<std::size_t>(cube)].T_base_body.translation();
+  ArmSim arm(ArmConfig{}, c0 + Eigen::Vector3d(0, 0, 0.005));
+  msgs::ActionChunk c{};
+  c.kind = pointact_msgs_msg_ActionChunk_Constants_KIND_MOTION;
+  c.horizon = 1;
+  c.action_dim = 7;
+  c.dt_s = 0.1f;
+  for (int i = 0; i < 3; ++i) c.reference_position_m[i] = c0[i] + (i == 2 ? 0.005 : 0.0);
+  c.actions[6] = 0.0f;  // close
+  arm.on_chunk(c, 0);
+  for (double t = 0; t < 1.0; t += 0.01) arm.step(t, 0.01, &s);
+  ASSERT_EQ(arm.carried(), cube);
+  EXPECT_NEAR(arm.width(), 0.05, 1e-9);  // fingers stop on the 5 cm cube
+  c.actions[2] = 0.1f;  // lift 10 cm, still closed
+  arm.on_chunk(c, 1.0);
+  for (double t = 1.0; t < 2.0; t += 0.01) arm.step(t, 0.01, &s);
+  EXPECT_NEAR(s.bodies[static_cast<std::size_t>(cube)].T_base_body.translation().z(), c0.z() + 0.1, 1e-6);
+}
+
+}  // namespace
+}  // namespace pointact::rig
