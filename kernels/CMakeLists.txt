@@ -3,15 +3,22 @@
 set(_common
   src/common/isa.cpp src/common/thread_pool.cpp src/common/dispatch.cpp src/common/qgemm.cpp
   src/common/wgemm.cpp src/common/sgemm.cpp src/common/ops.cpp src/common/attention.cpp
-  src/ref/kernels_scalar.cpp src/ref/ops_ref.cpp)
+  src/common/elementwise_portable.cpp src/ref/kernels_scalar.cpp src/ref/ops_ref.cpp)
 
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   set(_isa_sources
     src/x86/quantize_avx2.cpp src/x86/qgemm_avx2.cpp src/x86/wgemm_avx2.cpp src/x86/sgemm_avx2.cpp
-    src/x86/qgemm_avxvnni.cpp src/x86/qgemm_avx512vnni.cpp src/x86/wgemm_avx512.cpp src/x86/sgemm_avx512.cpp)
+    src/x86/qgemm_avxvnni.cpp src/x86/qgemm_avx512vnni.cpp src/x86/wgemm_avx512.cpp src/x86/sgemm_avx512.cpp
+    src/x86/elementwise_avx2.cpp src/x86/elementwise_avx512.cpp)
   set_source_files_properties(src/x86/quantize_avx2.cpp src/x86/qgemm_avx2.cpp src/x86/wgemm_avx2.cpp
     src/x86/sgemm_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")
   set_source_files_properties(src/x86/qgemm_avxvnni.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma;-mavxvnni")
+  # No -mfma for the element-wise files: their loops are plain C, and fused multiply-adds would change the
+  # bits (contraction is off anyway; this keeps it so even if a flag changes).
+  set_source_files_properties(src/x86/elementwise_avx2.cpp PROPERTIES COMPILE_OPTIONS
+    "-mavx2;-fvect-cost-model=dynamic;-fno-trapping-math")
+  set_source_files_properties(src/x86/elementwise_avx512.cpp PROPERTIES COMPILE_OPTIONS
+    "-mavx512f;-mavx512bw;-mavx512vl;-mavx512dq;-fvect-cost-model=dynamic;-fno-trapping-math;-Wno-maybe-uninitialized")
   set_source_files_properties(src/x86/qgemm_avx512vnni.cpp src/x86/wgemm_avx512.cpp src/x86/sgemm_avx512.cpp
     PROPERTIES COMPILE_OPTIONS "-mavx512f;-mavx512bw;-mavx512vl;-mavx512vnni;-mfma;-Wno-maybe-uninitialized")
   # -Wno-maybe-uninitialized: GCC 12's own AVX-512 headers trip it (_mm512_undefined_* in the masked
@@ -32,5 +39,10 @@ target_include_directories(kernels PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 # -O0); -O2 comes after the build type's flags, so it wins. Contraction stays off (ISO C++ mode) so the
 # fp32 epilogues are identical on every path.
 target_compile_options(kernels PRIVATE -O2 -ffp-contract=off)
+# The portable loops (epilogues, norms, the baseline element-wise build) need the vectoriser's full cost
+# model: GCC 12's -O2 only vectorises loops without a remainder. -fno-trapping-math lets it if-convert the
+# clamps and selects; no result changes (FP exception flags are never read).
+set_source_files_properties(src/common/qgemm.cpp src/common/wgemm.cpp src/common/sgemm.cpp src/common/ops.cpp
+  src/common/elementwise_portable.cpp PROPERTIES COMPILE_OPTIONS "-fvect-cost-model=dynamic;-fno-trapping-math")
 find_package(Threads REQUIRED)
 target_link_libraries(kernels PUBLIC Threads::Threads)

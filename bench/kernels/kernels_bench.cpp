@@ -15,7 +15,7 @@
 #include <string>
 #include <vector>
 
-#include "machine_probe.h"
+#include "pointact/bench/machine_probe.h"
 #include "pointact/kernels/isa.h"
 #include "pointact/kernels/qgemm.h"
 #include "pointact/kernels/wgemm.h"

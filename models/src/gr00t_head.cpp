@@ -79,6 +79,7 @@ struct Linear {
   kernels::PackedWWeights ww;
   AlignedBytes storage;
   int in = 0, out = 0;
+  std::size_t packed_bytes = 0;  // what one application streams from memory
 };
 
 // Symmetric per-output-channel int8: scale = max|w_row| / 127 (the converter's scheme, kernels.md §3).
@@ -322,6 +323,7 @@ struct Gr00tHead::Impl {
   std::size_t arena_bytes = 0;
   bool final_spatial = true;  // the final layer's AdaLN takes z_spatial
   int threads = 1;             // the largest pool run() accepts (scratch is sized for it)
+  kernels::Isa isa = kernels::Isa::kScalar;  // what the weights were packed for (and attention runs with)
   FloatSpan silu_temb;
   FloatSpan temb_steps, tau_steps;  // per Euler step, computed at load
   std::uint64_t cached_vl_sample = 0;  // 0: nothing cached
@@ -589,6 +591,7 @@ std::unique_ptr<Gr00tHead> Gr00tHead::load_impl(const std::string& dir, int embo
   auto impl = std::make_unique<Impl>();
   Impl& m = *impl;
   m.d = d;
+  m.isa = isa;
   m.threads = threads < 1 ? 1 : threads;
   bool all_blocks = false;
   std::set<int> injected_blocks;
@@ -700,7 +703,10 @@ std::unique_ptr<Gr00tHead> Gr00tHead::load_impl(const std::string& dir, int embo
   buf(m.y, static_cast<std::size_t>(T) * d.out_dim);
   buf(m.dec_h, static_cast<std::size_t>(H) * d.decoder_hidden);
   buf(m.vel, static_cast<std::size_t>(H) * d.action_dim);
-  buf(m.scratch, static_cast<std::size_t>(T) * (V > T ? V : T) * (threads < 1 ? 1 : threads));
+  {
+    kernels::AttentionShape widest{T, V > T ? V : T, d.heads, d.head_dim, hd, hd, hd, hd};
+    buf(m.scratch, kernels::attention_scratch_floats(widest) * (threads < 1 ? 1 : threads));
+  }
   buf(m.proj, d.timestep_in);
   buf(m.spatial_h, d.spatial_hidden > 0 ? d.spatial_hidden : 1);
   buf(m.zspatial, hd);
@@ -743,12 +749,16 @@ std::unique_ptr<Gr00tHead> Gr00tHead::load_impl(const std::string& dir, int embo
     }
     return 0;
   };
-  for (const Linear* l : {&m.state1, &m.state2, &m.act1, &m.act2, &m.act3, &m.t1, &m.t2, &m.proj_out_1, &m.proj_out_2,
-                          &m.dec1, &m.dec2, &m.sp1, &m.sp2}) {
-    if (l->out > 0) m.weight_bytes += packed(*l);
+  for (Linear* l : {&m.state1, &m.state2, &m.act1, &m.act2, &m.act3, &m.t1, &m.t2, &m.proj_out_1, &m.proj_out_2,
+                    &m.dec1, &m.dec2, &m.sp1, &m.sp2}) {
+    if (l->out > 0) l->packed_bytes = packed(*l);
+    m.weight_bytes += l->packed_bytes;
   }
-  for (const auto& blk : m.blocks) {
-    for (const Linear* l : {&blk.ada, &blk.q, &blk.k, &blk.v, &blk.o, &blk.ff0, &blk.ff2}) m.weight_bytes += packed(*l);
+  for (auto& blk : m.blocks) {
+    for (Linear* l : {&blk.ada, &blk.q, &blk.k, &blk.v, &blk.o, &blk.ff0, &blk.ff2}) {
+      l->packed_bytes = packed(*l);
+      m.weight_bytes += l->packed_bytes;
+    }
   }
   std::unique_ptr<Gr00tHead> head(new Gr00tHead());
   head->dims_ = d;
@@ -847,7 +857,8 @@ bool Gr00tHead::run(const Gr00tHeadInputs& in, float* chunk, kernels::ThreadPool
         ok &= apply(blk.k, m.hn.data(), T, hd, m.kv_k.data(), hd, Activation::kNone, m.qws, pool);
         ok &= apply(blk.v, m.hn.data(), T, hd, m.kv_v.data(), hd, Activation::kNone, m.qws, pool);
       }
-      if (!kernels::attention(shape, m.q.data(), kk, vv, mask, scale, m.attn.data(), m.scratch.data(), pool)) {
+      if (!kernels::attention(shape, m.q.data(), kk, vv, mask, scale, m.attn.data(), m.scratch.data(), pool,
+                              m.isa)) {
         *error = "attention shape out of range";
         return false;
       }
@@ -876,6 +887,63 @@ bool Gr00tHead::run(const Gr00tHeadInputs& in, float* chunk, kernels::ThreadPool
   }
   std::copy(m.x.begin(), m.x.end(), chunk);
   return true;
+}
+
+Gr00tHeadCost Gr00tHead::cost(int num_vl, bool vl_cached) const {
+  // Mirrors run() call by call: what each linear multiplies, on which kind of unit, and the packed bytes
+  // it streams once per application (weights are far larger than the caches, so each use reads them).
+  const Impl& m = *impl_;
+  const Gr00tHeadDims& d = m.d;
+  const double H = d.horizon, T = 1.0 + d.horizon, hd = d.hidden;
+  Gr00tHeadCost c;
+  auto lin = [&c](const Linear& l, double rows) {
+    if (l.out <= 0) return;
+    const double macs = rows * l.in * l.out;
+    (l.kind == Kind::kW8A8 ? c.int8_macs : c.fp32_macs) += macs;
+    c.weight_bytes += static_cast<double>(l.packed_bytes);
+  };
+  lin(m.state1, 1);
+  lin(m.state2, 1);
+  lin(m.sp1, 1);
+  lin(m.sp2, 1);
+  if (!vl_cached) {
+    for (const auto& blk : m.blocks) {
+      if (!blk.cross) continue;
+      lin(blk.k, num_vl);
+      lin(blk.v, num_vl);
+    }
+  }
+  for (int step = 0; step < d.num_steps; ++step) {
+    lin(m.act1, H);
+    lin(m.act2, H);
+    lin(m.act3, H);
+    for (const auto& blk : m.blocks) {
+      lin(blk.ada, 1);
+      lin(blk.q, T);
+      if (!blk.cross) {
+        lin(blk.k, T);
+        lin(blk.v, T);
+      }
+      const double keys = blk.cross ? num_vl : T;
+      c.fp32_macs += 2.0 * T * keys * hd;  // Q·Kᵀ and P·V over all heads
+      lin(blk.o, T);
+      lin(blk.ff0, T);
+      lin(blk.ff2, T);
+    }
+    lin(m.proj_out_1, 1);
+    lin(m.proj_out_2, H);
+    lin(m.dec1, H);
+    lin(m.dec2, H);
+  }
+  return c;
+}
+
+std::size_t Gr00tHead::spatial_embedding(const float* displacement_m, float* z, kernels::ThreadPool* pool) {
+  Impl& m = *impl_;
+  if (m.d.spatial_hidden <= 0) return 0;
+  bool ok = apply(m.sp1, displacement_m, 1, 3, m.spatial_h.data(), m.d.spatial_hidden, Activation::kRelu, m.qws, pool);
+  ok &= apply(m.sp2, m.spatial_h.data(), 1, m.d.spatial_hidden, z, m.d.hidden, Activation::kNone, m.qws, pool);
+  return ok ? static_cast<std::size_t>(m.d.hidden) : 0;
 }
 
 std::int64_t Gr00tHead::dit_parameters() const { return impl_->dit_params; }

@@ -27,3 +27,50 @@ if(POINTACT_BUILD_RIG)
                    -P ${PROJECT_SOURCE_DIR}/tests/firmware/run_and_check.cmake)
   set_tests_properties(pointactd_check_rig_replay_folder PROPERTIES FIXTURES_REQUIRED "rig_replay;node_model" LABELS "rig")
 endif()
+
+# pointact-bench on the scaled-down fixture: every subcommand runs and writes a complete, self-consistent
+# report (floors recomputed from the report's own counts), compare_report.py and the chart accept it, and
+# bad arguments are refused. No timing is judged. Host only (the checks run in Debian's Python).
+if(NOT CMAKE_CROSSCOMPILING)
+  set(_b ${CMAKE_CURRENT_BINARY_DIR}/bench_smoke)
+  set(_fx ${CMAKE_BINARY_DIR}/tests/models/fixture_small)
+  set(_chk /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_bench_reports.py)
+  file(MAKE_DIRECTORY ${_b}/io)
+  add_test(NAME pointact_bench_head
+           COMMAND $<TARGET_FILE:pointact-bench> head --checkpoint ${_fx} --embodiment 1 --vl-tokens 20 --chunks 3
+                   --threads 1,2 --json ${_b}/head.json --markdown ${_b}/head.md --save-io ${_b}/io)
+  add_test(NAME pointact_bench_pipeline
+           COMMAND $<TARGET_FILE:pointact-bench> pipeline --checkpoint ${_fx} --embodiment 1 --vl-tokens 20
+                   --precision int8 --threads 1,2 --ticks 20 --json ${_b}/pipeline.json)
+  add_test(NAME pointact_bench_memory
+           COMMAND $<TARGET_FILE:pointact-bench> memory --checkpoint ${_fx} --embodiment 1 --vl-tokens 20
+                   --threads 1 --json ${_b}/memory.json)
+  set_tests_properties(pointact_bench_head pointact_bench_pipeline pointact_bench_memory PROPERTIES
+                       FIXTURES_REQUIRED head_fixture FIXTURES_SETUP bench_reports LABELS "bench" RUN_SERIAL TRUE)
+  add_test(NAME pointact_bench_head_report
+           COMMAND ${_chk} head ${_b}/head.json --threads 1,2 --precisions int8,fp32 --chunks 3)
+  add_test(NAME pointact_bench_pipeline_report COMMAND ${_chk} pipeline ${_b}/pipeline.json --threads 1,2)
+  add_test(NAME pointact_bench_memory_report COMMAND ${_chk} memory ${_b}/memory.json)
+  set_tests_properties(pointact_bench_head_report pointact_bench_pipeline_report pointact_bench_memory_report
+                       PROPERTIES FIXTURES_REQUIRED bench_reports LABELS "bench")
+  if(POINTACT_BUILD_RIG)
+    add_test(NAME pointact_bench_compare_report_and_chart
+             COMMAND ${CMAKE_COMMAND} -E chdir ${_b} sh -c
+                     "/usr/bin/python3 ${PROJECT_SOURCE_DIR}/bench/compare_report.py . && $<TARGET_FILE:pointact-bench-chart> compare.json compare.png && test -s compare.md && test -s compare.png")
+    set_tests_properties(pointact_bench_compare_report_and_chart PROPERTIES FIXTURES_REQUIRED bench_reports LABELS "bench")
+  endif()
+  add_test(NAME pointact_bench_rejects_bad_counts
+           COMMAND ${CMAKE_COMMAND} "-DCMD=$<TARGET_FILE:pointact-bench>|head|--checkpoint|${_fx}|--chunks|0"
+                   -DEXPECT_RC=2 "-DEXPECT_REGEX=--chunks takes a positive integer, not '0'"
+                   -P ${PROJECT_SOURCE_DIR}/tests/firmware/run_and_check.cmake)
+  add_test(NAME pointact_bench_rejects_missing_model
+           COMMAND ${CMAKE_COMMAND} "-DCMD=$<TARGET_FILE:pointact-bench>|head|--checkpoint|${_b}/absent|--embodiment|1"
+                   -DEXPECT_RC=1 "-DEXPECT_REGEX=pointact-bench head: .*absent"
+                   -P ${PROJECT_SOURCE_DIR}/tests/firmware/run_and_check.cmake)
+  add_test(NAME pointact_bench_rejects_unknown_precision
+           COMMAND ${CMAKE_COMMAND} "-DCMD=$<TARGET_FILE:pointact-bench>|pipeline|--checkpoint|${_fx}|--precision|int4"
+                   -DEXPECT_RC=2 "-DEXPECT_REGEX=--precision takes int8 and/or fp32, not 'int4'"
+                   -P ${PROJECT_SOURCE_DIR}/tests/firmware/run_and_check.cmake)
+  set_tests_properties(pointact_bench_rejects_bad_counts pointact_bench_rejects_missing_model
+                       pointact_bench_rejects_unknown_precision PROPERTIES LABELS "bench")
+endif()

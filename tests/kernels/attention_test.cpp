@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cstring>
+
 #include "kernel_test_util.h"
 #include "pointact/kernels/ops_ref.h"
 
@@ -30,6 +32,34 @@ TEST(Attention, MatchesFp64ReferenceWithAndWithoutMask) {
           ref::attention(qd.data(), kd.data(), vd.data(), m, nq, nk, heads, head_dim, scale, want.data());
           EXPECT_LE(testing::rel_frobenius(out, want), 2e-6)
               << "dh=" << head_dim << " nq=" << nq << " nk=" << nk << " mask=" << (m != nullptr);
+        }
+      }
+    }
+  }
+}
+
+TEST(Attention, OutputIsBitIdenticalOnEveryIsaBuild) {
+  // The per-head routine is compiled once per ISA (wider vectors, same operations in the same order):
+  // every build must give the same bits, including head_dim tails and key counts off the 64-key block.
+  ThreadPool pool(2);
+  for (int head_dim : {48, 64, 17}) {
+    for (int nk : {1, 17, 65, 122}) {
+      const int nq = 17, heads = 2, width = heads * head_dim;
+      const auto q = testing::random_floats(static_cast<std::size_t>(nq) * width, 3);
+      const auto k = testing::random_floats(static_cast<std::size_t>(nk) * width, 4);
+      const auto v = testing::random_floats(static_cast<std::size_t>(nk) * width, 5);
+      std::vector<std::uint8_t> mask(static_cast<std::size_t>(nk));
+      for (int t = 0; t < nk; ++t) mask[t] = t % 3 != 1;
+      AttentionShape s{nq, nk, heads, head_dim, width, width, width, width};
+      std::vector<float> ref_out;
+      for (Isa isa : testing::runnable_isas()) {
+        std::vector<float> out(static_cast<std::size_t>(nq) * width), scratch(attention_scratch_floats(s) * 2);
+        ASSERT_TRUE(attention(s, q.data(), k.data(), v.data(), mask.data(), 0.2f, out.data(), scratch.data(), &pool, isa));
+        if (ref_out.empty()) {
+          ref_out = out;
+        } else {
+          EXPECT_EQ(std::memcmp(out.data(), ref_out.data(), sizeof(float) * out.size()), 0)
+              << testing::name(isa) << " dh=" << head_dim << " nk=" << nk;
         }
       }
     }

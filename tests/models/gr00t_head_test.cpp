@@ -226,6 +226,57 @@ TEST(Gr00tHead, CountsItsDitParameters) {
   EXPECT_GT(head->activation_bytes(), 0u);
 }
 
+TEST(Gr00tHead, CostCountsTheWorkOfEveryCallFromTheDims) {
+  // The benchmark floor's numerator: recounted here from the dims, independently of the loaded linears.
+  std::string err;
+  for (const Precision prec : {Precision::kFp32, Precision::kInt8}) {
+    auto head = Gr00tHead::load(fixture("fixture_small"), 1, kernels::detect_isa_support().best(), 20, 1, &err, prec);
+    ASSERT_NE(head, nullptr) << err;
+    const auto& d = head->dims();
+    const double h = d.hidden, H = d.horizon, T = 1.0 + d.horizon, L = 20;
+    double per_step = H * (d.action_dim * h + 2 * h * h + h * h);  // action encoder
+    for (int i = 0; i < d.layers; ++i) {
+      const double keys = i % 2 == 0 ? L : T;
+      per_step += h * 2 * h + 2 * T * h * h + 2 * T * h * d.ffn + 2 * T * keys * h;  // AdaLN, q+o, FFN, attention
+      if (i % 2 == 1) per_step += 2 * T * h * h;                                     // self-attention K/V
+    }
+    per_step += h * 2 * h + H * h * d.out_dim + H * (d.out_dim * d.decoder_hidden + d.decoder_hidden * d.action_dim);
+    const double once = d.state_dim * d.state_hidden + d.state_hidden * h + 3.0 * d.spatial_hidden + d.spatial_hidden * h;
+    const double cross_kv = (d.layers / 2) * 2 * L * d.vl_width * h;
+    const Gr00tHeadCost warm = head->cost(20, true), cold = head->cost(20, false);
+    EXPECT_DOUBLE_EQ(warm.int8_macs + warm.fp32_macs, d.num_steps * per_step + once);
+    EXPECT_DOUBLE_EQ(cold.int8_macs + cold.fp32_macs, d.num_steps * per_step + once + cross_kv);
+    if (prec == Precision::kFp32) {
+      EXPECT_EQ(cold.int8_macs, 0.0);
+    } else {
+      EXPECT_GT(cold.int8_macs, cold.fp32_macs);  // the token linears dominate and run in int8
+    }
+    // Every DiT linear is streamed once per step; the cold call also reads the cross K/V weights once.
+    EXPECT_GT(warm.weight_bytes, d.num_steps * static_cast<double>(head->weight_bytes()) * 0.5);
+    EXPECT_GT(cold.weight_bytes, warm.weight_bytes);
+  }
+}
+
+TEST(Gr00tHead, SpatialEmbeddingAloneIsTheMlpRunFeedsTheConditioning) {
+  // z(d) through the public entry equals z(d) as the chunk sees it: a zero second layer gives z = 0 (and
+  // the chunk of the head without spatial path), a random one a z that moves with d.
+  std::string err;
+  auto head = load(fixture("fixture_small"), &err);
+  ASSERT_NE(head, nullptr) << err;
+  auto zero = load(fixture("fixture_zero_fc2"), &err);
+  ASSERT_NE(zero, nullptr) << err;
+  auto none = load(fixture("fixture_no_spatial"), &err);
+  ASSERT_NE(none, nullptr) << err;
+  const float d1[3] = {0.3f, -0.2f, 0.1f}, d2[3] = {-0.1f, 0.2f, 0.05f};
+  std::vector<float> z1(head->dims().hidden), z2(head->dims().hidden), z0(zero->dims().hidden);
+  ASSERT_EQ(head->spatial_embedding(d1, z1.data(), nullptr), z1.size());
+  ASSERT_EQ(head->spatial_embedding(d2, z2.data(), nullptr), z2.size());
+  ASSERT_EQ(zero->spatial_embedding(d1, z0.data(), nullptr), z0.size());
+  EXPECT_NE(z1, z2);
+  for (const float v : z0) EXPECT_EQ(v, 0.0f) << "fc2 is zero: only its bias (zero) remains";
+  EXPECT_EQ(none->spatial_embedding(d1, z0.data(), nullptr), 0u);
+}
+
 // Rewrites a device model with `edit` applied to its tensors and `meta_edit` to its metadata.
 std::string edited_device_model(const std::string& src, const std::string& name,
                                 const std::function<bool(const TensorView&, TensorToWrite*)>& edit,

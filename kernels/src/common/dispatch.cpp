@@ -4,12 +4,14 @@
 namespace pointact::kernels::internal {
 
 extern const QKernel kQKernelScalar;
+extern const ElementwiseKernel kElementwisePortable;
 extern const WKernel kWKernelScalar;
 extern const SKernel kSKernelScalar;
 #if defined(__x86_64__)
 extern const QKernel kQKernelAvx2, kQKernelAvxVnni, kQKernelAvx512Vnni;
 extern const WKernel kWKernelAvx2, kWKernelAvx512;
 extern const SKernel kSKernelAvx2, kSKernelAvx512;
+extern const ElementwiseKernel kElementwiseAvx2, kElementwiseAvx512;
 #elif defined(__aarch64__)
 extern const QKernel kQKernelNeon, kQKernelNeonDot, kQKernelNeonI8mm;
 extern const WKernel kWKernelNeon;
@@ -61,6 +63,17 @@ const SKernel* skernel(Isa isa) {
     case Isa::kNeonI8mm: return &kSKernelNeon;
 #endif
     default: return nullptr;
+  }
+}
+
+const ElementwiseKernel* ekernel(Isa isa) {
+  switch (isa) {
+#if defined(__x86_64__)
+    case Isa::kAvx2:
+    case Isa::kAvxVnni: return &kElementwiseAvx2;
+    case Isa::kAvx512Vnni: return &kElementwiseAvx512;
+#endif
+    default: return &kElementwisePortable;  // aarch64: NEON is the baseline the portable build targets
   }
 }
 

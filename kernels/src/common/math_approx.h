@@ -1,5 +1,7 @@
 // Internal: exp and the activations built on it, in plain float arithmetic that the compiler can
-// vectorise. Only +, ×, / and exact bit operations, so every ISA computes identical results.
+// vectorise. Only +, ×, / and exact bit operations, so every ISA computes identical results. Internal
+// linkage (static): ISA files compile these with their own flags, and one out-of-line copy picked by the
+// linker for all of them would run AVX-512 code on a machine without it.
 #pragma once
 
 #include <cstdint>
@@ -8,7 +10,7 @@
 namespace pointact::kernels::internal {
 
 /// e^x for x in float range; relative error < 2e-7 on [-87, 88], clamped outside.
-inline float exp_approx(float x) {
+static inline float exp_approx(float x) {
   x = x < -87.0f ? -87.0f : (x > 88.0f ? 88.0f : x);
   const float log2e = 1.44269504088896341f;
   // n = round(x·log2e) via the 1.5·2²³ trick (exact for |x·log2e| < 2²²).
@@ -37,11 +39,11 @@ inline float exp_approx(float x) {
 }
 
 /// GELU, tanh form: 0.5·x·(1 + tanh(u)) = x / (1 + e^(−2u)), u = √(2/π)·(x + 0.044715·x³).
-inline float gelu_tanh_approx(float x) {
+static inline float gelu_tanh_approx(float x) {
   const float u = 0.7978845608028654f * (x + 0.044715f * x * x * x);
   return x / (1.0f + exp_approx(-2.0f * u));
 }
 
-inline float silu_approx(float x) { return x / (1.0f + exp_approx(-x)); }
+static inline float silu_approx(float x) { return x / (1.0f + exp_approx(-x)); }
 
 }  // namespace pointact::kernels::internal

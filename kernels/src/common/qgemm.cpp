@@ -48,6 +48,7 @@ struct QJob {
   std::int32_t* c;  // raw int32 output instead of y
   int ld_out;
   Activation act;
+  internal::ActivateFn activate;  // the ISA's compilation of the activation loops
   std::int32_t* scratch;
   std::size_t scratch_stride;  // int32 per thread
   int chunks;
@@ -103,7 +104,7 @@ void q_panel(const QJob& j, int panel, int thread) {
       const float* b = w.bias + n0;
       for (int c = 0; c < ncols; ++c) yr[c] = yr[c] + b[c];
     }
-    apply_activation(j.act, yr, static_cast<std::size_t>(ncols));
+    j.activate(j.act, yr, static_cast<std::size_t>(ncols));
   }
 }
 
@@ -112,7 +113,7 @@ bool run_qgemm(const QActivations& a, const PackedQWeights& w, float* y, std::in
   const internal::QKernel* kern = internal::qkernel(w.isa);
   if (kern == nullptr || a.m <= 0 || a.k != w.k || a.offset_u8 != kern->offset_u8 || w.data == nullptr) return false;
   const int chunks = internal::panel_chunks(pool, w.n_padded / w.layout.nr);
-  QJob job{&a, &w, kern, y, c, ld_out, act, static_cast<std::int32_t*>(scratch),
+  QJob job{&a, &w, kern, y, c, ld_out, act, internal::ekernel(w.isa)->activate, static_cast<std::int32_t*>(scratch),
            align_up(sizeof(std::int32_t) * a.m * internal::kMaxNr) / sizeof(std::int32_t), chunks};
   internal::run_chunks(pool, chunks, q_chunk_task, &job);
   return true;

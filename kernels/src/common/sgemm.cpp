@@ -19,6 +19,7 @@ struct SJob {
   float* y;
   int ldy;
   Activation act;
+  internal::ActivateFn activate;  // the ISA's compilation of the activation loops
   int chunks;  // contiguous runs of panels, one per thread
 };
 
@@ -50,7 +51,7 @@ void panel_work(const SJob& j, int panel) {
       } else {
         for (int c = 0; c < ncols; ++c) yr[c] = ar[c];
       }
-      apply_activation(j.act, yr, static_cast<std::size_t>(ncols));
+      j.activate(j.act, yr, static_cast<std::size_t>(ncols));
     }
   }
 }
@@ -104,7 +105,7 @@ bool sgemm(const float* x, int m, int ldx, const PackedSWeights& w, float* y, in
   const internal::SKernel* kern = internal::skernel(w.isa);
   if (kern == nullptr || m <= 0) return false;
   const int chunks = internal::panel_chunks(pool, w.n_padded / w.layout.nr);
-  SJob job{x, m, ldx, &w, kern, y, ldy, act, chunks};
+  SJob job{x, m, ldx, &w, kern, y, ldy, act, internal::ekernel(w.isa)->activate, chunks};
   internal::run_chunks(pool, chunks, s_panel_task, &job);
   return true;
 }

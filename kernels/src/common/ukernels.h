@@ -6,6 +6,7 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "pointact/kernels/attention.h"
 #include "pointact/kernels/isa.h"
 #include "pointact/kernels/qgemm.h"
 #include "pointact/kernels/thread_pool.h"
@@ -43,6 +44,30 @@ struct SKernel {
   STileFn tile;
 };
 
+/// Keys per register block of the attention score loop; its scratch pads keys to it.
+inline constexpr int kAttnKeyBlock = 64;
+
+/// Element-wise activation in place (the GEMM epilogues' last step).
+using ActivateFn = void (*)(Activation act, float* x, std::size_t n);
+struct AttentionJob {
+  const AttentionShape* shape;
+  const float *q, *k, *v;
+  const std::uint8_t* mask;
+  float scale;
+  float* out;
+  float* scratch;
+  std::size_t scratch_stride;  ///< floats per thread
+};
+/// One head of attention (a ThreadPool task: ctx is an AttentionJob, task = head).
+using AttentionHeadFn = void (*)(void* ctx, int head, int thread);
+struct ElementwiseKernel {
+  ActivateFn activate;
+  AttentionHeadFn attention_head;
+};
+/// Never nullptr: ISA levels without their own build (and kScalar) use the portable compilation, which
+/// gives the same bits.
+const ElementwiseKernel* ekernel(Isa isa);
+
 /// nullptr when `isa` is not compiled for this architecture.
 const QKernel* qkernel(Isa isa);
 const WKernel* wkernel(Isa isa);
@@ -56,19 +81,19 @@ inline constexpr int kMaxMr = 16;
 inline constexpr int kQKBlock = 256;
 inline constexpr int kSKBlock = 256;
 
-inline std::size_t align_up(std::size_t v) { return (v + 63) / 64 * 64; }  ///< packed sections are 64-aligned
-inline int round_up(int v, int to) { return (v + to - 1) / to * to; }
+static inline std::size_t align_up(std::size_t v) { return (v + 63) / 64 * 64; }  ///< packed sections are 64-aligned
+static inline int round_up(int v, int to) { return (v + to - 1) / to * to; }
 
 /// How the GEMM drivers split `panels` over the pool: one contiguous run per thread, the same on every
 /// call, so each thread streams one stretch of weights and finds it in its own L2 next time where a layer
 /// fits (measured 1.1 → 1.35 TOPS at M = 17, K = N = 1536 on 2 threads against dynamic per-panel tasks).
-inline int panel_chunks(const ThreadPool* pool, int panels) {
+static inline int panel_chunks(const ThreadPool* pool, int panels) {
   const int threads = pool != nullptr ? pool->size() : 1;
   return panels < threads ? panels : threads;
 }
 
 /// Runs fn over `chunks` chunks: pinned one per thread when there is one for each, else as tasks.
-inline void run_chunks(ThreadPool* pool, int chunks, TaskFn fn, void* ctx) {
+static inline void run_chunks(ThreadPool* pool, int chunks, TaskFn fn, void* ctx) {
   if (chunks == (pool != nullptr ? pool->size() : 1)) {
     parallel_run_on_each(pool, fn, ctx);
   } else {
@@ -77,7 +102,7 @@ inline void run_chunks(ThreadPool* pool, int chunks, TaskFn fn, void* ctx) {
 }
 
 /// Panels [*begin, *end) of chunk `chunk` when `panels` are split into `chunks` contiguous runs.
-inline void chunk_panels(int panels, int chunk, int chunks, int* begin, int* end) {
+static inline void chunk_panels(int panels, int chunk, int chunks, int* begin, int* end) {
   *begin = static_cast<int>(static_cast<long>(panels) * chunk / chunks);
   *end = static_cast<int>(static_cast<long>(panels) * (chunk + 1) / chunks);
 }

@@ -19,6 +19,7 @@ struct WJob {
   float* y;
   int ldy;
   Activation act;
+  internal::ActivateFn activate;  // the ISA's compilation of the activation loops
   int chunks;  // contiguous runs of panels, one per thread
 };
 
@@ -39,7 +40,7 @@ void panel_work(const WJob& j, int panel) {
       if (w.bias != nullptr) {
         for (int c = 0; c < ncols; ++c) yr[c] = yr[c] + w.bias[n0 + c];
       }
-      apply_activation(j.act, yr, static_cast<std::size_t>(ncols));
+      j.activate(j.act, yr, static_cast<std::size_t>(ncols));
     }
   }
 }
@@ -98,7 +99,7 @@ bool wgemm(const float* x, int m, int ldx, const PackedWWeights& w, float* y, in
   const internal::WKernel* kern = internal::wkernel(w.isa);
   if (kern == nullptr || m <= 0) return false;
   const int chunks = internal::panel_chunks(pool, w.n_padded / w.layout.nr);
-  WJob job{x, m, ldx, &w, kern, y, ldy, act, chunks};
+  WJob job{x, m, ldx, &w, kern, y, ldy, act, internal::ekernel(w.isa)->activate, chunks};
   internal::run_chunks(pool, chunks, w_panel_task, &job);
   return true;
 }

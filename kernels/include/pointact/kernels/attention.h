@@ -5,6 +5,7 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "pointact/kernels/isa.h"
 #include "pointact/kernels/thread_pool.h"
 
 namespace pointact::kernels {
@@ -20,13 +21,15 @@ struct AttentionShape {
   int ldq = 0, ldk = 0, ldv = 0, ldo = 0;  ///< row strides in floats (head h starts at column h·head_dim)
 };
 
-/// Scratch floats per thread: num_queries × num_keys.
+/// Scratch floats per thread: (num_queries + head_dim) × num_keys rounded up to 64.
 std::size_t attention_scratch_floats(const AttentionShape& shape);
 
 /// out = softmax(q kᵀ · scale, masked) v per head. key_mask[j] = 0 excludes key j (nullptr: all keys);
 /// a query whose keys are all masked gets zeros. `scratch`: attention_scratch_floats × pool threads.
-/// Returns false (and writes nothing) on an invalid shape.
+/// Returns false (and writes nothing) on an invalid shape. `isa` picks the compilation (every ISA gives
+/// the same bits; wider vectors are faster).
 bool attention(const AttentionShape& shape, const float* q, const float* k, const float* v,
-               const std::uint8_t* key_mask, float scale, float* out, float* scratch, ThreadPool* pool);
+               const std::uint8_t* key_mask, float scale, float* out, float* scratch, ThreadPool* pool,
+               Isa isa = Isa::kScalar);
 
 }  // namespace pointact::kernels

@@ -46,6 +46,13 @@ struct Gr00tHeadInputs {
   std::uint64_t vl_sample_id = 0;
 };
 
+/// Work of one run() call, counted from the loaded linears (for benchmark floors).
+struct Gr00tHeadCost {
+  double int8_macs = 0;     ///< multiply-accumulates in W8A8 linears (int8 dot-product units)
+  double fp32_macs = 0;     ///< fp32 linears, int8 weight-only GEMVs (dequantised to fp32) and attention
+  double weight_bytes = 0;  ///< packed weight bytes streamed, each linear counted once per application
+};
+
 enum class Precision {
   kFp32,  ///< every linear in fp32
   kInt8,  ///< W8A8 token linears, int8 weight-only AdaLN regressions, the rest fp32
@@ -66,6 +73,11 @@ class Gr00tHead {
   bool run(const Gr00tHeadInputs& in, float* chunk, kernels::ThreadPool* pool, std::string* error);
 
   const Gr00tHeadDims& dims() const { return dims_; }
+  /// The work run() does for `num_vl` tokens; vl_cached: the VL sample is the one already cached.
+  Gr00tHeadCost cost(int num_vl, bool vl_cached) const;
+  /// The spatial MLP alone: z = fc2(relu(fc1(d))) into z[hidden], as run() computes it. Returns the
+  /// number of floats written (0 without a spatial MLP). Uses the head's buffers: not concurrent with run().
+  std::size_t spatial_embedding(const float* displacement_m, float* z, kernels::ThreadPool* pool);
   /// Parameters of the DiT (timestep encoder + blocks + final layer), as gr00t-n1.6-action-head.md §4 counts.
   std::int64_t dit_parameters() const;
   /// Bytes of packed weights and of activation buffers held by this head.

@@ -16,6 +16,8 @@ struct PeakLoop {
 };
 
 PeakLoop peak_loop_for(kernels::Isa isa);
+/// The fp32 fused multiply-add loop of `isa` (macs_per_iteration counts one FMA lane as one MAC).
+PeakLoop fp32_loop_for(kernels::Isa isa);
 
 // One per ISA file, compiled with that ISA's flags.
 void peak_vnni512_loop(std::int64_t iterations);
@@ -23,6 +25,9 @@ void peak_avxvnni_loop(std::int64_t iterations);
 void peak_avx2_loop(std::int64_t iterations);
 void peak_sdot_loop(std::int64_t iterations);
 void peak_smmla_loop(std::int64_t iterations);
+void fma512_loop(std::int64_t iterations);
+void fma256_loop(std::int64_t iterations);
+void fma_neon_loop(std::int64_t iterations);
 
 /// Sums `words` 64-bit words with wide loads; returns the sum so the reads cannot be elided.
 std::uint64_t read_sum(const std::uint64_t* p, std::size_t words);

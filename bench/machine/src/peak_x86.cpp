@@ -21,6 +21,32 @@ void peak_avx2_loop(std::int64_t iterations) {
   (void)sink;
 }
 
+void fma256_loop(std::int64_t iterations) {
+  __m256 acc[12];
+  unroll<12>([&](auto j) { acc[j] = _mm256_set1_ps(static_cast<float>(j)); });
+  const __m256 x = _mm256_set1_ps(1.0f), y = _mm256_set1_ps(1e-7f);
+  for (std::int64_t i = 0; i < iterations; ++i) {
+    unroll<12>([&](auto j) { acc[j] = _mm256_fmadd_ps(x, y, acc[j]); });
+    __asm__ volatile("" : "+x"(acc[0]), "+x"(acc[1]), "+x"(acc[2]), "+x"(acc[3]), "+x"(acc[4]), "+x"(acc[5]));
+  }
+  __m256 s = acc[0];
+  for (int j = 1; j < 12; ++j) s = _mm256_add_ps(s, acc[j]);
+  volatile float sink = _mm256_cvtss_f32(s);
+  (void)sink;
+}
+
+PeakLoop fp32_loop_for(kernels::Isa isa) {
+  switch (isa) {
+    case kernels::Isa::kAvx512Vnni:
+      return {fma512_loop, 24 * 16, "vfmadd231ps zmm"};
+    case kernels::Isa::kAvxVnni:
+    case kernels::Isa::kAvx2:
+      return {fma256_loop, 12 * 8, "vfmadd231ps ymm"};
+    default:
+      return {};
+  }
+}
+
 PeakLoop peak_loop_for(kernels::Isa isa) {
   switch (isa) {
     case kernels::Isa::kAvx512Vnni:

@@ -1,6 +1,9 @@
-#include "machine_probe.h"
+#include "pointact/bench/machine_probe.h"
+
+#include <sched.h>
 
 #include <chrono>
+#include <fstream>
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
@@ -37,9 +40,9 @@ void read_task(void* ctx, int task, int /*thread*/) {
 
 }  // namespace
 
-PeakResult measure_int8_peak(kernels::Isa isa, kernels::ThreadPool& pool) {
-  const PeakLoop loop = peak_loop_for(isa);
-  if (loop.fn == nullptr) return {0, "none (scalar)"};
+namespace {
+
+PeakResult time_loop(const PeakLoop& loop, kernels::ThreadPool& pool) {
   PeakJob job{loop.fn, 2'000'000, loop.macs_per_iteration};
   pool.run(pool.size(), peak_task, &job);  // warm up (clocks, page-in)
   double best = 0;
@@ -51,6 +54,42 @@ PeakResult measure_int8_peak(kernels::Isa isa, kernels::ThreadPool& pool) {
     best = gmacs > best ? gmacs : best;
   }
   return {best, loop.instruction};
+}
+
+}  // namespace
+
+PeakResult measure_int8_peak(kernels::Isa isa, kernels::ThreadPool& pool) {
+  const PeakLoop loop = peak_loop_for(isa);
+  if (loop.fn == nullptr) return {0, "none (scalar)"};
+  return time_loop(loop, pool);
+}
+
+PeakResult measure_fp32_peak(kernels::Isa isa, kernels::ThreadPool& pool) {
+  const PeakLoop loop = fp32_loop_for(isa);
+  if (loop.fn == nullptr) return {0, "none (scalar)"};
+  return time_loop(loop, pool);
+}
+
+std::string cpu_model() {
+  std::ifstream f("/proc/cpuinfo");
+  std::string line;
+  while (std::getline(f, line)) {
+    if (line.rfind("model name", 0) == 0) {
+      const auto colon = line.find(':');
+      if (colon != std::string::npos) return line.substr(line.find_first_not_of(" \t", colon + 1));
+    }
+  }
+  std::ifstream dt("/sys/firmware/devicetree/base/model");
+  std::string model;
+  if (std::getline(dt, model, '\0') && !model.empty()) return model;
+  return "unknown CPU";
+}
+
+int online_cpus() {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  if (sched_getaffinity(0, sizeof set, &set) != 0) return 1;
+  return CPU_COUNT(&set);
 }
 
 double measure_read_bandwidth_gbs(kernels::ThreadPool& pool, std::size_t bytes, int repeats) {

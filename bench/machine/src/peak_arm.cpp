@@ -6,6 +6,28 @@
 
 namespace pointact::bench {
 
+void fma_neon_loop(std::int64_t iterations) {
+  float32x4_t acc[24];
+  unroll<24>([&](auto j) { acc[j] = vdupq_n_f32(static_cast<float>(j)); });
+  const float32x4_t x = vdupq_n_f32(1.0f), y = vdupq_n_f32(1e-7f);
+  for (std::int64_t i = 0; i < iterations; ++i) {
+    unroll<24>([&](auto j) { acc[j] = vfmaq_f32(acc[j], x, y); });
+  }
+  float32x4_t s = acc[0];
+  for (int j = 1; j < 24; ++j) s = vaddq_f32(s, acc[j]);
+  volatile float sink = vaddvq_f32(s);
+  (void)sink;
+}
+
+PeakLoop fp32_loop_for(kernels::Isa isa) {
+  switch (isa) {
+    case kernels::Isa::kScalar:
+      return {};
+    default:
+      return {fma_neon_loop, 24 * 4, "fmla v.4s"};
+  }
+}
+
 PeakLoop peak_loop_for(kernels::Isa isa) {
   switch (isa) {
     case kernels::Isa::kNeonI8mm:

@@ -1,0 +1,189 @@
+// pointact-bench head: chunk latency of the full head per (horizon, precision, threads, K/V cache), with
+// the floor max(int8 MACs / int8 peak + fp32 MACs / fp32 peak, weight bytes / DRAM bandwidth) computed
+// from the loaded model's own counts.
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <string>
+
+#include "commands.h"
+#include "head_inputs.h"
+#include "json_writer.h"
+#include "machine_report.h"
+#include "pointact/kernels/thread_pool.h"
+#include "pointact/models/gr00t_head.h"
+#include "pointact/models/safetensors.h"
+#include "stats.h"
+
+namespace pointact::bench {
+namespace {
+
+double now_ms() {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+struct Row {
+  std::string checkpoint, precision, kv;
+  int horizon = 0, vl_tokens = 0, threads = 0;
+  Summary ms;
+  models::Gr00tHeadCost cost;
+  double floor_compute_ms = 0, floor_memory_ms = 0, load_s = 0;
+};
+
+bool write_file(const std::string& path, const std::string& text) {
+  std::ofstream f(path);
+  f << text;
+  return static_cast<bool>(f);
+}
+
+}  // namespace
+
+int run_head(const Options& o) {
+  const kernels::IsaChoice isa = kernels::choose_isa_from_env();
+  if (isa.error != nullptr) {
+    std::fprintf(stderr, "pointact-bench: %s\n", isa.error);
+    return 2;
+  }
+  int max_threads = 1;
+  for (const int t : o.threads) max_threads = t > max_threads ? t : max_threads;
+  if (!o.save_dir.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(o.save_dir, ec);
+    if (ec) {
+      std::fprintf(stderr, "pointact-bench head: cannot create %s: %s\n", o.save_dir.c_str(), ec.message().c_str());
+      return 1;
+    }
+  }
+  MachineFigures machine;  // measured after the first model loads, so a bad path fails in seconds
+  bool measured = false;
+  std::vector<Row> rows;
+  for (const std::string& ck : o.checkpoints) {
+    for (const std::string& prec : o.precisions) {
+      std::fprintf(stderr, "head: loading %s (%s, %s, up to %d threads) ...\n", ck.c_str(), prec.c_str(),
+                   kernels::isa_name(isa.isa), max_threads);
+      std::string err;
+      const double l0 = now_ms();
+      auto head = models::Gr00tHead::load(ck, o.embodiment, isa.isa, o.vl_tokens, max_threads, &err,
+                                          prec == "int8" ? models::Precision::kInt8 : models::Precision::kFp32);
+      if (!head) {
+        std::fprintf(stderr, "pointact-bench head: %s\n", err.c_str());
+        return 1;
+      }
+      const double load_s = (now_ms() - l0) / 1e3;
+      if (!measured) {
+        machine = measure_machine(isa, o.threads);
+        measured = true;
+      }
+      const models::Gr00tHeadDims& d = head->dims();
+      const HeadInputs in = make_head_inputs(d, o.vl_tokens, 7);
+      std::vector<float> chunk(static_cast<std::size_t>(d.horizon) * d.action_dim);
+      if (!o.save_dir.empty()) {
+        const std::string ipath = o.save_dir + "/inputs-h" + std::to_string(d.horizon) + ".safetensors";
+        if (std::string e = save_head_inputs(ipath, in, d); !e.empty()) {
+          std::fprintf(stderr, "pointact-bench head: %s\n", e.c_str());
+          return 1;
+        }
+      }
+      std::uint64_t sample = 1;
+      for (const int t : o.threads) {
+        kernels::ThreadPool pool(t);
+        for (const std::string& kv : o.kv) {
+          const bool warm = kv == "warm";
+          const std::uint64_t fixed = ++sample;
+          std::vector<double> ms;
+          for (int i = 0; i < o.warmup + o.chunks; ++i) {
+            const std::uint64_t id = warm ? fixed : ++sample;  // cold: a new VL sample every chunk
+            const double t0 = now_ms();
+            if (!head->run(in.view(id), chunk.data(), &pool, &err)) {
+              std::fprintf(stderr, "pointact-bench head: %s\n", err.c_str());
+              return 1;
+            }
+            if (i >= o.warmup) ms.push_back(now_ms() - t0);
+          }
+          Row r;
+          r.checkpoint = ck;
+          r.precision = prec;
+          r.kv = kv;
+          r.horizon = d.horizon;
+          r.vl_tokens = o.vl_tokens;
+          r.threads = t;
+          r.ms = summarize(ms);
+          r.cost = head->cost(o.vl_tokens, warm);
+          r.load_s = load_s;
+          const double i8 = machine.int8_gmacs.at(t), f32 = machine.fp32_gmacs.at(t), bw = machine.read_gbs.at(t);
+          r.floor_compute_ms = (i8 > 0 ? r.cost.int8_macs / (i8 * 1e6) : 0) + (f32 > 0 ? r.cost.fp32_macs / (f32 * 1e6) : 0);
+          r.floor_memory_ms = r.cost.weight_bytes / (bw * 1e6);
+          const double floor = std::max(r.floor_compute_ms, r.floor_memory_ms);
+          std::fprintf(stderr,
+                       "head: H %d, %s, %d thread(s), K/V %s: p50 %.1f ms, p90 %.1f, p99 %.1f (%d chunks); floor %.1f ms "
+                       "(%s-bound), ratio %.2f\n",
+                       d.horizon, prec.c_str(), t, kv.c_str(), r.ms.p50, r.ms.p90, r.ms.p99, r.ms.n, floor,
+                       r.floor_compute_ms >= r.floor_memory_ms ? "compute" : "memory", r.ms.p50 / floor);
+          rows.push_back(r);
+          if (!o.save_dir.empty() && t == o.threads.front() && kv == o.kv.front()) {
+            const std::string opath =
+                o.save_dir + "/pointact-h" + std::to_string(d.horizon) + "-" + prec + ".safetensors";
+            if (std::string e = models::write_safetensors(
+                    opath, {{"action_chunk", models::DType::kF32, {d.horizon, d.action_dim}, chunk.data()}}, {});
+                !e.empty()) {
+              std::fprintf(stderr, "pointact-bench head: %s\n", e.c_str());
+              return 1;
+            }
+          }
+        }
+      }
+    }
+  }
+
+  JsonWriter w;
+  w.begin_object();
+  w.str("report", "pointact-bench head");
+  write_machine(machine, &w);
+  w.begin_array("head");
+  for (const Row& r : rows) {
+    const double floor = std::max(r.floor_compute_ms, r.floor_memory_ms);
+    w.begin_object();
+    w.str("checkpoint", r.checkpoint).integer("horizon", r.horizon).integer("vl_tokens", r.vl_tokens);
+    w.str("precision", r.precision).integer("threads", r.threads).str("kv_cache", r.kv).integer("chunks", r.ms.n);
+    w.num("p50_ms", r.ms.p50).num("p90_ms", r.ms.p90).num("p99_ms", r.ms.p99).num("mean_ms", r.ms.mean);
+    w.num("min_ms", r.ms.min).num("max_ms", r.ms.max);
+    w.num("int8_gmac", r.cost.int8_macs / 1e9).num("fp32_gmac", r.cost.fp32_macs / 1e9);
+    w.num("weight_gb_streamed", r.cost.weight_bytes / 1e9);
+    w.num("floor_compute_ms", r.floor_compute_ms).num("floor_memory_ms", r.floor_memory_ms).num("floor_ms", floor);
+    w.str("bound", r.floor_compute_ms >= r.floor_memory_ms ? "compute" : "memory");
+    w.num("ratio_to_floor", r.ms.p50 / floor).num("load_s", r.load_s);
+    w.end_object();
+  }
+  w.end_array();
+  w.end_object();
+  const std::string json = w.text() + "\n";
+
+  std::string md = "Machine: " + machine_line(machine) + "\n\n";
+  md += "| horizon | precision | threads | K/V | p50 ms | p90 ms | p99 ms | GMAC int8 / fp32 | GB weights | floor ms | "
+        "measured / floor |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const Row& r : rows) {
+    const double floor = std::max(r.floor_compute_ms, r.floor_memory_ms);
+    char b[320];
+    std::snprintf(b, sizeof b, "| %d | %s | %d | %s | %.1f | %.1f | %.1f | %.1f / %.1f | %.2f | %.1f (%s) | %.2f |\n",
+                  r.horizon, r.precision.c_str(), r.threads, r.kv.c_str(), r.ms.p50, r.ms.p90, r.ms.p99,
+                  r.cost.int8_macs / 1e9, r.cost.fp32_macs / 1e9, r.cost.weight_bytes / 1e9, floor,
+                  r.floor_compute_ms >= r.floor_memory_ms ? "compute" : "memory", r.ms.p50 / floor);
+    md += b;
+  }
+  if (o.json_path.empty()) {
+    std::fputs(json.c_str(), stdout);
+  } else if (!write_file(o.json_path, json)) {
+    std::fprintf(stderr, "pointact-bench head: cannot write %s\n", o.json_path.c_str());
+    return 1;
+  }
+  if (!o.markdown_path.empty() && !write_file(o.markdown_path, md)) {
+    std::fprintf(stderr, "pointact-bench head: cannot write %s\n", o.markdown_path.c_str());
+    return 1;
+  }
+  std::fputs(md.c_str(), stderr);
+  return 0;
+}
+
+}  // namespace pointact::bench

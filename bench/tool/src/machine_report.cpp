@@ -1,0 +1,60 @@
+#include "machine_report.h"
+
+#include <cstdio>
+
+#include "pointact/bench/machine_probe.h"
+#include "pointact/kernels/thread_pool.h"
+
+namespace pointact::bench {
+
+MachineFigures measure_machine(const kernels::IsaChoice& isa, const std::vector<int>& threads) {
+  MachineFigures m;
+  m.cpu = cpu_model();
+  m.cpus = online_cpus();
+  m.isa = isa.isa;
+  m.detected = isa.detected;
+  for (const int t : threads) {
+    if (m.int8_gmacs.count(t) != 0) continue;
+    kernels::ThreadPool pool(t);
+    const PeakResult i8 = measure_int8_peak(isa.isa, pool);
+    const PeakResult f32 = measure_fp32_peak(isa.isa, pool);
+    m.int8_gmacs[t] = i8.gmacs;
+    m.fp32_gmacs[t] = f32.gmacs;
+    m.int8_instruction = i8.instruction;
+    m.fp32_instruction = f32.instruction;
+    m.read_gbs[t] = measure_read_bandwidth_gbs(pool, std::size_t{1} << 30, 3);
+    std::fprintf(stderr, "machine: %d thread(s): int8 %.0f GMAC/s (%s), fp32 %.0f GMAC/s (%s), DRAM read %.1f GB/s\n", t,
+                 i8.gmacs, i8.instruction, f32.gmacs, f32.instruction, m.read_gbs[t]);
+  }
+  return m;
+}
+
+void write_machine(const MachineFigures& m, JsonWriter* w) {
+  w->begin_object("machine");
+  w->str("cpu", m.cpu).integer("cpus", m.cpus).str("isa", kernels::isa_name(m.isa));
+  w->str("isa_detected", kernels::isa_name(m.detected));
+  w->str("int8_peak_instruction", m.int8_instruction).str("fp32_peak_instruction", m.fp32_instruction);
+  w->begin_array("per_threads");
+  for (const auto& [t, g] : m.int8_gmacs) {
+    w->begin_object();
+    w->integer("threads", t).num("int8_peak_gmacs", g).num("fp32_peak_gmacs", m.fp32_gmacs.at(t));
+    w->num("dram_read_gbs", m.read_gbs.at(t));
+    w->end_object();
+  }
+  w->end_array();
+  w->end_object();
+}
+
+std::string machine_line(const MachineFigures& m) {
+  std::string s = m.cpu + ", " + std::to_string(m.cpus) + " CPUs, ISA " + kernels::isa_name(m.isa) + ";";
+  char b[160];
+  for (const auto& [t, g] : m.int8_gmacs) {
+    std::snprintf(b, sizeof b, " %d thread(s): int8 peak %.0f GMAC/s, fp32 peak %.0f GMAC/s, DRAM read %.1f GB/s;", t, g,
+                  m.fp32_gmacs.at(t), m.read_gbs.at(t));
+    s += b;
+  }
+  s.pop_back();
+  return s;
+}
+
+}  // namespace pointact::bench

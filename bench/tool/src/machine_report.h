@@ -1,0 +1,29 @@
+// The machine line every pointact-bench report carries: CPU, ISA path, threads, and the measured int8 and
+// fp32 peaks and DRAM read bandwidth per thread count (the denominators of every floor).
+#pragma once
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "json_writer.h"
+#include "pointact/kernels/isa.h"
+
+namespace pointact::bench {
+
+struct MachineFigures {
+  std::string cpu;
+  int cpus = 0;
+  kernels::Isa isa = kernels::Isa::kScalar;
+  kernels::Isa detected = kernels::Isa::kScalar;
+  std::string int8_instruction, fp32_instruction;
+  std::map<int, double> int8_gmacs, fp32_gmacs, read_gbs;  ///< per thread count
+};
+
+/// Measures the figures for each of `threads` (a few seconds per thread count).
+MachineFigures measure_machine(const kernels::IsaChoice& isa, const std::vector<int>& threads);
+void write_machine(const MachineFigures& m, JsonWriter* w);
+/// One line for markdown and logs.
+std::string machine_line(const MachineFigures& m);
+
+}  // namespace pointact::bench

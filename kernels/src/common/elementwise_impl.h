@@ -1,0 +1,137 @@
+// Internal: the activation loops and the per-head attention routine as inline code that every ISA file
+// compiles with its own flags (GCC only vectorises the exp-based loops well with the target's full vector
+// width: measured 6.5 ns per GELU element with SSE2, 3.0 with AVX2, 0.44 with AVX-512). The source is the
+// same on every path and uses only +, ×, / and exact bit operations in a fixed order, with contraction
+// off, so every ISA produces bit-identical results.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+#include <limits>
+
+#include "math_approx.h"
+#include "ukernels.h"
+
+namespace pointact::kernels::internal {
+
+static inline void activate_impl(Activation act, float* x, std::size_t n) {
+  switch (act) {
+    case Activation::kNone: return;
+    case Activation::kRelu:
+      for (std::size_t i = 0; i < n; ++i) x[i] = x[i] > 0.0f ? x[i] : 0.0f;
+      return;
+    case Activation::kGeluTanh:
+      for (std::size_t i = 0; i < n; ++i) x[i] = gelu_tanh_approx(x[i]);
+      return;
+    case Activation::kSilu:
+      for (std::size_t i = 0; i < n; ++i) x[i] = silu_approx(x[i]);
+      return;
+  }
+}
+
+// 16 floats as one GCC vector value: element-wise IEEE ×/+ (no contraction), so the bits equal the scalar
+// loop's on every ISA; it compiles to one zmm, two ymm, four xmm or four NEON registers.
+// Never passed by value across a function boundary (the argument ABI would differ per ISA), hence
+// memcpy in place rather than load/store helpers.
+typedef float Vec16 __attribute__((vector_size(64), aligned(4)));
+
+// One head: scores s[t] = (Σ_d q[d]·k[t][d]) · scale, the sum in d order, computed 64 keys at a time from
+// a transposed, zero-padded copy of the head's keys (kᵀ[d][t] in scratch), so the accumulators stay in
+// registers and no horizontal sums are needed; then a masked softmax and out = Σ_t p[t]·v[t] in t order.
+static inline void attention_head_impl(const AttentionJob& j, int h, int thread) {
+  const AttentionShape& s = *j.shape;
+  const int dh = s.head_dim, nq = s.num_queries, nk = s.num_keys;
+  const int nkp = (nk + kAttnKeyBlock - 1) / kAttnKeyBlock * kAttnKeyBlock;
+  // __restrict: scores, the transposed keys and the inputs never overlap.
+  float* __restrict scores = j.scratch + j.scratch_stride * static_cast<std::size_t>(thread);
+  float* __restrict kt = scores + static_cast<std::size_t>(nq) * nkp;  // [dh][nkp]
+  const float neg_inf = -std::numeric_limits<float>::infinity();
+  for (int d = 0; d < dh; ++d) {
+    float* __restrict row = kt + static_cast<std::size_t>(d) * nkp;
+    for (int t = nk; t < nkp; ++t) row[t] = 0.0f;
+  }
+  for (int t = 0; t < nk; ++t) {
+    const float* __restrict kr = j.k + static_cast<std::size_t>(t) * s.ldk + h * dh;
+    for (int d = 0; d < dh; ++d) kt[static_cast<std::size_t>(d) * nkp + t] = kr[d];
+  }
+  for (int i = 0; i < nq; ++i) {
+    const float* __restrict qi = j.q + static_cast<std::size_t>(i) * s.ldq + h * dh;
+    float* __restrict si = scores + static_cast<std::size_t>(i) * nkp;
+    for (int t0 = 0; t0 < nkp; t0 += kAttnKeyBlock) {
+      // Four named accumulators (not an array): GCC keeps arrays of vectors in memory.
+      Vec16 a0 = {}, a1 = {}, a2 = {}, a3 = {}, k0, k1, k2, k3;
+      for (int d = 0; d < dh; ++d) {
+        const float qd = qi[d];
+        const float* kd = kt + static_cast<std::size_t>(d) * nkp + t0;
+        std::memcpy(&k0, kd, sizeof k0);
+        std::memcpy(&k1, kd + 16, sizeof k1);
+        std::memcpy(&k2, kd + 32, sizeof k2);
+        std::memcpy(&k3, kd + 48, sizeof k3);
+        a0 += qd * k0;
+        a1 += qd * k1;
+        a2 += qd * k2;
+        a3 += qd * k3;
+      }
+      std::memcpy(si + t0, &a0, sizeof a0);
+      std::memcpy(si + t0 + 16, &a1, sizeof a1);
+      std::memcpy(si + t0 + 32, &a2, sizeof a2);
+      std::memcpy(si + t0 + 48, &a3, sizeof a3);
+    }
+    float mx = neg_inf;
+    for (int t = 0; t < nk; ++t) {
+      const bool masked = j.mask != nullptr && j.mask[t] == 0;
+      si[t] = masked ? neg_inf : si[t] * j.scale;
+      mx = si[t] > mx ? si[t] : mx;
+    }
+    float* __restrict oi = j.out + static_cast<std::size_t>(i) * s.ldo + h * dh;
+    if (mx == neg_inf) {  // every key masked: defined as zeros
+      for (int d = 0; d < dh; ++d) oi[d] = 0;
+      continue;
+    }
+    // exp_approx clamps its argument, so a masked key (−inf) would get e^−87, not 0: zero it explicitly,
+    // with a select that keeps the loop branch-free for the vectoriser.
+    for (int t = 0; t < nk; ++t) {
+      const float e = exp_approx(si[t] - mx);
+      si[t] = si[t] == neg_inf ? 0.0f : e;
+    }
+    float sum = 0;
+    for (int t = 0; t < nk; ++t) sum += si[t];
+    const float inv = 1.0f / sum;
+    for (int t = 0; t < nk; ++t) si[t] *= inv;
+    // out[d] = Σ_t p[t]·v[t][d], t in order: 16 columns per register, 3 registers at a time (head_dim 48).
+    int d0 = 0;
+    for (; d0 + 48 <= dh; d0 += 48) {
+      Vec16 o0 = {}, o1 = {}, o2 = {}, v0, v1, v2;
+      for (int t = 0; t < nk; ++t) {
+        const float p = si[t];
+        const float* vt = j.v + static_cast<std::size_t>(t) * s.ldv + h * dh + d0;
+        std::memcpy(&v0, vt, sizeof v0);
+        std::memcpy(&v1, vt + 16, sizeof v1);
+        std::memcpy(&v2, vt + 32, sizeof v2);
+        o0 += p * v0;
+        o1 += p * v1;
+        o2 += p * v2;
+      }
+      std::memcpy(oi + d0, &o0, sizeof o0);
+      std::memcpy(oi + d0 + 16, &o1, sizeof o1);
+      std::memcpy(oi + d0 + 32, &o2, sizeof o2);
+    }
+    for (; d0 + 16 <= dh; d0 += 16) {
+      Vec16 o = {};
+      for (int t = 0; t < nk; ++t) {
+        Vec16 v;
+        std::memcpy(&v, j.v + static_cast<std::size_t>(t) * s.ldv + h * dh + d0, sizeof v);
+        o += si[t] * v;
+      }
+      std::memcpy(oi + d0, &o, sizeof o);
+    }
+    for (; d0 < dh; ++d0) {
+      float o = 0;
+      for (int t = 0; t < nk; ++t) o += si[t] * j.v[static_cast<std::size_t>(t) * s.ldv + h * dh + d0];
+      oi[d0] = o;
+    }
+  }
+}
+
+}  // namespace pointact::kernels::internal

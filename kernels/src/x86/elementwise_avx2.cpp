@@ -1,0 +1,12 @@
+// The element-wise kernels compiled with AVX2 flags (same source as every path: elementwise_impl.h).
+#include "common/elementwise_impl.h"
+
+namespace pointact::kernels::internal {
+namespace {
+void activate_avx2(Activation act, float* x, std::size_t n) { activate_impl(act, x, n); }
+void attention_head_avx2(void* ctx, int h, int thread) {
+  attention_head_impl(*static_cast<const AttentionJob*>(ctx), h, thread);
+}
+}  // namespace
+extern const ElementwiseKernel kElementwiseAvx2 = {activate_avx2, attention_head_avx2};
+}  // namespace pointact::kernels::internal
