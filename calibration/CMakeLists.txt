@@ -1,2 +1,37 @@
-# calibration/: pointact-calib (intrinsics, hand-eye, depth checks). Filled by the calibration issue;
-# nothing is built here yet. The calibration *file* format lives in runtime/geometry.
+# calibration/: pointact-calib (camera intrinsics, hand-eye, depth checks, lift, synthetic data) and the
+# library behind it. It writes the calibration file pointactd reads (runtime/geometry owns the format).
+# Host only for now: it needs OpenCV 4.6 (calib3d, contrib aruco), which the arm64 sysroot lacks.
+if(CMAKE_CROSSCOMPILING)
+  set(_calib_default OFF)
+else()
+  set(_calib_default ON)
+endif()
+option(POINTACT_BUILD_CALIB "Build pointact-calib (needs OpenCV calib3d, imgcodecs and contrib aruco)" ${_calib_default})
+if(NOT POINTACT_BUILD_CALIB)
+  return()
+endif()
+
+find_path(POINTACT_CALIB_OPENCV_INCLUDE opencv2/aruco/charuco.hpp PATH_SUFFIXES opencv4 REQUIRED)
+foreach(_m core imgproc imgcodecs calib3d aruco)
+  find_library(POINTACT_CALIB_OPENCV_${_m} NAMES opencv_${_m} REQUIRED)
+  list(APPEND _calib_opencv ${POINTACT_CALIB_OPENCV_${_m}})
+endforeach()
+
+pointact_library(calibration
+  SOURCES
+    src/board.cpp
+    src/board_render.cpp
+    src/intrinsics_calib.cpp
+    src/handeye.cpp
+    src/depth_check.cpp
+    src/synthetic.cpp
+  DEPS pointact::geometry Eigen3::Eigen ${_calib_opencv}
+  PRIVATE_DEPS pointact::yaml_cpp)
+target_include_directories(calibration SYSTEM PUBLIC ${POINTACT_CALIB_OPENCV_INCLUDE})
+
+add_executable(pointact-calib tool/main.cpp tool/report.cpp tool/capture.cpp)
+target_link_libraries(pointact-calib PRIVATE pointact::calibration pointact::geometry pointact::sensors pointact::dds
+                      pointact::msgs pointact::core pointact_warnings)
+install(TARGETS pointact-calib RUNTIME DESTINATION bin COMPONENT tools)
+# Optimised also in Debug test builds: rendering synthetic boards casts millions of rays per image.
+target_compile_options(calibration PRIVATE -O2)

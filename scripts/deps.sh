@@ -18,12 +18,13 @@ done
 if [[ $want_host == 0 && $want_cross == 0 ]]; then want_host=1 want_cross=1; fi
 
 # Host packages. The firmware needs Eigen, yaml-cpp (its static archive), Cyclone DDS and idlc;
-# tests need GoogleTest and OpenCV's calib3d (reference for the camera models); the rig (bench/rig)
+# tests need GoogleTest and OpenCV's calib3d (reference for the camera models); pointact-calib needs
+# calib3d and contrib aruco (ChArUco boards); the rig (bench/rig)
 # renders with EGL + GLES 3 on Mesa (llvmpipe without a GPU) and draws reports with OpenCV.
 host_pkgs=(build-essential cmake ninja-build pkg-config file binutils
   libeigen3-dev libyaml-cpp-dev cyclonedds-dev cyclonedds-tools
   libpng-dev zlib1g-dev libjpeg62-turbo-dev
-  libgtest-dev libgmock-dev libopencv-calib3d-dev libopencv-core-dev
+  libgtest-dev libgmock-dev libopencv-calib3d-dev libopencv-core-dev libopencv-contrib-dev
   libegl-dev libgles-dev libegl-mesa0 libgl1-mesa-dri libopencv-imgproc-dev libopencv-imgcodecs-dev
   python3 python3-numpy)  # the independent NumPy reference of the head (tests/models)
 cross_pkgs=(g++-aarch64-linux-gnu binutils-aarch64-linux-gnu qemu-user-static)

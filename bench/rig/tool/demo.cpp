@@ -493,3 +493,80 @@ int demo_main(const std::vector<std::string>& args) {
 }
 
 }  // namespace pointact::rig
+
+namespace pointact::rig {
+
+// pointact-rig serve: the rig's camera and a resting arm on DDS, nothing else (no pointactd, no VLM):
+// for pointact-calib capture, and for trying pointactd by hand against a camera and a robot state.
+int serve_main(const std::vector<std::string>& args) {
+  int domain = 0;
+  double seconds = 10, hz = 15;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    if (i + 1 >= args.size()) {
+      std::fprintf(stderr, "pointact-rig serve: %s needs a value\n", args[i].c_str());
+      return 2;
+    }
+    const std::string& v = args[i + 1];
+    if (args[i] == "--domain") domain = std::atoi(v.c_str());
+    else if (args[i] == "--seconds") seconds = std::atof(v.c_str());
+    else if (args[i] == "--hz") hz = std::atof(v.c_str());
+    else {
+      std::fprintf(stderr, "pointact-rig serve: unknown option '%s' (see --help)\n", args[i].c_str());
+      return 2;
+    }
+    ++i;
+  }
+  if (!(seconds > 0) || !(hz > 0 && hz <= 60)) {
+    std::fprintf(stderr, "pointact-rig serve: --seconds > 0, --hz in (0, 60]\n");
+    return 2;
+  }
+  std::string err;
+  Scene scene = make_tabletop_scene();
+  auto renderer = Renderer::create(scene.color.width, scene.color.height, &err);
+  if (!renderer) {
+    std::fprintf(stderr, "pointact-rig serve: %s\n", err.c_str());
+    return 1;
+  }
+  dds::Participant pp;
+  dds::DdsSettings ds;
+  ds.domain_id = domain;
+  ds.profile = "loopback";
+  Camera cam;
+  dds::Writer state_wr;
+  using dds::TopicKind;
+  const bool ok =
+      pp.create(ds, &err) &&
+      state_wr.create(pp.handle(), &pointact_msgs_msg_dds__RobotState__desc, msgs::kRobotStateTopic, TopicKind::kRobotState, &err) &&
+      cam.depth.create(pp.handle(), &sensor_msgs_msg_dds__Image__desc, "rt/camera/camera/aligned_depth_to_color/image_raw", TopicKind::kCamera, &err) &&
+      cam.color.create(pp.handle(), &sensor_msgs_msg_dds__Image__desc, "rt/camera/camera/color/image_raw", TopicKind::kCamera, &err) &&
+      cam.info.create(pp.handle(), &sensor_msgs_msg_dds__CameraInfo__desc, "rt/camera/camera/color/camera_info", TopicKind::kCamera, &err);
+  if (!ok) {
+    std::fprintf(stderr, "pointact-rig serve: %s\n", err.c_str());
+    return 1;
+  }
+  ArmSim arm(ArmConfig{}, Eigen::Vector3d(0.45, 0.0, 0.30));
+  RgbdFrame frame;
+  if (!renderer->render(scene, &frame, &err)) {
+    std::fprintf(stderr, "pointact-rig serve: %s\n", err.c_str());
+    return 1;
+  }
+  std::printf("pointact-rig serve: camera (%s) and a resting arm on loopback DDS domain %d at %.0f Hz for %.0f s\n",
+              renderer->description().c_str(), domain, hz, seconds);
+  std::fflush(stdout);
+  const auto t0 = std::chrono::steady_clock::now();
+  long frames = 0;
+  while (std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() < seconds) {
+    const std::int64_t now = core::now_ns();
+    msgs::RobotState st{};
+    arm.fill_state(&st);
+    st.stamp_ns = now;
+    state_wr.write(&st);
+    cam.publish(frame, scene.color, now);
+    ++frames;
+    std::this_thread::sleep_until(t0 + std::chrono::duration<double>(frames / hz));
+  }
+  std::printf("pointact-rig serve: %ld frames published\n", frames);
+  return 0;
+}
+
+}  // namespace pointact::rig

@@ -32,6 +32,10 @@ void usage(std::FILE* out) {
                "      writes DIR/report.json and DIR/contact_sheet.png; --check exits 1 unless chunks\n"
                "      flowed, the grasp episode switched sub-goal and malformed VLM replies gave no motion\n"
                "\n"
+               "  serve [--domain N] [--seconds S] [--hz F]\n"
+               "      publish the camera (realsense-ros topics) and a resting arm's robot state on loopback DDS\n"
+               "      (for pointact-calib capture, or pointactd by hand)\n"
+               "\n"
                "Exit status: 0 success, 1 failure, 2 usage error.\n");
 }
 
@@ -149,6 +153,7 @@ int main(int argc, char** argv) {
   if (cmd == "render") return render_main(args);
   if (cmd == "bench") return bench_main(args);
   if (cmd == "demo") return pointact::rig::demo_main(args);
+  if (cmd == "serve") return pointact::rig::serve_main(args);
   std::fprintf(stderr, "pointact-rig: unknown command '%s' (see --help)\n", cmd.c_str());
   return 2;
 }

@@ -1,0 +1,201 @@
+#include "capture.h"
+
+#include <poll.h>
+#include <unistd.h>
+
+#include <Eigen/Geometry>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "pointact/calibration/handeye.h"
+#include "pointact/core/clock.h"
+#include "pointact/core/triple_buffer.h"
+#include "pointact/dds/endpoint.h"
+#include "pointact/dds/participant.h"
+#include "pointact/geometry/calibration_file.h"
+#include "pointact/msgs/msgs.h"
+#include "pointact/sensors/png_io.h"
+#include "pointact/sensors/sensor_source.h"
+
+namespace pointact::calibration {
+namespace {
+
+std::atomic<bool> g_stop{false};
+void on_signal(int) { g_stop.store(true); }
+
+const char* kCaptureUsage =
+    "Usage: pointact-calib capture --calib FILE --out DIR [--interval S | --key] [--count N] [--domain ID]\n"
+    "                              [--profile loopback|robot|default|FILE.xml] [--max-skew-ms MS]\n"
+    "  Subscribes to rt/pointact/robot_state and the realsense-ros colour / aligned-depth topics and saves\n"
+    "  synchronised samples into DIR: pose_NNN.png (colour), depth_NNN.png (z16) and poses.csv (TCP in the\n"
+    "  base frame, the format handeye reads). --key: Enter captures, q + Enter stops (default: every\n"
+    "  --interval seconds, 2). A sample whose robot state is more than --max-skew-ms (default 30) from the\n"
+    "  colour frame's stamp is skipped: hold the robot still while capturing.\n";
+
+bool stdin_line(std::string* line) {
+  pollfd p{0, POLLIN, 0};
+  if (poll(&p, 1, 100) <= 0) return false;
+  char buf[256];
+  const ssize_t n = read(0, buf, sizeof buf - 1);
+  if (n <= 0) return false;
+  buf[n] = '\0';
+  *line = buf;
+  return true;
+}
+
+}  // namespace
+
+int cmd_capture(int argc, char** argv) {
+  std::string calib_path, out_dir, profile = "robot";
+  double interval_s = 2.0, max_skew_ms = 30.0;
+  int count = 20, domain = 0;
+  bool key = false;
+  for (int i = 2; i < argc; ++i) {
+    const std::string k = argv[i];
+    if (k == "--help" || k == "-h") {
+      std::fputs(kCaptureUsage, stdout);
+      return 0;
+    }
+    if (k == "--key") {
+      key = true;
+      continue;
+    }
+    if (i + 1 >= argc) {
+      std::fprintf(stderr, "pointact-calib capture: %s needs a value\n", k.c_str());
+      return 2;
+    }
+    const std::string v = argv[++i];
+    if (k == "--calib") calib_path = v;
+    else if (k == "--out") out_dir = v;
+    else if (k == "--interval") interval_s = std::atof(v.c_str());
+    else if (k == "--count") count = std::atoi(v.c_str());
+    else if (k == "--domain") domain = std::atoi(v.c_str());
+    else if (k == "--profile") profile = v;
+    else if (k == "--max-skew-ms") max_skew_ms = std::atof(v.c_str());
+    else {
+      std::fprintf(stderr, "pointact-calib capture: unknown option '%s'\n%s", k.c_str(), kCaptureUsage);
+      return 2;
+    }
+  }
+  if (calib_path.empty() || out_dir.empty() || !(interval_s > 0) || count < 1 || !(max_skew_ms > 0)) {
+    std::fprintf(stderr, "pointact-calib capture: --calib and --out are required; interval, count and skew positive\n");
+    return 2;
+  }
+  geometry::Calibration c;
+  if (std::string e = geometry::load_calibration(calib_path, &c); !e.empty()) {
+    std::fprintf(stderr, "pointact-calib: %s\n", e.c_str());
+    return 1;
+  }
+  std::filesystem::create_directories(out_dir);
+  dds::Participant participant;
+  std::string err;
+  if (!participant.create({domain, profile}, &err)) {
+    std::fprintf(stderr, "pointact-calib capture: %s\n", err.c_str());
+    return 1;
+  }
+  dds::Reader state_rd;
+  if (!state_rd.create(participant.handle(), &pointact_msgs_msg_dds__RobotState__desc, msgs::kRobotStateTopic,
+                       dds::TopicKind::kRobotState, &err)) {
+    std::fprintf(stderr, "pointact-calib capture: %s\n", err.c_str());
+    return 1;
+  }
+  const int W = c.color.width, H = c.color.height;
+  sensors::DepthHistory depth(8, W, H);
+  core::TripleBuffer<sensors::ColorFrame> color;
+  for (int i = 0; i < 3; ++i) color.slot(i).rgb.assign(static_cast<std::size_t>(W) * H * 3, 0);
+  auto source = sensors::make_dds_camera_source(sensors::DdsCameraSettings(), static_cast<int>(participant.handle()),
+                                                c.color, &err);
+  if (!source || !source->start({&depth, &color}, &err)) {
+    std::fprintf(stderr, "pointact-calib capture: %s\n", err.c_str());
+    return 1;
+  }
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+  char every[48];
+  std::snprintf(every, sizeof every, "every %.3g s", interval_s);
+  std::printf("capture: %s, %dx%d; %s; saving up to %d samples into %s\n", source->describe().c_str(), W, H,
+              key ? "Enter captures, q + Enter stops" : every, count, out_dir.c_str());
+  std::vector<PoseSample> samples;
+  msgs::RobotState state{};
+  bool have_state = false;
+  std::vector<std::uint16_t> depth_buf(static_cast<std::size_t>(W) * H);
+  auto next = std::chrono::steady_clock::now() + std::chrono::duration<double>(interval_s);
+  while (!g_stop.load() && static_cast<int>(samples.size()) < count) {
+    bool trigger = false;
+    if (key) {
+      std::string line;
+      if (stdin_line(&line)) {
+        if (!line.empty() && line[0] == 'q') break;
+        trigger = true;
+      }
+    } else {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      if (std::chrono::steady_clock::now() >= next) {
+        trigger = true;
+        next += std::chrono::duration<double>(interval_s);
+      }
+    }
+    while (state_rd.take(&state)) have_state = true;
+    if (!trigger) continue;
+    const bool have_color = color.update() || color.front().stamp_ns != 0;
+    const sensors::ColorFrame& f = color.front();
+    std::int64_t depth_stamp = 0;
+    if (!have_state || !have_color || f.stamp_ns == 0) {
+      std::printf("  waiting: %s%s (camera: %s)\n", have_state ? "" : "no robot state yet ", have_color ? "" : "no colour frame yet",
+                  source->last_problem().empty() ? "ok" : source->last_problem().c_str());
+      continue;
+    }
+    const double skew_ms = std::abs(static_cast<double>(state.stamp_ns - f.stamp_ns)) / 1e6;
+    if (skew_ms > max_skew_ms) {
+      std::printf("  skipped: robot state %.0f ms from the colour frame (> %.0f ms; is the robot still, clocks synced?)\n",
+                  skew_ms, max_skew_ms);
+      continue;
+    }
+    const bool have_depth = depth.copy_nearest(f.stamp_ns, 20'000'000, depth_buf.data(), &depth_stamp);
+    const double p[3] = {state.tcp_position_m[0], state.tcp_position_m[1], state.tcp_position_m[2]};
+    const Eigen::Vector3d rv(state.tcp_rotvec_rad[0], state.tcp_rotvec_rad[1], state.tcp_rotvec_rad[2]);
+    if (!std::isfinite(p[0] + p[1] + p[2]) || !rv.allFinite()) {
+      std::printf("  skipped: the robot state holds a non-finite pose\n");
+      continue;
+    }
+    const double a = rv.norm();
+    const Eigen::Matrix3d R = a > 1e-12 ? Eigen::AngleAxisd(a, rv / a).toRotationMatrix() : Eigen::Matrix3d::Identity();
+    char name[32];
+    std::snprintf(name, sizeof name, "pose_%03zu.png", samples.size());
+    const std::string base = out_dir + "/";
+    if (std::string e = sensors::write_png_rgb8(base + name, W, H, f.rgb.data()); !e.empty()) {
+      std::fprintf(stderr, "pointact-calib capture: %s\n", e.c_str());
+      return 1;
+    }
+    if (have_depth) {
+      char dname[32];
+      std::snprintf(dname, sizeof dname, "depth_%03zu.png", samples.size());
+      if (std::string e = sensors::write_png_z16(base + dname, W, H, depth_buf.data()); !e.empty()) {
+        std::fprintf(stderr, "pointact-calib capture: %s\n", e.c_str());
+        return 1;
+      }
+    }
+    PoseSample s;
+    s.image = name;
+    s.T_base_tcp = geometry::make_transform(R, Eigen::Vector3d(p[0], p[1], p[2]));
+    samples.push_back(s);
+    std::ofstream(base + "poses.csv") << pose_csv(samples);  // rewritten each time: an interrupted session keeps its samples
+    std::printf("  captured %zu/%d: %s, skew %.1f ms%s\n", samples.size(), count, name, skew_ms,
+                have_depth ? "" : " (no depth frame within 20 ms: colour only)");
+    std::fflush(stdout);
+  }
+  source->stop();
+  std::printf("capture: %zu samples in %s/poses.csv\n", samples.size(), out_dir.c_str());
+  return samples.empty() ? 1 : 0;
+}
+
+}  // namespace pointact::calibration
