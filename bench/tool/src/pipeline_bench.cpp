@@ -100,8 +100,10 @@ int run_pipeline(const Options& o) {
         geometry::DepthImageView dv{depth_mm.data(), calib.color.width, calib.color.height, calib.color.width,
                                     calib.depth_scale_m};
         std::vector<float> z(static_cast<std::size_t>(d.hidden));
-        std::vector<double> spatial_us;
+        std::vector<double> spatial_us, lift_us, mlp_us;
         spatial_us.reserve(static_cast<std::size_t>(o.spatial_reps));
+        lift_us.reserve(static_cast<std::size_t>(o.spatial_reps));
+        mlp_us.reserve(static_cast<std::size_t>(o.spatial_reps));
         double checksum = 0;
         for (int i = 0; i < o.spatial_reps + 50; ++i) {
           const auto t0 = std::chrono::steady_clock::now();
@@ -113,12 +115,17 @@ int run_pipeline(const Options& o) {
           }
           const float disp[3] = {static_cast<float>(lr.p_base_m.x() - 0.4), static_cast<float>(lr.p_base_m.y()),
                                  static_cast<float>(lr.p_base_m.z() - 0.3)};
+          const auto tl = std::chrono::steady_clock::now();
           head->spatial_embedding(disp, z.data(), &pool);
           const auto t1 = std::chrono::steady_clock::now();
           checksum += z[0];
-          if (i >= 50) spatial_us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
+          if (i >= 50) {
+            spatial_us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
+            lift_us.push_back(std::chrono::duration<double, std::micro>(tl - t0).count());
+            mlp_us.push_back(std::chrono::duration<double, std::micro>(t1 - tl).count());
+          }
         }
-        const Summary sp = summarize(spatial_us);
+        const Summary sp = summarize(spatial_us), sl = summarize(lift_us), sm = summarize(mlp_us);
 
         auto pipe = pipeline::Pipeline::create(pc, calib, std::move(head), norm, &pool, &err);
         if (!pipe) {
@@ -190,8 +197,8 @@ int run_pipeline(const Options& o) {
                       so = summarize(output);
         std::fprintf(stderr,
                      "pipeline: H %d, %s, %d thread(s): tick p50 %.0f µs (checks %.1f, grounding %.1f, head %.0f, output "
-                     "%.1f); spatial path p50 %.1f µs (checksum %.3g)\n",
-                     d.horizon, prec.c_str(), threads, st.p50, sc.p50, sg.p50, sh.p50, so.p50, sp.p50, checksum);
+                     "%.1f); spatial path p50 %.1f µs (lift %.1f + MLP %.1f; checksum %.3g)\n",
+                     d.horizon, prec.c_str(), threads, st.p50, sc.p50, sg.p50, sh.p50, so.p50, sp.p50, sl.p50, sm.p50, checksum);
         w.begin_object();
         w.str("checkpoint", ck).integer("horizon", d.horizon).integer("vl_tokens", o.vl_tokens);
         w.str("precision", prec).integer("threads", threads).str("normalization", norm_source);
@@ -202,6 +209,8 @@ int run_pipeline(const Options& o) {
         write_summary(&w, "head_us", sh);
         write_summary(&w, "output_us", so);
         write_summary(&w, "spatial_path_us", sp);
+        write_summary(&w, "spatial_lift_us", sl);
+        write_summary(&w, "spatial_mlp_us", sm);
         w.end_object();
         char b[320];
         std::snprintf(b, sizeof b, "| H %d | %s | %d | %.0f | %.0f | %.1f | %.1f | %.0f | %.1f | %.1f |\n", d.horizon,
