@@ -100,7 +100,7 @@ def main():
         md.append("PyTorch %s, BLAS %s, quantised engine %s, K/V %s." % (
             peer["torch_version"], peer.get("blas", "?"), peer.get("quantized_engine"), peer["kv_cache"]))
         md.append("")
-    f = lambda r, k, fmt="%.0f": (fmt % r[k]) if k in r else "–"
+    f = lambda r, k, fmt="%.0f": (fmt % r[k]) if r.get(k) is not None else "–"
     md.append("| H | threads | pointact int8 cold / warm ms | floor int8 cold / warm ms | measured / floor | pointact fp32 "
               "cold / warm ms | PyTorch fp32 ms | PyTorch int8 ms | int8 speedup vs PyTorch fp32 / int8 |")
     md.append("|---|---|---|---|---|---|---|---|---|")

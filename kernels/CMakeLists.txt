@@ -18,7 +18,7 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   set_source_files_properties(src/x86/elementwise_avx2.cpp PROPERTIES COMPILE_OPTIONS
     "-mavx2;-fvect-cost-model=dynamic;-fno-trapping-math")
   set_source_files_properties(src/x86/elementwise_avx512.cpp PROPERTIES COMPILE_OPTIONS
-    "-mavx512f;-mavx512bw;-mavx512vl;-mavx512dq;-fvect-cost-model=dynamic;-fno-trapping-math;-Wno-maybe-uninitialized")
+    "-mavx512f;-mavx512bw;-mavx512vl;-fvect-cost-model=dynamic;-fno-trapping-math;-Wno-maybe-uninitialized")
   set_source_files_properties(src/x86/qgemm_avx512vnni.cpp src/x86/wgemm_avx512.cpp src/x86/sgemm_avx512.cpp
     PROPERTIES COMPILE_OPTIONS "-mavx512f;-mavx512bw;-mavx512vl;-mavx512vnni;-mfma;-Wno-maybe-uninitialized")
   # -Wno-maybe-uninitialized: GCC 12's own AVX-512 headers trip it (_mm512_undefined_* in the masked

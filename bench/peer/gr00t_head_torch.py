@@ -16,6 +16,7 @@ inputs) and pointact-hH-PREC.safetensors (pointact's chunk, compared against the
 Needs Debian's python3-torch (bench/compare.sh installs it); never needed by the tests.
 """
 import argparse
+import copy
 import json
 import math
 import os
@@ -221,7 +222,8 @@ def main():
                     rows.append(dict(horizon=H, precision="int8-dynamic", skipped="no quantised engine in this build"))
                     continue
                 torch.backends.quantized.engine = engine
-                model = torch.ao.quantization.quantize_dynamic(model, {nn.Linear}, dtype=torch.qint8, inplace=True)
+                # A copy: the fp32 model stays the reference whatever the order of --precision.
+                model = torch.ao.quantization.quantize_dynamic(copy.deepcopy(model), {nn.Linear}, dtype=torch.qint8)
             for t in threads:
                 torch.set_num_threads(t)
                 ms, out = [], None

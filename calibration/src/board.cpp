@@ -71,7 +71,12 @@ std::string parse_board(const std::string& text, BoardSpec* out) {
   if (b.kind == BoardSpec::Kind::kCharuco) {
     if (!(b.marker_m > 0 && b.marker_m < b.square_m)) return "board '" + text + "': marker must be smaller than the square";
     if (f.size() == 5) b.dictionary = f[4];
-    if (!make_charuco(b)) {
+    const auto cb = make_charuco(b);
+    if (cb && static_cast<int>(cb->dictionary->bytesList.rows) < b.squares_x * b.squares_y / 2) {
+      return "board '" + text + "': " + std::to_string(b.squares_x * b.squares_y / 2) + " markers needed, " + b.dictionary +
+             " has " + std::to_string(cb->dictionary->bytesList.rows);
+    }
+    if (!cb) {
       std::string known;
       for (const auto& d : kDicts) known += std::string(known.empty() ? "" : ", ") + d.name;
       return "board '" + text + "': unknown dictionary '" + b.dictionary + "' (known: " + known + ")";
@@ -174,6 +179,10 @@ BoardDetection detect_board(const BoardSpec& b, const cv::Mat& image, int min_co
   }
   if (static_cast<int>(d.ids.size()) < min_corners) {
     d.problem = std::to_string(d.ids.size()) + " consistent corners, at least " + std::to_string(min_corners) + " needed";
+    return d;
+  }
+  if (b.kind == BoardSpec::Kind::kCharuco && d.dropped_outliers > 0 && cv::aruco::testCharucoCornersCollinear(make_charuco(b), d.ids)) {
+    d.problem = "the consistent ChArUco corners lie on one line";
     return d;
   }
   d.found = true;

@@ -208,22 +208,30 @@ std::string solve_once(HandEyeSetup setup, const std::vector<PoseSample>& robot,
   // G = T_tcp_base, X = T_base_cam, Y = T_tcp_board.
   std::vector<Isometry3d> G, C;
   std::vector<int> kept;
+  // OpenCV 4.6's solvers use every pair (i < j), so a sample is kept only if its rotation relative to
+  // every sample kept so far is inside the window (a near-duplicate or near-half-turn pair carries no or
+  // an ill-defined rotation axis, and PARK's log map is ambiguous near π).
   for (const int i : use) {
     const Isometry3d g = setup == HandEyeSetup::kEyeInHand ? robot[i].T_base_tcp : Isometry3d(robot[i].T_base_tcp.inverse());
-    if (!kept.empty()) {
-      const double rot = rotation_deg((G.back().inverse() * g).rotation());
-      if (rot < opt.min_pair_rotation_deg || rot > opt.max_pair_rotation_deg) {
-        ++res->pairs_dropped;
-        continue;  // no information about the rotation axis (or an ill-defined one): skip this sample
-      }
+    bool fits = true;
+    for (const Isometry3d& k : G) {
+      const double rot = rotation_deg((k.inverse() * g).rotation());
+      fits &= rot >= opt.min_pair_rotation_deg && rot <= opt.max_pair_rotation_deg;
+    }
+    if (!fits) {
+      res->dropped_samples.push_back(robot[i].image);
+      continue;
     }
     G.push_back(g);
     C.push_back(T_cam_board[i]);
     kept.push_back(i);
   }
+  res->pairs_dropped = static_cast<int>(res->dropped_samples.size());
   if (G.size() < 3) {
-    return std::to_string(G.size()) + " samples left after dropping pairs with relative rotation outside [" +
-           fmt("%.0f, %.0f] deg", opt.min_pair_rotation_deg, opt.max_pair_rotation_deg) + "; at least 3 needed";
+    return std::to_string(G.size()) + " samples left after dropping those within " +
+           fmt("%.0f deg (or beyond %.0f deg) of another sample's rotation", opt.min_pair_rotation_deg,
+               opt.max_pair_rotation_deg) +
+           "; at least 3 needed";
   }
   // Degenerate: every motion about one axis leaves the translation along it unobservable.
   std::vector<Eigen::Vector3d> axes;
@@ -234,7 +242,7 @@ std::string solve_once(HandEyeSetup setup, const std::vector<PoseSample>& robot,
     return "all robot rotations are about one axis (within 5 deg): the hand-eye translation along it is not determined; "
            "add poses rotated about other axes";
   }
-  res->pairs_used = static_cast<int>(G.size()) - 1;
+  res->pairs_used = static_cast<int>(G.size() * (G.size() - 1) / 2);
   std::vector<cv::Mat> Rg, tg, Rc, tc;
   for (std::size_t i = 0; i < G.size(); ++i) {
     Rg.push_back(cv_mat(G[i].rotation()));
@@ -272,15 +280,18 @@ std::string solve_once(HandEyeSetup setup, const std::vector<PoseSample>& robot,
     m.rot_diff_deg = rotation_deg(m.X.rotation().transpose() * X.rotation());
     m.trans_diff_mm = 1e3 * (m.X.translation() - X.translation()).norm();
   }
+  // AX = XB over every pair the solvers saw: A = G_j⁻¹ G_i, B = C_j C_i⁻¹ (from G_i X C_i = G_j X C_j).
   double sr = 0, st = 0;
-  for (std::size_t i = 1; i < G.size(); ++i) {
-    const Isometry3d A = G[i].inverse() * G[i - 1], B = C[i] * C[i - 1].inverse();
-    const Isometry3d E = (A * X).inverse() * (X * B);
-    sr += std::pow(rotation_deg(E.rotation()), 2);
-    st += std::pow(1e3 * E.translation().norm(), 2);
+  for (std::size_t j = 1; j < G.size(); ++j) {
+    for (std::size_t i = 0; i < j; ++i) {
+      const Isometry3d A = G[j].inverse() * G[i], B = C[j] * C[i].inverse();
+      const Isometry3d E = (A * X).inverse() * (X * B);
+      sr += std::pow(rotation_deg(E.rotation()), 2);
+      st += std::pow(1e3 * E.translation().norm(), 2);
+    }
   }
-  res->axxb_rot_rms_deg = std::sqrt(sr / static_cast<double>(G.size() - 1));
-  res->axxb_trans_rms_mm = std::sqrt(st / static_cast<double>(G.size() - 1));
+  res->axxb_rot_rms_deg = std::sqrt(sr / res->pairs_used);
+  res->axxb_trans_rms_mm = std::sqrt(st / res->pairs_used);
   return "";
 }
 
@@ -292,6 +303,7 @@ std::string solve_handeye(HandEyeSetup setup, const std::vector<PoseSample>& rob
     return std::to_string(robot.size()) + " robot poses but " + std::to_string(T_cam_board.size()) + " board poses";
   }
   if (robot.size() < 3) return std::to_string(robot.size()) + " pose samples; hand-eye calibration needs at least 3";
+  if (!reproj_rms.empty() && reproj_rms.size() != robot.size()) return "reprojection errors and samples differ in count";
   for (std::size_t i = 0; i < robot.size(); ++i) {
     if (!finite(robot[i].T_base_tcp) || !finite(T_cam_board[i])) return "sample " + robot[i].image + ": non-finite pose";
   }
@@ -333,14 +345,20 @@ std::string solve_handeye(HandEyeSetup setup, const std::vector<PoseSample>& rob
     // Solve again without the suspects; their scatter is reported against the clean estimate.
     HandEyeResult clean;
     clean.setup = setup;
-    if (solve_once(setup, robot, T_cam_board, good, opt, &clean).empty()) {
-      clean.suspects = res.suspects;
-      clean.samples = scatter(clean);
-      for (auto& s : clean.samples) {
-        s.suspect = std::find(clean.suspects.begin(), clean.suspects.end(), s.image) != clean.suspects.end();
-      }
-      res = clean;
+    const std::string e = solve_once(setup, robot, T_cam_board, good, opt, &clean);
+    if (!e.empty()) {
+      std::string names;
+      for (const auto& n : res.suspects) names += (names.empty() ? "" : ", ") + n;
+      return "suspect samples (" + names + ") and without them no solution: " + e;
     }
+    clean.suspects = res.suspects;
+    clean.samples = scatter(clean);
+    for (auto& s : clean.samples) {
+      s.suspect = std::find(clean.suspects.begin(), clean.suspects.end(), s.image) != clean.suspects.end();
+    }
+    res = clean;
+  } else if (!res.suspects.empty()) {
+    return std::to_string(good.size()) + " samples left without the suspects; at least 3 needed";
   }
   *out = res;
   return "";

@@ -116,7 +116,13 @@ std::string calibrate_intrinsics(const BoardSpec& board, const std::vector<Board
 std::string camera_info_yaml(const geometry::Intrinsics& k, const std::string& camera_name) {
   std::ostringstream s;
   s.precision(17);
-  s << "image_width: " << k.width << "\nimage_height: " << k.height << "\ncamera_name: " << camera_name
+  std::string quoted = "\"";
+  for (const char c : camera_name) {
+    if (c == '"' || c == '\\') quoted += '\\';
+    quoted += c;
+  }
+  quoted += '"';
+  s << "image_width: " << k.width << "\nimage_height: " << k.height << "\ncamera_name: " << quoted
     << "\ncamera_matrix:\n  rows: 3\n  cols: 3\n  data: [" << k.fx << ", 0, " << k.ppx << ", 0, " << k.fy << ", " << k.ppy
     << ", 0, 0, 1]\ndistortion_model: plumb_bob\ndistortion_coefficients:\n  rows: 1\n  cols: 5\n  data: [";
   for (int i = 0; i < 5; ++i) s << (i ? ", " : "") << (k.model == geometry::DistortionModel::kNone ? 0.0 : k.coeffs[i]);
@@ -139,6 +145,10 @@ std::string parse_camera_info(const std::string& text, const std::string& file, 
     k.ppx = K[2].as<double>();
     k.fy = K[4].as<double>();
     k.ppy = K[5].as<double>();
+    if (K[1].as<double>() != 0.0 || K[3].as<double>() != 0.0 || K[6].as<double>() != 0.0 || K[7].as<double>() != 0.0 ||
+        K[8].as<double>() != 1.0) {
+      return file + ": camera_matrix must be [fx 0 cx; 0 fy cy; 0 0 1] (no skew)";
+    }
     const std::string model = n["distortion_model"] ? n["distortion_model"].as<std::string>() : "plumb_bob";
     if (model != "plumb_bob") return file + ": distortion_model '" + model + "' (only plumb_bob maps to Brown-Conrady)";
     const YAML::Node D = n["distortion_coefficients"]["data"];
@@ -149,7 +159,15 @@ std::string parse_camera_info(const std::string& text, const std::string& file, 
       any |= k.coeffs[i] != 0.0;
     }
     k.model = any ? geometry::DistortionModel::kBrownConrady : geometry::DistortionModel::kNone;
-    if (!(k.width > 0 && k.height > 0 && k.fx > 0 && k.fy > 0)) return file + ": image size and focal lengths must be positive";
+    for (const double v : {k.fx, k.fy, k.ppx, k.ppy, k.coeffs[0], k.coeffs[1], k.coeffs[2], k.coeffs[3], k.coeffs[4]}) {
+      if (!std::isfinite(v)) return file + ": camera_matrix and distortion_coefficients must be finite";
+    }
+    if (geometry::validate_intrinsics(k) != geometry::GeomStatus::kOk || k.ppx < 0 || k.ppx >= k.width || k.ppy < 0 ||
+        k.ppy >= k.height) {
+      return file + ": intrinsics rejected: image size and focal lengths must be positive, the principal point " +
+             "inside the image (found " + std::to_string(k.width) + "x" + std::to_string(k.height) + ", fx " +
+             std::to_string(k.fx) + ", principal point (" + std::to_string(k.ppx) + ", " + std::to_string(k.ppy) + "))";
+    }
     *out = k;
     if (camera_name != nullptr) *camera_name = n["camera_name"] ? n["camera_name"].as<std::string>() : "";
     return "";

@@ -5,6 +5,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -51,11 +52,12 @@ const char* kUsage =
     "  camera-info --calib FILE (--export OUT.yaml | --import IN.yaml)\n"
     "      ROS camera_info YAML out of / into the calibration file's colour intrinsics\n"
     "  capture --calib FILE --out DIR [--interval S | --key] [--count N] [--domain ID] [--profile P]\n"
+    "          [--max-skew-ms MS]\n"
     "      synchronised colour, aligned depth and TCP pose samples over DDS (see capture --help)\n"
     "  synth intrinsics|eye-to-hand|eye-in-hand --board SPEC --out DIR [--count N] [--robot-noise MM,DEG]\n"
     "        [--seed S]\n"
-    "      a rendered dataset with known answers (truth.yaml): board images, aligned depth of the board\n"
-    "      (depth_NNN.png), poses.csv, calibration.yaml; D435-like 640x480 camera\n"
+    "      a rendered dataset with known answers (truth.yaml): board images, calibration.yaml and, for the\n"
+    "      hand-eye kinds, poses.csv and aligned depth of the board (depth_NNN.png); D435-like 640x480\n"
     "\n"
     "SPEC: chessboard:SXxSY:SQUARE_M or charuco:SXxSY:SQUARE_M:MARKER_M[:DICT] (squares, metres), e.g.\n"
     "charuco:8x6:0.03:0.022:DICT_4X4_50. Board frame: origin top-left, +x along the first row, +y down,\n"
@@ -121,7 +123,8 @@ std::vector<std::string> list_images(const std::string& dir) {
   std::vector<std::string> out;
   std::error_code ec;
   for (const auto& e : fs::directory_iterator(dir, ec)) {
-    const std::string ext = e.path().extension().string();
+    std::string ext = e.path().extension().string();
+    for (char& ch : ext) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
     if (e.is_regular_file() && (ext == ".png" || ext == ".jpg" || ext == ".jpeg")) out.push_back(e.path().string());
   }
   std::sort(out.begin(), out.end());
@@ -236,6 +239,12 @@ int cmd_handeye(int argc, char** argv) {
   if (setup_s != "eye-to-hand" && setup_s != "eye-in-hand") usage_error("--setup is eye-to-hand or eye-in-hand");
   const HandEyeSetup setup = setup_s == "eye-to-hand" ? HandEyeSetup::kEyeToHand : HandEyeSetup::kEyeInHand;
   if (setup == HandEyeSetup::kEyeInHand && !o.count("--out")) usage_error("eye-in-hand needs --out RESULT.yaml");
+  if (setup == HandEyeSetup::kEyeToHand && o.count("--out")) usage_error("--out is for eye-in-hand (eye-to-hand updates --calib)");
+  if (board.kind == BoardSpec::Kind::kChessboard) {
+    // A chessboard's corner order flips under a half turn (and a square grid under a quarter turn), which
+    // would silently corrupt the board poses: hand-eye needs the unambiguous ChArUco ids.
+    usage_error("hand-eye needs a ChArUco board (a chessboard's orientation is ambiguous)");
+  }
   geometry::Calibration c;
   if (std::string e = geometry::load_calibration(calib_path, &c); !e.empty()) return fail(e);
   std::ifstream pf(poses_path);
@@ -271,8 +280,11 @@ int cmd_handeye(int argc, char** argv) {
     if (m.ok) std::printf("%-8s %.3f deg, %.2f mm from the refined result\n", m.name.c_str(), m.rot_diff_deg, m.trans_diff_mm);
     else std::printf("%-8s failed\n", m.name.c_str());
   }
-  std::printf("AX = XB residual RMS over %d pairs: %.3f deg, %.2f mm (%d pairs dropped: rotation too small or ~180 deg)\n",
-              res.pairs_used, res.axxb_rot_rms_deg, res.axxb_trans_rms_mm, res.pairs_dropped);
+  std::printf("AX = XB residual RMS over all %d pairs of the samples used: %.3f deg, %.2f mm\n", res.pairs_used,
+              res.axxb_rot_rms_deg, res.axxb_trans_rms_mm);
+  for (const auto& d : res.dropped_samples) {
+    std::printf("  %-24s dropped: within 5 deg (or beyond 175 deg) of another sample's rotation\n", d.c_str());
+  }
   for (const auto& s : res.samples) {
     std::printf("  %-24s board scatter %.2f mm, %.3f deg, reprojection %.3f px%s\n", s.image.c_str(), s.scatter_mm,
                 s.scatter_deg, s.reprojection_rms_px, s.suspect ? "  SUSPECT (excluded)" : "");
@@ -300,7 +312,17 @@ int cmd_handeye(int argc, char** argv) {
   const std::string report = o.count("--report") ? o.at("--report") : calib_path + ".handeye.png";
   if (!write_handeye_report(report, res)) return fail("cannot write " + report);
   std::printf("wrote %s\n", report.c_str());
-  return res.suspects.empty() ? 0 : 0;
+  if (!res.suspects.empty()) {
+    std::printf("WARNING: %zu suspect sample(s) were excluded; check them (a stale robot pose, a moved board?)\n",
+                res.suspects.size());
+  }
+  for (const auto& m : res.methods) {
+    if (m.ok && (m.trans_diff_mm > 5.0 || m.rot_diff_deg > 0.5)) {
+      std::printf("WARNING: %s differs by %.2f mm / %.2f deg from the refined result: the data may be degenerate\n",
+                  m.name.c_str(), m.trans_diff_mm, m.rot_diff_deg);
+    }
+  }
+  return 0;
 }
 
 int cmd_depthcheck(int argc, char** argv) {
@@ -447,7 +469,9 @@ int cmd_synth(int argc, char** argv) {
     std::fprintf(stderr, "\rrendering: %zu/%zu", i + 1, poses.size());
     char name[32];
     std::snprintf(name, sizeof name, kind == "intrinsics" ? "view_%03zu.png" : "pose_%03zu.png", i);
-    cv::imwrite((out / name).string(), render_board(br, rays, poses[i], 0.0, seed + static_cast<unsigned>(i)));
+    if (!cv::imwrite((out / name).string(), render_board(br, rays, poses[i], 0.0, seed + static_cast<unsigned>(i)))) {
+      return fail("cannot write " + (out / name).string());
+    }
     if (kind == "intrinsics") continue;
     // Aligned depth of the board (z16, mm; 0 = no return off the board), for depthcheck and lift.
     cv::Mat depth(k.height, k.width, CV_16UC1, cv::Scalar(0));
@@ -464,14 +488,17 @@ int cmd_synth(int argc, char** argv) {
       }
     }
     std::snprintf(name, sizeof name, "depth_%03zu.png", i);
-    cv::imwrite((out / name).string(), depth);
+    if (!cv::imwrite((out / name).string(), depth)) return fail("cannot write " + (out / name).string());
   }
   std::fprintf(stderr, "\n");
   if (!robot.empty()) {
     std::ofstream f(out / "poses.csv");
     f << pose_csv(robot);
+    if (!f) return fail("cannot write " + (out / "poses.csv").string());
   }
-  std::ofstream(out / "truth.yaml") << truth.str();
+  std::ofstream tf(out / "truth.yaml");
+  tf << truth.str();
+  if (!tf) return fail("cannot write " + (out / "truth.yaml").string());
   if (std::string e = geometry::save_calibration((out / "calibration.yaml").string(), c); !e.empty()) return fail(e);
   std::printf("wrote %zu images, %s, truth.yaml and calibration.yaml (true intrinsics) to %s\n", poses.size(),
               robot.empty() ? "no poses" : "poses.csv", out.string().c_str());
@@ -500,6 +527,8 @@ int main(int argc, char** argv) {
     if (cmd == "capture") return cmd_capture(argc, argv);
   } catch (const cv::Exception& e) {
     return fail(std::string("OpenCV: ") + e.what());
+  } catch (const std::exception& e) {
+    return fail(e.what());
   }
   usage_error("unknown command '" + cmd + "'");
 }

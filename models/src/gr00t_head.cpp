@@ -889,7 +889,7 @@ bool Gr00tHead::run(const Gr00tHeadInputs& in, float* chunk, kernels::ThreadPool
   return true;
 }
 
-Gr00tHeadCost Gr00tHead::cost(int num_vl, bool vl_cached) const {
+Gr00tHeadCost Gr00tHead::cost(int num_vl, bool vl_cached, int text_keys, int image_keys) const {
   // Mirrors run() call by call: what each linear multiplies, on which kind of unit, and the packed bytes
   // it streams once per application (weights are far larger than the caches, so each use reads them).
   const Impl& m = *impl_;
@@ -924,7 +924,8 @@ Gr00tHeadCost Gr00tHead::cost(int num_vl, bool vl_cached) const {
         lin(blk.k, T);
         lin(blk.v, T);
       }
-      const double keys = blk.cross ? num_vl : T;
+      const int masked_keys = blk.mask_kind == 1 ? text_keys : image_keys;
+      const double keys = blk.cross ? (masked_keys >= 0 ? masked_keys : num_vl) : T;
       c.fp32_macs += 2.0 * T * keys * hd;  // Q·Kᵀ and P·V over all heads
       lin(blk.o, T);
       lin(blk.ff0, T);

@@ -30,6 +30,10 @@ if(TARGET pointact-calib)
   add_test(NAME calib_cli_rejects_nan_pose
            COMMAND ${CMAKE_COMMAND} -DPOSES=${_d}/nan_poses.csv "-DCMD=${_c}|handeye|--setup|eye-to-hand|--board|${_b}|--poses|${_d}/nan_poses.csv|--calib|${_d}/e2h/calibration.yaml"
                    -DEXPECT_RC=1 "-DEXPECT_REGEX=nan_poses.csv:2: field 2 is nan" -P ${CMAKE_CURRENT_SOURCE_DIR}/write_nan_poses_and_check.cmake)
+  add_test(NAME calib_cli_handeye_refuses_a_chessboard
+           COMMAND ${CMAKE_COMMAND} "-DCMD=${_c}|handeye|--setup|eye-to-hand|--board|chessboard:9x7:0.025|--poses|p.csv|--calib|c.yaml"
+                   -DEXPECT_RC=2 "-DEXPECT_REGEX=hand-eye needs a ChArUco board" -P ${_chk})
+  set_tests_properties(calib_cli_handeye_refuses_a_chessboard PROPERTIES LABELS "calibration")
   add_test(NAME calib_cli_rejects_unknown_option
            COMMAND ${CMAKE_COMMAND} "-DCMD=${_c}|lift|--calib|x.yaml|--depth|d.png|--pixle|1,2"
                    -DEXPECT_RC=2 "-DEXPECT_REGEX=unknown option '--pixle'" -P ${_chk})

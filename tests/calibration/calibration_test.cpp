@@ -69,11 +69,13 @@ TEST(Board, ObjectPointsFollowOpenCv46TopLeftConvention) {
   const BoardDetection d = detect_board(b, render_board(r, rays, T));
   ASSERT_TRUE(d.found) << d.problem;
   cv::Point2f p0, p1, p7;
+  int found = 0;
   for (std::size_t i = 0; i < d.ids.size(); ++i) {
-    if (d.ids[i] == 0) p0 = d.image_px[i];
-    if (d.ids[i] == 1) p1 = d.image_px[i];
-    if (d.ids[i] == 7) p7 = d.image_px[i];
+    if (d.ids[i] == 0) p0 = d.image_px[i], ++found;
+    if (d.ids[i] == 1) p1 = d.image_px[i], ++found;
+    if (d.ids[i] == 7) p7 = d.image_px[i], ++found;
   }
+  ASSERT_EQ(found, 3) << "corners 0, 1 and 7 must all be detected in this upright view";
   EXPECT_LT(p0.x, k.ppx);
   EXPECT_LT(p0.y, k.ppy);
   EXPECT_GT(p1.x, p0.x + 20);
@@ -130,8 +132,52 @@ TEST(Intrinsics, NoiseFreeRenderingsGiveTheTruth) {
   EXPECT_LT(std::abs(res.intrinsics.ppy / truth.ppy - 1), 0.005);
   EXPECT_EQ(res.intrinsics.model, geometry::DistortionModel::kBrownConrady);
   EXPECT_GT(res.std_fx, 0.0);
-  // Views without a full chessboard are reported, not silently used.
-  for (const auto& v : res.views) EXPECT_EQ(v.used, v.rejected_because.empty()) << v.name;
+  // The distortion is recovered too (the renderer's Brown-Conrady coefficients).
+  EXPECT_NEAR(res.intrinsics.coeffs[0], truth.coeffs[0], 0.01);
+  EXPECT_NEAR(res.intrinsics.coeffs[1], truth.coeffs[1], 0.03);
+  EXPECT_NEAR(res.intrinsics.coeffs[2], truth.coeffs[2], 0.001);
+  EXPECT_NEAR(res.intrinsics.coeffs[3], truth.coeffs[3], 0.001);
+  // Views without a full chessboard are reported with a reason, and the count adds up.
+  int used = 0;
+  for (const auto& v : res.views) used += v.used ? 1 : 0;
+  EXPECT_EQ(used, res.views_used);
+  EXPECT_LT(res.views_used, static_cast<int>(res.views.size())) << "the dataset has partial views to reject";
+  for (const auto& v : res.views) {
+    if (!v.used) {
+      EXPECT_TRUE(v.rejected_because.find("no board") != std::string::npos ||
+                  v.rejected_because.find("reprojection RMS") != std::string::npos)
+          << v.name << ": " << v.rejected_because;
+    }
+  }
+}
+
+TEST(Board, DetectedCornersLandOnTheProjectedTruth) {
+  // Pixel-centre conventions of the renderer, the detector and the camera model agree: detected corners
+  // sit on geometry::project(T · corner) to a small fraction of a pixel (a half-pixel slip fails this).
+  const geometry::Intrinsics k = d435(true);
+  const RayTable rays = make_ray_table(k, 3);
+  for (const char* spec : {"chessboard:9x7:0.025", "charuco:8x6:0.03:0.022"}) {
+    const BoardSpec b = board(spec);
+    const BoardRenderer r = make_board_renderer(b);
+    double sum = 0, n = 0;
+    Eigen::Vector2d bias(0, 0);
+    for (const auto& T : intrinsics_view_poses(b, k, 8, 1)) {
+      const BoardDetection d = detect_board(b, render_board(r, rays, T));
+      if (!d.found) continue;
+      for (std::size_t i = 0; i < d.ids.size(); ++i) {
+        Eigen::Vector2d uv;
+        const auto& o = d.object_m[i];
+        ASSERT_EQ(geometry::project(k, T * Eigen::Vector3d(o.x, o.y, o.z), &uv), geometry::GeomStatus::kOk);
+        const Eigen::Vector2d e = Eigen::Vector2d(d.image_px[i].x, d.image_px[i].y) - uv;
+        sum += e.norm();
+        bias += e;
+        n += 1;
+      }
+    }
+    ASSERT_GT(n, 100) << spec;
+    EXPECT_LT(sum / n, 0.25) << spec << ": mean corner error, px";
+    EXPECT_LT((bias / n).norm(), 0.05) << spec << ": mean corner offset, px";
+  }
 }
 
 TEST(Intrinsics, TooFewUsableViewsIsAnErrorNotAResult) {
@@ -235,6 +281,16 @@ TEST(HandEye, DegenerateInputsGiveSpecificErrors) {
   }
   EXPECT_NE(solve_handeye(HandEyeSetup::kEyeToHand, planar, planar_b, {}, {}, &r).find("about one axis"),
             std::string::npos);
+  // Near-duplicate rotations (also between non-neighbouring samples) are dropped before the solvers,
+  // which use every pair: six copies of two poses leave two samples, too few.
+  std::vector<PoseSample> dup;
+  std::vector<geometry::Isometry3d> dup_b;
+  for (int i = 0; i < 6; ++i) {
+    dup.push_back(t.robot[i % 2]);
+    dup_b.push_back(t.T_cam_board[i % 2]);
+  }
+  const std::string de = solve_handeye(HandEyeSetup::kEyeToHand, dup, dup_b, {}, {}, &r);
+  EXPECT_NE(de.find("2 samples left"), std::string::npos) << de;
   auto nan_b = t.T_cam_board;
   nan_b[2].translation().x() = std::nan("");
   EXPECT_NE(solve_handeye(HandEyeSetup::kEyeToHand, t.robot, nan_b, {}, {}, &r).find("non-finite"), std::string::npos);
@@ -314,6 +370,14 @@ TEST(CameraInfo, RoundTripIsLossless) {
   for (int i = 0; i < 5; ++i) EXPECT_EQ(back.coeffs[i], k.coeffs[i]);
   EXPECT_NE(parse_camera_info("image_width: 640\nimage_height: 480\ncamera_matrix: {rows: 3, cols: 3, data: [1, 0, 0]}\n",
                               "x.yaml", &back, &name).find("9 numbers"), std::string::npos);
+  // A non-finite or out-of-image value never reaches a calibration file.
+  std::string inf_fx = camera_info_yaml(k, "x");
+  const std::size_t at = inf_fx.find("data: [");
+  inf_fx.replace(at, inf_fx.find(',', at) - at, "data: [.inf");
+  EXPECT_NE(parse_camera_info(inf_fx, "x.yaml", &back, &name).find("finite"), std::string::npos);
+  geometry::Intrinsics off = k;
+  off.ppx = 900;
+  EXPECT_NE(parse_camera_info(camera_info_yaml(off, "x"), "x.yaml", &back, &name).find("rejected"), std::string::npos);
   EXPECT_NE(parse_camera_info(camera_info_yaml(k, "x").replace(camera_info_yaml(k, "x").find("plumb_bob"), 9, "equidistant"),
                               "x.yaml", &back, &name).find("equidistant"), std::string::npos);
 }

@@ -1,9 +1,12 @@
 // pointact-bench head: chunk latency of the full head per (horizon, precision, threads, K/V cache), with
 // the floor max(int8 MACs / int8 peak + fp32 MACs / fp32 peak, weight bytes / DRAM bandwidth) computed
 // from the loaded model's own counts.
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 #include <fstream>
 #include <memory>
 #include <string>
@@ -22,6 +25,11 @@ namespace {
 
 double now_ms() {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+// max that propagates an undefined (NaN) compute floor instead of hiding it.
+double floor_of(double compute_ms, double memory_ms) {
+  return std::isnan(compute_ms) ? compute_ms : std::max(compute_ms, memory_ms);
 }
 
 struct Row {
@@ -110,12 +118,17 @@ int run_head(const Options& o) {
           r.vl_tokens = o.vl_tokens;
           r.threads = t;
           r.ms = summarize(ms);
-          r.cost = head->cost(o.vl_tokens, warm);
+          int image_keys = 0;
+          for (const std::uint8_t m : in.image_mask) image_keys += m;
+          r.cost = head->cost(o.vl_tokens, warm, o.vl_tokens - image_keys, image_keys);
           r.load_s = load_s;
           const double i8 = machine.int8_gmacs.at(t), f32 = machine.fp32_gmacs.at(t), bw = machine.read_gbs.at(t);
-          r.floor_compute_ms = (i8 > 0 ? r.cost.int8_macs / (i8 * 1e6) : 0) + (f32 > 0 ? r.cost.fp32_macs / (f32 * 1e6) : 0);
+          // A peak the probe could not measure (scalar path) leaves the floor undefined, not smaller.
+          const double nan = std::numeric_limits<double>::quiet_NaN();
+          r.floor_compute_ms = (r.cost.int8_macs > 0 ? (i8 > 0 ? r.cost.int8_macs / (i8 * 1e6) : nan) : 0.0) +
+                               (r.cost.fp32_macs > 0 ? (f32 > 0 ? r.cost.fp32_macs / (f32 * 1e6) : nan) : 0.0);
           r.floor_memory_ms = r.cost.weight_bytes / (bw * 1e6);
-          const double floor = std::max(r.floor_compute_ms, r.floor_memory_ms);
+          const double floor = floor_of(r.floor_compute_ms, r.floor_memory_ms);
           std::fprintf(stderr,
                        "head: H %d, %s, %d thread(s), K/V %s: p50 %.1f ms, p90 %.1f, p99 %.1f (%d chunks); floor %.1f ms "
                        "(%s-bound), ratio %.2f\n",
@@ -143,7 +156,7 @@ int run_head(const Options& o) {
   write_machine(machine, &w);
   w.begin_array("head");
   for (const Row& r : rows) {
-    const double floor = std::max(r.floor_compute_ms, r.floor_memory_ms);
+    const double floor = floor_of(r.floor_compute_ms, r.floor_memory_ms);
     w.begin_object();
     w.str("checkpoint", r.checkpoint).integer("horizon", r.horizon).integer("vl_tokens", r.vl_tokens);
     w.str("precision", r.precision).integer("threads", r.threads).str("kv_cache", r.kv).integer("chunks", r.ms.n);
@@ -152,7 +165,8 @@ int run_head(const Options& o) {
     w.num("int8_gmac", r.cost.int8_macs / 1e9).num("fp32_gmac", r.cost.fp32_macs / 1e9);
     w.num("weight_gb_streamed", r.cost.weight_bytes / 1e9);
     w.num("floor_compute_ms", r.floor_compute_ms).num("floor_memory_ms", r.floor_memory_ms).num("floor_ms", floor);
-    w.str("bound", r.floor_compute_ms >= r.floor_memory_ms ? "compute" : "memory");
+    w.str("bound", std::isnan(r.floor_compute_ms) ? "undefined (a peak could not be measured)"
+                   : r.floor_compute_ms >= r.floor_memory_ms ? "compute" : "memory");
     w.num("ratio_to_floor", r.ms.p50 / floor).num("load_s", r.load_s);
     w.end_object();
   }
@@ -164,7 +178,7 @@ int run_head(const Options& o) {
   md += "| horizon | precision | threads | K/V | p50 ms | p90 ms | p99 ms | GMAC int8 / fp32 | GB weights | floor ms | "
         "measured / floor |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const Row& r : rows) {
-    const double floor = std::max(r.floor_compute_ms, r.floor_memory_ms);
+    const double floor = floor_of(r.floor_compute_ms, r.floor_memory_ms);
     char b[320];
     std::snprintf(b, sizeof b, "| %d | %s | %d | %s | %.1f | %.1f | %.1f | %.1f / %.1f | %.2f | %.1f (%s) | %.2f |\n",
                   r.horizon, r.precision.c_str(), r.threads, r.kv.c_str(), r.ms.p50, r.ms.p90, r.ms.p99,

@@ -88,6 +88,10 @@ int measure_one(const std::string& ck, int embodiment, const std::string& prec, 
 }  // namespace
 
 int run_memory(const Options& o, const char* /*argv0*/) {
+  if (const kernels::IsaChoice isa = kernels::choose_isa_from_env(); isa.error != nullptr) {
+    std::fprintf(stderr, "pointact-bench: %s\n", isa.error);
+    return 2;
+  }
   std::string rows;
   std::string md = "| horizon | precision | threads | plan MB (weights + arena) | resident growth MB | growth / plan | "
                    "growth during run MB | peak RSS MB |\n|---|---|---|---|---|---|---|---|\n";

@@ -173,6 +173,7 @@ int run_pipeline(const Options& o) {
           state->stamp_ns = now;
           instr->stamp_ns = now;
           feat.stamp_ns = now;
+          feat.sample_id = static_cast<std::uint64_t>(i) + 1;  // a new VL sample every tick: cold K/V (worst case)
           g->source_stamp_ns = depth.newest_stamp_ns();
           pipeline::TickInputs in;
           in.now_ns = now;

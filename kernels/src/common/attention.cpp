@@ -24,6 +24,9 @@ std::size_t attention_scratch_floats(const AttentionShape& shape) {
 bool attention(const AttentionShape& shape, const float* q, const float* k, const float* v,
                const std::uint8_t* key_mask, float scale, float* out, float* scratch, ThreadPool* pool, Isa isa) {
   if (!valid(shape)) return false;
+  // The GEMMs are guarded by their packed weights; here the caller names the ISA, so check it.
+  static const IsaSupport support = detect_isa_support();
+  if (!support.has(isa)) return false;
   internal::AttentionJob job{&shape, q, k, v, key_mask, scale, out, scratch, attention_scratch_floats(shape)};
   parallel_run(pool, shape.num_heads, internal::ekernel(isa)->attention_head, &job);
   return true;

@@ -36,29 +36,41 @@ static inline void activate_impl(Activation act, float* x, std::size_t n) {
 // memcpy in place rather than load/store helpers.
 typedef float Vec16 __attribute__((vector_size(64), aligned(4)));
 
-// One head: scores s[t] = (Σ_d q[d]·k[t][d]) · scale, the sum in d order, computed 64 keys at a time from
-// a transposed, zero-padded copy of the head's keys (kᵀ[d][t] in scratch), so the accumulators stay in
-// registers and no horizontal sums are needed; then a masked softmax and out = Σ_t p[t]·v[t] in t order.
+// One head over the unmasked keys only (in key order; masked keys never enter the arithmetic, so a
+// non-finite padding token cannot leak in through 0 · inf): scores s[t] = (Σ_d q[d]·k[t][d]) · scale, the
+// sum in d order, 64 keys at a time from a transposed, zero-padded copy of those keys (kᵀ[d][j] in
+// scratch), so the accumulators stay in registers with no horizontal sums; then softmax and
+// out = Σ_j p[j]·v[key j] in key order.
 static inline void attention_head_impl(const AttentionJob& j, int h, int thread) {
   const AttentionShape& s = *j.shape;
-  const int dh = s.head_dim, nq = s.num_queries, nk = s.num_keys;
-  const int nkp = (nk + kAttnKeyBlock - 1) / kAttnKeyBlock * kAttnKeyBlock;
+  const int dh = s.head_dim, nq = s.num_queries;
+  int keys[kMaxAttentionKeys];
+  int nk = 0;
+  for (int t = 0; t < s.num_keys; ++t) {
+    if (j.mask == nullptr || j.mask[t] != 0) keys[nk++] = t;
+  }
+  const int nkp = (s.num_keys + kAttnKeyBlock - 1) / kAttnKeyBlock * kAttnKeyBlock;  // the scratch's stride
+  const int nkb = (nk + kAttnKeyBlock - 1) / kAttnKeyBlock * kAttnKeyBlock;         // blocks actually used
   // __restrict: scores, the transposed keys and the inputs never overlap.
   float* __restrict scores = j.scratch + j.scratch_stride * static_cast<std::size_t>(thread);
   float* __restrict kt = scores + static_cast<std::size_t>(nq) * nkp;  // [dh][nkp]
-  const float neg_inf = -std::numeric_limits<float>::infinity();
   for (int d = 0; d < dh; ++d) {
     float* __restrict row = kt + static_cast<std::size_t>(d) * nkp;
-    for (int t = nk; t < nkp; ++t) row[t] = 0.0f;
+    for (int t = nk; t < nkb; ++t) row[t] = 0.0f;
   }
   for (int t = 0; t < nk; ++t) {
-    const float* __restrict kr = j.k + static_cast<std::size_t>(t) * s.ldk + h * dh;
+    const float* __restrict kr = j.k + static_cast<std::size_t>(keys[t]) * s.ldk + h * dh;
     for (int d = 0; d < dh; ++d) kt[static_cast<std::size_t>(d) * nkp + t] = kr[d];
   }
   for (int i = 0; i < nq; ++i) {
     const float* __restrict qi = j.q + static_cast<std::size_t>(i) * s.ldq + h * dh;
+    float* __restrict oi = j.out + static_cast<std::size_t>(i) * s.ldo + h * dh;
+    if (nk == 0) {  // every key masked: defined as zeros
+      for (int d = 0; d < dh; ++d) oi[d] = 0;
+      continue;
+    }
     float* __restrict si = scores + static_cast<std::size_t>(i) * nkp;
-    for (int t0 = 0; t0 < nkp; t0 += kAttnKeyBlock) {
+    for (int t0 = 0; t0 < nkb; t0 += kAttnKeyBlock) {
       // Four named accumulators (not an array): GCC keeps arrays of vectors in memory.
       Vec16 a0 = {}, a1 = {}, a2 = {}, a3 = {}, k0, k1, k2, k3;
       for (int d = 0; d < dh; ++d) {
@@ -78,34 +90,23 @@ static inline void attention_head_impl(const AttentionJob& j, int h, int thread)
       std::memcpy(si + t0 + 32, &a2, sizeof a2);
       std::memcpy(si + t0 + 48, &a3, sizeof a3);
     }
-    float mx = neg_inf;
+    float mx = -std::numeric_limits<float>::infinity();
     for (int t = 0; t < nk; ++t) {
-      const bool masked = j.mask != nullptr && j.mask[t] == 0;
-      si[t] = masked ? neg_inf : si[t] * j.scale;
+      si[t] *= j.scale;
       mx = si[t] > mx ? si[t] : mx;
     }
-    float* __restrict oi = j.out + static_cast<std::size_t>(i) * s.ldo + h * dh;
-    if (mx == neg_inf) {  // every key masked: defined as zeros
-      for (int d = 0; d < dh; ++d) oi[d] = 0;
-      continue;
-    }
-    // exp_approx clamps its argument, so a masked key (−inf) would get e^−87, not 0: zero it explicitly,
-    // with a select that keeps the loop branch-free for the vectoriser.
-    for (int t = 0; t < nk; ++t) {
-      const float e = exp_approx(si[t] - mx);
-      si[t] = si[t] == neg_inf ? 0.0f : e;
-    }
+    for (int t = 0; t < nk; ++t) si[t] = exp_approx(si[t] - mx);
     float sum = 0;
     for (int t = 0; t < nk; ++t) sum += si[t];
     const float inv = 1.0f / sum;
     for (int t = 0; t < nk; ++t) si[t] *= inv;
-    // out[d] = Σ_t p[t]·v[t][d], t in order: 16 columns per register, 3 registers at a time (head_dim 48).
+    // out[d] = Σ_j p[j]·v[key j][d], in key order: 16 columns per register, 3 registers at a time (head_dim 48).
     int d0 = 0;
     for (; d0 + 48 <= dh; d0 += 48) {
       Vec16 o0 = {}, o1 = {}, o2 = {}, v0, v1, v2;
       for (int t = 0; t < nk; ++t) {
         const float p = si[t];
-        const float* vt = j.v + static_cast<std::size_t>(t) * s.ldv + h * dh + d0;
+        const float* vt = j.v + static_cast<std::size_t>(keys[t]) * s.ldv + h * dh + d0;
         std::memcpy(&v0, vt, sizeof v0);
         std::memcpy(&v1, vt + 16, sizeof v1);
         std::memcpy(&v2, vt + 32, sizeof v2);
@@ -121,14 +122,14 @@ static inline void attention_head_impl(const AttentionJob& j, int h, int thread)
       Vec16 o = {};
       for (int t = 0; t < nk; ++t) {
         Vec16 v;
-        std::memcpy(&v, j.v + static_cast<std::size_t>(t) * s.ldv + h * dh + d0, sizeof v);
+        std::memcpy(&v, j.v + static_cast<std::size_t>(keys[t]) * s.ldv + h * dh + d0, sizeof v);
         o += si[t] * v;
       }
       std::memcpy(oi + d0, &o, sizeof o);
     }
     for (; d0 < dh; ++d0) {
       float o = 0;
-      for (int t = 0; t < nk; ++t) o += si[t] * j.v[static_cast<std::size_t>(t) * s.ldv + h * dh + d0];
+      for (int t = 0; t < nk; ++t) o += si[t] * j.v[static_cast<std::size_t>(keys[t]) * s.ldv + h * dh + d0];
       oi[d0] = o;
     }
   }

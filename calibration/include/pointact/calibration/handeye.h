@@ -58,14 +58,17 @@ struct HandEyeResult {
   geometry::Isometry3d X = geometry::Isometry3d::Identity();  ///< T_base_cam or T_gripper_cam (refined)
   geometry::Isometry3d Y = geometry::Isometry3d::Identity();  ///< T_gripper_board or T_base_board
   std::vector<MethodResult> methods;                          ///< PARK, TSAI, ANDREFF
-  int pairs_used = 0, pairs_dropped = 0;
+  int pairs_used = 0;                       ///< all pairs of the samples kept (what OpenCV's solvers use)
+  int pairs_dropped = 0;                    ///< samples dropped by the relative-rotation window
+  std::vector<std::string> dropped_samples;
   double axxb_rot_rms_deg = 0, axxb_trans_rms_mm = 0;         ///< AX = XB over the pairs used
   std::vector<SampleResidual> samples;
-  std::vector<std::string> suspects;
+  std::vector<std::string> suspects;  ///< excluded: the result is the solve without them
 };
 
 /// Solves from robot poses and board poses (same order). "" on success, else why there is no result:
-/// fewer than 3 samples, count mismatch, non-finite input, all rotations about one axis, too few pairs.
+/// fewer than 3 samples, count mismatch, non-finite input, all rotations about one axis, too few samples
+/// once near-duplicate rotations are dropped, or no solution without the suspect samples.
 std::string solve_handeye(HandEyeSetup setup, const std::vector<PoseSample>& robot,
                           const std::vector<geometry::Isometry3d>& T_cam_board, const std::vector<double>& reproj_rms,
                           const HandEyeOptions& opt, HandEyeResult* out);

@@ -26,7 +26,7 @@ std::size_t attention_scratch_floats(const AttentionShape& shape);
 
 /// out = softmax(q kᵀ · scale, masked) v per head. key_mask[j] = 0 excludes key j (nullptr: all keys);
 /// a query whose keys are all masked gets zeros. `scratch`: attention_scratch_floats × pool threads.
-/// Returns false (and writes nothing) on an invalid shape. `isa` picks the compilation (every ISA gives
+/// Returns false (and writes nothing) on an invalid shape or an `isa` this CPU lacks. `isa` picks the compilation (every ISA gives
 /// the same bits; wider vectors are faster).
 bool attention(const AttentionShape& shape, const float* q, const float* k, const float* v,
                const std::uint8_t* key_mask, float scale, float* out, float* scratch, ThreadPool* pool,

@@ -73,8 +73,10 @@ class Gr00tHead {
   bool run(const Gr00tHeadInputs& in, float* chunk, kernels::ThreadPool* pool, std::string* error);
 
   const Gr00tHeadDims& dims() const { return dims_; }
-  /// The work run() does for `num_vl` tokens; vl_cached: the VL sample is the one already cached.
-  Gr00tHeadCost cost(int num_vl, bool vl_cached) const;
+  /// The work run() does for `num_vl` tokens, with a displacement (the spatial MLP runs); vl_cached: the
+  /// VL sample is the one already cached. Attention only visits unmasked keys: text_keys / image_keys are
+  /// the attended text and image tokens (−1: all num_vl).
+  Gr00tHeadCost cost(int num_vl, bool vl_cached, int text_keys = -1, int image_keys = -1) const;
   /// The spatial MLP alone: z = fc2(relu(fc1(d))) into z[hidden], as run() computes it. Returns the
   /// number of floats written (0 without a spatial MLP). Uses the head's buffers: not concurrent with run().
   std::size_t spatial_embedding(const float* displacement_m, float* z, kernels::ThreadPool* pool);
