@@ -6,7 +6,8 @@ add_executable(pointact-bench
   src/head_inputs.cpp
   src/machine_report.cpp
   src/memory_bench.cpp
-  src/pipeline_bench.cpp)
+  src/pipeline_bench.cpp
+  src/report_io.cpp)
 target_link_libraries(pointact-bench PRIVATE pointact::bench_machine pointact::models pointact::pipeline
                       pointact::geometry pointact::core pointact_warnings)
 install(TARGETS pointact-bench RUNTIME DESTINATION bin COMPONENT bench)

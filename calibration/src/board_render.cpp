@@ -72,4 +72,23 @@ cv::Mat render_board(const BoardRenderer& r, const RayTable& rays, const geometr
   return out;
 }
 
+cv::Mat render_board_depth(const BoardSpec& board, const geometry::Intrinsics& k, const geometry::Isometry3d& T_cam_board,
+                           double depth_scale_m) {
+  cv::Mat depth(k.height, k.width, CV_16UC1, cv::Scalar(0));
+  const Eigen::Vector3d n = T_cam_board.rotation().col(2), p = T_cam_board.translation();
+  const geometry::Isometry3d T_board_cam = T_cam_board.inverse();
+  for (int v = 0; v < k.height; ++v) {
+    for (int u = 0; u < k.width; ++u) {
+      Eigen::Vector3d ray;
+      if (geometry::deproject(k, Eigen::Vector2d(u, v), 1.0, &ray) != geometry::GeomStatus::kOk) continue;
+      const double z = n.dot(p) / n.dot(ray);  // the board plane's depth along this pixel's ray
+      const Eigen::Vector3d q = T_board_cam * (z * ray);
+      if (z > 0 && q.x() >= 0 && q.y() >= 0 && q.x() <= board.width_m() && q.y() <= board.height_m()) {
+        depth.at<std::uint16_t>(v, u) = static_cast<std::uint16_t>(std::lround(z / depth_scale_m));
+      }
+    }
+  }
+  return depth;
+}
+
 }  // namespace pointact::calibration

@@ -25,6 +25,7 @@
 #include "pointact/calibration/intrinsics_calib.h"
 #include "pointact/calibration/synthetic.h"
 #include "pointact/geometry/calibration_file.h"
+#include "pointact/geometry/camera_fixtures.h"
 #include "pointact/geometry/camera_model.h"
 #include "pointact/geometry/lift.h"
 #include "capture.h"
@@ -132,17 +133,8 @@ std::vector<std::string> list_images(const std::string& dir) {
 }
 
 geometry::Intrinsics synth_camera() {
-  // D435 colour 640×480 (camera.md §3), with a little Brown-Conrady distortion so it is estimated.
-  geometry::Intrinsics k;
-  k.width = 640;
-  k.height = 480;
-  k.fx = 612.405;
-  k.fy = 610.649;
-  k.ppx = 314.251;
-  k.ppy = 237.778;
-  k.model = geometry::DistortionModel::kBrownConrady;
-  k.coeffs = {0.08, -0.15, 0.0005, -0.0004, 0.05};
-  return k;
+  // The D435 colour fixture with a little Brown-Conrady distortion, so that it is estimated too.
+  return geometry::d435_color_640x480(geometry::DistortionModel::kBrownConrady, {0.08, -0.15, 0.0005, -0.0004, 0.05});
 }
 
 std::string transform_yaml(const char* key, const geometry::Isometry3d& T) {
@@ -473,20 +465,8 @@ int cmd_synth(int argc, char** argv) {
       return fail("cannot write " + (out / name).string());
     }
     if (kind == "intrinsics") continue;
-    // Aligned depth of the board (z16, mm; 0 = no return off the board), for depthcheck and lift.
-    cv::Mat depth(k.height, k.width, CV_16UC1, cv::Scalar(0));
-    const Eigen::Vector3d nb = poses[i].rotation().col(2), pb = poses[i].translation();
-    for (int v = 0; v < k.height; ++v) {
-      for (int u = 0; u < k.width; ++u) {
-        Eigen::Vector3d ray;
-        if (geometry::deproject(k, Eigen::Vector2d(u, v), 1.0, &ray) != geometry::GeomStatus::kOk) continue;
-        const double z = nb.dot(pb) / nb.dot(ray);
-        const Eigen::Vector3d q = poses[i].inverse() * (z * ray);
-        if (z > 0 && q.x() >= 0 && q.y() >= 0 && q.x() <= board.width_m() && q.y() <= board.height_m()) {
-          depth.at<std::uint16_t>(v, u) = static_cast<std::uint16_t>(std::lround(z / c.depth_scale_m));
-        }
-      }
-    }
+    // Aligned depth of the board (0 = no return off the board), for depthcheck and lift.
+    const cv::Mat depth = render_board_depth(board, k, poses[i], c.depth_scale_m);
     std::snprintf(name, sizeof name, "depth_%03zu.png", i);
     if (!cv::imwrite((out / name).string(), depth)) return fail("cannot write " + (out / name).string());
   }

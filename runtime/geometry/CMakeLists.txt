@@ -9,5 +9,6 @@ pointact_library(geometry
     src/lift.cpp
     src/calibration_file.cpp
     src/self_check.cpp
+    src/camera_fixtures.cpp
   DEPS Eigen3::Eigen
   PRIVATE_DEPS pointact::config)

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 
+#include "pointact/geometry/camera_fixtures.h"
 #include "pointact/geometry/lift.h"
 #include "pointact/rig/arm_sim.h"
 #include "pointact/rig/oracle.h"
@@ -115,7 +116,7 @@ TEST(Rig, DepthNoiseRmsMatchesTheFormulaAtHalfOneAndTwoMetres) {
   ASSERT_TRUE(r);
   for (double z : {0.5, 1.0, 2.0}) {
     Scene s;
-    s.color = d435_color_640x480();
+    s.color = geometry::d435_color_640x480(geometry::DistortionModel::kInverseBrownConrady);
     s.T_base_cam = geometry::Isometry3d::Identity();  // camera = base; a wall facing it at z
     Body wall;
     wall.name = "wall";

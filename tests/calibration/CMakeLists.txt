@@ -62,7 +62,7 @@ if(TARGET pointact-calib)
   # capture against the rig's camera and arm on DDS: three synchronised samples in the handeye format.
   if(TARGET pointact-rig)
     add_test(NAME calib_cli_capture_from_the_rig
-             COMMAND sh -c "rm -rf cap && ($<TARGET_FILE:pointact-rig> serve --domain 94 --seconds 10 > serve.log &) && sleep 1 && ${_c} capture --calib e2h/calibration.yaml --out cap --interval 0.3 --count 3 --domain 94 --profile loopback && test -s cap/pose_002.png && test -s cap/depth_002.png && test $(wc -l < cap/poses.csv) -eq 4"
+             COMMAND sh -c "rm -rf cap; $<TARGET_FILE:pointact-rig> serve --domain 94 --seconds 8 > serve.log & pid=$!; sleep 1; ${_c} capture --calib e2h/calibration.yaml --out cap --interval 0.3 --count 3 --domain 94 --profile loopback; rc=$?; kill $pid; wait $pid; test $rc -eq 0 && test -s cap/pose_002.png && test -s cap/depth_002.png && test $(wc -l < cap/poses.csv) -eq 4"
              WORKING_DIRECTORY ${_d})
     set_tests_properties(calib_cli_capture_from_the_rig PROPERTIES FIXTURES_REQUIRED calib_results LABELS "calibration;integration"
                          RUN_SERIAL TRUE TIMEOUT 60)

@@ -14,6 +14,7 @@
 #include "pointact/calibration/intrinsics_calib.h"
 #include "pointact/calibration/synthetic.h"
 #include "pointact/geometry/calibration_file.h"
+#include "pointact/geometry/camera_fixtures.h"
 #include "pointact/geometry/camera_model.h"
 
 namespace pointact::calibration {
@@ -26,18 +27,8 @@ BoardSpec board(const char* s) {
 }
 
 geometry::Intrinsics d435(bool distorted) {
-  geometry::Intrinsics k;
-  k.width = 640;
-  k.height = 480;
-  k.fx = 612.405;
-  k.fy = 610.649;
-  k.ppx = 314.251;
-  k.ppy = 237.778;
-  if (distorted) {
-    k.model = geometry::DistortionModel::kBrownConrady;
-    k.coeffs = {0.08, -0.15, 0.0005, -0.0004, 0.05};
-  }
-  return k;
+  return distorted ? geometry::d435_color_640x480(geometry::DistortionModel::kBrownConrady, {0.08, -0.15, 0.0005, -0.0004, 0.05})
+                   : geometry::d435_color_640x480();
 }
 
 double rot_err_deg(const geometry::Isometry3d& a, const geometry::Isometry3d& b) {

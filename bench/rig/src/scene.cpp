@@ -3,6 +3,8 @@
 #include <cmath>
 #include <limits>
 
+#include "pointact/geometry/camera_fixtures.h"
+
 namespace pointact::rig {
 
 int Scene::find(const std::string& name) const {
@@ -12,17 +14,6 @@ int Scene::find(const std::string& name) const {
   return -1;
 }
 
-geometry::Intrinsics d435_color_640x480() {
-  geometry::Intrinsics k;
-  k.width = 640;
-  k.height = 480;
-  k.fx = 612.405;
-  k.fy = 610.649;
-  k.ppx = 314.251;
-  k.ppy = 237.778;
-  k.model = geometry::DistortionModel::kInverseBrownConrady;
-  return k;
-}
 
 namespace {
 Body body(const std::string& name, Shape s, Eigen::Vector3d size, Eigen::Vector3d center, Eigen::Vector3f rgb,
@@ -42,7 +33,8 @@ Body body(const std::string& name, Shape s, Eigen::Vector3d size, Eigen::Vector3
 
 Scene make_tabletop_scene(const Eigen::Vector2d& shift) {
   Scene s;
-  s.color = d435_color_640x480();
+  // The D435 colour fixture; the SDK reports inverse Brown-Conrady (zero coefficients) for this stream.
+  s.color = geometry::d435_color_640x480(geometry::DistortionModel::kInverseBrownConrady);
   // Table: 1.2 × 0.8 m, top at z = 0, centred at x = 0.6 (in front of the robot base).
   s.bodies.push_back(body("table", Shape::kBox, {0.8, 1.2, 0.04}, {0.6, 0.0, -0.02}, {0.55f, 0.45f, 0.35f}, 0, false, false, 0));
   const Eigen::Vector3d d(shift.x(), shift.y(), 0);

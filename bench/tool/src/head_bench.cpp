@@ -18,6 +18,7 @@
 #include "pointact/kernels/thread_pool.h"
 #include "pointact/models/gr00t_head.h"
 #include "pointact/models/safetensors.h"
+#include "report_io.h"
 #include "stats.h"
 
 namespace pointact::bench {
@@ -39,12 +40,6 @@ struct Row {
   models::Gr00tHeadCost cost;
   double floor_compute_ms = 0, floor_memory_ms = 0, load_s = 0;
 };
-
-bool write_file(const std::string& path, const std::string& text) {
-  std::ofstream f(path);
-  f << text;
-  return static_cast<bool>(f);
-}
 
 }  // namespace
 
@@ -186,18 +181,7 @@ int run_head(const Options& o) {
                   r.floor_compute_ms >= r.floor_memory_ms ? "compute" : "memory", r.ms.p50 / floor);
     md += b;
   }
-  if (o.json_path.empty()) {
-    std::fputs(json.c_str(), stdout);
-  } else if (!write_file(o.json_path, json)) {
-    std::fprintf(stderr, "pointact-bench head: cannot write %s\n", o.json_path.c_str());
-    return 1;
-  }
-  if (!o.markdown_path.empty() && !write_file(o.markdown_path, md)) {
-    std::fprintf(stderr, "pointact-bench head: cannot write %s\n", o.markdown_path.c_str());
-    return 1;
-  }
-  std::fputs(md.c_str(), stderr);
-  return 0;
+  return write_reports("head", o, json, md) ? 0 : 1;
 }
 
 }  // namespace pointact::bench

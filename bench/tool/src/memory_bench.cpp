@@ -13,6 +13,7 @@
 #include "commands.h"
 #include "head_inputs.h"
 #include "json_writer.h"
+#include "report_io.h"
 #include "pointact/bench/machine_probe.h"
 #include "pointact/kernels/isa.h"
 #include "pointact/kernels/thread_pool.h"
@@ -144,22 +145,7 @@ int run_memory(const Options& o, const char* /*argv0*/) {
   m.end_object();
   const std::string json =
       "{\n\"report\": \"pointact-bench memory\",\n\"machine\": " + m.text() + ",\n\"memory\": [\n" + rows + "\n]\n}\n";
-  if (o.json_path.empty()) {
-    std::fputs(json.c_str(), stdout);
-  } else {
-    std::ofstream f(o.json_path);
-    f << json;
-    if (!f) {
-      std::fprintf(stderr, "pointact-bench memory: cannot write %s\n", o.json_path.c_str());
-      return 1;
-    }
-  }
-  if (!o.markdown_path.empty()) {
-    std::ofstream f(o.markdown_path);
-    f << md;
-  }
-  std::fputs(md.c_str(), stderr);
-  return 0;
+  return write_reports("memory", o, json, md) ? 0 : 1;
 }
 
 }  // namespace pointact::bench

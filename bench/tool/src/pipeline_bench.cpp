@@ -13,11 +13,13 @@
 #include "json_writer.h"
 #include "machine_report.h"
 #include "pointact/core/clock.h"
+#include "pointact/geometry/camera_fixtures.h"
 #include "pointact/geometry/lift.h"
 #include "pointact/kernels/thread_pool.h"
 #include "pointact/models/gr00t_head.h"
 #include "pointact/models/safetensors.h"
 #include "pointact/pipeline/pipeline.h"
+#include "report_io.h"
 #include "stats.h"
 
 namespace pointact::bench {
@@ -26,13 +28,7 @@ namespace {
 geometry::Calibration bench_calibration() {
   geometry::Calibration c;
   c.camera_name = "bench_d435_like";
-  c.color.width = 640;
-  c.color.height = 480;
-  c.color.fx = 612.405;  // a D435 colour stream at 640×480 (camera.md §3)
-  c.color.fy = 610.649;
-  c.color.ppx = 314.251;
-  c.color.ppy = 237.778;
-  c.color.model = geometry::DistortionModel::kInverseBrownConrady;
+  c.color = geometry::d435_color_640x480(geometry::DistortionModel::kInverseBrownConrady);
   c.T_base_cam = geometry::make_transform(
       Eigen::AngleAxisd(2.2, Eigen::Vector3d(0, 1, 0.3).normalized()).toRotationMatrix(), Eigen::Vector3d(1.3, 0, 0.55));
   c.base_extrinsic.method = "synthetic (benchmark)";
@@ -223,22 +219,7 @@ int run_pipeline(const Options& o) {
   w.end_array();
   w.end_object();
   const std::string json = w.text() + "\n";
-  if (o.json_path.empty()) {
-    std::fputs(json.c_str(), stdout);
-  } else {
-    std::ofstream f(o.json_path);
-    f << json;
-    if (!f) {
-      std::fprintf(stderr, "pointact-bench pipeline: cannot write %s\n", o.json_path.c_str());
-      return 1;
-    }
-  }
-  if (!o.markdown_path.empty()) {
-    std::ofstream f(o.markdown_path);
-    f << md;
-  }
-  std::fputs(md.c_str(), stderr);
-  return 0;
+  return write_reports("pipeline", o, json, md) ? 0 : 1;
 }
 
 }  // namespace pointact::bench

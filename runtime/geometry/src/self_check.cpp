@@ -3,24 +3,14 @@
 #include <cmath>
 #include <cstdio>
 
+#include "pointact/geometry/camera_fixtures.h"
 #include "pointact/geometry/camera_model.h"
 #include "pointact/geometry/lift.h"
 
 namespace pointact::geometry {
 namespace {
 
-Intrinsics d435_color(DistortionModel model, std::array<double, 5> coeffs) {
-  Intrinsics k;
-  k.width = 640;
-  k.height = 480;
-  k.fx = 612.405;
-  k.fy = 610.649;
-  k.ppx = 314.251;
-  k.ppy = 237.778;
-  k.model = model;
-  k.coeffs = coeffs;
-  return k;
-}
+Intrinsics d435_color(DistortionModel model, std::array<double, 5> coeffs) { return d435_color_640x480(model, coeffs); }
 
 std::string format(const char* fmt, double a, double b = 0) {
   char buf[160];

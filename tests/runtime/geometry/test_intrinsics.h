@@ -3,21 +3,13 @@
 
 #include <vector>
 
+#include "pointact/geometry/camera_fixtures.h"
 #include "pointact/geometry/intrinsics.h"
 
 namespace pointact::geometry::testing {
 
 inline Intrinsics d435_color(DistortionModel model, std::array<double, 5> coeffs = {}) {
-  Intrinsics k;
-  k.width = 640;
-  k.height = 480;
-  k.fx = 612.405;
-  k.fy = 610.649;
-  k.ppx = 314.251;
-  k.ppy = 237.778;
-  k.model = model;
-  k.coeffs = coeffs;
-  return k;
+  return d435_color_640x480(model, coeffs);
 }
 
 struct NamedIntrinsics {

@@ -40,10 +40,6 @@ struct Scene {
 /// down. `objects_shift_m` moves the graspable objects (position perturbation).
 Scene make_tabletop_scene(const Eigen::Vector2d& objects_shift_m = Eigen::Vector2d::Zero());
 
-/// D435 colour intrinsics at 640 × 480 (camera.md §3: fx 612.405, fy 610.649, ppx 314.251, ppy 237.778;
-/// inverse Brown-Conrady with zero coefficients, i.e. a pinhole).
-geometry::Intrinsics d435_color_640x480();
-
 /// Nearest intersection of the ray from the camera through pixel (u, v) with the scene (analytic, for
 /// ground truth). False if the ray hits nothing. *instance gets the body's id.
 bool raycast(const Scene& scene, double u, double v, Eigen::Vector3d* p_base_m, int* body_index);
