@@ -83,7 +83,7 @@ int main(int argc, char** argv) {
       cv::putText(img, b, {8, y + 4}, font, 0.4, {60, 60, 60}, 1, cv::LINE_AA);
     }
   }
-  cv::putText(img, "chunk latency, ms (p50, log scale)", {8, top - 30}, font, 0.5, {0, 0, 0}, 1, cv::LINE_AA);
+  cv::putText(img, "chunk latency, ms (p50, log scale)", {8, top - 12}, font, 0.5, {0, 0, 0}, 1, cv::LINE_AA);
   const std::string machine = root["machine"]["cpu"].as<std::string>("") + ", ISA " +
                               root["machine"]["isa"].as<std::string>("");
   cv::putText(img, "GR00T N1.6 head, full size, 122 VL tokens: " + machine, {8, 20}, font, 0.5, {0, 0, 0}, 1,
