@@ -2,7 +2,7 @@
 # with the spatial MLP, memory planning and pointact-convert build on it (models issue).
 pointact_library(models
   SOURCES src/safetensors.cpp src/gr00t_head.cpp src/sha256.cpp
-  DEPS pointact::kernels
+  DEPS pointact::kernels pointact::core
   PRIVATE_DEPS pointact::yaml_cpp)
 
 add_executable(pointact-convert tools/pointact_convert.cpp)

@@ -96,9 +96,10 @@ int run_config(const std::string& path, bool check_only) {
     return 1;
   }
   std::string summary;
-  auto node = pointact::node::Node::create(cfg, &err, &summary);
-  if (!node) {
-    std::fprintf(stderr, "pointactd: %s\n", err.c_str());
+  std::unique_ptr<pointact::node::Node> node;
+  const pointact::Status st = pointact::node::Node::create(cfg, &node, &summary);
+  if (!st.is_ok()) {
+    std::fprintf(stderr, "pointactd: %s\n", st.message());
     return 1;
   }
   std::printf("config: %s\n%s", path.c_str(), summary.c_str());

@@ -766,16 +766,16 @@ std::unique_ptr<Gr00tHead> Gr00tHead::load_impl(const std::string& dir, int embo
   return head;
 }
 
-bool Gr00tHead::run(const Gr00tHeadInputs& in, float* chunk, kernels::ThreadPool* pool, std::string* error) {
+Status Gr00tHead::run(const Gr00tHeadInputs& in, float* chunk, kernels::ThreadPool* pool) {
   Impl& m = *impl_;
   const Gr00tHeadDims& d = m.d;
   if (in.num_vl < 1 || in.num_vl > d.max_vl_tokens) {
-    *error = "VL token count " + std::to_string(in.num_vl) + " outside [1, " + std::to_string(d.max_vl_tokens) + "]";
-    return false;
+    return Status::error(StatusCode::kInvalidArgument, "VL token count %d outside [1, %d]", in.num_vl,
+                         d.max_vl_tokens);
   }
   if (pool != nullptr && pool->size() > m.threads) {
-    *error = "thread pool larger than the head was loaded for";
-    return false;
+    return Status::error(StatusCode::kInvalidArgument, "thread pool of %d larger than the %d threads the head was loaded for",
+                         pool->size(), m.threads);
   }
   const int hd = d.hidden, H = d.horizon, T = 1 + H, Lv = in.num_vl;
   bool ok = true;  // every kernel call must accept its operands (they were all packed for one ISA)
@@ -859,8 +859,7 @@ bool Gr00tHead::run(const Gr00tHeadInputs& in, float* chunk, kernels::ThreadPool
       }
       if (!kernels::attention(shape, m.q.data(), kk, vv, mask, scale, m.attn.data(), m.scratch.data(), pool,
                               m.isa)) {
-        *error = "attention shape out of range";
-        return false;
+        return Status::error(StatusCode::kInternal, "attention shape out of range");
       }
       ok &= apply(blk.o, m.attn.data(), T, hd, m.tmp.data(), hd, Activation::kNone, m.qws, pool);
       kernels::add_inplace(m.z.data(), m.tmp.data(), static_cast<std::size_t>(T) * hd);
@@ -882,11 +881,11 @@ bool Gr00tHead::run(const Gr00tHeadInputs& in, float* chunk, kernels::ThreadPool
   }
   if (!ok) {
     m.cached_vl_sample = 0;
-    *error = "a kernel refused its operands (weights packed for an ISA this build lacks?)";
-    return false;
+    return Status::error(StatusCode::kInternal,
+                         "a kernel refused its operands (weights packed for an ISA this build lacks?)");
   }
   std::copy(m.x.begin(), m.x.end(), chunk);
-  return true;
+  return Status::ok();
 }
 
 Gr00tHeadCost Gr00tHead::cost(int num_vl, bool vl_cached, int text_keys, int image_keys) const {

@@ -1,6 +1,7 @@
-# Time, lock-free hand-off between threads, latency statistics, real-time thread settings.
+# The Status error type, time, lock-free hand-off between threads, latency statistics, real-time thread settings.
 pointact_library(core
   SOURCES
+    src/status.cpp
     src/clock.cpp
     src/latency_stats.cpp
     src/realtime.cpp

@@ -5,7 +5,8 @@ pointact_library(dds
     src/participant.cpp
     src/qos.cpp
     src/endpoint.cpp
-  DEPS pointact::msgs CycloneDDS::ddsc)
+    src/waitset.cpp
+  DEPS pointact::msgs pointact::core CycloneDDS::ddsc)
 install(FILES profiles/loopback.xml profiles/robot.xml DESTINATION share/pointact/dds COMPONENT firmware)
 
 # The shipped profiles are compiled into the library, so pointactd needs no data files to use them.

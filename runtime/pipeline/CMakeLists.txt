@@ -3,10 +3,13 @@
 # so tests and benchmarks drive it directly.
 pointact_library(pipeline
   SOURCES
+    src/tick_types.cpp
     src/subgoal.cpp
     src/vlm_reply.cpp
+    src/grounding.cpp
+    src/flow_noise.cpp
     src/normalization.cpp
     src/vl_features.cpp
     src/pipeline.cpp
-  DEPS pointact::msgs pointact::geometry pointact::sensors pointact::models pointact::core
+  DEPS pointact::geometry pointact::sensors pointact::models pointact::core
   PRIVATE_DEPS pointact::yaml_cpp)

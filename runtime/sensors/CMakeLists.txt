@@ -1,6 +1,6 @@
 # Camera frames into pointactd: a stamped depth history (the grounding is lifted with the frame of its
 # source image), the newest color frame for the VLM, and the sources behind one interface: a recorded
-# replay folder, or a realsense-ros style camera over DDS (the rig's synthetic camera publishes that way).
+# replay folder (the DDS camera source is runtime/dds_camera: this module links no DDS).
 pointact_library(sensors
   SOURCES
     src/depth_history.cpp
@@ -8,6 +8,5 @@ pointact_library(sensors
     src/jpeg_encoder.cpp
     src/replay_folder.cpp
     src/replay_source.cpp
-    src/dds_camera_source.cpp
-  DEPS pointact::core pointact::geometry pointact::dds
+  DEPS pointact::core pointact::geometry
   PRIVATE_DEPS pointact::png pointact::jpeg)

@@ -21,11 +21,10 @@ void Participant::destroy() {
   participant_ = domain_ = 0;
 }
 
-bool Participant::create(const DdsSettings& settings, std::string* error) {
+Status Participant::create(const DdsSettings& settings) {
   destroy();
   if (settings.domain_id < 0 || settings.domain_id > 232) {
-    *error = "dds.domain: expected 0..232, found " + std::to_string(settings.domain_id);
-    return false;
+    return Status::error(StatusCode::kInvalidArgument, "dds.domain: expected 0..232, found %d", settings.domain_id);
   }
   const auto domain_id = static_cast<dds_domainid_t>(settings.domain_id);
   std::string xml;
@@ -34,9 +33,10 @@ bool Participant::create(const DdsSettings& settings, std::string* error) {
     if (xml.empty()) {
       std::ifstream in(settings.profile);
       if (!in) {
-        *error = "dds.profile: '" + settings.profile +
-                 "' is neither a shipped profile (loopback, robot, default) nor a readable XML file";
-        return false;
+        return Status::error(StatusCode::kNotFound,
+                             "dds.profile: '%s' is neither a shipped profile (loopback, robot, default) nor a "
+                             "readable XML file",
+                             settings.profile.c_str());
       }
       std::ostringstream ss;
       ss << in.rdbuf();
@@ -45,21 +45,23 @@ bool Participant::create(const DdsSettings& settings, std::string* error) {
     domain_ = dds_create_domain(domain_id, xml.c_str());
     if (domain_ < 0) {
       // Without this check Cyclone would create the participant with its defaults (dds.md §4).
-      *error = "dds.profile '" + settings.profile + "': Cyclone refused the configuration (" +
-               dds_strretcode(domain_) + "); an unknown element or an unattainable socket buffer minimum?";
+      const dds_return_t rc = domain_;
       domain_ = 0;
-      return false;
+      return Status::error(StatusCode::kInvalidArgument,
+                           "dds.profile '%s': Cyclone refused the configuration (%s); an unknown element or an "
+                           "unattainable socket buffer minimum?",
+                           settings.profile.c_str(), dds_strretcode(rc));
     }
   }
   participant_ = dds_create_participant(domain_id, nullptr, nullptr);
   if (participant_ < 0) {
-    *error = std::string("dds_create_participant(domain ") + std::to_string(settings.domain_id) +
-             "): " + dds_strretcode(participant_);
+    const dds_return_t rc = participant_;
     participant_ = 0;
     destroy();
-    return false;
+    return Status::error(StatusCode::kUnavailable, "dds_create_participant(domain %d): %s", settings.domain_id,
+                         dds_strretcode(rc));
   }
-  return true;
+  return Status::ok();
 }
 
 }  // namespace pointact::dds

@@ -46,7 +46,7 @@ std::string parse_node_config(const std::string& text, const std::string& file, 
       MapReader m = root.map("control");
       if (m.has("mode")) c->control_mode = m.choice("mode", {"fixed_rate", "back_to_back"});
       if (m.has("rate_hz")) c->rate_hz = m.positive("rate_hz");
-      if (m.has("on_blocked")) c->publish_hold = m.choice("on_blocked", {"no_chunk", "hold"}) == "hold";
+      if (m.has("on_blocked")) c->pipeline.hold_on_blocked = m.choice("on_blocked", {"no_chunk", "hold"}) == "hold";
       if (m.has("dt_s")) c->pipeline.dt_s = static_cast<float>(m.positive("dt_s"));
       if (m.has("action_dim")) c->pipeline.action_dim = m.integer("action_dim", 7, 32);
       if (m.has("log_ticks")) c->log_ticks = m.boolean("log_ticks");

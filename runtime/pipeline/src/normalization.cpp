@@ -29,30 +29,34 @@ std::string read_group(const YAML::Node& group, const char* name, std::vector<do
 }
 }  // namespace
 
-std::string parse_normalization(const std::string& json, Normalization* out) {
+Status parse_normalization(const std::string& json, Normalization* out) {
   try {
     const YAML::Node root = YAML::Load(json);
     const YAML::Node n = root["normalization"];
-    if (!n.IsMap()) return "device model metadata has no 'normalization' statistics";
+    if (!n.IsMap()) return Status::error(StatusCode::kFormat, "device model metadata has no 'normalization' statistics");
     std::string err = read_group(n["state"], "state", &out->state_min, &out->state_max);
     if (err.empty()) err = read_group(n["action"], "action", &out->action_min, &out->action_max);
-    return err;
+    if (!err.empty()) return Status::error(StatusCode::kFormat, "%s", err.c_str());
+    return Status::ok();
   } catch (const YAML::Exception& e) {
-    return std::string("malformed device model metadata: ") + e.what();
+    return Status::error(StatusCode::kFormat, "malformed device model metadata: %s", e.what());
   }
 }
 
-std::string load_normalization(const std::string& model_path, Normalization* out) {
+Status load_normalization(const std::string& model_path, Normalization* out) {
   std::string err;
   auto file = models::SafetensorsFile::open(model_path, &err);
-  if (!file) return err;
+  if (!file) return Status::error(StatusCode::kNotFound, "%s", err.c_str());
   const auto it = file->metadata().find("pointact");
   if (it == file->metadata().end()) {
-    return model_path + ": not a pointact device model (no 'pointact' metadata); convert the checkpoint with "
-                        "pointact-convert first";
+    return Status::error(StatusCode::kFormat,
+                         "%s: not a pointact device model (no 'pointact' metadata); convert the checkpoint with "
+                         "pointact-convert first",
+                         model_path.c_str());
   }
-  err = parse_normalization(it->second, out);
-  return err.empty() ? "" : model_path + ": " + err;
+  Status st = parse_normalization(it->second, out);
+  if (!st.is_ok()) st.prefix("%s: ", model_path.c_str());
+  return st;
 }
 
 }  // namespace pointact::pipeline

@@ -1,5 +1,6 @@
 #include "pointact/pipeline/vl_features.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -12,7 +13,7 @@ void reserve_vl_frame(int max_tokens, int width, VlFeaturesFrame* frame) {
   frame->data.assign(static_cast<std::size_t>(max_tokens) * width, 0.0f);
 }
 
-void convert_vl_features(const msgs::VlFeatures& msg, int width, int max_tokens, std::uint64_t sample_id,
+void convert_vl_features(const VlFeaturesView& msg, int width, int max_tokens, std::uint64_t sample_id,
                          VlFeaturesFrame* f) {
   f->valid = false;
   f->problem[0] = '\0';
@@ -21,7 +22,7 @@ void convert_vl_features(const msgs::VlFeatures& msg, int width, int max_tokens,
   f->sample_id = sample_id;
   f->num_tokens = static_cast<int>(msg.num_tokens);
   f->width = static_cast<int>(msg.width);
-  const int cap = std::min<int>(max_tokens, static_cast<int>(pointact_msgs_msg_VlFeatures_Constants_MAX_TOKENS));
+  const int cap = std::min<int>({max_tokens, kMaxVlTokens, static_cast<int>(msg.mask_capacity)});
   if (static_cast<int>(msg.width) != width) {
     std::snprintf(f->problem, sizeof f->problem, "vl_features width %u, the model's VL width is %d", msg.width, width);
     return;
@@ -31,10 +32,10 @@ void convert_vl_features(const msgs::VlFeatures& msg, int width, int max_tokens,
     return;
   }
   std::size_t elem = 0;
-  switch (msg.dtype) {
-    case pointact_msgs_msg_VlFeatures_Constants_DTYPE_F32: elem = 4; break;
-    case pointact_msgs_msg_VlFeatures_Constants_DTYPE_BF16:
-    case pointact_msgs_msg_VlFeatures_Constants_DTYPE_F16: elem = 2; break;
+  switch (static_cast<VlDtype>(msg.dtype)) {
+    case VlDtype::kF32: elem = 4; break;
+    case VlDtype::kBf16:
+    case VlDtype::kF16: elem = 2; break;
     default:
       std::snprintf(f->problem, sizeof f->problem, "vl_features dtype %u is not f32/bf16/f16", msg.dtype);
       return;
@@ -44,9 +45,9 @@ void convert_vl_features(const msgs::VlFeatures& msg, int width, int max_tokens,
     return;
   }
   const std::size_t n = static_cast<std::size_t>(msg.num_tokens) * msg.width;
-  if (n * elem > sizeof msg.data) {
+  if (n * elem > msg.data_capacity) {
     std::snprintf(f->problem, sizeof f->problem, "vl_features %u tokens x %u x %zu B exceed the %zu-byte sample",
-                  msg.num_tokens, msg.width, elem, sizeof msg.data);
+                  msg.num_tokens, msg.width, elem, msg.data_capacity);
     return;
   }
   if (msg.data_length != n * elem) {
@@ -62,7 +63,7 @@ void convert_vl_features(const msgs::VlFeatures& msg, int width, int max_tokens,
     for (std::size_t i = 0; i < n; i += 1024) {
       const std::size_t m = std::min<std::size_t>(1024, n - i);
       std::memcpy(tmp, msg.data + 2 * i, m * 2);
-      if (msg.dtype == pointact_msgs_msg_VlFeatures_Constants_DTYPE_BF16) {
+      if (static_cast<VlDtype>(msg.dtype) == VlDtype::kBf16) {
         kernels::bf16_to_f32(tmp, dst + i, m);
       } else {
         kernels::f16_to_f32(tmp, dst + i, m);

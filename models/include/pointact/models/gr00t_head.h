@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "pointact/core/status.h"
 #include "pointact/kernels/isa.h"
 #include "pointact/kernels/sgemm.h"
 #include "pointact/kernels/thread_pool.h"
@@ -68,9 +69,9 @@ class Gr00tHead {
                                          int max_vl_tokens, int threads, std::string* error,
                                          Precision precision = Precision::kFp32);
 
-  /// One action chunk, normalised, [horizon][action_dim]. False (and *error) on inputs outside the
-  /// capacity; non-finite inputs are the caller's to reject.
-  bool run(const Gr00tHeadInputs& in, float* chunk, kernels::ThreadPool* pool, std::string* error);
+  /// One action chunk, normalised, [horizon][action_dim]. An error on inputs outside the capacity;
+  /// non-finite inputs are the caller's to reject. Allocates nothing, on success or failure.
+  Status run(const Gr00tHeadInputs& in, float* chunk, kernels::ThreadPool* pool);
 
   const Gr00tHeadDims& dims() const { return dims_; }
   /// The work run() does for `num_vl` tokens, with a displacement (the spatial MLP runs); vl_cached: the

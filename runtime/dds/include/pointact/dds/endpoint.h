@@ -1,14 +1,16 @@
-// Typed topic + reader/writer pairs over the participant. Readers take into the caller's preallocated
-// sample (never a loan: loans re-allocate on every take without shared memory, dds.md §2), so a take of a
-// fixed-size pointact type allocates nothing.
+// Typed readers and writers over the participant: each message type's descriptor, topic name and QoS
+// kind come from its TopicTraits (topics.h), so a topic cannot be opened with the wrong type or QoS.
+// Readers take into the caller's preallocated sample (never a loan: loans re-allocate on every take
+// without shared memory, dds.md §2), so a take of a fixed-size pointact type allocates nothing.
 #pragma once
 
 #include <dds/dds.h>
 
 #include <cstdint>
-#include <string>
 
+#include "pointact/core/status.h"
 #include "pointact/dds/qos.h"
+#include "pointact/dds/topics.h"
 
 namespace pointact::dds {
 
@@ -16,42 +18,63 @@ namespace pointact::dds {
 /// mask, or a "writer left" notification (never taken) would keep them triggered.
 inline constexpr std::uint32_t kTakeMask = DDS_NOT_READ_SAMPLE_STATE | DDS_ANY_VIEW_STATE | DDS_ALIVE_INSTANCE_STATE;
 
-class Reader {
- public:
-  Reader() = default;
-  ~Reader();
-  Reader(const Reader&) = delete;
-  Reader& operator=(const Reader&) = delete;
+namespace detail {
 
-  bool create(dds_entity_t participant, const dds_topic_descriptor_t* desc, const char* topic, TopicKind kind,
-              std::string* error);
-  /// Takes the newest unread sample into *sample (preallocated); true if there was one. *source_stamp_ns
-  /// (optional) receives the writer's source timestamp.
-  bool take(void* sample, std::int64_t* source_stamp_ns = nullptr);
-  /// Number of writers currently matched (liveliness): lets a test or log see a peer come and go.
+/// The untyped entity pair behind Reader<T> / Writer<T>.
+class Endpoint {
+ public:
+  Endpoint() = default;
+  ~Endpoint();
+  Endpoint(const Endpoint&) = delete;
+  Endpoint& operator=(const Endpoint&) = delete;
+
+  Status create_reader(dds_entity_t participant, const dds_topic_descriptor_t* desc, const char* topic,
+                       TopicKind kind);
+  Status create_writer(dds_entity_t participant, const dds_topic_descriptor_t* desc, const char* topic,
+                       TopicKind kind);
+  bool take(void* sample, std::int64_t* source_stamp_ns);
+  Status write(const void* sample);
   int matched_writers() const;
-  dds_entity_t handle() const { return reader_; }
+  int matched_readers() const;
+  dds_entity_t handle() const { return entity_; }
 
  private:
-  dds_entity_t topic_ = 0, reader_ = 0;
+  dds_entity_t topic_ = 0, entity_ = 0;
+  const char* topic_name_ = "";
 };
 
-class Writer {
- public:
-  Writer() = default;
-  ~Writer();
-  Writer(const Writer&) = delete;
-  Writer& operator=(const Writer&) = delete;
+}  // namespace detail
 
-  bool create(dds_entity_t participant, const dds_topic_descriptor_t* desc, const char* topic, TopicKind kind,
-              std::string* error);
-  /// dds_write; returns the Cyclone return code (0 = ok).
-  dds_return_t write(const void* sample);
-  int matched_readers() const;
-  dds_entity_t handle() const { return writer_; }
+template <class T>
+class Reader {
+ public:
+  /// On the type's topic, or on `topic` (camera topics are configurable).
+  Status create(dds_entity_t participant, const char* topic = TopicTraits<T>::kName) {
+    return ep_.create_reader(participant, TopicTraits<T>::descriptor(), topic, TopicTraits<T>::kKind);
+  }
+  /// Takes the newest unread sample into *sample (preallocated); true if there was one. *source_stamp_ns
+  /// (optional) receives the writer's source timestamp.
+  bool take(T* sample, std::int64_t* source_stamp_ns = nullptr) { return ep_.take(sample, source_stamp_ns); }
+  /// Number of writers currently matched (liveliness): lets a test or log see a peer come and go.
+  int matched_writers() const { return ep_.matched_writers(); }
+  dds_entity_t handle() const { return ep_.handle(); }
 
  private:
-  dds_entity_t topic_ = 0, writer_ = 0;
+  detail::Endpoint ep_;
+};
+
+template <class T>
+class Writer {
+ public:
+  Status create(dds_entity_t participant, const char* topic = TopicTraits<T>::kName) {
+    return ep_.create_writer(participant, TopicTraits<T>::descriptor(), topic, TopicTraits<T>::kKind);
+  }
+  Status write(const T& sample) { return ep_.write(&sample); }
+  int matched_readers() const { return ep_.matched_readers(); }
+  dds_entity_t handle() const { return ep_.handle(); }
+
+ private:
+  detail::Endpoint ep_;
 };
 
 }  // namespace pointact::dds

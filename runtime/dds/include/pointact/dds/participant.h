@@ -7,6 +7,8 @@
 
 #include <string>
 
+#include "pointact/core/status.h"
+
 namespace pointact::dds {
 
 /// Where the participant's Cyclone configuration comes from: "loopback" and "robot" are the shipped
@@ -27,8 +29,8 @@ class Participant {
   Participant(const Participant&) = delete;
   Participant& operator=(const Participant&) = delete;
 
-  /// Creates the domain and participant; false with *error naming the profile or the Cyclone error.
-  bool create(const DdsSettings& settings, std::string* error);
+  /// Creates the domain and participant; an error names the profile or the Cyclone error.
+  Status create(const DdsSettings& settings);
   void destroy();
   dds_entity_t handle() const { return participant_; }
   bool valid() const { return participant_ > 0; }

@@ -9,6 +9,7 @@
 #include <memory>
 #include <string>
 
+#include "pointact/core/status.h"
 #include "pointact/node/node_config.h"
 
 namespace pointact::node {
@@ -31,10 +32,10 @@ struct NodeStats {
 
 class Node {
  public:
-  /// Loads model, calibration and sensor source and creates DDS entities; nothing runs yet. On failure
-  /// returns null with *error naming the problem. *summary (optional) gets a few lines for --check.
-  static std::unique_ptr<Node> create(const NodeConfig& config, std::string* error, std::string* summary = nullptr,
-                                      ThreadHook hook = nullptr, void* hook_ctx = nullptr);
+  /// Loads model, calibration and sensor source and creates DDS entities; nothing runs yet. An error
+  /// names the problem. *summary (optional) gets a few lines for --check.
+  static Status create(const NodeConfig& config, std::unique_ptr<Node>* out, std::string* summary = nullptr,
+                       ThreadHook hook = nullptr, void* hook_ctx = nullptr);
   ~Node();
 
   /// Starts the helper threads and runs the control loop on the calling thread until *stop is true

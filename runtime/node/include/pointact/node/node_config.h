@@ -6,6 +6,7 @@
 
 #include "pointact/core/realtime.h"
 #include "pointact/dds/participant.h"
+#include "pointact/dds_camera/dds_camera_source.h"
 #include "pointact/pipeline/pipeline.h"
 #include "pointact/sensors/sensor_source.h"
 
@@ -20,12 +21,11 @@ struct NodeConfig {
   dds::DdsSettings dds;
   std::string control_mode = "fixed_rate";  ///< fixed_rate | back_to_back
   double rate_hz = 10.0;
-  bool publish_hold = false;            ///< on blocked ticks publish an explicit hold chunk
   pipeline::PipelineConfig pipeline;
   int depth_history_frames = 30;
   std::string sensor_source = "replay";  ///< replay | dds_camera | none
   sensors::ReplaySettings replay;
-  sensors::DdsCameraSettings dds_camera;
+  dds_camera::DdsCameraSettings dds_camera;
   double vlm_image_rate_hz = 2.0;       ///< 0 disables VLM images
   int jpeg_quality = 85;
   double health_rate_hz = 5.0;

@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "pointact/core/status.h"
+
 namespace pointact::pipeline {
 
 struct Normalization {
@@ -13,10 +15,10 @@ struct Normalization {
   std::vector<double> action_min, action_max;  ///< one entry per raw action dimension
 };
 
-/// Parses the "pointact" metadata JSON of a device model. "" on success.
-std::string parse_normalization(const std::string& metadata_json, Normalization* out);
-/// Reads it from a device model file. "" on success.
-std::string load_normalization(const std::string& model_path, Normalization* out);
+/// Parses the "pointact" metadata JSON of a device model.
+Status parse_normalization(const std::string& metadata_json, Normalization* out);
+/// Reads it from a device model file.
+Status load_normalization(const std::string& model_path, Normalization* out);
 
 /// x in raw units → [-1, 1] (clipped); a dimension with max == min maps to 0.
 inline double normalize_min_max(double x, double lo, double hi) {

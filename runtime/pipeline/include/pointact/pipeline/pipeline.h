@@ -1,21 +1,24 @@
 // One control tick of pointactd (DESIGN.md §1, method.md §2–3): check every input's age and values,
 // keep the episode's sub-goal, lift a new grounding through the depth frame of its source image, form
 // d = p_active − p_gripper, run the head and unnormalise its chunk into relative-EE actions. Anything
-// missing, stale or bad yields no motion and a reason. tick() never blocks and never allocates.
+// missing, stale or bad yields no motion and a reason. The tick's whole outcome (chunk or hold, whether
+// to publish it, reasons, health state, targets) is its report: the node only converts and publishes.
+// No DDS here (plain structs, tick_types.h), time from an injected clock; tick() never blocks or allocates.
 #pragma once
 
 #include <cstdint>
 #include <memory>
-#include <string>
 #include <vector>
 
+#include "pointact/core/clock.h"
+#include "pointact/core/status.h"
 #include "pointact/geometry/calibration_file.h"
 #include "pointact/geometry/robust_depth.h"
 #include "pointact/kernels/thread_pool.h"
 #include "pointact/models/gr00t_head.h"
-#include "pointact/msgs/msgs.h"
 #include "pointact/pipeline/normalization.h"
 #include "pointact/pipeline/subgoal.h"
+#include "pointact/pipeline/tick_types.h"
 #include "pointact/pipeline/vl_features.h"
 #include "pointact/sensors/depth_history.h"
 
@@ -31,79 +34,87 @@ struct PipelineConfig {
   int action_dim = 7;            ///< published per step: dx dy dz rx ry rz gripper
   float dt_s = 0.1f;             ///< duration of one chunk step, published for the arm
   bool keep_grounding_on_reject = false;  ///< false: a rejected grounding clears the held targets
+  bool hold_on_blocked = false;  ///< on_blocked: hold — publish a hold chunk on every blocked tick
   std::uint64_t noise_seed = 1;  ///< the flow's start noise: deterministic per seed and chunk
 };
 
 /// The newest inputs the node hands to one tick. Pointers may be null (never received).
 struct TickInputs {
-  std::int64_t now_ns = 0;
-  const msgs::RobotState* state = nullptr;
-  const msgs::Instruction* instruction = nullptr;
-  const msgs::Grounding* new_grounding = nullptr;  ///< only on the tick it arrived
+  const RobotState* state = nullptr;
+  const Instruction* instruction = nullptr;
+  const Grounding* new_grounding = nullptr;  ///< only on the tick it arrived
   const VlFeaturesFrame* features = nullptr;
-  const sensors::DepthHistory* depth = nullptr;
+  const sensors::DepthHistory* depth = nullptr;  ///< null: no camera configured
 };
 
-/// Stage times of one tick in ns (for health and the benchmark's split).
+/// Stage times of one tick in ns (for health and the benchmark's split), from the clock's monotonic time.
 struct TickTiming {
   std::int64_t checks_ns = 0, grounding_ns = 0, head_ns = 0, output_ns = 0, total_ns = 0;
 };
 
+/// Everything one tick decided.
 struct TickReport {
-  std::uint32_t reasons = 0;           ///< Health REASON_* bits
-  std::uint32_t blocking = 0;          ///< the subset that prevented motion
-  char detail[160] = {};               ///< the first blocking reason in words
+  ActionChunk chunk;                   ///< motion, or a hold that carries no stale numbers
+  bool publish = false;                ///< the node must publish `chunk` (motion, hold per config, or stop)
   bool motion = false;                 ///< the chunk holds motion
+  ReasonSet reasons = 0;               ///< every reason seen this tick
+  ReasonSet blocking = 0;              ///< the subset that prevented motion
+  char detail[kDetailCapacity] = {};   ///< the first blocking reason in words
+  HealthState health = HealthState::kOk;
+  std::uint64_t episode_id = 0;
+  bool episode_started = false;        ///< this tick began a new episode
+  Subgoal subgoal = Subgoal::kReachTarget;
   bool subgoal_switched = false;
+  bool grounding_received = false;
   bool grounding_accepted = false;
+  bool has_targets = false;
+  double target_point_m[3] = {}, placement_point_m[3] = {};  ///< base frame, valid when has_targets
+  std::int64_t state_age_ns = -1, features_age_ns = -1, grounding_age_ns = -1, depth_age_ns = -1;  ///< −1: none
+  std::uint64_t rejected_inputs = 0;   ///< inputs refused since start
   TickTiming timing;
 };
 
 class Pipeline {
  public:
   /// Takes ownership of the head; checks the model's statistics against the robot state / action layout.
-  static std::unique_ptr<Pipeline> create(const PipelineConfig& config, const geometry::Calibration& calibration,
-                                          std::unique_ptr<models::Gr00tHead> head, const Normalization& norm,
-                                          kernels::ThreadPool* pool, std::string* error);
+  static Status create(const PipelineConfig& config, const geometry::Calibration& calibration,
+                       std::unique_ptr<models::Gr00tHead> head, const Normalization& norm, kernels::ThreadPool* pool,
+                       const core::Clock& clock, std::unique_ptr<Pipeline>* out);
 
-  /// One tick. Fills *chunk (motion, or hold when nothing may move) and *report. Returns true when
-  /// the chunk carries motion.
-  bool tick(const TickInputs& in, msgs::ActionChunk* chunk, TickReport* report);
+  /// One tick at clock.now(). Returns report->motion.
+  bool tick(const TickInputs& in, TickReport* report);
+  /// The hold to leave as the arm's newest command when pointactd stops (the sequence goes on).
+  ActionChunk shutdown_hold();
 
-  Subgoal subgoal() const { return subgoal_.active(); }
-  std::uint64_t episode_id() const { return subgoal_.episode_id(); }
-  bool has_targets() const { return have_targets_; }
-  /// Held 3D points in the base frame (valid when has_targets()).
-  const double* target_point_m() const { return p_target_m_; }
-  const double* placement_point_m() const { return p_placement_m_; }
-  std::int64_t grounding_stamp_ns() const { return grounding_stamp_ns_; }
-  std::uint64_t rejected_inputs() const { return rejected_; }
   const models::Gr00tHead& head() const { return *head_; }
   const PipelineConfig& config() const { return config_; }
 
  private:
   Pipeline() = default;
-  void block(TickReport* r, std::uint32_t reason, const char* fmt, ...) __attribute__((format(printf, 4, 5)));
-  void handle_grounding(const msgs::Grounding& g, const sensors::DepthHistory* depth, TickReport* r);
-  bool lift_point(double u, double v, int coord_mode, const msgs::Grounding& g, double* p_base_m,
-                  const char* role);
+  void block(TickReport* r, Reason reason, const char* fmt, ...) __attribute__((format(printf, 4, 5)));
+  bool check_state(const RobotState* s, std::int64_t now, TickReport* r);
+  void check_features(const VlFeaturesFrame* f, std::int64_t now, TickReport* r);
+  void handle_grounding(const Grounding& g, const sensors::DepthHistory* depth);
+  bool run_head(const RobotState& s, const VlFeaturesFrame& f, TickReport* r);
+  void finish(std::int64_t now, std::int64_t t0, const TickInputs& in, TickReport* r);
 
   PipelineConfig config_;
   geometry::Calibration calib_;
   std::unique_ptr<models::Gr00tHead> head_;
   Normalization norm_;
   kernels::ThreadPool* pool_ = nullptr;
+  core::Clock clock_;
   SubgoalTracker subgoal_;
   bool have_episode_ = false;
   bool have_targets_ = false;
+  bool moved_last_tick_ = false;
   double p_target_m_[3] = {}, p_placement_m_[3] = {};
   std::int64_t grounding_stamp_ns_ = 0;
-  std::uint32_t grounding_reject_ = 0;  ///< sticky reason of the last rejected grounding
-  char grounding_detail_[160] = {};
+  ReasonSet grounding_reject_ = 0;  ///< sticky reason of the last rejected grounding
+  char grounding_detail_[kDetailCapacity] = {};
   std::uint64_t seq_ = 0, rejected_ = 0;
   std::vector<std::uint16_t> depth_scratch_;
   std::vector<float> state_, noise_, raw_chunk_, displacement_;
-  std::string head_error_;
 };
 
 }  // namespace pointact::pipeline

@@ -1,6 +1,7 @@
 // One interface for every source of aligned RGB-D frames (selected in pointactd's config): a recorded
-// replay folder, or a realsense-ros style camera over DDS (which is also how the rig's synthetic camera
-// is seen). A source runs its own thread and feeds the depth history and the newest-color mailbox.
+// replay folder (here), or a realsense-ros style camera over DDS (runtime/dds_camera, which is also how
+// the rig's synthetic camera is seen). A source runs its own thread and feeds the depth history and the
+// newest-color mailbox.
 #pragma once
 
 #include <atomic>
@@ -48,17 +49,5 @@ struct ReplaySettings {
 /// A replay folder (format: replay_folder.h) played at its recorded rate, stamps rebased to now.
 std::unique_ptr<SensorSource> make_replay_source(const ReplaySettings& settings, const geometry::Intrinsics& color,
                                                  std::string* error);
-
-struct DdsCameraSettings {
-  std::string depth_topic = "rt/camera/camera/aligned_depth_to_color/image_raw";
-  std::string color_topic = "rt/camera/camera/color/image_raw";
-  std::string info_topic = "rt/camera/camera/color/camera_info";
-};
-
-/// sensor_msgs/Image (16UC1 aligned depth in mm, rgb8 color) + CameraInfo over DDS on `participant`.
-/// Frames of another size than the calibration are refused, and a CameraInfo that disagrees with the
-/// calibration file is reported (last_problem).
-std::unique_ptr<SensorSource> make_dds_camera_source(const DdsCameraSettings& settings, int participant,
-                                                     const geometry::Intrinsics& color, std::string* error);
 
 }  // namespace pointact::sensors

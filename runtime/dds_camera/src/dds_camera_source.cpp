@@ -12,10 +12,14 @@
 #include <vector>
 
 #include "pointact/dds/endpoint.h"
+#include "pointact/dds/waitset.h"
 #include "pointact/msgs/msgs.h"
-#include "pointact/sensors/sensor_source.h"
+#include "pointact/dds_camera/dds_camera_source.h"
 
-namespace pointact::sensors {
+namespace pointact::dds_camera {
+
+using sensors::SensorSink;
+using sensors::SensorSource;
 
 namespace {
 
@@ -65,20 +69,16 @@ class DdsCameraSource final : public SensorSource {
       return false;
     }
     sink_ = sink;
-    if (!depth_reader_.create(participant_, &sensor_msgs_msg_dds__Image__desc, settings_.depth_topic.c_str(),
-                              dds::TopicKind::kCamera, error) ||
-        !color_reader_.create(participant_, &sensor_msgs_msg_dds__Image__desc, settings_.color_topic.c_str(),
-                              dds::TopicKind::kCamera, error) ||
-        !info_reader_.create(participant_, &sensor_msgs_msg_dds__CameraInfo__desc, settings_.info_topic.c_str(),
-                             dds::TopicKind::kCamera, error)) {
+    Status st = depth_reader_.create(participant_, settings_.depth_topic.c_str());
+    if (st.is_ok()) st = color_reader_.create(participant_, settings_.color_topic.c_str());
+    if (st.is_ok()) st = info_reader_.create(participant_, settings_.info_topic.c_str());
+    if (st.is_ok()) st = waitset_.create(participant_);
+    if (st.is_ok()) st = waitset_.attach(depth_reader_);
+    if (st.is_ok()) st = waitset_.attach(color_reader_);
+    if (st.is_ok()) st = waitset_.attach(info_reader_);
+    if (!st.is_ok()) {
+      *error = std::string("dds camera: ") + st.message();
       return false;
-    }
-    waitset_ = dds_create_waitset(participant_);
-    guard_ = dds_create_guardcondition(participant_);
-    dds_waitset_attach(waitset_, guard_, 0);
-    for (dds_entity_t rd : {depth_reader_.handle(), color_reader_.handle(), info_reader_.handle()}) {
-      const dds_entity_t rc = dds_create_readcondition(rd, dds::kTakeMask);  // as Reader::take (no busy loop)
-      dds_waitset_attach(waitset_, rc, rd);
     }
     stop_ = false;
     thread_ = std::thread([this] { run(); });
@@ -86,11 +86,10 @@ class DdsCameraSource final : public SensorSource {
   }
   void stop() override {
     stop_ = true;
-    if (guard_ > 0) dds_set_guardcondition(guard_, true);
-    if (thread_.joinable()) thread_.join();
-    if (waitset_ > 0) dds_delete(waitset_);
-    if (guard_ > 0) dds_delete(guard_);
-    waitset_ = guard_ = 0;
+    if (thread_.joinable()) {
+      waitset_.wake();
+      thread_.join();
+    }
   }
   std::string describe() const override {
     return "DDS camera (" + settings_.depth_topic + ", " + settings_.color_topic + ", " + settings_.info_topic + ")";
@@ -150,7 +149,7 @@ class DdsCameraSource final : public SensorSource {
         continue;
       }
       if (sink_.color == nullptr) continue;
-      ColorFrame& c = sink_.color->back();
+      sensors::ColorFrame& c = sink_.color->back();
       c.stamp_ns = stamp_of(m.header.stamp);
       c.width = k_.width;
       c.height = k_.height;
@@ -179,10 +178,10 @@ class DdsCameraSource final : public SensorSource {
     }
   }
   void run() {
-    dds_attach_t triggered[4];
+    constexpr std::int64_t kWaitNs = 200'000'000;
     while (!stop_) {
-      const dds_return_t n = dds_waitset_wait(waitset_, triggered, 4, DDS_MSECS(200));
-      if (n < 0 || stop_) break;
+      waitset_.wait(kWaitNs);
+      if (stop_) break;
       on_depth();
       on_color();
       on_info();
@@ -195,8 +194,9 @@ class DdsCameraSource final : public SensorSource {
   ImageSample depth_, color_;
   msgs::RosCameraInfo info_{};
   double d_storage_[16]{};
-  dds::Reader depth_reader_, color_reader_, info_reader_;
-  dds_entity_t waitset_ = 0, guard_ = 0;
+  dds::Reader<msgs::RosImage> depth_reader_, color_reader_;
+  dds::Reader<msgs::RosCameraInfo> info_reader_;
+  dds::WaitSet waitset_;
   SensorSink sink_;
   std::atomic<bool> stop_{false};
   std::thread thread_;
@@ -215,4 +215,4 @@ std::unique_ptr<SensorSource> make_dds_camera_source(const DdsCameraSettings& se
   return std::make_unique<DdsCameraSource>(settings, static_cast<dds_entity_t>(participant), color);
 }
 
-}  // namespace pointact::sensors
+}  // namespace pointact::dds_camera

@@ -1,0 +1,38 @@
+// The one definition of pointact's topic set: for each message type its generated descriptor, its DDS
+// topic name and its QoS kind (DESIGN.md §4). Reader<T> and Writer<T> read these; nothing else spells
+// a descriptor or a topic name.
+#pragma once
+
+#include <dds/dds.h>
+
+#include "pointact/dds/qos.h"
+#include "pointact/msgs/msgs.h"
+
+namespace pointact::dds {
+
+template <class T>
+struct TopicTraits;  // only the specialisations below exist
+
+#define POINTACT_TOPIC(Type, desc, name, kind)                                \
+  template <>                                                                \
+  struct TopicTraits<msgs::Type> {                                           \
+    static const dds_topic_descriptor_t* descriptor() { return &desc; }      \
+    static constexpr const char* kName = name;                               \
+    static constexpr TopicKind kKind = kind;                                 \
+  }
+
+POINTACT_TOPIC(Grounding, pointact_msgs_msg_dds__Grounding__desc, msgs::kGroundingTopic, TopicKind::kGrounding);
+POINTACT_TOPIC(Instruction, pointact_msgs_msg_dds__Instruction__desc, msgs::kInstructionTopic, TopicKind::kInstruction);
+POINTACT_TOPIC(VlFeatures, pointact_msgs_msg_dds__VlFeatures__desc, msgs::kVlFeaturesTopic, TopicKind::kVlFeatures);
+POINTACT_TOPIC(RobotState, pointact_msgs_msg_dds__RobotState__desc, msgs::kRobotStateTopic, TopicKind::kRobotState);
+POINTACT_TOPIC(CompressedImage, pointact_msgs_msg_dds__CompressedImage__desc, msgs::kVlmImageTopic,
+               TopicKind::kVlmImage);
+POINTACT_TOPIC(ActionChunk, pointact_msgs_msg_dds__ActionChunk__desc, msgs::kActionChunkTopic, TopicKind::kActionChunk);
+POINTACT_TOPIC(Health, pointact_msgs_msg_dds__Health__desc, msgs::kHealthTopic, TopicKind::kHealth);
+// Camera types have no single topic (depth and colour are both Images): callers name it.
+POINTACT_TOPIC(RosImage, sensor_msgs_msg_dds__Image__desc, nullptr, TopicKind::kCamera);
+POINTACT_TOPIC(RosCameraInfo, sensor_msgs_msg_dds__CameraInfo__desc, msgs::kCameraInfoTopic, TopicKind::kCamera);
+
+#undef POINTACT_TOPIC
+
+}  // namespace pointact::dds

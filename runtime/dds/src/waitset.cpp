@@ -1,0 +1,46 @@
+#include "pointact/dds/waitset.h"
+
+namespace pointact::dds {
+
+WaitSet::~WaitSet() {
+  for (int i = 0; i < num_conditions_; ++i) dds_delete(conditions_[i]);
+  if (guard_ > 0) dds_delete(guard_);
+  if (waitset_ > 0) dds_delete(waitset_);
+}
+
+Status WaitSet::create(dds_entity_t participant) {
+  waitset_ = dds_create_waitset(participant);
+  if (waitset_ < 0) return Status::error(StatusCode::kUnavailable, "dds_create_waitset: %s", dds_strretcode(waitset_));
+  guard_ = dds_create_guardcondition(participant);
+  if (guard_ < 0) {
+    return Status::error(StatusCode::kUnavailable, "dds_create_guardcondition: %s", dds_strretcode(guard_));
+  }
+  const dds_return_t rc = dds_waitset_attach(waitset_, guard_, 0);
+  if (rc != DDS_RETCODE_OK) return Status::error(StatusCode::kUnavailable, "dds_waitset_attach: %s", dds_strretcode(rc));
+  return Status::ok();
+}
+
+Status WaitSet::attach_reader(dds_entity_t reader) {
+  if (num_conditions_ == kMaxConditions) return Status::error(StatusCode::kInvalidArgument, "waitset: too many readers");
+  // The same mask as take(): an unread "writer gone" notification must not keep the waitset triggered
+  // while the take ignores it (a busy loop until the peer returns).
+  const dds_entity_t cond = dds_create_readcondition(reader, kTakeMask);
+  if (cond < 0) return Status::error(StatusCode::kUnavailable, "dds_create_readcondition: %s", dds_strretcode(cond));
+  conditions_[num_conditions_++] = cond;
+  const dds_return_t rc = dds_waitset_attach(waitset_, cond, 1);
+  if (rc != DDS_RETCODE_OK) return Status::error(StatusCode::kUnavailable, "dds_waitset_attach: %s", dds_strretcode(rc));
+  return Status::ok();
+}
+
+bool WaitSet::wait(std::int64_t timeout_ns) {
+  dds_attach_t xs[kMaxConditions + 1];
+  const dds_return_t n = dds_waitset_wait(waitset_, xs, kMaxConditions + 1, timeout_ns);
+  if (n <= 0) return false;
+  bool data = false;
+  for (dds_return_t i = 0; i < n && i <= kMaxConditions; ++i) data |= xs[i] != 0;
+  return data;
+}
+
+void WaitSet::wake() { dds_set_guardcondition(guard_, true); }
+
+}  // namespace pointact::dds

@@ -1,0 +1,27 @@
+// The realsense-ros style camera over DDS as a sensor source: aligned depth, colour and the colour
+// CameraInfo (the rig's synthetic camera publishes the same way). Kept out of runtime/sensors so that
+// the sensor interfaces, and the pipeline built on them, link no DDS.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "pointact/geometry/intrinsics.h"
+#include "pointact/msgs/msgs.h"
+#include "pointact/sensors/sensor_source.h"
+
+namespace pointact::dds_camera {
+
+struct DdsCameraSettings {
+  std::string depth_topic = msgs::kCameraDepthTopic;
+  std::string color_topic = msgs::kCameraColorTopic;
+  std::string info_topic = msgs::kCameraInfoTopic;
+};
+
+/// sensor_msgs/Image (16UC1 aligned depth in mm, rgb8 color) + CameraInfo over DDS on `participant`.
+/// Frames of another size than the calibration are refused, and a CameraInfo that disagrees with the
+/// calibration file is reported (last_problem).
+std::unique_ptr<sensors::SensorSource> make_dds_camera_source(const DdsCameraSettings& settings, int participant,
+                                                              const geometry::Intrinsics& color, std::string* error);
+
+}  // namespace pointact::dds_camera
