@@ -30,7 +30,7 @@ pointact_library(calibration
 target_include_directories(calibration SYSTEM PUBLIC ${POINTACT_CALIB_OPENCV_INCLUDE})
 
 add_executable(pointact-calib tool/main.cpp tool/report.cpp tool/capture.cpp)
-target_link_libraries(pointact-calib PRIVATE pointact::calibration pointact::geometry pointact::sensors pointact::dds
+target_link_libraries(pointact-calib PRIVATE pointact::calibration pointact::geometry pointact::sensors pointact::dds pointact::dds_camera
                       pointact::msgs pointact::core pointact_warnings)
 install(TARGETS pointact-calib RUNTIME DESTINATION bin COMPONENT tools)
 # Optimised also in Debug test builds: rendering synthetic boards casts millions of rays per image.

@@ -20,6 +20,7 @@
 #include "pointact/core/clock.h"
 #include "pointact/core/triple_buffer.h"
 #include "pointact/dds/endpoint.h"
+#include "pointact/dds_camera/dds_camera_source.h"
 #include "pointact/dds/participant.h"
 #include "pointact/geometry/calibration_file.h"
 #include "pointact/msgs/msgs.h"
@@ -98,21 +99,18 @@ int cmd_capture(int argc, char** argv) {
   std::filesystem::create_directories(out_dir);
   dds::Participant participant;
   std::string err;
-  if (!participant.create({domain, profile}, &err)) {
-    std::fprintf(stderr, "pointact-calib capture: %s\n", err.c_str());
-    return 1;
-  }
-  dds::Reader state_rd;
-  if (!state_rd.create(participant.handle(), &pointact_msgs_msg_dds__RobotState__desc, msgs::kRobotStateTopic,
-                       dds::TopicKind::kRobotState, &err)) {
-    std::fprintf(stderr, "pointact-calib capture: %s\n", err.c_str());
+  dds::Reader<msgs::RobotState> state_rd;
+  Status st = participant.create({domain, profile});
+  if (st.is_ok()) st = state_rd.create(participant.handle());
+  if (!st.is_ok()) {
+    std::fprintf(stderr, "pointact-calib capture: %s\n", st.message());
     return 1;
   }
   const int W = c.color.width, H = c.color.height;
   sensors::DepthHistory depth(8, W, H);
   core::TripleBuffer<sensors::ColorFrame> color;
   for (int i = 0; i < 3; ++i) color.slot(i).rgb.assign(static_cast<std::size_t>(W) * H * 3, 0);
-  auto source = sensors::make_dds_camera_source(sensors::DdsCameraSettings(), static_cast<int>(participant.handle()),
+  auto source = dds_camera::make_dds_camera_source(dds_camera::DdsCameraSettings(), static_cast<int>(participant.handle()),
                                                 c.color, &err);
   if (!source || !source->start({&depth, &color}, &err)) {
     std::fprintf(stderr, "pointact-calib capture: %s\n", err.c_str());

@@ -118,12 +118,12 @@ int run_config(const std::string& path, bool check_only) {
   double p50 = 0, p50m = 0, p50h = 0, p50n = 0, p99 = 0, p99m = 0, p99h = 0, p99n = 0;
   node->latency_us(50, &p50, &p50m, &p50h, &p50n);
   node->latency_us(99, &p99, &p99m, &p99h, &p99n);
-  const auto& st = node->stats();
+  const auto& stats = node->stats();
   std::fprintf(stderr,
                "pointactd: stopped after %llu ticks, %llu chunks (%llu with motion); tick p50/p99 %.0f/%.0f us, "
                "with head %.0f/%.0f us, head %.0f/%.0f us\n",
-               static_cast<unsigned long long>(st.ticks.load()), static_cast<unsigned long long>(st.chunks.load()),
-               static_cast<unsigned long long>(st.motion_chunks.load()), p50, p99, p50m, p99m, p50h, p99h);
+               static_cast<unsigned long long>(stats.ticks.load()), static_cast<unsigned long long>(stats.chunks.load()),
+               static_cast<unsigned long long>(stats.motion_chunks.load()), p50, p99, p50m, p99m, p50h, p99h);
   return rc;
 }
 

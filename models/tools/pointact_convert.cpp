@@ -228,8 +228,8 @@ int main(int argc, char** argv) {
   kernels::ThreadPool pool(a.threads);
   for (int r = 0; r < a.repeat; ++r) {
     const double t1 = now_s();
-    if (!head->run(hin, chunk.data(), &pool, &err)) {
-      std::fprintf(stderr, "%s\n", err.c_str());
+    if (const Status st = head->run(hin, chunk.data(), &pool); !st.is_ok()) {
+      std::fprintf(stderr, "%s\n", st.message());
       return 1;
     }
     std::fprintf(stderr, "chunk %d: %.1f ms%s\n", r, 1e3 * (now_s() - t1),

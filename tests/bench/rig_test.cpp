@@ -163,7 +163,7 @@ TEST(Rig, ArmExecutesChunksAsRelativeTransformsFromTheReferencePose) {
   Scene s = make_tabletop_scene();
   ArmSim arm(ArmConfig{}, Eigen::Vector3d(0.4, 0, 0.3));
   msgs::ActionChunk c{};
-  c.kind = pointact_msgs_msg_ActionChunk_Constants_KIND_MOTION;
+  c.kind = static_cast<std::uint8_t>(msgs::ChunkKind::kMotion);
   c.horizon = 2;
   c.action_dim = 7;
   c.dt_s = 0.5f;
@@ -191,7 +191,7 @@ TEST(Rig, ArmCarriesABodyItClosesOn) {
   const Eigen::Vector3d c0 = s.bodies[static_cast<std::size_t>(cube)].T_base_body.translation();
   ArmSim arm(ArmConfig{}, c0 + Eigen::Vector3d(0, 0, 0.005));
   msgs::ActionChunk c{};
-  c.kind = pointact_msgs_msg_ActionChunk_Constants_KIND_MOTION;
+  c.kind = static_cast<std::uint8_t>(msgs::ChunkKind::kMotion);
   c.horizon = 1;
   c.action_dim = 7;
   c.dt_s = 0.1f;

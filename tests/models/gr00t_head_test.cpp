@@ -56,8 +56,8 @@ Inputs make_inputs(const Gr00tHeadDims& d, int num_vl) {
 
 std::vector<float> run(Gr00tHead& head, const Inputs& in, const float* d) {
   std::vector<float> out(static_cast<std::size_t>(head.dims().horizon) * head.dims().action_dim);
-  std::string err;
-  EXPECT_TRUE(head.run(in.view(d), out.data(), nullptr, &err)) << err;
+  const Status st = head.run(in.view(d), out.data(), nullptr);
+  EXPECT_TRUE(st.is_ok()) << st.message();
   return out;
 }
 
@@ -185,7 +185,8 @@ TEST(Gr00tHead, CrossAttentionCacheFollowsTheVlSampleId) {
     Gr00tHeadInputs v = in.view(d);
     v.vl_sample_id = id;
     std::vector<float> out(static_cast<std::size_t>(head->dims().horizon) * head->dims().action_dim);
-    EXPECT_TRUE(head->run(v, out.data(), nullptr, &err)) << err;
+    const Status st = head->run(v, out.data(), nullptr);
+    EXPECT_TRUE(st.is_ok()) << st.message();
     return out;
   };
   const auto first = run_id(5);
@@ -394,7 +395,8 @@ TEST(Gr00tHead, ParityToolOutputEqualsTheInProcessChunkBitForBit) {
     hin.displacement_m = static_cast<const float*>(in->find("displacement")->data);
     std::vector<float> chunk(static_cast<std::size_t>(head->dims().horizon) * head->dims().action_dim);
     kernels::ThreadPool pool(2);
-    ASSERT_TRUE(head->run(hin, chunk.data(), &pool, &err)) << err;
+    const Status st = head->run(hin, chunk.data(), &pool);
+    ASSERT_TRUE(st.is_ok()) << st.message();
     const TensorView* t = tool_out->find("action_chunk");
     ASSERT_NE(t, nullptr);
     ASSERT_EQ(t->bytes, chunk.size() * sizeof(float));
@@ -475,8 +477,9 @@ TEST(Gr00tHead, FewerVlTokensThanCapacityAndPoolLimits) {
   EXPECT_EQ(run(*big, in, d), run(*exact, in, d)) << "capacity must not change the result";
   kernels::ThreadPool pool3(3);
   std::vector<float> out(static_cast<std::size_t>(big->dims().horizon) * big->dims().action_dim);
-  EXPECT_FALSE(big->run(in.view(d), out.data(), &pool3, &err));
-  EXPECT_NE(err.find("thread pool larger"), std::string::npos) << err;
+  const Status st = big->run(in.view(d), out.data(), &pool3);
+  EXPECT_EQ(st.code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(std::string(st.message()).find("thread pool of 3 larger than the 2 threads"), std::string::npos) << st.message();
 }
 
 TEST(Gr00tHead, InputsBeyondCapacityAreRefused) {
@@ -485,8 +488,9 @@ TEST(Gr00tHead, InputsBeyondCapacityAreRefused) {
   ASSERT_NE(head, nullptr) << err;
   const Inputs in = make_inputs(head->dims(), 21);
   std::vector<float> out(static_cast<std::size_t>(head->dims().horizon) * head->dims().action_dim);
-  EXPECT_FALSE(head->run(in.view(nullptr), out.data(), nullptr, &err));
-  EXPECT_NE(err.find("VL token count 21 outside [1, 20]"), std::string::npos) << err;
+  const Status st = head->run(in.view(nullptr), out.data(), nullptr);
+  EXPECT_EQ(st.code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(std::string(st.message()).find("VL token count 21 outside [1, 20]"), std::string::npos) << st.message();
 }
 
 }  // namespace

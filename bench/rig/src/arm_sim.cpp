@@ -45,9 +45,9 @@ void ArmSim::move_towards(const Eigen::Vector3d& target, double dt) {
 }
 
 void ArmSim::servo(double dt) {
-  if (!have_chunk_ || chunk_.kind != pointact_msgs_msg_ActionChunk_Constants_KIND_MOTION) return;
+  if (!have_chunk_ || chunk_.kind != static_cast<std::uint8_t>(msgs::ChunkKind::kMotion)) return;
   const Eigen::Vector3d target(chunk_.target_point_m[0], chunk_.target_point_m[1], chunk_.target_point_m[2]);
-  const bool placing = chunk_.subgoal == pointact_msgs_msg_ActionChunk_Constants_SUBGOAL_TRANSPORT_TO_PLACEMENT;
+  const bool placing = chunk_.subgoal == static_cast<std::uint8_t>(msgs::Subgoal::kTransportToPlacement);
   const Eigen::Vector3d up(0, 0, 1);
   phase_t_ += dt;
   auto reach = [&](const Eigen::Vector3d& goal, double tol_m, Phase next) {
@@ -83,7 +83,7 @@ void ArmSim::servo(double dt) {
 void ArmSim::step(double t, double dt, Scene* scene) {
   if (mode_ == ArmMode::kServoToTarget) {
     servo(dt);
-  } else if (have_chunk_ && chunk_.kind == pointact_msgs_msg_ActionChunk_Constants_KIND_MOTION && chunk_.horizon > 0) {
+  } else if (have_chunk_ && chunk_.kind == static_cast<std::uint8_t>(msgs::ChunkKind::kMotion) && chunk_.horizon > 0) {
     // T_abs_k = T_ref · T_rel_k (method.md §3), k from the time since the chunk arrived; the last step holds.
     const int k = std::clamp(static_cast<int>((t - chunk_t0_) / std::max(1e-3f, chunk_.dt_s)), 0, chunk_.horizon - 1);
     const float* a = chunk_.actions + k * chunk_.action_dim;

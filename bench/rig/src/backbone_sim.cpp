@@ -15,7 +15,7 @@ void make_vl_features(const BackboneConfig& c, const std::string& instruction, s
   out->episode_id = episode_id;
   out->num_tokens = static_cast<std::uint32_t>(c.tokens);
   out->width = static_cast<std::uint32_t>(c.width);
-  out->dtype = pointact_msgs_msg_VlFeatures_Constants_DTYPE_F32;
+  out->dtype = static_cast<std::uint8_t>(msgs::VlDtype::kF32);
   std::memset(out->image_mask, 0, sizeof out->image_mask);
   std::memset(out->attention_mask, 0, sizeof out->attention_mask);
   for (int i = 0; i < c.tokens; ++i) {

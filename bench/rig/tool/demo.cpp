@@ -18,7 +18,7 @@
 
 #include "demo_types.h"
 #include "pointact/core/clock.h"
-#include "pointact/dds/endpoint.h"
+#include "pointact/dds/pointactd_peer.h"
 #include "pointact/dds/participant.h"
 #include "pointact/geometry/calibration_file.h"
 #include "pointact/msgs/msgs.h"
@@ -44,7 +44,7 @@ std::string read_file(const std::string& p) {
 }
 
 struct Camera {
-  dds::Writer depth, color, info;
+  dds::CameraPublisher pub;
   char depth_enc[8] = "16UC1", color_enc[8] = "rgb8", frame_id[32] = "camera_color_optical_frame", plumb[16] = "plumb_bob";
   double d[5] = {0, 0, 0, 0, 0};
   void publish(const RgbdFrame& f, const geometry::Intrinsics& k, std::int64_t stamp_ns) {
@@ -59,12 +59,12 @@ struct Camera {
     img.data._buffer = reinterpret_cast<std::uint8_t*>(const_cast<std::uint16_t*>(f.depth_mm.data()));
     img.data._length = img.data._maximum = img.step * img.height;
     img.data._release = false;
-    depth.write(&img);
+    (void)pub.depth.write(img);  // best effort, as realsense-ros
     img.encoding = color_enc;
     img.step = img.width * 3;
     img.data._buffer = const_cast<std::uint8_t*>(f.rgb.data());
     img.data._length = img.data._maximum = img.step * img.height;
-    color.write(&img);
+    (void)pub.color.write(img);
     msgs::RosCameraInfo ci{};
     ci.header = img.header;
     ci.height = img.height;
@@ -76,7 +76,7 @@ struct Camera {
     ci.k[0] = k.fx, ci.k[2] = k.ppx, ci.k[4] = k.fy, ci.k[5] = k.ppy, ci.k[8] = 1;
     ci.r[0] = ci.r[4] = ci.r[8] = 1;
     ci.p[0] = k.fx, ci.p[2] = k.ppx, ci.p[5] = k.fy, ci.p[6] = k.ppy, ci.p[10] = 1;
-    info.write(&ci);
+    (void)pub.info.write(ci);
   }
 };
 
@@ -101,8 +101,7 @@ class Demo {
   Options opt_;
   pid_t child_ = -1;
   dds::Participant pp_;
-  dds::Writer state_wr_, instr_wr_, ground_wr_, feat_wr_;
-  dds::Reader chunk_rd_, health_rd_, image_rd_;
+  dds::PointactdPeer peer_;
   Camera cam_;
   std::unique_ptr<Renderer> renderer_;
   std::unique_ptr<msgs::VlFeatures> feat_ = std::make_unique<msgs::VlFeatures>();
@@ -171,7 +170,7 @@ bool Demo::run_episode(const EpisodeSpec& spec, std::uint64_t id, EpisodeResult*
   ins.stamp_ns = core::now_ns();
   ins.episode_id = id;
   ins.text_length = msgs::set_text(ins.text, sizeof ins.text, spec.instruction.c_str());
-  instr_wr_.write(&ins);
+  (void)peer_.instruction.write(ins);
   std::deque<StoredFrame> frames;
   RgbdFrame frame;
   const auto t0 = std::chrono::steady_clock::now();
@@ -196,12 +195,12 @@ bool Demo::run_episode(const EpisodeSpec& spec, std::uint64_t id, EpisodeResult*
       msgs::RobotState st{};
       arm.fill_state(&st);
       st.stamp_ns = now;
-      state_wr_.write(&st);
+      (void)peer_.state.write(st);
       last_state = t;
     }
     if (t - last_features >= 0.1) {
       make_vl_features(bb, spec.instruction, id, now, feat_.get());
-      feat_wr_.write(feat_.get());
+      (void)peer_.features.write(*feat_);
       last_features = t;
     }
     if (t - last_render >= 1.0 / 15) {
@@ -212,7 +211,7 @@ bool Demo::run_episode(const EpisodeSpec& spec, std::uint64_t id, EpisodeResult*
       last_render = t;
     }
     // VLM: answers about an image pointactd sent, from the mask of exactly that frame.
-    if (image_rd_.take(image_.get()) && !good_sent && !reply_scheduled) {
+    if (peer_.vlm_image.take(image_.get()) && !good_sent && !reply_scheduled) {
       for (const StoredFrame& f : frames) {
         if (f.stamp_ns != image_->stamp_ns) continue;
         RgbdFrame fm;
@@ -251,7 +250,7 @@ bool Demo::run_episode(const EpisodeSpec& spec, std::uint64_t id, EpisodeResult*
       ground_.image_height = static_cast<std::uint32_t>(scene.color.height);
       ground_.num_points = 0;
       ground_.reply_length = msgs::set_text(ground_.reply, sizeof ground_.reply, reply_text.c_str());
-      ground_wr_.write(&ground_);
+      (void)peer_.grounding.write(ground_);
       reply_scheduled = false;
       if (spec.malformed_first && r->malformed_sent == 0) {
         ++r->malformed_sent;
@@ -261,12 +260,12 @@ bool Demo::run_episode(const EpisodeSpec& spec, std::uint64_t id, EpisodeResult*
         r->grounded = true;
       }
     }
-    while (chunk_rd_.take(&chunk)) {
+    while (peer_.chunk.take(&chunk)) {
       if (chunk.episode_id != id) continue;
       ++r->chunks;
       if (chunk.seq <= last_seq) r->seq_increasing = false;
       last_seq = chunk.seq;
-      if (chunk.kind != pointact_msgs_msg_ActionChunk_Constants_KIND_MOTION) continue;
+      if (chunk.kind != static_cast<std::uint8_t>(msgs::ChunkKind::kMotion)) continue;
       ++r->motion_chunks;
       if (malformed_t >= 0 && !good_sent) ++r->motion_while_malformed;
       r->inference_us.push_back(chunk.inference_latency_us);
@@ -280,9 +279,9 @@ bool Demo::run_episode(const EpisodeSpec& spec, std::uint64_t id, EpisodeResult*
       }
       arm.on_chunk(chunk, t);
     }
-    while (health_rd_.take(&health)) {
+    while (peer_.health.take(&health)) {
       if (health.episode_id != id) continue;
-      if ((health.reasons & pointact_msgs_msg_Health_Constants_REASON_GROUNDING_MALFORMED) != 0) r->malformed_reason_seen = true;
+      if ((health.reasons & msgs::bit(msgs::Reason::kGroundingMalformed)) != 0) r->malformed_reason_seen = true;
       r->tick_p50_us = health.tick_latency_p50_us;
       r->tick_p99_us = health.tick_latency_p99_us;
     }
@@ -351,24 +350,11 @@ int Demo::run() {
   dds::DdsSettings dds_settings;
   dds_settings.domain_id = opt_.domain;
   dds_settings.profile = "loopback";
-  if (!pp_.create(dds_settings, &err)) {
-    std::fprintf(stderr, "pointact-rig demo: %s\n", err.c_str());
-    return 1;
-  }
-  const dds_entity_t pp = pp_.handle();
-  using dds::TopicKind;
-  bool ok = state_wr_.create(pp, &pointact_msgs_msg_dds__RobotState__desc, msgs::kRobotStateTopic, TopicKind::kRobotState, &err) &&
-            instr_wr_.create(pp, &pointact_msgs_msg_dds__Instruction__desc, msgs::kInstructionTopic, TopicKind::kInstruction, &err) &&
-            ground_wr_.create(pp, &pointact_msgs_msg_dds__Grounding__desc, msgs::kGroundingTopic, TopicKind::kGrounding, &err) &&
-            feat_wr_.create(pp, &pointact_msgs_msg_dds__VlFeatures__desc, msgs::kVlFeaturesTopic, TopicKind::kVlFeatures, &err) &&
-            chunk_rd_.create(pp, &pointact_msgs_msg_dds__ActionChunk__desc, msgs::kActionChunkTopic, TopicKind::kActionChunk, &err) &&
-            health_rd_.create(pp, &pointact_msgs_msg_dds__Health__desc, msgs::kHealthTopic, TopicKind::kHealth, &err) &&
-            image_rd_.create(pp, &pointact_msgs_msg_dds__CompressedImage__desc, msgs::kVlmImageTopic, TopicKind::kVlmImage, &err) &&
-            cam_.depth.create(pp, &sensor_msgs_msg_dds__Image__desc, "rt/camera/camera/aligned_depth_to_color/image_raw", TopicKind::kCamera, &err) &&
-            cam_.color.create(pp, &sensor_msgs_msg_dds__Image__desc, "rt/camera/camera/color/image_raw", TopicKind::kCamera, &err) &&
-            cam_.info.create(pp, &sensor_msgs_msg_dds__CameraInfo__desc, "rt/camera/camera/color/camera_info", TopicKind::kCamera, &err);
-  if (!ok) {
-    std::fprintf(stderr, "pointact-rig demo: %s\n", err.c_str());
+  Status st = pp_.create(dds_settings);
+  if (st.is_ok()) st = peer_.create(pp_.handle());
+  if (st.is_ok()) st = cam_.pub.create(pp_.handle());
+  if (!st.is_ok()) {
+    std::fprintf(stderr, "pointact-rig demo: %s\n", st.message());
     return 1;
   }
   std::printf("pointact demo: the rig (EGL camera on %s, oracle VLM, backbone, arm) and pointactd on loopback DDS domain %d\n",
@@ -383,7 +369,7 @@ int Demo::run() {
   // pointactd is up when its chunk writer and health writer match our readers.
   bool up = false;
   for (int i = 0; i < 300 && !up; ++i) {
-    up = chunk_rd_.matched_writers() > 0 && health_rd_.matched_writers() > 0;
+    up = peer_.chunk.matched_writers() > 0 && peer_.health.matched_writers() > 0;
     int status = 0;
     if (waitpid(child_, &status, WNOHANG) == child_) {
       child_ = -1;
@@ -532,16 +518,12 @@ int serve_main(const std::vector<std::string>& args) {
   ds.domain_id = domain;
   ds.profile = "loopback";
   Camera cam;
-  dds::Writer state_wr;
-  using dds::TopicKind;
-  const bool ok =
-      pp.create(ds, &err) &&
-      state_wr.create(pp.handle(), &pointact_msgs_msg_dds__RobotState__desc, msgs::kRobotStateTopic, TopicKind::kRobotState, &err) &&
-      cam.depth.create(pp.handle(), &sensor_msgs_msg_dds__Image__desc, "rt/camera/camera/aligned_depth_to_color/image_raw", TopicKind::kCamera, &err) &&
-      cam.color.create(pp.handle(), &sensor_msgs_msg_dds__Image__desc, "rt/camera/camera/color/image_raw", TopicKind::kCamera, &err) &&
-      cam.info.create(pp.handle(), &sensor_msgs_msg_dds__CameraInfo__desc, "rt/camera/camera/color/camera_info", TopicKind::kCamera, &err);
-  if (!ok) {
-    std::fprintf(stderr, "pointact-rig serve: %s\n", err.c_str());
+  dds::Writer<msgs::RobotState> state_wr;
+  Status st = pp.create(ds);
+  if (st.is_ok()) st = state_wr.create(pp.handle());
+  if (st.is_ok()) st = cam.pub.create(pp.handle());
+  if (!st.is_ok()) {
+    std::fprintf(stderr, "pointact-rig serve: %s\n", st.message());
     return 1;
   }
   ArmSim arm(ArmConfig{}, Eigen::Vector3d(0.45, 0.0, 0.30));
@@ -557,10 +539,10 @@ int serve_main(const std::vector<std::string>& args) {
   long frames = 0;
   while (std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() < seconds) {
     const std::int64_t now = core::now_ns();
-    msgs::RobotState st{};
-    arm.fill_state(&st);
-    st.stamp_ns = now;
-    state_wr.write(&st);
+    msgs::RobotState state{};
+    arm.fill_state(&state);
+    state.stamp_ns = now;
+    (void)state_wr.write(state);
     cam.publish(frame, scene.color, now);
     ++frames;
     std::this_thread::sleep_until(t0 + std::chrono::duration<double>(frames / hz));

@@ -99,8 +99,8 @@ int run_head(const Options& o) {
           for (int i = 0; i < o.warmup + o.chunks; ++i) {
             const std::uint64_t id = warm ? fixed : ++sample;  // cold: a new VL sample every chunk
             const double t0 = now_ms();
-            if (!head->run(in.view(id), chunk.data(), &pool, &err)) {
-              std::fprintf(stderr, "pointact-bench head: %s\n", err.c_str());
+            if (const Status st = head->run(in.view(id), chunk.data(), &pool); !st.is_ok()) {
+              std::fprintf(stderr, "pointact-bench head: %s\n", st.message());
               return 1;
             }
             if (i >= o.warmup) ms.push_back(now_ms() - t0);

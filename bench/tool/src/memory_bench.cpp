@@ -56,8 +56,8 @@ int measure_one(const std::string& ck, int embodiment, const std::string& prec, 
   std::vector<float> chunk(static_cast<std::size_t>(head->dims().horizon) * head->dims().action_dim);
   kernels::ThreadPool pool(threads);
   for (int i = 0; i < 2; ++i) {
-    if (!head->run(in.view(1), chunk.data(), &pool, &err)) {
-      std::fprintf(stderr, "pointact-bench memory: %s\n", err.c_str());
+    if (const Status st = head->run(in.view(1), chunk.data(), &pool); !st.is_ok()) {
+      std::fprintf(stderr, "pointact-bench memory: %s\n", st.message());
       return 1;
     }
   }

@@ -76,7 +76,7 @@ int run_pipeline(const Options& o) {
         const models::Gr00tHeadDims d = head->dims();
         pipeline::Normalization norm;
         std::string norm_source = "device model metadata";
-        if (pipeline::load_normalization(ck, &norm) != "") {
+        if (!pipeline::load_normalization(ck, &norm).is_ok()) {
           // A checkpoint folder: its statistics are per embodiment tag; the timing does not depend on them.
           norm.state_min.assign(8, -1.0);
           norm.state_max.assign(8, 1.0);
@@ -123,9 +123,10 @@ int run_pipeline(const Options& o) {
         }
         const Summary sp = summarize(spatial_us), sl = summarize(lift_us), sm = summarize(mlp_us);
 
-        auto pipe = pipeline::Pipeline::create(pc, calib, std::move(head), norm, &pool, &err);
-        if (!pipe) {
-          std::fprintf(stderr, "pointact-bench pipeline: %s\n", err.c_str());
+        std::unique_ptr<pipeline::Pipeline> pipe;
+        if (const Status st = pipeline::Pipeline::create(pc, calib, std::move(head), norm, &pool, core::system_clock(), &pipe);
+            !st.is_ok()) {
+          std::fprintf(stderr, "pointact-bench pipeline: %s\n", st.message());
           return 1;
         }
         sensors::DepthHistory depth(4, calib.color.width, calib.color.height);
@@ -143,52 +144,48 @@ int run_pipeline(const Options& o) {
         std::memcpy(feat.data.data(), hin.vl.data(), hin.vl.size() * sizeof(float));
         std::memcpy(feat.image_mask, hin.image_mask.data(), hin.image_mask.size());
         std::memcpy(feat.attention_mask, hin.attention_mask.data(), hin.attention_mask.size());
-        auto state = std::make_unique<msgs::RobotState>();
+        auto state = std::make_unique<pipeline::RobotState>();
         state->tcp_position_m[0] = 0.4;
         state->tcp_position_m[2] = 0.3;
         state->finger_width_m[0] = state->finger_width_m[1] = 0.04;
-        auto instr = std::make_unique<msgs::Instruction>();
+        auto instr = std::make_unique<pipeline::Instruction>();
         instr->episode_id = 1;
-        instr->text_length = msgs::set_text(instr->text, sizeof instr->text, "pick up the red cube and put it on the plate");
-        auto g = std::make_unique<msgs::Grounding>();
+        auto g = std::make_unique<pipeline::Grounding>();
         g->episode_id = 1;
         g->image_width = static_cast<std::uint32_t>(calib.color.width);
         g->image_height = static_cast<std::uint32_t>(calib.color.height);
-        g->coord_mode = pointact_msgs_msg_Grounding_Constants_COORD_PIXELS;
+        g->coord_mode = static_cast<std::uint8_t>(pipeline::CoordMode::kPixels);
         g->num_points = 2;
         g->points[0].u = 300;
         g->points[0].v = 250;
-        g->points[0].role = pointact_msgs_msg_GroundingPoint_Constants_ROLE_TARGET;
+        g->points[0].role = static_cast<std::uint8_t>(pipeline::PointRole::kTarget);
         g->points[1].u = 420;
         g->points[1].v = 300;
-        g->points[1].role = pointact_msgs_msg_GroundingPoint_Constants_ROLE_PLACEMENT;
-        auto chunk = std::make_unique<msgs::ActionChunk>();
+        g->points[1].role = static_cast<std::uint8_t>(pipeline::PointRole::kPlacement);
+        auto rep = std::make_unique<pipeline::TickReport>();
         std::vector<double> total, checks, grounding, head_us, output;
         for (int i = 0; i < o.warmup + o.ticks; ++i) {
           const std::int64_t now = core::now_ns();
           state->stamp_ns = now;
-          instr->stamp_ns = now;
           feat.stamp_ns = now;
           feat.sample_id = static_cast<std::uint64_t>(i) + 1;  // a new VL sample every tick: cold K/V (worst case)
           g->source_stamp_ns = depth.newest_stamp_ns();
           pipeline::TickInputs in;
-          in.now_ns = now;
           in.state = state.get();
           in.instruction = instr.get();
           in.new_grounding = g.get();  // a fresh grounding every tick: the lift runs on each one
           in.features = &feat;
           in.depth = &depth;
-          pipeline::TickReport rep;
-          if (!pipe->tick(in, chunk.get(), &rep)) {
-            std::fprintf(stderr, "pointact-bench pipeline: tick %d did not move: %s\n", i, rep.detail);
+          if (!pipe->tick(in, rep.get())) {
+            std::fprintf(stderr, "pointact-bench pipeline: tick %d did not move: %s\n", i, rep->detail);
             return 1;
           }
           if (i < o.warmup) continue;
-          total.push_back(ns_to_us(rep.timing.total_ns));
-          checks.push_back(ns_to_us(rep.timing.checks_ns));
-          grounding.push_back(ns_to_us(rep.timing.grounding_ns));
-          head_us.push_back(ns_to_us(rep.timing.head_ns));
-          output.push_back(ns_to_us(rep.timing.output_ns));
+          total.push_back(ns_to_us(rep->timing.total_ns));
+          checks.push_back(ns_to_us(rep->timing.checks_ns));
+          grounding.push_back(ns_to_us(rep->timing.grounding_ns));
+          head_us.push_back(ns_to_us(rep->timing.head_ns));
+          output.push_back(ns_to_us(rep->timing.output_ns));
         }
         const Summary st = summarize(total), sc = summarize(checks), sg = summarize(grounding), sh = summarize(head_us),
                       so = summarize(output);

@@ -28,10 +28,16 @@ TEST(Msgs, SetTextTruncatesAndZeroFills) {
   EXPECT_EQ(std::memcmp(field, "01234567", 8), 0);
 }
 
-TEST(Msgs, ReasonNamesCoverEveryBit) {
-  for (int b = 0; b < kNumReasons; ++b) EXPECT_STRNE(reason_name(b), "unknown") << b;
-  EXPECT_STREQ(reason_name(kNumReasons), "unknown");
-  EXPECT_EQ(1u << (kNumReasons - 1), static_cast<unsigned>(pointact_msgs_msg_Health_Constants_REASON_FEATURES_OTHER_EPISODE));
+TEST(Msgs, ReasonEnumIsOneBitPerReasonInIdlOrder) {
+  // msgs::Reason is read off the IDL; the pipeline's enum is checked against it at compile time.
+  const Reason all[] = {Reason::kStateMissing,       Reason::kStateStale,           Reason::kStateInvalid,
+                        Reason::kFeaturesMissing,    Reason::kFeaturesStale,        Reason::kFeaturesInvalid,
+                        Reason::kInstructionMissing, Reason::kGroundingMissing,     Reason::kGroundingOtherEpisode,
+                        Reason::kGroundingMalformed, Reason::kGroundingOutsideImage, Reason::kGroundingNoDepth,
+                        Reason::kGroundingNoFrame,   Reason::kDepthStale,           Reason::kRobotFault,
+                        Reason::kHeadFailed,         Reason::kOverrun,              Reason::kFeaturesOtherEpisode};
+  ASSERT_EQ(sizeof all / sizeof all[0], static_cast<std::size_t>(kNumReasons));
+  for (int b = 0; b < kNumReasons; ++b) EXPECT_EQ(bit(all[b]), 1u << b) << b;
 }
 
 }  // namespace

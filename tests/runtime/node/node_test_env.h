@@ -18,7 +18,7 @@
 #include <vector>
 
 #include "pointact/core/clock.h"
-#include "pointact/dds/endpoint.h"
+#include "pointact/dds/pointactd_peer.h"
 #include "pointact/geometry/calibration_file.h"
 #include "pointact/msgs/msgs.h"
 #include "pointact/node/node.h"
@@ -100,15 +100,8 @@ class Peer {
   void start(int domain) {
     pp_ = dds_create_participant(static_cast<dds_domainid_t>(domain), nullptr, nullptr);
     ASSERT_GT(pp_, 0);
-    std::string err;
-    using dds::TopicKind;
-    ASSERT_TRUE(state_wr_.create(pp_, &pointact_msgs_msg_dds__RobotState__desc, msgs::kRobotStateTopic, TopicKind::kRobotState, &err)) << err;
-    ASSERT_TRUE(instr_wr_.create(pp_, &pointact_msgs_msg_dds__Instruction__desc, msgs::kInstructionTopic, TopicKind::kInstruction, &err)) << err;
-    ASSERT_TRUE(ground_wr_.create(pp_, &pointact_msgs_msg_dds__Grounding__desc, msgs::kGroundingTopic, TopicKind::kGrounding, &err)) << err;
-    ASSERT_TRUE(feat_wr_.create(pp_, &pointact_msgs_msg_dds__VlFeatures__desc, msgs::kVlFeaturesTopic, TopicKind::kVlFeatures, &err)) << err;
-    ASSERT_TRUE(chunk_rd_.create(pp_, &pointact_msgs_msg_dds__ActionChunk__desc, msgs::kActionChunkTopic, TopicKind::kActionChunk, &err)) << err;
-    ASSERT_TRUE(health_rd_.create(pp_, &pointact_msgs_msg_dds__Health__desc, msgs::kHealthTopic, TopicKind::kHealth, &err)) << err;
-    ASSERT_TRUE(image_rd_.create(pp_, &pointact_msgs_msg_dds__CompressedImage__desc, msgs::kVlmImageTopic, TopicKind::kVlmImage, &err)) << err;
+    const Status st = peer_.create(pp_);
+    ASSERT_TRUE(st.is_ok()) << st.message();
     feat_ = std::make_unique<msgs::VlFeatures>();
     image_ = std::make_unique<msgs::CompressedImage>();
     stop_arm_ = false;
@@ -120,7 +113,7 @@ class Peer {
           s = state_;
         }
         s.stamp_ns = core::now_ns() + state_stamp_offset_ns.load();
-        state_wr_.write(&s);
+        (void)peer_.state.write(s);  // best effort, as a real arm
         std::this_thread::sleep_for(std::chrono::milliseconds(5));
       }
     });
@@ -141,7 +134,7 @@ class Peer {
     m.stamp_ns = core::now_ns();
     m.episode_id = episode;
     m.text_length = msgs::set_text(m.text, sizeof m.text, text);
-    instr_wr_.write(&m);
+    ASSERT_TRUE(peer_.instruction.write(m).is_ok());
   }
   void features(std::uint64_t episode, std::int64_t stamp_offset_ns = 0, float value = 0.1f) {
     std::memset(feat_.get(), 0, sizeof(msgs::VlFeatures));
@@ -149,17 +142,17 @@ class Peer {
     feat_->episode_id = episode;
     feat_->num_tokens = kVlTokens;
     feat_->width = kVlWidth;
-    feat_->dtype = pointact_msgs_msg_VlFeatures_Constants_DTYPE_F32;
+    feat_->dtype = static_cast<std::uint8_t>(msgs::VlDtype::kF32);
     auto* data = reinterpret_cast<float*>(feat_->data);
     for (int i = 0; i < kVlTokens * kVlWidth; ++i) data[i] = value * std::sin(0.37f * i);
     for (int i = 0; i < kVlTokens; ++i) feat_->image_mask[i] = i < 6, feat_->attention_mask[i] = 1;
     feat_->data_length = kVlTokens * kVlWidth * 4;
-    feat_wr_.write(feat_.get());
+    ASSERT_TRUE(peer_.features.write(*feat_).is_ok());
   }
   /// Waits for a VLM image from the node and returns its stamp (0 on timeout).
   std::int64_t wait_image(double timeout_s = 5) {
     for (auto t0 = std::chrono::steady_clock::now(); std::chrono::steady_clock::now() - t0 < std::chrono::duration<double>(timeout_s);) {
-      if (image_rd_.take(image_.get())) return image_->stamp_ns;
+      if (peer_.vlm_image.take(image_.get())) return image_->stamp_ns;
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
     return 0;
@@ -172,11 +165,11 @@ class Peer {
     g.episode_id = episode;
     g.image_width = kW;
     g.image_height = kH;
-    g.coord_mode = pointact_msgs_msg_Grounding_Constants_COORD_NORMALIZED_1000;
+    g.coord_mode = static_cast<std::uint8_t>(msgs::CoordMode::kNormalized1000);
     g.num_points = 2;
-    g.points[0] = {tx, ty, pointact_msgs_msg_GroundingPoint_Constants_ROLE_TARGET, {}, 0.9f};
-    g.points[1] = {px, py, pointact_msgs_msg_GroundingPoint_Constants_ROLE_PLACEMENT, {}, 0.9f};
-    ground_wr_.write(&g);
+    g.points[0] = {tx, ty, static_cast<std::uint8_t>(msgs::PointRole::kTarget), {}, 0.9f};
+    g.points[1] = {px, py, static_cast<std::uint8_t>(msgs::PointRole::kPlacement), {}, 0.9f};
+    ASSERT_TRUE(peer_.grounding.write(g).is_ok());
   }
   /// A grounding carrying the VLM's raw reply text.
   void grounding_reply(std::uint64_t episode, std::int64_t stamp, const char* reply) {
@@ -184,17 +177,16 @@ class Peer {
     g.source_stamp_ns = stamp;
     g.episode_id = episode;
     g.reply_length = msgs::set_text(g.reply, sizeof g.reply, reply);
-    ground_wr_.write(&g);
+    ASSERT_TRUE(peer_.grounding.write(g).is_ok());
   }
-  bool take_chunk(msgs::ActionChunk* c) { return chunk_rd_.take(c); }
-  bool take_health(msgs::Health* h) { return health_rd_.take(h); }
+  bool take_chunk(msgs::ActionChunk* c) { return peer_.chunk.take(c); }
+  bool take_health(msgs::Health* h) { return peer_.health.take(h); }
 
   std::atomic<std::int64_t> state_stamp_offset_ns{0};
 
  private:
   dds_entity_t pp_ = 0;
-  dds::Writer state_wr_, instr_wr_, ground_wr_, feat_wr_;
-  dds::Reader chunk_rd_, health_rd_, image_rd_;
+  dds::PointactdPeer peer_;
   std::unique_ptr<msgs::VlFeatures> feat_;
   std::unique_ptr<msgs::CompressedImage> image_;
   std::mutex mu_;

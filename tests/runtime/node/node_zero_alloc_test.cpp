@@ -106,9 +106,9 @@ TEST(NodeZeroAlloc, ControlThreadAndKernelWorkersAllocateNothingOver1000Ticks) {
   node::NodeConfig cfg = make_config(dir, 76);
   cfg.control_mode = "back_to_back";
   cfg.threads = 2;
-  std::string err;
-  auto n = node::Node::create(cfg, &err, nullptr, track_thread, nullptr);
-  ASSERT_TRUE(n) << err;
+  std::unique_ptr<node::Node> n;
+  const Status created = node::Node::create(cfg, &n, nullptr, track_thread, nullptr);
+  ASSERT_TRUE(created.is_ok()) << created.message();
   Peer peer(76);
   peer.set_state(default_state);
   RunningNode running(std::move(n));

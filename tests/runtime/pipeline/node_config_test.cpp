@@ -16,7 +16,7 @@ TEST(NodeConfig, MinimalConfigGetsDocumentedDefaultsAndResolvedPaths) {
   EXPECT_EQ(c.dds.profile, "loopback");
   EXPECT_EQ(c.sensor_source, "none");
   EXPECT_DOUBLE_EQ(c.rate_hz, 10);
-  EXPECT_FALSE(c.publish_hold);
+  EXPECT_FALSE(c.pipeline.hold_on_blocked);
 }
 
 TEST(NodeConfig, ShippedExampleParses) {
