@@ -2,7 +2,8 @@
 # Installs what is missing, builds, and runs every test:
 #   1. x86-64 Debug build (preset dev) and its ctest suite;
 #   2. aarch64 cross build (preset aarch64) and its ctest suite under qemu-aarch64-static;
-#   3. the flashable install trees (presets static, static-aarch64): pointactd --version from each.
+#   3. the optimised host build (preset release) and the flashable install trees (presets static,
+#      static-aarch64), each preset built whole; pointactd --version from each tree.
 # Options: --no-aarch64 (skip 2 and the aarch64 half of 3), --asan (also the ASan+UBSan suite).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -11,7 +12,7 @@ for a in "$@"; do
   case "$a" in
     --no-aarch64) aarch64=0 ;;
     --asan) asan=1 ;;
-    -h|--help) sed -n '2,7p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,8p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "test.sh: unknown option '$a' (see --help)" >&2; exit 2 ;;
   esac
 done
@@ -41,10 +42,14 @@ if [[ $aarch64 == 1 ]]; then
   ctest --preset aarch64
 fi
 
-step "flashable install trees"
+step "x86-64 optimised host build (preset release, built whole: what scripts/demo.sh uses)"
+cmake --preset release >/dev/null
+cmake --build --preset release
+
+step "flashable install trees (each preset built whole, as a user would)"
 for preset in static $([[ $aarch64 == 1 ]] && echo static-aarch64); do
-  cmake --preset "$preset" -DPOINTACT_BUILD_TESTS=OFF >/dev/null
-  cmake --build --preset "$preset" --target pointactd
+  cmake --preset "$preset" >/dev/null
+  cmake --build --preset "$preset"
   cmake --install "build/$preset" --component firmware >/dev/null
   tree="build/$preset/pointact"
   if [[ $preset == static-aarch64 ]]; then run=(qemu-aarch64-static -L /usr/aarch64-linux-gnu); else run=(); fi

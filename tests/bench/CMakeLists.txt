@@ -6,9 +6,9 @@ if(POINTACT_BUILD_RIG)
   gtest_discover_tests(rig_test DISCOVERY_MODE PRE_TEST PROPERTIES LABELS "rig")
   add_test(NAME rig_demo_short
            COMMAND $<TARGET_FILE:pointact-rig> demo --short --check --pointactd $<TARGET_FILE:pointactd>
-                   --model ${CMAKE_BINARY_DIR}/tests/runtime/node/node_model.safetensors
+                   --model ${CMAKE_BINARY_DIR}/tests/runtime/small_model.safetensors
                    --out ${CMAKE_CURRENT_BINARY_DIR}/demo_short --domain 91)
-  set_tests_properties(rig_demo_short PROPERTIES FIXTURES_REQUIRED node_model LABELS "rig;integration" RUN_SERIAL TRUE
+  set_tests_properties(rig_demo_short PROPERTIES FIXTURES_REQUIRED small_model LABELS "rig;integration" RUN_SERIAL TRUE
                        TIMEOUT 300)
 endif()
 
@@ -19,13 +19,13 @@ if(POINTACT_BUILD_RIG)
            COMMAND $<TARGET_FILE:pointact-rig> render --out ${_replay} --frames 3 --noise)
   set_tests_properties(rig_render_replay_folder PROPERTIES FIXTURES_SETUP rig_replay LABELS "rig")
   file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/rig_replay.yaml
-       "model:\n  path: ${CMAKE_BINARY_DIR}/tests/runtime/node/node_model.safetensors\n  threads: 1\n"
+       "model:\n  path: ${CMAKE_BINARY_DIR}/tests/runtime/small_model.safetensors\n  threads: 1\n"
        "calibration: ${_replay}/calibration.yaml\ndds:\n  domain: 92\nsensor:\n  source: replay\n  replay:\n    folder: ${_replay}\n")
   add_test(NAME pointactd_check_rig_replay_folder
            COMMAND ${CMAKE_COMMAND} "-DCMD=$<TARGET_FILE:pointactd>|--config|${CMAKE_CURRENT_BINARY_DIR}/rig_replay.yaml|--check"
                    -DEXPECT_RC=0 "-DEXPECT_REGEX=sensor: replay of .*rig_replay \\(3 frames, 640x480.*check passed"
                    -P ${PROJECT_SOURCE_DIR}/tests/firmware/run_and_check.cmake)
-  set_tests_properties(pointactd_check_rig_replay_folder PROPERTIES FIXTURES_REQUIRED "rig_replay;node_model" LABELS "rig")
+  set_tests_properties(pointactd_check_rig_replay_folder PROPERTIES FIXTURES_REQUIRED "rig_replay;small_model" LABELS "rig")
 endif()
 
 # pointact-bench on the scaled-down fixture: every subcommand runs and writes a complete, self-consistent

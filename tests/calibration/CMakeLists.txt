@@ -20,12 +20,12 @@ if(TARGET pointact-calib)
   set_tests_properties(calib_cli_intrinsics calib_cli_handeye PROPERTIES FIXTURES_REQUIRED calib_data
                        FIXTURES_SETUP calib_results LABELS "calibration")
   # pointactd accepts the file pointact-calib wrote.
-  file(WRITE ${_d}/pointactd.yaml "model:\n  path: ${CMAKE_BINARY_DIR}/tests/runtime/node/node_model.safetensors\n  threads: 1\n"
+  file(WRITE ${_d}/pointactd.yaml "model:\n  path: ${CMAKE_BINARY_DIR}/tests/runtime/small_model.safetensors\n  threads: 1\n"
        "calibration: ${_d}/e2h/calibration.yaml\ndds:\n  domain: 93\n")
   add_test(NAME calib_cli_pointactd_check_accepts_result
            COMMAND ${CMAKE_COMMAND} "-DCMD=$<TARGET_FILE:pointactd>|--config|${_d}/pointactd.yaml|--check"
                    -DEXPECT_RC=0 "-DEXPECT_REGEX=handeye_eye_to_hand_park_refined.*check passed" -P ${_chk})
-  set_tests_properties(calib_cli_pointactd_check_accepts_result PROPERTIES FIXTURES_REQUIRED "calib_results;node_model"
+  set_tests_properties(calib_cli_pointactd_check_accepts_result PROPERTIES FIXTURES_REQUIRED "calib_results;small_model"
                        LABELS "calibration")
   add_test(NAME calib_cli_rejects_nan_pose
            COMMAND ${CMAKE_COMMAND} -DPOSES=${_d}/nan_poses.csv "-DCMD=${_c}|handeye|--setup|eye-to-hand|--board|${_b}|--poses|${_d}/nan_poses.csv|--calib|${_d}/e2h/calibration.yaml"

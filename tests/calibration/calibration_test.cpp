@@ -264,7 +264,7 @@ TEST(HandEye, DegenerateInputsGiveSpecificErrors) {
   std::vector<geometry::Isometry3d> planar_b;
   for (int i = 0; i < 6; ++i) {
     PoseSample p;
-    p.image = "p" + std::to_string(i);
+    p.image = std::to_string(i).insert(0, 1, 'p');  // not "p" + …: GCC 12 -O3 false -Werror=restrict
     p.T_base_tcp = geometry::make_transform(Eigen::AngleAxisd(0.3 * i, Eigen::Vector3d::UnitZ()).toRotationMatrix(),
                                             Eigen::Vector3d(0.5, 0.1 * i, 0.3));
     planar.push_back(p);

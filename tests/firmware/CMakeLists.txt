@@ -41,7 +41,7 @@ endif()
 # pointactd --config FILE --check: exit 1 naming the problem on a broken config, a missing model and a
 # malformed calibration; exit 0 with a summary on good inputs (the generated fixture device model).
 set(_cfg ${CMAKE_CURRENT_BINARY_DIR}/check_configs)
-set(_node_model ${CMAKE_BINARY_DIR}/tests/runtime/node/node_model.safetensors)
+set(_node_model ${CMAKE_BINARY_DIR}/tests/runtime/small_model.safetensors)
 file(WRITE ${_cfg}/broken.yaml "model:\n  path: m.safetensors\ncalibration: ${_data}/calibration_good.yaml\ncontrol:\n  rate_hz: fast\n")
 file(WRITE ${_cfg}/unknown_key.yaml "model:\n  path: m.safetensors\n  treads: 2\ncalibration: ${_data}/calibration_good.yaml\n")
 file(WRITE ${_cfg}/missing_model.yaml "model:\n  path: ${_cfg}/no_such_model.safetensors\ncalibration: ${_data}/calibration_good.yaml\n")
@@ -57,5 +57,5 @@ pointactd_cli_test(pointactd_check_without_config 2 "--check needs --config" --c
 if(NOT CMAKE_CROSSCOMPILING)
   pointactd_cli_test(pointactd_check_good 0 "calibration: .*model: .*int8.*horizon 6.*dds: domain 77.*check passed"
                      --config ${_cfg}/good.yaml --check)
-  set_tests_properties(pointactd_check_good PROPERTIES FIXTURES_REQUIRED node_model)
+  set_tests_properties(pointactd_check_good PROPERTIES FIXTURES_REQUIRED small_model)
 endif()

@@ -6,32 +6,20 @@ Endpoint::~Endpoint() {
   if (entity_ > 0) dds_delete(entity_);
 }
 
-Status Endpoint::create_reader(dds_entity_t pp, const dds_topic_descriptor_t* desc, const char* topic,
-                               TopicKind kind) {
-  if (topic == nullptr) return Status::error(StatusCode::kInvalidArgument, "dds: a %s reader needs a topic name", desc->m_typename);
-  topic_name_ = topic;
-  topic_ = dds_create_topic(pp, desc, topic, nullptr, nullptr);
-  if (topic_ < 0) return Status::error(StatusCode::kUnavailable, "dds_create_topic '%s': %s", topic, dds_strretcode(topic_));
-  dds_qos_t* q = make_qos(kind);
-  entity_ = dds_create_reader(pp, topic_, q, nullptr);
-  dds_delete_qos(q);
-  if (entity_ < 0) {
-    return Status::error(StatusCode::kUnavailable, "dds_create_reader '%s': %s", topic, dds_strretcode(entity_));
+Status Endpoint::create(dds_entity_t pp, const dds_topic_descriptor_t* desc, const char* topic, TopicKind kind,
+                        bool writer) {
+  const char* what = writer ? "writer" : "reader";
+  if (topic == nullptr) {
+    return Status::error(StatusCode::kInvalidArgument, "dds: a %s %s needs a topic name", desc->m_typename, what);
   }
-  return Status::ok();
-}
-
-Status Endpoint::create_writer(dds_entity_t pp, const dds_topic_descriptor_t* desc, const char* topic,
-                               TopicKind kind) {
-  if (topic == nullptr) return Status::error(StatusCode::kInvalidArgument, "dds: a %s writer needs a topic name", desc->m_typename);
   topic_name_ = topic;
   topic_ = dds_create_topic(pp, desc, topic, nullptr, nullptr);
   if (topic_ < 0) return Status::error(StatusCode::kUnavailable, "dds_create_topic '%s': %s", topic, dds_strretcode(topic_));
   dds_qos_t* q = make_qos(kind);
-  entity_ = dds_create_writer(pp, topic_, q, nullptr);
+  entity_ = writer ? dds_create_writer(pp, topic_, q, nullptr) : dds_create_reader(pp, topic_, q, nullptr);
   dds_delete_qos(q);
   if (entity_ < 0) {
-    return Status::error(StatusCode::kUnavailable, "dds_create_writer '%s': %s", topic, dds_strretcode(entity_));
+    return Status::error(StatusCode::kUnavailable, "dds_create_%s '%s': %s", what, topic, dds_strretcode(entity_));
   }
   return Status::ok();
 }

@@ -94,16 +94,8 @@ class DdsCameraSource final : public SensorSource {
   std::string describe() const override {
     return "DDS camera (" + settings_.depth_topic + ", " + settings_.color_topic + ", " + settings_.info_topic + ")";
   }
-  std::string last_problem() const override {
-    std::lock_guard<std::mutex> lock(problem_mutex_);
-    return problem_;
-  }
 
  private:
-  void set_problem(const std::string& p) {
-    std::lock_guard<std::mutex> lock(problem_mutex_);
-    if (problem_ != p) problem_ = p;
-  }
   bool check_image(const msgs::RosImage& m, const char* what, int bytes_per_px) {
     if (static_cast<int>(m.width) != k_.width || static_cast<int>(m.height) != k_.height) {
       set_problem(std::string(what) + " image is " + std::to_string(m.width) + "x" + std::to_string(m.height) +
@@ -200,8 +192,6 @@ class DdsCameraSource final : public SensorSource {
   SensorSink sink_;
   std::atomic<bool> stop_{false};
   std::thread thread_;
-  mutable std::mutex problem_mutex_;
-  std::string problem_;
 };
 
 }  // namespace

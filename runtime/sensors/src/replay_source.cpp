@@ -40,16 +40,8 @@ class ReplaySource final : public SensorSource {
     return "replay of " + settings_.folder + " (" + std::to_string(frames_.size()) + " frames, " +
            std::to_string(width_) + "x" + std::to_string(height_) + (settings_.loop ? ", looping)" : ")");
   }
-  std::string last_problem() const override {
-    std::lock_guard<std::mutex> lock(problem_mutex_);
-    return problem_;
-  }
 
  private:
-  void set_problem(const std::string& p) {
-    std::lock_guard<std::mutex> lock(problem_mutex_);
-    problem_ = p;
-  }
   void run() {
     const std::int64_t mono0 = core::monotonic_ns(), wall0 = core::now_ns();
     const std::int64_t first = frames_.front().stamp_ns;
@@ -99,8 +91,6 @@ class ReplaySource final : public SensorSource {
   SensorSink sink_;
   std::atomic<bool> stop_{false};
   std::thread thread_;
-  mutable std::mutex problem_mutex_;
-  std::string problem_;
 };
 
 }  // namespace

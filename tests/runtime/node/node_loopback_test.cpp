@@ -67,7 +67,7 @@ struct Fixture {
 
 bool model_available() {
   if (model_path().empty()) {
-    ADD_FAILURE() << "POINTACT_NODE_MODEL is not set (ctest sets it to the generated device model)";
+    ADD_FAILURE() << "POINTACT_SMALL_MODEL is not set (ctest sets it to the generated device model)";
     return false;
   }
   return true;

@@ -24,35 +24,19 @@
 #include "pointact/node/node.h"
 #include "pointact/sensors/png_io.h"
 #include "pointact/sensors/replay_folder.h"
+#include "test_world.h"
 
 namespace pointact::testing {
 
-inline constexpr int kW = 64, kH = 48;
-inline constexpr int kHoleCols = 12;         // u < 12: zero depth
-inline constexpr std::uint16_t kTableMm = 800;
-inline constexpr int kVlTokens = 10, kVlWidth = 48;  // the small fixture's VL width
-
 inline std::string model_path() {
-  const char* m = std::getenv("POINTACT_NODE_MODEL");
+  const char* m = std::getenv("POINTACT_SMALL_MODEL");
   return m != nullptr ? m : "";
 }
 
 inline std::string make_world(const std::string& name) {
   const std::string dir = std::string(::testing::TempDir()) + "/pointact_node_" + name;
   std::system(("rm -rf '" + dir + "' && mkdir -p '" + dir + "/replay/depth' '" + dir + "/replay/color'").c_str());
-  geometry::Calibration c;
-  c.camera_name = "test_cam";
-  c.color.width = kW;
-  c.color.height = kH;
-  c.color.fx = c.color.fy = 60.0;
-  c.color.ppx = 31.5;
-  c.color.ppy = 23.5;
-  c.color.model = geometry::DistortionModel::kNone;
-  c.depth_scale_m = 0.001;
-  Eigen::Matrix3d R;
-  R << 0, 0, 1, -1, 0, 0, 0, -1, 0;  // camera looking along base +x
-  c.T_base_cam = geometry::make_transform(R, Eigen::Vector3d(0.0, 0.0, 0.5));
-  c.base_extrinsic.method = "manual";
+  const geometry::Calibration c = test_calibration();
   EXPECT_EQ(geometry::save_calibration(dir + "/calibration.yaml", c), "");
   EXPECT_EQ(geometry::save_calibration(dir + "/replay/calibration.yaml", c), "");
   std::vector<std::uint16_t> depth(kW * kH, kTableMm);

@@ -97,7 +97,7 @@ TEST(NodeZeroAlloc, InterposerSeesAllocationsOnTrackedThreads) {
 }
 
 TEST(NodeZeroAlloc, ControlThreadAndKernelWorkersAllocateNothingOver1000Ticks) {
-  if (model_path().empty()) GTEST_FAIL() << "POINTACT_NODE_MODEL is not set";
+  if (model_path().empty()) GTEST_FAIL() << "POINTACT_SMALL_MODEL is not set";
   {
     void* warm[4];
     backtrace(warm, 4);  // loads the unwinder now, not inside the first counted allocation

@@ -16,13 +16,18 @@
 #include "pointact/core/clock.h"
 #include "pointact/kernels/isa.h"
 #include "pointact/pipeline/pipeline.h"
+#include "test_world.h"
 
 namespace pointact::pipeline {
 namespace {
 
-constexpr int kW = 64, kH = 48, kHoleCols = 12;
-constexpr std::uint16_t kTableMm = 800;
-constexpr int kVlTokens = 10, kVlWidth = 48;    // the small fixture's VL width
+using testing::kHoleCols;
+using testing::kTableMm;
+using testing::kVlTokens;
+using testing::kVlWidth;
+using testing::kW;
+using testing::kH;
+using testing::test_calibration;
 constexpr std::int64_t kT0 = 1'800'000'000'000'000'000LL;  // the fake wall clock starts here
 constexpr std::int64_t kMs = 1'000'000;
 
@@ -39,24 +44,8 @@ struct FakeClock {
   }
 };
 
-geometry::Calibration test_calibration() {
-  geometry::Calibration c;
-  c.camera_name = "test_cam";
-  c.color.width = kW;
-  c.color.height = kH;
-  c.color.fx = c.color.fy = 60.0;
-  c.color.ppx = 31.5;
-  c.color.ppy = 23.5;
-  c.color.model = geometry::DistortionModel::kNone;
-  c.depth_scale_m = 0.001;
-  Eigen::Matrix3d R;
-  R << 0, 0, 1, -1, 0, 0, 0, -1, 0;  // camera looking along base +x, 0.5 m above the base
-  c.T_base_cam = geometry::make_transform(R, Eigen::Vector3d(0.0, 0.0, 0.5));
-  return c;
-}
-
 std::string model_path() {
-  const char* m = std::getenv("POINTACT_PIPELINE_MODEL");
+  const char* m = std::getenv("POINTACT_SMALL_MODEL");
   return m != nullptr ? m : "";
 }
 
@@ -152,7 +141,7 @@ struct World {
 
 bool model_available() {
   if (model_path().empty()) {
-    ADD_FAILURE() << "POINTACT_PIPELINE_MODEL is not set (ctest sets it to the generated device model)";
+    ADD_FAILURE() << "POINTACT_SMALL_MODEL is not set (ctest sets it to the generated device model)";
     return false;
   }
   return true;

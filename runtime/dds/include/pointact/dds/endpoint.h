@@ -28,10 +28,8 @@ class Endpoint {
   Endpoint(const Endpoint&) = delete;
   Endpoint& operator=(const Endpoint&) = delete;
 
-  Status create_reader(dds_entity_t participant, const dds_topic_descriptor_t* desc, const char* topic,
-                       TopicKind kind);
-  Status create_writer(dds_entity_t participant, const dds_topic_descriptor_t* desc, const char* topic,
-                       TopicKind kind);
+  Status create(dds_entity_t participant, const dds_topic_descriptor_t* desc, const char* topic, TopicKind kind,
+                bool writer);
   bool take(void* sample, std::int64_t* source_stamp_ns);
   Status write(const void* sample);
   int matched_writers() const;
@@ -50,7 +48,7 @@ class Reader {
  public:
   /// On the type's topic, or on `topic` (camera topics are configurable).
   Status create(dds_entity_t participant, const char* topic = TopicTraits<T>::kName) {
-    return ep_.create_reader(participant, TopicTraits<T>::descriptor(), topic, TopicTraits<T>::kKind);
+    return ep_.create(participant, TopicTraits<T>::descriptor(), topic, TopicTraits<T>::kKind, false);
   }
   /// Takes the newest unread sample into *sample (preallocated); true if there was one. *source_stamp_ns
   /// (optional) receives the writer's source timestamp.
@@ -67,7 +65,7 @@ template <class T>
 class Writer {
  public:
   Status create(dds_entity_t participant, const char* topic = TopicTraits<T>::kName) {
-    return ep_.create_writer(participant, TopicTraits<T>::descriptor(), topic, TopicTraits<T>::kKind);
+    return ep_.create(participant, TopicTraits<T>::descriptor(), topic, TopicTraits<T>::kKind, true);
   }
   Status write(const T& sample) { return ep_.write(&sample); }
   int matched_readers() const { return ep_.matched_readers(); }

@@ -7,6 +7,7 @@
 #include <atomic>
 #include <cstdint>
 #include <memory>
+#include <mutex>
 #include <string>
 
 #include "pointact/core/triple_buffer.h"
@@ -33,11 +34,23 @@ class SensorSource {
   virtual void stop() = 0;
   virtual std::string describe() const = 0;
   /// The last problem the source met (decode error, bad encoding…), "" if none. Thread-safe.
-  virtual std::string last_problem() const = 0;
+  std::string last_problem() const {
+    std::lock_guard<std::mutex> lock(problem_mutex_);
+    return problem_;
+  }
   const SourceCounters& counters() const { return counters_; }
 
  protected:
+  /// From the source's thread (off the control path: it may allocate).
+  void set_problem(const std::string& p) {
+    std::lock_guard<std::mutex> lock(problem_mutex_);
+    if (problem_ != p) problem_ = p;
+  }
   SourceCounters counters_;
+
+ private:
+  mutable std::mutex problem_mutex_;
+  std::string problem_;
 };
 
 struct ReplaySettings {
