@@ -68,8 +68,8 @@ int main(int argc, char** argv) {
   cv::Mat img(Hpx, std::max(W, 760), CV_8UC3, cv::Scalar(255, 255, 255));
   const int plot_h = Hpx - top - bottom;
   auto ypix = [&](double v) {
-    return top + plot_h - static_cast<int>(std::lround(plot_h * (std::log10(v) - std::log10(y0)) /
-                                                        (std::log10(y1) - std::log10(y0))));
+    return top + plot_h -
+           static_cast<int>(std::lround(plot_h * (std::log10(v) - std::log10(y0)) / (std::log10(y1) - std::log10(y0))));
   };
   const auto font = cv::FONT_HERSHEY_SIMPLEX;
   for (double v = y0; v <= y1 * 1.0001; v *= 10) {
@@ -84,8 +84,8 @@ int main(int argc, char** argv) {
     }
   }
   cv::putText(img, "chunk latency, ms (p50, log scale)", {8, top - 12}, font, 0.5, {0, 0, 0}, 1, cv::LINE_AA);
-  const std::string machine = root["machine"]["cpu"].as<std::string>("") + ", ISA " +
-                              root["machine"]["isa"].as<std::string>("");
+  const std::string machine =
+      root["machine"]["cpu"].as<std::string>("") + ", ISA " + root["machine"]["isa"].as<std::string>("");
   cv::putText(img, "GR00T N1.6 head, full size, 122 VL tokens: " + machine, {8, 20}, font, 0.5, {0, 0, 0}, 1,
               cv::LINE_AA);
   for (int i = 0; i < n; ++i) {

@@ -12,9 +12,12 @@ struct DictName {
   const char* name;
   cv::aruco::PREDEFINED_DICTIONARY_NAME id;
 };
-const DictName kDicts[] = {{"DICT_4X4_50", cv::aruco::DICT_4X4_50},     {"DICT_4X4_100", cv::aruco::DICT_4X4_100},
-                           {"DICT_5X5_50", cv::aruco::DICT_5X5_50},     {"DICT_5X5_100", cv::aruco::DICT_5X5_100},
-                           {"DICT_6X6_50", cv::aruco::DICT_6X6_50},     {"DICT_6X6_250", cv::aruco::DICT_6X6_250},
+const DictName kDicts[] = {{"DICT_4X4_50", cv::aruco::DICT_4X4_50},
+                           {"DICT_4X4_100", cv::aruco::DICT_4X4_100},
+                           {"DICT_5X5_50", cv::aruco::DICT_5X5_50},
+                           {"DICT_5X5_100", cv::aruco::DICT_5X5_100},
+                           {"DICT_6X6_50", cv::aruco::DICT_6X6_50},
+                           {"DICT_6X6_250", cv::aruco::DICT_6X6_250},
                            {"DICT_ARUCO_ORIGINAL", cv::aruco::DICT_ARUCO_ORIGINAL}};
 
 cv::Ptr<cv::aruco::CharucoBoard> make_charuco(const BoardSpec& b) {
@@ -49,7 +52,8 @@ std::string parse_board(const std::string& text, BoardSpec* out) {
   const std::size_t want = b.kind == BoardSpec::Kind::kChessboard ? 3 : 4;
   if (f.size() != want && !(b.kind == BoardSpec::Kind::kCharuco && f.size() == 5)) {
     return "board '" + text + "': expected " +
-           (b.kind == BoardSpec::Kind::kChessboard ? "chessboard:SXxSY:SQUARE_M" : "charuco:SXxSY:SQUARE_M:MARKER_M[:DICT]");
+           (b.kind == BoardSpec::Kind::kChessboard ? "chessboard:SXxSY:SQUARE_M"
+                                                   : "charuco:SXxSY:SQUARE_M:MARKER_M[:DICT]");
   }
   char x = 0;
   std::stringstream dims(f[1]);
@@ -69,12 +73,13 @@ std::string parse_board(const std::string& text, BoardSpec* out) {
   }
   if (!(b.square_m > 0 && b.square_m < 1)) return "board '" + text + "': square size must be in (0, 1) m";
   if (b.kind == BoardSpec::Kind::kCharuco) {
-    if (!(b.marker_m > 0 && b.marker_m < b.square_m)) return "board '" + text + "': marker must be smaller than the square";
+    if (!(b.marker_m > 0 && b.marker_m < b.square_m))
+      return "board '" + text + "': marker must be smaller than the square";
     if (f.size() == 5) b.dictionary = f[4];
     const auto cb = make_charuco(b);
     if (cb && static_cast<int>(cb->dictionary->bytesList.rows) < b.squares_x * b.squares_y / 2) {
-      return "board '" + text + "': " + std::to_string(b.squares_x * b.squares_y / 2) + " markers needed, " + b.dictionary +
-             " has " + std::to_string(cb->dictionary->bytesList.rows);
+      return "board '" + text + "': " + std::to_string(b.squares_x * b.squares_y / 2) + " markers needed, " +
+             b.dictionary + " has " + std::to_string(cb->dictionary->bytesList.rows);
     }
     if (!cb) {
       std::string known;
@@ -136,7 +141,8 @@ BoardDetection detect_board(const BoardSpec& b, const cv::Mat& image, int min_co
     std::vector<int> ids;
     cv::aruco::interpolateCornersCharuco(markers, marker_ids, g, board, px, ids, cv::noArray(), cv::noArray(), 2);
     if (static_cast<int>(ids.size()) < min_corners) {
-      d.problem = std::to_string(ids.size()) + " ChArUco corners found, at least " + std::to_string(min_corners) + " needed";
+      d.problem =
+          std::to_string(ids.size()) + " ChArUco corners found, at least " + std::to_string(min_corners) + " needed";
       return d;
     }
     if (cv::aruco::testCharucoCornersCollinear(board, ids)) {
@@ -178,10 +184,12 @@ BoardDetection detect_board(const BoardSpec& b, const cv::Mat& image, int min_co
     return d;
   }
   if (static_cast<int>(d.ids.size()) < min_corners) {
-    d.problem = std::to_string(d.ids.size()) + " consistent corners, at least " + std::to_string(min_corners) + " needed";
+    d.problem =
+        std::to_string(d.ids.size()) + " consistent corners, at least " + std::to_string(min_corners) + " needed";
     return d;
   }
-  if (b.kind == BoardSpec::Kind::kCharuco && d.dropped_outliers > 0 && cv::aruco::testCharucoCornersCollinear(make_charuco(b), d.ids)) {
+  if (b.kind == BoardSpec::Kind::kCharuco && d.dropped_outliers > 0 &&
+      cv::aruco::testCharucoCornersCollinear(make_charuco(b), d.ids)) {
     d.problem = "the consistent ChArUco corners lie on one line";
     return d;
   }
@@ -199,8 +207,8 @@ cv::Mat draw_board(const BoardSpec& b, int px_per_square) {
     for (int y = 0; y < b.squares_y; ++y) {
       for (int x = 0; x < b.squares_x; ++x) {
         if ((x + y) % 2 == 0) {
-          cv::rectangle(inner, cv::Rect(x * px_per_square, y * px_per_square, px_per_square, px_per_square), cv::Scalar(0),
-                        cv::FILLED);
+          cv::rectangle(inner, cv::Rect(x * px_per_square, y * px_per_square, px_per_square, px_per_square),
+                        cv::Scalar(0), cv::FILLED);
         }
       }
     }

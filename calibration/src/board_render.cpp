@@ -57,7 +57,8 @@ cv::Mat render_board(const BoardRenderer& r, const RayTable& rays, const geometr
                 const float X = (o.x() + lambda * d.x()) * pps_per_m + static_cast<float>(r.px_per_square);
                 const float Y = (o.y() + lambda * d.y()) * pps_per_m + static_cast<float>(r.px_per_square);
                 const int tx = static_cast<int>(std::floor(X)), ty = static_cast<int>(std::floor(Y));
-                if (tx >= 0 && ty >= 0 && tx < r.texture.cols && ty < r.texture.rows) value = r.texture.at<std::uint8_t>(ty, tx);
+                if (tx >= 0 && ty >= 0 && tx < r.texture.cols && ty < r.texture.rows)
+                  value = r.texture.at<std::uint8_t>(ty, tx);
               }
             }
           }
@@ -72,8 +73,8 @@ cv::Mat render_board(const BoardRenderer& r, const RayTable& rays, const geometr
   return out;
 }
 
-cv::Mat render_board_depth(const BoardSpec& board, const geometry::Intrinsics& k, const geometry::Isometry3d& T_cam_board,
-                           double depth_scale_m) {
+cv::Mat render_board_depth(const BoardSpec& board, const geometry::Intrinsics& k,
+                           const geometry::Isometry3d& T_cam_board, double depth_scale_m) {
   cv::Mat depth(k.height, k.width, CV_16UC1, cv::Scalar(0));
   const Eigen::Vector3d n = T_cam_board.rotation().col(2), p = T_cam_board.translation();
   const geometry::Isometry3d T_board_cam = T_cam_board.inverse();

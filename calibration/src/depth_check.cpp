@@ -24,7 +24,9 @@ std::string depth_check(const geometry::Calibration& calib, const cv::Mat& depth
     std::vector<cv::Point> poly;
     // Inset by half a square: the board's edge pixels mix board and background depth.
     const double m = 0.5 * board->square_m;
-    for (const auto& [x, y] : {std::pair{m, m}, {board->width_m() - m, m}, {board->width_m() - m, board->height_m() - m},
+    for (const auto& [x, y] : {std::pair{m, m},
+                               {board->width_m() - m, m},
+                               {board->width_m() - m, board->height_m() - m},
                                {m, board->height_m() - m}}) {
       Eigen::Vector2d uv;
       if (geometry::project(k, *T_cam_board * Eigen::Vector3d(x, y, 0), &uv) != geometry::GeomStatus::kOk) {
@@ -46,7 +48,8 @@ std::string depth_check(const geometry::Calibration& calib, const cv::Mat& depth
       const std::uint16_t z = depth_z16.at<std::uint16_t>(v, u);
       if (z == 0) continue;
       Eigen::Vector3d p;
-      if (geometry::deproject(k, Eigen::Vector2d(u, v), z * calib.depth_scale_m, &p) != geometry::GeomStatus::kOk) continue;
+      if (geometry::deproject(k, Eigen::Vector2d(u, v), z * calib.depth_scale_m, &p) != geometry::GeomStatus::kOk)
+        continue;
       pts.push_back(p);
       rays.push_back(p / p.z());
     }
@@ -73,7 +76,8 @@ std::string depth_check(const geometry::Calibration& calib, const cv::Mat& depth
     const Eigen::Vector3d nb = T_cam_board->rotation().col(2), pb = T_cam_board->translation();
     double bias = 0, sq_b = 0, ratio = 0;
     for (std::size_t i = 0; i < pts.size(); ++i) {
-      const double d = nb.dot(pts[i] - pb) * (nb.dot(pb) > 0 ? 1.0 : -1.0);  // + = behind the board, seen from the camera
+      const double d =
+          nb.dot(pts[i] - pb) * (nb.dot(pb) > 0 ? 1.0 : -1.0);  // + = behind the board, seen from the camera
       bias += d;
       sq_b += d * d;
       const double lambda = nb.dot(pb) / nb.dot(rays[i]);  // board plane depth (z) along this pixel's ray

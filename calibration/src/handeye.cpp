@@ -41,7 +41,8 @@ cv::Mat cv_vec(const Eigen::Vector3d& t) { return (cv::Mat_<double>(3, 1) << t.x
 bool finite(const Isometry3d& T) { return T.matrix().allFinite(); }
 
 // Residual of one sample: Y⁻¹ · G · X · C should be the identity (rotation vector in rad, translation in m).
-Eigen::Matrix<double, 6, 1> residual(const Isometry3d& X, const Isometry3d& Y, const Isometry3d& G, const Isometry3d& C) {
+Eigen::Matrix<double, 6, 1> residual(const Isometry3d& X, const Isometry3d& Y, const Isometry3d& G,
+                                     const Isometry3d& C) {
   return log_se3(Y.inverse() * G * X * C);
 }
 
@@ -131,7 +132,8 @@ std::string parse_pose_csv(const std::string& text, const std::string& file, std
         used = 0;
       }
       if (used == 0 || used != f[i + 1].size()) {
-        return file + ":" + std::to_string(no) + ": field " + std::to_string(i + 2) + " '" + f[i + 1] + "' is not a number";
+        return file + ":" + std::to_string(no) + ": field " + std::to_string(i + 2) + " '" + f[i + 1] +
+               "' is not a number";
       }
       if (!std::isfinite(v[i])) {
         return file + ":" + std::to_string(no) + ": field " + std::to_string(i + 2) + " is " + f[i + 1] +
@@ -164,7 +166,8 @@ std::string pose_csv(const std::vector<PoseSample>& samples) {
   return s.str();
 }
 
-bool estimate_board_pose(const BoardDetection& d, const geometry::Intrinsics& k, Isometry3d* T_cam_board, double* rms_px) {
+bool estimate_board_pose(const BoardDetection& d, const geometry::Intrinsics& k, Isometry3d* T_cam_board,
+                         double* rms_px) {
   if (!d.found || d.image_px.size() < 4) return false;
   // Corners to normalised coordinates through pointact's own camera model (any RealSense distortion),
   // then PnP with an identity camera: OpenCV has no inverse Brown-Conrady.
@@ -187,12 +190,14 @@ bool estimate_board_pose(const BoardDetection& d, const geometry::Intrinsics& k,
   Eigen::Matrix3d Re;
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) Re(i, j) = R.at<double>(i, j);
-  *T_cam_board = geometry::make_transform(Re, Eigen::Vector3d(tvec.at<double>(0), tvec.at<double>(1), tvec.at<double>(2)));
+  *T_cam_board =
+      geometry::make_transform(Re, Eigen::Vector3d(tvec.at<double>(0), tvec.at<double>(1), tvec.at<double>(2)));
   double sq = 0;
   for (std::size_t i = 0; i < d.object_m.size(); ++i) {
     const auto& o = d.object_m[i];
     Eigen::Vector2d uv;
-    if (geometry::project(k, *T_cam_board * Eigen::Vector3d(o.x, o.y, o.z), &uv) != geometry::GeomStatus::kOk) return false;
+    if (geometry::project(k, *T_cam_board * Eigen::Vector3d(o.x, o.y, o.z), &uv) != geometry::GeomStatus::kOk)
+      return false;
     sq += (uv - Eigen::Vector2d(d.image_px[i].x, d.image_px[i].y)).squaredNorm();
   }
   if (rms_px != nullptr) *rms_px = std::sqrt(sq / static_cast<double>(d.object_m.size()));
@@ -201,9 +206,9 @@ bool estimate_board_pose(const BoardDetection& d, const geometry::Intrinsics& k,
 
 namespace {
 
-std::string solve_once(HandEyeSetup setup, const std::vector<PoseSample>& robot, const std::vector<Isometry3d>& T_cam_board,
-                       const std::vector<int>& use, const HandEyeOptions& opt,
-                       HandEyeResult* res) {
+std::string solve_once(HandEyeSetup setup, const std::vector<PoseSample>& robot,
+                       const std::vector<Isometry3d>& T_cam_board, const std::vector<int>& use,
+                       const HandEyeOptions& opt, HandEyeResult* res) {
   // G X C = Y for every sample: eye-in-hand G = T_base_tcp, X = T_tcp_cam, Y = T_base_board; eye-to-hand
   // G = T_tcp_base, X = T_base_cam, Y = T_tcp_board.
   std::vector<Isometry3d> G, C;
@@ -212,7 +217,8 @@ std::string solve_once(HandEyeSetup setup, const std::vector<PoseSample>& robot,
   // every sample kept so far is inside the window (a near-duplicate or near-half-turn pair carries no or
   // an ill-defined rotation axis, and PARK's log map is ambiguous near π).
   for (const int i : use) {
-    const Isometry3d g = setup == HandEyeSetup::kEyeInHand ? robot[i].T_base_tcp : Isometry3d(robot[i].T_base_tcp.inverse());
+    const Isometry3d g =
+        setup == HandEyeSetup::kEyeInHand ? robot[i].T_base_tcp : Isometry3d(robot[i].T_base_tcp.inverse());
     bool fits = true;
     for (const Isometry3d& k : G) {
       const double rot = rotation_deg((k.inverse() * g).rotation());
@@ -235,11 +241,13 @@ std::string solve_once(HandEyeSetup setup, const std::vector<PoseSample>& robot,
   }
   // Degenerate: every motion about one axis leaves the translation along it unobservable.
   std::vector<Eigen::Vector3d> axes;
-  for (std::size_t i = 1; i < G.size(); ++i) axes.push_back(Eigen::AngleAxisd((G[i - 1].inverse() * G[i]).rotation()).axis());
+  for (std::size_t i = 1; i < G.size(); ++i)
+    axes.push_back(Eigen::AngleAxisd((G[i - 1].inverse() * G[i]).rotation()).axis());
   bool distinct = false;
   for (std::size_t i = 1; i < axes.size(); ++i) distinct |= axes[0].cross(axes[i]).norm() > std::sin(5.0 * kPi / 180.0);
   if (!distinct) {
-    return "all robot rotations are about one axis (within 5 deg): the hand-eye translation along it is not determined; "
+    return "all robot rotations are about one axis (within 5 deg): the hand-eye translation along it is not "
+           "determined; "
            "add poses rotated about other axes";
   }
   res->pairs_used = static_cast<int>(G.size() * (G.size() - 1) / 2);
@@ -297,15 +305,18 @@ std::string solve_once(HandEyeSetup setup, const std::vector<PoseSample>& robot,
 
 }  // namespace
 
-std::string solve_handeye(HandEyeSetup setup, const std::vector<PoseSample>& robot, const std::vector<Isometry3d>& T_cam_board,
-                          const std::vector<double>& reproj_rms, const HandEyeOptions& opt, HandEyeResult* out) {
+std::string solve_handeye(HandEyeSetup setup, const std::vector<PoseSample>& robot,
+                          const std::vector<Isometry3d>& T_cam_board, const std::vector<double>& reproj_rms,
+                          const HandEyeOptions& opt, HandEyeResult* out) {
   if (robot.size() != T_cam_board.size()) {
     return std::to_string(robot.size()) + " robot poses but " + std::to_string(T_cam_board.size()) + " board poses";
   }
   if (robot.size() < 3) return std::to_string(robot.size()) + " pose samples; hand-eye calibration needs at least 3";
-  if (!reproj_rms.empty() && reproj_rms.size() != robot.size()) return "reprojection errors and samples differ in count";
+  if (!reproj_rms.empty() && reproj_rms.size() != robot.size())
+    return "reprojection errors and samples differ in count";
   for (std::size_t i = 0; i < robot.size(); ++i) {
-    if (!finite(robot[i].T_base_tcp) || !finite(T_cam_board[i])) return "sample " + robot[i].image + ": non-finite pose";
+    if (!finite(robot[i].T_base_tcp) || !finite(T_cam_board[i]))
+      return "sample " + robot[i].image + ": non-finite pose";
   }
   HandEyeResult res;
   res.setup = setup;
@@ -316,7 +327,8 @@ std::string solve_handeye(HandEyeSetup setup, const std::vector<PoseSample>& rob
   auto scatter = [&](const HandEyeResult& r) {
     std::vector<SampleResidual> s;
     for (std::size_t i = 0; i < robot.size(); ++i) {
-      const Isometry3d g = setup == HandEyeSetup::kEyeInHand ? robot[i].T_base_tcp : Isometry3d(robot[i].T_base_tcp.inverse());
+      const Isometry3d g =
+          setup == HandEyeSetup::kEyeInHand ? robot[i].T_base_tcp : Isometry3d(robot[i].T_base_tcp.inverse());
       const Isometry3d d = r.Y.inverse() * g * r.X * T_cam_board[i];
       SampleResidual sr;
       sr.image = robot[i].image;

@@ -23,7 +23,7 @@ Run run_opencv(const std::vector<std::vector<cv::Point3f>>& obj, const std::vect
   cv::Mat std_extr;
   // Five Brown-Conrady coefficients (RealSense's and ROS plumb_bob's layout); nothing fixed.
   r.rms = cv::calibrateCamera(obj, img, size, r.K, r.dist, rvecs, tvecs, r.std_intr, std_extr, r.per_view, 0,
-                                      cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, 1e-12));
+                              cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, 1e-12));
   return r;
 }
 
@@ -67,7 +67,8 @@ std::string calibrate_intrinsics(const BoardSpec& board, const std::vector<Board
     } catch (const cv::Exception& e) {
       return std::string("OpenCV calibrateCamera failed: ") + e.what();
     }
-    for (std::size_t j = 0; j < index.size(); ++j) res.views[index[j]].rms_px = run->per_view.at<double>(static_cast<int>(j));
+    for (std::size_t j = 0; j < index.size(); ++j)
+      res.views[index[j]].rms_px = run->per_view.at<double>(static_cast<int>(j));
     return "";
   };
   Run run;
@@ -123,8 +124,8 @@ std::string camera_info_yaml(const geometry::Intrinsics& k, const std::string& c
   }
   quoted += '"';
   s << "image_width: " << k.width << "\nimage_height: " << k.height << "\ncamera_name: " << quoted
-    << "\ncamera_matrix:\n  rows: 3\n  cols: 3\n  data: [" << k.fx << ", 0, " << k.ppx << ", 0, " << k.fy << ", " << k.ppy
-    << ", 0, 0, 1]\ndistortion_model: plumb_bob\ndistortion_coefficients:\n  rows: 1\n  cols: 5\n  data: [";
+    << "\ncamera_matrix:\n  rows: 3\n  cols: 3\n  data: [" << k.fx << ", 0, " << k.ppx << ", 0, " << k.fy << ", "
+    << k.ppy << ", 0, 0, 1]\ndistortion_model: plumb_bob\ndistortion_coefficients:\n  rows: 1\n  cols: 5\n  data: [";
   for (int i = 0; i < 5; ++i) s << (i ? ", " : "") << (k.model == geometry::DistortionModel::kNone ? 0.0 : k.coeffs[i]);
   s << "]\nrectification_matrix:\n  rows: 3\n  cols: 3\n  data: [1, 0, 0, 0, 1, 0, 0, 0, 1]\nprojection_matrix:\n"
     << "  rows: 3\n  cols: 4\n  data: [" << k.fx << ", 0, " << k.ppx << ", 0, 0, " << k.fy << ", " << k.ppy

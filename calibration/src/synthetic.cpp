@@ -16,7 +16,8 @@ Eigen::Matrix3d rot(double rx_deg, double ry_deg, double rz_deg) {
 }
 
 // A board pose facing the camera: its centre at `centre_cam`, tilted by (rx, ry, rz) from fronto-parallel.
-geometry::Isometry3d board_facing(const BoardSpec& b, const Eigen::Vector3d& centre_cam, double rx, double ry, double rz) {
+geometry::Isometry3d board_facing(const BoardSpec& b, const Eigen::Vector3d& centre_cam, double rx, double ry,
+                                  double rz) {
   const Eigen::Matrix3d R = rot(rx, ry, rz);  // board +z (into the board) along camera +z when untilted
   const Eigen::Vector3d half(b.width_m() / 2, b.height_m() / 2, 0);
   return geometry::make_transform(R, centre_cam - R * half);
@@ -24,8 +25,8 @@ geometry::Isometry3d board_facing(const BoardSpec& b, const Eigen::Vector3d& cen
 
 }  // namespace
 
-std::vector<geometry::Isometry3d> intrinsics_view_poses(const BoardSpec& board, const geometry::Intrinsics& k, int count,
-                                                        unsigned seed) {
+std::vector<geometry::Isometry3d> intrinsics_view_poses(const BoardSpec& board, const geometry::Intrinsics& k,
+                                                        int count, unsigned seed) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   std::vector<geometry::Isometry3d> out;
@@ -63,7 +64,7 @@ HandEyeTruth make_handeye_dataset(HandEyeSetup setup, const BoardSpec& board, in
     // Board 6 cm beyond the flange, tilted: a bracket on the gripper.
     t.Y = geometry::make_transform(rot(10, -15, 30), Eigen::Vector3d(0.02, -0.03, 0.06));
   } else {
-    t.X = geometry::make_transform(rot(-5, 8, 90), Eigen::Vector3d(0.07, 0.0, 0.04));  // camera on the wrist
+    t.X = geometry::make_transform(rot(-5, 8, 90), Eigen::Vector3d(0.07, 0.0, 0.04));   // camera on the wrist
     t.Y = geometry::make_transform(rot(180, 0, 12), Eigen::Vector3d(0.55, -0.1, 0.0));  // board on the table
   }
   for (int i = 0; i < count; ++i) {
@@ -80,7 +81,8 @@ HandEyeTruth make_handeye_dataset(HandEyeSetup setup, const BoardSpec& board, in
     }
     const Eigen::Vector3d dr(n(rng), n(rng), n(rng)), dt(n(rng), n(rng), n(rng));
     const Eigen::Matrix3d Rn = rot(robot_noise_deg * dr.x(), robot_noise_deg * dr.y(), robot_noise_deg * dr.z());
-    T_base_tcp = geometry::make_transform(Rn * T_base_tcp.rotation(), T_base_tcp.translation() + 1e-3 * robot_noise_mm * dt);
+    T_base_tcp =
+        geometry::make_transform(Rn * T_base_tcp.rotation(), T_base_tcp.translation() + 1e-3 * robot_noise_mm * dt);
     PoseSample s;
     char name[32];
     std::snprintf(name, sizeof name, "pose_%03d.png", i);

@@ -20,8 +20,8 @@
 #include "pointact/core/clock.h"
 #include "pointact/core/triple_buffer.h"
 #include "pointact/dds/endpoint.h"
-#include "pointact/dds_camera/dds_camera_source.h"
 #include "pointact/dds/participant.h"
+#include "pointact/dds_camera/dds_camera_source.h"
 #include "pointact/geometry/calibration_file.h"
 #include "pointact/msgs/msgs.h"
 #include "pointact/sensors/png_io.h"
@@ -75,13 +75,20 @@ int cmd_capture(int argc, char** argv) {
       return 2;
     }
     const std::string v = argv[++i];
-    if (k == "--calib") calib_path = v;
-    else if (k == "--out") out_dir = v;
-    else if (k == "--interval") interval_s = std::atof(v.c_str());
-    else if (k == "--count") count = std::atoi(v.c_str());
-    else if (k == "--domain") domain = std::atoi(v.c_str());
-    else if (k == "--profile") profile = v;
-    else if (k == "--max-skew-ms") max_skew_ms = std::atof(v.c_str());
+    if (k == "--calib")
+      calib_path = v;
+    else if (k == "--out")
+      out_dir = v;
+    else if (k == "--interval")
+      interval_s = std::atof(v.c_str());
+    else if (k == "--count")
+      count = std::atoi(v.c_str());
+    else if (k == "--domain")
+      domain = std::atoi(v.c_str());
+    else if (k == "--profile")
+      profile = v;
+    else if (k == "--max-skew-ms")
+      max_skew_ms = std::atof(v.c_str());
     else {
       std::fprintf(stderr, "pointact-calib capture: unknown option '%s'\n%s", k.c_str(), kCaptureUsage);
       return 2;
@@ -110,8 +117,8 @@ int cmd_capture(int argc, char** argv) {
   sensors::DepthHistory depth(8, W, H);
   core::TripleBuffer<sensors::ColorFrame> color;
   for (int i = 0; i < 3; ++i) color.slot(i).rgb.assign(static_cast<std::size_t>(W) * H * 3, 0);
-  auto source = dds_camera::make_dds_camera_source(dds_camera::DdsCameraSettings(), static_cast<int>(participant.handle()),
-                                                c.color, &err);
+  auto source = dds_camera::make_dds_camera_source(dds_camera::DdsCameraSettings(),
+                                                   static_cast<int>(participant.handle()), c.color, &err);
   if (!source || !source->start({&depth, &color}, &err)) {
     std::fprintf(stderr, "pointact-calib capture: %s\n", err.c_str());
     return 1;
@@ -148,14 +155,16 @@ int cmd_capture(int argc, char** argv) {
     const sensors::ColorFrame& f = color.front();
     std::int64_t depth_stamp = 0;
     if (!have_state || !have_color || f.stamp_ns == 0) {
-      std::printf("  waiting: %s%s (camera: %s)\n", have_state ? "" : "no robot state yet ", have_color ? "" : "no colour frame yet",
+      std::printf("  waiting: %s%s (camera: %s)\n", have_state ? "" : "no robot state yet ",
+                  have_color ? "" : "no colour frame yet",
                   source->last_problem().empty() ? "ok" : source->last_problem().c_str());
       continue;
     }
     const double skew_ms = std::abs(static_cast<double>(state.stamp_ns - f.stamp_ns)) / 1e6;
     if (skew_ms > max_skew_ms) {
-      std::printf("  skipped: robot state %.0f ms from the colour frame (> %.0f ms; is the robot still, clocks synced?)\n",
-                  skew_ms, max_skew_ms);
+      std::printf(
+          "  skipped: robot state %.0f ms from the colour frame (> %.0f ms; is the robot still, clocks synced?)\n",
+          skew_ms, max_skew_ms);
       continue;
     }
     const bool have_depth = depth.copy_nearest(f.stamp_ns, 20'000'000, depth_buf.data(), &depth_stamp);
@@ -186,7 +195,8 @@ int cmd_capture(int argc, char** argv) {
     s.image = name;
     s.T_base_tcp = geometry::make_transform(R, Eigen::Vector3d(p[0], p[1], p[2]));
     samples.push_back(s);
-    std::ofstream(base + "poses.csv") << pose_csv(samples);  // rewritten each time: an interrupted session keeps its samples
+    std::ofstream(base + "poses.csv") << pose_csv(
+        samples);  // rewritten each time: an interrupted session keeps its samples
     std::printf("  captured %zu/%d: %s, skew %.1f ms%s\n", samples.size(), count, name, skew_ms,
                 have_depth ? "" : " (no depth frame within 20 ms: colour only)");
     std::fflush(stdout);

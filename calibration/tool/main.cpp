@@ -1,9 +1,6 @@
 // pointact-calib: camera intrinsics, hand-eye calibration and depth checks, writing the one calibration
 // file pointactd reads (DESIGN.md §5); `lift` checks the whole chain at a pixel; `synth` writes datasets
 // with known answers. Every calibrating command records how each part was obtained and writes a PNG report.
-#include <opencv2/calib3d.hpp>
-#include <opencv2/imgcodecs.hpp>
-
 #include <algorithm>
 #include <cctype>
 #include <chrono>
@@ -13,11 +10,14 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <set>
 #include <sstream>
 #include <string>
 #include <vector>
 
+#include "capture.h"
 #include "pointact/calibration/board.h"
 #include "pointact/calibration/board_render.h"
 #include "pointact/calibration/depth_check.h"
@@ -28,7 +28,6 @@
 #include "pointact/geometry/camera_fixtures.h"
 #include "pointact/geometry/camera_model.h"
 #include "pointact/geometry/lift.h"
-#include "capture.h"
 #include "report.h"
 
 namespace {
@@ -142,13 +141,14 @@ std::string transform_yaml(const char* key, const geometry::Isometry3d& T) {
   s.precision(17);
   const Eigen::Quaterniond q(T.rotation());
   const Eigen::Vector3d t = T.translation();
-  s << key << ":\n  translation_m: [" << t.x() << ", " << t.y() << ", " << t.z() << "]\n  rotation_xyzw: [" << q.x() << ", "
-    << q.y() << ", " << q.z() << ", " << q.w() << "]\n";
+  s << key << ":\n  translation_m: [" << t.x() << ", " << t.y() << ", " << t.z() << "]\n  rotation_xyzw: [" << q.x()
+    << ", " << q.y() << ", " << q.z() << ", " << q.w() << "]\n";
   return s.str();
 }
 
 int cmd_intrinsics(int argc, char** argv) {
-  const Opts o = parse_opts(argc, argv, 2, {"--board", "--images", "--calib", "--camera-info", "--report", "--camera-name"});
+  const Opts o =
+      parse_opts(argc, argv, 2, {"--board", "--images", "--calib", "--camera-info", "--report", "--camera-name"});
   const BoardSpec board = board_opt(o);
   const std::string calib_path = need(o, "--calib"), dir = need(o, "--images");
   const std::vector<std::string> files = list_images(dir);
@@ -179,13 +179,15 @@ int cmd_intrinsics(int argc, char** argv) {
     return fail(e);
   }
   for (const auto& v : r.views) {
-    if (v.used) std::printf("  %-28s %3d corners, RMS %.3f px\n", v.name.c_str(), v.corners, v.rms_px);
-    else std::printf("  %-28s rejected: %s\n", v.name.c_str(), v.rejected_because.c_str());
+    if (v.used)
+      std::printf("  %-28s %3d corners, RMS %.3f px\n", v.name.c_str(), v.corners, v.rms_px);
+    else
+      std::printf("  %-28s rejected: %s\n", v.name.c_str(), v.rejected_because.c_str());
   }
   const auto& k = r.intrinsics;
   std::printf("RMS reprojection error %.4f px over %d of %zu views\n", r.rms_px, r.views_used, files.size());
-  std::printf("fx %.3f ± %.3f, fy %.3f ± %.3f, ppx %.3f ± %.3f, ppy %.3f ± %.3f\n", k.fx, r.std_fx, k.fy, r.std_fy, k.ppx,
-              r.std_ppx, k.ppy, r.std_ppy);
+  std::printf("fx %.3f ± %.3f, fy %.3f ± %.3f, ppx %.3f ± %.3f, ppy %.3f ± %.3f\n", k.fx, r.std_fx, k.fy, r.std_fy,
+              k.ppx, r.std_ppx, k.ppy, r.std_ppy);
   std::printf("Brown-Conrady [k1 k2 p1 p2 k3] = [%.6f %.6f %.6f %.6f %.6f]\n", k.coeffs[0], k.coeffs[1], k.coeffs[2],
               k.coeffs[3], k.coeffs[4]);
   geometry::Calibration c;
@@ -231,7 +233,8 @@ int cmd_handeye(int argc, char** argv) {
   if (setup_s != "eye-to-hand" && setup_s != "eye-in-hand") usage_error("--setup is eye-to-hand or eye-in-hand");
   const HandEyeSetup setup = setup_s == "eye-to-hand" ? HandEyeSetup::kEyeToHand : HandEyeSetup::kEyeInHand;
   if (setup == HandEyeSetup::kEyeInHand && !o.count("--out")) usage_error("eye-in-hand needs --out RESULT.yaml");
-  if (setup == HandEyeSetup::kEyeToHand && o.count("--out")) usage_error("--out is for eye-in-hand (eye-to-hand updates --calib)");
+  if (setup == HandEyeSetup::kEyeToHand && o.count("--out"))
+    usage_error("--out is for eye-in-hand (eye-to-hand updates --calib)");
   if (board.kind == BoardSpec::Kind::kChessboard) {
     // A chessboard's corner order flips under a half turn (and a square grid under a quarter turn), which
     // would silently corrupt the board poses: hand-eye needs the unambiguous ChArUco ids.
@@ -251,10 +254,12 @@ int cmd_handeye(int argc, char** argv) {
   for (std::size_t i = 0; i < robot.size(); ++i) {
     const std::string img_path = (base / robot[i].image).string();
     const cv::Mat img = cv::imread(img_path, cv::IMREAD_GRAYSCALE);
-    if (img.empty()) return fail(poses_path + ": sample " + std::to_string(i + 1) + ": image " + img_path + " not readable");
+    if (img.empty())
+      return fail(poses_path + ": sample " + std::to_string(i + 1) + ": image " + img_path + " not readable");
     if (img.cols != c.color.width || img.rows != c.color.height) {
-      return fail(img_path + ": " + std::to_string(img.cols) + "x" + std::to_string(img.rows) + ", the calibration's colour is " +
-                  std::to_string(c.color.width) + "x" + std::to_string(c.color.height));
+      return fail(img_path + ": " + std::to_string(img.cols) + "x" + std::to_string(img.rows) +
+                  ", the calibration's colour is " + std::to_string(c.color.width) + "x" +
+                  std::to_string(c.color.height));
     }
     const BoardDetection d = detect_board(board, img);
     if (!d.found) return fail(img_path + ": no board (" + d.problem + "); remove the sample or retake it");
@@ -269,8 +274,10 @@ int cmd_handeye(int argc, char** argv) {
   HandEyeResult res;
   if (std::string e = solve_handeye(setup, robot, boards, rms, HandEyeOptions(), &res); !e.empty()) return fail(e);
   for (const auto& m : res.methods) {
-    if (m.ok) std::printf("%-8s %.3f deg, %.2f mm from the refined result\n", m.name.c_str(), m.rot_diff_deg, m.trans_diff_mm);
-    else std::printf("%-8s failed\n", m.name.c_str());
+    if (m.ok)
+      std::printf("%-8s %.3f deg, %.2f mm from the refined result\n", m.name.c_str(), m.rot_diff_deg, m.trans_diff_mm);
+    else
+      std::printf("%-8s failed\n", m.name.c_str());
   }
   std::printf("AX = XB residual RMS over all %d pairs of the samples used: %.3f deg, %.2f mm\n", res.pairs_used,
               res.axxb_rot_rms_deg, res.axxb_trans_rms_mm);
@@ -284,7 +291,8 @@ int cmd_handeye(int argc, char** argv) {
   const auto t = res.X.translation();
   const Eigen::Quaterniond q(res.X.rotation());
   std::printf("%s = t (%.4f, %.4f, %.4f) m, q xyzw (%.5f, %.5f, %.5f, %.5f)\n",
-              setup == HandEyeSetup::kEyeToHand ? "T_base_cam" : "T_tcp_cam", t.x(), t.y(), t.z(), q.x(), q.y(), q.z(), q.w());
+              setup == HandEyeSetup::kEyeToHand ? "T_base_cam" : "T_tcp_cam", t.x(), t.y(), t.z(), q.x(), q.y(), q.z(),
+              q.w());
   if (setup == HandEyeSetup::kEyeToHand) {
     c.T_base_cam = res.X;
     c.base_extrinsic.method = "handeye_eye_to_hand_park_refined";
@@ -336,14 +344,19 @@ int cmd_depthcheck(int argc, char** argv) {
     have = true;
   }
   DepthCheckResult r;
-  if (std::string e = depth_check(c, depth, have ? &board : nullptr, have ? &T : nullptr, &r); !e.empty()) return fail(e);
+  if (std::string e = depth_check(c, depth, have ? &board : nullptr, have ? &T : nullptr, &r); !e.empty())
+    return fail(e);
   std::printf("region %d px, fill rate %.1f %%, plane at %.4f m, depth RMS about the plane %.2f mm\n", r.roi_pixels,
               100 * r.fill_rate, r.plane_distance_m, r.plane_rms_mm);
   if (r.have_board) {
-    std::printf("against the board seen in colour: bias %+.2f mm (+ = depth behind the board), RMS %.2f mm, "
-                "depth / board-plane depth %.4f\n", r.bias_mm, r.rms_to_board_mm, r.scale_ratio);
-    if (std::abs(r.scale_ratio - 1) > 0.01) std::printf("WARNING: depth scale looks off by %.1f %%\n", 100 * (r.scale_ratio - 1));
-    if (std::abs(r.bias_mm) > 5) std::printf("WARNING: depth is biased by %.1f mm against colour (alignment?)\n", r.bias_mm);
+    std::printf(
+        "against the board seen in colour: bias %+.2f mm (+ = depth behind the board), RMS %.2f mm, "
+        "depth / board-plane depth %.4f\n",
+        r.bias_mm, r.rms_to_board_mm, r.scale_ratio);
+    if (std::abs(r.scale_ratio - 1) > 0.01)
+      std::printf("WARNING: depth scale looks off by %.1f %%\n", 100 * (r.scale_ratio - 1));
+    if (std::abs(r.bias_mm) > 5)
+      std::printf("WARNING: depth is biased by %.1f mm against colour (alignment?)\n", r.bias_mm);
   }
   if (r.fill_rate < 0.8) std::printf("WARNING: fill rate below 80 %%: holes where the grounding may land\n");
   return 0;
@@ -355,7 +368,8 @@ int cmd_lift(int argc, char** argv) {
   if (std::string e = geometry::load_calibration(need(o, "--calib"), &c); !e.empty()) return fail(e);
   const cv::Mat depth = cv::imread(need(o, "--depth"), cv::IMREAD_UNCHANGED);
   if (depth.empty() || depth.type() != CV_16UC1) return fail(o.at("--depth") + ": not a 16-bit depth PNG");
-  if (depth.cols != c.color.width || depth.rows != c.color.height) return fail(o.at("--depth") + ": size differs from the calibration's colour stream");
+  if (depth.cols != c.color.width || depth.rows != c.color.height)
+    return fail(o.at("--depth") + ": size differs from the calibration's colour stream");
   double u = 0, v = 0;
   char comma = 0;
   std::stringstream ps(need(o, "--pixel"));
@@ -373,13 +387,13 @@ int cmd_lift(int argc, char** argv) {
   geometry::LiftResult r;
   const geometry::GeomStatus st = geometry::lift(Eigen::Vector2d(u, v), view, c.color, c.T_base_cam, p, &r);
   if (st != geometry::GeomStatus::kOk) {
-    std::printf("no point at (%.1f, %.1f): %s (window %d px: %d valid of %d)\n", u, v, geometry::to_string(st), p.window_px,
-                r.depth.valid_count, r.depth.window_count);
+    std::printf("no point at (%.1f, %.1f): %s (window %d px: %d valid of %d)\n", u, v, geometry::to_string(st),
+                p.window_px, r.depth.valid_count, r.depth.window_count);
     return 1;
   }
   std::printf("p_base_m = (%.4f, %.4f, %.4f)  [camera frame (%.4f, %.4f, %.4f) m, depth %.4f m from %d of %d pixels]\n",
-              r.p_base_m.x(), r.p_base_m.y(), r.p_base_m.z(), r.p_cam_m.x(), r.p_cam_m.y(), r.p_cam_m.z(), r.depth.depth_m,
-              r.depth.inlier_count, r.depth.window_count);
+              r.p_base_m.x(), r.p_base_m.y(), r.p_base_m.z(), r.p_cam_m.x(), r.p_cam_m.y(), r.p_cam_m.z(),
+              r.depth.depth_m, r.depth.inlier_count, r.depth.window_count);
   return 0;
 }
 
@@ -390,7 +404,8 @@ int cmd_camera_info(int argc, char** argv) {
   geometry::Calibration c;
   if (o.count("--export")) {
     if (std::string e = geometry::load_calibration(path, &c); !e.empty()) return fail(e);
-    if (c.color.model != geometry::DistortionModel::kBrownConrady && c.color.model != geometry::DistortionModel::kNone) {
+    if (c.color.model != geometry::DistortionModel::kBrownConrady &&
+        c.color.model != geometry::DistortionModel::kNone) {
       return fail(path + ": colour model " + geometry::model_name(c.color.model) + " has no plumb_bob equivalent");
     }
     std::ofstream f(o.at("--export"));
@@ -419,7 +434,8 @@ int cmd_camera_info(int argc, char** argv) {
 int cmd_synth(int argc, char** argv) {
   if (argc < 3) usage_error("synth needs intrinsics, eye-to-hand or eye-in-hand");
   const std::string kind = argv[2];
-  if (kind != "intrinsics" && kind != "eye-to-hand" && kind != "eye-in-hand") usage_error("unknown synth kind '" + kind + "'");
+  if (kind != "intrinsics" && kind != "eye-to-hand" && kind != "eye-in-hand")
+    usage_error("unknown synth kind '" + kind + "'");
   const Opts o = parse_opts(argc, argv, 3, {"--board", "--out", "--count", "--robot-noise", "--seed"});
   const BoardSpec board = board_opt(o);
   const fs::path out = need(o, "--out");
@@ -442,15 +458,16 @@ int cmd_synth(int argc, char** argv) {
   c.intrinsics_source = "synthetic ground truth";
   std::ostringstream truth;
   truth.precision(17);
-  truth << "board: " << board_to_string(board) << "\nfx: " << k.fx << "\nfy: " << k.fy << "\nppx: " << k.ppx << "\nppy: " << k.ppy
-        << "\n";
+  truth << "board: " << board_to_string(board) << "\nfx: " << k.fx << "\nfy: " << k.fy << "\nppx: " << k.ppx
+        << "\nppy: " << k.ppy << "\n";
   std::vector<geometry::Isometry3d> poses;
   std::vector<PoseSample> robot;
   if (kind == "intrinsics") {
     poses = intrinsics_view_poses(board, k, count, seed);
   } else {
-    const HandEyeTruth t = make_handeye_dataset(kind == "eye-to-hand" ? HandEyeSetup::kEyeToHand : HandEyeSetup::kEyeInHand,
-                                                board, count, noise_mm, noise_deg, seed);
+    const HandEyeTruth t =
+        make_handeye_dataset(kind == "eye-to-hand" ? HandEyeSetup::kEyeToHand : HandEyeSetup::kEyeInHand, board, count,
+                             noise_mm, noise_deg, seed);
     poses = t.T_cam_board;
     robot = t.robot;
     truth << transform_yaml(kind == "eye-to-hand" ? "T_base_cam" : "T_tcp_cam", t.X);

@@ -95,7 +95,8 @@ bool write_handeye_report(const std::string& path, const HandEyeResult& r) {
     cv::rectangle(img, {x0 + i * bw, y_base - h}, {x0 + (i + 1) * bw - 3, y_base},
                   s.suspect ? cv::Scalar(0, 0, 220) : cv::Scalar(180, 120, 40), cv::FILLED);
   }
-  std::snprintf(b, sizeof b, "per-sample board scatter around the estimate, mm (max %.2f; red = suspect, excluded)", mx);
+  std::snprintf(b, sizeof b, "per-sample board scatter around the estimate, mm (max %.2f; red = suspect, excluded)",
+                mx);
   text(img, b, 10, H - 15);
   return cv::imwrite(path, img);
 }

@@ -5,7 +5,6 @@
 
 #include <atomic>
 #include <csignal>
-
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -66,11 +65,12 @@ int self_check(const std::string& calibration_path, int domain) {
     } else {
       const auto& k = calib.color;
       const auto t = calib.T_base_cam.translation();
-      std::printf("calibration: ok   %s: camera '%s' %dx%d fx=%.3f fy=%.3f model=%s, depth scale %.6g m, "
-                  "T_base_cam t=(%.4f, %.4f, %.4f) m via %s\n",
-                  calibration_path.c_str(), calib.camera_name.c_str(), k.width, k.height, k.fx, k.fy,
-                  pointact::geometry::model_name(k.model), calib.depth_scale_m, t.x(), t.y(), t.z(),
-                  calib.base_extrinsic.method.c_str());
+      std::printf(
+          "calibration: ok   %s: camera '%s' %dx%d fx=%.3f fy=%.3f model=%s, depth scale %.6g m, "
+          "T_base_cam t=(%.4f, %.4f, %.4f) m via %s\n",
+          calibration_path.c_str(), calib.camera_name.c_str(), k.width, k.height, k.fx, k.fy,
+          pointact::geometry::model_name(k.model), calib.depth_scale_m, t.x(), t.y(), t.z(),
+          calib.base_extrinsic.method.c_str());
     }
   }
 
@@ -122,7 +122,8 @@ int run_config(const std::string& path, bool check_only) {
   std::fprintf(stderr,
                "pointactd: stopped after %llu ticks, %llu chunks (%llu with motion); tick p50/p99 %.0f/%.0f us, "
                "with head %.0f/%.0f us, head %.0f/%.0f us\n",
-               static_cast<unsigned long long>(stats.ticks.load()), static_cast<unsigned long long>(stats.chunks.load()),
+               static_cast<unsigned long long>(stats.ticks.load()),
+               static_cast<unsigned long long>(stats.chunks.load()),
                static_cast<unsigned long long>(stats.motion_chunks.load()), p50, p99, p50m, p99m, p50h, p99h);
   return rc;
 }

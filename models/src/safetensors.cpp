@@ -22,11 +22,16 @@ namespace {
 constexpr std::uint64_t kMaxHeaderBytes = 100'000'000;
 
 bool parse_dtype(const std::string& s, DType* out) {
-  if (s == "F32") *out = DType::kF32;
-  else if (s == "BF16") *out = DType::kBF16;
-  else if (s == "F16") *out = DType::kF16;
-  else if (s == "I8") *out = DType::kI8;
-  else return false;
+  if (s == "F32")
+    *out = DType::kF32;
+  else if (s == "BF16")
+    *out = DType::kBF16;
+  else if (s == "F16")
+    *out = DType::kF16;
+  else if (s == "I8")
+    *out = DType::kI8;
+  else
+    return false;
   return true;
 }
 
@@ -47,20 +52,27 @@ std::string shape_string(const std::vector<std::int64_t>& shape) {
 
 const char* dtype_name(DType d) {
   switch (d) {
-    case DType::kF32: return "F32";
-    case DType::kBF16: return "BF16";
-    case DType::kF16: return "F16";
-    case DType::kI8: return "I8";
+    case DType::kF32:
+      return "F32";
+    case DType::kBF16:
+      return "BF16";
+    case DType::kF16:
+      return "F16";
+    case DType::kI8:
+      return "I8";
   }
   return "?";
 }
 
 std::size_t dtype_bytes(DType d) {
   switch (d) {
-    case DType::kF32: return 4;
+    case DType::kF32:
+      return 4;
     case DType::kBF16:
-    case DType::kF16: return 2;
-    case DType::kI8: return 1;
+    case DType::kF16:
+      return 2;
+    case DType::kI8:
+      return 1;
   }
   return 0;
 }
@@ -105,7 +117,8 @@ std::unique_ptr<SafetensorsFile> SafetensorsFile::open(const std::string& path, 
   std::uint64_t header_bytes = 0;
   for (int i = 7; i >= 0; --i) header_bytes = (header_bytes << 8) | bytes[i];  // little-endian u64
   if (header_bytes > kMaxHeaderBytes) {
-    *error = path + ": header length " + std::to_string(header_bytes) + " exceeds the 100 MB limit (not a safetensors "
+    *error = path + ": header length " + std::to_string(header_bytes) +
+             " exceeds the 100 MB limit (not a safetensors "
              "file, or corrupt)";
     return nullptr;
   }
@@ -130,74 +143,74 @@ std::unique_ptr<SafetensorsFile> SafetensorsFile::open(const std::string& path, 
     return nullptr;
   }
   try {
-  for (const auto& kv : root) {
-    const std::string name = kv.first.as<std::string>();
-    const YAML::Node& v = kv.second;
-    if (name == "__metadata__") {
-      if (!v.IsMap()) {
-        *error = path + ": __metadata__ is not an object of strings";
-        return nullptr;
-      }
-      for (const auto& m : v) {
-        if (!m.second.IsScalar()) {
-          *error = path + ": __metadata__ entry '" + m.first.as<std::string>() + "' is not a string";
+    for (const auto& kv : root) {
+      const std::string name = kv.first.as<std::string>();
+      const YAML::Node& v = kv.second;
+      if (name == "__metadata__") {
+        if (!v.IsMap()) {
+          *error = path + ": __metadata__ is not an object of strings";
           return nullptr;
         }
-        f->metadata_[m.first.as<std::string>()] = m.second.Scalar();
+        for (const auto& m : v) {
+          if (!m.second.IsScalar()) {
+            *error = path + ": __metadata__ entry '" + m.first.as<std::string>() + "' is not a string";
+            return nullptr;
+          }
+          f->metadata_[m.first.as<std::string>()] = m.second.Scalar();
+        }
+        continue;
       }
-      continue;
-    }
-    const std::string where = path + ": tensor '" + name + "': ";
-    if (!v.IsMap() || !v["dtype"] || !v["shape"] || !v["data_offsets"]) {
-      *error = where + "expected {dtype, shape, data_offsets}";
-      return nullptr;
-    }
-    TensorView t;
-    t.name = name;
-    if (!v["dtype"].IsScalar() || !parse_dtype(v["dtype"].Scalar(), &t.dtype)) {
-      *error = where + "dtype " + (v["dtype"].IsScalar() ? "'" + v["dtype"].Scalar() + "'" : "?") +
-               " is not supported (expected F32, BF16, F16 or I8)";
-      return nullptr;
-    }
-    if (!v["shape"].IsSequence()) {
-      *error = where + "shape is not a list";
-      return nullptr;
-    }
-    std::uint64_t numel = 1;
-    for (const auto& d : v["shape"]) {
-      std::uint64_t dim = 0;
-      if (!parse_u64(d, &dim) || dim > (std::uint64_t{1} << 40)) {
-        *error = where + "shape entry is not a non-negative integer";
+      const std::string where = path + ": tensor '" + name + "': ";
+      if (!v.IsMap() || !v["dtype"] || !v["shape"] || !v["data_offsets"]) {
+        *error = where + "expected {dtype, shape, data_offsets}";
         return nullptr;
       }
-      t.shape.push_back(static_cast<std::int64_t>(dim));
-      if (dim != 0 && numel > std::numeric_limits<std::uint64_t>::max() / dim / 8) {
-        *error = where + "shape " + shape_string(t.shape) + " overflows";
+      TensorView t;
+      t.name = name;
+      if (!v["dtype"].IsScalar() || !parse_dtype(v["dtype"].Scalar(), &t.dtype)) {
+        *error = where + "dtype " + (v["dtype"].IsScalar() ? "'" + v["dtype"].Scalar() + "'" : "?") +
+                 " is not supported (expected F32, BF16, F16 or I8)";
         return nullptr;
       }
-      numel *= dim;
+      if (!v["shape"].IsSequence()) {
+        *error = where + "shape is not a list";
+        return nullptr;
+      }
+      std::uint64_t numel = 1;
+      for (const auto& d : v["shape"]) {
+        std::uint64_t dim = 0;
+        if (!parse_u64(d, &dim) || dim > (std::uint64_t{1} << 40)) {
+          *error = where + "shape entry is not a non-negative integer";
+          return nullptr;
+        }
+        t.shape.push_back(static_cast<std::int64_t>(dim));
+        if (dim != 0 && numel > std::numeric_limits<std::uint64_t>::max() / dim / 8) {
+          *error = where + "shape " + shape_string(t.shape) + " overflows";
+          return nullptr;
+        }
+        numel *= dim;
+      }
+      std::uint64_t begin = 0, end = 0;
+      if (!v["data_offsets"].IsSequence() || v["data_offsets"].size() != 2 ||
+          !parse_u64(v["data_offsets"][0], &begin) || !parse_u64(v["data_offsets"][1], &end) || begin > end) {
+        *error = where + "data_offsets must be [begin, end] with begin <= end";
+        return nullptr;
+      }
+      const std::uint64_t want = numel * dtype_bytes(t.dtype);
+      if (end - begin != want) {
+        *error = where + t.describe() + " needs " + std::to_string(want) + " bytes but data_offsets [" +
+                 std::to_string(begin) + ", " + std::to_string(end) + "] hold " + std::to_string(end - begin);
+        return nullptr;
+      }
+      if (end > data_bytes) {
+        *error = where + "data_offsets [" + std::to_string(begin) + ", " + std::to_string(end) +
+                 "] run past the end of the data (" + std::to_string(data_bytes) + " bytes): truncated file";
+        return nullptr;
+      }
+      t.data = data + begin;
+      t.bytes = static_cast<std::size_t>(want);
+      f->tensors_.push_back(std::move(t));
     }
-    std::uint64_t begin = 0, end = 0;
-    if (!v["data_offsets"].IsSequence() || v["data_offsets"].size() != 2 || !parse_u64(v["data_offsets"][0], &begin) ||
-        !parse_u64(v["data_offsets"][1], &end) || begin > end) {
-      *error = where + "data_offsets must be [begin, end] with begin <= end";
-      return nullptr;
-    }
-    const std::uint64_t want = numel * dtype_bytes(t.dtype);
-    if (end - begin != want) {
-      *error = where + t.describe() + " needs " + std::to_string(want) + " bytes but data_offsets [" +
-               std::to_string(begin) + ", " + std::to_string(end) + "] hold " + std::to_string(end - begin);
-      return nullptr;
-    }
-    if (end > data_bytes) {
-      *error = where + "data_offsets [" + std::to_string(begin) + ", " + std::to_string(end) +
-               "] run past the end of the data (" + std::to_string(data_bytes) + " bytes): truncated file";
-      return nullptr;
-    }
-    t.data = data + begin;
-    t.bytes = static_cast<std::size_t>(want);
-    f->tensors_.push_back(std::move(t));
-  }
   } catch (const YAML::Exception& e) {
     *error = path + ": header is not a JSON object of tensor entries: " + e.msg;
     return nullptr;
@@ -205,9 +218,7 @@ std::unique_ptr<SafetensorsFile> SafetensorsFile::open(const std::string& path, 
   // The format requires the tensors to tile the data buffer exactly: no overlaps, no holes.
   std::vector<std::size_t> order(f->tensors_.size());
   for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
-  auto off = [&](std::size_t i) {
-    return static_cast<const unsigned char*>(f->tensors_[i].data) - data;
-  };
+  auto off = [&](std::size_t i) { return static_cast<const unsigned char*>(f->tensors_[i].data) - data; };
   std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return off(a) < off(b); });
   std::ptrdiff_t cursor = 0;
   for (std::size_t k = 0; k < order.size(); ++k) {
@@ -346,11 +357,21 @@ std::string json_quote(const std::string& s) {
   std::string q = "\"";
   for (const char c : s) {
     switch (c) {
-      case '"': q += "\\\""; break;
-      case '\\': q += "\\\\"; break;
-      case '\n': q += "\\n"; break;
-      case '\t': q += "\\t"; break;
-      case '\r': q += "\\r"; break;
+      case '"':
+        q += "\\\"";
+        break;
+      case '\\':
+        q += "\\\\";
+        break;
+      case '\n':
+        q += "\\n";
+        break;
+      case '\t':
+        q += "\\t";
+        break;
+      case '\r':
+        q += "\\r";
+        break;
       default:
         if (static_cast<unsigned char>(c) < 0x20) {
           char buf[8];
@@ -368,8 +389,9 @@ std::string write_safetensors(const std::string& path, const std::vector<TensorT
                               const std::map<std::string, std::string>& metadata) {
   std::vector<const TensorToWrite*> order;
   for (const auto& t : tensors) order.push_back(&t);
-  std::stable_sort(order.begin(), order.end(),
-                   [](const TensorToWrite* a, const TensorToWrite* b) { return dtype_bytes(a->dtype) > dtype_bytes(b->dtype); });
+  std::stable_sort(order.begin(), order.end(), [](const TensorToWrite* a, const TensorToWrite* b) {
+    return dtype_bytes(a->dtype) > dtype_bytes(b->dtype);
+  });
   std::ostringstream h;
   h << "{";
   bool first = true;

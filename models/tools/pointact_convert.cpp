@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "pointact/kernels/isa.h"
+#include "pointact/convert/convert_checkpoint.h"
 #include "pointact/models/gr00t_head.h"
 #include "pointact/models/safetensors.h"
 
@@ -19,24 +20,25 @@ namespace {
 using namespace pointact;
 
 void usage(std::FILE* out) {
-  std::fprintf(out,
-               "Usage:\n"
-               "  pointact-convert convert --checkpoint DIR --embodiment TAG|ID --out MODEL.safetensors\n"
-               "                           [--precision int8|fp32] [--spatial-mlp FILE.safetensors]\n"
-               "      writes the device model: one embodiment, its statistics, quantised linears, a report\n"
-               "  pointact-convert inspect --checkpoint DIR|MODEL [--embodiment ID] [--vl-tokens N] [--precision fp32|int8]\n"
-               "      dimensions, DiT parameter count, packed weight and activation bytes of the head\n"
-               "  pointact-convert run --checkpoint DIR|MODEL [--embodiment ID] --inputs IN.safetensors --out OUT.safetensors\n"
-               "                       [--precision fp32|int8] [--threads N] [--no-spatial] [--repeat N] [--unnormalise]\n"
-               "      one action chunk (normalised) written as 'action_chunk' [horizon, action_dim] F32; with\n"
-               "      --unnormalise (device models: they carry the statistics) also 'action_chunk_unnormalised'\n"
-               "      [horizon, D]: each action key min-max inverted, (clip(x, -1, 1) + 1) / 2 * (max - min) + min\n"
-               "\n"
-               "--checkpoint takes a GR00T N1.6 checkpoint folder (then --embodiment is required) or a device model\n"
-               "file (--model is the same option).\n"
-               "IN tensors: state [S] F32, vl_features [L, VL] F32, image_mask [L] I8, attention_mask [L] I8,\n"
-               "noise [H, A] F32, and displacement [3] F32 or target_point + gripper_point [3] F32 (metres, base frame).\n"
-               "POINTACT_MAX_ISA caps the kernels' instruction set. Exit: 0 ok, 1 failure, 2 usage.\n");
+  std::fprintf(
+      out,
+      "Usage:\n"
+      "  pointact-convert convert --checkpoint DIR --embodiment TAG|ID --out MODEL.safetensors\n"
+      "                           [--precision int8|fp32] [--spatial-mlp FILE.safetensors]\n"
+      "      writes the device model: one embodiment, its statistics, quantised linears, a report\n"
+      "  pointact-convert inspect --checkpoint DIR|MODEL [--embodiment ID] [--vl-tokens N] [--precision fp32|int8]\n"
+      "      dimensions, DiT parameter count, packed weight and activation bytes of the head\n"
+      "  pointact-convert run --checkpoint DIR|MODEL [--embodiment ID] --inputs IN.safetensors --out OUT.safetensors\n"
+      "                       [--precision fp32|int8] [--threads N] [--no-spatial] [--repeat N] [--unnormalise]\n"
+      "      one action chunk (normalised) written as 'action_chunk' [horizon, action_dim] F32; with\n"
+      "      --unnormalise (device models: they carry the statistics) also 'action_chunk_unnormalised'\n"
+      "      [horizon, D]: each action key min-max inverted, (clip(x, -1, 1) + 1) / 2 * (max - min) + min\n"
+      "\n"
+      "--checkpoint takes a GR00T N1.6 checkpoint folder (then --embodiment is required) or a device model\n"
+      "file (--model is the same option).\n"
+      "IN tensors: state [S] F32, vl_features [L, VL] F32, image_mask [L] I8, attention_mask [L] I8,\n"
+      "noise [H, A] F32, and displacement [3] F32 or target_point + gripper_point [3] F32 (metres, base frame).\n"
+      "POINTACT_MAX_ISA caps the kernels' instruction set. Exit: 0 ok, 1 failure, 2 usage.\n");
 }
 
 struct Args {
@@ -57,21 +59,29 @@ bool parse(int argc, char** argv, Args* a) {
       }
       return argv[++i];
     };
-    if (k == "--checkpoint" || k == "--model") a->checkpoint = val();
-    else if (k == "--spatial-mlp") a->spatial_mlp = val();
-    else if (k == "--inputs") a->inputs = val();
-    else if (k == "--out") a->out = val();
+    if (k == "--checkpoint" || k == "--model")
+      a->checkpoint = val();
+    else if (k == "--spatial-mlp")
+      a->spatial_mlp = val();
+    else if (k == "--inputs")
+      a->inputs = val();
+    else if (k == "--out")
+      a->out = val();
     else if (k == "--embodiment") {
       a->embodiment_arg = val();
       char* end = nullptr;
       const long v = std::strtol(a->embodiment_arg.c_str(), &end, 10);
       a->embodiment = (*end == '\0' && !a->embodiment_arg.empty()) ? static_cast<int>(v) : -2;  // -2: a tag
-    }
-    else if (k == "--vl-tokens") a->vl_tokens = std::atoi(val());
-    else if (k == "--threads") a->threads = std::atoi(val());
-    else if (k == "--repeat") a->repeat = std::atoi(val());
-    else if (k == "--no-spatial") a->no_spatial = true;
-    else if (k == "--unnormalise") a->unnormalise = true;
+    } else if (k == "--vl-tokens")
+      a->vl_tokens = std::atoi(val());
+    else if (k == "--threads")
+      a->threads = std::atoi(val());
+    else if (k == "--repeat")
+      a->repeat = std::atoi(val());
+    else if (k == "--no-spatial")
+      a->no_spatial = true;
+    else if (k == "--unnormalise")
+      a->unnormalise = true;
     else if (k == "--precision") {
       const std::string p = val();
       if (p != "fp32" && p != "int8") {
@@ -90,9 +100,7 @@ bool parse(int argc, char** argv, Args* a) {
   return !a->checkpoint.empty();
 }
 
-double now_s() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
+double now_s() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
 
 }  // namespace
 
@@ -111,13 +119,18 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "pointact-convert convert: --embodiment and --out are required\n");
       return 2;
     }
-    std::string report, error;
+    std::string report;
     std::fprintf(stderr, "converting %s (embodiment %s, %s) ...\n", a.checkpoint.c_str(), a.embodiment_arg.c_str(),
                  a.int8 ? "int8" : "fp32");
     const double c0 = now_s();
-    if (!models::Gr00tHead::convert(a.checkpoint, a.embodiment_arg, a.int8 ? models::Precision::kInt8 : models::Precision::kFp32,
-                                    a.spatial_mlp, a.out, &report, &error)) {
-      std::fprintf(stderr, "%s\n", error.c_str());
+    convert::ConvertOptions co;
+    co.checkpoint_dir = a.checkpoint;
+    co.embodiment = a.embodiment_arg;
+    co.precision = a.int8 ? models::Precision::kInt8 : models::Precision::kFp32;
+    co.spatial_mlp_path = a.spatial_mlp;
+    co.out_path = a.out;
+    if (const Status st = convert::convert_checkpoint(co, &report); !st.is_ok()) {
+      std::fprintf(stderr, "%s\n", st.message());
       return 1;
     }
     std::printf("%s", report.c_str());
@@ -125,7 +138,8 @@ int main(int argc, char** argv) {
     return 0;
   }
   if (a.embodiment == -2) {
-    std::fprintf(stderr, "pointact-convert %s: --embodiment takes a number here (tags are for convert)\n", a.cmd.c_str());
+    std::fprintf(stderr, "pointact-convert %s: --embodiment takes a number here (tags are for convert)\n",
+                 a.cmd.c_str());
     return 2;
   }
   const kernels::IsaChoice isa = kernels::choose_isa_from_env();
@@ -170,7 +184,8 @@ int main(int argc, char** argv) {
     std::printf("DiT parameters: %lld (%.3f B)\n", static_cast<long long>(head->dit_parameters()),
                 head->dit_parameters() / 1e9);
     std::printf("packed weights: %.1f MB (%s), activations for %d VL tokens, %d threads: %.2f MB\n",
-                head->weight_bytes() / 1e6, a.int8 ? "int8" : "fp32", num_vl, a.threads, head->activation_bytes() / 1e6);
+                head->weight_bytes() / 1e6, a.int8 ? "int8" : "fp32", num_vl, a.threads,
+                head->activation_bytes() / 1e6);
     return 0;
   }
   // Every input checked against the model before use: a file made for another horizon or width is refused.
@@ -205,7 +220,8 @@ int main(int argc, char** argv) {
     const auto* pg = need("gripper_point", models::DType::kF32, {3});
     if (pt != nullptr && pg != nullptr) {
       // d = p_t − p_g, the method's only spatial input (method.md §1.3).
-      for (int i = 0; i < 3; ++i) disp[i] = static_cast<const float*>(pt->data)[i] - static_cast<const float*>(pg->data)[i];
+      for (int i = 0; i < 3; ++i)
+        disp[i] = static_cast<const float*>(pt->data)[i] - static_cast<const float*>(pg->data)[i];
       has_d = true;
     }
   }
@@ -235,7 +251,8 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "chunk %d: %.1f ms%s\n", r, 1e3 * (now_s() - t1),
                  r == 0 ? " (cross-attention K/V computed)" : " (K/V cached)");
   }
-  std::vector<models::TensorToWrite> outs = {{"action_chunk", models::DType::kF32, {d.horizon, d.action_dim}, chunk.data()}};
+  std::vector<models::TensorToWrite> outs = {
+      {"action_chunk", models::DType::kF32, {d.horizon, d.action_dim}, chunk.data()}};
   std::vector<float> unnorm;
   if (a.unnormalise) {
     // GR00T's min-max inverse per action key, keys in the statistics' order (gr00t-n1.6-action-head.md §3).

@@ -8,8 +8,7 @@ pointact_library(pipeline
     src/vlm_reply.cpp
     src/grounding.cpp
     src/flow_noise.cpp
-    src/normalization.cpp
     src/vl_features.cpp
     src/pipeline.cpp
-  DEPS pointact::geometry pointact::sensors pointact::models pointact::core
-  PRIVATE_DEPS pointact::yaml_cpp)
+  DEPS pointact::geometry pointact::sensors pointact::models pointact::core)
+

@@ -98,8 +98,8 @@ TEST(Rig, OracleGroundingLiftsWithin2mmOfTheTrueSurfaceForEveryBody) {
       geometry::LiftResult lr;
       geometry::RobustDepthParams rdp;
       rdp.window_px = 3;  // noise-free depth: a small window keeps curved surfaces (cylinders) exact
-      ASSERT_EQ(geometry::lift({px.u, px.v}, view, s.color, s.T_base_cam, rdp, &lr),
-                geometry::GeomStatus::kOk) << b.name;
+      ASSERT_EQ(geometry::lift({px.u, px.v}, view, s.color, s.T_base_cam, rdp, &lr), geometry::GeomStatus::kOk)
+          << b.name;
       Eigen::Vector3d truth;
       int idx = -1;
       ASSERT_TRUE(raycast(s, px.u, px.v, &truth, &idx));
@@ -201,7 +201,7 @@ TEST(Rig, ArmCarriesABodyItClosesOn) {
   for (double t = 0; t < 1.0; t += 0.01) arm.step(t, 0.01, &s);
   ASSERT_EQ(arm.carried(), cube);
   EXPECT_NEAR(arm.width(), 0.05, 1e-9);  // fingers stop on the 5 cm cube
-  c.actions[2] = 0.1f;  // lift 10 cm, still closed
+  c.actions[2] = 0.1f;                   // lift 10 cm, still closed
   arm.on_chunk(c, 1.0);
   for (double t = 1.0; t < 2.0; t += 0.01) arm.step(t, 0.01, &s);
   EXPECT_NEAR(s.bodies[static_cast<std::size_t>(cube)].T_base_body.translation().z(), c0.z() + 0.1, 1e-6);

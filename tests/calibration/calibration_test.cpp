@@ -27,7 +27,8 @@ BoardSpec board(const char* s) {
 }
 
 geometry::Intrinsics d435(bool distorted) {
-  return distorted ? geometry::d435_color_640x480(geometry::DistortionModel::kBrownConrady, {0.08, -0.15, 0.0005, -0.0004, 0.05})
+  return distorted ? geometry::d435_color_640x480(geometry::DistortionModel::kBrownConrady,
+                                                  {0.08, -0.15, 0.0005, -0.0004, 0.05})
                    : geometry::d435_color_640x480();
 }
 
@@ -41,8 +42,8 @@ double trans_err_mm(const geometry::Isometry3d& a, const geometry::Isometry3d& b
 TEST(Board, ObjectPointsFollowOpenCv46TopLeftConvention) {
   // The ids → object points mapping equals OpenCV 4.6's own ChArUco board (origin top-left, +y down).
   const BoardSpec b = board("charuco:8x6:0.03:0.022:DICT_4X4_50");
-  auto cv_board = cv::aruco::CharucoBoard::create(8, 6, 0.03f, 0.022f,
-                                                  cv::aruco::getPredefinedDictionary(cv::aruco::DICT_4X4_50));
+  auto cv_board =
+      cv::aruco::CharucoBoard::create(8, 6, 0.03f, 0.022f, cv::aruco::getPredefinedDictionary(cv::aruco::DICT_4X4_50));
   ASSERT_EQ(static_cast<int>(cv_board->chessboardCorners.size()), b.corners());
   for (int id = 0; id < b.corners(); ++id) {
     const cv::Point3f mine = corner_object_point(b, id), theirs = cv_board->chessboardCorners[id];
@@ -300,7 +301,8 @@ TEST(HandEye, PoseFilesAreParsedStrictlyAndRoundTrip) {
   std::vector<PoseSample> out;
   EXPECT_NE(parse_pose_csv(h + "a.png,0.1,nan,0.3,0,0,0,1\n", "p.csv", &out).find("p.csv:2: field 3 is nan"),
             std::string::npos);
-  EXPECT_NE(parse_pose_csv(h + "a.png,0.1,0.2,0.3,0,0,0,2\n", "p.csv", &out).find("quaternion norm"), std::string::npos);
+  EXPECT_NE(parse_pose_csv(h + "a.png,0.1,0.2,0.3,0,0,0,2\n", "p.csv", &out).find("quaternion norm"),
+            std::string::npos);
   EXPECT_NE(parse_pose_csv(h + "a.png,0.1,0.2,0.3,0,0,1\n", "p.csv", &out).find("7 fields"), std::string::npos);
   EXPECT_NE(parse_pose_csv("image,x,y,z,qx,qy,qz,qw\n", "p.csv", &out).find("header must be"), std::string::npos);
   EXPECT_NE(parse_pose_csv(h + "a.png,0.1,0.2,abc,0,0,0,1\n", "p.csv", &out).find("not a number"), std::string::npos);
@@ -325,8 +327,9 @@ TEST(DepthCheck, ReportsBiasScaleAndFillAgainstTheBoardPlane) {
   const BoardSpec b = board("charuco:8x6:0.03:0.022");
   geometry::Calibration c;
   c.color = d435(false);
-  const geometry::Isometry3d T = geometry::make_transform(
-      Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 1, 0).normalized()).toRotationMatrix(), Eigen::Vector3d(-0.1, -0.08, 0.6));
+  const geometry::Isometry3d T =
+      geometry::make_transform(Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 1, 0).normalized()).toRotationMatrix(),
+                               Eigen::Vector3d(-0.1, -0.08, 0.6));
   DepthCheckResult good, scaled;
   ASSERT_EQ(depth_check(c, plane_depth(c.color, T, 1.0), &b, &T, &good), "");
   EXPECT_NEAR(good.bias_mm, 0.0, 0.5);
@@ -359,8 +362,11 @@ TEST(CameraInfo, RoundTripIsLossless) {
   EXPECT_EQ(back.ppy, k.ppy);
   EXPECT_EQ(back.model, k.model);
   for (int i = 0; i < 5; ++i) EXPECT_EQ(back.coeffs[i], k.coeffs[i]);
-  EXPECT_NE(parse_camera_info("image_width: 640\nimage_height: 480\ncamera_matrix: {rows: 3, cols: 3, data: [1, 0, 0]}\n",
-                              "x.yaml", &back, &name).find("9 numbers"), std::string::npos);
+  EXPECT_NE(
+      parse_camera_info("image_width: 640\nimage_height: 480\ncamera_matrix: {rows: 3, cols: 3, data: [1, 0, 0]}\n",
+                        "x.yaml", &back, &name)
+          .find("9 numbers"),
+      std::string::npos);
   // A non-finite or out-of-image value never reaches a calibration file.
   std::string inf_fx = camera_info_yaml(k, "x");
   const std::size_t at = inf_fx.find("data: [");
@@ -369,8 +375,11 @@ TEST(CameraInfo, RoundTripIsLossless) {
   geometry::Intrinsics off = k;
   off.ppx = 900;
   EXPECT_NE(parse_camera_info(camera_info_yaml(off, "x"), "x.yaml", &back, &name).find("rejected"), std::string::npos);
-  EXPECT_NE(parse_camera_info(camera_info_yaml(k, "x").replace(camera_info_yaml(k, "x").find("plumb_bob"), 9, "equidistant"),
-                              "x.yaml", &back, &name).find("equidistant"), std::string::npos);
+  EXPECT_NE(
+      parse_camera_info(camera_info_yaml(k, "x").replace(camera_info_yaml(k, "x").find("plumb_bob"), 9, "equidistant"),
+                        "x.yaml", &back, &name)
+          .find("equidistant"),
+      std::string::npos);
 }
 
 }  // namespace

@@ -22,7 +22,8 @@ TEST(Attention, MatchesFp64ReferenceWithAndWithoutMask) {
         std::vector<std::uint8_t> mask(static_cast<std::size_t>(nk));
         for (int t = 0; t < nk; ++t) mask[t] = (t * 7 + 3) % 5 != 0;
         mask[0] = 1;
-        for (const std::uint8_t* m : {static_cast<const std::uint8_t*>(nullptr), static_cast<const std::uint8_t*>(mask.data())}) {
+        for (const std::uint8_t* m :
+             {static_cast<const std::uint8_t*>(nullptr), static_cast<const std::uint8_t*>(mask.data())}) {
           AttentionShape s{nq, nk, heads, head_dim, width, width, width, width};
           std::vector<float> out(static_cast<std::size_t>(nq) * width), scratch(attention_scratch_floats(s) * 2);
           const float scale = 1.0f / std::sqrt(static_cast<float>(head_dim));
@@ -54,7 +55,8 @@ TEST(Attention, OutputIsBitIdenticalOnEveryIsaBuild) {
       std::vector<float> ref_out;
       for (Isa isa : testing::runnable_isas()) {
         std::vector<float> out(static_cast<std::size_t>(nq) * width), scratch(attention_scratch_floats(s) * 2);
-        ASSERT_TRUE(attention(s, q.data(), k.data(), v.data(), mask.data(), 0.2f, out.data(), scratch.data(), &pool, isa));
+        ASSERT_TRUE(
+            attention(s, q.data(), k.data(), v.data(), mask.data(), 0.2f, out.data(), scratch.data(), &pool, isa));
         if (ref_out.empty()) {
           ref_out = out;
         } else {

@@ -21,8 +21,8 @@ TEST(Isa, DetectionListsScalarFirstAndLevelsInOrder) {
 }
 
 TEST(Isa, NamesRoundTrip) {
-  for (Isa isa : {Isa::kScalar, Isa::kAvx2, Isa::kAvxVnni, Isa::kAvx512Vnni, Isa::kNeon, Isa::kNeonDot,
-                  Isa::kNeonI8mm}) {
+  for (Isa isa :
+       {Isa::kScalar, Isa::kAvx2, Isa::kAvxVnni, Isa::kAvx512Vnni, Isa::kNeon, Isa::kNeonDot, Isa::kNeonI8mm}) {
     Isa back;
     ASSERT_TRUE(isa_from_name(isa_name(isa), &back));
     EXPECT_EQ(back, isa);

@@ -52,7 +52,8 @@ template <class A, class B>
 double rel_frobenius(const A& a, const B& b) {
   double num = 0, den = 0;
   for (std::size_t i = 0; i < b.size(); ++i) {
-    num += (static_cast<double>(a[i]) - static_cast<double>(b[i])) * (static_cast<double>(a[i]) - static_cast<double>(b[i]));
+    num += (static_cast<double>(a[i]) - static_cast<double>(b[i])) *
+           (static_cast<double>(a[i]) - static_cast<double>(b[i]));
     den += static_cast<double>(b[i]) * static_cast<double>(b[i]);
   }
   return den > 0 ? std::sqrt(num / den) : std::sqrt(num);

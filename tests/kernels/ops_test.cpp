@@ -93,8 +93,13 @@ TEST(Ops, ResidualAdds) {
 }
 
 TEST(Ops, Bf16ConversionRoundsToNearestEven) {
-  const float in[] = {1.0f, -2.5f, 1.00390625f /* halfway, rounds down to even */, 1.01171875f /* halfway up */,
-                      3.4e38f, std::numeric_limits<float>::infinity(), std::nanf("")};
+  const float in[] = {1.0f,
+                      -2.5f,
+                      1.00390625f /* halfway, rounds down to even */,
+                      1.01171875f /* halfway up */,
+                      3.4e38f,
+                      std::numeric_limits<float>::infinity(),
+                      std::nanf("")};
   std::uint16_t b[7];
   f32_to_bf16(in, b, 7);
   float out[7];

@@ -15,8 +15,8 @@ using testing::AlignedBuffer;
 // Awkward shapes: K and N not multiples of any tile (nr ∈ {8, 16, 32}, kr ∈ {4, 8}, k-block 256),
 // plus K = 1 and K = 6144.
 const int kMs[] = {1, 3, 17, 49, 64};
-const std::pair<int, int> kKNs[] = {{1, 1}, {1, 37}, {3, 5}, {13, 29}, {67, 45}, {130, 33}, {515, 70}, {1031, 19},
-                                    {6144, 21}};
+const std::pair<int, int> kKNs[] = {{1, 1},    {1, 37},   {3, 5},     {13, 29},  {67, 45},
+                                    {130, 33}, {515, 70}, {1031, 19}, {6144, 21}};
 
 struct Problem {
   int m, k, n;
@@ -26,8 +26,13 @@ struct Problem {
 };
 
 Problem make_problem(int m, int k, int n, unsigned seed) {
-  Problem p{m, k, n, testing::random_floats(static_cast<std::size_t>(m) * k, seed),
-            testing::random_s8(static_cast<std::size_t>(n) * k, seed + 1), {}, {}};
+  Problem p{m,
+            k,
+            n,
+            testing::random_floats(static_cast<std::size_t>(m) * k, seed),
+            testing::random_s8(static_cast<std::size_t>(n) * k, seed + 1),
+            {},
+            {}};
   p.w_scale = testing::random_floats(static_cast<std::size_t>(n), seed + 2, 0.01f);
   for (auto& s : p.w_scale) s = std::fabs(s) + 1e-3f;
   p.bias = testing::random_floats(static_cast<std::size_t>(n), seed + 3);
@@ -90,8 +95,8 @@ TEST(Qgemm, QuantisationIsIdenticalOnEveryPath) {
         EXPECT_EQ(std::memcmp(a.scale, ref.scale, sizeof(float) * m), 0) << testing::name(isa);
         for (int r = 0; r < m; ++r) {  // padding must contribute nothing
           for (int c = k; c < a.k_padded; ++c) {
-            const int v = a.offset_u8 ? static_cast<std::uint8_t>(a.data[r * a.k_padded + c]) - 128
-                                      : a.data[r * a.k_padded + c];
+            const int v =
+                a.offset_u8 ? static_cast<std::uint8_t>(a.data[r * a.k_padded + c]) - 128 : a.data[r * a.k_padded + c];
             ASSERT_EQ(v, 0);
           }
         }
@@ -105,7 +110,8 @@ TEST(Qgemm, MismatchedOperandsAreRefusedNotComputed) {
   const std::vector<std::int8_t> w = testing::random_s8(n * k, 1);
   const std::vector<float> s(n, 1.0f), x = testing::random_floats(m * 24, 2);
   const Isa isa = detect_isa_support().best();
-  AlignedBuffer packed(packed_qweights_bytes(isa, n, k)), act(qactivations_bytes(m, 24)), scratch(qgemm_scratch_bytes(m, 1));
+  AlignedBuffer packed(packed_qweights_bytes(isa, n, k)), act(qactivations_bytes(m, 24)),
+      scratch(qgemm_scratch_bytes(m, 1));
   const PackedQWeights pw = pack_qweights(isa, w.data(), s.data(), nullptr, n, k, packed.ptr);
   const QActivations wrong_k = quantize_rows(isa, x.data(), m, 24, 24, act.ptr);
   std::vector<float> y(m * n, 42.0f);

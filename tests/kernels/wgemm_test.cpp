@@ -10,7 +10,6 @@ namespace {
 
 using testing::AlignedBuffer;
 
-
 TEST(Wgemm, MatchesFp64ReferenceOnEveryPath) {
   ThreadPool pool(2);
   const std::pair<int, int> kns[] = {{1, 1}, {1, 37}, {3, 5}, {13, 29}, {67, 45}, {515, 70}, {1536, 33}, {6144, 21}};

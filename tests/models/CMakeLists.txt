@@ -22,7 +22,7 @@ if(NOT CMAKE_CROSSCOMPILING)
   set_tests_properties(head_fixture_small head_fixture_small_bf16 head_fixture_zero_fc2 head_fixture_no_spatial
                        PROPERTIES FIXTURES_SETUP head_fixture)
   add_executable(gr00t_head_test gr00t_head_test.cpp)
-  target_link_libraries(gr00t_head_test PRIVATE pointact::models GTest::gtest GTest::gtest_main pointact_warnings)
+  target_link_libraries(gr00t_head_test PRIVATE pointact::convert pointact::models GTest::gtest GTest::gtest_main pointact_warnings)
   add_dependencies(gr00t_head_test pointact-convert)
   target_compile_definitions(gr00t_head_test PRIVATE POINTACT_CONVERT_PATH="$<TARGET_FILE:pointact-convert>")
   gtest_discover_tests(gr00t_head_test DISCOVERY_MODE PRE_TEST

@@ -1,6 +1,7 @@
 // Head properties that need no reference: the paper's zero-init identity, that d drives the output, and
 // that broken checkpoints are refused with a precise message. Fixtures come from make_fixture.py (ctest
 // fixtures); their folders arrive in POINTACT_FIXTURE_DIR.
+#include "pointact/convert/convert_checkpoint.h"
 #include "pointact/models/gr00t_head.h"
 
 #include <gtest/gtest.h>
@@ -52,6 +53,21 @@ Inputs make_inputs(const Gr00tHeadDims& d, int num_vl) {
   in.att.assign(num_vl, 1);
   for (int i = 2; i < num_vl / 2; ++i) in.img[i] = 1;
   return in;
+}
+
+// The converter, as pointact-convert calls it (no progress bar in test logs); false with *err on failure.
+bool convert_to(const std::string& dir, const std::string& embodiment, Precision precision,
+                const std::string& spatial_mlp, const std::string& out, std::string* report, std::string* err) {
+  convert::ConvertOptions o;
+  o.checkpoint_dir = dir;
+  o.embodiment = embodiment;
+  o.precision = precision;
+  o.spatial_mlp_path = spatial_mlp;
+  o.out_path = out;
+  o.progress = false;
+  const Status st = convert::convert_checkpoint(o, report);
+  *err = st.message();
+  return st.is_ok();
 }
 
 std::vector<float> run(Gr00tHead& head, const Inputs& in, const float* d) {
@@ -137,32 +153,43 @@ TEST(Gr00tHead, BrokenCheckpointsAreRefusedWithAPreciseMessage) {
     std::vector<std::string> expect;
   };
   const std::vector<Case> cases = {
-      {"missing tensor", broken_copy("missing", [&](const TensorView& t, TensorToWrite*, std::vector<float>*) {
-         return t.name != q;
-       }), {"'" + q + "' is missing", "expected [64, 64]"}},
-      {"wrong shape", broken_copy("shape", [&](const TensorView& t, TensorToWrite* w, std::vector<float>* s) {
-         if (t.name == q) {
-           w->shape = {64, 32};
-           s->assign(static_cast<const float*>(t.data), static_cast<const float*>(t.data) + 64 * 32);
-         }
-         return true;
-       }), {"'" + q + "'", "expected shape [64, 64], found F32 [64, 32]"}},
-      {"wrong dtype", broken_copy("dtype", [&](const TensorView& t, TensorToWrite* w, std::vector<float>*) {
-         if (t.name == q) {
-           w->dtype = DType::kI8;
-           w->shape = {64, 64};
-         }
-         return true;
-       }), {"'" + q + "'", "found I8"}},
-      {"NaN weight", broken_copy("nan", [&](const TensorView& t, TensorToWrite*, std::vector<float>* s) {
-         if (t.name == q) {
-           s->assign(static_cast<const float*>(t.data), static_cast<const float*>(t.data) + t.numel());
-           (*s)[17] = std::nanf("");
-         }
-         return true;
-       }), {"'" + q + "'", "non-finite"}},
-      {"config mismatch", broken_copy("config", [](const TensorView&, TensorToWrite*, std::vector<float>*) { return true; },
-                                      "\"num_attention_heads\": 4", "\"num_attention_heads\": 5"),
+      {"missing tensor",
+       broken_copy("missing", [&](const TensorView& t, TensorToWrite*, std::vector<float>*) { return t.name != q; }),
+       {"'" + q + "' is missing", "expected [64, 64]"}},
+      {"wrong shape",
+       broken_copy("shape",
+                   [&](const TensorView& t, TensorToWrite* w, std::vector<float>* s) {
+                     if (t.name == q) {
+                       w->shape = {64, 32};
+                       s->assign(static_cast<const float*>(t.data), static_cast<const float*>(t.data) + 64 * 32);
+                     }
+                     return true;
+                   }),
+       {"'" + q + "'", "expected shape [64, 64], found F32 [64, 32]"}},
+      {"wrong dtype",
+       broken_copy("dtype",
+                   [&](const TensorView& t, TensorToWrite* w, std::vector<float>*) {
+                     if (t.name == q) {
+                       w->dtype = DType::kI8;
+                       w->shape = {64, 64};
+                     }
+                     return true;
+                   }),
+       {"'" + q + "'", "found I8"}},
+      {"NaN weight",
+       broken_copy("nan",
+                   [&](const TensorView& t, TensorToWrite*, std::vector<float>* s) {
+                     if (t.name == q) {
+                       s->assign(static_cast<const float*>(t.data), static_cast<const float*>(t.data) + t.numel());
+                       (*s)[17] = std::nanf("");
+                     }
+                     return true;
+                   }),
+       {"'" + q + "'", "non-finite"}},
+      {"config mismatch",
+       broken_copy(
+           "config", [](const TensorView&, TensorToWrite*, std::vector<float>*) { return true; },
+           "\"num_attention_heads\": 4", "\"num_attention_heads\": 5"),
        {"config.json", "num_attention_heads × attention_head_dim = 80", "64 wide"}},
   };
   for (const Case& c : cases) {
@@ -242,7 +269,8 @@ TEST(Gr00tHead, CostCountsTheWorkOfEveryCallFromTheDims) {
       if (i % 2 == 1) per_step += 2 * T * h * h;                                     // self-attention K/V
     }
     per_step += h * 2 * h + H * h * d.out_dim + H * (d.out_dim * d.decoder_hidden + d.decoder_hidden * d.action_dim);
-    const double once = d.state_dim * d.state_hidden + d.state_hidden * h + 3.0 * d.spatial_hidden + d.spatial_hidden * h;
+    const double once =
+        d.state_dim * d.state_hidden + d.state_hidden * h + 3.0 * d.spatial_hidden + d.spatial_hidden * h;
     const double cross_kv = (d.layers / 2) * 2 * L * d.vl_width * h;
     const Gr00tHeadCost warm = head->cost(20, true), cold = head->cost(20, false);
     EXPECT_DOUBLE_EQ(warm.int8_macs + warm.fp32_macs, d.num_steps * per_step + once);
@@ -302,7 +330,7 @@ std::string edited_device_model(const std::string& src, const std::string& name,
 TEST(Gr00tHead, DeviceModelsAreValidatedAgainstTheirMetadata) {
   const std::string model = ::testing::TempDir() + "pointact_dm_good.safetensors";
   std::string report, err;
-  ASSERT_TRUE(Gr00tHead::convert(fixture("fixture_small"), "libero_panda", Precision::kInt8, "", model, &report, &err))
+  ASSERT_TRUE(convert_to(fixture("fixture_small"), "libero_panda", Precision::kInt8, "", model, &report, &err))
       << err;
   EXPECT_NE(report.find("attn1.to_q"), std::string::npos) << "per-tensor quantisation error is reported";
   auto good = Gr00tHead::load(model, -1, kernels::detect_isa_support().best(), 20, 1, &err, Precision::kInt8);
@@ -320,30 +348,45 @@ TEST(Gr00tHead, DeviceModelsAreValidatedAgainstTheirMetadata) {
     std::string expect;
   };
   const std::vector<Case> cases = {
-      {"missing tensor", edited_device_model(model, "missing", [&](const TensorView& t, TensorToWrite*) { return t.name != q; }, same),
+      {"missing tensor",
+       edited_device_model(
+           model, "missing", [&](const TensorView& t, TensorToWrite*) { return t.name != q; }, same),
        "'" + q + "' (int8) or 'action_head.model.transformer_blocks.1.ff.net.0.proj.weight' (fp32) is missing"},
-      {"extra tensor", edited_device_model(model, "extra", [&](const TensorView&, TensorToWrite*) {
-         return true;
-       }, same), "'action_head.unexpected' is not part of the model"},
-      {"metadata disagrees", edited_device_model(model, "meta", keep, [](std::string* m) {
-         const auto at = m->find("\"ffn\":256");
-         ASSERT_NE(at, std::string::npos);
-         m->replace(at, 9, "\"ffn\":512");
-       }), "expected shape [512], found F32 [256]"},
-      {"negative horizon", edited_device_model(model, "horizon", keep, [](std::string* m) {
-         const auto at = m->find("\"horizon\":6");
-         ASSERT_NE(at, std::string::npos);
-         m->replace(at, 11, "\"horizon\":-1");
-       }), "horizon = -1 outside [1, 63]"},
-      {"absurd step count", edited_device_model(model, "steps", keep, [](std::string* m) {
-         const auto at = m->find("\"num_steps\":4");
-         ASSERT_NE(at, std::string::npos);
-         m->replace(at, 13, "\"num_steps\":1000000000");
-       }), "num_steps = 1000000000 outside [1, 1000]"},
-      {"wrong format", edited_device_model(model, "format", keep, [](std::string* m) {
-         const auto at = m->find("\"format_version\":1");
-         m->replace(at, 18, "\"format_version\":7");
-       }), "not a format-1 pointact device model"},
+      {"extra tensor",
+       edited_device_model(
+           model, "extra", [&](const TensorView&, TensorToWrite*) { return true; }, same),
+       "'action_head.unexpected' is not part of the model"},
+      {"metadata disagrees",
+       edited_device_model(model, "meta", keep,
+                           [](std::string* m) {
+                             const auto at = m->find("\"ffn\":256");
+                             ASSERT_NE(at, std::string::npos);
+                             m->replace(at, 9, "\"ffn\":512");
+                           }),
+       "expected shape [512], found F32 [256]"},
+      {"negative horizon",
+       edited_device_model(model, "horizon", keep,
+                           [](std::string* m) {
+                             const auto at = m->find("\"horizon\":6");
+                             ASSERT_NE(at, std::string::npos);
+                             m->replace(at, 11, "\"horizon\":-1");
+                           }),
+       "horizon = -1 outside [1, 63]"},
+      {"absurd step count",
+       edited_device_model(model, "steps", keep,
+                           [](std::string* m) {
+                             const auto at = m->find("\"num_steps\":4");
+                             ASSERT_NE(at, std::string::npos);
+                             m->replace(at, 13, "\"num_steps\":1000000000");
+                           }),
+       "num_steps = 1000000000 outside [1, 1000]"},
+      {"wrong format",
+       edited_device_model(model, "format", keep,
+                           [](std::string* m) {
+                             const auto at = m->find("\"format_version\":1");
+                             m->replace(at, 18, "\"format_version\":7");
+                           }),
+       "not a format-1 pointact device model"},
   };
   for (const Case& c : cases) {
     EXPECT_EQ(Gr00tHead::load(c.path, -1, kernels::Isa::kScalar, 20, 1, &err, Precision::kInt8), nullptr) << c.what;
@@ -357,7 +400,8 @@ TEST(Gr00tHead, DeviceModelsAreValidatedAgainstTheirMetadata) {
   EXPECT_EQ(Gr00tHead::load(cut, -1, kernels::Isa::kScalar, 20, 1, &err), nullptr);
   EXPECT_NE(err.find("truncated"), std::string::npos) << err;
   // An unknown embodiment tag is refused with the known ones listed.
-  EXPECT_FALSE(Gr00tHead::convert(fixture("fixture_small"), "franka", Precision::kInt8, "", model + ".x", &report, &err));
+  EXPECT_FALSE(
+      convert_to(fixture("fixture_small"), "franka", Precision::kInt8, "", model + ".x", &report, &err));
   EXPECT_NE(err.find("no embodiment 'franka' (known: "), std::string::npos) << err;
 }
 
@@ -407,7 +451,7 @@ TEST(Gr00tHead, ParityToolOutputEqualsTheInProcessChunkBitForBit) {
 TEST(Gr00tHead, InjectionPointsFollowTheMetadata) {
   const std::string model = ::testing::TempDir() + "pointact_dm_inj.safetensors";
   std::string report, err;
-  ASSERT_TRUE(Gr00tHead::convert(fixture("fixture_small"), "1", Precision::kFp32, "", model, &report, &err)) << err;
+  ASSERT_TRUE(convert_to(fixture("fixture_small"), "1", Precision::kFp32, "", model, &report, &err)) << err;
   auto keep = [](const TensorView&, TensorToWrite*) { return true; };
   auto set_injection = [](const std::string& list) {
     return [list](std::string* m) {
@@ -454,8 +498,9 @@ TEST(Gr00tHead, SpatialMlpCanComeFromASeparateFile) {
   const std::string a = ::testing::TempDir() + "pointact_dm_with_mlp.safetensors";
   const std::string b = ::testing::TempDir() + "pointact_dm_sep_mlp.safetensors";
   std::string report;
-  ASSERT_TRUE(Gr00tHead::convert(fixture("fixture_small"), "1", Precision::kFp32, "", a, &report, &err)) << err;
-  ASSERT_TRUE(Gr00tHead::convert(fixture("fixture_no_spatial"), "1", Precision::kFp32, mlp_file, b, &report, &err)) << err;
+  ASSERT_TRUE(convert_to(fixture("fixture_small"), "1", Precision::kFp32, "", a, &report, &err)) << err;
+  ASSERT_TRUE(convert_to(fixture("fixture_no_spatial"), "1", Precision::kFp32, mlp_file, b, &report, &err))
+      << err;
   const Isa isa = kernels::detect_isa_support().best();
   auto ha = Gr00tHead::load(a, -1, isa, 20, 1, &err);
   auto hb = Gr00tHead::load(b, -1, isa, 20, 1, &err);
@@ -479,7 +524,8 @@ TEST(Gr00tHead, FewerVlTokensThanCapacityAndPoolLimits) {
   std::vector<float> out(static_cast<std::size_t>(big->dims().horizon) * big->dims().action_dim);
   const Status st = big->run(in.view(d), out.data(), &pool3);
   EXPECT_EQ(st.code(), StatusCode::kInvalidArgument);
-  EXPECT_NE(std::string(st.message()).find("thread pool of 3 larger than the 2 threads"), std::string::npos) << st.message();
+  EXPECT_NE(std::string(st.message()).find("thread pool of 3 larger than the 2 threads"), std::string::npos)
+      << st.message();
 }
 
 TEST(Gr00tHead, InputsBeyondCapacityAreRefused) {

@@ -63,8 +63,10 @@ TEST(Safetensors, WriteReadRoundTripsEveryDtypeAndMetadata) {
 
 TEST(Safetensors, ReadsAHandWrittenSpecExample) {
   const std::string path = temp("spec.safetensors");
-  write_raw(path, R"({"weight":{"dtype":"I8","shape":[2,2],"data_offsets":[0,4]},"bias":{"dtype":"F32","shape":[1],"data_offsets":[4,8]}})",
-            std::string("\x01\x02\xfe\xff", 4) + std::string("\x00\x00\x80\x3f", 4));
+  write_raw(
+      path,
+      R"({"weight":{"dtype":"I8","shape":[2,2],"data_offsets":[0,4]},"bias":{"dtype":"F32","shape":[1],"data_offsets":[4,8]}})",
+      std::string("\x01\x02\xfe\xff", 4) + std::string("\x00\x00\x80\x3f", 4));
   std::string err;
   auto f = SafetensorsFile::open(path, &err);
   ASSERT_NE(f, nullptr) << err;
@@ -100,8 +102,10 @@ TEST(Safetensors, OversizedHeaderIsRejectedBeforeParsing) {
 
 TEST(Safetensors, OverlappingOffsetsNameBothTensors) {
   const std::string path = temp("overlap.safetensors");
-  write_raw(path, R"({"a":{"dtype":"F32","shape":[2],"data_offsets":[0,8]},"b":{"dtype":"F32","shape":[2],"data_offsets":[4,12]}})",
-            std::string(12, '\0'));
+  write_raw(
+      path,
+      R"({"a":{"dtype":"F32","shape":[2],"data_offsets":[0,8]},"b":{"dtype":"F32","shape":[2],"data_offsets":[4,12]}})",
+      std::string(12, '\0'));
   const std::string err = open_error(path);
   EXPECT_NE(err.find("'b' overlaps tensor 'a'"), std::string::npos) << err;
 }
@@ -150,7 +154,8 @@ TEST(Checkpoint, ShardedThroughTheIndex) {
   ASSERT_EQ(write_safetensors(dir + "model-00001-of-00002.safetensors", {{"x.a", DType::kF32, {4}, a.data()}}, {}), "");
   ASSERT_EQ(write_safetensors(dir + "model-00002-of-00002.safetensors", {{"x.b", DType::kF32, {3}, b.data()}}, {}), "");
   const std::string idx = dir + "model.safetensors.index.json";
-  std::ofstream(idx) << R"({"metadata":{"total_size":28},"weight_map":{"x.a":"model-00001-of-00002.safetensors","x.b":"model-00002-of-00002.safetensors"}})";
+  std::ofstream(idx)
+      << R"({"metadata":{"total_size":28},"weight_map":{"x.a":"model-00001-of-00002.safetensors","x.b":"model-00002-of-00002.safetensors"}})";
   std::string err;
   auto ck = Checkpoint::open(idx, &err);
   ASSERT_NE(ck, nullptr) << err;

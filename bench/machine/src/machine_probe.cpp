@@ -3,10 +3,10 @@
 #include <sched.h>
 
 #include <chrono>
-#include <fstream>
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
+#include <fstream>
 
 #include "peak_loops.h"
 

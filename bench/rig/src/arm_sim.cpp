@@ -58,7 +58,9 @@ void ArmSim::servo(double dt) {
     case kAbove:
       if (!placing) reach(target + 0.10 * up, 0.005, kDescend);
       break;
-    case kDescend: reach(target - 0.02 * up, 0.003, kClose); break;
+    case kDescend:
+      reach(target - 0.02 * up, 0.003, kClose);
+      break;
     case kClose:
       width_cmd_ = 0;
       if (phase_t_ > 0.6) phase_ = kLift, phase_t_ = 0;
@@ -70,13 +72,18 @@ void ArmSim::servo(double dt) {
     case kAbovePlace:
       if (placing) reach(target + 0.15 * up, 0.005, kLower);
       break;
-    case kLower: reach(target + 0.06 * up, 0.003, kOpen); break;
+    case kLower:
+      reach(target + 0.06 * up, 0.003, kOpen);
+      break;
     case kOpen:
       width_cmd_ = config_.max_width_m;
       if (phase_t_ > 0.6) phase_ = kRetreat, phase_t_ = 0;
       break;
-    case kRetreat: phase_ = kDone; break;  // released: the episode's motion is over
-    case kDone: break;
+    case kRetreat:
+      phase_ = kDone;
+      break;  // released: the episode's motion is over
+    case kDone:
+      break;
   }
 }
 
@@ -88,7 +95,8 @@ void ArmSim::step(double t, double dt, Scene* scene) {
     const int k = std::clamp(static_cast<int>((t - chunk_t0_) / std::max(1e-3f, chunk_.dt_s)), 0, chunk_.horizon - 1);
     const float* a = chunk_.actions + k * chunk_.action_dim;
     const Eigen::Matrix3d R_ref = exp_so3(chunk_.reference_rotvec_rad);
-    const Eigen::Vector3d p_ref(chunk_.reference_position_m[0], chunk_.reference_position_m[1], chunk_.reference_position_m[2]);
+    const Eigen::Vector3d p_ref(chunk_.reference_position_m[0], chunk_.reference_position_m[1],
+                                chunk_.reference_position_m[2]);
     const double rel_w[3] = {a[3], a[4], a[5]};
     const Eigen::Vector3d goal = p_ref + R_ref * Eigen::Vector3d(a[0], a[1], a[2]);
     const Eigen::Matrix3d R_goal = R_ref * exp_so3(rel_w);
@@ -107,7 +115,9 @@ void ArmSim::step(double t, double dt, Scene* scene) {
 
   // Gripper: moves towards the command, stops on a grasped body.
   double min_width = 0;
-  if (carried_ >= 0) min_width = std::min(scene->bodies[static_cast<std::size_t>(carried_)].size_m.x(), scene->bodies[static_cast<std::size_t>(carried_)].size_m.y());
+  if (carried_ >= 0)
+    min_width = std::min(scene->bodies[static_cast<std::size_t>(carried_)].size_m.x(),
+                         scene->bodies[static_cast<std::size_t>(carried_)].size_m.y());
   const double gstep = config_.gripper_speed_mps * dt;
   width_ = width_cmd_ < width_ ? std::max(width_cmd_, width_ - gstep) : std::min(width_cmd_, width_ + gstep);
   if (carried_ < 0 && width_cmd_ < width_ + 1e-9) {
@@ -118,8 +128,8 @@ void ArmSim::step(double t, double dt, Scene* scene) {
       const double grip = std::min(b.size_m.x(), b.size_m.y());
       const Eigen::Vector3d d = p_ - c;
       // Fingers around the body (TCP within its footprint and height) and closed down to its width.
-      if (std::hypot(d.x(), d.y()) < std::max(b.size_m.x(), b.size_m.y()) / 2 + 0.01 && std::fabs(d.z()) < b.size_m.z() / 2 &&
-          width_ <= grip) {
+      if (std::hypot(d.x(), d.y()) < std::max(b.size_m.x(), b.size_m.y()) / 2 + 0.01 &&
+          std::fabs(d.z()) < b.size_m.z() / 2 && width_ <= grip) {
         carried_ = static_cast<int>(i);
         carry_offset_ = c - p_;
         min_width = grip;
@@ -137,8 +147,9 @@ void ArmSim::step(double t, double dt, Scene* scene) {
       for (const Body& r : scene->bodies) {
         if (!r.region) continue;
         const Eigen::Vector3d local = r.T_base_body.inverse() * c;
-        const bool inside = r.shape == Shape::kBox ? std::fabs(local.x()) < r.size_m.x() / 2 && std::fabs(local.y()) < r.size_m.y() / 2
-                                                   : std::hypot(local.x(), local.y()) < r.size_m.x() / 2;
+        const bool inside = r.shape == Shape::kBox
+                                ? std::fabs(local.x()) < r.size_m.x() / 2 && std::fabs(local.y()) < r.size_m.y() / 2
+                                : std::hypot(local.x(), local.y()) < r.size_m.x() / 2;
         if (inside) support = std::max(support, top_center(r).z());
       }
       b.T_base_body.translation() = Eigen::Vector3d(c.x(), c.y(), support + b.size_m.z() / 2);

@@ -1,8 +1,7 @@
 #include "pointact/rig/oracle.h"
 
-#include <opencv2/imgproc.hpp>
-
 #include <cstdio>
+#include <opencv2/imgproc.hpp>
 
 namespace pointact::rig {
 
@@ -37,14 +36,15 @@ bool oracle_region_pixel(const Scene& s, const Body& region, PixelPoint* out) {
 
 double pixel_to_normalized(double px, int size) { return (px + 0.5) / size * 1000.0; }
 
-std::string vlm_reply_json(const PixelPoint& t, const std::string& tl, const PixelPoint& p, const std::string& pl, int w,
-                           int h) {
+std::string vlm_reply_json(const PixelPoint& t, const std::string& tl, const PixelPoint& p, const std::string& pl,
+                           int w, int h) {
   char buf[512];
   std::snprintf(buf, sizeof buf,
                 "```json\n[\n  {\"point_2d\": [%d, %d], \"label\": \"%s\", \"role\": \"target\"},\n"
                 "  {\"point_2d\": [%d, %d], \"label\": \"%s\", \"role\": \"placement\"}\n]\n```",
-                static_cast<int>(std::lround(pixel_to_normalized(t.u, w))), static_cast<int>(std::lround(pixel_to_normalized(t.v, h))),
-                tl.c_str(), static_cast<int>(std::lround(pixel_to_normalized(p.u, w))),
+                static_cast<int>(std::lround(pixel_to_normalized(t.u, w))),
+                static_cast<int>(std::lround(pixel_to_normalized(t.v, h))), tl.c_str(),
+                static_cast<int>(std::lround(pixel_to_normalized(p.u, w))),
                 static_cast<int>(std::lround(pixel_to_normalized(p.v, h))), pl.c_str());
   return buf;
 }

@@ -82,7 +82,8 @@ std::vector<float> unit_cylinder(int segments) {  // diameter 1, height 1, axis 
   const float pi2 = 6.283185307f;
   for (int i = 0; i < segments; ++i) {
     const float a0 = pi2 * i / segments, a1 = pi2 * (i + 1) / segments;
-    const Eigen::Vector3f p0(0.5f * std::cos(a0), 0.5f * std::sin(a0), 0), p1(0.5f * std::cos(a1), 0.5f * std::sin(a1), 0);
+    const Eigen::Vector3f p0(0.5f * std::cos(a0), 0.5f * std::sin(a0), 0),
+        p1(0.5f * std::cos(a1), 0.5f * std::sin(a1), 0);
     const Eigen::Vector3f n0(std::cos(a0), std::sin(a0), 0), n1(std::cos(a1), std::sin(a1), 0);
     const Eigen::Vector3f up(0, 0, 0.5f), dn(0, 0, -0.5f);
     push(v, p0 + dn, n0), push(v, p1 + dn, n1), push(v, p1 + up, n1);
@@ -155,14 +156,16 @@ std::unique_ptr<Renderer> Renderer::create(int width, int height, std::string* e
   if (get_platform_display != nullptr) {
     // A GPU's EGL device first (no display server needed), then Mesa's surfaceless platform (llvmpipe).
     auto query_devices = reinterpret_cast<PFNEGLQUERYDEVICESEXTPROC>(eglGetProcAddress("eglQueryDevicesEXT"));
-    auto query_device_string = reinterpret_cast<PFNEGLQUERYDEVICESTRINGEXTPROC>(eglGetProcAddress("eglQueryDeviceStringEXT"));
+    auto query_device_string =
+        reinterpret_cast<PFNEGLQUERYDEVICESTRINGEXTPROC>(eglGetProcAddress("eglQueryDeviceStringEXT"));
     if (query_devices != nullptr && query_device_string != nullptr) {
       EGLDeviceEXT devices[8];
       EGLint n = 0;
       if (query_devices(8, devices, &n) == EGL_TRUE) {
         for (EGLint i = 0; i < n && g.dpy == EGL_NO_DISPLAY; ++i) {
           const char* ext = query_device_string(devices[i], EGL_EXTENSIONS);
-          if (ext != nullptr && std::strstr(ext, "EGL_MESA_device_software") != nullptr) continue;  // use surfaceless for it
+          if (ext != nullptr && std::strstr(ext, "EGL_MESA_device_software") != nullptr)
+            continue;  // use surfaceless for it
           EGLDisplay d = get_platform_display(EGL_PLATFORM_DEVICE_EXT, devices[i], nullptr);
           if (d != EGL_NO_DISPLAY && eglInitialize(d, nullptr, nullptr) == EGL_TRUE) g.dpy = d, platform = "EGL device";
         }
@@ -300,7 +303,8 @@ bool Renderer::render(const Scene& scene, RgbdFrame* out, std::string* error) {
   for (int row = 0; row < g.height; ++row) {
     const int v = g.height - 1 - row;  // GL rows are bottom-up
     for (int u = 0; u < g.width; ++u) {
-      const std::size_t src = static_cast<std::size_t>(row) * g.width + u, dst = static_cast<std::size_t>(v) * g.width + u;
+      const std::size_t src = static_cast<std::size_t>(row) * g.width + u,
+                        dst = static_cast<std::size_t>(v) * g.width + u;
       std::memcpy(&out->rgb[dst * 3], &g.rgba[src * 4], 3);
       const std::uint32_t z_um = g.geom[src * 4];
       out->depth_mm[dst] = static_cast<std::uint16_t>(std::min<std::uint32_t>((z_um + 500) / 1000, 65535));
@@ -310,7 +314,9 @@ bool Renderer::render(const Scene& scene, RgbdFrame* out, std::string* error) {
   return true;
 }
 
-double depth_noise_rms_mm(const DepthNoise& n, double z_mm) { return z_mm * z_mm * n.subpixel / (n.focal_px * n.baseline_mm); }
+double depth_noise_rms_mm(const DepthNoise& n, double z_mm) {
+  return z_mm * z_mm * n.subpixel / (n.focal_px * n.baseline_mm);
+}
 
 void apply_depth_noise(const DepthNoise& n, std::uint64_t seed, RgbdFrame* f) {
   std::mt19937_64 rng(seed);

@@ -14,7 +14,6 @@ int Scene::find(const std::string& name) const {
   return -1;
 }
 
-
 namespace {
 Body body(const std::string& name, Shape s, Eigen::Vector3d size, Eigen::Vector3d center, Eigen::Vector3f rgb,
           double yaw_rad, bool graspable, bool region, int id) {
@@ -22,7 +21,8 @@ Body body(const std::string& name, Shape s, Eigen::Vector3d size, Eigen::Vector3
   b.name = name;
   b.shape = s;
   b.size_m = size;
-  b.T_base_body = geometry::make_transform(Eigen::AngleAxisd(yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix(), center);
+  b.T_base_body =
+      geometry::make_transform(Eigen::AngleAxisd(yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix(), center);
   b.rgb = rgb;
   b.graspable = graspable;
   b.region = region;
@@ -36,19 +36,25 @@ Scene make_tabletop_scene(const Eigen::Vector2d& shift) {
   // The D435 colour fixture; the SDK reports inverse Brown-Conrady (zero coefficients) for this stream.
   s.color = geometry::d435_color_640x480(geometry::DistortionModel::kInverseBrownConrady);
   // Table: 1.2 × 0.8 m, top at z = 0, centred at x = 0.6 (in front of the robot base).
-  s.bodies.push_back(body("table", Shape::kBox, {0.8, 1.2, 0.04}, {0.6, 0.0, -0.02}, {0.55f, 0.45f, 0.35f}, 0, false, false, 0));
+  s.bodies.push_back(
+      body("table", Shape::kBox, {0.8, 1.2, 0.04}, {0.6, 0.0, -0.02}, {0.55f, 0.45f, 0.35f}, 0, false, false, 0));
   const Eigen::Vector3d d(shift.x(), shift.y(), 0);
-  s.bodies.push_back(body("red cube", Shape::kBox, {0.05, 0.05, 0.05}, Eigen::Vector3d(0.55, 0.12, 0.025) + d, {0.85f, 0.15f, 0.12f}, 0.3, true, false, 1));
-  s.bodies.push_back(body("green box", Shape::kBox, {0.08, 0.05, 0.06}, Eigen::Vector3d(0.65, -0.05, 0.03) + d, {0.2f, 0.7f, 0.25f}, -0.5, true, false, 2));
-  s.bodies.push_back(body("blue cylinder", Shape::kCylinder, {0.05, 0.05, 0.09}, Eigen::Vector3d(0.48, -0.15, 0.045) + d, {0.15f, 0.3f, 0.85f}, 0, true, false, 3));
-  s.bodies.push_back(body("plate", Shape::kCylinder, {0.2, 0.2, 0.012}, {0.7, 0.25, 0.006}, {0.92f, 0.92f, 0.9f}, 0, false, true, 4));
-  s.bodies.push_back(body("tray", Shape::kBox, {0.22, 0.16, 0.02}, {0.78, -0.22, 0.01}, {0.3f, 0.3f, 0.32f}, 0.2, false, true, 5));
+  s.bodies.push_back(body("red cube", Shape::kBox, {0.05, 0.05, 0.05}, Eigen::Vector3d(0.55, 0.12, 0.025) + d,
+                          {0.85f, 0.15f, 0.12f}, 0.3, true, false, 1));
+  s.bodies.push_back(body("green box", Shape::kBox, {0.08, 0.05, 0.06}, Eigen::Vector3d(0.65, -0.05, 0.03) + d,
+                          {0.2f, 0.7f, 0.25f}, -0.5, true, false, 2));
+  s.bodies.push_back(body("blue cylinder", Shape::kCylinder, {0.05, 0.05, 0.09},
+                          Eigen::Vector3d(0.48, -0.15, 0.045) + d, {0.15f, 0.3f, 0.85f}, 0, true, false, 3));
+  s.bodies.push_back(
+      body("plate", Shape::kCylinder, {0.2, 0.2, 0.012}, {0.7, 0.25, 0.006}, {0.92f, 0.92f, 0.9f}, 0, false, true, 4));
+  s.bodies.push_back(
+      body("tray", Shape::kBox, {0.22, 0.16, 0.02}, {0.78, -0.22, 0.01}, {0.3f, 0.3f, 0.32f}, 0.2, false, true, 5));
   // Camera: at (1.35, 0, 0.55) looking back at the table centre (0.6, 0, 0): a front view, as the
   // paper's VLM sees it.
   const Eigen::Vector3d eye(1.35, 0.0, 0.55), at(0.6, 0.0, 0.0);
   const Eigen::Vector3d z = (at - eye).normalized();
   const Eigen::Vector3d x = z.cross(Eigen::Vector3d::UnitZ()).normalized();  // image right
-  const Eigen::Vector3d y = z.cross(x);                                     // image down
+  const Eigen::Vector3d y = z.cross(x);                                      // image down
   Eigen::Matrix3d R;
   R.col(0) = x;
   R.col(1) = y;
@@ -57,9 +63,7 @@ Scene make_tabletop_scene(const Eigen::Vector2d& shift) {
   return s;
 }
 
-Eigen::Vector3d top_center(const Body& b) {
-  return b.T_base_body * Eigen::Vector3d(0, 0, b.size_m.z() / 2);
-}
+Eigen::Vector3d top_center(const Body& b) { return b.T_base_body * Eigen::Vector3d(0, 0, b.size_m.z() / 2); }
 
 namespace {
 // Ray (o + t d) against an axis-aligned box / upright cylinder in the body frame; returns t or inf.

@@ -18,8 +18,8 @@
 
 #include "demo_types.h"
 #include "pointact/core/clock.h"
-#include "pointact/dds/pointactd_peer.h"
 #include "pointact/dds/participant.h"
+#include "pointact/dds/pointactd_peer.h"
 #include "pointact/geometry/calibration_file.h"
 #include "pointact/msgs/msgs.h"
 #include "pointact/rig/backbone_sim.h"
@@ -45,7 +45,8 @@ std::string read_file(const std::string& p) {
 
 struct Camera {
   dds::CameraPublisher pub;
-  char depth_enc[8] = "16UC1", color_enc[8] = "rgb8", frame_id[32] = "camera_color_optical_frame", plumb[16] = "plumb_bob";
+  char depth_enc[8] = "16UC1", color_enc[8] = "rgb8", frame_id[32] = "camera_color_optical_frame",
+       plumb[16] = "plumb_bob";
   double d[5] = {0, 0, 0, 0, 0};
   void publish(const RgbdFrame& f, const geometry::Intrinsics& k, std::int64_t stamp_ns) {
     msgs::RosImage img{};
@@ -303,13 +304,15 @@ bool Demo::run_episode(const EpisodeSpec& spec, std::uint64_t id, EpisodeResult*
 }
 
 void Demo::print(const EpisodeResult& e) const {
-  std::printf("\n== episode %llu: %s — \"%s\" (arm: %s)\n", static_cast<unsigned long long>(e.episode_id), e.spec.name.c_str(),
-              e.spec.instruction.c_str(),
+  std::printf("\n== episode %llu: %s — \"%s\" (arm: %s)\n", static_cast<unsigned long long>(e.episode_id),
+              e.spec.name.c_str(), e.spec.instruction.c_str(),
               e.spec.mode == ArmMode::kServoToTarget ? "servo to pointactd's target point (scripted, not the policy)"
                                                      : "executing pointactd's action chunks");
   if (e.malformed_sent > 0) {
-    std::printf("   malformed VLM replies: %d sent, motion chunks while only those existed: %d, health said grounding_malformed: %s\n",
-                e.malformed_sent, e.motion_while_malformed, e.malformed_reason_seen ? "yes" : "no");
+    std::printf(
+        "   malformed VLM replies: %d sent, motion chunks while only those existed: %d, health said "
+        "grounding_malformed: %s\n",
+        e.malformed_sent, e.motion_while_malformed, e.malformed_reason_seen ? "yes" : "no");
   }
   if (!e.grounded) {
     std::printf("   not grounded (no usable VLM reply)\n");
@@ -318,8 +321,8 @@ void Demo::print(const EpisodeResult& e) const {
                 e.placement_px.u, e.placement_px.v);
   }
   if (e.have_target) {
-    std::printf("   target 3D    (%.4f, %.4f, %.4f) m vs truth (%.4f, %.4f, %.4f): %.2f mm\n", e.target_m.x(), e.target_m.y(),
-                e.target_m.z(), e.truth_target_m.x(), e.truth_target_m.y(), e.truth_target_m.z(),
+    std::printf("   target 3D    (%.4f, %.4f, %.4f) m vs truth (%.4f, %.4f, %.4f): %.2f mm\n", e.target_m.x(),
+                e.target_m.y(), e.target_m.z(), e.truth_target_m.x(), e.truth_target_m.y(), e.truth_target_m.z(),
                 1e3 * (e.target_m - e.truth_target_m).norm());
   }
   if (e.have_placement) {
@@ -330,12 +333,15 @@ void Demo::print(const EpisodeResult& e) const {
   } else {
     std::printf("   no sub-goal switch\n");
   }
-  std::printf("   chunks %d (%d with motion, seq increasing: %s); head p50/p99 %.0f/%.0f us; chunk age at the arm p50/p99 %.1f/%.1f ms; tick p50/p99 %u/%u us\n",
-              e.chunks, e.motion_chunks, e.seq_increasing ? "yes" : "NO", percentile(e.inference_us, 50),
-              percentile(e.inference_us, 99), percentile(e.chunk_age_ms, 50), percentile(e.chunk_age_ms, 99), e.tick_p50_us,
-              e.tick_p99_us);
-  std::printf("   gripper ended at (%.3f, %.3f, %.3f) m; the object is %.0f mm (xy) from the placement centre after %.1f s\n",
-              e.final_tcp_m.x(), e.final_tcp_m.y(), e.final_tcp_m.z(), e.object_to_placement_mm, e.duration_s);
+  std::printf(
+      "   chunks %d (%d with motion, seq increasing: %s); head p50/p99 %.0f/%.0f us; chunk age at the arm p50/p99 "
+      "%.1f/%.1f ms; tick p50/p99 %u/%u us\n",
+      e.chunks, e.motion_chunks, e.seq_increasing ? "yes" : "NO", percentile(e.inference_us, 50),
+      percentile(e.inference_us, 99), percentile(e.chunk_age_ms, 50), percentile(e.chunk_age_ms, 99), e.tick_p50_us,
+      e.tick_p99_us);
+  std::printf(
+      "   gripper ended at (%.3f, %.3f, %.3f) m; the object is %.0f mm (xy) from the placement centre after %.1f s\n",
+      e.final_tcp_m.x(), e.final_tcp_m.y(), e.final_tcp_m.z(), e.object_to_placement_mm, e.duration_s);
 }
 
 int Demo::run() {
@@ -357,11 +363,13 @@ int Demo::run() {
     std::fprintf(stderr, "pointact-rig demo: %s\n", st.message());
     return 1;
   }
-  std::printf("pointact demo: the rig (EGL camera on %s, oracle VLM, backbone, arm) and pointactd on loopback DDS domain %d\n",
-              renderer_->description().c_str(), opt_.domain);
-  std::printf("NOTE: the head's weights are RANDOM (no trained demo policy exists yet). Its action chunks are real\n"
-              "      inference but carry no skill; the grasp episodes move the simulated arm with a scripted servo to\n"
-              "      the 3D target pointactd grounded, so the sub-goal logic runs for real. No task success is claimed.\n");
+  std::printf(
+      "pointact demo: the rig (EGL camera on %s, oracle VLM, backbone, arm) and pointactd on loopback DDS domain %d\n",
+      renderer_->description().c_str(), opt_.domain);
+  std::printf(
+      "NOTE: the head's weights are RANDOM (no trained demo policy exists yet). Its action chunks are real\n"
+      "      inference but carry no skill; the grasp episodes move the simulated arm with a scripted servo to\n"
+      "      the 3D target pointactd grounded, so the sub-goal logic runs for real. No task success is claimed.\n");
   if (!start_pointactd(&err)) {
     std::fprintf(stderr, "pointact-rig demo: %s\n", err.c_str());
     return 1;
@@ -373,13 +381,15 @@ int Demo::run() {
     int status = 0;
     if (waitpid(child_, &status, WNOHANG) == child_) {
       child_ = -1;
-      std::fprintf(stderr, "pointact-rig demo: pointactd exited at start-up:\n%s", read_file(opt_.out + "/pointactd.log").c_str());
+      std::fprintf(stderr, "pointact-rig demo: pointactd exited at start-up:\n%s",
+                   read_file(opt_.out + "/pointactd.log").c_str());
       return 1;
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
   if (!up) {
-    std::fprintf(stderr, "pointact-rig demo: pointactd did not come up within 15 s:\n%s", read_file(opt_.out + "/pointactd.log").c_str());
+    std::fprintf(stderr, "pointact-rig demo: pointactd did not come up within 15 s:\n%s",
+                 read_file(opt_.out + "/pointactd.log").c_str());
     stop_pointactd();
     return 1;
   }
@@ -389,13 +399,13 @@ int Demo::run() {
   VlmRealism oracle;
   oracle.latency_s = 0.2;
   std::vector<EpisodeSpec> specs;
-  specs.push_back({"grasp (realistic VLM: first reply malformed, 2 px noise)", "put the red cube on the plate", "red cube", "plate",
-                   Eigen::Vector2d::Zero(), ArmMode::kServoToTarget, 15, true, realistic});
+  specs.push_back({"grasp (realistic VLM: first reply malformed, 2 px noise)", "put the red cube on the plate",
+                   "red cube", "plate", Eigen::Vector2d::Zero(), ArmMode::kServoToTarget, 15, true, realistic});
   if (!opt_.short_run) {
-    specs.push_back({"position perturbation (objects moved 6 cm, 8 cm)", "put the red cube on the plate", "red cube", "plate",
-                     Eigen::Vector2d(-0.06, 0.08), ArmMode::kServoToTarget, 15, false, oracle});
-    specs.push_back({"task perturbation (same scene, new instruction)", "put the blue cylinder in the tray", "blue cylinder",
-                     "tray", Eigen::Vector2d::Zero(), ArmMode::kServoToTarget, 15, false, oracle});
+    specs.push_back({"position perturbation (objects moved 6 cm, 8 cm)", "put the red cube on the plate", "red cube",
+                     "plate", Eigen::Vector2d(-0.06, 0.08), ArmMode::kServoToTarget, 15, false, oracle});
+    specs.push_back({"task perturbation (same scene, new instruction)", "put the blue cylinder in the tray",
+                     "blue cylinder", "tray", Eigen::Vector2d::Zero(), ArmMode::kServoToTarget, 15, false, oracle});
   }
   specs.push_back({"policy chunks executed (random weights)", "put the green box in the tray", "green box", "tray",
                    Eigen::Vector2d::Zero(), ArmMode::kExecuteChunks, opt_.short_run ? 2.0 : 4.0, false, oracle});
@@ -437,11 +447,13 @@ int Demo::run() {
     if (g.malformed_sent == 0 || g.motion_while_malformed != 0 || !g.malformed_reason_seen) {
       fails.push_back("grasp episode: malformed VLM reply not rejected without motion");
     }
-    if (g.have_target && (g.target_m - g.truth_target_m).norm() > 0.02) fails.push_back("grasp episode: target > 2 cm off");
+    if (g.have_target && (g.target_m - g.truth_target_m).norm() > 0.02)
+      fails.push_back("grasp episode: target > 2 cm off");
     for (const std::string& f : fails) std::printf("CHECK FAILED: %s\n", f.c_str());
     if (!fails.empty()) return 1;
-    std::printf("checks passed: chunks flowed with increasing seq, the grasp episode switched sub-goal, the malformed "
-                "VLM reply gave no motion\n");
+    std::printf(
+        "checks passed: chunks flowed with increasing seq, the grasp episode switched sub-goal, the malformed "
+        "VLM reply gave no motion\n");
   }
   return 0;
 }
@@ -458,13 +470,20 @@ int demo_main(const std::vector<std::string>& args) {
       }
       return args[++i];
     };
-    if (args[i] == "--pointactd") o.pointactd = value();
-    else if (args[i] == "--model") o.model = value();
-    else if (args[i] == "--out") o.out = value();
-    else if (args[i] == "--domain") o.domain = std::atoi(value().c_str());
-    else if (args[i] == "--vl-width") o.vl_width = std::atoi(value().c_str());
-    else if (args[i] == "--short") o.short_run = true;
-    else if (args[i] == "--check") o.check = true;
+    if (args[i] == "--pointactd")
+      o.pointactd = value();
+    else if (args[i] == "--model")
+      o.model = value();
+    else if (args[i] == "--out")
+      o.out = value();
+    else if (args[i] == "--domain")
+      o.domain = std::atoi(value().c_str());
+    else if (args[i] == "--vl-width")
+      o.vl_width = std::atoi(value().c_str());
+    else if (args[i] == "--short")
+      o.short_run = true;
+    else if (args[i] == "--check")
+      o.check = true;
     else {
       std::fprintf(stderr, "pointact-rig demo: unknown option '%s'\n", args[i].c_str());
       return 2;
@@ -493,9 +512,12 @@ int serve_main(const std::vector<std::string>& args) {
       return 2;
     }
     const std::string& v = args[i + 1];
-    if (args[i] == "--domain") domain = std::atoi(v.c_str());
-    else if (args[i] == "--seconds") seconds = std::atof(v.c_str());
-    else if (args[i] == "--hz") hz = std::atof(v.c_str());
+    if (args[i] == "--domain")
+      domain = std::atoi(v.c_str());
+    else if (args[i] == "--seconds")
+      seconds = std::atof(v.c_str());
+    else if (args[i] == "--hz")
+      hz = std::atof(v.c_str());
     else {
       std::fprintf(stderr, "pointact-rig serve: unknown option '%s' (see --help)\n", args[i].c_str());
       return 2;

@@ -52,10 +52,14 @@ int render_main(const std::vector<std::string>& args) {
       }
       return args[++i];
     };
-    if (args[i] == "--out") out = value();
-    else if (args[i] == "--frames") frames = std::atoi(value().c_str());
-    else if (args[i] == "--seed") seed = std::strtoull(value().c_str(), nullptr, 10);
-    else if (args[i] == "--noise") noise = true;
+    if (args[i] == "--out")
+      out = value();
+    else if (args[i] == "--frames")
+      frames = std::atoi(value().c_str());
+    else if (args[i] == "--seed")
+      seed = std::strtoull(value().c_str(), nullptr, 10);
+    else if (args[i] == "--noise")
+      noise = true;
     else {
       std::fprintf(stderr, "pointact-rig render: unknown option '%s'\n", args[i].c_str());
       return 2;
@@ -93,7 +97,8 @@ int render_main(const std::vector<std::string>& args) {
     std::snprintf(n, sizeof n, "%06d.png", i);
     err = sensors::write_png_z16(out + "/depth/" + n, f.width, f.height, f.depth_mm.data());
     if (err.empty()) err = sensors::write_png_rgb8(out + "/color/" + n, f.width, f.height, f.rgb.data());
-    index.push_back({1'700'000'000'000'000'000LL + i * 33'333'333LL, std::string("depth/") + n, std::string("color/") + n});
+    index.push_back(
+        {1'700'000'000'000'000'000LL + i * 33'333'333LL, std::string("depth/") + n, std::string("color/") + n});
     std::fprintf(stderr, "\rrendered %d/%d", i + 1, frames);
   }
   std::fprintf(stderr, "\n");
@@ -108,7 +113,8 @@ int render_main(const std::vector<std::string>& args) {
 
 int bench_main(const std::vector<std::string>& args) {
   int frames = 120;
-  if (args.size() == 2 && args[0] == "--frames") frames = std::atoi(args[1].c_str());
+  if (args.size() == 2 && args[0] == "--frames")
+    frames = std::atoi(args[1].c_str());
   else if (!args.empty()) {
     std::fprintf(stderr, "pointact-rig bench: usage: bench [--frames N]\n");
     return 2;
@@ -132,8 +138,8 @@ int bench_main(const std::vector<std::string>& args) {
     }
   }
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::printf("render 640x480 colour + depth + mask: %.1f frames/s (%d frames, %.2f ms each) on %s\n", frames / s, frames,
-              1e3 * s / frames, r->description().c_str());
+  std::printf("render 640x480 colour + depth + mask: %.1f frames/s (%d frames, %.2f ms each) on %s\n", frames / s,
+              frames, 1e3 * s / frames, r->description().c_str());
   return 0;
 }
 

@@ -17,7 +17,7 @@ struct Options {
   int ticks = 200;          ///< pipeline: timed ticks
   int spatial_reps = 2000;  ///< pipeline: spatial-path repetitions
   std::string json_path, markdown_path;
-  std::string save_dir;     ///< head: inputs and pointact's chunks for the peer
+  std::string save_dir;  ///< head: inputs and pointact's chunks for the peer
 };
 
 int run_head(const Options& o);

@@ -6,8 +6,8 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <limits>
 #include <fstream>
+#include <limits>
 #include <memory>
 #include <string>
 
@@ -124,11 +124,12 @@ int run_head(const Options& o) {
                                (r.cost.fp32_macs > 0 ? (f32 > 0 ? r.cost.fp32_macs / (f32 * 1e6) : nan) : 0.0);
           r.floor_memory_ms = r.cost.weight_bytes / (bw * 1e6);
           const double floor = floor_of(r.floor_compute_ms, r.floor_memory_ms);
-          std::fprintf(stderr,
-                       "head: H %d, %s, %d thread(s), K/V %s: p50 %.1f ms, p90 %.1f, p99 %.1f (%d chunks); floor %.1f ms "
-                       "(%s-bound), ratio %.2f\n",
-                       d.horizon, prec.c_str(), t, kv.c_str(), r.ms.p50, r.ms.p90, r.ms.p99, r.ms.n, floor,
-                       r.floor_compute_ms >= r.floor_memory_ms ? "compute" : "memory", r.ms.p50 / floor);
+          std::fprintf(
+              stderr,
+              "head: H %d, %s, %d thread(s), K/V %s: p50 %.1f ms, p90 %.1f, p99 %.1f (%d chunks); floor %.1f ms "
+              "(%s-bound), ratio %.2f\n",
+              d.horizon, prec.c_str(), t, kv.c_str(), r.ms.p50, r.ms.p90, r.ms.p99, r.ms.n, floor,
+              r.floor_compute_ms >= r.floor_memory_ms ? "compute" : "memory", r.ms.p50 / floor);
           rows.push_back(r);
           if (!o.save_dir.empty() && t == o.threads.front() && kv == o.kv.front()) {
             const std::string opath =
@@ -160,8 +161,9 @@ int run_head(const Options& o) {
     w.num("int8_gmac", r.cost.int8_macs / 1e9).num("fp32_gmac", r.cost.fp32_macs / 1e9);
     w.num("weight_gb_streamed", r.cost.weight_bytes / 1e9);
     w.num("floor_compute_ms", r.floor_compute_ms).num("floor_memory_ms", r.floor_memory_ms).num("floor_ms", floor);
-    w.str("bound", std::isnan(r.floor_compute_ms) ? "undefined (a peak could not be measured)"
-                   : r.floor_compute_ms >= r.floor_memory_ms ? "compute" : "memory");
+    w.str("bound", std::isnan(r.floor_compute_ms)            ? "undefined (a peak could not be measured)"
+                   : r.floor_compute_ms >= r.floor_memory_ms ? "compute"
+                                                             : "memory");
     w.num("ratio_to_floor", r.ms.p50 / floor).num("load_s", r.load_s);
     w.end_object();
   }
@@ -170,8 +172,9 @@ int run_head(const Options& o) {
   const std::string json = w.text() + "\n";
 
   std::string md = "Machine: " + machine_line(machine) + "\n\n";
-  md += "| horizon | precision | threads | K/V | p50 ms | p90 ms | p99 ms | GMAC int8 / fp32 | GB weights | floor ms | "
-        "measured / floor |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
+  md +=
+      "| horizon | precision | threads | K/V | p50 ms | p90 ms | p99 ms | GMAC int8 / fp32 | GB weights | floor ms | "
+      "measured / floor |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const Row& r : rows) {
     const double floor = floor_of(r.floor_compute_ms, r.floor_memory_ms);
     char b[320];

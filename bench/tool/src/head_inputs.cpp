@@ -40,15 +40,14 @@ HeadInputs make_head_inputs(const models::Gr00tHeadDims& d, int num_vl, std::uin
 std::string save_head_inputs(const std::string& path, const HeadInputs& in, const models::Gr00tHeadDims& d) {
   std::vector<std::int8_t> im(in.image_mask.begin(), in.image_mask.end());
   std::vector<std::int8_t> am(in.attention_mask.begin(), in.attention_mask.end());
-  return models::write_safetensors(
-      path,
-      {{"state", models::DType::kF32, {d.state_dim}, in.state.data()},
-       {"vl_features", models::DType::kF32, {in.num_vl, d.vl_width}, in.vl.data()},
-       {"image_mask", models::DType::kI8, {in.num_vl}, im.data()},
-       {"attention_mask", models::DType::kI8, {in.num_vl}, am.data()},
-       {"noise", models::DType::kF32, {d.horizon, d.action_dim}, in.noise.data()},
-       {"displacement", models::DType::kF32, {3}, in.displacement_m}},
-      {});
+  return models::write_safetensors(path,
+                                   {{"state", models::DType::kF32, {d.state_dim}, in.state.data()},
+                                    {"vl_features", models::DType::kF32, {in.num_vl, d.vl_width}, in.vl.data()},
+                                    {"image_mask", models::DType::kI8, {in.num_vl}, im.data()},
+                                    {"attention_mask", models::DType::kI8, {in.num_vl}, am.data()},
+                                    {"noise", models::DType::kF32, {d.horizon, d.action_dim}, in.noise.data()},
+                                    {"displacement", models::DType::kF32, {3}, in.displacement_m}},
+                                   {});
 }
 
 }  // namespace pointact::bench

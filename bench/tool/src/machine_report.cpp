@@ -23,8 +23,8 @@ MachineFigures measure_machine(const kernels::IsaChoice& isa, const std::vector<
     m.int8_instruction = i8.instruction;
     m.fp32_instruction = f32.instruction;
     m.read_gbs[t] = measure_read_bandwidth_gbs(pool, std::size_t{1} << 30, 3);
-    std::fprintf(stderr, "machine: %d thread(s): int8 %.0f GMAC/s (%s), fp32 %.0f GMAC/s (%s), DRAM read %.1f GB/s\n", t,
-                 i8.gmacs, i8.instruction, f32.gmacs, f32.instruction, m.read_gbs[t]);
+    std::fprintf(stderr, "machine: %d thread(s): int8 %.0f GMAC/s (%s), fp32 %.0f GMAC/s (%s), DRAM read %.1f GB/s\n",
+                 t, i8.gmacs, i8.instruction, f32.gmacs, f32.instruction, m.read_gbs[t]);
   }
   return m;
 }
@@ -49,8 +49,8 @@ std::string machine_line(const MachineFigures& m) {
   std::string s = m.cpu + ", " + std::to_string(m.cpus) + " CPUs, ISA " + kernels::isa_name(m.isa) + ";";
   char b[160];
   for (const auto& [t, g] : m.int8_gmacs) {
-    std::snprintf(b, sizeof b, " %d thread(s): int8 peak %.0f GMAC/s, fp32 peak %.0f GMAC/s, DRAM read %.1f GB/s;", t, g,
-                  m.fp32_gmacs.at(t), m.read_gbs.at(t));
+    std::snprintf(b, sizeof b, " %d thread(s): int8 peak %.0f GMAC/s, fp32 peak %.0f GMAC/s, DRAM read %.1f GB/s;", t,
+                  g, m.fp32_gmacs.at(t), m.read_gbs.at(t));
     s += b;
   }
   s.pop_back();

@@ -91,7 +91,8 @@ int main(int argc, char** argv) {
     } else if (k == "--embodiment") {
       char* end = nullptr;
       o.embodiment = static_cast<int>(std::strtol(v, &end, 10));
-      if (end == v || *end != '\0' || o.embodiment < 0) bad(std::string("--embodiment takes a number, not '") + v + "'");
+      if (end == v || *end != '\0' || o.embodiment < 0)
+        bad(std::string("--embodiment takes a number, not '") + v + "'");
     } else if (k == "--precision") {
       o.precisions = split(v);
       prec_set = true;

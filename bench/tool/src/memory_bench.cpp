@@ -13,11 +13,11 @@
 #include "commands.h"
 #include "head_inputs.h"
 #include "json_writer.h"
-#include "report_io.h"
 #include "pointact/bench/machine_probe.h"
 #include "pointact/kernels/isa.h"
 #include "pointact/kernels/thread_pool.h"
 #include "pointact/models/gr00t_head.h"
+#include "report_io.h"
 
 namespace pointact::bench {
 namespace {
@@ -32,9 +32,12 @@ Rss read_rss() {
   std::string key;
   while (f >> key) {
     double kb = 0;
-    if (key == "RssAnon:" && f >> kb) r.anon_mb = kb / 1024.0 * 1.048576;  // kB (KiB) → MB (1e6)
-    else if (key == "RssFile:" && f >> kb) r.file_mb = kb / 1024.0 * 1.048576;
-    else if (key == "VmHWM:" && f >> kb) r.hwm_mb = kb / 1024.0 * 1.048576;
+    if (key == "RssAnon:" && f >> kb)
+      r.anon_mb = kb / 1024.0 * 1.048576;  // kB (KiB) → MB (1e6)
+    else if (key == "RssFile:" && f >> kb)
+      r.file_mb = kb / 1024.0 * 1.048576;
+    else if (key == "VmHWM:" && f >> kb)
+      r.hwm_mb = kb / 1024.0 * 1.048576;
     f.ignore(1 << 12, '\n');
   }
   return r;
@@ -78,11 +81,12 @@ int measure_one(const std::string& ck, int embodiment, const std::string& prec, 
   w.num("run_growth_mb", ran.anon_mb - loaded.anon_mb);
   w.end_object();
   const std::string s = w.text();
-  std::fprintf(stderr,
-               "memory: H %d, %s, %d thread(s): plan %.1f MB (weights %.1f + arena %.2f); resident growth %.1f MB (%.3f of "
-               "plan), growth during run %.2f MB, peak RSS %.0f MB\n",
-               head->dims().horizon, prec.c_str(), threads, plan_mb, weights_mb, arena_mb, grown_mb, grown_mb / plan_mb,
-               ran.anon_mb - loaded.anon_mb, ran.hwm_mb);
+  std::fprintf(
+      stderr,
+      "memory: H %d, %s, %d thread(s): plan %.1f MB (weights %.1f + arena %.2f); resident growth %.1f MB (%.3f of "
+      "plan), growth during run %.2f MB, peak RSS %.0f MB\n",
+      head->dims().horizon, prec.c_str(), threads, plan_mb, weights_mb, arena_mb, grown_mb, grown_mb / plan_mb,
+      ran.anon_mb - loaded.anon_mb, ran.hwm_mb);
   return write(fd, s.data(), s.size()) == static_cast<ssize_t>(s.size()) ? 0 : 1;
 }
 
@@ -94,8 +98,9 @@ int run_memory(const Options& o, const char* /*argv0*/) {
     return 2;
   }
   std::string rows;
-  std::string md = "| horizon | precision | threads | plan MB (weights + arena) | resident growth MB | growth / plan | "
-                   "growth during run MB | peak RSS MB |\n|---|---|---|---|---|---|---|---|\n";
+  std::string md =
+      "| horizon | precision | threads | plan MB (weights + arena) | resident growth MB | growth / plan | "
+      "growth during run MB | peak RSS MB |\n|---|---|---|---|---|---|---|---|\n";
   for (const std::string& ck : o.checkpoints) {
     for (const std::string& prec : o.precisions) {
       for (const int t : o.threads) {

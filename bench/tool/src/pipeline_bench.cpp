@@ -29,8 +29,9 @@ geometry::Calibration bench_calibration() {
   geometry::Calibration c;
   c.camera_name = "bench_d435_like";
   c.color = geometry::d435_color_640x480(geometry::DistortionModel::kInverseBrownConrady);
-  c.T_base_cam = geometry::make_transform(
-      Eigen::AngleAxisd(2.2, Eigen::Vector3d(0, 1, 0.3).normalized()).toRotationMatrix(), Eigen::Vector3d(1.3, 0, 0.55));
+  c.T_base_cam =
+      geometry::make_transform(Eigen::AngleAxisd(2.2, Eigen::Vector3d(0, 1, 0.3).normalized()).toRotationMatrix(),
+                               Eigen::Vector3d(1.3, 0, 0.55));
   c.base_extrinsic.method = "synthetic (benchmark)";
   return c;
 }
@@ -58,7 +59,8 @@ int run_pipeline(const Options& o) {
   w.str("report", "pointact-bench pipeline");
   write_machine(machine, &w);
   w.begin_array("pipeline");
-  std::string md = "Machine: " + machine_line(machine) + "\n\n| model | precision | threads | tick p50 µs | p99 µs | "
+  std::string md = "Machine: " + machine_line(machine) +
+                   "\n\n| model | precision | threads | tick p50 µs | p99 µs | "
                    "checks | grounding (lift) | head | output | spatial path p50 µs (lift + d + MLP) |\n"
                    "|---|---|---|---|---|---|---|---|---|---|\n";
   const geometry::Calibration calib = bench_calibration();
@@ -76,7 +78,10 @@ int run_pipeline(const Options& o) {
         const models::Gr00tHeadDims d = head->dims();
         pipeline::Normalization norm;
         std::string norm_source = "device model metadata";
-        if (!pipeline::load_normalization(ck, &norm).is_ok()) {
+        models::DeviceModel model;
+        if (models::open_device_model(ck, &model).is_ok()) {
+          norm = model.info.normalization;
+        } else {
           // A checkpoint folder: its statistics are per embodiment tag; the timing does not depend on them.
           norm.state_min.assign(8, -1.0);
           norm.state_max.assign(8, 1.0);
@@ -90,7 +95,8 @@ int run_pipeline(const Options& o) {
         std::vector<std::uint16_t> depth_mm(static_cast<std::size_t>(calib.color.width) * calib.color.height);
         for (int v = 0; v < calib.color.height; ++v) {
           for (int u = 0; u < calib.color.width; ++u) {
-            depth_mm[static_cast<std::size_t>(v) * calib.color.width + u] = static_cast<std::uint16_t>(800 + (u + 3 * v) % 7);
+            depth_mm[static_cast<std::size_t>(v) * calib.color.width + u] =
+                static_cast<std::uint16_t>(800 + (u + 3 * v) % 7);
           }
         }
         geometry::DepthImageView dv{depth_mm.data(), calib.color.width, calib.color.height, calib.color.width,
@@ -124,7 +130,8 @@ int run_pipeline(const Options& o) {
         const Summary sp = summarize(spatial_us), sl = summarize(lift_us), sm = summarize(mlp_us);
 
         std::unique_ptr<pipeline::Pipeline> pipe;
-        if (const Status st = pipeline::Pipeline::create(pc, calib, std::move(head), norm, &pool, core::system_clock(), &pipe);
+        if (const Status st =
+                pipeline::Pipeline::create(pc, calib, std::move(head), norm, &pool, core::system_clock(), &pipe);
             !st.is_ok()) {
           std::fprintf(stderr, "pointact-bench pipeline: %s\n", st.message());
           return 1;
@@ -189,10 +196,11 @@ int run_pipeline(const Options& o) {
         }
         const Summary st = summarize(total), sc = summarize(checks), sg = summarize(grounding), sh = summarize(head_us),
                       so = summarize(output);
-        std::fprintf(stderr,
-                     "pipeline: H %d, %s, %d thread(s): tick p50 %.0f µs (checks %.1f, grounding %.1f, head %.0f, output "
-                     "%.1f); spatial path p50 %.1f µs (lift %.1f + MLP %.1f; checksum %.3g)\n",
-                     d.horizon, prec.c_str(), threads, st.p50, sc.p50, sg.p50, sh.p50, so.p50, sp.p50, sl.p50, sm.p50, checksum);
+        std::fprintf(
+            stderr,
+            "pipeline: H %d, %s, %d thread(s): tick p50 %.0f µs (checks %.1f, grounding %.1f, head %.0f, output "
+            "%.1f); spatial path p50 %.1f µs (lift %.1f + MLP %.1f; checksum %.3g)\n",
+            d.horizon, prec.c_str(), threads, st.p50, sc.p50, sg.p50, sh.p50, so.p50, sp.p50, sl.p50, sm.p50, checksum);
         w.begin_object();
         w.str("checkpoint", ck).integer("horizon", d.horizon).integer("vl_tokens", o.vl_tokens);
         w.str("precision", prec).integer("threads", threads).str("normalization", norm_source);

@@ -7,9 +7,8 @@ namespace {
 
 bool valid(const AttentionShape& s) {
   return s.num_queries >= 1 && s.num_queries <= kMaxAttentionQueries && s.num_keys >= 1 &&
-         s.num_keys <= kMaxAttentionKeys && s.num_heads >= 1 && s.head_dim >= 1 &&
-         s.ldq >= s.num_heads * s.head_dim && s.ldk >= s.num_heads * s.head_dim &&
-         s.ldv >= s.num_heads * s.head_dim && s.ldo >= s.num_heads * s.head_dim;
+         s.num_keys <= kMaxAttentionKeys && s.num_heads >= 1 && s.head_dim >= 1 && s.ldq >= s.num_heads * s.head_dim &&
+         s.ldk >= s.num_heads * s.head_dim && s.ldv >= s.num_heads * s.head_dim && s.ldo >= s.num_heads * s.head_dim;
 }
 
 }  // namespace

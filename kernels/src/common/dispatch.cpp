@@ -20,49 +20,67 @@ extern const SKernel kSKernelNeon;
 
 const QKernel* qkernel(Isa isa) {
   switch (isa) {
-    case Isa::kScalar: return &kQKernelScalar;
+    case Isa::kScalar:
+      return &kQKernelScalar;
 #if defined(__x86_64__)
-    case Isa::kAvx2: return &kQKernelAvx2;
-    case Isa::kAvxVnni: return &kQKernelAvxVnni;
-    case Isa::kAvx512Vnni: return &kQKernelAvx512Vnni;
+    case Isa::kAvx2:
+      return &kQKernelAvx2;
+    case Isa::kAvxVnni:
+      return &kQKernelAvxVnni;
+    case Isa::kAvx512Vnni:
+      return &kQKernelAvx512Vnni;
 #elif defined(__aarch64__)
-    case Isa::kNeon: return &kQKernelNeon;
-    case Isa::kNeonDot: return &kQKernelNeonDot;
-    case Isa::kNeonI8mm: return &kQKernelNeonI8mm;
+    case Isa::kNeon:
+      return &kQKernelNeon;
+    case Isa::kNeonDot:
+      return &kQKernelNeonDot;
+    case Isa::kNeonI8mm:
+      return &kQKernelNeonI8mm;
 #endif
-    default: return nullptr;
+    default:
+      return nullptr;
   }
 }
 
 const WKernel* wkernel(Isa isa) {
   switch (isa) {
-    case Isa::kScalar: return &kWKernelScalar;
+    case Isa::kScalar:
+      return &kWKernelScalar;
 #if defined(__x86_64__)
     case Isa::kAvx2:
-    case Isa::kAvxVnni: return &kWKernelAvx2;  // no int8 dot product in this op: same as AVX2
-    case Isa::kAvx512Vnni: return &kWKernelAvx512;
+    case Isa::kAvxVnni:
+      return &kWKernelAvx2;  // no int8 dot product in this op: same as AVX2
+    case Isa::kAvx512Vnni:
+      return &kWKernelAvx512;
 #elif defined(__aarch64__)
     case Isa::kNeon:
     case Isa::kNeonDot:
-    case Isa::kNeonI8mm: return &kWKernelNeon;
+    case Isa::kNeonI8mm:
+      return &kWKernelNeon;
 #endif
-    default: return nullptr;
+    default:
+      return nullptr;
   }
 }
 
 const SKernel* skernel(Isa isa) {
   switch (isa) {
-    case Isa::kScalar: return &kSKernelScalar;
+    case Isa::kScalar:
+      return &kSKernelScalar;
 #if defined(__x86_64__)
     case Isa::kAvx2:
-    case Isa::kAvxVnni: return &kSKernelAvx2;
-    case Isa::kAvx512Vnni: return &kSKernelAvx512;
+    case Isa::kAvxVnni:
+      return &kSKernelAvx2;
+    case Isa::kAvx512Vnni:
+      return &kSKernelAvx512;
 #elif defined(__aarch64__)
     case Isa::kNeon:
     case Isa::kNeonDot:
-    case Isa::kNeonI8mm: return &kSKernelNeon;
+    case Isa::kNeonI8mm:
+      return &kSKernelNeon;
 #endif
-    default: return nullptr;
+    default:
+      return nullptr;
   }
 }
 
@@ -70,10 +88,13 @@ const ElementwiseKernel* ekernel(Isa isa) {
   switch (isa) {
 #if defined(__x86_64__)
     case Isa::kAvx2:
-    case Isa::kAvxVnni: return &kElementwiseAvx2;
-    case Isa::kAvx512Vnni: return &kElementwiseAvx512;
+    case Isa::kAvxVnni:
+      return &kElementwiseAvx2;
+    case Isa::kAvx512Vnni:
+      return &kElementwiseAvx512;
 #endif
-    default: return &kElementwisePortable;  // aarch64: NEON is the baseline the portable build targets
+    default:
+      return &kElementwisePortable;  // aarch64: NEON is the baseline the portable build targets
   }
 }
 

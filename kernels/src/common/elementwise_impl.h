@@ -17,7 +17,8 @@ namespace pointact::kernels::internal {
 
 static inline void activate_impl(Activation act, float* x, std::size_t n) {
   switch (act) {
-    case Activation::kNone: return;
+    case Activation::kNone:
+      return;
     case Activation::kRelu:
       for (std::size_t i = 0; i < n; ++i) x[i] = x[i] > 0.0f ? x[i] : 0.0f;
       return;
@@ -50,7 +51,7 @@ static inline void attention_head_impl(const AttentionJob& j, int h, int thread)
     if (j.mask == nullptr || j.mask[t] != 0) keys[nk++] = t;
   }
   const int nkp = (s.num_keys + kAttnKeyBlock - 1) / kAttnKeyBlock * kAttnKeyBlock;  // the scratch's stride
-  const int nkb = (nk + kAttnKeyBlock - 1) / kAttnKeyBlock * kAttnKeyBlock;         // blocks actually used
+  const int nkb = (nk + kAttnKeyBlock - 1) / kAttnKeyBlock * kAttnKeyBlock;          // blocks actually used
   // __restrict: scores, the transposed keys and the inputs never overlap.
   float* __restrict scores = j.scratch + j.scratch_stride * static_cast<std::size_t>(thread);
   float* __restrict kt = scores + static_cast<std::size_t>(nq) * nkp;  // [dh][nkp]

@@ -17,8 +17,9 @@ struct Named {
   const char* name;
 };
 constexpr Named kNames[] = {
-    {Isa::kScalar, "scalar"},   {Isa::kAvx2, "avx2"},       {Isa::kAvxVnni, "avxvnni"}, {Isa::kAvx512Vnni, "avx512vnni"},
-    {Isa::kNeon, "neon"},       {Isa::kNeonDot, "neondot"}, {Isa::kNeonI8mm, "neoni8mm"},
+    {Isa::kScalar, "scalar"},         {Isa::kAvx2, "avx2"}, {Isa::kAvxVnni, "avxvnni"},
+    {Isa::kAvx512Vnni, "avx512vnni"}, {Isa::kNeon, "neon"}, {Isa::kNeonDot, "neondot"},
+    {Isa::kNeonI8mm, "neoni8mm"},
 };
 
 #if defined(__x86_64__)
@@ -79,8 +80,8 @@ IsaSupport detect_isa_support() {
   const bool fma = (ecx >> 12) & 1;
   if (!osxsave) return s;
   const std::uint64_t xcr0 = xgetbv0();
-  const bool os_ymm = (xcr0 & 0x6) == 0x6;      // SSE + AVX state
-  const bool os_zmm = (xcr0 & 0xE6) == 0xE6;    // + opmask, ZMM_Hi256, Hi16_ZMM
+  const bool os_ymm = (xcr0 & 0x6) == 0x6;    // SSE + AVX state
+  const bool os_zmm = (xcr0 & 0xE6) == 0xE6;  // + opmask, ZMM_Hi256, Hi16_ZMM
   unsigned eax7 = 0, ebx7 = 0, ecx7 = 0, edx7 = 0;
   if (__get_cpuid_max(0, nullptr) < 7) return s;
   __cpuid_count(7, 0, eax7, ebx7, ecx7, edx7);
@@ -98,9 +99,9 @@ IsaSupport detect_isa_support() {
 #elif defined(__aarch64__)
   const unsigned long hwcap = getauxval(AT_HWCAP);
   const unsigned long hwcap2 = getauxval(AT_HWCAP2);
-  const bool asimd = (hwcap >> 1) & 1;    // HWCAP_ASIMD
-  const bool dotprod = (hwcap >> 20) & 1; // HWCAP_ASIMDDP
-  const bool i8mm = (hwcap2 >> 13) & 1;   // HWCAP2_I8MM
+  const bool asimd = (hwcap >> 1) & 1;     // HWCAP_ASIMD
+  const bool dotprod = (hwcap >> 20) & 1;  // HWCAP_ASIMDDP
+  const bool i8mm = (hwcap2 >> 13) & 1;    // HWCAP2_I8MM
   if (asimd) {
     s.levels[s.count++] = Isa::kNeon;
     if (dotprod) s.levels[s.count++] = Isa::kNeonDot;

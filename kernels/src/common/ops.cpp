@@ -50,10 +50,17 @@ void relu(float* x, std::size_t n) {
 
 void apply_activation(Activation act, float* x, std::size_t n) {
   switch (act) {
-    case Activation::kNone: return;
-    case Activation::kRelu: relu(x, n); return;
-    case Activation::kGeluTanh: gelu_tanh(x, n); return;
-    case Activation::kSilu: silu(x, n); return;
+    case Activation::kNone:
+      return;
+    case Activation::kRelu:
+      relu(x, n);
+      return;
+    case Activation::kGeluTanh:
+      gelu_tanh(x, n);
+      return;
+    case Activation::kSilu:
+      silu(x, n);
+      return;
   }
 }
 

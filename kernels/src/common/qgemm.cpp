@@ -113,8 +113,17 @@ bool run_qgemm(const QActivations& a, const PackedQWeights& w, float* y, std::in
   const internal::QKernel* kern = internal::qkernel(w.isa);
   if (kern == nullptr || a.m <= 0 || a.k != w.k || a.offset_u8 != kern->offset_u8 || w.data == nullptr) return false;
   const int chunks = internal::panel_chunks(pool, w.n_padded / w.layout.nr);
-  QJob job{&a, &w, kern, y, c, ld_out, act, internal::ekernel(w.isa)->activate, static_cast<std::int32_t*>(scratch),
-           align_up(sizeof(std::int32_t) * a.m * internal::kMaxNr) / sizeof(std::int32_t), chunks};
+  QJob job{&a,
+           &w,
+           kern,
+           y,
+           c,
+           ld_out,
+           act,
+           internal::ekernel(w.isa)->activate,
+           static_cast<std::int32_t*>(scratch),
+           align_up(sizeof(std::int32_t) * a.m * internal::kMaxNr) / sizeof(std::int32_t),
+           chunks};
   internal::run_chunks(pool, chunks, q_chunk_task, &job);
   return true;
 }

@@ -20,7 +20,7 @@ struct WJob {
   int ldy;
   Activation act;
   internal::ActivateFn activate;  // the ISA's compilation of the activation loops
-  int chunks;  // contiguous runs of panels, one per thread
+  int chunks;                     // contiguous runs of panels, one per thread
 };
 
 void panel_work(const WJob& j, int panel) {

@@ -10,8 +10,8 @@ namespace {
 constexpr int kQNr = 8, kQKr = 4, kQMr = 4;
 constexpr int kFNr = 8, kFMr = 4;
 
-void qtile_scalar(const std::int8_t* a, int lda, int m, const std::int8_t* w, int k_steps, std::int32_t* acc,
-                  int ldacc, bool accumulate) {
+void qtile_scalar(const std::int8_t* a, int lda, int m, const std::int8_t* w, int k_steps, std::int32_t* acc, int ldacc,
+                  bool accumulate) {
   for (int r = 0; r < m; ++r) {
     std::int32_t sums[kQNr] = {};
     const std::int8_t* ar = a + static_cast<std::size_t>(r) * lda;
@@ -43,8 +43,7 @@ void wtile_scalar(const float* x, int ldx, int m, const std::int8_t* w, int k_co
   }
 }
 
-void stile_scalar(const float* x, int ldx, int m, const float* w, int k_count, float* acc, int ldacc,
-                  bool accumulate) {
+void stile_scalar(const float* x, int ldx, int m, const float* w, int k_count, float* acc, int ldacc, bool accumulate) {
   for (int r = 0; r < m; ++r) {
     float sums[kFNr] = {};
     const float* xr = x + static_cast<std::size_t>(r) * ldx;

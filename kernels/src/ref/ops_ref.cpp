@@ -29,12 +29,17 @@ void activation(Activation act, double* x, std::size_t n) {
   for (std::size_t i = 0; i < n; ++i) {
     const double v = x[i];
     switch (act) {
-      case Activation::kNone: break;
-      case Activation::kRelu: x[i] = v > 0 ? v : 0; break;
+      case Activation::kNone:
+        break;
+      case Activation::kRelu:
+        x[i] = v > 0 ? v : 0;
+        break;
       case Activation::kGeluTanh:
         x[i] = 0.5 * v * (1.0 + std::tanh(std::sqrt(2.0 / M_PI) * (v + 0.044715 * v * v * v)));
         break;
-      case Activation::kSilu: x[i] = v / (1.0 + std::exp(-v)); break;
+      case Activation::kSilu:
+        x[i] = v / (1.0 + std::exp(-v));
+        break;
     }
   }
 }

@@ -14,11 +14,16 @@ namespace {
 
 std::string describe(const YAML::Node& value) {
   switch (value.Type()) {
-    case YAML::NodeType::Null: return "nothing (null)";
-    case YAML::NodeType::Scalar: return "'" + value.Scalar() + "'";
-    case YAML::NodeType::Sequence: return "a sequence of " + std::to_string(value.size()) + " items";
-    case YAML::NodeType::Map: return "a mapping";
-    default: return "an undefined value";
+    case YAML::NodeType::Null:
+      return "nothing (null)";
+    case YAML::NodeType::Scalar:
+      return "'" + value.Scalar() + "'";
+    case YAML::NodeType::Sequence:
+      return "a sequence of " + std::to_string(value.size()) + " items";
+    case YAML::NodeType::Map:
+      return "a mapping";
+    default:
+      return "an undefined value";
   }
 }
 
@@ -32,9 +37,7 @@ MapReader::MapReader(YAML::Node node, std::string path, std::string file)
   }
 }
 
-std::string MapReader::field_path(const std::string& key) const {
-  return path_.empty() ? key : path_ + "." + key;
-}
+std::string MapReader::field_path(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }
 
 std::string MapReader::where(const YAML::Node& at) const {
   const YAML::Mark mark = at.Mark();
@@ -47,9 +50,7 @@ void MapReader::fail(const std::string& key, const std::string& what) const {
   throw YamlError(where(at) + "field '" + field_path(key) + "': " + what);
 }
 
-bool MapReader::has(const std::string& key) const {
-  return static_cast<bool>(node_[key]);
-}
+bool MapReader::has(const std::string& key) const { return static_cast<bool>(node_[key]); }
 
 YAML::Node MapReader::require(const std::string& key) {
   YAML::Node value = node_[key];
@@ -77,9 +78,7 @@ double MapReader::finite_scalar(const YAML::Node& value, const std::string& fpat
   return parsed;
 }
 
-double MapReader::number(const std::string& key) {
-  return finite_scalar(require(key), field_path(key));
-}
+double MapReader::number(const std::string& key) { return finite_scalar(require(key), field_path(key)); }
 
 double MapReader::positive(const std::string& key) {
   const YAML::Node value = require(key);
@@ -95,16 +94,16 @@ double MapReader::non_negative(const std::string& key) {
   const YAML::Node value = require(key);
   const double v = finite_scalar(value, field_path(key));
   if (v < 0.0) {
-    throw YamlError(where(value) + "field '" + field_path(key) + "': expected a number >= 0, found '" +
-                    value.Scalar() + "'");
+    throw YamlError(where(value) + "field '" + field_path(key) + "': expected a number >= 0, found '" + value.Scalar() +
+                    "'");
   }
   return v;
 }
 
 int MapReader::integer(const std::string& key, int min_value, int max_value) {
   const YAML::Node value = require(key);
-  const std::string expected = "expected an integer in [" + std::to_string(min_value) + ", " +
-                               std::to_string(max_value) + "]";
+  const std::string expected =
+      "expected an integer in [" + std::to_string(min_value) + ", " + std::to_string(max_value) + "]";
   if (!value.IsScalar()) {
     throw YamlError(where(value) + "field '" + field_path(key) + "': " + expected + ", found " + describe(value));
   }
@@ -125,8 +124,7 @@ bool MapReader::boolean(const std::string& key) {
     if (t == "true") return true;
     if (t == "false") return false;
   }
-  throw YamlError(where(value) + "field '" + field_path(key) + "': expected true or false, found " +
-                  describe(value));
+  throw YamlError(where(value) + "field '" + field_path(key) + "': expected true or false, found " + describe(value));
 }
 
 std::string MapReader::string(const std::string& key) {
@@ -153,8 +151,8 @@ std::string MapReader::choice(const std::string& key, const std::vector<std::str
 std::vector<double> MapReader::numbers(const std::string& key, std::size_t count) {
   const YAML::Node value = require(key);
   if (!value.IsSequence() || value.size() != count) {
-    throw YamlError(where(value) + "field '" + field_path(key) + "': expected a sequence of " +
-                    std::to_string(count) + " numbers, found " + describe(value));
+    throw YamlError(where(value) + "field '" + field_path(key) + "': expected a sequence of " + std::to_string(count) +
+                    " numbers, found " + describe(value));
   }
   std::vector<double> out;
   out.reserve(count);
@@ -168,8 +166,7 @@ std::vector<double> MapReader::matrix(const std::string& key, std::size_t rows, 
   const YAML::Node value = require(key);
   const std::string shape = std::to_string(rows) + " rows of " + std::to_string(cols) + " numbers";
   if (!value.IsSequence() || value.size() != rows) {
-    throw YamlError(where(value) + "field '" + field_path(key) + "': expected " + shape + ", found " +
-                    describe(value));
+    throw YamlError(where(value) + "field '" + field_path(key) + "': expected " + shape + ", found " + describe(value));
   }
   std::vector<double> out;
   out.reserve(rows * cols);
@@ -177,8 +174,8 @@ std::vector<double> MapReader::matrix(const std::string& key, std::size_t rows, 
     const YAML::Node row = value[r];
     const std::string row_path = field_path(key) + "[" + std::to_string(r) + "]";
     if (!row.IsSequence() || row.size() != cols) {
-      throw YamlError(where(row) + "field '" + row_path + "': expected " + std::to_string(cols) +
-                      " numbers, found " + describe(row));
+      throw YamlError(where(row) + "field '" + row_path + "': expected " + std::to_string(cols) + " numbers, found " +
+                      describe(row));
     }
     for (std::size_t c = 0; c < cols; ++c) {
       out.push_back(finite_scalar(row[c], row_path + "[" + std::to_string(c) + "]"));
@@ -187,9 +184,7 @@ std::vector<double> MapReader::matrix(const std::string& key, std::size_t rows, 
   return out;
 }
 
-MapReader MapReader::map(const std::string& key) {
-  return MapReader(require(key), field_path(key), file_);
-}
+MapReader MapReader::map(const std::string& key) { return MapReader(require(key), field_path(key), file_); }
 
 void MapReader::finish() const {
   std::string unknown;

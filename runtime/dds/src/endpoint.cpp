@@ -14,7 +14,8 @@ Status Endpoint::create(dds_entity_t pp, const dds_topic_descriptor_t* desc, con
   }
   topic_name_ = topic;
   topic_ = dds_create_topic(pp, desc, topic, nullptr, nullptr);
-  if (topic_ < 0) return Status::error(StatusCode::kUnavailable, "dds_create_topic '%s': %s", topic, dds_strretcode(topic_));
+  if (topic_ < 0)
+    return Status::error(StatusCode::kUnavailable, "dds_create_topic '%s': %s", topic, dds_strretcode(topic_));
   dds_qos_t* q = make_qos(kind);
   entity_ = writer ? dds_create_writer(pp, topic_, q, nullptr) : dds_create_reader(pp, topic_, q, nullptr);
   dds_delete_qos(q);
@@ -38,7 +39,8 @@ bool Endpoint::take(void* sample, std::int64_t* source_stamp_ns) {
 
 Status Endpoint::write(const void* sample) {
   const dds_return_t rc = dds_write(entity_, sample);
-  if (rc != DDS_RETCODE_OK) return Status::error(StatusCode::kUnavailable, "dds_write '%s': %s", topic_name_, dds_strretcode(rc));
+  if (rc != DDS_RETCODE_OK)
+    return Status::error(StatusCode::kUnavailable, "dds_write '%s': %s", topic_name_, dds_strretcode(rc));
   return Status::ok();
 }
 

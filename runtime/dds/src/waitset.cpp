@@ -16,19 +16,22 @@ Status WaitSet::create(dds_entity_t participant) {
     return Status::error(StatusCode::kUnavailable, "dds_create_guardcondition: %s", dds_strretcode(guard_));
   }
   const dds_return_t rc = dds_waitset_attach(waitset_, guard_, 0);
-  if (rc != DDS_RETCODE_OK) return Status::error(StatusCode::kUnavailable, "dds_waitset_attach: %s", dds_strretcode(rc));
+  if (rc != DDS_RETCODE_OK)
+    return Status::error(StatusCode::kUnavailable, "dds_waitset_attach: %s", dds_strretcode(rc));
   return Status::ok();
 }
 
 Status WaitSet::attach_reader(dds_entity_t reader) {
-  if (num_conditions_ == kMaxConditions) return Status::error(StatusCode::kInvalidArgument, "waitset: too many readers");
+  if (num_conditions_ == kMaxConditions)
+    return Status::error(StatusCode::kInvalidArgument, "waitset: too many readers");
   // The same mask as take(): an unread "writer gone" notification must not keep the waitset triggered
   // while the take ignores it (a busy loop until the peer returns).
   const dds_entity_t cond = dds_create_readcondition(reader, kTakeMask);
   if (cond < 0) return Status::error(StatusCode::kUnavailable, "dds_create_readcondition: %s", dds_strretcode(cond));
   conditions_[num_conditions_++] = cond;
   const dds_return_t rc = dds_waitset_attach(waitset_, cond, 1);
-  if (rc != DDS_RETCODE_OK) return Status::error(StatusCode::kUnavailable, "dds_waitset_attach: %s", dds_strretcode(rc));
+  if (rc != DDS_RETCODE_OK)
+    return Status::error(StatusCode::kUnavailable, "dds_waitset_attach: %s", dds_strretcode(rc));
   return Status::ok();
 }
 

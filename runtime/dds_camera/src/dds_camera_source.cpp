@@ -2,6 +2,8 @@
 // CameraInfo, taken on this source's own thread. ROS's Image type has unbounded strings and sequences:
 // the sequence buffers point at our own storage (_release = false) and the strings are Cyclone-allocated
 // once, so steady-state takes reuse them (dds.md §2).
+#include "pointact/dds_camera/dds_camera_source.h"
+
 #include <dds/dds.h>
 
 #include <atomic>
@@ -14,7 +16,6 @@
 #include "pointact/dds/endpoint.h"
 #include "pointact/dds/waitset.h"
 #include "pointact/msgs/msgs.h"
-#include "pointact/dds_camera/dds_camera_source.h"
 
 namespace pointact::dds_camera {
 
@@ -48,8 +49,11 @@ struct ImageSample {
 class DdsCameraSource final : public SensorSource {
  public:
   DdsCameraSource(DdsCameraSettings s, dds_entity_t pp, geometry::Intrinsics k)
-      : settings_(std::move(s)), participant_(pp), k_(k),
-        depth_(static_cast<std::size_t>(k.width) * k.height * 2), color_(static_cast<std::size_t>(k.width) * k.height * 3) {
+      : settings_(std::move(s)),
+        participant_(pp),
+        k_(k),
+        depth_(static_cast<std::size_t>(k.width) * k.height * 2),
+        color_(static_cast<std::size_t>(k.width) * k.height * 3) {
     info_.header.frame_id = static_cast<char*>(dds_alloc(64));
     info_.distortion_model = static_cast<char*>(dds_alloc(32));
     info_.header.frame_id[0] = info_.distortion_model[0] = '\0';
@@ -152,7 +156,8 @@ class DdsCameraSource final : public SensorSource {
         if (rgb) {
           std::memcpy(dst, src, static_cast<std::size_t>(k_.width) * 3);
         } else {
-          for (int x = 0; x < k_.width; ++x) dst[3 * x] = src[3 * x + 2], dst[3 * x + 1] = src[3 * x + 1], dst[3 * x + 2] = src[3 * x];
+          for (int x = 0; x < k_.width; ++x)
+            dst[3 * x] = src[3 * x + 2], dst[3 * x + 1] = src[3 * x + 1], dst[3 * x + 2] = src[3 * x];
         }
       }
       sink_.color->publish();
@@ -164,8 +169,9 @@ class DdsCameraSource final : public SensorSource {
       if (static_cast<int>(info_.width) != k_.width || static_cast<int>(info_.height) != k_.height ||
           !(std::fabs(fx - k_.fx) < 0.5 && std::fabs(fy - k_.fy) < 0.5 && std::fabs(cx - k_.ppx) < 0.5 &&
             std::fabs(cy - k_.ppy) < 0.5)) {
-        set_problem("camera_info disagrees with the calibration file (size or fx/fy/cx/cy by >= 0.5 px): "
-                    "is the calibration for this camera and resolution?");
+        set_problem(
+            "camera_info disagrees with the calibration file (size or fx/fy/cx/cy by >= 0.5 px): "
+            "is the calibration for this camera and resolution?");
       }
     }
   }

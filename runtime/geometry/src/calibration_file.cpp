@@ -46,8 +46,9 @@ Intrinsics read_intrinsics(MapReader& r) {
   const std::vector<double> c = r.numbers("coeffs", 5);
   for (int i = 0; i < 5; ++i) k.coeffs[i] = c[i];
   if (k.model == DistortionModel::kModifiedBrownConrady) {
-    r.fail("model", "modified_brown_conrady can only project, not deproject, so no pixel could be lifted; "
-                    "use the camera's inverse_brown_conrady or brown_conrady intrinsics");
+    r.fail("model",
+           "modified_brown_conrady can only project, not deproject, so no pixel could be lifted; "
+           "use the camera's inverse_brown_conrady or brown_conrady intrinsics");
   }
   if (k.model == DistortionModel::kFTheta && !(k.coeffs[0] > 0)) {
     r.fail("coeffs", "expected a positive field-of-view parameter coeffs[0] for model ftheta, found " +
@@ -65,8 +66,8 @@ void write_matrix(std::ostringstream& out, const char* indent, const Eigen::Matr
 }
 
 void write_vector(std::ostringstream& out, const char* indent, const char* key, const Eigen::Vector3d& t) {
-  out << indent << key << ": [" << format_double(t.x()) << ", " << format_double(t.y()) << ", "
-      << format_double(t.z()) << "]\n";
+  out << indent << key << ": [" << format_double(t.x()) << ", " << format_double(t.y()) << ", " << format_double(t.z())
+      << "]\n";
 }
 
 // Strings are written double-quoted so YAML never reinterprets them (e.g. "yes", "1.0", dates).
@@ -106,8 +107,9 @@ std::string parse_calibration(const std::string& text, const std::string& file, 
     {
       MapReader depth = root.map("depth");
       c.depth_scale_m = depth.positive("scale_m");
-      if (c.depth_scale_m > 0.1) depth.fail("scale_m", "expected metres per z16 unit (0.001 for a D435), found " +
-                                                           format_double(c.depth_scale_m));
+      if (c.depth_scale_m > 0.1)
+        depth.fail("scale_m",
+                   "expected metres per z16 unit (0.001 for a D435), found " + format_double(c.depth_scale_m));
       MapReader ext = depth.map("T_color_depth");
       c.T_color_depth = read_transform(ext, "");
       ext.finish();
@@ -119,7 +121,8 @@ std::string parse_calibration(const std::string& text, const std::string& file, 
       c.base_extrinsic.method = base.string("method");
       c.base_extrinsic.date = base.has("date") ? base.string("date") : "";
       c.base_extrinsic.samples = base.has("samples") ? base.integer("samples", 0, 1000000) : 0;
-      if (base.has("residual_rotation_deg")) c.base_extrinsic.residual_rotation_deg = base.non_negative("residual_rotation_deg");
+      if (base.has("residual_rotation_deg"))
+        c.base_extrinsic.residual_rotation_deg = base.non_negative("residual_rotation_deg");
       if (base.has("residual_translation_mm")) {
         c.base_extrinsic.residual_translation_mm = base.non_negative("residual_translation_mm");
       }

@@ -23,7 +23,8 @@ double median_in_place(double* values, int n) {
 GeomStatus robust_depth_at(const DepthImageView& depth, int u, int v, const RobustDepthParams& p, RobustDepth* out) {
   *out = RobustDepth{};
   if (p.window_px < 1 || p.window_px > kMaxWindowPx || p.window_px % 2 == 0 || !(p.min_valid_fraction >= 0) ||
-      p.min_valid_fraction > 1 || !std::isfinite(p.mad_k) || !(p.min_depth_m >= 0) || !(p.max_depth_m > p.min_depth_m)) {
+      p.min_valid_fraction > 1 || !std::isfinite(p.mad_k) || !(p.min_depth_m >= 0) ||
+      !(p.max_depth_m > p.min_depth_m)) {
     return GeomStatus::kInvalidParams;
   }
   if (depth.data == nullptr || depth.width <= 0 || depth.height <= 0 || depth.stride_px < depth.width ||

@@ -57,7 +57,8 @@ SelfCheckReport run_geometry_self_check() {
   const Case cases[] = {
       {"none", d435_color(DistortionModel::kNone, {})},
       {"brown_conrady", d435_color(DistortionModel::kBrownConrady, {-0.055, 0.065, 0.0008, -0.0006, -0.02})},
-      {"inverse_brown_conrady", d435_color(DistortionModel::kInverseBrownConrady, {-0.055, 0.065, 0.0008, -0.0006, -0.02})},
+      {"inverse_brown_conrady",
+       d435_color(DistortionModel::kInverseBrownConrady, {-0.055, 0.065, 0.0008, -0.0006, -0.02})},
       {"ftheta", d435_color(DistortionModel::kFTheta, {0.92, 0, 0, 0, 0})},
       {"kannala_brandt4", d435_color(DistortionModel::kKannalaBrandt4, {-0.0074, 0.0414, -0.0386, 0.0068, 0})},
   };

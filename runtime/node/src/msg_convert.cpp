@@ -29,7 +29,8 @@ static_assert(same(pipeline::CoordMode::kPixels, msgs::CoordMode::kPixels) &&
               same(pipeline::CoordMode::kNormalized1000, msgs::CoordMode::kNormalized1000));
 static_assert(same(pipeline::PointRole::kTarget, msgs::PointRole::kTarget) &&
               same(pipeline::PointRole::kPlacement, msgs::PointRole::kPlacement));
-static_assert(same(pipeline::VlDtype::kF32, msgs::VlDtype::kF32) && same(pipeline::VlDtype::kBf16, msgs::VlDtype::kBf16) &&
+static_assert(same(pipeline::VlDtype::kF32, msgs::VlDtype::kF32) &&
+              same(pipeline::VlDtype::kBf16, msgs::VlDtype::kBf16) &&
               same(pipeline::VlDtype::kF16, msgs::VlDtype::kF16));
 static_assert(same(pipeline::Reason::kStateMissing, msgs::Reason::kStateMissing) &&
               same(pipeline::Reason::kStateStale, msgs::Reason::kStateStale) &&

@@ -116,12 +116,12 @@ Status Node::create(const NodeConfig& cfg, std::unique_ptr<Node>* out, std::stri
 
   const kernels::IsaChoice isa = kernels::choose_isa_from_env();
   if (isa.error != nullptr) return Status::error(StatusCode::kInvalidArgument, "%s", isa.error);
-  pipeline::Normalization norm;
-  POINTACT_RETURN_IF_ERROR(pipeline::load_normalization(cfg.model_path, &norm));
+  // The device model is opened once: the head and the statistics come from the same parsed file.
+  models::DeviceModel model;
+  POINTACT_RETURN_IF_ERROR(models::open_device_model(cfg.model_path, &model));
   const auto precision = cfg.precision == "fp32" ? models::Precision::kFp32 : models::Precision::kInt8;
-  std::string err;
-  auto head = models::Gr00tHead::load(cfg.model_path, -1, isa.isa, cfg.max_vl_tokens, cfg.threads, &err, precision);
-  if (!head) return Status::error(StatusCode::kFormat, "%s", err.c_str());
+  std::unique_ptr<models::Gr00tHead> head;
+  POINTACT_RETURN_IF_ERROR(models::Gr00tHead::load(model, isa.isa, cfg.max_vl_tokens, cfg.threads, precision, &head));
   const models::Gr00tHeadDims d = head->dims();
   std::snprintf(buf, sizeof buf,
                 "model: %s, %s on %s, %d threads: %d blocks x %d wide, horizon %d, VL width %d (up to %d tokens), "
@@ -132,7 +132,8 @@ Status Node::create(const NodeConfig& cfg, std::unique_ptr<Node>* out, std::stri
   say(buf);
   m.pool = std::make_unique<kernels::ThreadPool>(cfg.threads);
   POINTACT_RETURN_IF_ERROR(
-      pipeline::Pipeline::create(cfg.pipeline, m.calib, std::move(head), norm, m.pool.get(), m.clock, &m.pipe));
+      pipeline::Pipeline::create(cfg.pipeline, m.calib, std::move(head), model.info.normalization, m.pool.get(),
+                                 m.clock, &m.pipe));
 
   for (int i = 0; i < 3; ++i) pipeline::reserve_vl_frame(cfg.max_vl_tokens, d.vl_width, &m.features.slot(i));
   m.depth = std::make_unique<sensors::DepthHistory>(cfg.depth_history_frames, k.width, k.height);
@@ -147,6 +148,7 @@ Status Node::create(const NodeConfig& cfg, std::unique_ptr<Node>* out, std::stri
   std::snprintf(buf, sizeof buf, "dds: domain %d, profile %s", cfg.dds.domain_id, cfg.dds.profile.c_str());
   say(buf);
 
+  std::string err;
   if (cfg.sensor_source == "replay") {
     m.source = sensors::make_replay_source(cfg.replay, k, &err);
   } else if (cfg.sensor_source == "dds_camera") {

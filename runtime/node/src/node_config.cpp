@@ -29,7 +29,8 @@ std::string parse_node_config(const std::string& text, const std::string& file, 
       if (m.has("precision")) c->precision = m.choice("precision", {"int8", "fp32"});
       if (m.has("threads")) c->threads = m.integer("threads", 1, 64);
       if (m.has("max_vl_tokens")) c->max_vl_tokens = m.integer("max_vl_tokens", 1, 256);
-      if (m.has("noise_seed")) c->pipeline.noise_seed = static_cast<std::uint64_t>(m.integer("noise_seed", 0, 2147483647));
+      if (m.has("noise_seed"))
+        c->pipeline.noise_seed = static_cast<std::uint64_t>(m.integer("noise_seed", 0, 2147483647));
       m.finish();
     }
     c->calibration_path = resolve(base, root.string("calibration"));
@@ -60,7 +61,8 @@ std::string parse_node_config(const std::string& text, const std::string& file, 
       if (m.has("grounding_frame_tolerance_ms")) {
         c->pipeline.grounding_frame_tolerance_ns = ms_to_ns(m.non_negative("grounding_frame_tolerance_ms"));
       }
-      if (m.has("keep_grounding_on_reject")) c->pipeline.keep_grounding_on_reject = m.boolean("keep_grounding_on_reject");
+      if (m.has("keep_grounding_on_reject"))
+        c->pipeline.keep_grounding_on_reject = m.boolean("keep_grounding_on_reject");
       m.finish();
     }
     if (root.has("subgoal")) {

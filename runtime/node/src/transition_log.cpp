@@ -8,8 +8,9 @@ void TransitionLog::observe(const pipeline::TickReport& r) {
   if (r.grounding_accepted) {
     const double* a = r.target_point_m;
     const double* b = r.placement_point_m;
-    log_line("pointactd: grounding accepted (episode %llu): target (%.3f, %.3f, %.3f) m, placement (%.3f, %.3f, %.3f) m",
-             static_cast<unsigned long long>(r.episode_id), a[0], a[1], a[2], b[0], b[1], b[2]);
+    log_line(
+        "pointactd: grounding accepted (episode %llu): target (%.3f, %.3f, %.3f) m, placement (%.3f, %.3f, %.3f) m",
+        static_cast<unsigned long long>(r.episode_id), a[0], a[1], a[2], b[0], b[1], b[2]);
   }
   if (r.episode_id != last_episode_) {
     last_episode_ = r.episode_id;

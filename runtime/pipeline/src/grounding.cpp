@@ -28,8 +28,8 @@ constexpr auto kMaxRole = static_cast<std::uint8_t>(PointRole::kPlacement);
 
 }  // namespace
 
-GroundingVerdict validate_grounding(const Grounding& g, bool have_episode, std::uint64_t episode_id,
-                                    int image_width, int image_height, GroundingPixels* out) {
+GroundingVerdict validate_grounding(const Grounding& g, bool have_episode, std::uint64_t episode_id, int image_width,
+                                    int image_height, GroundingPixels* out) {
   if (!have_episode || g.episode_id != episode_id) {
     return refuse(Reason::kGroundingOtherEpisode, "grounding for episode %llu, the current episode is %llu",
                   static_cast<unsigned long long>(g.episode_id), static_cast<unsigned long long>(episode_id));
@@ -100,15 +100,20 @@ GroundingVerdict lift_grounding_point(const double uv_in[2], CoordMode mode, con
     Reason reason = Reason::kGroundingMalformed;
     switch (st) {
       case geometry::GeomStatus::kOutsideImage:
-      case geometry::GeomStatus::kWindowOutsideImage: reason = Reason::kGroundingOutsideImage; break;
+      case geometry::GeomStatus::kWindowOutsideImage:
+        reason = Reason::kGroundingOutsideImage;
+        break;
       case geometry::GeomStatus::kNoValidDepth:
       case geometry::GeomStatus::kLowCoverage:
-      case geometry::GeomStatus::kDepthOutOfRange: reason = Reason::kGroundingNoDepth; break;
-      default: break;
+      case geometry::GeomStatus::kDepthOutOfRange:
+        reason = Reason::kGroundingNoDepth;
+        break;
+      default:
+        break;
     }
-    return refuse(reason, "grounding %s pixel (%.1f, %.1f) of image %lld: %s (%d/%d valid depth pixels)", role,
-                  uv.x(), uv.y(), static_cast<long long>(source_stamp_ns), geometry::to_string(st),
-                  res.depth.valid_count, res.depth.window_count);
+    return refuse(reason, "grounding %s pixel (%.1f, %.1f) of image %lld: %s (%d/%d valid depth pixels)", role, uv.x(),
+                  uv.y(), static_cast<long long>(source_stamp_ns), geometry::to_string(st), res.depth.valid_count,
+                  res.depth.window_count);
   }
   for (int i = 0; i < 3; ++i) p_base_m[i] = res.p_base_m[i];
   return {};

@@ -53,8 +53,8 @@ Status Pipeline::create(const PipelineConfig& config, const geometry::Calibratio
                          config.action_dim, norm.action_min.size());
   }
   if (static_cast<std::size_t>(d.horizon) * config.action_dim > static_cast<std::size_t>(kMaxChunkValues)) {
-    return Status::error(StatusCode::kInvalidArgument, "horizon x action.dim exceeds ActionChunk's capacity of %d values",
-                         kMaxChunkValues);
+    return Status::error(StatusCode::kInvalidArgument,
+                         "horizon x action.dim exceeds ActionChunk's capacity of %d values", kMaxChunkValues);
   }
   if (d.spatial_hidden == 0) {
     return Status::error(StatusCode::kInvalidArgument,
@@ -235,9 +235,9 @@ void Pipeline::finish(std::int64_t now, std::int64_t t0, const TickInputs& in, T
   r->publish = r->motion || config_.hold_on_blocked || moved_last_tick_;
   moved_last_tick_ = r->motion;
   r->health = has(r->blocking, Reason::kHeadFailed) ? HealthState::kFault
-              : r->blocking != 0                     ? HealthState::kHolding
-              : r->reasons != 0                      ? HealthState::kDegraded
-                                                     : HealthState::kOk;
+              : r->blocking != 0                    ? HealthState::kHolding
+              : r->reasons != 0                     ? HealthState::kDegraded
+                                                    : HealthState::kOk;
   r->episode_id = subgoal_.episode_id();
   r->subgoal = subgoal_.active();
   r->has_targets = have_targets_;

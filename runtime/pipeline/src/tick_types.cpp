@@ -5,13 +5,24 @@
 namespace pointact::pipeline {
 
 const char* reason_name(int index) {
-  static constexpr const char* kNames[kNumReasons] = {
-      "state_missing",       "state_stale",           "state_invalid",
-      "features_missing",    "features_stale",        "features_invalid",
-      "instruction_missing", "grounding_missing",     "grounding_other_episode",
-      "grounding_malformed", "grounding_outside_image", "grounding_no_depth",
-      "grounding_no_frame",  "depth_stale",           "robot_fault",
-      "head_failed",         "overrun",               "features_other_episode"};
+  static constexpr const char* kNames[kNumReasons] = {"state_missing",
+                                                      "state_stale",
+                                                      "state_invalid",
+                                                      "features_missing",
+                                                      "features_stale",
+                                                      "features_invalid",
+                                                      "instruction_missing",
+                                                      "grounding_missing",
+                                                      "grounding_other_episode",
+                                                      "grounding_malformed",
+                                                      "grounding_outside_image",
+                                                      "grounding_no_depth",
+                                                      "grounding_no_frame",
+                                                      "depth_stale",
+                                                      "robot_fault",
+                                                      "head_failed",
+                                                      "overrun",
+                                                      "features_other_episode"};
   return index >= 0 && index < kNumReasons ? kNames[index] : "unknown";
 }
 

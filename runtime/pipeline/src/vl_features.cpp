@@ -33,15 +33,20 @@ void convert_vl_features(const VlFeaturesView& msg, int width, int max_tokens, s
   }
   std::size_t elem = 0;
   switch (static_cast<VlDtype>(msg.dtype)) {
-    case VlDtype::kF32: elem = 4; break;
+    case VlDtype::kF32:
+      elem = 4;
+      break;
     case VlDtype::kBf16:
-    case VlDtype::kF16: elem = 2; break;
+    case VlDtype::kF16:
+      elem = 2;
+      break;
     default:
       std::snprintf(f->problem, sizeof f->problem, "vl_features dtype %u is not f32/bf16/f16", msg.dtype);
       return;
   }
   if (msg.stamp_ns <= 0) {
-    std::snprintf(f->problem, sizeof f->problem, "vl_features stamp_ns %lld is not a time", static_cast<long long>(msg.stamp_ns));
+    std::snprintf(f->problem, sizeof f->problem, "vl_features stamp_ns %lld is not a time",
+                  static_cast<long long>(msg.stamp_ns));
     return;
   }
   const std::size_t n = static_cast<std::size_t>(msg.num_tokens) * msg.width;
@@ -80,8 +85,9 @@ void convert_vl_features(const VlFeaturesView& msg, int width, int max_tokens, s
   int attended = 0;
   for (std::uint32_t i = 0; i < msg.num_tokens; ++i) {
     if (msg.image_mask[i] > 1 || msg.attention_mask[i] > 1) {
-      std::snprintf(f->problem, sizeof f->problem, "vl_features token %u: masks must be 0 or 1 (image %u, attention %u)", i,
-                    msg.image_mask[i], msg.attention_mask[i]);
+      std::snprintf(f->problem, sizeof f->problem,
+                    "vl_features token %u: masks must be 0 or 1 (image %u, attention %u)", i, msg.image_mask[i],
+                    msg.attention_mask[i]);
       return;
     }
     attended += msg.attention_mask[i];

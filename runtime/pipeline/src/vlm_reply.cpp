@@ -44,8 +44,17 @@ bool read_string(Cursor& c, char* out, std::size_t cap) {
       if (c.p >= c.end) return false;
       ch = *c.p++;
       switch (ch) {
-        case '"': case '\\': case '/': break;
-        case 'b': case 'f': case 'n': case 'r': case 't': ch = ' '; break;
+        case '"':
+        case '\\':
+        case '/':
+          break;
+        case 'b':
+        case 'f':
+        case 'n':
+        case 'r':
+        case 't':
+          ch = ' ';
+          break;
         case 'u':  // \uXXXX: labels are only shown, so a non-ASCII character becomes '?'
           for (int i = 0; i < 4; ++i) {
             if (c.p >= c.end || std::strchr("0123456789abcdefABCDEF", *c.p) == nullptr) return false;
@@ -53,7 +62,8 @@ bool read_string(Cursor& c, char* out, std::size_t cap) {
           }
           ch = '?';
           break;
-        default: return false;
+        default:
+          return false;
       }
     } else if (static_cast<unsigned char>(ch) < 0x20) {
       return false;

@@ -6,7 +6,9 @@
 namespace pointact::sensors {
 
 DepthHistory::DepthHistory(int capacity, int width, int height)
-    : width_(width), height_(height), pixels_(static_cast<std::size_t>(width) * height),
+    : width_(width),
+      height_(height),
+      pixels_(static_cast<std::size_t>(width) * height),
       slots_(static_cast<std::size_t>(capacity < 2 ? 2 : capacity)) {
   for (Slot& s : slots_) s.depth = std::make_unique<std::uint16_t[]>(pixels_);
 }

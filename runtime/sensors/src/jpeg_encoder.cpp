@@ -4,8 +4,8 @@
 #include <cstdio>
 
 // jpeglib.h needs FILE and size_t declared first.
-#include <jpeglib.h>
 #include <jerror.h>
+#include <jpeglib.h>
 
 namespace pointact::sensors {
 

@@ -74,12 +74,14 @@ std::string read_png(const std::string& path, PngInfo* info, int want_w, int wan
         if ((ct & PNG_COLOR_MASK_ALPHA) != 0) png_set_strip_alpha(png);
       }
       png_read_update_info(png, pi);
-      const std::size_t row_bytes = want_depth ? static_cast<std::size_t>(want_w) * 2 : static_cast<std::size_t>(want_w) * 3;
+      const std::size_t row_bytes =
+          want_depth ? static_cast<std::size_t>(want_w) * 2 : static_cast<std::size_t>(want_w) * 3;
       if (png_get_rowbytes(png, pi) != row_bytes) {
         err = path + ": unexpected row size after conversion";
       } else {
         rows.resize(static_cast<std::size_t>(want_h));
-        for (int y = 0; y < want_h; ++y) rows[static_cast<std::size_t>(y)] = static_cast<png_bytep>(out) + y * row_bytes;
+        for (int y = 0; y < want_h; ++y)
+          rows[static_cast<std::size_t>(y)] = static_cast<png_bytep>(out) + y * row_bytes;
         png_read_image(png, rows.data());
         png_read_end(png, nullptr);
       }

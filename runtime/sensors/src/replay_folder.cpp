@@ -10,7 +10,7 @@ namespace pointact::sensors {
 
 namespace {
 bool is_file(const std::string& p) {
-  struct stat st{};
+  struct stat st {};
   return ::stat(p.c_str(), &st) == 0 && S_ISREG(st.st_mode);
 }
 }  // namespace

@@ -18,8 +18,12 @@ namespace {
 class ReplaySource final : public SensorSource {
  public:
   ReplaySource(ReplaySettings s, std::vector<ReplayFrame> frames, int w, int h)
-      : settings_(std::move(s)), frames_(std::move(frames)), width_(w), height_(h),
-        depth_(static_cast<std::size_t>(w) * h), rgb_(static_cast<std::size_t>(w) * h * 3) {}
+      : settings_(std::move(s)),
+        frames_(std::move(frames)),
+        width_(w),
+        height_(h),
+        depth_(static_cast<std::size_t>(w) * h),
+        rgb_(static_cast<std::size_t>(w) * h * 3) {}
   ~ReplaySource() override { stop(); }
 
   bool start(const SensorSink& sink, std::string* error) override {
@@ -50,7 +54,8 @@ class ReplaySource final : public SensorSource {
     std::int64_t offset = 0;  // recorded-time offset of the current loop
     for (std::size_t i = 0; !stop_;) {
       const ReplayFrame& f = frames_[i];
-      const auto rel = static_cast<std::int64_t>(static_cast<double>(f.stamp_ns - first + offset) / settings_.rate_scale);
+      const auto rel =
+          static_cast<std::int64_t>(static_cast<double>(f.stamp_ns - first + offset) / settings_.rate_scale);
       // Sleep in short steps so stop() is prompt.
       for (std::int64_t due = mono0 + rel; !stop_ && core::monotonic_ns() < due;) {
         core::sleep_until_monotonic(std::min(due, core::monotonic_ns() + 20'000'000));
@@ -108,10 +113,11 @@ std::unique_ptr<SensorSource> make_replay_source(const ReplaySettings& settings,
   *error = read_png_info(frames.front().depth_path, &info);
   if (!error->empty()) return nullptr;
   if (info.width != color.width || info.height != color.height || info.bit_depth != 16 || info.channels != 1) {
-    *error = frames.front().depth_path + ": depth is " + std::to_string(info.width) + "x" + std::to_string(info.height) +
-             " " + std::to_string(info.bit_depth) + "-bit/" + std::to_string(info.channels) +
-             " channel(s); the calibration's color stream is " + std::to_string(color.width) + "x" +
-             std::to_string(color.height) + " and depth must be aligned 16-bit gray";
+    *error = frames.front().depth_path + ": depth is " + std::to_string(info.width) + "x" +
+             std::to_string(info.height) + " " + std::to_string(info.bit_depth) + "-bit/" +
+             std::to_string(info.channels) + " channel(s); the calibration's color stream is " +
+             std::to_string(color.width) + "x" + std::to_string(color.height) +
+             " and depth must be aligned 16-bit gray";
     return nullptr;
   }
   return std::make_unique<ReplaySource>(settings, std::move(frames), color.width, color.height);

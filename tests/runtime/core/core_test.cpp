@@ -22,7 +22,9 @@ TEST(TripleBuffer, ConsumerSeesOnlyTheNewestAndOnlyOnce) {
 }
 
 TEST(TripleBuffer, ConcurrentProducerNeverTearsAValue) {
-  struct Pair { long a = 0, b = 0; };
+  struct Pair {
+    long a = 0, b = 0;
+  };
   TripleBuffer<Pair> tb;
   std::atomic<bool> done{false};
   std::thread prod([&] {

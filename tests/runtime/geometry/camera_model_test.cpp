@@ -31,7 +31,8 @@ TEST(CameraModel, DeprojectProjectRoundTripCoversWholeImageForEveryModel) {
       for (int u : grid(m.k.width)) {
         for (double depth_m : {0.3, 1.7}) {
           Eigen::Vector3d p;
-          ASSERT_EQ(deproject(m.k, Eigen::Vector2d(u, v), depth_m, &p), GeomStatus::kOk) << m.name << " " << u << "," << v;
+          ASSERT_EQ(deproject(m.k, Eigen::Vector2d(u, v), depth_m, &p), GeomStatus::kOk)
+              << m.name << " " << u << "," << v;
           EXPECT_DOUBLE_EQ(p.z(), depth_m) << "depth is Z, not range along the ray";
           Eigen::Vector2d back;
           ASSERT_EQ(project(m.k, p, &back), GeomStatus::kOk);

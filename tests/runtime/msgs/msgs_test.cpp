@@ -1,9 +1,9 @@
 // The generated types are fixed-size (allocation-free takes, loans) and the text helper bounds text.
+#include "pointact/msgs/msgs.h"
+
 #include <gtest/gtest.h>
 
 #include <cstring>
-
-#include "pointact/msgs/msgs.h"
 
 namespace pointact::msgs {
 namespace {
@@ -30,12 +30,24 @@ TEST(Msgs, SetTextTruncatesAndZeroFills) {
 
 TEST(Msgs, ReasonEnumIsOneBitPerReasonInIdlOrder) {
   // msgs::Reason is read off the IDL; the pipeline's enum is checked against it at compile time.
-  const Reason all[] = {Reason::kStateMissing,       Reason::kStateStale,           Reason::kStateInvalid,
-                        Reason::kFeaturesMissing,    Reason::kFeaturesStale,        Reason::kFeaturesInvalid,
-                        Reason::kInstructionMissing, Reason::kGroundingMissing,     Reason::kGroundingOtherEpisode,
-                        Reason::kGroundingMalformed, Reason::kGroundingOutsideImage, Reason::kGroundingNoDepth,
-                        Reason::kGroundingNoFrame,   Reason::kDepthStale,           Reason::kRobotFault,
-                        Reason::kHeadFailed,         Reason::kOverrun,              Reason::kFeaturesOtherEpisode};
+  const Reason all[] = {Reason::kStateMissing,
+                        Reason::kStateStale,
+                        Reason::kStateInvalid,
+                        Reason::kFeaturesMissing,
+                        Reason::kFeaturesStale,
+                        Reason::kFeaturesInvalid,
+                        Reason::kInstructionMissing,
+                        Reason::kGroundingMissing,
+                        Reason::kGroundingOtherEpisode,
+                        Reason::kGroundingMalformed,
+                        Reason::kGroundingOutsideImage,
+                        Reason::kGroundingNoDepth,
+                        Reason::kGroundingNoFrame,
+                        Reason::kDepthStale,
+                        Reason::kRobotFault,
+                        Reason::kHeadFailed,
+                        Reason::kOverrun,
+                        Reason::kFeaturesOtherEpisode};
   ASSERT_EQ(sizeof all / sizeof all[0], static_cast<std::size_t>(kNumReasons));
   for (int b = 0; b < kNumReasons; ++b) EXPECT_EQ(bit(all[b]), 1u << b) << b;
 }

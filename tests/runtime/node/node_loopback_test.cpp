@@ -34,16 +34,18 @@ struct Fixture {
 
   /// Waits for a health sample whose reasons include all of `bits` and returns it.
   bool wait_health(std::uint32_t bits, msgs::Health* out, double timeout_s = 10) {
-    return eventually([&] {
-      msgs::Health h;
-      while (peer->take_health(&h)) {
-        if ((h.reasons & bits) == bits) {
-          *out = h;
-          return true;
-        }
-      }
-      return false;
-    }, timeout_s);
+    return eventually(
+        [&] {
+          msgs::Health h;
+          while (peer->take_health(&h)) {
+            if ((h.reasons & bits) == bits) {
+              *out = h;
+              return true;
+            }
+          }
+          return false;
+        },
+        timeout_s);
   }
   /// Episode set-up: instruction, features, and a good grounding in the middle of the table.
   std::int64_t ground(std::uint64_t episode, double tx = 600, double ty = 500, double px = 800, double py = 700) {
@@ -153,12 +155,15 @@ void expect_no_motion_with(Fixture& fx, msgs::Reason reason, const char* name) {
   EXPECT_EQ(h.state, static_cast<std::uint8_t>(msgs::HealthState::kHolding)) << name;
   EXPECT_NE(h.detail[0], 0) << name;
   msgs::ActionChunk c;
-  EXPECT_TRUE(eventually([&] {
-    while (fx.peer->take_chunk(&c)) {
-      if (c.kind == static_cast<std::uint8_t>(msgs::ChunkKind::kHold)) return true;
-    }
-    return false;
-  }, 2)) << name << ": no hold chunk after motion stopped";
+  EXPECT_TRUE(eventually(
+      [&] {
+        while (fx.peer->take_chunk(&c)) {
+          if (c.kind == static_cast<std::uint8_t>(msgs::ChunkKind::kHold)) return true;
+        }
+        return false;
+      },
+      2))
+      << name << ": no hold chunk after motion stopped";
   EXPECT_EQ(c.horizon, 0) << name;
   while (fx.peer->take_chunk(&c)) {
   }
@@ -179,7 +184,8 @@ TEST(NodeLoopback, BadSamplesOverDdsYieldNoMotionAndTheirReason) {
     fx.ground(1);
     ASSERT_TRUE(eventually([&] {
       return (fx.stats().last_reasons.load() & ~msgs::bit(msgs::Reason::kDepthStale)) == 0 && fx.motion_chunks() > 0;
-    })) << "did not recover: reasons " << fx.stats().last_reasons.load();
+    })) << "did not recover: reasons "
+        << fx.stats().last_reasons.load();
     const std::uint64_t n = fx.motion_chunks();
     ASSERT_TRUE(eventually([&] { return fx.motion_chunks() > n; }));
   };
@@ -262,10 +268,13 @@ TEST(NodeLoopback, ShutdownWhilePeersPublishLeavesAHold) {
   EXPECT_EQ(fx.running->rc, 0);
   // Commands stop, the arm stops: the newest chunk on the wire is a hold, after every motion chunk.
   msgs::ActionChunk c{}, last{};
-  ASSERT_TRUE(eventually([&] {
-    while (fx.peer->take_chunk(&c)) last = c;
-    return last.seq != 0 && last.kind == static_cast<std::uint8_t>(msgs::ChunkKind::kHold);
-  }, 5)) << "the last chunk after shutdown is not a hold";
+  ASSERT_TRUE(eventually(
+      [&] {
+        while (fx.peer->take_chunk(&c)) last = c;
+        return last.seq != 0 && last.kind == static_cast<std::uint8_t>(msgs::ChunkKind::kHold);
+      },
+      5))
+      << "the last chunk after shutdown is not a hold";
   EXPECT_EQ(last.horizon, 0);
   EXPECT_EQ(last.episode_id, 1u);
 }

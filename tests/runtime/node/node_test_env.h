@@ -135,7 +135,8 @@ class Peer {
   }
   /// Waits for a VLM image from the node and returns its stamp (0 on timeout).
   std::int64_t wait_image(double timeout_s = 5) {
-    for (auto t0 = std::chrono::steady_clock::now(); std::chrono::steady_clock::now() - t0 < std::chrono::duration<double>(timeout_s);) {
+    for (auto t0 = std::chrono::steady_clock::now();
+         std::chrono::steady_clock::now() - t0 < std::chrono::duration<double>(timeout_s);) {
       if (peer_.vlm_image.take(image_.get())) return image_->stamp_ns;
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
@@ -197,7 +198,8 @@ struct RunningNode {
 
 /// Polls `cond` every 5 ms for up to `timeout_s`.
 inline bool eventually(const std::function<bool()>& cond, double timeout_s = 10) {
-  for (auto t0 = std::chrono::steady_clock::now(); std::chrono::steady_clock::now() - t0 < std::chrono::duration<double>(timeout_s);) {
+  for (auto t0 = std::chrono::steady_clock::now();
+       std::chrono::steady_clock::now() - t0 < std::chrono::duration<double>(timeout_s);) {
     if (cond()) return true;
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }

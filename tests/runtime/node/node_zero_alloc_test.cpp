@@ -155,10 +155,10 @@ TEST(NodeZeroAlloc, ControlThreadAndKernelWorkersAllocateNothingOver1000Ticks) {
   double p50 = 0, p50m = 0, p50h = 0, p50n = 0, p99 = 0, p99m = 0, p99h = 0, p99n = 0;
   running.node->latency_us(50, &p50, &p50m, &p50h, &p50n);
   running.node->latency_us(99, &p99, &p99m, &p99h, &p99n);
-  std::printf("%llu ticks counted. tick latency over the last %d ticks (us): p50 %.1f p99 %.1f with the head; "
-              "head alone p50 %.1f p99 %.1f; tick without the head p50 %.1f p99 %.1f\n",
-              static_cast<unsigned long long>(ticks), core::LatencyStats::kWindow, p50m, p99m, p50h, p99h,
-              p50n, p99n);
+  std::printf(
+      "%llu ticks counted. tick latency over the last %d ticks (us): p50 %.1f p99 %.1f with the head; "
+      "head alone p50 %.1f p99 %.1f; tick without the head p50 %.1f p99 %.1f\n",
+      static_cast<unsigned long long>(ticks), core::LatencyStats::kWindow, p50m, p99m, p50h, p99h, p50n, p99n);
 }
 
 }  // namespace

@@ -1,11 +1,13 @@
-#include <gtest/gtest.h>
-
 #include "pointact/node/node_config.h"
+
+#include <gtest/gtest.h>
 
 namespace pointact::node {
 namespace {
 
-std::string parse(const std::string& text, NodeConfig* c) { return parse_node_config(text, "pointactd.yaml", "/cfg", c); }
+std::string parse(const std::string& text, NodeConfig* c) {
+  return parse_node_config(text, "pointactd.yaml", "/cfg", c);
+}
 
 TEST(NodeConfig, MinimalConfigGetsDocumentedDefaultsAndResolvedPaths) {
   NodeConfig c;

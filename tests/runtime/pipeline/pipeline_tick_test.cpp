@@ -21,12 +21,12 @@
 namespace pointact::pipeline {
 namespace {
 
+using testing::kH;
 using testing::kHoleCols;
 using testing::kTableMm;
 using testing::kVlTokens;
 using testing::kVlWidth;
 using testing::kW;
-using testing::kH;
 using testing::test_calibration;
 constexpr std::int64_t kT0 = 1'800'000'000'000'000'000LL;  // the fake wall clock starts here
 constexpr std::int64_t kMs = 1'000'000;
@@ -66,15 +66,16 @@ struct World {
   explicit World(const std::function<void(PipelineConfig*)>& tweak = {}) {
     PipelineConfig cfg;
     if (tweak) tweak(&cfg);
-    Normalization norm;
-    Status st = load_normalization(model_path(), &norm);
+    models::DeviceModel model;
+    Status st = models::open_device_model(model_path(), &model);
     EXPECT_TRUE(st.is_ok()) << st.message();
-    std::string err;
-    auto head = models::Gr00tHead::load(model_path(), -1, kernels::detect_isa_support().best(), 32, 1, &err,
-                                        models::Precision::kInt8);
-    EXPECT_TRUE(head) << err;
-    if (!head) return;
-    st = Pipeline::create(cfg, test_calibration(), std::move(head), norm, &pool, fake.clock(), &pipe);
+    if (!st.is_ok()) return;
+    std::unique_ptr<models::Gr00tHead> head;
+    st = models::Gr00tHead::load(model, kernels::detect_isa_support().best(), 32, 1, models::Precision::kInt8, &head);
+    EXPECT_TRUE(st.is_ok()) << st.message();
+    if (!st.is_ok()) return;
+    st = Pipeline::create(cfg, test_calibration(), std::move(head), model.info.normalization, &pool, fake.clock(),
+                          &pipe);
     EXPECT_TRUE(st.is_ok()) << st.message();
     frame_stamp_ns = add_frame(kTableMm, kT0 - 30 * kMs);
     state.stamp_ns = kT0 - 5 * kMs;
@@ -89,7 +90,8 @@ struct World {
     features.sample_id = 1;
     features.num_tokens = kVlTokens;
     features.width = kVlWidth;
-    for (int i = 0; i < kVlTokens * kVlWidth; ++i) features.data[static_cast<std::size_t>(i)] = 0.1f * std::sin(0.37f * i);
+    for (int i = 0; i < kVlTokens * kVlWidth; ++i)
+      features.data[static_cast<std::size_t>(i)] = 0.1f * std::sin(0.37f * i);
     for (int i = 0; i < kVlTokens; ++i) features.image_mask[i] = i < 6, features.attention_mask[i] = 1;
     set_points(600, 500, 800, 700);
   }
@@ -250,8 +252,8 @@ TEST(PipelineTick, EveryBadInputClassYieldsAHoldAndItsReason) {
        true},
       {"grounding without a source stamp", Reason::kGroundingMalformed,
        [](World& w) { w.grounding->source_stamp_ns = 0; }, true},
-      {"grounding for another image size", Reason::kGroundingMalformed, [](World& w) { w.grounding->image_width = 640; },
-       true},
+      {"grounding for another image size", Reason::kGroundingMalformed,
+       [](World& w) { w.grounding->image_width = 640; }, true},
       {"grounding with a NaN point", Reason::kGroundingMalformed,
        [](World& w) { w.grounding->points[0].u = std::nan(""); }, true},
       {"grounding with neither points nor reply", Reason::kGroundingMalformed,
@@ -509,8 +511,9 @@ TEST(PipelineTick, CreateRefusesModelsThatDoNotFitTheRobot) {
   auto load = [&] {
     return models::Gr00tHead::load(model_path(), -1, kernels::Isa::kScalar, 32, 1, &err, models::Precision::kInt8);
   };
-  Normalization norm;
-  ASSERT_TRUE(load_normalization(model_path(), &norm).is_ok());
+  models::DeviceModel model;
+  ASSERT_TRUE(models::open_device_model(model_path(), &model).is_ok());
+  const Normalization norm = model.info.normalization;
   std::unique_ptr<Pipeline> pipe;
   Normalization six_d = norm;
   six_d.state_min.resize(6);

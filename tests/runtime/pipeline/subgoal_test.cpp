@@ -1,6 +1,6 @@
-#include <gtest/gtest.h>
-
 #include "pointact/pipeline/subgoal.h"
+
+#include <gtest/gtest.h>
 
 namespace pointact::pipeline {
 namespace {
@@ -9,7 +9,7 @@ TEST(Subgoal, SwitchesAfterClosingAndRisingMoreThanOneCentimetre) {
   SubgoalTracker t;
   t.reset(1);
   EXPECT_EQ(t.active(), Subgoal::kReachTarget);
-  EXPECT_FALSE(t.update(0.08, 0.30).switched);   // open, descending
+  EXPECT_FALSE(t.update(0.08, 0.30).switched);  // open, descending
   EXPECT_FALSE(t.update(0.08, 0.10).switched);
   EXPECT_TRUE(t.update(0.025, 0.10).closed_now);  // closes on the object at z = 0.10
   EXPECT_FALSE(t.update(0.025, 0.109).switched);  // 9 mm: not yet

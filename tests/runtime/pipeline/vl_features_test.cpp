@@ -1,3 +1,5 @@
+#include "pointact/pipeline/vl_features.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -5,7 +7,6 @@
 #include <memory>
 
 #include "pointact/kernels/ops.h"
-#include "pointact/pipeline/vl_features.h"
 
 namespace pointact::pipeline {
 namespace {
@@ -51,8 +52,10 @@ std::unique_ptr<Sample> sample(int tokens, int width, std::uint8_t dtype) {
       std::memcpy(m->data + 4 * i, &v, 4);
     } else {
       std::uint16_t h = 0;
-      if (dtype == static_cast<std::uint8_t>(VlDtype::kBf16)) kernels::f32_to_bf16(&v, &h, 1);
-      else kernels::f32_to_f16(&v, &h, 1);
+      if (dtype == static_cast<std::uint8_t>(VlDtype::kBf16))
+        kernels::f32_to_bf16(&v, &h, 1);
+      else
+        kernels::f32_to_f16(&v, &h, 1);
       std::memcpy(m->data + 2 * i, &h, 2);
     }
   }
@@ -70,7 +73,8 @@ TEST(VlFeatures, ConvertsEveryDtypeExactlyForRepresentableValues) {
     ASSERT_TRUE(f.valid) << f.problem;
     EXPECT_EQ(f.sample_id, 42u);
     EXPECT_EQ(f.num_tokens, 5);
-    for (int i = 0; i < 40; ++i) EXPECT_EQ(f.data[static_cast<std::size_t>(i)], 0.25f * static_cast<float>(i % 17) - 2.0f);
+    for (int i = 0; i < 40; ++i)
+      EXPECT_EQ(f.data[static_cast<std::size_t>(i)], 0.25f * static_cast<float>(i % 17) - 2.0f);
     EXPECT_EQ(f.image_mask[1], 1);
     EXPECT_EQ(f.image_mask[2], 0);
   }
@@ -86,7 +90,11 @@ TEST(VlFeatures, RejectsEveryInconsistencyWithAReason) {
       {"expected 1..16", [](Sample* m) { m->num_tokens = 17; }},
       {"dtype 7", [](Sample* m) { m->dtype = 7; }},
       {"data_length", [](Sample* m) { m->data_length -= 4; }},
-      {"not finite", [](Sample* m) { const float v = INFINITY; std::memcpy(m->data + 8, &v, 4); }},
+      {"not finite",
+       [](Sample* m) {
+         const float v = INFINITY;
+         std::memcpy(m->data + 8, &v, 4);
+       }},
       {"all zero", [](Sample* m) { std::memset(m->attention_mask, 0, sizeof m->attention_mask); }},
       {"0 or 1", [](Sample* m) { m->image_mask[1] = 2; }},
       {"not a time", [](Sample* m) { m->stamp_ns = 0; }},

@@ -1,9 +1,9 @@
+#include "pointact/pipeline/vlm_reply.h"
+
 #include <gtest/gtest.h>
 
 #include <cstring>
 #include <string>
-
-#include "pointact/pipeline/vlm_reply.h"
 
 namespace pointact::pipeline {
 namespace {
@@ -32,8 +32,11 @@ TEST(VlmReply, ParsesThePapersFormatFencedOrNot) {
   ASSERT_TRUE(parse("```json\n" + body + "\n```\n", &r, &err)) << err;
   ASSERT_TRUE(parse("```" + body + "```", &r, &err)) << err;
   // Python's json.dumps escapes non-ASCII and control characters.
-  ASSERT_TRUE(parse("[{\"point_2d\": [1, 2], \"label\": \"caf\\u00e9\\tmug\", \"role\": \"target\"},"
-                    " {\"point_2d\": [3, 4], \"label\": \"tray\", \"role\": \"placement\"}]", &r, &err)) << err;
+  ASSERT_TRUE(
+      parse("[{\"point_2d\": [1, 2], \"label\": \"caf\\u00e9\\tmug\", \"role\": \"target\"},"
+            " {\"point_2d\": [3, 4], \"label\": \"tray\", \"role\": \"placement\"}]",
+            &r, &err))
+      << err;
   EXPECT_STREQ(r.points[0].label, "caf? mug");
 }
 

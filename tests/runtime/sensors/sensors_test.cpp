@@ -149,14 +149,16 @@ TEST(ReplaySource, PlaysFramesWithRebasedStampsIntoTheHistory) {
   core::TripleBuffer<ColorFrame> color;
   for (int i = 0; i < 3; ++i) color.slot(i).rgb.resize(8 * 4 * 3);
   ASSERT_TRUE(src->start({&h, &color}, &err)) << err;
-  for (int i = 0; i < 200 && src->counters().frames.load() < 3; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  for (int i = 0; i < 200 && src->counters().frames.load() < 3; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
   src->stop();
   EXPECT_EQ(src->counters().frames.load(), 3u);
   std::vector<std::uint16_t> out(32);
   std::int64_t found = 0;
   ASSERT_TRUE(h.copy_nearest(h.newest_stamp_ns(), 0, out.data(), &found));
   EXPECT_EQ(out[0], 502);
-  ASSERT_TRUE(h.copy_nearest(h.newest_stamp_ns() - 20'000'000, 1'000'000, out.data(), &found));  // recorded spacing kept
+  ASSERT_TRUE(
+      h.copy_nearest(h.newest_stamp_ns() - 20'000'000, 1'000'000, out.data(), &found));  // recorded spacing kept
   EXPECT_EQ(out[0], 500);
   ASSERT_TRUE(color.update());
   EXPECT_EQ(color.front().stamp_ns, h.newest_stamp_ns());

@@ -33,7 +33,7 @@ cv::Mat render_board(const BoardRenderer& r, const RayTable& rays, const geometr
                      double noise_sigma = 0.0, unsigned seed = 1);
 
 /// Aligned depth of the board (z16, units of `depth_scale_m`) at each pixel centre; 0 off the board.
-cv::Mat render_board_depth(const BoardSpec& board, const geometry::Intrinsics& k, const geometry::Isometry3d& T_cam_board,
-                           double depth_scale_m);
+cv::Mat render_board_depth(const BoardSpec& board, const geometry::Intrinsics& k,
+                           const geometry::Isometry3d& T_cam_board, double depth_scale_m);
 
 }  // namespace pointact::calibration

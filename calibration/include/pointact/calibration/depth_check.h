@@ -13,13 +13,13 @@ namespace pointact::calibration {
 
 struct DepthCheckResult {
   int roi_pixels = 0, valid_pixels = 0;
-  double fill_rate = 0;          ///< valid / ROI
-  double plane_rms_mm = 0;       ///< depth points about their own best-fit plane
-  double plane_distance_m = 0;   ///< that plane's distance from the camera
+  double fill_rate = 0;         ///< valid / ROI
+  double plane_rms_mm = 0;      ///< depth points about their own best-fit plane
+  double plane_distance_m = 0;  ///< that plane's distance from the camera
   bool have_board = false;
-  double bias_mm = 0;            ///< mean signed distance of depth points from the colour board plane (+ = behind)
+  double bias_mm = 0;  ///< mean signed distance of depth points from the colour board plane (+ = behind)
   double rms_to_board_mm = 0;
-  double scale_ratio = 1;        ///< mean depth / board-plane depth along each pixel's ray
+  double scale_ratio = 1;  ///< mean depth / board-plane depth along each pixel's ray
 };
 
 /// `depth_z16` aligned to colour (CV_16UC1, the calibration's colour size). With `T_cam_board` the ROI is

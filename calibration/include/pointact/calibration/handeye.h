@@ -19,7 +19,7 @@ enum class HandEyeSetup { kEyeToHand, kEyeInHand };
 
 /// One robot pose sample: the TCP in the base frame and the board image it goes with.
 struct PoseSample {
-  std::string image;               ///< file name, relative to the pose file's folder
+  std::string image;  ///< file name, relative to the pose file's folder
   geometry::Isometry3d T_base_tcp = geometry::Isometry3d::Identity();
 };
 
@@ -58,10 +58,10 @@ struct HandEyeResult {
   geometry::Isometry3d X = geometry::Isometry3d::Identity();  ///< T_base_cam or T_gripper_cam (refined)
   geometry::Isometry3d Y = geometry::Isometry3d::Identity();  ///< T_gripper_board or T_base_board
   std::vector<MethodResult> methods;                          ///< PARK, TSAI, ANDREFF
-  int pairs_used = 0;                       ///< all pairs of the samples kept (what OpenCV's solvers use)
-  int pairs_dropped = 0;                    ///< samples dropped by the relative-rotation window
+  int pairs_used = 0;     ///< all pairs of the samples kept (what OpenCV's solvers use)
+  int pairs_dropped = 0;  ///< samples dropped by the relative-rotation window
   std::vector<std::string> dropped_samples;
-  double axxb_rot_rms_deg = 0, axxb_trans_rms_mm = 0;         ///< AX = XB over the pairs used
+  double axxb_rot_rms_deg = 0, axxb_trans_rms_mm = 0;  ///< AX = XB over the pairs used
   std::vector<SampleResidual> samples;
   std::vector<std::string> suspects;  ///< excluded: the result is the solve without them
 };

@@ -1,5 +1,5 @@
-// Camera intrinsics from board views (OpenCV calibrateCamera with standard deviations), as RealSense-style Brown-Conrady
-// intrinsics for the calibration file, with the figures a user judges the result by; and the ROS
+// Camera intrinsics from board views (OpenCV calibrateCamera with standard deviations), as RealSense-style
+// Brown-Conrady intrinsics for the calibration file, with the figures a user judges the result by; and the ROS
 // camera_info YAML format (read and write).
 #pragma once
 
@@ -17,12 +17,12 @@ struct ViewResult {
   bool used = false;
   std::string rejected_because;  ///< empty when used
   int corners = 0;
-  double rms_px = 0;             ///< this view's reprojection RMS (used views)
+  double rms_px = 0;  ///< this view's reprojection RMS (used views)
 };
 
 struct IntrinsicsResult {
-  geometry::Intrinsics intrinsics;    ///< model kBrownConrady, coeffs [k1, k2, p1, p2, k3]
-  double rms_px = 0;                  ///< overall RMS reprojection error
+  geometry::Intrinsics intrinsics;  ///< model kBrownConrady, coeffs [k1, k2, p1, p2, k3]
+  double rms_px = 0;                ///< overall RMS reprojection error
   std::vector<ViewResult> views;
   double std_fx = 0, std_fy = 0, std_ppx = 0, std_ppy = 0;  ///< parameter standard deviations
   std::vector<double> std_coeffs;

@@ -13,15 +13,15 @@
 namespace pointact::calibration {
 
 /// Board poses in the camera for intrinsics: 0.35–0.7 m away, tilted up to ±35°, spread over the image.
-std::vector<geometry::Isometry3d> intrinsics_view_poses(const BoardSpec& board, const geometry::Intrinsics& k, int count,
-                                                        unsigned seed);
+std::vector<geometry::Isometry3d> intrinsics_view_poses(const BoardSpec& board, const geometry::Intrinsics& k,
+                                                        int count, unsigned seed);
 
 struct HandEyeTruth {
   HandEyeSetup setup = HandEyeSetup::kEyeToHand;
   geometry::Isometry3d X = geometry::Isometry3d::Identity();  ///< T_base_cam (eye-to-hand) / T_tcp_cam (eye-in-hand)
   geometry::Isometry3d Y = geometry::Isometry3d::Identity();  ///< T_tcp_board / T_base_board
-  std::vector<geometry::Isometry3d> T_cam_board;               ///< exact board poses (what the images show)
-  std::vector<PoseSample> robot;                               ///< robot poses as reported (with noise)
+  std::vector<geometry::Isometry3d> T_cam_board;              ///< exact board poses (what the images show)
+  std::vector<PoseSample> robot;                              ///< robot poses as reported (with noise)
 };
 
 /// `count` samples; robot poses perturbed by N(0, σ) per axis (translation in mm, rotation in degrees).

@@ -17,7 +17,7 @@ struct AttentionShape {
   int num_queries = 0;  ///< ≤ kMaxAttentionQueries
   int num_keys = 0;     ///< ≤ kMaxAttentionKeys
   int num_heads = 0;
-  int head_dim = 0;     ///< any; 48 and 64 in the GR00T head
+  int head_dim = 0;                        ///< any; 48 and 64 in the GR00T head
   int ldq = 0, ldk = 0, ldv = 0, ldo = 0;  ///< row strides in floats (head h starts at column h·head_dim)
 };
 
@@ -26,8 +26,8 @@ std::size_t attention_scratch_floats(const AttentionShape& shape);
 
 /// out = softmax(q kᵀ · scale, masked) v per head. key_mask[j] = 0 excludes key j (nullptr: all keys);
 /// a query whose keys are all masked gets zeros. `scratch`: attention_scratch_floats × pool threads.
-/// Returns false (and writes nothing) on an invalid shape or an `isa` this CPU lacks. `isa` picks the compilation (every ISA gives
-/// the same bits; wider vectors are faster).
+/// Returns false (and writes nothing) on an invalid shape or an `isa` this CPU lacks. `isa` picks the compilation
+/// (every ISA gives the same bits; wider vectors are faster).
 bool attention(const AttentionShape& shape, const float* q, const float* k, const float* v,
                const std::uint8_t* key_mask, float scale, float* out, float* scratch, ThreadPool* pool,
                Isa isa = Isa::kScalar);

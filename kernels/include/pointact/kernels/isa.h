@@ -15,9 +15,9 @@ enum class Isa : std::uint8_t {
   kAvxVnni = 2,     ///< AVX-VNNI, ymm vpdpbusd
   kAvx512Vnni = 3,  ///< AVX-512 F/BW/VL/VNNI, zmm vpdpbusd
   // aarch64
-  kNeon = 11,       ///< Armv8.0 Advanced SIMD (vmull + vpadal)
-  kNeonDot = 12,    ///< Armv8.2 dotprod (sdot)
-  kNeonI8mm = 13,   ///< Armv8.6 i8mm (smmla)
+  kNeon = 11,      ///< Armv8.0 Advanced SIMD (vmull + vpadal)
+  kNeonDot = 12,   ///< Armv8.2 dotprod (sdot)
+  kNeonI8mm = 13,  ///< Armv8.6 i8mm (smmla)
 };
 
 /// "scalar", "avx2", "avxvnni", "avx512vnni", "neon", "neondot", "neoni8mm".
@@ -35,10 +35,10 @@ struct IsaSupport {
 IsaSupport detect_isa_support();
 
 struct IsaChoice {
-  Isa isa = Isa::kScalar;        ///< what the kernels will use
-  Isa detected = Isa::kScalar;   ///< best the machine supports
-  bool capped = false;           ///< POINTACT_MAX_ISA lowered it
-  const char* error = nullptr;   ///< set when POINTACT_MAX_ISA is unknown or not of this architecture
+  Isa isa = Isa::kScalar;       ///< what the kernels will use
+  Isa detected = Isa::kScalar;  ///< best the machine supports
+  bool capped = false;          ///< POINTACT_MAX_ISA lowered it
+  const char* error = nullptr;  ///< set when POINTACT_MAX_ISA is unknown or not of this architecture
 };
 
 /// The best supported level not above `max_isa_name` (nullptr or "" = no cap). An unknown name, or a

@@ -24,7 +24,7 @@ PackLayout qgemm_layout(Isa isa);
 
 struct PackedQWeights {
   Isa isa = Isa::kScalar;
-  int n = 0, k = 0;                 ///< logical [out, in]
+  int n = 0, k = 0;  ///< logical [out, in]
   int n_padded = 0, k_padded = 0;
   PackLayout layout;
   const std::int8_t* data = nullptr;

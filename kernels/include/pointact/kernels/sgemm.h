@@ -16,8 +16,8 @@ struct PackedSWeights {
   Isa isa = Isa::kScalar;
   int n = 0, k = 0, n_padded = 0;
   PackLayout layout;
-  const float* data = nullptr;   ///< [n_padded / nr][k][nr]
-  const float* bias = nullptr;   ///< [n] or nullptr
+  const float* data = nullptr;  ///< [n_padded / nr][k][nr]
+  const float* bias = nullptr;  ///< [n] or nullptr
 };
 
 std::size_t packed_sweights_bytes(Isa isa, int n, int k);

@@ -13,35 +13,27 @@
 #include "pointact/kernels/isa.h"
 #include "pointact/kernels/sgemm.h"
 #include "pointact/kernels/thread_pool.h"
+#include "pointact/models/device_model.h"
 #include "pointact/models/safetensors.h"
 
 namespace pointact::models {
 
-struct Gr00tHeadDims {
-  int hidden = 0;          ///< DiT width (input_embedding_dim), 1536 in N1.6
-  int heads = 0, head_dim = 0;
-  int ffn = 0;             ///< 6144
-  int vl_width = 0;        ///< backbone_embedding_dim, 2048
-  int layers = 0;          ///< 32; even blocks cross-attend to VL, odd blocks self-attend
-  int out_dim = 0;         ///< DiT output_dim, 1024
-  int state_dim = 0, action_dim = 0;
-  int state_hidden = 0, decoder_hidden = 0;
-  int timestep_in = 0;     ///< 256 (proj256)
-  int horizon = 0;         ///< action tokens H; T = 1 + H
-  int num_steps = 0;       ///< Euler steps, 4
-  int num_buckets = 0;     ///< 1000
-  int spatial_hidden = 0;  ///< 0 when the checkpoint has no spatial MLP
-  int max_vl_tokens = 0;   ///< capacity chosen at load
+/// The head's dimensions (as its device model records them) and the VL token capacity chosen at load.
+struct Gr00tHeadDims : HeadDims {
+  int max_vl_tokens = 0;
 };
 
+struct HeadSource;
+struct TensorRecorder;
+
 struct Gr00tHeadInputs {
-  const float* state = nullptr;                 ///< [state_dim], normalised, zero-padded
-  const float* vl = nullptr;                    ///< [num_vl][vl_width], raw backbone features
+  const float* state = nullptr;  ///< [state_dim], normalised, zero-padded
+  const float* vl = nullptr;     ///< [num_vl][vl_width], raw backbone features
   int num_vl = 0;
-  const std::uint8_t* image_mask = nullptr;     ///< [num_vl], 1 = image token
-  const std::uint8_t* attention_mask = nullptr; ///< [num_vl], 1 = real token (0 = padding)
-  const float* noise = nullptr;                 ///< [horizon][action_dim], the flow's start
-  const float* displacement_m = nullptr;        ///< d = p_t − p_g [3] in the base frame; nullptr = no spatial term
+  const std::uint8_t* image_mask = nullptr;      ///< [num_vl], 1 = image token
+  const std::uint8_t* attention_mask = nullptr;  ///< [num_vl], 1 = real token (0 = padding)
+  const float* noise = nullptr;                  ///< [horizon][action_dim], the flow's start
+  const float* displacement_m = nullptr;         ///< d = p_t − p_g [3] in the base frame; nullptr = no spatial term
   /// Identifies the VL sample (backbone output): vlln and the cross-attention K/V are recomputed only when
   /// it changes (or is 0), since the backbone runs at ~10 Hz and the head every tick.
   std::uint64_t vl_sample_id = 0;
@@ -61,13 +53,21 @@ enum class Precision {
 
 class Gr00tHead {
  public:
-  /// Loads the head from a GR00T N1.6 checkpoint folder (safetensors + config.json), sliced to
-  /// `embodiment`, or from a pointact device model file (its embodiment; pass −1 or that id), packed for
+  /// Builds the head from an opened device model (pointactd's path: the file is opened once), packed for
   /// `isa`, with buffers for up to `max_vl_tokens` VL tokens and `threads` threads. Every tensor's
   /// presence, dtype and shape is checked; errors name the tensor, expected and found.
-  static std::unique_ptr<Gr00tHead> load(const std::string& checkpoint_dir, int embodiment, kernels::Isa isa,
+  static Status load(const DeviceModel& model, kernels::Isa isa, int max_vl_tokens, int threads, Precision precision,
+                     std::unique_ptr<Gr00tHead>* out);
+  /// The same from a path: a GR00T N1.6 checkpoint folder (safetensors + config.json), sliced to
+  /// `embodiment`, or a device model file (its embodiment; pass −1 or that id). For tools and tests.
+  static std::unique_ptr<Gr00tHead> load(const std::string& path, int embodiment, kernels::Isa isa,
                                          int max_vl_tokens, int threads, std::string* error,
                                          Precision precision = Precision::kFp32);
+  /// Loads a checkpoint for the converter: every tensor, as the device model will store it (sliced,
+  /// transposed, quantised for kInt8), goes to `recorder`; the spatial MLP from `spatial_mlp_path` if set.
+  static Status load_for_conversion(const std::string& checkpoint_dir, int embodiment, Precision precision,
+                                    const std::string& spatial_mlp_path, TensorRecorder* recorder,
+                                    std::unique_ptr<Gr00tHead>* out);
 
   /// One action chunk, normalised, [horizon][action_dim]. An error on inputs outside the capacity;
   /// non-finite inputs are the caller's to reject. Allocates nothing, on success or failure.
@@ -91,18 +91,9 @@ class Gr00tHead {
   struct Impl;
   struct LoadContext;
 
-  /// Converts a GR00T N1.6 checkpoint folder into a pointact device model (one safetensors file, see
-  /// models/README.md): one embodiment (`embodiment` = tag from embodiment_id.json, or its number), its
-  /// normalisation statistics, the spatial MLP from the checkpoint or from `spatial_mlp_path`, linears
-  /// quantised per channel for kInt8. `report` receives one line per quantised linear with its error.
-  static bool convert(const std::string& checkpoint_dir, const std::string& embodiment, Precision precision,
-                      const std::string& spatial_mlp_path, const std::string& out_path, std::string* report,
-                      std::string* error);
-
  private:
-  static std::unique_ptr<Gr00tHead> load_impl(const std::string& dir, int embodiment, kernels::Isa isa,
-                                              int max_vl_tokens, int threads, std::string* error, Precision precision,
-                                              LoadContext* ctx);
+  static Status load_impl(const HeadSource& source, kernels::Isa isa, int max_vl_tokens, int threads,
+                          Precision precision, LoadContext* ctx, std::unique_ptr<Gr00tHead>* out);
   Gr00tHead() = default;
   Gr00tHeadDims dims_;
   std::unique_ptr<Impl> impl_;

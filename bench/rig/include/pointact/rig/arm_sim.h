@@ -17,7 +17,7 @@ struct ArmConfig {
   double max_speed_mps = 0.25;
   double max_rot_speed_radps = 1.5;
   double gripper_speed_mps = 0.1;
-  double max_width_m = 0.08;   ///< fully open (sum of both fingers)
+  double max_width_m = 0.08;  ///< fully open (sum of both fingers)
 };
 
 enum class ArmMode { kExecuteChunks, kServoToTarget };

@@ -11,8 +11,8 @@ namespace pointact::rig {
 
 struct BackboneConfig {
   int tokens = 32;
-  int width = 48;           ///< must equal the model's VL width
-  int image_tokens = 20;    ///< the first tokens are image tokens, the rest text
+  int width = 48;         ///< must equal the model's VL width
+  int image_tokens = 20;  ///< the first tokens are image tokens, the rest text
 };
 
 /// Fills `out` (f32 data) for `instruction`; the same text always gives the same features.

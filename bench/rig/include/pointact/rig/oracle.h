@@ -30,8 +30,8 @@ std::string vlm_reply_json(const PixelPoint& target, const std::string& target_l
                            const std::string& placement_label, int width, int height);
 
 struct VlmRealism {
-  double pixel_noise_px = 0;       ///< Gaussian σ added to both points
-  double latency_s = 0.3;          ///< reply delay after the image
+  double pixel_noise_px = 0;  ///< Gaussian σ added to both points
+  double latency_s = 0.3;     ///< reply delay after the image
   double malformed_probability = 0;
   double missing_probability = 0;
 };

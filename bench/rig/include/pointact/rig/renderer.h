@@ -42,11 +42,11 @@ class Renderer {
 };
 
 struct DepthNoise {
-  double subpixel = 0.08;       ///< s of the RMS formula (camera.md §3)
-  double focal_px = 384.207;    ///< depth-stream focal length (D435 depth 640 × 480)
+  double subpixel = 0.08;     ///< s of the RMS formula (camera.md §3)
+  double focal_px = 384.207;  ///< depth-stream focal length (D435 depth 640 × 480)
   double baseline_mm = 50.0;
-  double hole_fraction = 0.0;   ///< random pixels set to 0 (no data)
-  bool edge_holes = false;      ///< also drop pixels at depth discontinuities (> 2 cm jump)
+  double hole_fraction = 0.0;  ///< random pixels set to 0 (no data)
+  bool edge_holes = false;     ///< also drop pixels at depth discontinuities (> 2 cm jump)
 };
 
 /// RMS depth error (mm) at depth z (mm): z² · s / (f · B).

@@ -16,19 +16,19 @@ namespace pointact::rig {
 enum class Shape : std::uint8_t { kBox, kCylinder };
 
 struct Body {
-  std::string name;                 ///< "red cube", "plate", …
+  std::string name;  ///< "red cube", "plate", …
   Shape shape = Shape::kBox;
   Eigen::Vector3d size_m{0.05, 0.05, 0.05};  ///< box: x, y, z extents; cylinder: diameter, diameter, height
   geometry::Isometry3d T_base_body = geometry::Isometry3d::Identity();  ///< body centre in the base frame
   Eigen::Vector3f rgb{0.8f, 0.2f, 0.2f};
-  bool graspable = false;           ///< objects; regions are not
-  bool region = false;              ///< placement region (plate, tray)
-  std::uint8_t instance_id = 0;     ///< value in the instance mask (0 = background / table)
+  bool graspable = false;        ///< objects; regions are not
+  bool region = false;           ///< placement region (plate, tray)
+  std::uint8_t instance_id = 0;  ///< value in the instance mask (0 = background / table)
 };
 
 struct Scene {
-  std::vector<Body> bodies;         ///< bodies[0] is the table
-  geometry::Intrinsics color;       ///< D435 colour 640 × 480 (camera.md §3)
+  std::vector<Body> bodies;                                            ///< bodies[0] is the table
+  geometry::Intrinsics color;                                          ///< D435 colour 640 × 480 (camera.md §3)
   geometry::Isometry3d T_base_cam = geometry::Isometry3d::Identity();  ///< colour optical frame
   double table_top_z_m = 0.0;
 

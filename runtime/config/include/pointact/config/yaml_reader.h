@@ -26,7 +26,7 @@ class MapReader {
 
   bool has(const std::string& key) const;
 
-  double number(const std::string& key);  ///< any finite number
+  double number(const std::string& key);    ///< any finite number
   double positive(const std::string& key);  ///< finite and > 0
   double non_negative(const std::string& key);
   int integer(const std::string& key, int min_value, int max_value);

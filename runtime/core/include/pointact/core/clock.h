@@ -7,8 +7,8 @@
 
 namespace pointact::core {
 
-std::int64_t now_ns();            ///< CLOCK_REALTIME, ns since the Unix epoch
-std::int64_t monotonic_ns();      ///< CLOCK_MONOTONIC, ns
+std::int64_t now_ns();        ///< CLOCK_REALTIME, ns since the Unix epoch
+std::int64_t monotonic_ns();  ///< CLOCK_MONOTONIC, ns
 /// Sleeps until the monotonic time `deadline_ns` (returns early only on a signal).
 void sleep_until_monotonic(std::int64_t deadline_ns);
 

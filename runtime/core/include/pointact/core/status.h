@@ -45,8 +45,8 @@ class [[nodiscard]] Status {
 }  // namespace pointact
 
 /// Returns the status of `expr` from the enclosing function when it is not ok.
-#define POINTACT_RETURN_IF_ERROR(expr)          \
-  do {                                          \
-    ::pointact::Status pointact_status_ = (expr); \
+#define POINTACT_RETURN_IF_ERROR(expr)                      \
+  do {                                                      \
+    ::pointact::Status pointact_status_ = (expr);           \
     if (!pointact_status_.is_ok()) return pointact_status_; \
   } while (false)

@@ -42,9 +42,9 @@ class TripleBuffer {
  private:
   static constexpr std::uint32_t kIndex = 3, kFresh = 4;
   std::unique_ptr<T[]> slots_;
-  std::uint32_t back_ = 0;                 // producer only
-  std::atomic<std::uint32_t> middle_{1};   // index | kFresh
-  std::uint32_t front_ = 2;                // consumer only
+  std::uint32_t back_ = 0;                // producer only
+  std::atomic<std::uint32_t> middle_{1};  // index | kFresh
+  std::uint32_t front_ = 2;               // consumer only
 };
 
 }  // namespace pointact::core

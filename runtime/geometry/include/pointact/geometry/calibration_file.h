@@ -22,10 +22,10 @@ struct ExtrinsicProvenance {
 };
 
 struct Calibration {
-  std::string camera_name;         ///< free text, e.g. "d435_front" or a serial number
-  Intrinsics color;                ///< the intrinsics grounding pixels and aligned depth live in
+  std::string camera_name;                    ///< free text, e.g. "d435_front" or a serial number
+  Intrinsics color;                           ///< the intrinsics grounding pixels and aligned depth live in
   std::string intrinsics_source = "unknown";  ///< "factory", "pointact-calib", "camera_info", …
-  double depth_scale_m = 0.001;    ///< metres per z16 unit
+  double depth_scale_m = 0.001;               ///< metres per z16 unit
   Isometry3d T_color_depth = Isometry3d::Identity();
   Isometry3d T_base_cam = Isometry3d::Identity();  ///< camera = colour optical frame
   ExtrinsicProvenance base_extrinsic;

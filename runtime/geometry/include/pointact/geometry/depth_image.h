@@ -10,7 +10,7 @@ struct DepthImageView {
   const std::uint16_t* data = nullptr;
   int width = 0;
   int height = 0;
-  int stride_px = 0;          ///< pixels between row starts (>= width)
+  int stride_px = 0;  ///< pixels between row starts (>= width)
   double depth_scale_m = 0.001;
 
   std::uint16_t raw(int u, int v) const { return data[v * stride_px + u]; }

@@ -17,8 +17,8 @@ enum class DistortionModel : std::uint8_t {
   kModifiedBrownConrady = 1,
   kInverseBrownConrady = 2,  ///< current SDK semantics (iterative inverse, SDK >= 2.45)
   kFTheta = 3,
-  kBrownConrady = 4,         ///< OpenCV plumb_bob; coeffs [k1, k2, p1, p2, k3]
-  kKannalaBrandt4 = 5,       ///< coeffs [k1, k2, k3, k4, unused]
+  kBrownConrady = 4,    ///< OpenCV plumb_bob; coeffs [k1, k2, p1, p2, k3]
+  kKannalaBrandt4 = 5,  ///< coeffs [k1, k2, k3, k4, unused]
 };
 
 struct Intrinsics {

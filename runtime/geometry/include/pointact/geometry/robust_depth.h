@@ -9,21 +9,21 @@
 namespace pointact::geometry {
 
 struct RobustDepthParams {
-  int window_px = 7;                  ///< odd side length, 1..kMaxWindowPx
-  double min_valid_fraction = 0.5;    ///< of the window's pixels that must hold data
-  double mad_k = 3.0;                 ///< reject |z − median| > mad_k · 1.4826 · MAD; <= 0 disables
-  double min_depth_m = 0.1;           ///< answers outside [min, max] are kDepthOutOfRange
+  int window_px = 7;                ///< odd side length, 1..kMaxWindowPx
+  double min_valid_fraction = 0.5;  ///< of the window's pixels that must hold data
+  double mad_k = 3.0;               ///< reject |z − median| > mad_k · 1.4826 · MAD; <= 0 disables
+  double min_depth_m = 0.1;         ///< answers outside [min, max] are kDepthOutOfRange
   double max_depth_m = 10.0;
-  bool clip_window_at_border = false; ///< false: a window crossing the border is kWindowOutsideImage
+  bool clip_window_at_border = false;  ///< false: a window crossing the border is kWindowOutsideImage
 };
 
 inline constexpr int kMaxWindowPx = 31;
 
 struct RobustDepth {
-  double depth_m = 0;       ///< median of the inliers
-  int window_count = 0;     ///< pixels examined (after clipping)
-  int valid_count = 0;      ///< non-zero among them
-  int inlier_count = 0;     ///< valid and within the MAD bound
+  double depth_m = 0;    ///< median of the inliers
+  int window_count = 0;  ///< pixels examined (after clipping)
+  int valid_count = 0;   ///< non-zero among them
+  int inlier_count = 0;  ///< valid and within the MAD bound
   double valid_fraction = 0;
 };
 

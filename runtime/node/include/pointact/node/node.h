@@ -20,7 +20,7 @@ using ThreadHook = void (*)(const char* role, void* ctx);
 
 struct NodeStats {
   std::atomic<std::uint64_t> ticks{0};
-  std::atomic<std::uint64_t> chunks{0};       ///< chunks handed to the publisher (motion + hold)
+  std::atomic<std::uint64_t> chunks{0};  ///< chunks handed to the publisher (motion + hold)
   std::atomic<std::uint64_t> motion_chunks{0};
   std::atomic<std::uint64_t> subgoal_switches{0};
   std::atomic<std::uint64_t> groundings_accepted{0};

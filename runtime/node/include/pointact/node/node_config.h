@@ -14,8 +14,8 @@ namespace pointact::node {
 
 struct NodeConfig {
   std::string model_path;
-  std::string precision = "int8";       ///< int8 | fp32
-  int threads = 2;                      ///< kernel threads, counting the control thread
+  std::string precision = "int8";  ///< int8 | fp32
+  int threads = 2;                 ///< kernel threads, counting the control thread
   int max_vl_tokens = 256;
   std::string calibration_path;
   dds::DdsSettings dds;
@@ -26,7 +26,7 @@ struct NodeConfig {
   std::string sensor_source = "replay";  ///< replay | dds_camera | none
   sensors::ReplaySettings replay;
   dds_camera::DdsCameraSettings dds_camera;
-  double vlm_image_rate_hz = 2.0;       ///< 0 disables VLM images
+  double vlm_image_rate_hz = 2.0;  ///< 0 disables VLM images
   int jpeg_quality = 85;
   double health_rate_hz = 5.0;
   bool log_ticks = false;

@@ -27,8 +27,8 @@ struct GroundingVerdict {
 
 /// Checks `g` against the current episode (`have_episode`: an instruction was seen) and the camera size.
 /// Never allocates. On acceptance fills *out.
-GroundingVerdict validate_grounding(const Grounding& g, bool have_episode, std::uint64_t episode_id,
-                                    int image_width, int image_height, GroundingPixels* out);
+GroundingVerdict validate_grounding(const Grounding& g, bool have_episode, std::uint64_t episode_id, int image_width,
+                                    int image_height, GroundingPixels* out);
 
 /// Lifts one point (role names it in the message) through `depth_mm` (the calibration's colour size,
 /// aligned to colour) into *p_base_m. Pixels outside the image, no valid depth, a non-finite point:

@@ -31,11 +31,11 @@ struct PipelineConfig {
   std::int64_t grounding_frame_tolerance_ns = 20'000'000;  ///< grounding stamp vs nearest depth frame
   geometry::RobustDepthParams depth;
   SubgoalConfig subgoal;
-  int action_dim = 7;            ///< published per step: dx dy dz rx ry rz gripper
-  float dt_s = 0.1f;             ///< duration of one chunk step, published for the arm
+  int action_dim = 7;                     ///< published per step: dx dy dz rx ry rz gripper
+  float dt_s = 0.1f;                      ///< duration of one chunk step, published for the arm
   bool keep_grounding_on_reject = false;  ///< false: a rejected grounding clears the held targets
-  bool hold_on_blocked = false;  ///< on_blocked: hold — publish a hold chunk on every blocked tick
-  std::uint64_t noise_seed = 1;  ///< the flow's start noise: deterministic per seed and chunk
+  bool hold_on_blocked = false;           ///< on_blocked: hold — publish a hold chunk on every blocked tick
+  std::uint64_t noise_seed = 1;           ///< the flow's start noise: deterministic per seed and chunk
 };
 
 /// The newest inputs the node hands to one tick. Pointers may be null (never received).
@@ -54,15 +54,15 @@ struct TickTiming {
 
 /// Everything one tick decided.
 struct TickReport {
-  ActionChunk chunk;                   ///< motion, or a hold that carries no stale numbers
-  bool publish = false;                ///< the node must publish `chunk` (motion, hold per config, or stop)
-  bool motion = false;                 ///< the chunk holds motion
-  ReasonSet reasons = 0;               ///< every reason seen this tick
-  ReasonSet blocking = 0;              ///< the subset that prevented motion
-  char detail[kDetailCapacity] = {};   ///< the first blocking reason in words
+  ActionChunk chunk;                  ///< motion, or a hold that carries no stale numbers
+  bool publish = false;               ///< the node must publish `chunk` (motion, hold per config, or stop)
+  bool motion = false;                ///< the chunk holds motion
+  ReasonSet reasons = 0;              ///< every reason seen this tick
+  ReasonSet blocking = 0;             ///< the subset that prevented motion
+  char detail[kDetailCapacity] = {};  ///< the first blocking reason in words
   HealthState health = HealthState::kOk;
   std::uint64_t episode_id = 0;
-  bool episode_started = false;        ///< this tick began a new episode
+  bool episode_started = false;  ///< this tick began a new episode
   Subgoal subgoal = Subgoal::kReachTarget;
   bool subgoal_switched = false;
   bool grounding_received = false;
@@ -70,7 +70,7 @@ struct TickReport {
   bool has_targets = false;
   double target_point_m[3] = {}, placement_point_m[3] = {};  ///< base frame, valid when has_targets
   std::int64_t state_age_ns = -1, features_age_ns = -1, grounding_age_ns = -1, depth_age_ns = -1;  ///< −1: none
-  std::uint64_t rejected_inputs = 0;   ///< inputs refused since start
+  std::uint64_t rejected_inputs = 0;  ///< inputs refused since start
   TickTiming timing;
 };
 

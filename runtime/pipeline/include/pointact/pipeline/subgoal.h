@@ -10,14 +10,14 @@ namespace pointact::pipeline {
 enum class Subgoal : std::uint8_t { kReachTarget = 0, kTransportToPlacement = 1 };
 
 struct SubgoalConfig {
-  double closed_width_m = 0.04;   ///< sum of finger widths below this = gripper closed
-  double empty_width_m = 0.002;   ///< at or below this = fully shut on nothing (no switch)
-  double rise_m = 0.01;           ///< TCP rise after closing that switches to placement
+  double closed_width_m = 0.04;  ///< sum of finger widths below this = gripper closed
+  double empty_width_m = 0.002;  ///< at or below this = fully shut on nothing (no switch)
+  double rise_m = 0.01;          ///< TCP rise after closing that switches to placement
 };
 
 struct SubgoalEvent {
-  bool switched = false;   ///< this update switched to transport
-  bool closed_now = false; ///< this update saw the gripper close
+  bool switched = false;    ///< this update switched to transport
+  bool closed_now = false;  ///< this update saw the gripper close
 };
 
 class SubgoalTracker {

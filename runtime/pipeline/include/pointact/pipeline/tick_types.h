@@ -91,7 +91,7 @@ struct VlFeaturesView {
   std::int64_t stamp_ns = 0;
   std::uint64_t episode_id = 0;
   std::uint32_t num_tokens = 0, width = 0;
-  std::uint8_t dtype = 0;  ///< raw VlDtype value as received
+  std::uint8_t dtype = 0;                        ///< raw VlDtype value as received
   const std::uint8_t* image_mask = nullptr;      ///< [mask_capacity]
   const std::uint8_t* attention_mask = nullptr;  ///< [mask_capacity]
   std::size_t mask_capacity = 0;

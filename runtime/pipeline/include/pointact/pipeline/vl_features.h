@@ -12,14 +12,14 @@ namespace pointact::pipeline {
 
 struct VlFeaturesFrame {
   bool valid = false;
-  char problem[128] = {};          ///< why !valid
+  char problem[128] = {};  ///< why !valid
   std::int64_t stamp_ns = 0;
   std::uint64_t episode_id = 0;
-  std::uint64_t sample_id = 0;     ///< increases per received sample (the head's K/V cache key)
+  std::uint64_t sample_id = 0;  ///< increases per received sample (the head's K/V cache key)
   int num_tokens = 0, width = 0;
   std::uint8_t image_mask[kMaxVlTokens] = {};
   std::uint8_t attention_mask[kMaxVlTokens] = {};
-  std::vector<float> data;         ///< sized once: max_tokens × width
+  std::vector<float> data;  ///< sized once: max_tokens × width
 };
 
 /// Sizes `frame` for up to `max_tokens` tokens of `width` (start-up only: allocates).

@@ -10,7 +10,7 @@ namespace pointact::pipeline {
 struct VlmPoint {
   double x = 0, y = 0;  ///< normalised [0, 1000] as the VLM wrote them (range not checked here)
   char label[64] = {};
-  int role = -1;        ///< 0 target, 1 placement
+  int role = -1;  ///< 0 target, 1 placement
 };
 
 struct VlmReply {

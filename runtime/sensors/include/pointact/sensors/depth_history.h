@@ -33,7 +33,7 @@ class DepthHistory {
 
  private:
   struct Slot {
-    std::atomic<std::uint64_t> seq{0};   // odd while being written
+    std::atomic<std::uint64_t> seq{0};  // odd while being written
     std::atomic<std::int64_t> stamp_ns{0};
     std::unique_ptr<std::uint16_t[]> depth;
   };

@@ -5,7 +5,7 @@
 #include <cstdint>
 #include <string>
 
-namespace pointact::models {
+namespace pointact::convert {
 
 class Sha256 {
  public:
@@ -21,4 +21,4 @@ class Sha256 {
   std::uint64_t total_ = 0;
 };
 
-}  // namespace pointact::models
+}  // namespace pointact::convert

@@ -1,0 +1,146 @@
+#include "pointact/convert/convert_checkpoint.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <vector>
+
+#include "pointact/convert/sha256.h"
+#include "pointact/convert/statistics_json.h"
+#include "pointact/models/device_model.h"
+#include "pointact/models/tensor_recorder.h"
+
+namespace pointact::convert {
+
+namespace {
+
+using models::DType;
+
+// Every tensor the loader reports, kept for the device model; quantisation errors for the report.
+struct Recorder final : models::TensorRecorder {
+  struct Owned {
+    std::string name;
+    DType dtype;
+    std::vector<std::int64_t> shape;
+    std::vector<unsigned char> bytes;
+  };
+  std::vector<Owned> tensors;
+  std::vector<std::pair<std::string, double>> quant_error;  // relative Frobenius, per quantised linear
+  bool progress = true;
+
+  void tensor(const std::string& name, DType dtype, const std::vector<std::int64_t>& shape, const void* data,
+              std::size_t bytes) override {
+    Owned o{name, dtype, shape, std::vector<unsigned char>(bytes)};
+    if (bytes > 0) std::memcpy(o.bytes.data(), data, bytes);
+    tensors.push_back(std::move(o));
+  }
+  void quantised(const std::string& prefix, double relative_error) override {
+    quant_error.emplace_back(prefix, relative_error);
+  }
+  void block_loaded(int index, int count) override {
+    if (!progress) return;
+    const int filled = 32 * (index + 1) / count;
+    std::fprintf(stderr, "\r[%.*s%*s] block %d/%d", filled, "################################", 32 - filled, "",
+                 index + 1, count);
+    if (index + 1 == count) std::fprintf(stderr, "\n");
+  }
+};
+
+// The embodiment by tag (embodiment_id.json) or number; its tag must have statistics.
+Status resolve_embodiment(const std::string& dir, const std::string& embodiment, const YAML::Node& ids,
+                          const YAML::Node& stats, std::string* tag, int* id) {
+  *id = -1;
+  for (const auto& kv : ids) {
+    if (kv.first.as<std::string>() == embodiment) {
+      *tag = embodiment;
+      *id = kv.second.as<int>();
+    }
+  }
+  if (*id < 0) {
+    char* end = nullptr;
+    const long v = std::strtol(embodiment.c_str(), &end, 10);
+    if (embodiment.empty() || *end != '\0') {
+      std::string known;
+      for (const auto& kv : ids) known += (known.empty() ? "" : ", ") + kv.first.as<std::string>();
+      return Status::error(StatusCode::kNotFound, "%s/embodiment_id.json: no embodiment '%s' (known: %s)",
+                           dir.c_str(), embodiment.c_str(), known.c_str());
+    }
+    *id = static_cast<int>(v);
+    for (const auto& kv : ids) {
+      if (kv.second.as<int>() == *id) *tag = kv.first.as<std::string>();
+    }
+  }
+  if (tag->empty() || !stats[*tag]) {
+    return Status::error(StatusCode::kNotFound, "%s/statistics.json: no statistics for embodiment '%s'", dir.c_str(),
+                         (tag->empty() ? embodiment : *tag).c_str());
+  }
+  return Status::ok();
+}
+
+// The source's identity: SHA-256 over its safetensors files in order.
+Status source_sha256(const std::string& dir, std::string* hex) {
+  std::string err;
+  auto ck = models::Checkpoint::open(dir, &err);
+  if (!ck) return Status::error(StatusCode::kNotFound, "%s", err.c_str());
+  Sha256 h;
+  std::vector<char> buf(1 << 20);
+  for (const auto& shard : ck->shards()) {
+    std::FILE* f = std::fopen(shard->path().c_str(), "rb");
+    if (f == nullptr) return Status::error(StatusCode::kIoError, "%s: cannot read", shard->path().c_str());
+    std::size_t n;
+    while ((n = std::fread(buf.data(), 1, buf.size(), f)) > 0) h.update(buf.data(), n);
+    std::fclose(f);
+  }
+  *hex = h.hex_digest();
+  return Status::ok();
+}
+
+}  // namespace
+
+Status convert_checkpoint(const ConvertOptions& o, std::string* report) {
+  const std::string& dir = o.checkpoint_dir;
+  YAML::Node ids, stats;
+  try {
+    ids = YAML::LoadFile(dir + "/embodiment_id.json");
+    stats = YAML::LoadFile(dir + "/statistics.json");
+  } catch (const YAML::Exception& e) {
+    return Status::error(StatusCode::kNotFound, "%s: embodiment_id.json or statistics.json unreadable: %s",
+                         dir.c_str(), e.what());
+  }
+  models::DeviceModelInfo info;
+  POINTACT_RETURN_IF_ERROR(resolve_embodiment(dir, o.embodiment, ids, stats, &info.embodiment_tag, &info.embodiment_id));
+  POINTACT_RETURN_IF_ERROR(source_sha256(dir, &info.source_sha256));
+  info.source_path = dir;
+  Recorder rec;
+  rec.progress = o.progress;
+  std::unique_ptr<models::Gr00tHead> head;
+  POINTACT_RETURN_IF_ERROR(models::Gr00tHead::load_for_conversion(dir, info.embodiment_id, o.precision,
+                                                                  o.spatial_mlp_path, &rec, &head));
+  info.dims = head->dims();
+  info.injection = {"all_blocks", "final_layer"};
+  info.quantization = o.precision == models::Precision::kInt8
+                          ? "int8 per-output-channel symmetric; W8A8 token linears, weight-only AdaLN"
+                          : "none (fp32)";
+  info.normalization_json = to_json(stats[info.embodiment_tag]);
+  POINTACT_RETURN_IF_ERROR(models::parse_normalization(info.normalization_json, &info.normalization));
+  std::vector<models::TensorToWrite> out;
+  out.reserve(rec.tensors.size());
+  for (const auto& t : rec.tensors) out.push_back({t.name, t.dtype, t.shape, t.bytes.data()});
+  const std::string err = models::write_safetensors(o.out_path, out, {{"pointact", models::device_model_metadata(info)}});
+  if (!err.empty()) return Status::error(StatusCode::kIoError, "%s", err.c_str());
+  if (report != nullptr) {
+    char line[256];
+    for (const auto& [name, e] : rec.quant_error) {
+      std::snprintf(line, sizeof line, "%-70s int8 error %.3f %%\n", name.c_str(), 100 * e);
+      *report += line;
+    }
+    std::snprintf(line, sizeof line, "%zu tensors, embodiment '%s' (id %d), source sha256 %s\n", out.size(),
+                  info.embodiment_tag.c_str(), info.embodiment_id, info.source_sha256.c_str());
+    *report += line;
+  }
+  return Status::ok();
+}
+
+}  // namespace pointact::convert

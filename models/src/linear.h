@@ -1,0 +1,48 @@
+// A packed linear layer of the head, y = x · Wᵀ + b with W canonical [out, in], in one of three numeric
+// forms (fp32, W8A8, int8 weight-only), its 64-byte aligned storage, the converter's quantisation scheme
+// and the one call that applies any of them.
+#pragma once
+
+#include <cstdint>
+#include <cstdlib>
+#include <memory>
+#include <vector>
+
+#include "pointact/kernels/qgemm.h"
+#include "pointact/kernels/sgemm.h"
+#include "pointact/kernels/thread_pool.h"
+#include "pointact/kernels/wgemm.h"
+
+namespace pointact::models {
+
+struct FreeDeleter {
+  void operator()(void* p) const { std::free(p); }
+};
+using AlignedBytes = std::unique_ptr<unsigned char, FreeDeleter>;
+
+/// n bytes (rounded up to 64, plus 64 of slack), 64-byte aligned and zeroed; null when out of memory.
+AlignedBytes aligned_bytes(std::size_t n);
+
+enum class Kind { kF32, kW8A8, kInt8WeightOnly };
+struct Linear {
+  Kind kind = Kind::kF32;
+  kernels::PackedSWeights w;
+  kernels::PackedQWeights qw;
+  kernels::PackedWWeights ww;
+  AlignedBytes storage;
+  int in = 0, out = 0;
+  std::size_t packed_bytes = 0;  // what one application streams from memory
+};
+
+/// Symmetric per-output-channel int8: scale = max|w_row| / 127 (the converter's scheme, kernels.md §3).
+void quantize_per_channel(const std::vector<float>& w, int out, int in, std::vector<std::int8_t>* q,
+                          std::vector<float>* scale);
+
+/// y[m][out] = act(x[m][in] · Wᵀ + b); false if a kernel refused its operands.
+bool apply(const Linear& l, const float* x, int m, int ldx, float* y, int ldy, kernels::Activation act, void* qws,
+           kernels::ThreadPool* pool);
+
+/// Bytes one application of `l` streams (its packed weights).
+std::size_t packed_bytes(kernels::Isa isa, const Linear& l);
+
+}  // namespace pointact::models
