@@ -1,5 +1,5 @@
-# Fails when BINARY needs a library matching FORBIDDEN (readelf -d NEEDED), or defines or references a
-# symbol matching FORBIDDEN_SYMBOLS (nm, demangled names not used: C symbols are what DDS exports).
+# Fails when BINARY needs a library matching FORBIDDEN (readelf -d NEEDED; optional), or defines or
+# references a symbol matching FORBIDDEN_SYMBOLS (nm, mangled: a C++ namespace reads "8pointact7convert").
 #   cmake -DBINARY=… -DREADELF=… -DNM=… -DFORBIDDEN=regex -DFORBIDDEN_SYMBOLS=regex -P check_links_without.cmake
 execute_process(COMMAND ${READELF} -d ${BINARY} OUTPUT_VARIABLE dyn RESULT_VARIABLE rc)
 if(NOT rc EQUAL 0)
@@ -8,7 +8,7 @@ endif()
 string(REGEX MATCHALL "\\(NEEDED\\)[^\n]*\\[[^]]+\\]" needed "${dyn}")
 foreach(line IN LISTS needed)
   string(REGEX REPLACE ".*\\[([^]]+)\\]" "\\1" lib "${line}")
-  if(lib MATCHES "${FORBIDDEN}")
+  if(FORBIDDEN AND lib MATCHES "${FORBIDDEN}")
     message(FATAL_ERROR "${BINARY} needs ${lib} (forbidden: ${FORBIDDEN})")
   endif()
   message(STATUS "NEEDED ${lib}")
@@ -30,4 +30,4 @@ if(bad)
   list(SUBLIST bad 0 5 first)
   message(FATAL_ERROR "${BINARY} holds ${n} symbols matching ${FORBIDDEN_SYMBOLS}: ${first} …")
 endif()
-message(STATUS "${BINARY}: no ${FORBIDDEN} library and no ${FORBIDDEN_SYMBOLS} symbol")
+message(STATUS "${BINARY}: no library matching '${FORBIDDEN}' and no symbol matching '${FORBIDDEN_SYMBOLS}'")

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "pointact/calibration/handeye.h"
+#include "pointact/core/cli.h"
 #include "pointact/core/clock.h"
 #include "pointact/core/triple_buffer.h"
 #include "pointact/dds/endpoint.h"
@@ -80,15 +81,15 @@ int cmd_capture(int argc, char** argv) {
     else if (k == "--out")
       out_dir = v;
     else if (k == "--interval")
-      interval_s = std::atof(v.c_str());
+      interval_s = core::number_arg("pointact-calib capture", "--interval", v, 0.0, 3600.0);
     else if (k == "--count")
-      count = std::atoi(v.c_str());
+      count = static_cast<int>(core::int_arg("pointact-calib capture", "--count", v, 1, 100000));
     else if (k == "--domain")
-      domain = std::atoi(v.c_str());
+      domain = static_cast<int>(core::int_arg("pointact-calib capture", "--domain", v, 0, 232));
     else if (k == "--profile")
       profile = v;
     else if (k == "--max-skew-ms")
-      max_skew_ms = std::atof(v.c_str());
+      max_skew_ms = core::number_arg("pointact-calib capture", "--max-skew-ms", v, 0.0, 10000.0);
     else {
       std::fprintf(stderr, "pointact-calib capture: unknown option '%s'\n%s", k.c_str(), kCaptureUsage);
       return 2;

@@ -24,6 +24,7 @@
 #include "pointact/calibration/handeye.h"
 #include "pointact/calibration/intrinsics_calib.h"
 #include "pointact/calibration/synthetic.h"
+#include "pointact/core/cli.h"
 #include "pointact/geometry/calibration_file.h"
 #include "pointact/geometry/camera_fixtures.h"
 #include "pointact/geometry/camera_model.h"
@@ -378,7 +379,7 @@ int cmd_lift(int argc, char** argv) {
   }
   geometry::RobustDepthParams p;
   if (o.count("--window")) {
-    p.window_px = std::atoi(o.at("--window").c_str());
+    p.window_px = static_cast<int>(core::int_arg("pointact-calib lift", "--window", o.at("--window"), 1, 99));
     if (p.window_px < 1 || p.window_px > geometry::kMaxWindowPx || p.window_px % 2 == 0) {
       usage_error("--window is odd, 1.." + std::to_string(geometry::kMaxWindowPx));
     }
@@ -439,8 +440,13 @@ int cmd_synth(int argc, char** argv) {
   const Opts o = parse_opts(argc, argv, 3, {"--board", "--out", "--count", "--robot-noise", "--seed"});
   const BoardSpec board = board_opt(o);
   const fs::path out = need(o, "--out");
-  const int count = o.count("--count") ? std::atoi(o.at("--count").c_str()) : 15;
-  const unsigned seed = o.count("--seed") ? static_cast<unsigned>(std::atoi(o.at("--seed").c_str())) : 1u;
+  const int count = o.count("--count")
+                        ? static_cast<int>(core::int_arg("pointact-calib synth", "--count", o.at("--count"), 1, 1000))
+                        : 15;
+  const unsigned seed =
+      o.count("--seed")
+          ? static_cast<unsigned>(core::int_arg("pointact-calib synth", "--seed", o.at("--seed"), 0, 4294967295LL))
+          : 1u;
   double noise_mm = 0, noise_deg = 0;
   if (o.count("--robot-noise")) {
     char comma = 0;

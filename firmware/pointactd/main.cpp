@@ -12,6 +12,7 @@
 #include <string_view>
 
 #include "dds_probe.h"
+#include "pointact/core/cli.h"
 #include "pointact/geometry/calibration_file.h"
 #include "pointact/geometry/self_check.h"
 #include "pointact/node/node.h"
@@ -158,14 +159,7 @@ int main(int argc, char** argv) {
     } else if (arg == "--calibration") {
       calibration_path = value("--calibration");
     } else if (arg == "--dds-domain") {
-      const char* v = value("--dds-domain");
-      char* end = nullptr;
-      const long d = std::strtol(v, &end, 10);
-      if (end == v || *end != '\0' || d < 0 || d > 232) {
-        std::fprintf(stderr, "pointactd: --dds-domain expects an integer in [0, 232], got '%s'\n", v);
-        return 2;
-      }
-      domain = static_cast<int>(d);
+      domain = static_cast<int>(pointact::core::int_arg("pointactd", "--dds-domain", value("--dds-domain"), 0, 232));
     } else {
       std::fprintf(stderr, "pointactd: unknown option '%s' (see --help)\n", argv[i]);
       return 2;

@@ -83,8 +83,8 @@ Status check_head_dims(const HeadDims& d, const std::string& where) {
     }
   }
   if (d.hidden % 2 != 0 || d.timestep_in % 2 != 0) {
-    return Status::error(StatusCode::kFormat, "%s: hidden and timestep_in must be even (their sinusoids have two halves)",
-                         where.c_str());
+    return Status::error(StatusCode::kFormat,
+                         "%s: hidden and timestep_in must be even (their sinusoids have two halves)", where.c_str());
   }
   if (d.heads * d.head_dim != d.hidden) {
     return Status::error(StatusCode::kFormat,
@@ -141,9 +141,8 @@ Status parse_device_model_metadata(const std::string& json, const std::string& w
     }
     out->embodiment_id = meta["embodiment"]["id"].as<int>();
     out->embodiment_tag = meta["embodiment"]["tag"] ? meta["embodiment"]["tag"].as<std::string>() : "";
-    out->quantization = meta["quantization"] && meta["quantization"]["scheme"]
-                            ? meta["quantization"]["scheme"].as<std::string>()
-                            : "";
+    out->quantization =
+        meta["quantization"] && meta["quantization"]["scheme"] ? meta["quantization"]["scheme"].as<std::string>() : "";
     if (meta["source"]) {
       out->source_path = meta["source"]["path"] ? meta["source"]["path"].as<std::string>() : "";
       out->source_sha256 = meta["source"]["sha256"] ? meta["source"]["sha256"].as<std::string>() : "";
@@ -178,10 +177,11 @@ std::string device_model_metadata(const DeviceModelInfo& m) {
                   ",\"architecture\":\"" + kArchitecture + "\",";
   s += "\"dims\":{\"hidden\":" + num(d.hidden) + ",\"heads\":" + num(d.heads) + ",\"head_dim\":" + num(d.head_dim) +
        ",\"ffn\":" + num(d.ffn) + ",\"vl_width\":" + num(d.vl_width) + ",\"layers\":" + num(d.layers) +
-       ",\"out_dim\":" + num(d.out_dim) + ",\"state_dim\":" + num(d.state_dim) + ",\"action_dim\":" +
-       num(d.action_dim) + ",\"state_hidden\":" + num(d.state_hidden) + ",\"decoder_hidden\":" +
-       num(d.decoder_hidden) + ",\"timestep_in\":" + num(d.timestep_in) + ",\"horizon\":" + num(d.horizon) +
-       ",\"num_steps\":" + num(d.num_steps) + ",\"num_buckets\":" + num(d.num_buckets) + "},";
+       ",\"out_dim\":" + num(d.out_dim) + ",\"state_dim\":" + num(d.state_dim) +
+       ",\"action_dim\":" + num(d.action_dim) + ",\"state_hidden\":" + num(d.state_hidden) +
+       ",\"decoder_hidden\":" + num(d.decoder_hidden) + ",\"timestep_in\":" + num(d.timestep_in) +
+       ",\"horizon\":" + num(d.horizon) + ",\"num_steps\":" + num(d.num_steps) +
+       ",\"num_buckets\":" + num(d.num_buckets) + "},";
   s += "\"embodiment\":{\"tag\":" + quote(m.embodiment_tag) + ",\"id\":" + num(m.embodiment_id) + "},";
   s += "\"spatial_mlp\":{\"present\":" + std::string(d.spatial_hidden > 0 ? "true" : "false") +
        ",\"hidden\":" + num(d.spatial_hidden) +

@@ -28,7 +28,7 @@ struct Gr00tHead::Impl {
     Linear ada, q, k, v, o, ff0, ff2;
     bool cross = false;
     KeyMask mask = KeyMask::kAll;  // cross blocks alternate text and image keys
-    bool spatial = true;  // this block's AdaLN regresses from temb + z_spatial (else from temb alone)
+    bool spatial = true;           // this block's AdaLN regresses from temb + z_spatial (else from temb alone)
   };
   std::vector<Block> blocks;
   // Buffers, sized at load.

@@ -39,7 +39,6 @@ Status Gr00tHead::load_impl(const HeadSource& source, kernels::Isa isa, int max_
   static_cast<HeadDims&>(d) = dims;
   d.max_vl_tokens = max_vl_tokens;
 
-
   auto impl = std::make_unique<Impl>();
   Impl& m = *impl;
   m.d = d;
@@ -205,17 +204,16 @@ Status Gr00tHead::load_impl(const HeadSource& source, kernels::Isa isa, int max_
   return Status::ok();
 }
 
-
-Status Gr00tHead::load(const DeviceModel& model, kernels::Isa isa, int max_vl_tokens, int threads,
-                       Precision precision, std::unique_ptr<Gr00tHead>* out) {
+Status Gr00tHead::load(const DeviceModel& model, kernels::Isa isa, int max_vl_tokens, int threads, Precision precision,
+                       std::unique_ptr<Gr00tHead>* out) {
   HeadSource source;
   POINTACT_RETURN_IF_ERROR(source_from_device_model(model, -1, &source));
   LoadContext ctx;
   return load_impl(source, isa, max_vl_tokens, threads, precision, &ctx, out);
 }
 
-std::unique_ptr<Gr00tHead> Gr00tHead::load(const std::string& path, int embodiment, kernels::Isa isa,
-                                           int max_vl_tokens, int threads, std::string* error, Precision precision) {
+std::unique_ptr<Gr00tHead> Gr00tHead::load(const std::string& path, int embodiment, kernels::Isa isa, int max_vl_tokens,
+                                           int threads, std::string* error, Precision precision) {
   std::unique_ptr<Gr00tHead> head;
   auto fail = [&](const Status& st) {
     *error = st.message();
@@ -228,8 +226,8 @@ std::unique_ptr<Gr00tHead> Gr00tHead::load(const std::string& path, int embodime
   if (is_device_model(*ck)) {
     DeviceModel model;
     model.path = path;
-    Status st = parse_device_model_metadata(ck->shards()[0]->metadata().at("pointact"),
-                                            path + " (metadata 'pointact')", &model.info);
+    Status st = parse_device_model_metadata(ck->shards()[0]->metadata().at("pointact"), path + " (metadata 'pointact')",
+                                            &model.info);
     model.tensors = std::move(ck);
     if (st.is_ok()) st = source_from_device_model(model, embodiment, &source);
     if (st.is_ok()) st = load_impl(source, isa, max_vl_tokens, threads, precision, &ctx, &head);

@@ -195,5 +195,4 @@ struct Loader {
   }
 };
 
-
 }  // namespace pointact::models

@@ -10,8 +10,9 @@
 #include <string>
 #include <vector>
 
-#include "pointact/kernels/isa.h"
 #include "pointact/convert/convert_checkpoint.h"
+#include "pointact/core/cli.h"
+#include "pointact/kernels/isa.h"
 #include "pointact/models/gr00t_head.h"
 #include "pointact/models/safetensors.h"
 
@@ -73,11 +74,11 @@ bool parse(int argc, char** argv, Args* a) {
       const long v = std::strtol(a->embodiment_arg.c_str(), &end, 10);
       a->embodiment = (*end == '\0' && !a->embodiment_arg.empty()) ? static_cast<int>(v) : -2;  // -2: a tag
     } else if (k == "--vl-tokens")
-      a->vl_tokens = std::atoi(val());
+      a->vl_tokens = static_cast<int>(core::int_arg("pointact-convert", "--vl-tokens", val(), 1, 4096));
     else if (k == "--threads")
-      a->threads = std::atoi(val());
+      a->threads = static_cast<int>(core::int_arg("pointact-convert", "--threads", val(), 1, 256));
     else if (k == "--repeat")
-      a->repeat = std::atoi(val());
+      a->repeat = static_cast<int>(core::int_arg("pointact-convert", "--repeat", val(), 1, 1000000));
     else if (k == "--no-spatial")
       a->no_spatial = true;
     else if (k == "--unnormalise")

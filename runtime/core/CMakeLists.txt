@@ -2,6 +2,7 @@
 pointact_library(core
   SOURCES
     src/status.cpp
+    src/cli.cpp
     src/clock.cpp
     src/latency_stats.cpp
     src/realtime.cpp

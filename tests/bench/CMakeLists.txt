@@ -61,7 +61,7 @@ if(NOT CMAKE_CROSSCOMPILING)
   endif()
   add_test(NAME pointact_bench_rejects_bad_counts
            COMMAND ${CMAKE_COMMAND} "-DCMD=$<TARGET_FILE:pointact-bench>|head|--checkpoint|${_fx}|--chunks|0"
-                   -DEXPECT_RC=2 "-DEXPECT_REGEX=--chunks takes a positive integer, not '0'"
+                   -DEXPECT_RC=2 "-DEXPECT_REGEX=--chunks: expected an integer in \\[1, 1000000\\], found '0'"
                    -P ${PROJECT_SOURCE_DIR}/tests/firmware/run_and_check.cmake)
   add_test(NAME pointact_bench_rejects_missing_model
            COMMAND ${CMAKE_COMMAND} "-DCMD=$<TARGET_FILE:pointact-bench>|head|--checkpoint|${_b}/absent|--embodiment|1"

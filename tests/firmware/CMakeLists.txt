@@ -15,7 +15,8 @@ pointactd_cli_test(pointactd_version 0 "pointactd ${PROJECT_VERSION} \\(git [^)]
 pointactd_cli_test(pointactd_help 0 "Usage: pointactd.*--self-check" --help)
 pointactd_cli_test(pointactd_unknown_option 2 "unknown option '--frobnicate'" --frobnicate)
 pointactd_cli_test(pointactd_missing_value 2 "--calibration needs a value" --self-check --calibration)
-pointactd_cli_test(pointactd_bad_domain 2 "--dds-domain expects an integer" --self-check --dds-domain 999)
+pointactd_cli_test(pointactd_bad_domain 2 "--dds-domain: expected an integer in \\[0, 232\\], found .999." --self-check --dds-domain 999)
+pointactd_cli_test(pointactd_non_numeric_domain 2 "--dds-domain: expected an integer in \\[0, 232\\], found .abc." --self-check --dds-domain abc)
 pointactd_cli_test(pointactd_self_check 0 "round trip brown_conrady.*lift of a tilted plane.*dds: ok.*self-check passed"
                    --self-check --dds-domain 71)
 pointactd_cli_test(pointactd_self_check_good_calibration 0 "calibration: ok .*d435_front.*self-check passed"
@@ -25,6 +26,14 @@ pointactd_cli_test(pointactd_self_check_bad_calibration 1
                    --self-check --dds-domain 73 --calibration ${_data}/calibration_negative_fx.yaml)
 pointactd_cli_test(pointactd_self_check_missing_calibration 1 "calibration: FAIL .*no_such_file.yaml: cannot open"
                    --self-check --dds-domain 74 --calibration ${_data}/no_such_file.yaml)
+
+# The on-robot binary carries no converter code (models/convert: checkpoint conversion, statistics
+# re-emission, SHA-256, progress): nothing from namespace pointact::convert, nor the hash's symbols.
+add_test(NAME pointactd_has_no_converter_code
+         COMMAND ${CMAKE_COMMAND} -DBINARY=$<TARGET_FILE:pointactd> -DNM=${CMAKE_NM} -DREADELF=${CMAKE_READELF}
+                 "-DFORBIDDEN_SYMBOLS=8pointact7convert|Sha256|convert_checkpoint"
+                 -P ${PROJECT_SOURCE_DIR}/tests/check_links_without.cmake)
+set_tests_properties(pointactd_has_no_converter_code PROPERTIES LABELS "firmware")
 
 if(POINTACT_STATIC_FIRMWARE)
   add_test(NAME pointactd_needed_allowlist

@@ -1,7 +1,6 @@
 // Head properties that need no reference: the paper's zero-init identity, that d drives the output, and
 // that broken checkpoints are refused with a precise message. Fixtures come from make_fixture.py (ctest
 // fixtures); their folders arrive in POINTACT_FIXTURE_DIR.
-#include "pointact/convert/convert_checkpoint.h"
 #include "pointact/models/gr00t_head.h"
 
 #include <gtest/gtest.h>
@@ -12,6 +11,8 @@
 #include <filesystem>
 #include <fstream>
 #include <random>
+
+#include "pointact/convert/convert_checkpoint.h"
 
 namespace pointact::models {
 namespace {
@@ -330,8 +331,7 @@ std::string edited_device_model(const std::string& src, const std::string& name,
 TEST(Gr00tHead, DeviceModelsAreValidatedAgainstTheirMetadata) {
   const std::string model = ::testing::TempDir() + "pointact_dm_good.safetensors";
   std::string report, err;
-  ASSERT_TRUE(convert_to(fixture("fixture_small"), "libero_panda", Precision::kInt8, "", model, &report, &err))
-      << err;
+  ASSERT_TRUE(convert_to(fixture("fixture_small"), "libero_panda", Precision::kInt8, "", model, &report, &err)) << err;
   EXPECT_NE(report.find("attn1.to_q"), std::string::npos) << "per-tensor quantisation error is reported";
   auto good = Gr00tHead::load(model, -1, kernels::detect_isa_support().best(), 20, 1, &err, Precision::kInt8);
   ASSERT_NE(good, nullptr) << err;
@@ -400,8 +400,7 @@ TEST(Gr00tHead, DeviceModelsAreValidatedAgainstTheirMetadata) {
   EXPECT_EQ(Gr00tHead::load(cut, -1, kernels::Isa::kScalar, 20, 1, &err), nullptr);
   EXPECT_NE(err.find("truncated"), std::string::npos) << err;
   // An unknown embodiment tag is refused with the known ones listed.
-  EXPECT_FALSE(
-      convert_to(fixture("fixture_small"), "franka", Precision::kInt8, "", model + ".x", &report, &err));
+  EXPECT_FALSE(convert_to(fixture("fixture_small"), "franka", Precision::kInt8, "", model + ".x", &report, &err));
   EXPECT_NE(err.find("no embodiment 'franka' (known: "), std::string::npos) << err;
 }
 
@@ -499,8 +498,7 @@ TEST(Gr00tHead, SpatialMlpCanComeFromASeparateFile) {
   const std::string b = ::testing::TempDir() + "pointact_dm_sep_mlp.safetensors";
   std::string report;
   ASSERT_TRUE(convert_to(fixture("fixture_small"), "1", Precision::kFp32, "", a, &report, &err)) << err;
-  ASSERT_TRUE(convert_to(fixture("fixture_no_spatial"), "1", Precision::kFp32, mlp_file, b, &report, &err))
-      << err;
+  ASSERT_TRUE(convert_to(fixture("fixture_no_spatial"), "1", Precision::kFp32, mlp_file, b, &report, &err)) << err;
   const Isa isa = kernels::detect_isa_support().best();
   auto ha = Gr00tHead::load(a, -1, isa, 20, 1, &err);
   auto hb = Gr00tHead::load(b, -1, isa, 20, 1, &err);

@@ -17,6 +17,7 @@
 #include <thread>
 
 #include "demo_types.h"
+#include "pointact/core/cli.h"
 #include "pointact/core/clock.h"
 #include "pointact/dds/participant.h"
 #include "pointact/dds/pointactd_peer.h"
@@ -477,9 +478,9 @@ int demo_main(const std::vector<std::string>& args) {
     else if (args[i] == "--out")
       o.out = value();
     else if (args[i] == "--domain")
-      o.domain = std::atoi(value().c_str());
+      o.domain = static_cast<int>(core::int_arg("pointact-rig demo", "--domain", value(), 0, 232));
     else if (args[i] == "--vl-width")
-      o.vl_width = std::atoi(value().c_str());
+      o.vl_width = static_cast<int>(core::int_arg("pointact-rig demo", "--vl-width", value(), 1, 65536));
     else if (args[i] == "--short")
       o.short_run = true;
     else if (args[i] == "--check")
@@ -513,11 +514,11 @@ int serve_main(const std::vector<std::string>& args) {
     }
     const std::string& v = args[i + 1];
     if (args[i] == "--domain")
-      domain = std::atoi(v.c_str());
+      domain = static_cast<int>(core::int_arg("pointact-rig serve", "--domain", v, 0, 232));
     else if (args[i] == "--seconds")
-      seconds = std::atof(v.c_str());
+      seconds = core::number_arg("pointact-rig serve", "--seconds", v, 0.0, 1e7);
     else if (args[i] == "--hz")
-      hz = std::atof(v.c_str());
+      hz = core::number_arg("pointact-rig serve", "--hz", v, 0.0, 60.0);
     else {
       std::fprintf(stderr, "pointact-rig serve: unknown option '%s' (see --help)\n", args[i].c_str());
       return 2;

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "pointact/core/cli.h"
 #include "pointact/geometry/calibration_file.h"
 #include "pointact/rig/renderer.h"
 #include "pointact/rig/scene.h"
@@ -55,7 +56,7 @@ int render_main(const std::vector<std::string>& args) {
     if (args[i] == "--out")
       out = value();
     else if (args[i] == "--frames")
-      frames = std::atoi(value().c_str());
+      frames = static_cast<int>(pointact::core::int_arg("pointact-rig render", "--frames", value(), 1, 100000));
     else if (args[i] == "--seed")
       seed = std::strtoull(value().c_str(), nullptr, 10);
     else if (args[i] == "--noise")
@@ -114,7 +115,7 @@ int render_main(const std::vector<std::string>& args) {
 int bench_main(const std::vector<std::string>& args) {
   int frames = 120;
   if (args.size() == 2 && args[0] == "--frames")
-    frames = std::atoi(args[1].c_str());
+    frames = static_cast<int>(pointact::core::int_arg("pointact-rig bench", "--frames", args[1], 1, 100000));
   else if (!args.empty()) {
     std::fprintf(stderr, "pointact-rig bench: usage: bench [--frames N]\n");
     return 2;

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "commands.h"
+#include "pointact/core/cli.h"
 
 namespace {
 
@@ -49,10 +50,7 @@ void usage(std::FILE* out) {
 }
 
 int positive(const std::string& key, const char* v) {
-  char* end = nullptr;
-  const long n = std::strtol(v, &end, 10);
-  if (end == v || *end != '\0' || n < 1 || n > 1000000) bad(key + " takes a positive integer, not '" + v + "'");
-  return static_cast<int>(n);
+  return static_cast<int>(pointact::core::int_arg("pointact-bench", key.c_str(), v, 1, 1000000));
 }
 
 std::vector<std::string> split(const std::string& s) {
@@ -89,10 +87,7 @@ int main(int argc, char** argv) {
     if (k == "--checkpoint" || k == "--model") {
       o.checkpoints.push_back(v);
     } else if (k == "--embodiment") {
-      char* end = nullptr;
-      o.embodiment = static_cast<int>(std::strtol(v, &end, 10));
-      if (end == v || *end != '\0' || o.embodiment < 0)
-        bad(std::string("--embodiment takes a number, not '") + v + "'");
+      o.embodiment = static_cast<int>(pointact::core::int_arg("pointact-bench", "--embodiment", v, 0, 1023));
     } else if (k == "--precision") {
       o.precisions = split(v);
       prec_set = true;

@@ -64,8 +64,8 @@ Status resolve_embodiment(const std::string& dir, const std::string& embodiment,
     if (embodiment.empty() || *end != '\0') {
       std::string known;
       for (const auto& kv : ids) known += (known.empty() ? "" : ", ") + kv.first.as<std::string>();
-      return Status::error(StatusCode::kNotFound, "%s/embodiment_id.json: no embodiment '%s' (known: %s)",
-                           dir.c_str(), embodiment.c_str(), known.c_str());
+      return Status::error(StatusCode::kNotFound, "%s/embodiment_id.json: no embodiment '%s' (known: %s)", dir.c_str(),
+                           embodiment.c_str(), known.c_str());
     }
     *id = static_cast<int>(v);
     for (const auto& kv : ids) {
@@ -106,18 +106,19 @@ Status convert_checkpoint(const ConvertOptions& o, std::string* report) {
     ids = YAML::LoadFile(dir + "/embodiment_id.json");
     stats = YAML::LoadFile(dir + "/statistics.json");
   } catch (const YAML::Exception& e) {
-    return Status::error(StatusCode::kNotFound, "%s: embodiment_id.json or statistics.json unreadable: %s",
-                         dir.c_str(), e.what());
+    return Status::error(StatusCode::kNotFound, "%s: embodiment_id.json or statistics.json unreadable: %s", dir.c_str(),
+                         e.what());
   }
   models::DeviceModelInfo info;
-  POINTACT_RETURN_IF_ERROR(resolve_embodiment(dir, o.embodiment, ids, stats, &info.embodiment_tag, &info.embodiment_id));
+  POINTACT_RETURN_IF_ERROR(
+      resolve_embodiment(dir, o.embodiment, ids, stats, &info.embodiment_tag, &info.embodiment_id));
   POINTACT_RETURN_IF_ERROR(source_sha256(dir, &info.source_sha256));
   info.source_path = dir;
   Recorder rec;
   rec.progress = o.progress;
   std::unique_ptr<models::Gr00tHead> head;
-  POINTACT_RETURN_IF_ERROR(models::Gr00tHead::load_for_conversion(dir, info.embodiment_id, o.precision,
-                                                                  o.spatial_mlp_path, &rec, &head));
+  POINTACT_RETURN_IF_ERROR(
+      models::Gr00tHead::load_for_conversion(dir, info.embodiment_id, o.precision, o.spatial_mlp_path, &rec, &head));
   info.dims = head->dims();
   info.injection = {"all_blocks", "final_layer"};
   info.quantization = o.precision == models::Precision::kInt8
@@ -128,7 +129,8 @@ Status convert_checkpoint(const ConvertOptions& o, std::string* report) {
   std::vector<models::TensorToWrite> out;
   out.reserve(rec.tensors.size());
   for (const auto& t : rec.tensors) out.push_back({t.name, t.dtype, t.shape, t.bytes.data()});
-  const std::string err = models::write_safetensors(o.out_path, out, {{"pointact", models::device_model_metadata(info)}});
+  const std::string err =
+      models::write_safetensors(o.out_path, out, {{"pointact", models::device_model_metadata(info)}});
   if (!err.empty()) return Status::error(StatusCode::kIoError, "%s", err.c_str());
   if (report != nullptr) {
     char line[256];

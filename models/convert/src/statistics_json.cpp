@@ -50,5 +50,4 @@ std::string to_json(const YAML::Node& n) {
   }
 }
 
-
 }  // namespace pointact::convert

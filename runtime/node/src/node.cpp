@@ -131,9 +131,8 @@ Status Node::create(const NodeConfig& cfg, std::unique_ptr<Node>* out, std::stri
                 static_cast<double>(head->weight_bytes()) / 1e6, static_cast<double>(head->activation_bytes()) / 1e6);
   say(buf);
   m.pool = std::make_unique<kernels::ThreadPool>(cfg.threads);
-  POINTACT_RETURN_IF_ERROR(
-      pipeline::Pipeline::create(cfg.pipeline, m.calib, std::move(head), model.info.normalization, m.pool.get(),
-                                 m.clock, &m.pipe));
+  POINTACT_RETURN_IF_ERROR(pipeline::Pipeline::create(cfg.pipeline, m.calib, std::move(head), model.info.normalization,
+                                                      m.pool.get(), m.clock, &m.pipe));
 
   for (int i = 0; i < 3; ++i) pipeline::reserve_vl_frame(cfg.max_vl_tokens, d.vl_width, &m.features.slot(i));
   m.depth = std::make_unique<sensors::DepthHistory>(cfg.depth_history_frames, k.width, k.height);

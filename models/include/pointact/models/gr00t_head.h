@@ -60,9 +60,8 @@ class Gr00tHead {
                      std::unique_ptr<Gr00tHead>* out);
   /// The same from a path: a GR00T N1.6 checkpoint folder (safetensors + config.json), sliced to
   /// `embodiment`, or a device model file (its embodiment; pass −1 or that id). For tools and tests.
-  static std::unique_ptr<Gr00tHead> load(const std::string& path, int embodiment, kernels::Isa isa,
-                                         int max_vl_tokens, int threads, std::string* error,
-                                         Precision precision = Precision::kFp32);
+  static std::unique_ptr<Gr00tHead> load(const std::string& path, int embodiment, kernels::Isa isa, int max_vl_tokens,
+                                         int threads, std::string* error, Precision precision = Precision::kFp32);
   /// Loads a checkpoint for the converter: every tensor, as the device model will store it (sliced,
   /// transposed, quantised for kInt8), goes to `recorder`; the spatial MLP from `spatial_mlp_path` if set.
   static Status load_for_conversion(const std::string& checkpoint_dir, int embodiment, Precision precision,
