@@ -6,16 +6,11 @@
 #include <opencv2/imgproc.hpp>
 
 #include "demo_types.h"
+#include "pointact/core/percentile.h"
 
 namespace pointact::rig {
 
-double percentile(std::vector<double> v, double p) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  const std::size_t r =
-      std::min(v.size() - 1, static_cast<std::size_t>(std::max(0.0, std::ceil(p / 100.0 * v.size()) - 1)));
-  return v[r];
-}
+double percentile(std::vector<double> v, double p) { return core::percentile_in_place(v.data(), v.size(), p); }
 
 bool write_contact_sheet(const std::string& path, const std::vector<EpisodeResult>& eps, std::string* error) {
   std::vector<cv::Mat> tiles;

@@ -2,8 +2,9 @@
 #pragma once
 
 #include <algorithm>
-#include <cmath>
 #include <vector>
+
+#include "pointact/core/percentile.h"
 
 namespace pointact::bench {
 
@@ -12,21 +13,16 @@ struct Summary {
   double p50 = 0, p90 = 0, p99 = 0, mean = 0, min = 0, max = 0;
 };
 
-/// Nearest-rank percentiles (the sample at rank ceil(p·n)); with 30 samples p99 is the maximum.
+/// Nearest-rank percentiles (core/percentile.h); with 30 samples p99 is the maximum.
 inline Summary summarize(std::vector<double> v) {
   Summary s;
   s.n = static_cast<int>(v.size());
   if (v.empty()) return s;
-  std::sort(v.begin(), v.end());
-  auto rank = [&v](double p) {
-    const int k = static_cast<int>(std::ceil(p * static_cast<double>(v.size())));
-    return v[static_cast<std::size_t>(std::clamp(k, 1, static_cast<int>(v.size())) - 1)];
-  };
-  s.p50 = rank(0.50);
-  s.p90 = rank(0.90);
-  s.p99 = rank(0.99);
-  s.min = v.front();
-  s.max = v.back();
+  s.p50 = core::percentile_in_place(v.data(), v.size(), 50);
+  s.p90 = core::percentile_in_place(v.data(), v.size(), 90);
+  s.p99 = core::percentile_in_place(v.data(), v.size(), 99);
+  s.min = *std::min_element(v.begin(), v.end());
+  s.max = *std::max_element(v.begin(), v.end());
   double sum = 0;
   for (const double x : v) sum += x;
   s.mean = sum / static_cast<double>(v.size());

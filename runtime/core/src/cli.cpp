@@ -1,5 +1,6 @@
 #include "pointact/core/cli.h"
 
+#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -10,8 +11,10 @@ namespace pointact::core {
 Status parse_int(const char* option, const std::string& text, long long lo, long long hi, long long* out) {
   errno = 0;
   char* end = nullptr;
-  const long long v = text.empty() ? 0 : std::strtoll(text.c_str(), &end, 10);
-  if (text.empty() || end == nullptr || *end != '\0' || errno == ERANGE || v < lo || v > hi) {
+  // strtoll skips leading white space; a value is the number alone.
+  const bool bare = !text.empty() && std::isspace(static_cast<unsigned char>(text[0])) == 0;
+  const long long v = bare ? std::strtoll(text.c_str(), &end, 10) : 0;
+  if (!bare || end == nullptr || *end != '\0' || errno == ERANGE || v < lo || v > hi) {
     return Status::error(StatusCode::kInvalidArgument, "%s: expected an integer in [%lld, %lld], found '%s'", option,
                          lo, hi, text.c_str());
   }
@@ -22,8 +25,9 @@ Status parse_int(const char* option, const std::string& text, long long lo, long
 Status parse_number(const char* option, const std::string& text, double lo, double hi, double* out) {
   errno = 0;
   char* end = nullptr;
-  const double v = text.empty() ? 0.0 : std::strtod(text.c_str(), &end);
-  if (text.empty() || end == nullptr || *end != '\0' || errno == ERANGE || !std::isfinite(v) || v < lo || v > hi) {
+  const bool bare = !text.empty() && std::isspace(static_cast<unsigned char>(text[0])) == 0;
+  const double v = bare ? std::strtod(text.c_str(), &end) : 0.0;
+  if (!bare || end == nullptr || *end != '\0' || errno == ERANGE || !std::isfinite(v) || v < lo || v > hi) {
     return Status::error(StatusCode::kInvalidArgument, "%s: expected a number in [%g, %g], found '%s'", option, lo, hi,
                          text.c_str());
   }
