@@ -100,8 +100,8 @@ int cmd_capture(int argc, char** argv) {
     return 2;
   }
   geometry::Calibration c;
-  if (std::string e = geometry::load_calibration(calib_path, &c); !e.empty()) {
-    std::fprintf(stderr, "pointact-calib: %s\n", e.c_str());
+  if (const Status e = geometry::load_calibration(calib_path, &c); !e.is_ok()) {
+    std::fprintf(stderr, "pointact-calib: %s\n", e.message());
     return 1;
   }
   std::filesystem::create_directories(out_dir);

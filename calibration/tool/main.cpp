@@ -25,6 +25,7 @@
 #include "pointact/calibration/intrinsics_calib.h"
 #include "pointact/calibration/synthetic.h"
 #include "pointact/core/cli.h"
+#include "pointact/core/file_io.h"
 #include "pointact/geometry/calibration_file.h"
 #include "pointact/geometry/camera_fixtures.h"
 #include "pointact/geometry/camera_model.h"
@@ -113,7 +114,7 @@ std::string today() {
 // Loads FILE when it exists (to update it), else starts a new calibration whose extrinsic says it is unset.
 std::string load_or_new(const std::string& path, geometry::Calibration* c, bool* existed) {
   *existed = fs::exists(path);
-  if (*existed) return geometry::load_calibration(path, c);
+  if (*existed) return geometry::load_calibration(path, c).message();
   *c = geometry::Calibration();
   c->camera_name = "camera";
   c->base_extrinsic.method = "none (run pointact-calib handeye)";
@@ -200,7 +201,7 @@ int cmd_intrinsics(int argc, char** argv) {
                 r.views_used, r.rms_px, board_to_string(board).c_str());
   c.intrinsics_source = src;
   if (o.count("--camera-name")) c.camera_name = o.at("--camera-name");
-  if (std::string e = geometry::save_calibration(calib_path, c); !e.empty()) return fail(e);
+  if (const Status e = geometry::save_calibration(calib_path, c); !e.is_ok()) return fail(e.message());
   std::printf("%s %s\n", existed ? "updated" : "wrote", calib_path.c_str());
   if (o.count("--camera-info")) {
     std::ofstream f(o.at("--camera-info"));
@@ -242,13 +243,11 @@ int cmd_handeye(int argc, char** argv) {
     usage_error("hand-eye needs a ChArUco board (a chessboard's orientation is ambiguous)");
   }
   geometry::Calibration c;
-  if (std::string e = geometry::load_calibration(calib_path, &c); !e.empty()) return fail(e);
-  std::ifstream pf(poses_path);
-  if (!pf) return fail(poses_path + ": cannot read");
-  std::stringstream ss;
-  ss << pf.rdbuf();
+  if (const Status e = geometry::load_calibration(calib_path, &c); !e.is_ok()) return fail(e.message());
+  std::string poses_text;
+  if (const Status st = core::read_file(poses_path, &poses_text); !st.is_ok()) return fail(st.message());
   std::vector<PoseSample> robot;
-  if (std::string e = parse_pose_csv(ss.str(), poses_path, &robot); !e.empty()) return fail(e);
+  if (std::string e = parse_pose_csv(poses_text, poses_path, &robot); !e.empty()) return fail(e);
   const fs::path base = fs::path(poses_path).parent_path();
   std::vector<geometry::Isometry3d> boards;
   std::vector<double> rms;
@@ -301,7 +300,7 @@ int cmd_handeye(int argc, char** argv) {
     c.base_extrinsic.samples = static_cast<int>(robot.size() - res.suspects.size());
     c.base_extrinsic.residual_rotation_deg = res.axxb_rot_rms_deg;
     c.base_extrinsic.residual_translation_mm = res.axxb_trans_rms_mm;
-    if (std::string e = geometry::save_calibration(calib_path, c); !e.empty()) return fail(e);
+    if (const Status e = geometry::save_calibration(calib_path, c); !e.is_ok()) return fail(e.message());
     std::printf("updated %s (T_base_cam)\n", calib_path.c_str());
   } else {
     std::ofstream f(o.at("--out"));
@@ -329,7 +328,7 @@ int cmd_handeye(int argc, char** argv) {
 int cmd_depthcheck(int argc, char** argv) {
   const Opts o = parse_opts(argc, argv, 2, {"--calib", "--depth", "--color", "--board"});
   geometry::Calibration c;
-  if (std::string e = geometry::load_calibration(need(o, "--calib"), &c); !e.empty()) return fail(e);
+  if (const Status e = geometry::load_calibration(need(o, "--calib"), &c); !e.is_ok()) return fail(e.message());
   const cv::Mat depth = cv::imread(need(o, "--depth"), cv::IMREAD_UNCHANGED);
   if (depth.empty()) return fail(o.at("--depth") + ": not a readable image");
   BoardSpec board;
@@ -366,7 +365,7 @@ int cmd_depthcheck(int argc, char** argv) {
 int cmd_lift(int argc, char** argv) {
   const Opts o = parse_opts(argc, argv, 2, {"--calib", "--depth", "--pixel", "--window"});
   geometry::Calibration c;
-  if (std::string e = geometry::load_calibration(need(o, "--calib"), &c); !e.empty()) return fail(e);
+  if (const Status e = geometry::load_calibration(need(o, "--calib"), &c); !e.is_ok()) return fail(e.message());
   const cv::Mat depth = cv::imread(need(o, "--depth"), cv::IMREAD_UNCHANGED);
   if (depth.empty() || depth.type() != CV_16UC1) return fail(o.at("--depth") + ": not a 16-bit depth PNG");
   if (depth.cols != c.color.width || depth.rows != c.color.height)
@@ -404,7 +403,7 @@ int cmd_camera_info(int argc, char** argv) {
   if (o.count("--export") == o.count("--import")) usage_error("give exactly one of --export and --import");
   geometry::Calibration c;
   if (o.count("--export")) {
-    if (std::string e = geometry::load_calibration(path, &c); !e.empty()) return fail(e);
+    if (const Status e = geometry::load_calibration(path, &c); !e.is_ok()) return fail(e.message());
     if (c.color.model != geometry::DistortionModel::kBrownConrady &&
         c.color.model != geometry::DistortionModel::kNone) {
       return fail(path + ": colour model " + geometry::model_name(c.color.model) + " has no plumb_bob equivalent");
@@ -415,19 +414,17 @@ int cmd_camera_info(int argc, char** argv) {
     std::printf("wrote %s\n", o.at("--export").c_str());
     return 0;
   }
-  std::ifstream f(o.at("--import"));
-  if (!f) return fail(o.at("--import") + ": cannot read");
-  std::stringstream ss;
-  ss << f.rdbuf();
+  std::string info_text;
+  if (const Status st = core::read_file(o.at("--import"), &info_text); !st.is_ok()) return fail(st.message());
   geometry::Intrinsics k;
   std::string name;
-  if (std::string e = parse_camera_info(ss.str(), o.at("--import"), &k, &name); !e.empty()) return fail(e);
+  if (std::string e = parse_camera_info(info_text, o.at("--import"), &k, &name); !e.empty()) return fail(e);
   bool existed = false;
   if (std::string e = load_or_new(path, &c, &existed); !e.empty()) return fail(e);
   c.color = k;
   c.intrinsics_source = "camera_info " + o.at("--import") + " (imported " + today() + ")";
   if (!name.empty()) c.camera_name = name;
-  if (std::string e = geometry::save_calibration(path, c); !e.empty()) return fail(e);
+  if (const Status e = geometry::save_calibration(path, c); !e.is_ok()) return fail(e.message());
   std::printf("%s %s\n", existed ? "updated" : "wrote", path.c_str());
   return 0;
 }
@@ -502,7 +499,7 @@ int cmd_synth(int argc, char** argv) {
   std::ofstream tf(out / "truth.yaml");
   tf << truth.str();
   if (!tf) return fail("cannot write " + (out / "truth.yaml").string());
-  if (std::string e = geometry::save_calibration((out / "calibration.yaml").string(), c); !e.empty()) return fail(e);
+  if (const Status e = geometry::save_calibration((out / "calibration.yaml").string(), c); !e.is_ok()) return fail(e.message());
   std::printf("wrote %zu images, %s, truth.yaml and calibration.yaml (true intrinsics) to %s\n", poses.size(),
               robot.empty() ? "no poses" : "poses.csv", out.string().c_str());
   return 0;

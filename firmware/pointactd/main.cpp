@@ -59,9 +59,9 @@ int self_check(const std::string& calibration_path, int domain) {
 
   if (!calibration_path.empty()) {
     pointact::geometry::Calibration calib;
-    const std::string err = pointact::geometry::load_calibration(calibration_path, &calib);
-    if (!err.empty()) {
-      std::printf("calibration: FAIL %s\n", err.c_str());
+    const pointact::Status st = pointact::geometry::load_calibration(calibration_path, &calib);
+    if (!st.is_ok()) {
+      std::printf("calibration: FAIL %s\n", st.message());
       ok = false;
     } else {
       const auto& k = calib.color;
@@ -91,9 +91,8 @@ void on_signal(int) { g_stop.store(true); }
 
 int run_config(const std::string& path, bool check_only) {
   pointact::node::NodeConfig cfg;
-  std::string err = pointact::node::load_node_config(path, &cfg);
-  if (!err.empty()) {
-    std::fprintf(stderr, "pointactd: config: %s\n", err.c_str());
+  if (const pointact::Status loaded = pointact::node::load_node_config(path, &cfg); !loaded.is_ok()) {
+    std::fprintf(stderr, "pointactd: config: %s\n", loaded.message());
     return 1;
   }
   std::string summary;

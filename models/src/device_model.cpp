@@ -5,6 +5,7 @@
 #include <cmath>
 #include <string>
 
+#include "pointact/core/json_writer.h"
 #include "pointact/kernels/attention.h"
 
 namespace pointact::models {
@@ -45,7 +46,7 @@ Status parse_normalization_node(const YAML::Node& n, Normalization* out) {
   return read_group(n["action"], "action", &out->action_min, &out->action_max);
 }
 
-std::string quote(const std::string& s) { return json_quote(s); }
+std::string quote(const std::string& s) { return core::json_quote(s); }
 
 }  // namespace
 

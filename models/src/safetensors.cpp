@@ -1,5 +1,7 @@
 #include "pointact/models/safetensors.h"
 
+#include "pointact/core/json_writer.h"
+
 #include <fcntl.h>
 #include <sys/mman.h>
 #include <sys/stat.h>
@@ -353,38 +355,6 @@ std::vector<const TensorView*> Checkpoint::tensors() const {
   return out;
 }
 
-std::string json_quote(const std::string& s) {
-  std::string q = "\"";
-  for (const char c : s) {
-    switch (c) {
-      case '"':
-        q += "\\\"";
-        break;
-      case '\\':
-        q += "\\\\";
-        break;
-      case '\n':
-        q += "\\n";
-        break;
-      case '\t':
-        q += "\\t";
-        break;
-      case '\r':
-        q += "\\r";
-        break;
-      default:
-        if (static_cast<unsigned char>(c) < 0x20) {
-          char buf[8];
-          std::snprintf(buf, sizeof buf, "\\u%04x", static_cast<unsigned char>(c));
-          q += buf;
-        } else {
-          q += c;
-        }
-    }
-  }
-  return q + "\"";
-}
-
 std::string write_safetensors(const std::string& path, const std::vector<TensorToWrite>& tensors,
                               const std::map<std::string, std::string>& metadata) {
   std::vector<const TensorToWrite*> order;
@@ -399,7 +369,7 @@ std::string write_safetensors(const std::string& path, const std::vector<TensorT
     h << "\"__metadata__\":{";
     bool mfirst = true;
     for (const auto& [k, v] : metadata) {
-      h << (mfirst ? "" : ",") << json_quote(k) << ":" << json_quote(v);
+      h << (mfirst ? "" : ",") << core::json_quote(k) << ":" << core::json_quote(v);
       mfirst = false;
     }
     h << "}";
@@ -413,7 +383,7 @@ std::string write_safetensors(const std::string& path, const std::vector<TensorT
       numel *= static_cast<std::uint64_t>(d);
     }
     const std::uint64_t bytes = numel * dtype_bytes(t->dtype);
-    h << (first ? "" : ",") << json_quote(t->name) << ":{\"dtype\":\"" << dtype_name(t->dtype) << "\",\"shape\":[";
+    h << (first ? "" : ",") << core::json_quote(t->name) << ":{\"dtype\":\"" << dtype_name(t->dtype) << "\",\"shape\":[";
     for (std::size_t i = 0; i < t->shape.size(); ++i) h << (i ? "," : "") << t->shape[i];
     h << "],\"data_offsets\":[" << offset << "," << offset + bytes << "]}";
     offset += bytes;

@@ -3,6 +3,8 @@ pointact_library(core
   SOURCES
     src/status.cpp
     src/cli.cpp
+    src/json_writer.cpp
+    src/file_io.cpp
     src/clock.cpp
     src/latency_stats.cpp
     src/realtime.cpp

@@ -10,5 +10,5 @@ pointact_library(geometry
     src/calibration_file.cpp
     src/self_check.cpp
     src/camera_fixtures.cpp
-  DEPS Eigen3::Eigen
+  DEPS Eigen3::Eigen pointact::core
   PRIVATE_DEPS pointact::config)

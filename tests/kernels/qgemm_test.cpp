@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstring>
 
 #include "kernel_test_util.h"
@@ -236,6 +237,41 @@ TEST(Qgemm, W8A8ErrorAgainstFp64IsMeasured) {
   EXPECT_LT(err, 0.02);
   EXPECT_GT(err, 1e-4) << "an error this small means the test is not quantising";
 }
+
+// One test per ISA level this build compiles for its architecture: a level the CPU lacks is reported as
+// skipped (ctest and gtest list it), not dropped from the loops above without a word.
+class IsaCoverage : public ::testing::TestWithParam<Isa> {};
+
+TEST_P(IsaCoverage, Int8GemmMatchesTheScalarReferenceExactly) {
+  const Isa isa = GetParam();
+  const std::vector<Isa> runnable = testing::runnable_isas();
+  if (std::find(runnable.begin(), runnable.end(), isa) == runnable.end()) {
+    GTEST_SKIP() << "this CPU lacks " << testing::name(isa) << ": its kernel paths are not exercised on this machine";
+  }
+  const int m = 17, k = 300, n = 70;
+  const Problem p = make_problem(m, k, n, 4242);
+  AlignedBuffer packed(packed_qweights_bytes(isa, n, k));
+  const PackedQWeights w = pack_qweights(isa, p.w.data(), p.w_scale.data(), p.bias.data(), n, k, packed.ptr);
+  AlignedBuffer act(qactivations_bytes(m, k));
+  AlignedBuffer scratch(qgemm_scratch_bytes(m, 1));
+  const QActivations a = quantize_rows(isa, p.x.data(), m, k, k, act.ptr);
+  std::vector<std::int32_t> c(static_cast<std::size_t>(m) * n, -1);
+  qgemm_s32(a, w, c.data(), n, scratch.ptr, nullptr);
+  std::vector<std::int64_t> ref(static_cast<std::size_t>(m) * n);
+  const std::vector<std::int8_t> q = signed_q(a);
+  ref::gemm_s8s8s32(q.data(), p.w.data(), m, n, k, ref.data());
+  for (std::size_t i = 0; i < ref.size(); ++i) ASSERT_EQ(c[i], ref[i]) << testing::name(isa) << " at " << i;
+}
+
+#if defined(__x86_64__)
+INSTANTIATE_TEST_SUITE_P(BuiltForThisArchitecture, IsaCoverage,
+                         ::testing::Values(Isa::kScalar, Isa::kAvx2, Isa::kAvxVnni, Isa::kAvx512Vnni),
+                         [](const ::testing::TestParamInfo<Isa>& i) { return testing::name(i.param); });
+#elif defined(__aarch64__)
+INSTANTIATE_TEST_SUITE_P(BuiltForThisArchitecture, IsaCoverage,
+                         ::testing::Values(Isa::kScalar, Isa::kNeon, Isa::kNeonDot, Isa::kNeonI8mm),
+                         [](const ::testing::TestParamInfo<Isa>& i) { return testing::name(i.param); });
+#endif
 
 }  // namespace
 }  // namespace pointact::kernels

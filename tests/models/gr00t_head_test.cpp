@@ -231,26 +231,20 @@ TEST(Gr00tHead, CountsItsDitParameters) {
   std::string err;
   auto head = load(fixture("fixture_small"), &err);
   ASSERT_NE(head, nullptr) << err;
-  const auto& d = head->dims();
-  const std::int64_t h = d.hidden;
-  // Per spec §4: timestep encoder + blocks (cross: K/V from the VL width) + final layer.
-  std::int64_t want = (h * d.timestep_in + h) + (h * h + h) + (2 * h * h + 2 * h) + (d.out_dim * h + d.out_dim);
-  for (int i = 0; i < d.layers; ++i) {
-    const std::int64_t kv_in = i % 2 == 0 ? d.vl_width : h;
-    want += (2 * h * h + 2 * h) + 2 * (h * h + h) + 2 * (h * kv_in + h) + (d.ffn * h + d.ffn) + (h * d.ffn + h);
-  }
-  EXPECT_EQ(head->dit_parameters(), want);
-  // The same formula at the N1.6 envelope gives the spec's count (gr00t-n1.6-action-head.md §4).
-  auto dit = [](std::int64_t hh, std::int64_t t_in, std::int64_t out, std::int64_t ffn, std::int64_t vl, int layers) {
-    std::int64_t p = (hh * t_in + hh) + (hh * hh + hh) + (2 * hh * hh + 2 * hh) + (out * hh + out);
-    for (int i = 0; i < layers; ++i) {
-      const std::int64_t kv_in = i % 2 == 0 ? vl : hh;
-      p += (2 * hh * hh + 2 * hh) + 2 * (hh * hh + hh) + 2 * (hh * kv_in + hh) + (ffn * hh + ffn) + (hh * ffn + hh);
+  // Counted independently of the head: every element of the checkpoint's DiT tensors (spec §4: the
+  // timestep encoder, the blocks and the final layer, i.e. everything under action_head.model.).
+  auto ck = Checkpoint::open(fixture("fixture_small"), &err);
+  ASSERT_NE(ck, nullptr) << err;
+  std::int64_t want = 0;
+  int dit_tensors = 0;
+  for (const TensorView* t : ck->tensors()) {
+    if (t->name.rfind("action_head.model.", 0) == 0) {
+      want += t->numel();
+      ++dit_tensors;
     }
-    return p;
-  };
-  EXPECT_EQ(dit(h, d.timestep_in, d.out_dim, d.ffn, d.vl_width, d.layers), want);
-  EXPECT_EQ(dit(1536, 256, 1024, 6144, 2048, 32), 1091722240);
+  }
+  ASSERT_GT(dit_tensors, 4 * head->dims().layers) << "the fixture has no DiT tensors under action_head.model.";
+  EXPECT_EQ(head->dit_parameters(), want);
   EXPECT_GT(head->weight_bytes(), static_cast<std::size_t>(want) * 4 / 2);
   EXPECT_GT(head->activation_bytes(), 0u);
 }

@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <cstring>
 #include <deque>
 #include <fstream>
@@ -19,6 +20,7 @@
 #include "demo_types.h"
 #include "pointact/core/cli.h"
 #include "pointact/core/clock.h"
+#include "pointact/core/file_io.h"
 #include "pointact/dds/participant.h"
 #include "pointact/dds/pointactd_peer.h"
 #include "pointact/geometry/calibration_file.h"
@@ -37,11 +39,11 @@ struct Options {
   int vl_width = 48;
 };
 
-std::string read_file(const std::string& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
+// The pointactd log, or why it cannot be shown.
+std::string read_log(const std::string& p) {
+  std::string text;
+  const Status st = core::read_file(p, &text);
+  return st.is_ok() ? text : st.message();
 }
 
 struct Camera {
@@ -121,7 +123,7 @@ bool Demo::start_pointactd(std::string* error) {
   cal.intrinsics_source = "rig ground truth";
   cal.T_base_cam = s.T_base_cam;
   cal.base_extrinsic.method = "rig ground truth";
-  *error = geometry::save_calibration(opt_.out + "/calibration.yaml", cal);
+  *error = geometry::save_calibration(opt_.out + "/calibration.yaml", cal).message();
   if (!error->empty()) return false;
   std::ofstream cfg(opt_.out + "/pointactd.yaml");
   cfg << "# written by pointact-rig demo\nmodel:\n  path: " << opt_.model << "\n  threads: 2\n  max_vl_tokens: 64\n"
@@ -347,7 +349,12 @@ void Demo::print(const EpisodeResult& e) const {
 
 int Demo::run() {
   std::string err;
-  if (std::system(("mkdir -p '" + opt_.out + "'").c_str()) != 0) return 1;
+  std::error_code ec;
+  std::filesystem::create_directories(opt_.out, ec);
+  if (ec) {
+    std::fprintf(stderr, "pointact-rig demo: cannot create %s: %s\n", opt_.out.c_str(), ec.message().c_str());
+    return 1;
+  }
   const Scene s0 = make_tabletop_scene();
   renderer_ = Renderer::create(s0.color.width, s0.color.height, &err);
   if (!renderer_) {
@@ -383,14 +390,14 @@ int Demo::run() {
     if (waitpid(child_, &status, WNOHANG) == child_) {
       child_ = -1;
       std::fprintf(stderr, "pointact-rig demo: pointactd exited at start-up:\n%s",
-                   read_file(opt_.out + "/pointactd.log").c_str());
+                   read_log(opt_.out + "/pointactd.log").c_str());
       return 1;
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
   if (!up) {
     std::fprintf(stderr, "pointact-rig demo: pointactd did not come up within 15 s:\n%s",
-                 read_file(opt_.out + "/pointactd.log").c_str());
+                 read_log(opt_.out + "/pointactd.log").c_str());
     stop_pointactd();
     return 1;
   }

@@ -4,6 +4,7 @@
 //   demo     start pointactd and run pick-and-place episodes against it over loopback DDS
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <cstdlib>
 #include <string>
 #include <vector>
@@ -78,8 +79,11 @@ int render_main(const std::vector<std::string>& args) {
     std::fprintf(stderr, "pointact-rig: %s\n", err.c_str());
     return 1;
   }
-  if (std::system(("mkdir -p '" + out + "/depth' '" + out + "/color'").c_str()) != 0) {
-    std::fprintf(stderr, "pointact-rig: cannot create %s\n", out.c_str());
+  std::error_code ec;
+  std::filesystem::create_directories(out + "/depth", ec);
+  if (!ec) std::filesystem::create_directories(out + "/color", ec);
+  if (ec) {
+    std::fprintf(stderr, "pointact-rig: cannot create %s: %s\n", out.c_str(), ec.message().c_str());
     return 1;
   }
   geometry::Calibration cal;
@@ -88,7 +92,7 @@ int render_main(const std::vector<std::string>& args) {
   cal.intrinsics_source = "rig ground truth";
   cal.T_base_cam = scene.T_base_cam;
   cal.base_extrinsic.method = "rig ground truth";
-  err = geometry::save_calibration(out + "/calibration.yaml", cal);
+  err = geometry::save_calibration(out + "/calibration.yaml", cal).message();
   std::vector<sensors::ReplayFrame> index;
   rig::RgbdFrame f;
   for (int i = 0; i < frames && err.empty(); ++i) {

@@ -6,6 +6,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "demo_types.h"
+#include "pointact/core/json_writer.h"
 #include "pointact/core/percentile.h"
 
 namespace pointact::rig {
@@ -66,58 +67,52 @@ bool write_contact_sheet(const std::string& path, const std::vector<EpisodeResul
 }
 
 namespace {
-std::string vec(const Eigen::Vector3d& v) {
-  char b[96];
-  std::snprintf(b, sizeof b, "[%.4f, %.4f, %.4f]", v.x(), v.y(), v.z());
-  return b;
+void vec(core::JsonWriter* w, const char* key, const Eigen::Vector3d& v) {
+  w->begin_array(key).num(nullptr, v.x()).num(nullptr, v.y()).num(nullptr, v.z()).end_array();
 }
-std::string quote(const std::string& s) {
-  std::string o = "\"";
-  for (char c : s) o += (c == '"' || c == '\\') ? std::string("\\") + c : std::string(1, c);
-  return o + "\"";
+void p50_p99(core::JsonWriter* w, const char* key, const std::vector<double>& v) {
+  w->begin_object(key).num("p50", percentile(v, 50)).num("p99", percentile(v, 99)).end_object();
 }
 }  // namespace
 
 bool write_report_json(const std::string& path, const std::vector<EpisodeResult>& eps, const std::string& machine,
                        const std::string& renderer, bool random_weights, std::string* error) {
+  core::JsonWriter w;
+  w.begin_object();
+  w.str("machine", machine).str("renderer", renderer);
+  w.str("head_weights", random_weights ? "random (no trained demo policy): no task success is claimed" : "trained");
+  w.begin_array("episodes");
+  for (const EpisodeResult& e : eps) {
+    w.begin_object();
+    w.str("name", e.spec.name).str("instruction", e.spec.instruction).integer("episode_id", static_cast<long long>(e.episode_id));
+    w.str("arm_mode", e.spec.mode == ArmMode::kServoToTarget ? "servo_to_target" : "execute_chunks");
+    w.boolean("grounded", e.grounded);
+    w.begin_array("target_px").num(nullptr, e.target_px.u).num(nullptr, e.target_px.v).end_array();
+    w.begin_array("placement_px").num(nullptr, e.placement_px.u).num(nullptr, e.placement_px.v).end_array();
+    vec(&w, "target_m", e.target_m);
+    vec(&w, "target_truth_m", e.truth_target_m);
+    w.num("target_error_mm", e.have_target ? 1e3 * (e.target_m - e.truth_target_m).norm() : -1.0);
+    vec(&w, "placement_m", e.placement_m);
+    vec(&w, "placement_truth_m", e.truth_placement_m);
+    w.num("placement_error_mm", e.have_placement ? 1e3 * (e.placement_m - e.truth_placement_m).norm() : -1.0);
+    w.num("subgoal_switch_s", e.switch_time_s).integer("chunks", e.chunks).integer("motion_chunks", e.motion_chunks);
+    w.boolean("seq_increasing", e.seq_increasing);
+    p50_p99(&w, "head_latency_us", e.inference_us);
+    p50_p99(&w, "chunk_age_ms", e.chunk_age_ms);
+    w.begin_object("tick_latency_us").integer("p50", e.tick_p50_us).integer("p99", e.tick_p99_us).end_object();
+    w.integer("malformed_replies", e.malformed_sent).integer("motion_while_malformed", e.motion_while_malformed);
+    w.boolean("malformed_reason_on_health", e.malformed_reason_seen);
+    vec(&w, "final_tcp_m", e.final_tcp_m);
+    vec(&w, "final_object_m", e.final_object_m);
+    w.num("object_to_placement_mm", e.object_to_placement_mm).num("duration_s", e.duration_s);
+    w.end_object();
+  }
+  w.end_array();
+  w.end_object();
   std::ofstream o(path);
-  if (!o) {
-    *error = path + ": cannot create";
-    return false;
-  }
-  o << "{\n  \"machine\": " << quote(machine) << ",\n  \"renderer\": " << quote(renderer) << ",\n  \"head_weights\": "
-    << quote(random_weights ? "random (no trained demo policy): no task success is claimed" : "trained")
-    << ",\n  \"episodes\": [\n";
-  for (std::size_t i = 0; i < eps.size(); ++i) {
-    const EpisodeResult& e = eps[i];
-    char b[2048];
-    std::snprintf(
-        b, sizeof b,
-        "    {\"name\": %s, \"instruction\": %s, \"episode_id\": %llu, \"arm_mode\": %s, \"grounded\": %s,\n"
-        "     \"target_px\": [%.1f, %.1f], \"placement_px\": [%.1f, %.1f],\n"
-        "     \"target_m\": %s, \"target_truth_m\": %s, \"target_error_mm\": %.2f,\n"
-        "     \"placement_m\": %s, \"placement_truth_m\": %s, \"placement_error_mm\": %.2f,\n"
-        "     \"subgoal_switch_s\": %.3f, \"chunks\": %d, \"motion_chunks\": %d, \"seq_increasing\": %s,\n"
-        "     \"head_latency_us\": {\"p50\": %.0f, \"p99\": %.0f}, \"chunk_age_ms\": {\"p50\": %.2f, \"p99\": %.2f},\n"
-        "     \"tick_latency_us\": {\"p50\": %u, \"p99\": %u},\n"
-        "     \"malformed_replies\": %d, \"motion_while_malformed\": %d, \"malformed_reason_on_health\": %s,\n"
-        "     \"final_tcp_m\": %s, \"final_object_m\": %s, \"object_to_placement_mm\": %.1f, \"duration_s\": %.2f}%s\n",
-        quote(e.spec.name).c_str(), quote(e.spec.instruction).c_str(), static_cast<unsigned long long>(e.episode_id),
-        quote(e.spec.mode == ArmMode::kServoToTarget ? "servo_to_target" : "execute_chunks").c_str(),
-        e.grounded ? "true" : "false", e.target_px.u, e.target_px.v, e.placement_px.u, e.placement_px.v,
-        vec(e.target_m).c_str(), vec(e.truth_target_m).c_str(),
-        e.have_target ? 1e3 * (e.target_m - e.truth_target_m).norm() : -1.0, vec(e.placement_m).c_str(),
-        vec(e.truth_placement_m).c_str(), e.have_placement ? 1e3 * (e.placement_m - e.truth_placement_m).norm() : -1.0,
-        e.switch_time_s, e.chunks, e.motion_chunks, e.seq_increasing ? "true" : "false", percentile(e.inference_us, 50),
-        percentile(e.inference_us, 99), percentile(e.chunk_age_ms, 50), percentile(e.chunk_age_ms, 99), e.tick_p50_us,
-        e.tick_p99_us, e.malformed_sent, e.motion_while_malformed, e.malformed_reason_seen ? "true" : "false",
-        vec(e.final_tcp_m).c_str(), vec(e.final_object_m).c_str(), e.object_to_placement_mm, e.duration_s,
-        i + 1 < eps.size() ? "," : "");
-    o << b;
-  }
-  o << "  ]\n}\n";
+  o << w.text() << "\n";
   if (!o.good()) {
-    *error = path + ": write failed";
+    *error = path + ": cannot write";
     return false;
   }
   return true;

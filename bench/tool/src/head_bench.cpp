@@ -13,7 +13,7 @@
 
 #include "commands.h"
 #include "head_inputs.h"
-#include "json_writer.h"
+#include "pointact/core/json_writer.h"
 #include "machine_report.h"
 #include "pointact/kernels/thread_pool.h"
 #include "pointact/models/gr00t_head.h"
@@ -146,7 +146,7 @@ int run_head(const Options& o) {
     }
   }
 
-  JsonWriter w;
+  core::JsonWriter w;
   w.begin_object();
   w.str("report", "pointact-bench head");
   write_machine(machine, &w);

@@ -29,7 +29,7 @@ MachineFigures measure_machine(const kernels::IsaChoice& isa, const std::vector<
   return m;
 }
 
-void write_machine(const MachineFigures& m, JsonWriter* w) {
+void write_machine(const MachineFigures& m, core::JsonWriter* w) {
   w->begin_object("machine");
   w->str("cpu", m.cpu).integer("cpus", m.cpus).str("isa", kernels::isa_name(m.isa));
   w->str("isa_detected", kernels::isa_name(m.detected));

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "json_writer.h"
+#include "pointact/core/json_writer.h"
 #include "pointact/kernels/isa.h"
 
 namespace pointact::bench {
@@ -22,7 +22,7 @@ struct MachineFigures {
 
 /// Measures the figures for each of `threads` (a few seconds per thread count).
 MachineFigures measure_machine(const kernels::IsaChoice& isa, const std::vector<int>& threads);
-void write_machine(const MachineFigures& m, JsonWriter* w);
+void write_machine(const MachineFigures& m, core::JsonWriter* w);
 /// One line for markdown and logs.
 std::string machine_line(const MachineFigures& m);
 

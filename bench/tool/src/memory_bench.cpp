@@ -12,7 +12,7 @@
 
 #include "commands.h"
 #include "head_inputs.h"
-#include "json_writer.h"
+#include "pointact/core/json_writer.h"
 #include "pointact/bench/machine_probe.h"
 #include "pointact/kernels/isa.h"
 #include "pointact/kernels/thread_pool.h"
@@ -69,7 +69,7 @@ int measure_one(const std::string& ck, int embodiment, const std::string& prec, 
   const double inputs_mb = (in.vl.size() + in.noise.size() + in.state.size() + chunk.size()) * 4 / 1e6;
   const double plan_mb = weights_mb + arena_mb;
   const double grown_mb = ran.anon_mb - before.anon_mb - inputs_mb;
-  JsonWriter w;
+  core::JsonWriter w;
   w.begin_object();
   w.str("checkpoint", ck).integer("horizon", head->dims().horizon).integer("vl_tokens", vl_tokens);
   w.str("precision", prec).integer("threads", threads);
@@ -144,7 +144,7 @@ int run_memory(const Options& o, const char* /*argv0*/) {
     }
   }
   const kernels::IsaChoice isa = kernels::choose_isa_from_env();
-  JsonWriter m;
+  core::JsonWriter m;
   m.begin_object();
   m.str("cpu", cpu_model()).integer("cpus", online_cpus()).str("isa", kernels::isa_name(isa.isa));
   m.end_object();

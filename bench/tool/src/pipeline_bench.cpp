@@ -10,7 +10,7 @@
 
 #include "commands.h"
 #include "head_inputs.h"
-#include "json_writer.h"
+#include "pointact/core/json_writer.h"
 #include "machine_report.h"
 #include "pointact/core/clock.h"
 #include "pointact/geometry/camera_fixtures.h"
@@ -38,7 +38,7 @@ geometry::Calibration bench_calibration() {
 
 double ns_to_us(std::int64_t ns) { return static_cast<double>(ns) / 1e3; }
 
-void write_summary(JsonWriter* w, const char* key, const Summary& s) {
+void write_summary(core::JsonWriter* w, const char* key, const Summary& s) {
   w->begin_object(key);
   w->integer("n", s.n).num("p50", s.p50).num("p90", s.p90).num("p99", s.p99).num("mean", s.mean);
   w->num("min", s.min).num("max", s.max);
@@ -54,7 +54,7 @@ int run_pipeline(const Options& o) {
     return 2;
   }
   const MachineFigures machine = measure_machine(isa, o.threads);
-  JsonWriter w;
+  core::JsonWriter w;
   w.begin_object();
   w.str("report", "pointact-bench pipeline");
   write_machine(machine, &w);

@@ -2,6 +2,7 @@
 
 #include <cctype>
 
+#include "pointact/core/json_writer.h"
 #include "pointact/models/safetensors.h"
 
 namespace pointact::convert {
@@ -12,7 +13,7 @@ std::string to_json(const YAML::Node& n) {
       std::string s = "{";
       bool first = true;
       for (const auto& kv : n) {
-        s += (first ? "" : ",") + models::json_quote(kv.first.as<std::string>()) + ":" + to_json(kv.second);
+        s += (first ? "" : ",") + core::json_quote(kv.first.as<std::string>()) + ":" + to_json(kv.second);
         first = false;
       }
       return s + "}";
@@ -43,7 +44,7 @@ std::string to_json(const YAML::Node& n) {
         while (i < t.size() && std::isdigit(static_cast<unsigned char>(t[i]))) ++i;
         number = i > e;
       }
-      return number && i == t.size() ? t : models::json_quote(t);
+      return number && i == t.size() ? t : core::json_quote(t);
     }
     default:
       return "null";

@@ -1,5 +1,7 @@
 #include "pointact/config/yaml_reader.h"
 
+#include "pointact/core/file_io.h"
+
 #include <cerrno>
 #include <charconv>
 #include <cmath>
@@ -219,12 +221,9 @@ YAML::Node parse_yaml(const std::string& text, const std::string& file) {
 }
 
 std::string read_text_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw YamlError(path + ": cannot open: " + std::strerror(errno));
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) throw YamlError(path + ": read error");
-  return text.str();
+  std::string text;
+  if (const Status st = core::read_file(path, &text); !st.is_ok()) throw YamlError(st.message());
+  return text;
 }
 
 std::string format_double(double value) {

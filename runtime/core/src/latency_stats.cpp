@@ -1,8 +1,8 @@
 #include "pointact/core/latency_stats.h"
 
-#include "pointact/core/percentile.h"
-
 #include <algorithm>
+
+#include "pointact/core/percentile.h"
 
 namespace pointact::core {
 

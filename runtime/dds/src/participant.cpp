@@ -1,8 +1,8 @@
 #include "pointact/dds/participant.h"
 
+#include "pointact/core/file_io.h"
+
 #include <cstdio>
-#include <fstream>
-#include <sstream>
 
 namespace pointact::dds {
 
@@ -31,16 +31,12 @@ Status Participant::create(const DdsSettings& settings) {
   if (settings.profile != "default") {
     xml = builtin_profile_xml(settings.profile);
     if (xml.empty()) {
-      std::ifstream in(settings.profile);
-      if (!in) {
+      if (!core::read_file(settings.profile, &xml).is_ok()) {
         return Status::error(StatusCode::kNotFound,
                              "dds.profile: '%s' is neither a shipped profile (loopback, robot, default) nor a "
                              "readable XML file",
                              settings.profile.c_str());
       }
-      std::ostringstream ss;
-      ss << in.rdbuf();
-      xml = ss.str();
     }
     domain_ = dds_create_domain(domain_id, xml.c_str());
     if (domain_ < 0) {

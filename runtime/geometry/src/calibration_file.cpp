@@ -1,5 +1,7 @@
 #include "pointact/geometry/calibration_file.h"
 
+#include "pointact/core/file_io.h"
+
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -86,10 +88,10 @@ std::string quoted(const std::string& s) {
 
 }  // namespace
 
-std::string parse_calibration(const std::string& text, const std::string& file, Calibration* out) {
+Status parse_calibration(const std::string& text, const std::string& file, Calibration* out) {
   try {
     const YAML::Node doc = config::parse_yaml(text, file);
-    if (!doc || doc.IsNull()) return file + ": empty calibration file";
+    if (!doc || doc.IsNull()) return Status::error(StatusCode::kFormat, "%s: empty calibration file", file.c_str());
     MapReader root(doc, "", file);
     const int version = root.integer("format_version", 1, 1000);
     if (version != kCalibrationFormatVersion) {
@@ -130,20 +132,18 @@ std::string parse_calibration(const std::string& text, const std::string& file, 
     }
     root.finish();
     *out = std::move(c);
-    return "";
+    return Status::ok();
   } catch (const config::YamlError& e) {
-    return e.what();
+    return Status::error(StatusCode::kFormat, "%s", e.what());
   } catch (const YAML::Exception& e) {
-    return file + ": " + e.what();
+    return Status::error(StatusCode::kFormat, "%s: %s", file.c_str(), e.what());
   }
 }
 
-std::string load_calibration(const std::string& path, Calibration* out) {
-  try {
-    return parse_calibration(config::read_text_file(path), path, out);
-  } catch (const config::YamlError& e) {
-    return e.what();
-  }
+Status load_calibration(const std::string& path, Calibration* out) {
+  std::string text;
+  POINTACT_RETURN_IF_ERROR(core::read_file(path, &text));
+  return parse_calibration(text, path, out);
 }
 
 std::string calibration_to_yaml(const Calibration& c) {
@@ -181,18 +181,20 @@ std::string calibration_to_yaml(const Calibration& c) {
   return out.str();
 }
 
-std::string save_calibration(const std::string& path, const Calibration& calibration) {
+Status save_calibration(const std::string& path, const Calibration& calibration) {
   const std::string tmp = path + ".tmp";
   {
     std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    if (!f) return path + ": cannot write";
+    if (!f) return Status::error(StatusCode::kIoError, "%s: cannot write", path.c_str());
     f << calibration_to_yaml(calibration);
     f.flush();
-    if (!f) return path + ": write failed";
+    if (!f) return Status::error(StatusCode::kIoError, "%s: write failed", path.c_str());
   }
   // Rename so a crash mid-write never leaves a half-written calibration behind.
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) return path + ": cannot replace (rename failed)";
-  return "";
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    return Status::error(StatusCode::kIoError, "%s: cannot replace (rename failed)", path.c_str());
+  }
+  return Status::ok();
 }
 
 }  // namespace pointact::geometry

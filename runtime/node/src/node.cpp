@@ -104,8 +104,7 @@ Status Node::create(const NodeConfig& cfg, std::unique_ptr<Node>* out, std::stri
   std::string lines;
   auto say = [&lines](const std::string& s) { lines += s + "\n"; };
 
-  const std::string calib_err = geometry::load_calibration(cfg.calibration_path, &m.calib);
-  if (!calib_err.empty()) return Status::error(StatusCode::kFormat, "%s", calib_err.c_str());
+  POINTACT_RETURN_IF_ERROR(geometry::load_calibration(cfg.calibration_path, &m.calib));
   const geometry::Intrinsics& k = m.calib.color;
   const auto t = m.calib.T_base_cam.translation();
   char buf[256];

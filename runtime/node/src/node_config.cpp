@@ -1,5 +1,7 @@
 #include "pointact/node/node_config.h"
 
+#include "pointact/core/file_io.h"
+
 #include <algorithm>
 #include <cstdlib>
 
@@ -18,8 +20,8 @@ std::int64_t ms_to_ns(double ms) { return static_cast<std::int64_t>(ms * 1e6); }
 
 }  // namespace
 
-std::string parse_node_config(const std::string& text, const std::string& file, const std::string& base,
-                              NodeConfig* c) {
+Status parse_node_config(const std::string& text, const std::string& file, const std::string& base,
+                         NodeConfig* c) {
   using config::MapReader;
   try {
     MapReader root(config::parse_yaml(text, file), "", file);
@@ -147,18 +149,14 @@ std::string parse_node_config(const std::string& text, const std::string& file, 
     }
     root.finish();
   } catch (const config::YamlError& e) {
-    return e.what();
+    return Status::error(StatusCode::kFormat, "%s", e.what());
   }
-  return "";
+  return Status::ok();
 }
 
-std::string load_node_config(const std::string& path, NodeConfig* out) {
+Status load_node_config(const std::string& path, NodeConfig* out) {
   std::string text;
-  try {
-    text = config::read_text_file(path);
-  } catch (const config::YamlError& e) {
-    return e.what();
-  }
+  POINTACT_RETURN_IF_ERROR(core::read_file(path, &text));
   const auto slash = path.rfind('/');
   return parse_node_config(text, path, slash == std::string::npos ? "." : path.substr(0, slash), out);
 }

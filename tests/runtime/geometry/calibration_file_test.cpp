@@ -51,12 +51,12 @@ std::string replaced(std::string text, const std::string& from, const std::strin
 
 std::string error_for(const std::string& text) {
   Calibration c;
-  return parse_calibration(text, "calib.yaml", &c);
+  return parse_calibration(text, "calib.yaml", &c).message();
 }
 
 TEST(CalibrationFile, ParsesAGoodFile) {
   Calibration c;
-  ASSERT_EQ(parse_calibration(kGood, "calib.yaml", &c), "");
+  ASSERT_TRUE(parse_calibration(kGood, "calib.yaml", &c).is_ok());
   EXPECT_EQ(c.camera_name, "d435_front");
   EXPECT_EQ(c.color.width, 640);
   EXPECT_EQ(c.color.model, DistortionModel::kInverseBrownConrady);
@@ -73,7 +73,7 @@ TEST(CalibrationFile, ParsesAGoodFile) {
 
 TEST(CalibrationFile, WriteReadIsLossless) {
   Calibration a;
-  ASSERT_EQ(parse_calibration(kGood, "calib.yaml", &a), "");
+  ASSERT_TRUE(parse_calibration(kGood, "calib.yaml", &a).is_ok());
   // Values without short decimal forms, to catch any precision loss in the writer.
   a.color.fx = 612.40512345678901;
   a.color.coeffs = {-0.0553, 0.0651, 1.0 / 3.0, -2e-5, 1e-300};
@@ -82,9 +82,9 @@ TEST(CalibrationFile, WriteReadIsLossless) {
   a.base_extrinsic.residual_rotation_deg.reset();
   a.camera_name = "cam \"quoted\" name";
   const std::string path = ::testing::TempDir() + "pointact_calib_roundtrip.yaml";
-  ASSERT_EQ(save_calibration(path, a), "");
+  ASSERT_TRUE(save_calibration(path, a).is_ok());
   Calibration b;
-  ASSERT_EQ(load_calibration(path, &b), "");
+  ASSERT_TRUE(load_calibration(path, &b).is_ok());
   EXPECT_EQ(b.camera_name, a.camera_name);
   EXPECT_EQ(b.color.fx, a.color.fx);
   EXPECT_EQ(b.color.coeffs, a.color.coeffs);
@@ -156,7 +156,7 @@ TEST(CalibrationFile, MalformedFilesGiveMessagesNamingFieldExpectedAndFound) {
 
 TEST(CalibrationFile, MissingFileIsNamed) {
   Calibration c;
-  const std::string err = load_calibration("/nonexistent/dir/calib.yaml", &c);
+  const std::string err = load_calibration("/nonexistent/dir/calib.yaml", &c).message();
   EXPECT_NE(err.find("/nonexistent/dir/calib.yaml"), std::string::npos) << err;
   EXPECT_NE(err.find("cannot open"), std::string::npos) << err;
 }

@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <functional>
 #include <mutex>
 #include <string>
@@ -35,10 +36,12 @@ inline std::string model_path() {
 
 inline std::string make_world(const std::string& name) {
   const std::string dir = std::string(::testing::TempDir()) + "/pointact_node_" + name;
-  std::system(("rm -rf '" + dir + "' && mkdir -p '" + dir + "/replay/depth' '" + dir + "/replay/color'").c_str());
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir + "/replay/depth");
+  std::filesystem::create_directories(dir + "/replay/color");
   const geometry::Calibration c = test_calibration();
-  EXPECT_EQ(geometry::save_calibration(dir + "/calibration.yaml", c), "");
-  EXPECT_EQ(geometry::save_calibration(dir + "/replay/calibration.yaml", c), "");
+  EXPECT_TRUE(geometry::save_calibration(dir + "/calibration.yaml", c).is_ok());
+  EXPECT_TRUE(geometry::save_calibration(dir + "/replay/calibration.yaml", c).is_ok());
   std::vector<std::uint16_t> depth(kW * kH, kTableMm);
   for (int v = 0; v < kH; ++v)
     for (int u = 0; u < kHoleCols; ++u) depth[v * kW + u] = 0;

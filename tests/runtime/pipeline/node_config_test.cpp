@@ -6,7 +6,7 @@ namespace pointact::node {
 namespace {
 
 std::string parse(const std::string& text, NodeConfig* c) {
-  return parse_node_config(text, "pointactd.yaml", "/cfg", c);
+  return parse_node_config(text, "pointactd.yaml", "/cfg", c).message();
 }
 
 TEST(NodeConfig, MinimalConfigGetsDocumentedDefaultsAndResolvedPaths) {
@@ -23,7 +23,7 @@ TEST(NodeConfig, MinimalConfigGetsDocumentedDefaultsAndResolvedPaths) {
 
 TEST(NodeConfig, ShippedExampleParses) {
   NodeConfig c;
-  EXPECT_EQ(load_node_config(POINTACT_EXAMPLE_CONFIG, &c), "");
+  EXPECT_TRUE(load_node_config(POINTACT_EXAMPLE_CONFIG, &c).is_ok());
   EXPECT_EQ(c.sensor_source, "replay");
   EXPECT_TRUE(c.realtime.cpus.empty());
 }

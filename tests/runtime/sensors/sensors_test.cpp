@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <filesystem>
+
 #include <cstdlib>
 #include <fstream>
 #include <thread>
@@ -16,7 +18,8 @@ namespace {
 
 std::string tmp(const std::string& name) {
   const std::string d = std::string(::testing::TempDir()) + "/pointact_sensors_" + name;
-  std::system(("rm -rf '" + d + "' && mkdir -p '" + d + "'").c_str());
+  std::filesystem::remove_all(d);
+  std::filesystem::create_directories(d);
   return d;
 }
 
@@ -125,7 +128,8 @@ TEST(ReplayFolder, IndexErrorsNameTheLineAndTheProblem) {
 
 TEST(ReplaySource, PlaysFramesWithRebasedStampsIntoTheHistory) {
   const std::string d = tmp("replay_play");
-  std::system(("mkdir -p '" + d + "/depth' '" + d + "/color'").c_str());
+  std::filesystem::create_directories(d + "/depth");
+  std::filesystem::create_directories(d + "/color");
   std::vector<ReplayFrame> frames;
   for (int i = 0; i < 3; ++i) {
     std::vector<std::uint16_t> z(8 * 4, static_cast<std::uint16_t>(500 + i));

@@ -79,7 +79,6 @@ struct TensorToWrite {
 std::string write_safetensors(const std::string& path, const std::vector<TensorToWrite>& tensors,
                               const std::map<std::string, std::string>& metadata);
 
-/// Serialises a string as a JSON string literal (quotes and escapes).
-std::string json_quote(const std::string& s);
+
 
 }  // namespace pointact::models

@@ -6,6 +6,7 @@
 #include <optional>
 #include <string>
 
+#include "pointact/core/status.h"
 #include "pointact/geometry/intrinsics.h"
 #include "pointact/geometry/rigid_transform.h"
 
@@ -31,13 +32,13 @@ struct Calibration {
   ExtrinsicProvenance base_extrinsic;
 };
 
-/// Parses calibration YAML text; `file` names it in messages. Returns an empty string on success,
-/// else the error message (and leaves *out unspecified).
-std::string parse_calibration(const std::string& text, const std::string& file, Calibration* out);
-std::string load_calibration(const std::string& path, Calibration* out);
+/// Parses calibration YAML text; `file` names it in messages. An error ("file:line: field 'a.b':
+/// expected …, found …") leaves *out unspecified.
+Status parse_calibration(const std::string& text, const std::string& file, Calibration* out);
+Status load_calibration(const std::string& path, Calibration* out);
 
 /// Writes every field with round-trip precision, so load(save(c)) == c exactly.
 std::string calibration_to_yaml(const Calibration& calibration);
-std::string save_calibration(const std::string& path, const Calibration& calibration);
+Status save_calibration(const std::string& path, const Calibration& calibration);
 
 }  // namespace pointact::geometry

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "pointact/core/realtime.h"
+#include "pointact/core/status.h"
 #include "pointact/dds/participant.h"
 #include "pointact/dds_camera/dds_camera_source.h"
 #include "pointact/pipeline/pipeline.h"
@@ -34,9 +35,9 @@ struct NodeConfig {
 };
 
 /// Reads and validates `path`. "" on success, else "file:line: field 'a.b': ..." .
-std::string load_node_config(const std::string& path, NodeConfig* out);
+Status load_node_config(const std::string& path, NodeConfig* out);
 /// The same from text (named `file` in messages; relative paths against `base_dir`).
-std::string parse_node_config(const std::string& text, const std::string& file, const std::string& base_dir,
-                              NodeConfig* out);
+Status parse_node_config(const std::string& text, const std::string& file, const std::string& base_dir,
+                         NodeConfig* out);
 
 }  // namespace pointact::node

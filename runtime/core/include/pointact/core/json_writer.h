@@ -1,5 +1,6 @@
-// A minimal streaming JSON writer for benchmark reports: objects, arrays, numbers, strings. Keeps the
-// bench free of a JSON library (yaml-cpp reads JSON; nothing here needs to).
+// The one JSON writer of pointact: a streaming writer (objects, arrays, numbers, strings) for reports,
+// and json_quote for the strings other writers embed (device-model metadata, safetensors headers).
+// Every string is escaped, control characters included; a non-finite number is written as null.
 #pragma once
 
 #include <cmath>
@@ -7,7 +8,11 @@
 #include <string>
 #include <vector>
 
-namespace pointact::bench {
+namespace pointact::core {
+
+/// `s` as a JSON string literal, quotes included.
+std::string json_quote(const std::string& s);
+
 
 class JsonWriter {
  public:
@@ -38,20 +43,7 @@ class JsonWriter {
   }
   JsonWriter& str(const char* key, const std::string& v) {
     prefix(key);
-    out_ += '"';
-    for (const char c : v) {
-      if (c == '"' || c == '\\') {
-        out_ += '\\';
-        out_ += c;
-      } else if (static_cast<unsigned char>(c) < 0x20) {
-        char b[8];
-        std::snprintf(b, sizeof b, "\\u%04x", c);
-        out_ += b;
-      } else {
-        out_ += c;
-      }
-    }
-    out_ += '"';
+    out_ += json_quote(v);
     return *this;
   }
   const std::string& text() const { return out_; }
@@ -78,13 +70,12 @@ class JsonWriter {
       out_.append(2 * first_.size(), ' ');
     }
     if (key != nullptr) {
-      out_ += '"';
-      out_ += key;
-      out_ += "\": ";
+      out_ += json_quote(key);
+      out_ += ": ";
     }
   }
   std::string out_;
   std::vector<bool> first_;
 };
 
-}  // namespace pointact::bench
+}  // namespace pointact::core

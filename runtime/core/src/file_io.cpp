@@ -1,0 +1,20 @@
+#include "pointact/core/file_io.h"
+
+#include <cerrno>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+namespace pointact::core {
+
+Status read_file(const std::string& path, std::string* out) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return Status::error(StatusCode::kNotFound, "%s: cannot open: %s", path.c_str(), std::strerror(errno));
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) return Status::error(StatusCode::kIoError, "%s: read error", path.c_str());
+  *out = text.str();
+  return Status::ok();
+}
+
+}  // namespace pointact::core
