@@ -29,7 +29,9 @@ pointact_library(calibration
   PRIVATE_DEPS pointact::yaml_cpp)
 target_include_directories(calibration SYSTEM PUBLIC ${POINTACT_CALIB_OPENCV_INCLUDE})
 
-add_executable(pointact-calib tool/main.cpp tool/report.cpp tool/capture.cpp)
+add_executable(pointact-calib
+  tool/main.cpp tool/cli_common.cpp tool/cmd_intrinsics.cpp tool/cmd_handeye.cpp tool/cmd_depthcheck.cpp
+  tool/cmd_lift.cpp tool/cmd_camera_info.cpp tool/cmd_synth.cpp tool/capture.cpp tool/report.cpp)
 target_link_libraries(pointact-calib PRIVATE pointact::calibration pointact::geometry pointact::sensors pointact::dds pointact::dds_camera
                       pointact::msgs pointact::core pointact_warnings)
 install(TARGETS pointact-calib RUNTIME DESTINATION bin COMPONENT tools)

@@ -28,15 +28,21 @@ done
 mapfile -t units < <(printf '%s\n' "${sources[@]}" | grep -E '\.(cpp|cc)$' |
                      while read -r f; do grep -q "\"file\": \"$PWD/$f\"" "$build/compile_commands.json" && echo "$f"; done)
 echo "clang-tidy: ${#units[@]} translation units (progress: one dot per file)"
-log=$(mktemp)
-trap 'rm -f "$log"' EXIT
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+# clang-tidy parses with clang: drop the GCC-only flags of the GCC build's compile database.
+sed -e 's/ -fvect-cost-model=dynamic//g' -e 's/ -Wno-maybe-uninitialized//g' "$build/compile_commands.json" \
+  > "$tmp/compile_commands.json"
+# Our headers only: generated code (build/, the IDL's C) and system headers are not ours to lint.
+filter="^$PWD/(runtime|kernels|models|firmware|calibration|bench|tests)/"
 printf '%s\n' "${units[@]}" |
-  xargs -P 2 -I{} sh -c 'clang-tidy -p "$1" --quiet "$2" 2>/dev/null | grep -E "(warning|error):" ; printf . >&2' _ "$build" {} |
-  sort -u > "$log" || true
+  xargs -P 2 -I{} sh -c 'clang-tidy -p "$1" --header-filter="$2" --quiet "$3" 2>/dev/null | grep -E "(warning|error):" ; printf . >&2' \
+    _ "$tmp" "$filter" {} |
+  sort -u > "$tmp/findings" || true
 echo >&2
-if [[ -s $log ]]; then
-  cat "$log"
-  echo "lint.sh: $(wc -l < "$log") clang-tidy findings" >&2
+if [[ -s $tmp/findings ]]; then
+  cat "$tmp/findings"
+  echo "lint.sh: $(wc -l < "$tmp/findings") clang-tidy findings" >&2
   exit 1
 fi
 echo "lint: clean"

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <exception>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <string>
@@ -30,7 +31,8 @@ const Series kSeries[] = {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+namespace {
+int run(int argc, char** argv) {
   if (argc != 3 || std::string(argv[1]) == "--help") {
     std::fprintf(argc == 2 ? stdout : stderr, "Usage: pointact-bench-chart COMPARE.json OUT.png\n");
     return argc == 2 ? 0 : 2;
@@ -112,4 +114,15 @@ int main(int argc, char** argv) {
   }
   std::printf("wrote %s\n", argv[2]);
   return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return run(argc, argv);
+  } catch (const std::exception& e) {  // yaml-cpp conversions, OpenCV: a message, never an abort
+    std::fprintf(stderr, "pointact-bench-chart: %s\n", e.what());
+    return 1;
+  }
 }

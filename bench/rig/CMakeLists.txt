@@ -18,7 +18,8 @@ pointact_library(rig
   PRIVATE_DEPS ${POINTACT_EGL_LIB} ${POINTACT_GLES_LIB} ${_rig_opencv})
 target_include_directories(rig SYSTEM PRIVATE ${POINTACT_RIG_OPENCV_INCLUDE})
 
-add_executable(pointact-rig tool/main.cpp tool/demo.cpp tool/report.cpp)
+add_executable(pointact-rig tool/main.cpp tool/demo.cpp tool/serve.cpp tool/camera_publisher.h tool/pointactd_process.cpp
+              tool/report.cpp)
 target_include_directories(pointact-rig SYSTEM PRIVATE ${POINTACT_RIG_OPENCV_INCLUDE})
 target_link_libraries(pointact-rig PRIVATE pointact::rig pointact::dds pointact::sensors pointact::geometry
                       pointact::config ${_rig_opencv} pointact_warnings)

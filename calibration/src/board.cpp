@@ -101,7 +101,8 @@ std::string board_to_string(const BoardSpec& b) {
 
 cv::Point3f corner_object_point(const BoardSpec& b, int id) {
   const int cols = b.squares_x - 1;
-  return {static_cast<float>((id % cols + 1) * b.square_m), static_cast<float>((id / cols + 1) * b.square_m), 0.0f};
+  const int col = id % cols, row = id / cols;  // integer grid position, then metres
+  return {static_cast<float>((col + 1) * b.square_m), static_cast<float>((row + 1) * b.square_m), 0.0f};
 }
 
 BoardDetection detect_board(const BoardSpec& b, const cv::Mat& image, int min_corners) {

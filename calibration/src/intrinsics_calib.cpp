@@ -75,6 +75,7 @@ std::string calibrate_intrinsics(const BoardSpec& board, const std::vector<Board
   if (std::string e = solve(&run); !e.empty()) return e;
   // Outlier views: far above the others (a mis-ordered or blurred detection), then one more solve.
   std::vector<double> rms;
+  rms.reserve(index.size());
   for (const int i : index) rms.push_back(res.views[i].rms_px);
   std::vector<double> sorted = rms;
   std::sort(sorted.begin(), sorted.end());

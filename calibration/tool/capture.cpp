@@ -1,5 +1,3 @@
-#include "capture.h"
-
 #include <poll.h>
 #include <unistd.h>
 
@@ -16,6 +14,7 @@
 #include <thread>
 #include <vector>
 
+#include "commands.h"
 #include "pointact/calibration/handeye.h"
 #include "pointact/core/cli.h"
 #include "pointact/core/clock.h"
@@ -76,21 +75,21 @@ int cmd_capture(int argc, char** argv) {
       return 2;
     }
     const std::string v = argv[++i];
-    if (k == "--calib")
+    if (k == "--calib") {
       calib_path = v;
-    else if (k == "--out")
+    } else if (k == "--out") {
       out_dir = v;
-    else if (k == "--interval")
+    } else if (k == "--interval") {
       interval_s = core::number_arg("pointact-calib capture", "--interval", v, 0.0, 3600.0);
-    else if (k == "--count")
+    } else if (k == "--count") {
       count = static_cast<int>(core::int_arg("pointact-calib capture", "--count", v, 1, 100000));
-    else if (k == "--domain")
+    } else if (k == "--domain") {
       domain = static_cast<int>(core::int_arg("pointact-calib capture", "--domain", v, 0, 232));
-    else if (k == "--profile")
+    } else if (k == "--profile") {
       profile = v;
-    else if (k == "--max-skew-ms")
+    } else if (k == "--max-skew-ms") {
       max_skew_ms = core::number_arg("pointact-calib capture", "--max-skew-ms", v, 0.0, 10000.0);
-    else {
+    } else {
       std::fprintf(stderr, "pointact-calib capture: unknown option '%s'\n%s", k.c_str(), kCaptureUsage);
       return 2;
     }

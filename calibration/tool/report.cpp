@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <utility>
 
 namespace pointact::calibration {
 namespace {
@@ -11,7 +12,7 @@ namespace {
 const auto kFont = cv::FONT_HERSHEY_SIMPLEX;
 
 void text(cv::Mat& img, const std::string& s, int x, int y, double scale = 0.45, cv::Scalar c = {0, 0, 0}) {
-  cv::putText(img, s, {x, y}, kFont, scale, c, 1, cv::LINE_AA);
+  cv::putText(img, s, {x, y}, kFont, scale, std::move(c), 1, cv::LINE_AA);
 }
 
 cv::Mat bgr(const cv::Mat& m) {

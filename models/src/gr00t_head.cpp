@@ -43,6 +43,224 @@ bool compute_step_constants(Gr00tHead::Impl& m) {
   return ok;
 }
 
+namespace {
+
+// One pass of the head, described once and walked two ways: RunExec performs every op (run()), CostExec
+// only counts what each linear and attention would do (cost()). The same traversal serves both, so the
+// benchmark floors cannot drift from what run() does.
+struct Pass {
+  const Gr00tHeadInputs* in = nullptr;  // null when counting
+  kernels::ThreadPool* pool = nullptr;
+  int num_vl = 0;
+  bool new_vl = true;                   // vlln and the cross-attention K/V run this call
+  bool spatial = true;                  // the spatial MLP runs (a displacement is given)
+  int text_keys = -1, image_keys = -1;  // counting: attended keys of the text / image blocks (−1: num_vl)
+};
+
+struct RunExec {
+  bool ok = true;  // every kernel call must accept its operands (all packed for one ISA)
+  bool attention_ok = true;
+  template <class F>
+  void linear(const Linear&, double, F&& call) {
+    ok &= call();
+  }
+  template <class F>
+  void compute(F&& f) {
+    f();
+  }
+  template <class F>
+  void attention(double, double, F&& call) {
+    attention_ok &= call();
+  }
+};
+
+struct CostExec {
+  Gr00tHeadCost c;
+  double hidden = 0;
+  template <class F>
+  void linear(const Linear& l, double rows, F&&) {
+    if (l.out <= 0) return;
+    (l.kind == Kind::kW8A8 ? c.int8_macs : c.fp32_macs) += rows * l.in * l.out;
+    // Each application streams the packed weights (far larger than the caches).
+    c.weight_bytes += static_cast<double>(l.packed_bytes);
+  }
+  template <class F>
+  void compute(F&&) {}
+  template <class F>
+  void attention(double queries, double keys, F&&) {
+    c.fp32_macs += 2.0 * queries * keys * hidden;  // Q·Kᵀ and P·V over all heads
+  }
+};
+
+template <class Exec>
+void forward(Gr00tHead::Impl& m, const Pass& p, Exec& x) {
+  const Gr00tHeadDims& d = m.d;
+  const Gr00tHeadInputs* in = p.in;
+  kernels::ThreadPool* pool = p.pool;
+  const int hd = d.hidden, H = d.horizon, T = 1 + H, Lv = p.num_vl;
+
+  // Once per VL sample: vlln and the cross-attention K/V (constant across the Euler steps and across ticks
+  // until the backbone sends a new sample). Once per call: masks, state token, the spatial embedding.
+  if (p.new_vl) {
+    x.compute([&] {
+      kernels::layer_norm(in->vl, Lv, d.vl_width, d.vl_width, m.vlln_w.data(), m.vlln_b.data(), 1e-5f, m.vl.data(),
+                          d.vl_width);
+    });
+  }
+  x.compute([&] {
+    for (int t = 0; t < Lv; ++t) {
+      const bool att = in->attention_mask[t] != 0, img = in->image_mask[t] != 0;
+      m.mask_text[t] = (!img && att) ? 1 : 0;
+      m.mask_image[t] = (img && att) ? 1 : 0;
+    }
+  });
+  x.linear(m.state1, 1, [&] {
+    return apply(m.state1, in->state, 1, d.state_dim, m.h.data(), d.state_hidden, Activation::kRelu, m.qws, pool);
+  });
+  x.linear(m.state2, 1, [&] {
+    return apply(m.state2, m.h.data(), 1, d.state_hidden, m.state_feat.data(), hd, Activation::kNone, m.qws, pool);
+  });
+  if (p.new_vl) {
+    int c = 0;
+    for (const auto& blk : m.blocks) {
+      if (!blk.cross) continue;
+      x.linear(blk.k, Lv, [&] {
+        return apply(blk.k, m.vl.data(), Lv, d.vl_width, m.cross_k[c].data(), hd, Activation::kNone, m.qws, pool);
+      });
+      x.linear(blk.v, Lv, [&] {
+        return apply(blk.v, m.vl.data(), Lv, d.vl_width, m.cross_v[c].data(), hd, Activation::kNone, m.qws, pool);
+      });
+      ++c;
+    }
+    x.compute([&] {
+      m.cached_vl_sample = in->vl_sample_id;
+      m.cached_num_vl = Lv;
+    });
+  }
+  x.compute([&] { std::fill(m.zspatial.begin(), m.zspatial.end(), 0.0f); });
+  if (p.spatial && d.spatial_hidden > 0) {
+    x.linear(m.sp1, 1, [&] {
+      return apply(m.sp1, in->displacement_m, 1, 3, m.spatial_h.data(), d.spatial_hidden, Activation::kRelu, m.qws,
+                   pool);
+    });
+    x.linear(m.sp2, 1, [&] {
+      return apply(m.sp2, m.spatial_h.data(), 1, d.spatial_hidden, m.zspatial.data(), hd, Activation::kNone, m.qws,
+                   pool);
+    });
+  }
+
+  x.compute([&] { std::copy(in->noise, in->noise + static_cast<std::size_t>(H) * d.action_dim, m.x.begin()); });
+  const float scale = 1.0f / std::sqrt(static_cast<float>(d.head_dim));
+  for (int step = 0; step < d.num_steps; ++step) {
+    const float* temb = m.temb_steps.data() + static_cast<std::size_t>(step) * hd;
+    const float* tau = m.tau_steps.data() + static_cast<std::size_t>(step) * hd;
+    x.compute([&] {
+      // The paper's injection: every AdaLN consumer regresses from cond = temb + z_spatial.
+      for (int c = 0; c < hd; ++c) m.cond[c] = temb[c] + m.zspatial[c];
+      std::copy(m.cond.begin(), m.cond.end(), m.silu_cond.begin());
+      kernels::silu(m.silu_cond.data(), m.silu_cond.size());
+      std::copy(temb, temb + hd, m.silu_temb.begin());  // for consumers the metadata leaves without injection
+      kernels::silu(m.silu_temb.data(), m.silu_temb.size());
+    });
+
+    // Action encoder: W3(swish(W2([W1(x), τ]))) + pos; τ = [sin, cos], f_i = e^(−i·ln(1e4)/half).
+    x.linear(m.act1, H, [&] {
+      return apply(m.act1, m.x.data(), H, d.action_dim, m.a.data(), hd, Activation::kNone, m.qws, pool);
+    });
+    x.compute([&] {
+      for (int r = 0; r < H; ++r) {
+        std::copy(m.a.begin() + static_cast<std::ptrdiff_t>(r) * hd,
+                  m.a.begin() + static_cast<std::ptrdiff_t>(r + 1) * hd,
+                  m.catbuf.begin() + static_cast<std::ptrdiff_t>(r) * 2 * hd);
+        std::copy(tau, tau + hd, m.catbuf.begin() + static_cast<std::ptrdiff_t>(r) * 2 * hd + hd);
+      }
+    });
+    x.linear(m.act2, H,
+             [&] { return apply(m.act2, m.catbuf.data(), H, 2 * hd, m.h.data(), hd, Activation::kSilu, m.qws, pool); });
+    float* af = m.z.data() + hd;  // action tokens follow the state token
+    x.linear(m.act3, H, [&] { return apply(m.act3, m.h.data(), H, hd, af, hd, Activation::kNone, m.qws, pool); });
+    x.compute([&] {
+      kernels::add_inplace(af, m.pos_emb.data(), static_cast<std::size_t>(H) * hd);
+      std::copy(m.state_feat.begin(), m.state_feat.end(), m.z.begin());
+    });
+
+    int cross_index = 0;
+    for (const auto& blk : m.blocks) {
+      x.linear(blk.ada, 1, [&] {
+        return apply(blk.ada, blk.spatial ? m.silu_cond.data() : m.silu_temb.data(), 1, hd, m.mod.data(), 2 * hd,
+                     Activation::kNone, m.qws, pool);
+      });
+      // Blocks: scale = e[:hidden], shift = e[hidden:].
+      x.compute([&] {
+        kernels::layer_norm(m.z.data(), T, hd, hd, nullptr, nullptr, 1e-5f, m.hn.data(), hd);
+        kernels::adaln_modulate(m.hn.data(), T, hd, hd, m.mod.data(), m.mod.data() + hd);
+      });
+      x.linear(blk.q, T,
+               [&] { return apply(blk.q, m.hn.data(), T, hd, m.q.data(), hd, Activation::kNone, m.qws, pool); });
+      kernels::AttentionShape shape{T, T, d.heads, d.head_dim, hd, hd, hd, hd};
+      const float* kk = m.kv_k.data();
+      const float* vv = m.kv_v.data();
+      const std::uint8_t* mask = nullptr;
+      double keys = T;
+      if (blk.cross) {
+        shape.num_keys = Lv;
+        kk = m.cross_k[cross_index].data();
+        vv = m.cross_v[cross_index].data();
+        mask = blk.mask == KeyMask::kText ? m.mask_text : m.mask_image;
+        const int attended = blk.mask == KeyMask::kText ? p.text_keys : p.image_keys;
+        keys = attended >= 0 ? attended : Lv;
+        ++cross_index;
+      } else {
+        x.linear(blk.k, T,
+                 [&] { return apply(blk.k, m.hn.data(), T, hd, m.kv_k.data(), hd, Activation::kNone, m.qws, pool); });
+        x.linear(blk.v, T,
+                 [&] { return apply(blk.v, m.hn.data(), T, hd, m.kv_v.data(), hd, Activation::kNone, m.qws, pool); });
+      }
+      x.attention(T, keys, [&] {
+        return kernels::attention(shape, m.q.data(), kk, vv, mask, scale, m.attn.data(), m.scratch.data(), pool, m.isa);
+      });
+      x.linear(blk.o, T,
+               [&] { return apply(blk.o, m.attn.data(), T, hd, m.tmp.data(), hd, Activation::kNone, m.qws, pool); });
+      x.compute([&] {
+        kernels::add_inplace(m.z.data(), m.tmp.data(), static_cast<std::size_t>(T) * hd);
+        kernels::layer_norm(m.z.data(), T, hd, hd, nullptr, nullptr, 1e-5f, m.hn.data(), hd);
+      });
+      x.linear(blk.ff0, T, [&] {
+        return apply(blk.ff0, m.hn.data(), T, hd, m.ff.data(), d.ffn, Activation::kGeluTanh, m.qws, pool);
+      });
+      x.linear(blk.ff2, T,
+               [&] { return apply(blk.ff2, m.ff.data(), T, d.ffn, m.tmp.data(), hd, Activation::kNone, m.qws, pool); });
+      x.compute([&] { kernels::add_inplace(m.z.data(), m.tmp.data(), static_cast<std::size_t>(T) * hd); });
+    }
+    // Final layer: shift = e[:hidden], scale = e[hidden:] (the opposite order from the blocks).
+    x.linear(m.proj_out_1, 1, [&] {
+      return apply(m.proj_out_1, m.final_spatial ? m.silu_cond.data() : m.silu_temb.data(), 1, hd, m.mod.data(), 2 * hd,
+                   Activation::kNone, m.qws, pool);
+    });
+    x.compute([&] {
+      kernels::layer_norm(m.z.data(), T, hd, hd, nullptr, nullptr, 1e-6f, m.hn.data(), hd);
+      kernels::adaln_modulate(m.hn.data(), T, hd, hd, m.mod.data() + hd, m.mod.data());
+    });
+    // Only the action tokens are decoded (per-token identical to decoding all T and keeping the last H).
+    x.linear(m.proj_out_2, H, [&] {
+      return apply(m.proj_out_2, m.hn.data() + hd, H, hd, m.y.data(), d.out_dim, Activation::kNone, m.qws, pool);
+    });
+    x.linear(m.dec1, H, [&] {
+      return apply(m.dec1, m.y.data(), H, d.out_dim, m.dec_h.data(), d.decoder_hidden, Activation::kRelu, m.qws, pool);
+    });
+    x.linear(m.dec2, H, [&] {
+      return apply(m.dec2, m.dec_h.data(), H, d.decoder_hidden, m.vel.data(), d.action_dim, Activation::kNone, m.qws,
+                   pool);
+    });
+    x.compute([&] {
+      const float dt = 1.0f / static_cast<float>(d.num_steps);
+      for (std::size_t i = 0; i < m.x.size(); ++i) m.x[i] += dt * m.vel[i];
+    });
+  }
+}
+
+}  // namespace
+
 Status Gr00tHead::run(const Gr00tHeadInputs& in, float* chunk, kernels::ThreadPool* pool) {
   Impl& m = *impl_;
   const Gr00tHeadDims& d = m.d;
@@ -54,168 +272,35 @@ Status Gr00tHead::run(const Gr00tHeadInputs& in, float* chunk, kernels::ThreadPo
                          "thread pool of %d larger than the %d threads the head was loaded for", pool->size(),
                          m.threads);
   }
-  const int hd = d.hidden, H = d.horizon, T = 1 + H, Lv = in.num_vl;
-  bool ok = true;  // every kernel call must accept its operands (they were all packed for one ISA)
-
-  // Once per VL sample: vlln and the cross-attention K/V (constant across the Euler steps and across ticks
-  // until the backbone sends a new sample). Once per call: masks, state token, the spatial embedding.
-  const bool new_vl = in.vl_sample_id == 0 || in.vl_sample_id != m.cached_vl_sample || in.num_vl != m.cached_num_vl;
-  if (new_vl) {
-    kernels::layer_norm(in.vl, Lv, d.vl_width, d.vl_width, m.vlln_w.data(), m.vlln_b.data(), 1e-5f, m.vl.data(),
-                        d.vl_width);
-  }
-  for (int t = 0; t < Lv; ++t) {
-    const bool att = in.attention_mask[t] != 0, img = in.image_mask[t] != 0;
-    m.mask_text[t] = (!img && att) ? 1 : 0;
-    m.mask_image[t] = (img && att) ? 1 : 0;
-  }
-  ok &= apply(m.state1, in.state, 1, d.state_dim, m.h.data(), d.state_hidden, Activation::kRelu, m.qws, pool);
-  ok &= apply(m.state2, m.h.data(), 1, d.state_hidden, m.state_feat.data(), hd, Activation::kNone, m.qws, pool);
-  if (new_vl) {
-    int c = 0;
-    for (const auto& blk : m.blocks) {
-      if (!blk.cross) continue;
-      ok &= apply(blk.k, m.vl.data(), Lv, d.vl_width, m.cross_k[c].data(), hd, Activation::kNone, m.qws, pool);
-      ok &= apply(blk.v, m.vl.data(), Lv, d.vl_width, m.cross_v[c].data(), hd, Activation::kNone, m.qws, pool);
-      ++c;
-    }
-    m.cached_vl_sample = in.vl_sample_id;
-    m.cached_num_vl = Lv;
-  }
-  std::fill(m.zspatial.begin(), m.zspatial.end(), 0.0f);
-  if (in.displacement_m != nullptr && d.spatial_hidden > 0) {
-    ok &= apply(m.sp1, in.displacement_m, 1, 3, m.spatial_h.data(), d.spatial_hidden, Activation::kRelu, m.qws, pool);
-    ok &= apply(m.sp2, m.spatial_h.data(), 1, d.spatial_hidden, m.zspatial.data(), hd, Activation::kNone, m.qws, pool);
-  }
-
-  std::copy(in.noise, in.noise + static_cast<std::size_t>(H) * d.action_dim, m.x.begin());
-  const float scale = 1.0f / std::sqrt(static_cast<float>(d.head_dim));
-  for (int step = 0; step < d.num_steps; ++step) {
-    const float* temb = m.temb_steps.data() + static_cast<std::size_t>(step) * hd;
-    const float* tau = m.tau_steps.data() + static_cast<std::size_t>(step) * hd;
-    // The paper's injection: every AdaLN consumer regresses from cond = temb + z_spatial.
-    for (int c = 0; c < hd; ++c) m.cond[c] = temb[c] + m.zspatial[c];
-    std::copy(m.cond.begin(), m.cond.end(), m.silu_cond.begin());
-    kernels::silu(m.silu_cond.data(), m.silu_cond.size());
-    std::copy(temb, temb + hd, m.silu_temb.begin());  // for consumers the metadata leaves without injection
-    kernels::silu(m.silu_temb.data(), m.silu_temb.size());
-
-    // Action encoder: W3(swish(W2([W1(x), τ]))) + pos; τ = [sin, cos], f_i = e^(−i·ln(1e4)/half).
-    ok &= apply(m.act1, m.x.data(), H, d.action_dim, m.a.data(), hd, Activation::kNone, m.qws, pool);
-    for (int r = 0; r < H; ++r) {
-      std::copy(m.a.begin() + static_cast<std::ptrdiff_t>(r) * hd,
-                m.a.begin() + static_cast<std::ptrdiff_t>(r + 1) * hd,
-                m.catbuf.begin() + static_cast<std::ptrdiff_t>(r) * 2 * hd);
-      std::copy(tau, tau + hd, m.catbuf.begin() + static_cast<std::ptrdiff_t>(r) * 2 * hd + hd);
-    }
-    ok &= apply(m.act2, m.catbuf.data(), H, 2 * hd, m.h.data(), hd, Activation::kSilu, m.qws, pool);
-    float* af = m.z.data() + hd;  // action tokens follow the state token
-    ok &= apply(m.act3, m.h.data(), H, hd, af, hd, Activation::kNone, m.qws, pool);
-    kernels::add_inplace(af, m.pos_emb.data(), static_cast<std::size_t>(H) * hd);
-    std::copy(m.state_feat.begin(), m.state_feat.end(), m.z.begin());
-
-    int cross_index = 0;
-    for (const auto& blk : m.blocks) {
-      ok &= apply(blk.ada, blk.spatial ? m.silu_cond.data() : m.silu_temb.data(), 1, hd, m.mod.data(), 2 * hd,
-                  Activation::kNone, m.qws, pool);
-      // Blocks: scale = e[:hidden], shift = e[hidden:].
-      kernels::layer_norm(m.z.data(), T, hd, hd, nullptr, nullptr, 1e-5f, m.hn.data(), hd);
-      kernels::adaln_modulate(m.hn.data(), T, hd, hd, m.mod.data(), m.mod.data() + hd);
-      ok &= apply(blk.q, m.hn.data(), T, hd, m.q.data(), hd, Activation::kNone, m.qws, pool);
-      kernels::AttentionShape shape{T, T, d.heads, d.head_dim, hd, hd, hd, hd};
-      const float* kk = m.kv_k.data();
-      const float* vv = m.kv_v.data();
-      const std::uint8_t* mask = nullptr;
-      if (blk.cross) {
-        shape.num_keys = Lv;
-        kk = m.cross_k[cross_index].data();
-        vv = m.cross_v[cross_index].data();
-        mask = blk.mask == KeyMask::kText ? m.mask_text : m.mask_image;
-        ++cross_index;
-      } else {
-        ok &= apply(blk.k, m.hn.data(), T, hd, m.kv_k.data(), hd, Activation::kNone, m.qws, pool);
-        ok &= apply(blk.v, m.hn.data(), T, hd, m.kv_v.data(), hd, Activation::kNone, m.qws, pool);
-      }
-      if (!kernels::attention(shape, m.q.data(), kk, vv, mask, scale, m.attn.data(), m.scratch.data(), pool, m.isa)) {
-        return Status::error(StatusCode::kInternal, "attention shape out of range");
-      }
-      ok &= apply(blk.o, m.attn.data(), T, hd, m.tmp.data(), hd, Activation::kNone, m.qws, pool);
-      kernels::add_inplace(m.z.data(), m.tmp.data(), static_cast<std::size_t>(T) * hd);
-      kernels::layer_norm(m.z.data(), T, hd, hd, nullptr, nullptr, 1e-5f, m.hn.data(), hd);
-      ok &= apply(blk.ff0, m.hn.data(), T, hd, m.ff.data(), d.ffn, Activation::kGeluTanh, m.qws, pool);
-      ok &= apply(blk.ff2, m.ff.data(), T, d.ffn, m.tmp.data(), hd, Activation::kNone, m.qws, pool);
-      kernels::add_inplace(m.z.data(), m.tmp.data(), static_cast<std::size_t>(T) * hd);
-    }
-    // Final layer: shift = e[:hidden], scale = e[hidden:] (the opposite order from the blocks).
-    ok &= apply(m.proj_out_1, m.final_spatial ? m.silu_cond.data() : m.silu_temb.data(), 1, hd, m.mod.data(), 2 * hd,
-                Activation::kNone, m.qws, pool);
-    kernels::layer_norm(m.z.data(), T, hd, hd, nullptr, nullptr, 1e-6f, m.hn.data(), hd);
-    kernels::adaln_modulate(m.hn.data(), T, hd, hd, m.mod.data() + hd, m.mod.data());
-    // Only the action tokens are decoded (per-token identical to decoding all T and keeping the last H).
-    ok &= apply(m.proj_out_2, m.hn.data() + hd, H, hd, m.y.data(), d.out_dim, Activation::kNone, m.qws, pool);
-    ok &= apply(m.dec1, m.y.data(), H, d.out_dim, m.dec_h.data(), d.decoder_hidden, Activation::kRelu, m.qws, pool);
-    ok &=
-        apply(m.dec2, m.dec_h.data(), H, d.decoder_hidden, m.vel.data(), d.action_dim, Activation::kNone, m.qws, pool);
-    const float dt = 1.0f / static_cast<float>(d.num_steps);
-    for (std::size_t i = 0; i < m.x.size(); ++i) m.x[i] += dt * m.vel[i];
-  }
-  if (!ok) {
-    m.cached_vl_sample = 0;
-    return Status::error(StatusCode::kInternal,
-                         "a kernel refused its operands (weights packed for an ISA this build lacks?)");
+  Pass p;
+  p.in = &in;
+  p.pool = pool;
+  p.num_vl = in.num_vl;
+  p.new_vl = in.vl_sample_id == 0 || in.vl_sample_id != m.cached_vl_sample || in.num_vl != m.cached_num_vl;
+  p.spatial = in.displacement_m != nullptr;
+  RunExec x;
+  forward(m, p, x);
+  if (!x.attention_ok || !x.ok) {
+    m.cached_vl_sample = 0;  // the cached K/V may be half-written
+    return Status::error(StatusCode::kInternal, !x.attention_ok ? "attention shape out of range"
+                                                                : "a kernel refused its operands (weights packed for "
+                                                                  "an ISA this build lacks?)");
   }
   std::copy(m.x.begin(), m.x.end(), chunk);
   return Status::ok();
 }
 
 Gr00tHeadCost Gr00tHead::cost(int num_vl, bool vl_cached, int text_keys, int image_keys) const {
-  // Mirrors run() call by call: what each linear multiplies, on which kind of unit, and the packed bytes
-  // it streams once per application (weights are far larger than the caches, so each use reads them).
-  const Impl& m = *impl_;
-  const Gr00tHeadDims& d = m.d;
-  const double H = d.horizon, T = 1.0 + d.horizon, hd = d.hidden;
-  Gr00tHeadCost c;
-  auto lin = [&c](const Linear& l, double rows) {
-    if (l.out <= 0) return;
-    const double macs = rows * l.in * l.out;
-    (l.kind == Kind::kW8A8 ? c.int8_macs : c.fp32_macs) += macs;
-    c.weight_bytes += static_cast<double>(l.packed_bytes);
-  };
-  lin(m.state1, 1);
-  lin(m.state2, 1);
-  lin(m.sp1, 1);
-  lin(m.sp2, 1);
-  if (!vl_cached) {
-    for (const auto& blk : m.blocks) {
-      if (!blk.cross) continue;
-      lin(blk.k, num_vl);
-      lin(blk.v, num_vl);
-    }
-  }
-  for (int step = 0; step < d.num_steps; ++step) {
-    lin(m.act1, H);
-    lin(m.act2, H);
-    lin(m.act3, H);
-    for (const auto& blk : m.blocks) {
-      lin(blk.ada, 1);
-      lin(blk.q, T);
-      if (!blk.cross) {
-        lin(blk.k, T);
-        lin(blk.v, T);
-      }
-      const int masked_keys = blk.mask == KeyMask::kText ? text_keys : image_keys;
-      const double keys = blk.cross ? (masked_keys >= 0 ? masked_keys : num_vl) : T;
-      c.fp32_macs += 2.0 * T * keys * hd;  // Q·Kᵀ and P·V over all heads
-      lin(blk.o, T);
-      lin(blk.ff0, T);
-      lin(blk.ff2, T);
-    }
-    lin(m.proj_out_1, 1);
-    lin(m.proj_out_2, H);
-    lin(m.dec1, H);
-    lin(m.dec2, H);
-  }
-  return c;
+  Pass p;
+  p.num_vl = num_vl;
+  p.new_vl = !vl_cached;
+  p.spatial = true;
+  p.text_keys = text_keys;
+  p.image_keys = image_keys;
+  CostExec x;
+  x.hidden = impl_->d.hidden;
+  forward(*impl_, p, x);
+  return x.c;
 }
 
 std::size_t Gr00tHead::spatial_embedding(const float* displacement_m, float* z, kernels::ThreadPool* pool) {

@@ -1,7 +1,5 @@
 #include "pointact/models/safetensors.h"
 
-#include "pointact/core/json_writer.h"
-
 #include <fcntl.h>
 #include <sys/mman.h>
 #include <sys/stat.h>
@@ -17,6 +15,8 @@
 #include <limits>
 #include <sstream>
 
+#include "pointact/core/json_writer.h"
+
 namespace pointact::models {
 namespace {
 
@@ -24,16 +24,17 @@ namespace {
 constexpr std::uint64_t kMaxHeaderBytes = 100'000'000;
 
 bool parse_dtype(const std::string& s, DType* out) {
-  if (s == "F32")
+  if (s == "F32") {
     *out = DType::kF32;
-  else if (s == "BF16")
+  } else if (s == "BF16") {
     *out = DType::kBF16;
-  else if (s == "F16")
+  } else if (s == "F16") {
     *out = DType::kF16;
-  else if (s == "I8")
+  } else if (s == "I8") {
     *out = DType::kI8;
-  else
+  } else {
     return false;
+  }
   return true;
 }
 
@@ -383,7 +384,8 @@ std::string write_safetensors(const std::string& path, const std::vector<TensorT
       numel *= static_cast<std::uint64_t>(d);
     }
     const std::uint64_t bytes = numel * dtype_bytes(t->dtype);
-    h << (first ? "" : ",") << core::json_quote(t->name) << ":{\"dtype\":\"" << dtype_name(t->dtype) << "\",\"shape\":[";
+    h << (first ? "" : ",") << core::json_quote(t->name) << ":{\"dtype\":\"" << dtype_name(t->dtype)
+      << "\",\"shape\":[";
     for (std::size_t i = 0; i < t->shape.size(); ++i) h << (i ? "," : "") << t->shape[i];
     h << "],\"data_offsets\":[" << offset << "," << offset + bytes << "]}";
     offset += bytes;

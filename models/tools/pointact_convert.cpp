@@ -60,30 +60,30 @@ bool parse(int argc, char** argv, Args* a) {
       }
       return argv[++i];
     };
-    if (k == "--checkpoint" || k == "--model")
+    if (k == "--checkpoint" || k == "--model") {
       a->checkpoint = val();
-    else if (k == "--spatial-mlp")
+    } else if (k == "--spatial-mlp") {
       a->spatial_mlp = val();
-    else if (k == "--inputs")
+    } else if (k == "--inputs") {
       a->inputs = val();
-    else if (k == "--out")
+    } else if (k == "--out") {
       a->out = val();
-    else if (k == "--embodiment") {
+    } else if (k == "--embodiment") {
       a->embodiment_arg = val();
       char* end = nullptr;
       const long v = std::strtol(a->embodiment_arg.c_str(), &end, 10);
       a->embodiment = (*end == '\0' && !a->embodiment_arg.empty()) ? static_cast<int>(v) : -2;  // -2: a tag
-    } else if (k == "--vl-tokens")
+    } else if (k == "--vl-tokens") {
       a->vl_tokens = static_cast<int>(core::int_arg("pointact-convert", "--vl-tokens", val(), 1, 4096));
-    else if (k == "--threads")
+    } else if (k == "--threads") {
       a->threads = static_cast<int>(core::int_arg("pointact-convert", "--threads", val(), 1, 256));
-    else if (k == "--repeat")
+    } else if (k == "--repeat") {
       a->repeat = static_cast<int>(core::int_arg("pointact-convert", "--repeat", val(), 1, 1000000));
-    else if (k == "--no-spatial")
+    } else if (k == "--no-spatial") {
       a->no_spatial = true;
-    else if (k == "--unnormalise")
+    } else if (k == "--unnormalise") {
       a->unnormalise = true;
-    else if (k == "--precision") {
+    } else if (k == "--precision") {
       const std::string p = val();
       if (p != "fp32" && p != "int8") {
         std::fprintf(stderr, "pointact-convert: --precision is fp32 or int8, not '%s'\n", p.c_str());
@@ -191,7 +191,8 @@ int main(int argc, char** argv) {
   }
   // Every input checked against the model before use: a file made for another horizon or width is refused.
   bool inputs_ok = true;
-  auto need = [&](const char* name, models::DType dtype, std::vector<std::int64_t> shape) -> const models::TensorView* {
+  auto need = [&](const char* name, models::DType dtype,
+                  const std::vector<std::int64_t>& shape) -> const models::TensorView* {
     const models::TensorView* t = in->find(name);
     if (t == nullptr || t->dtype != dtype || t->shape != shape) {
       models::TensorView want;

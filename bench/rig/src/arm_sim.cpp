@@ -115,9 +115,10 @@ void ArmSim::step(double t, double dt, Scene* scene) {
 
   // Gripper: moves towards the command, stops on a grasped body.
   double min_width = 0;
-  if (carried_ >= 0)
+  if (carried_ >= 0) {
     min_width = std::min(scene->bodies[static_cast<std::size_t>(carried_)].size_m.x(),
                          scene->bodies[static_cast<std::size_t>(carried_)].size_m.y());
+  }
   const double gstep = config_.gripper_speed_mps * dt;
   width_ = width_cmd_ < width_ ? std::max(width_cmd_, width_ - gstep) : std::min(width_cmd_, width_ + gstep);
   if (carried_ < 0 && width_cmd_ < width_ + 1e-9) {

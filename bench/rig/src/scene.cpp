@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <limits>
+#include <utility>
 
 #include "pointact/geometry/camera_fixtures.h"
 
@@ -15,15 +16,15 @@ int Scene::find(const std::string& name) const {
 }
 
 namespace {
-Body body(const std::string& name, Shape s, Eigen::Vector3d size, Eigen::Vector3d center, Eigen::Vector3f rgb,
+Body body(const std::string& name, Shape s, Eigen::Vector3d size, const Eigen::Vector3d& center, Eigen::Vector3f rgb,
           double yaw_rad, bool graspable, bool region, int id) {
   Body b;
   b.name = name;
   b.shape = s;
-  b.size_m = size;
+  b.size_m = std::move(size);
   b.T_base_body =
       geometry::make_transform(Eigen::AngleAxisd(yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix(), center);
-  b.rgb = rgb;
+  b.rgb = std::move(rgb);
   b.graspable = graspable;
   b.region = region;
   b.instance_id = static_cast<std::uint8_t>(id);

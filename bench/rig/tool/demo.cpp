@@ -8,15 +8,16 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <filesystem>
 #include <cstring>
 #include <deque>
+#include <filesystem>
 #include <fstream>
 #include <memory>
 #include <random>
 #include <sstream>
 #include <thread>
 
+#include "camera_publisher.h"
 #include "demo_types.h"
 #include "pointact/core/cli.h"
 #include "pointact/core/clock.h"
@@ -26,6 +27,7 @@
 #include "pointact/geometry/calibration_file.h"
 #include "pointact/msgs/msgs.h"
 #include "pointact/rig/backbone_sim.h"
+#include "pointactd_process.h"
 #include "rig_tool.h"
 
 namespace pointact::rig {
@@ -46,44 +48,6 @@ std::string read_log(const std::string& p) {
   return st.is_ok() ? text : st.message();
 }
 
-struct Camera {
-  dds::CameraPublisher pub;
-  char depth_enc[8] = "16UC1", color_enc[8] = "rgb8", frame_id[32] = "camera_color_optical_frame",
-       plumb[16] = "plumb_bob";
-  double d[5] = {0, 0, 0, 0, 0};
-  void publish(const RgbdFrame& f, const geometry::Intrinsics& k, std::int64_t stamp_ns) {
-    msgs::RosImage img{};
-    img.header.stamp.sec = static_cast<std::int32_t>(stamp_ns / 1'000'000'000);
-    img.header.stamp.nanosec = static_cast<std::uint32_t>(stamp_ns % 1'000'000'000);
-    img.header.frame_id = frame_id;
-    img.height = static_cast<std::uint32_t>(f.height);
-    img.width = static_cast<std::uint32_t>(f.width);
-    img.encoding = depth_enc;
-    img.step = img.width * 2;
-    img.data._buffer = reinterpret_cast<std::uint8_t*>(const_cast<std::uint16_t*>(f.depth_mm.data()));
-    img.data._length = img.data._maximum = img.step * img.height;
-    img.data._release = false;
-    (void)pub.depth.write(img);  // best effort, as realsense-ros
-    img.encoding = color_enc;
-    img.step = img.width * 3;
-    img.data._buffer = const_cast<std::uint8_t*>(f.rgb.data());
-    img.data._length = img.data._maximum = img.step * img.height;
-    (void)pub.color.write(img);
-    msgs::RosCameraInfo ci{};
-    ci.header = img.header;
-    ci.height = img.height;
-    ci.width = img.width;
-    ci.distortion_model = plumb;
-    ci.d._buffer = d;
-    ci.d._length = ci.d._maximum = 5;
-    ci.d._release = false;
-    ci.k[0] = k.fx, ci.k[2] = k.ppx, ci.k[4] = k.fy, ci.k[5] = k.ppy, ci.k[8] = 1;
-    ci.r[0] = ci.r[4] = ci.r[8] = 1;
-    ci.p[0] = k.fx, ci.p[2] = k.ppx, ci.p[5] = k.fy, ci.p[6] = k.ppy, ci.p[10] = 1;
-    (void)pub.info.write(ci);
-  }
-};
-
 struct StoredFrame {
   std::int64_t stamp_ns = 0;
   std::vector<std::uint8_t> mask;
@@ -97,67 +61,20 @@ class Demo {
   int run();
 
  private:
-  bool start_pointactd(std::string* error);
-  void stop_pointactd();
   bool run_episode(const EpisodeSpec& spec, std::uint64_t id, EpisodeResult* r, std::string* error);
   void print(const EpisodeResult& r) const;
 
   Options opt_;
-  pid_t child_ = -1;
   dds::Participant pp_;
   dds::PointactdPeer peer_;
-  Camera cam_;
+  CameraPublisher cam_;
+  PointactdProcess pointactd_;
   std::unique_ptr<Renderer> renderer_;
   std::unique_ptr<msgs::VlFeatures> feat_ = std::make_unique<msgs::VlFeatures>();
   std::unique_ptr<msgs::CompressedImage> image_ = std::make_unique<msgs::CompressedImage>();
   std::mt19937_64 rng_{7};
   msgs::Grounding ground_{};
 };
-
-bool Demo::start_pointactd(std::string* error) {
-  // The calibration pointactd reads is the rig camera's ground truth.
-  const Scene s = make_tabletop_scene();
-  geometry::Calibration cal;
-  cal.camera_name = "rig_d435";
-  cal.color = s.color;
-  cal.intrinsics_source = "rig ground truth";
-  cal.T_base_cam = s.T_base_cam;
-  cal.base_extrinsic.method = "rig ground truth";
-  *error = geometry::save_calibration(opt_.out + "/calibration.yaml", cal).message();
-  if (!error->empty()) return false;
-  std::ofstream cfg(opt_.out + "/pointactd.yaml");
-  cfg << "# written by pointact-rig demo\nmodel:\n  path: " << opt_.model << "\n  threads: 2\n  max_vl_tokens: 64\n"
-      << "calibration: calibration.yaml\ndds:\n  domain: " << opt_.domain << "\n  profile: loopback\n"
-      << "control:\n  mode: fixed_rate\n  rate_hz: 10\n  dt_s: 0.1\n"
-      << "limits:\n  state_max_age_ms: 100\n  features_max_age_ms: 1000\n  grounding_frame_tolerance_ms: 20\n"
-      << "subgoal:\n  closed_width_m: 0.07\n  empty_width_m: 0.004\n  rise_m: 0.01\n"
-      << "sensor:\n  source: dds_camera\nvlm_image:\n  rate_hz: 5\nhealth:\n  rate_hz: 10\n";
-  cfg.close();
-  std::fflush(stdout);  // or the child inherits (and prints again) what is still buffered
-  std::fflush(stderr);
-  child_ = fork();
-  if (child_ < 0) {
-    *error = "fork failed";
-    return false;
-  }
-  if (child_ == 0) {
-    const std::string log = opt_.out + "/pointactd.log", conf = opt_.out + "/pointactd.yaml";
-    std::FILE* f = std::freopen(log.c_str(), "w", stdout);
-    if (f != nullptr) dup2(fileno(stdout), 2);
-    execl(opt_.pointactd.c_str(), opt_.pointactd.c_str(), "--config", conf.c_str(), static_cast<char*>(nullptr));
-    std::perror("exec pointactd");
-    _exit(127);
-  }
-  return true;
-}
-
-void Demo::stop_pointactd() {
-  if (child_ <= 0) return;
-  kill(child_, SIGTERM);
-  int status = 0;
-  waitpid(child_, &status, 0);
-  child_ = -1;
-}
 
 bool Demo::run_episode(const EpisodeSpec& spec, std::uint64_t id, EpisodeResult* r, std::string* error) {
   r->spec = spec;
@@ -378,7 +295,7 @@ int Demo::run() {
       "NOTE: the head's weights are RANDOM (no trained demo policy exists yet). Its action chunks are real\n"
       "      inference but carry no skill; the grasp episodes move the simulated arm with a scripted servo to\n"
       "      the 3D target pointactd grounded, so the sub-goal logic runs for real. No task success is claimed.\n");
-  if (!start_pointactd(&err)) {
+  if (!pointactd_.start(opt_.pointactd, opt_.model, opt_.out, opt_.domain, &err)) {
     std::fprintf(stderr, "pointact-rig demo: %s\n", err.c_str());
     return 1;
   }
@@ -387,8 +304,8 @@ int Demo::run() {
   for (int i = 0; i < 300 && !up; ++i) {
     up = peer_.chunk.matched_writers() > 0 && peer_.health.matched_writers() > 0;
     int status = 0;
-    if (waitpid(child_, &status, WNOHANG) == child_) {
-      child_ = -1;
+    if (waitpid(pointactd_.pid, &status, WNOHANG) == pointactd_.pid) {
+      pointactd_.pid = -1;
       std::fprintf(stderr, "pointact-rig demo: pointactd exited at start-up:\n%s",
                    read_log(opt_.out + "/pointactd.log").c_str());
       return 1;
@@ -398,7 +315,7 @@ int Demo::run() {
   if (!up) {
     std::fprintf(stderr, "pointact-rig demo: pointactd did not come up within 15 s:\n%s",
                  read_log(opt_.out + "/pointactd.log").c_str());
-    stop_pointactd();
+    pointactd_.stop();
     return 1;
   }
   VlmRealism realistic;
@@ -421,12 +338,12 @@ int Demo::run() {
   for (std::size_t i = 0; i < specs.size(); ++i) {
     if (!run_episode(specs[i], 100 + i, &results[i], &err)) {
       std::fprintf(stderr, "pointact-rig demo: %s\n", err.c_str());
-      stop_pointactd();
+      pointactd_.stop();
       return 1;
     }
     print(results[i]);
   }
-  stop_pointactd();
+  pointactd_.stop();
   char host[128] = "unknown";
   gethostname(host, sizeof host);
   std::string machine = std::string(host) + ", " + std::to_string(std::thread::hardware_concurrency()) + " CPUs";
@@ -503,82 +420,6 @@ int demo_main(const std::vector<std::string>& args) {
   }
   if (o.model[0] != '/') o.model = std::string(std::getenv("PWD") ? std::getenv("PWD") : ".") + "/" + o.model;
   return Demo(o).run();
-}
-
-}  // namespace pointact::rig
-
-namespace pointact::rig {
-
-// pointact-rig serve: the rig's camera and a resting arm on DDS, nothing else (no pointactd, no VLM):
-// for pointact-calib capture, and for trying pointactd by hand against a camera and a robot state.
-int serve_main(const std::vector<std::string>& args) {
-  int domain = 0;
-  double seconds = 10, hz = 15;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    if (i + 1 >= args.size()) {
-      std::fprintf(stderr, "pointact-rig serve: %s needs a value\n", args[i].c_str());
-      return 2;
-    }
-    const std::string& v = args[i + 1];
-    if (args[i] == "--domain")
-      domain = static_cast<int>(core::int_arg("pointact-rig serve", "--domain", v, 0, 232));
-    else if (args[i] == "--seconds")
-      seconds = core::number_arg("pointact-rig serve", "--seconds", v, 0.0, 1e7);
-    else if (args[i] == "--hz")
-      hz = core::number_arg("pointact-rig serve", "--hz", v, 0.0, 60.0);
-    else {
-      std::fprintf(stderr, "pointact-rig serve: unknown option '%s' (see --help)\n", args[i].c_str());
-      return 2;
-    }
-    ++i;
-  }
-  if (!(seconds > 0) || !(hz > 0 && hz <= 60)) {
-    std::fprintf(stderr, "pointact-rig serve: --seconds > 0, --hz in (0, 60]\n");
-    return 2;
-  }
-  std::string err;
-  Scene scene = make_tabletop_scene();
-  auto renderer = Renderer::create(scene.color.width, scene.color.height, &err);
-  if (!renderer) {
-    std::fprintf(stderr, "pointact-rig serve: %s\n", err.c_str());
-    return 1;
-  }
-  dds::Participant pp;
-  dds::DdsSettings ds;
-  ds.domain_id = domain;
-  ds.profile = "loopback";
-  Camera cam;
-  dds::Writer<msgs::RobotState> state_wr;
-  Status st = pp.create(ds);
-  if (st.is_ok()) st = state_wr.create(pp.handle());
-  if (st.is_ok()) st = cam.pub.create(pp.handle());
-  if (!st.is_ok()) {
-    std::fprintf(stderr, "pointact-rig serve: %s\n", st.message());
-    return 1;
-  }
-  ArmSim arm(ArmConfig{}, Eigen::Vector3d(0.45, 0.0, 0.30));
-  RgbdFrame frame;
-  if (!renderer->render(scene, &frame, &err)) {
-    std::fprintf(stderr, "pointact-rig serve: %s\n", err.c_str());
-    return 1;
-  }
-  std::printf("pointact-rig serve: camera (%s) and a resting arm on loopback DDS domain %d at %.0f Hz for %.0f s\n",
-              renderer->description().c_str(), domain, hz, seconds);
-  std::fflush(stdout);
-  const auto t0 = std::chrono::steady_clock::now();
-  long frames = 0;
-  while (std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() < seconds) {
-    const std::int64_t now = core::now_ns();
-    msgs::RobotState state{};
-    arm.fill_state(&state);
-    state.stamp_ns = now;
-    (void)state_wr.write(state);
-    cam.publish(frame, scene.color, now);
-    ++frames;
-    std::this_thread::sleep_until(t0 + std::chrono::duration<double>(frames / hz));
-  }
-  std::printf("pointact-rig serve: %ld frames published\n", frames);
-  return 0;
 }
 
 }  // namespace pointact::rig

@@ -4,8 +4,8 @@
 //   demo     start pointactd and run pick-and-place episodes against it over loopback DDS
 #include <chrono>
 #include <cstdio>
-#include <filesystem>
 #include <cstdlib>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -54,15 +54,15 @@ int render_main(const std::vector<std::string>& args) {
       }
       return args[++i];
     };
-    if (args[i] == "--out")
+    if (args[i] == "--out") {
       out = value();
-    else if (args[i] == "--frames")
+    } else if (args[i] == "--frames") {
       frames = static_cast<int>(pointact::core::int_arg("pointact-rig render", "--frames", value(), 1, 100000));
-    else if (args[i] == "--seed")
+    } else if (args[i] == "--seed") {
       seed = std::strtoull(value().c_str(), nullptr, 10);
-    else if (args[i] == "--noise")
+    } else if (args[i] == "--noise") {
       noise = true;
-    else {
+    } else {
       std::fprintf(stderr, "pointact-rig render: unknown option '%s'\n", args[i].c_str());
       return 2;
     }
@@ -118,9 +118,9 @@ int render_main(const std::vector<std::string>& args) {
 
 int bench_main(const std::vector<std::string>& args) {
   int frames = 120;
-  if (args.size() == 2 && args[0] == "--frames")
+  if (args.size() == 2 && args[0] == "--frames") {
     frames = static_cast<int>(pointact::core::int_arg("pointact-rig bench", "--frames", args[1], 1, 100000));
-  else if (!args.empty()) {
+  } else if (!args.empty()) {
     std::fprintf(stderr, "pointact-rig bench: usage: bench [--frames N]\n");
     return 2;
   }

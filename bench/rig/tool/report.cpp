@@ -27,9 +27,10 @@ bool write_contact_sheet(const std::string& path, const std::vector<EpisodeResul
     std::vector<cv::Point> ee_path;
     for (const Eigen::Vector3d& p : e.tcp_path) {
       const Eigen::Vector3d c = s.T_base_cam.inverse() * p;
-      if (c.z() > 0.05)
+      if (c.z() > 0.05) {
         ee_path.emplace_back(static_cast<int>(std::lround(s.color.fx * c.x() / c.z() + s.color.ppx)),
                              static_cast<int>(std::lround(s.color.fy * c.y() / c.z() + s.color.ppy)));
+      }
     }
     if (ee_path.size() > 1) cv::polylines(tile, ee_path, false, cv::Scalar(0, 220, 255), 2, cv::LINE_AA);
     if (e.grounded) {
@@ -84,7 +85,9 @@ bool write_report_json(const std::string& path, const std::vector<EpisodeResult>
   w.begin_array("episodes");
   for (const EpisodeResult& e : eps) {
     w.begin_object();
-    w.str("name", e.spec.name).str("instruction", e.spec.instruction).integer("episode_id", static_cast<long long>(e.episode_id));
+    w.str("name", e.spec.name)
+        .str("instruction", e.spec.instruction)
+        .integer("episode_id", static_cast<long long>(e.episode_id));
     w.str("arm_mode", e.spec.mode == ArmMode::kServoToTarget ? "servo_to_target" : "execute_chunks");
     w.boolean("grounded", e.grounded);
     w.begin_array("target_px").num(nullptr, e.target_px.u).num(nullptr, e.target_px.v).end_array();

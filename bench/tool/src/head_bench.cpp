@@ -13,8 +13,8 @@
 
 #include "commands.h"
 #include "head_inputs.h"
-#include "pointact/core/json_writer.h"
 #include "machine_report.h"
+#include "pointact/core/json_writer.h"
 #include "pointact/kernels/thread_pool.h"
 #include "pointact/models/gr00t_head.h"
 #include "pointact/models/safetensors.h"

@@ -12,8 +12,8 @@
 
 #include "commands.h"
 #include "head_inputs.h"
-#include "pointact/core/json_writer.h"
 #include "pointact/bench/machine_probe.h"
+#include "pointact/core/json_writer.h"
 #include "pointact/kernels/isa.h"
 #include "pointact/kernels/thread_pool.h"
 #include "pointact/models/gr00t_head.h"
@@ -32,12 +32,13 @@ Rss read_rss() {
   std::string key;
   while (f >> key) {
     double kb = 0;
-    if (key == "RssAnon:" && f >> kb)
+    if (key == "RssAnon:" && f >> kb) {
       r.anon_mb = kb / 1024.0 * 1.048576;  // kB (KiB) → MB (1e6)
-    else if (key == "RssFile:" && f >> kb)
+    } else if (key == "RssFile:" && f >> kb) {
       r.file_mb = kb / 1024.0 * 1.048576;
-    else if (key == "VmHWM:" && f >> kb)
+    } else if (key == "VmHWM:" && f >> kb) {
       r.hwm_mb = kb / 1024.0 * 1.048576;
+    }
     f.ignore(1 << 12, '\n');
   }
   return r;

@@ -10,9 +10,9 @@
 
 #include "commands.h"
 #include "head_inputs.h"
-#include "pointact/core/json_writer.h"
 #include "machine_report.h"
 #include "pointact/core/clock.h"
+#include "pointact/core/json_writer.h"
 #include "pointact/geometry/camera_fixtures.h"
 #include "pointact/geometry/lift.h"
 #include "pointact/kernels/thread_pool.h"

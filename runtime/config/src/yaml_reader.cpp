@@ -1,7 +1,5 @@
 #include "pointact/config/yaml_reader.h"
 
-#include "pointact/core/file_io.h"
-
 #include <cerrno>
 #include <charconv>
 #include <cmath>
@@ -10,6 +8,8 @@
 #include <map>
 #include <sstream>
 #include <system_error>
+
+#include "pointact/core/file_io.h"
 
 namespace pointact::config {
 namespace {
@@ -31,7 +31,7 @@ std::string describe(const YAML::Node& value) {
 
 }  // namespace
 
-MapReader::MapReader(YAML::Node node, std::string path, std::string file)
+MapReader::MapReader(const YAML::Node& node, std::string path, std::string file)
     : node_(std::move(node)), path_(std::move(path)), file_(std::move(file)) {
   if (!node_.IsMap()) {
     std::string what = path_.empty() ? std::string("document") : "field '" + path_ + "'";

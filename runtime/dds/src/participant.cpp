@@ -1,8 +1,8 @@
 #include "pointact/dds/participant.h"
 
-#include "pointact/core/file_io.h"
-
 #include <cstdio>
+
+#include "pointact/core/file_io.h"
 
 namespace pointact::dds {
 

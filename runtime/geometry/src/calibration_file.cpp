@@ -1,12 +1,11 @@
 #include "pointact/geometry/calibration_file.h"
 
-#include "pointact/core/file_io.h"
-
 #include <cmath>
 #include <fstream>
 #include <sstream>
 
 #include "pointact/config/yaml_reader.h"
+#include "pointact/core/file_io.h"
 
 namespace pointact::geometry {
 namespace {
@@ -109,9 +108,10 @@ Status parse_calibration(const std::string& text, const std::string& file, Calib
     {
       MapReader depth = root.map("depth");
       c.depth_scale_m = depth.positive("scale_m");
-      if (c.depth_scale_m > 0.1)
+      if (c.depth_scale_m > 0.1) {
         depth.fail("scale_m",
                    "expected metres per z16 unit (0.001 for a D435), found " + format_double(c.depth_scale_m));
+      }
       MapReader ext = depth.map("T_color_depth");
       c.T_color_depth = read_transform(ext, "");
       ext.finish();

@@ -1,11 +1,10 @@
 #include "pointact/node/node_config.h"
 
-#include "pointact/core/file_io.h"
-
 #include <algorithm>
 #include <cstdlib>
 
 #include "pointact/config/yaml_reader.h"
+#include "pointact/core/file_io.h"
 
 namespace pointact::node {
 
@@ -20,8 +19,7 @@ std::int64_t ms_to_ns(double ms) { return static_cast<std::int64_t>(ms * 1e6); }
 
 }  // namespace
 
-Status parse_node_config(const std::string& text, const std::string& file, const std::string& base,
-                         NodeConfig* c) {
+Status parse_node_config(const std::string& text, const std::string& file, const std::string& base, NodeConfig* c) {
   using config::MapReader;
   try {
     MapReader root(config::parse_yaml(text, file), "", file);

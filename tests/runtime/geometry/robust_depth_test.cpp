@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <random>
 #include <vector>
 
@@ -69,7 +70,7 @@ TEST(RobustDepth, KeepsItsAnswerWithTenPercentOutliers) {
   for (unsigned seed = 0; seed < 20; ++seed) {
     Image img = sloped();
     const auto px = shuffled_window(32, 24, 7, seed);
-    const int outliers = static_cast<int>(0.1 * px.size() + 0.5);  // 5 of 49
+    const int outliers = static_cast<int>(std::lround(0.1 * static_cast<double>(px.size())));  // 5 of 49
     // Far background and near foreground (object-edge mixing), all on one side to bias a mean.
     for (int i = 0; i < outliers; ++i) img.at(px[i].first, px[i].second) = (i % 2) ? 2400 : 4000;
     RobustDepth d;

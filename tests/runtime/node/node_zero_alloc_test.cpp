@@ -12,6 +12,8 @@
 #include "node_test_env.h"
 #include "pointact/core/latency_stats.h"
 
+// glibc's own entry points, which the interposers forward to (their reserved names are glibc's).
+// NOLINTBEGIN(bugprone-reserved-identifier)
 extern "C" {
 void* __libc_malloc(std::size_t);
 void* __libc_calloc(std::size_t, std::size_t);
@@ -19,6 +21,7 @@ void* __libc_realloc(void*, std::size_t);
 void __libc_free(void*);
 void* __libc_memalign(std::size_t, std::size_t);
 }
+// NOLINTEND(bugprone-reserved-identifier)
 
 namespace {
 thread_local bool t_tracked = false;

@@ -493,6 +493,7 @@ TEST(PipelineTick, SameInputsGiveBitIdenticalChunksAndTheShutdownHoldContinuesTh
     const TickReport& ra = a.tick(i == 0);
     const TickReport& rb = b.tick(i == 0);
     ASSERT_TRUE(ra.motion && rb.motion);
+    // NOLINTNEXTLINE(bugprone-suspicious-memory-comparison): bit-identical is the claim, not equal values
     EXPECT_EQ(std::memcmp(ra.chunk.actions, rb.chunk.actions, sizeof ra.chunk.actions), 0) << "tick " << i;
   }
   const std::uint64_t last = a.report->chunk.seq;

@@ -52,10 +52,11 @@ std::unique_ptr<Sample> sample(int tokens, int width, std::uint8_t dtype) {
       std::memcpy(m->data + 4 * i, &v, 4);
     } else {
       std::uint16_t h = 0;
-      if (dtype == static_cast<std::uint8_t>(VlDtype::kBf16))
+      if (dtype == static_cast<std::uint8_t>(VlDtype::kBf16)) {
         kernels::f32_to_bf16(&v, &h, 1);
-      else
+      } else {
         kernels::f32_to_f16(&v, &h, 1);
+      }
       std::memcpy(m->data + 2 * i, &h, 2);
     }
   }

@@ -79,6 +79,4 @@ struct TensorToWrite {
 std::string write_safetensors(const std::string& path, const std::vector<TensorToWrite>& tensors,
                               const std::map<std::string, std::string>& metadata);
 
-
-
 }  // namespace pointact::models

@@ -22,7 +22,7 @@ struct YamlError : std::runtime_error {
 class MapReader {
  public:
   /// `path` is the dotted field path of `node` ("" for the document root); `file` names the source.
-  MapReader(YAML::Node node, std::string path, std::string file);
+  MapReader(const YAML::Node& node, std::string path, std::string file);
 
   bool has(const std::string& key) const;
 

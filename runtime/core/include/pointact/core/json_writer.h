@@ -13,7 +13,6 @@ namespace pointact::core {
 /// `s` as a JSON string literal, quotes included.
 std::string json_quote(const std::string& s);
 
-
 class JsonWriter {
  public:
   JsonWriter& begin_object(const char* key = nullptr) { return open(key, '{'); }

@@ -13,12 +13,12 @@ namespace pointact::dds {
 template <class T>
 struct TopicTraits;  // only the specialisations below exist
 
-#define POINTACT_TOPIC(Type, desc, name, kind)                          \
-  template <>                                                           \
-  struct TopicTraits<msgs::Type> {                                      \
-    static const dds_topic_descriptor_t* descriptor() { return &desc; } \
-    static constexpr const char* kName = name;                          \
-    static constexpr TopicKind kKind = kind;                            \
+#define POINTACT_TOPIC(Type, desc, name, kind)                            \
+  template <>                                                             \
+  struct TopicTraits<msgs::Type> {                                        \
+    static const dds_topic_descriptor_t* descriptor() { return &(desc); } \
+    static constexpr const char* kName = name;                            \
+    static constexpr TopicKind kKind = kind;                              \
   }
 
 POINTACT_TOPIC(Grounding, pointact_msgs_msg_dds__Grounding__desc, msgs::kGroundingTopic, TopicKind::kGrounding);

@@ -1,0 +1,61 @@
+#include "pointactd_process.h"
+
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <fstream>
+
+#include "pointact/geometry/calibration_file.h"
+#include "pointact/rig/scene.h"
+
+namespace pointact::rig {
+
+bool PointactdProcess::start(const std::string& pointactd, const std::string& model, const std::string& out_dir,
+                             int domain, std::string* error) {
+  // The calibration pointactd reads is the rig camera's ground truth.
+  const Scene s = make_tabletop_scene();
+  geometry::Calibration cal;
+  cal.camera_name = "rig_d435";
+  cal.color = s.color;
+  cal.intrinsics_source = "rig ground truth";
+  cal.T_base_cam = s.T_base_cam;
+  cal.base_extrinsic.method = "rig ground truth";
+  *error = geometry::save_calibration(out_dir + "/calibration.yaml", cal).message();
+  if (!error->empty()) return false;
+  std::ofstream cfg(out_dir + "/pointactd.yaml");
+  cfg << "# written by pointact-rig demo\nmodel:\n  path: " << model << "\n  threads: 2\n  max_vl_tokens: 64\n"
+      << "calibration: calibration.yaml\ndds:\n  domain: " << domain << "\n  profile: loopback\n"
+      << "control:\n  mode: fixed_rate\n  rate_hz: 10\n  dt_s: 0.1\n"
+      << "limits:\n  state_max_age_ms: 100\n  features_max_age_ms: 1000\n  grounding_frame_tolerance_ms: 20\n"
+      << "subgoal:\n  closed_width_m: 0.07\n  empty_width_m: 0.004\n  rise_m: 0.01\n"
+      << "sensor:\n  source: dds_camera\nvlm_image:\n  rate_hz: 5\nhealth:\n  rate_hz: 10\n";
+  cfg.close();
+  std::fflush(stdout);  // or the child inherits (and prints again) what is still buffered
+  std::fflush(stderr);
+  pid = fork();
+  if (pid < 0) {
+    *error = "fork failed";
+    return false;
+  }
+  if (pid == 0) {
+    const std::string log = out_dir + "/pointactd.log", conf = out_dir + "/pointactd.yaml";
+    std::FILE* f = std::freopen(log.c_str(), "w", stdout);
+    if (f != nullptr) dup2(fileno(stdout), 2);
+    execl(pointactd.c_str(), pointactd.c_str(), "--config", conf.c_str(), static_cast<char*>(nullptr));
+    std::perror("exec pointactd");
+    _exit(127);
+  }
+  return true;
+}
+
+void PointactdProcess::stop() {
+  if (pid <= 0) return;
+  kill(pid, SIGTERM);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  pid = -1;
+}
+
+}  // namespace pointact::rig
