@@ -11,11 +11,9 @@ if(NOT POINTACT_BUILD_CALIB)
   return()
 endif()
 
-find_path(POINTACT_CALIB_OPENCV_INCLUDE opencv2/aruco/charuco.hpp PATH_SUFFIXES opencv4 REQUIRED)
-foreach(_m core imgproc imgcodecs calib3d aruco)
-  find_library(POINTACT_CALIB_OPENCV_${_m} NAMES opencv_${_m} REQUIRED)
-  list(APPEND _calib_opencv ${POINTACT_CALIB_OPENCV_${_m}})
-endforeach()
+pointact_opencv(core imgproc imgcodecs calib3d aruco)
+set(_calib_opencv pointact::opencv_core pointact::opencv_imgproc pointact::opencv_imgcodecs pointact::opencv_calib3d
+                  pointact::opencv_aruco)
 
 pointact_library(calibration
   SOURCES
@@ -27,7 +25,6 @@ pointact_library(calibration
     src/synthetic.cpp
   DEPS pointact::geometry Eigen3::Eigen ${_calib_opencv}
   PRIVATE_DEPS pointact::yaml_cpp)
-target_include_directories(calibration SYSTEM PUBLIC ${POINTACT_CALIB_OPENCV_INCLUDE})
 
 add_executable(pointact-calib
   tool/main.cpp tool/cli_common.cpp tool/cmd_intrinsics.cpp tool/cmd_handeye.cpp tool/cmd_depthcheck.cpp

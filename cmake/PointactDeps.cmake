@@ -34,15 +34,25 @@ find_package(CycloneDDS 0.10 REQUIRED CONFIG)
 
 if(POINTACT_BUILD_TESTS)
   find_package(GTest REQUIRED)
-  if(POINTACT_OPENCV_TESTS)
-    # Debian's per-module -dev packages ship no OpenCVConfig.cmake (only libopencv-dev, which pulls
-    # in every module), so the two modules the tests need are found directly.
-    find_path(POINTACT_OPENCV_INCLUDE_DIR opencv2/calib3d.hpp PATH_SUFFIXES opencv4 REQUIRED)
-    foreach(_m core calib3d)
-      find_library(POINTACT_OPENCV_${_m} NAMES opencv_${_m} REQUIRED)
-      add_library(pointact_opencv_${_m} SHARED IMPORTED GLOBAL)
-      set_target_properties(pointact_opencv_${_m} PROPERTIES IMPORTED_LOCATION "${POINTACT_OPENCV_${_m}}"
-                            INTERFACE_INCLUDE_DIRECTORIES "${POINTACT_OPENCV_INCLUDE_DIR}")
-    endforeach()
-  endif()
+endif()
+
+# OpenCV, the one way: pointact_opencv(core calib3d …) defines pointact::opencv_<module> imported targets
+# (once each). Debian's per-module -dev packages ship no OpenCVConfig.cmake (only libopencv-dev, which
+# pulls in every module), so each module is found directly. Calibration, the rig and tests use it; the
+# firmware never does (DESIGN.md §2).
+function(pointact_opencv)
+  find_path(POINTACT_OPENCV_INCLUDE_DIR opencv2/core.hpp PATH_SUFFIXES opencv4 REQUIRED)
+  foreach(_m IN LISTS ARGN)
+    if(TARGET pointact::opencv_${_m})
+      continue()
+    endif()
+    find_library(POINTACT_OPENCV_${_m} NAMES opencv_${_m} REQUIRED)
+    add_library(pointact_opencv_${_m} SHARED IMPORTED GLOBAL)
+    set_target_properties(pointact_opencv_${_m} PROPERTIES IMPORTED_LOCATION "${POINTACT_OPENCV_${_m}}"
+                          INTERFACE_INCLUDE_DIRECTORIES "${POINTACT_OPENCV_INCLUDE_DIR}")
+    add_library(pointact::opencv_${_m} ALIAS pointact_opencv_${_m})
+  endforeach()
+endfunction()
+if(POINTACT_BUILD_TESTS AND POINTACT_OPENCV_TESTS)
+  pointact_opencv(core calib3d)
 endif()

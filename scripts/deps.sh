@@ -26,7 +26,8 @@ host_pkgs=(build-essential cmake ninja-build pkg-config file binutils
   libpng-dev zlib1g-dev libjpeg62-turbo-dev
   libgtest-dev libgmock-dev libopencv-calib3d-dev libopencv-core-dev libopencv-contrib-dev
   libegl-dev libgles-dev libegl-mesa0 libgl1-mesa-dri libopencv-imgproc-dev libopencv-imgcodecs-dev
-  python3 python3-numpy)  # the independent NumPy reference of the head (tests/models)
+  python3 python3-numpy  # the independent NumPy reference of the head (tests/models)
+  clang-format clang-tidy)  # scripts/lint.sh (run by scripts/test.sh)
 cross_pkgs=(g++-aarch64-linux-gnu binutils-aarch64-linux-gnu qemu-user-static)
 
 # arm64 packages unpacked into the sysroot: the same Debian builds the firmware links against on

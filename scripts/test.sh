@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Installs what is missing, builds, and runs every test:
-#   1. x86-64 Debug build (preset dev) and its ctest suite;
+#   1. x86-64 Debug build (preset dev), its ctest suite, then scripts/lint.sh (clang-format, clang-tidy);
 #   2. aarch64 cross build (preset aarch64) and its ctest suite under qemu-aarch64-static;
 #   3. the optimised host build (preset release) and the flashable install trees (presets static,
 #      static-aarch64), each preset built whole; pointactd --version from each tree.
@@ -27,6 +27,9 @@ step "x86-64: configure, build, test (preset dev)"
 cmake --preset dev >/dev/null
 cmake --build --preset dev
 ctest --preset dev
+
+step "lint: clang-format and clang-tidy on every source (the repo's .clang-format and .clang-tidy)"
+scripts/lint.sh build/dev
 
 if [[ $asan == 1 ]]; then
   step "x86-64 ASan + UBSan (preset asan)"

@@ -105,7 +105,6 @@ int cmd_capture(int argc, char** argv) {
   }
   std::filesystem::create_directories(out_dir);
   dds::Participant participant;
-  std::string err;
   dds::Reader<msgs::RobotState> state_rd;
   Status st = participant.create({domain, profile});
   if (st.is_ok()) st = state_rd.create(participant.handle());
@@ -117,10 +116,12 @@ int cmd_capture(int argc, char** argv) {
   sensors::DepthHistory depth(8, W, H);
   core::TripleBuffer<sensors::ColorFrame> color;
   for (int i = 0; i < 3; ++i) color.slot(i).rgb.assign(static_cast<std::size_t>(W) * H * 3, 0);
-  auto source = dds_camera::make_dds_camera_source(dds_camera::DdsCameraSettings(),
-                                                   static_cast<int>(participant.handle()), c.color, &err);
-  if (!source || !source->start({&depth, &color}, &err)) {
-    std::fprintf(stderr, "pointact-calib capture: %s\n", err.c_str());
+  std::unique_ptr<sensors::SensorSource> source;
+  st = dds_camera::make_dds_camera_source(dds_camera::DdsCameraSettings(), static_cast<int>(participant.handle()),
+                                          c.color, &source);
+  if (st.is_ok()) st = source->start({&depth, &color});
+  if (!st.is_ok()) {
+    std::fprintf(stderr, "pointact-calib capture: %s\n", st.message());
     return 1;
   }
   std::signal(SIGINT, on_signal);
@@ -179,15 +180,15 @@ int cmd_capture(int argc, char** argv) {
     char name[32];
     std::snprintf(name, sizeof name, "pose_%03zu.png", samples.size());
     const std::string base = out_dir + "/";
-    if (std::string e = sensors::write_png_rgb8(base + name, W, H, f.rgb.data()); !e.empty()) {
-      std::fprintf(stderr, "pointact-calib capture: %s\n", e.c_str());
+    if (const Status e = sensors::write_png_rgb8(base + name, W, H, f.rgb.data()); !e.is_ok()) {
+      std::fprintf(stderr, "pointact-calib capture: %s\n", e.message());
       return 1;
     }
     if (have_depth) {
       char dname[32];
       std::snprintf(dname, sizeof dname, "depth_%03zu.png", samples.size());
-      if (std::string e = sensors::write_png_z16(base + dname, W, H, depth_buf.data()); !e.empty()) {
-        std::fprintf(stderr, "pointact-calib capture: %s\n", e.c_str());
+      if (const Status e = sensors::write_png_z16(base + dname, W, H, depth_buf.data()); !e.is_ok()) {
+        std::fprintf(stderr, "pointact-calib capture: %s\n", e.message());
         return 1;
       }
     }

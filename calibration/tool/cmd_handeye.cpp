@@ -42,8 +42,9 @@ int cmd_handeye(int argc, char** argv) {
   if (setup_s != "eye-to-hand" && setup_s != "eye-in-hand") usage_error("--setup is eye-to-hand or eye-in-hand");
   const HandEyeSetup setup = setup_s == "eye-to-hand" ? HandEyeSetup::kEyeToHand : HandEyeSetup::kEyeInHand;
   if (setup == HandEyeSetup::kEyeInHand && !o.count("--out")) usage_error("eye-in-hand needs --out RESULT.yaml");
-  if (setup == HandEyeSetup::kEyeToHand && o.count("--out"))
+  if (setup == HandEyeSetup::kEyeToHand && o.count("--out")) {
     usage_error("--out is for eye-in-hand (eye-to-hand updates --calib)");
+  }
   if (board.kind == BoardSpec::Kind::kChessboard) {
     // A chessboard's corner order flips under a half turn (and a square grid under a quarter turn), which
     // would silently corrupt the board poses: hand-eye needs the unambiguous ChArUco ids.
@@ -61,8 +62,9 @@ int cmd_handeye(int argc, char** argv) {
   for (std::size_t i = 0; i < robot.size(); ++i) {
     const std::string img_path = (base / robot[i].image).string();
     const cv::Mat img = cv::imread(img_path, cv::IMREAD_GRAYSCALE);
-    if (img.empty())
+    if (img.empty()) {
       return fail(poses_path + ": sample " + std::to_string(i + 1) + ": image " + img_path + " not readable");
+    }
     if (img.cols != c.color.width || img.rows != c.color.height) {
       return fail(img_path + ": " + std::to_string(img.cols) + "x" + std::to_string(img.rows) +
                   ", the calibration's colour is " + std::to_string(c.color.width) + "x" +
@@ -81,10 +83,11 @@ int cmd_handeye(int argc, char** argv) {
   HandEyeResult res;
   if (std::string e = solve_handeye(setup, robot, boards, rms, HandEyeOptions(), &res); !e.empty()) return fail(e);
   for (const auto& m : res.methods) {
-    if (m.ok)
+    if (m.ok) {
       std::printf("%-8s %.3f deg, %.2f mm from the refined result\n", m.name.c_str(), m.rot_diff_deg, m.trans_diff_mm);
-    else
+    } else {
       std::printf("%-8s failed\n", m.name.c_str());
+    }
   }
   std::printf("AX = XB residual RMS over all %d pairs of the samples used: %.3f deg, %.2f mm\n", res.pairs_used,
               res.axxb_rot_rms_deg, res.axxb_trans_rms_mm);

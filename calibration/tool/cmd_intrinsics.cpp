@@ -68,10 +68,11 @@ int cmd_intrinsics(int argc, char** argv) {
     return fail(e);
   }
   for (const auto& v : r.views) {
-    if (v.used)
+    if (v.used) {
       std::printf("  %-28s %3d corners, RMS %.3f px\n", v.name.c_str(), v.corners, v.rms_px);
-    else
+    } else {
       std::printf("  %-28s rejected: %s\n", v.name.c_str(), v.rejected_because.c_str());
+    }
   }
   const auto& k = r.intrinsics;
   std::printf("RMS reprojection error %.4f px over %d of %zu views\n", r.rms_px, r.views_used, files.size());

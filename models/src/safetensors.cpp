@@ -359,6 +359,7 @@ std::vector<const TensorView*> Checkpoint::tensors() const {
 std::string write_safetensors(const std::string& path, const std::vector<TensorToWrite>& tensors,
                               const std::map<std::string, std::string>& metadata) {
   std::vector<const TensorToWrite*> order;
+  order.reserve(tensors.size());
   for (const auto& t : tensors) order.push_back(&t);
   std::stable_sort(order.begin(), order.end(), [](const TensorToWrite* a, const TensorToWrite* b) {
     return dtype_bytes(a->dtype) > dtype_bytes(b->dtype);

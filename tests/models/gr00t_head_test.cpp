@@ -116,7 +116,7 @@ std::string broken_copy(const std::string& name,
                         const std::function<bool(const TensorView&, TensorToWrite*, std::vector<float>*)>& edit,
                         const std::string& config_patch_from = "", const std::string& config_patch_to = "") {
   const std::string src = fixture("fixture_small");
-  const std::string dst = ::testing::TempDir() + "pointact_broken_" + name;
+  std::string dst = ::testing::TempDir() + "pointact_broken_" + name;
   std::filesystem::create_directories(dst);
   for (const char* f : {"config.json", "statistics.json", "embodiment_id.json", "processor_config.json"}) {
     std::filesystem::copy_file(src + "/" + f, dst + "/" + f, std::filesystem::copy_options::overwrite_existing);
@@ -266,7 +266,8 @@ TEST(Gr00tHead, CostCountsTheWorkOfEveryCallFromTheDims) {
     per_step += h * 2 * h + H * h * d.out_dim + H * (d.out_dim * d.decoder_hidden + d.decoder_hidden * d.action_dim);
     const double once =
         d.state_dim * d.state_hidden + d.state_hidden * h + 3.0 * d.spatial_hidden + d.spatial_hidden * h;
-    const double cross_kv = (d.layers / 2) * 2 * L * d.vl_width * h;
+    const double cross_kv =
+        (d.layers / 2) * 2 * L * d.vl_width * h;  // NOLINT(bugprone-integer-division): half the blocks, whole
     const Gr00tHeadCost warm = head->cost(20, true), cold = head->cost(20, false);
     EXPECT_DOUBLE_EQ(warm.int8_macs + warm.fp32_macs, d.num_steps * per_step + once);
     EXPECT_DOUBLE_EQ(cold.int8_macs + cold.fp32_macs, d.num_steps * per_step + once + cross_kv);
@@ -317,7 +318,7 @@ std::string edited_device_model(const std::string& src, const std::string& name,
   if (name == "extra") out.push_back({"action_head.unexpected", DType::kF32, {2}, extra_value});
   std::string meta = f->metadata().at("pointact");
   meta_edit(&meta);
-  const std::string dst = ::testing::TempDir() + "pointact_dm_" + name + ".safetensors";
+  std::string dst = ::testing::TempDir() + "pointact_dm_" + name + ".safetensors";
   EXPECT_EQ(write_safetensors(dst, out, {{"pointact", meta}}), "");
   return dst;
 }

@@ -50,8 +50,8 @@ TEST(Safetensors, WriteReadRoundTripsEveryDtypeAndMetadata) {
   const TensorView* t = f->find("b.f32");
   ASSERT_NE(t, nullptr);
   EXPECT_EQ(t->describe(), "F32 [2, 3]");
-  EXPECT_EQ(std::memcmp(t->data, f32.data(), 24),
-            0);  // NOLINT(bugprone-suspicious-memory-comparison): bytes round-trip exactly
+  // NOLINTNEXTLINE(bugprone-suspicious-memory-comparison): the bytes must round-trip exactly
+  EXPECT_EQ(std::memcmp(t->data, f32.data(), 24), 0);
   EXPECT_EQ(reinterpret_cast<std::uintptr_t>(t->data) % 4, 0u);
   EXPECT_EQ(std::memcmp(f->find("a.i8")->data, i8.data(), 5), 0);
   EXPECT_EQ(std::memcmp(f->find("c.bf16")->data, bf16.data(), 6), 0);

@@ -104,10 +104,9 @@ Mesh upload(const std::vector<float>& v) {
   glEnableVertexAttribArray(0);
   glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float), nullptr);
   glEnableVertexAttribArray(1);
-  glVertexAttribPointer(
-      1, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float),
-      reinterpret_cast<const void*>(
-          3 * sizeof(float)));  // NOLINT(performance-no-int-to-ptr): GL takes the attribute offset as a pointer
+  // GL takes the attribute's byte offset as a pointer.
+  // NOLINTNEXTLINE(performance-no-int-to-ptr)
+  glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float), reinterpret_cast<const void*>(3 * sizeof(float)));
   m.count = static_cast<GLsizei>(v.size() / 6);
   return m;
 }

@@ -372,8 +372,9 @@ int Demo::run() {
     if (g.malformed_sent == 0 || g.motion_while_malformed != 0 || !g.malformed_reason_seen) {
       fails.push_back("grasp episode: malformed VLM reply not rejected without motion");
     }
-    if (g.have_target && (g.target_m - g.truth_target_m).norm() > 0.02)
+    if (g.have_target && (g.target_m - g.truth_target_m).norm() > 0.02) {
       fails.push_back("grasp episode: target > 2 cm off");
+    }
     for (const std::string& f : fails) std::printf("CHECK FAILED: %s\n", f.c_str());
     if (!fails.empty()) return 1;
     std::printf(
@@ -395,21 +396,21 @@ int demo_main(const std::vector<std::string>& args) {
       }
       return args[++i];
     };
-    if (args[i] == "--pointactd")
+    if (args[i] == "--pointactd") {
       o.pointactd = value();
-    else if (args[i] == "--model")
+    } else if (args[i] == "--model") {
       o.model = value();
-    else if (args[i] == "--out")
+    } else if (args[i] == "--out") {
       o.out = value();
-    else if (args[i] == "--domain")
+    } else if (args[i] == "--domain") {
       o.domain = static_cast<int>(core::int_arg("pointact-rig demo", "--domain", value(), 0, 232));
-    else if (args[i] == "--vl-width")
+    } else if (args[i] == "--vl-width") {
       o.vl_width = static_cast<int>(core::int_arg("pointact-rig demo", "--vl-width", value(), 1, 65536));
-    else if (args[i] == "--short")
+    } else if (args[i] == "--short") {
       o.short_run = true;
-    else if (args[i] == "--check")
+    } else if (args[i] == "--check") {
       o.check = true;
-    else {
+    } else {
       std::fprintf(stderr, "pointact-rig demo: unknown option '%s'\n", args[i].c_str());
       return 2;
     }

@@ -100,14 +100,15 @@ int render_main(const std::vector<std::string>& args) {
     if (noise) rig::apply_depth_noise(rig::DepthNoise{}, seed + static_cast<std::uint64_t>(i), &f);
     char n[32];
     std::snprintf(n, sizeof n, "%06d.png", i);
-    err = sensors::write_png_z16(out + "/depth/" + n, f.width, f.height, f.depth_mm.data());
-    if (err.empty()) err = sensors::write_png_rgb8(out + "/color/" + n, f.width, f.height, f.rgb.data());
+    Status st = sensors::write_png_z16(out + "/depth/" + n, f.width, f.height, f.depth_mm.data());
+    if (st.is_ok()) st = sensors::write_png_rgb8(out + "/color/" + n, f.width, f.height, f.rgb.data());
+    err = st.message();
     index.push_back(
         {1'700'000'000'000'000'000LL + i * 33'333'333LL, std::string("depth/") + n, std::string("color/") + n});
     std::fprintf(stderr, "\rrendered %d/%d", i + 1, frames);
   }
   std::fprintf(stderr, "\n");
-  if (err.empty()) err = sensors::write_replay_index(out, index);
+  if (err.empty()) err = sensors::write_replay_index(out, index).message();
   if (!err.empty()) {
     std::fprintf(stderr, "pointact-rig: %s\n", err.c_str());
     return 1;

@@ -36,23 +36,22 @@ namespace pointact::rig {
 int serve_main(const std::vector<std::string>& args) {
   int domain = 0;
   double seconds = 10, hz = 15;
-  for (std::size_t i = 0; i < args.size(); ++i) {
+  for (std::size_t i = 0; i < args.size(); i += 2) {  // --option value pairs
     if (i + 1 >= args.size()) {
       std::fprintf(stderr, "pointact-rig serve: %s needs a value\n", args[i].c_str());
       return 2;
     }
     const std::string& v = args[i + 1];
-    if (args[i] == "--domain")
+    if (args[i] == "--domain") {
       domain = static_cast<int>(core::int_arg("pointact-rig serve", "--domain", v, 0, 232));
-    else if (args[i] == "--seconds")
+    } else if (args[i] == "--seconds") {
       seconds = core::number_arg("pointact-rig serve", "--seconds", v, 0.0, 1e7);
-    else if (args[i] == "--hz")
+    } else if (args[i] == "--hz") {
       hz = core::number_arg("pointact-rig serve", "--hz", v, 0.0, 60.0);
-    else {
+    } else {
       std::fprintf(stderr, "pointact-rig serve: unknown option '%s' (see --help)\n", args[i].c_str());
       return 2;
     }
-    ++i;
   }
   if (!(seconds > 0) || !(hz > 0 && hz <= 60)) {
     std::fprintf(stderr, "pointact-rig serve: --seconds > 0, --hz in (0, 60]\n");

@@ -32,7 +32,7 @@ std::string describe(const YAML::Node& value) {
 }  // namespace
 
 MapReader::MapReader(const YAML::Node& node, std::string path, std::string file)
-    : node_(std::move(node)), path_(std::move(path)), file_(std::move(file)) {
+    : node_(node), path_(std::move(path)), file_(std::move(file)) {
   if (!node_.IsMap()) {
     std::string what = path_.empty() ? std::string("document") : "field '" + path_ + "'";
     throw YamlError(where(node_) + what + ": expected a mapping, found " + describe(node_));

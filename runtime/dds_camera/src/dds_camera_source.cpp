@@ -67,10 +67,9 @@ class DdsCameraSource final : public SensorSource {
     dds_free(info_.distortion_model);
   }
 
-  bool start(const SensorSink& sink, std::string* error) override {
+  Status start(const SensorSink& sink) override {
     if (sink.depth == nullptr || sink.depth->width() != k_.width || sink.depth->height() != k_.height) {
-      *error = "dds camera: depth history size differs from the calibration";
-      return false;
+      return Status::error(StatusCode::kInvalidArgument, "dds camera: depth history size differs from the calibration");
     }
     sink_ = sink;
     Status st = depth_reader_.create(participant_, settings_.depth_topic.c_str());
@@ -80,13 +79,10 @@ class DdsCameraSource final : public SensorSource {
     if (st.is_ok()) st = waitset_.attach(depth_reader_);
     if (st.is_ok()) st = waitset_.attach(color_reader_);
     if (st.is_ok()) st = waitset_.attach(info_reader_);
-    if (!st.is_ok()) {
-      *error = std::string("dds camera: ") + st.message();
-      return false;
-    }
+    if (!st.is_ok()) return st.prefix("dds camera: ");
     stop_ = false;
     thread_ = std::thread([this] { run(); });
-    return true;
+    return Status::ok();
   }
   void stop() override {
     stop_ = true;
@@ -202,13 +198,11 @@ class DdsCameraSource final : public SensorSource {
 
 }  // namespace
 
-std::unique_ptr<SensorSource> make_dds_camera_source(const DdsCameraSettings& settings, int participant,
-                                                     const geometry::Intrinsics& color, std::string* error) {
-  if (participant <= 0) {
-    *error = "dds camera: no DDS participant";
-    return nullptr;
-  }
-  return std::make_unique<DdsCameraSource>(settings, static_cast<dds_entity_t>(participant), color);
+Status make_dds_camera_source(const DdsCameraSettings& settings, int participant, const geometry::Intrinsics& color,
+                              std::unique_ptr<sensors::SensorSource>* out) {
+  if (participant <= 0) return Status::error(StatusCode::kInvalidArgument, "dds camera: no DDS participant");
+  *out = std::make_unique<DdsCameraSource>(settings, static_cast<dds_entity_t>(participant), color);
+  return Status::ok();
 }
 
 }  // namespace pointact::dds_camera

@@ -146,13 +146,12 @@ Status Node::create(const NodeConfig& cfg, std::unique_ptr<Node>* out, std::stri
   std::snprintf(buf, sizeof buf, "dds: domain %d, profile %s", cfg.dds.domain_id, cfg.dds.profile.c_str());
   say(buf);
 
-  std::string err;
   if (cfg.sensor_source == "replay") {
-    m.source = sensors::make_replay_source(cfg.replay, k, &err);
+    POINTACT_RETURN_IF_ERROR(sensors::make_replay_source(cfg.replay, k, &m.source));
   } else if (cfg.sensor_source == "dds_camera") {
-    m.source = dds_camera::make_dds_camera_source(cfg.dds_camera, static_cast<int>(m.participant.handle()), k, &err);
+    POINTACT_RETURN_IF_ERROR(
+        dds_camera::make_dds_camera_source(cfg.dds_camera, static_cast<int>(m.participant.handle()), k, &m.source));
   }
-  if (cfg.sensor_source != "none" && !m.source) return Status::error(StatusCode::kUnavailable, "%s", err.c_str());
   say("sensor: " + (m.source ? m.source->describe() : std::string("none (no depth: every grounding is rejected)")));
   std::snprintf(buf, sizeof buf, "control: %s at %.1f Hz, on blocked ticks %s; limits state %.0f ms, features %.0f ms",
                 cfg.control_mode.c_str(), cfg.rate_hz, cfg.pipeline.hold_on_blocked ? "a hold chunk" : "no chunk",
@@ -211,7 +210,6 @@ void Node::Impl::vlm_image_main() {
   if (cfg.vlm_image_rate_hz <= 0) return;
   const auto period = static_cast<std::int64_t>(1e9 / cfg.vlm_image_rate_hz);
   std::int64_t next = core::monotonic_ns();
-  std::string err;
   while (!helpers_stop.load(std::memory_order_acquire)) {
     next += period;
     while (!helpers_stop.load(std::memory_order_acquire) && core::monotonic_ns() < next) {
@@ -220,10 +218,11 @@ void Node::Impl::vlm_image_main() {
     if (!color->update()) continue;  // no new frame since the last image
     const sensors::ColorFrame& f = color->front();
     msgs::CompressedImage& img = *image_sample;
-    const std::size_t n =
-        sensors::encode_jpeg(f.rgb.data(), f.width, f.height, cfg.jpeg_quality, img.data, sizeof img.data, &err);
-    if (n == 0) {
-      log_line("pointactd: VLM image not sent: %s", err.c_str());
+    std::size_t n = 0;
+    const Status encoded =
+        sensors::encode_jpeg(f.rgb.data(), f.width, f.height, cfg.jpeg_quality, img.data, sizeof img.data, &n);
+    if (!encoded.is_ok()) {
+      log_line("pointactd: VLM image not sent: %s", encoded.message());
       continue;
     }
     img.stamp_ns = f.stamp_ns;  // the stamp a grounding will refer back to
@@ -332,10 +331,11 @@ int Node::run(const std::atomic<bool>* stop) {
         },
         &m);
   }
-  std::string err;
-  if (m.source && !m.source->start({m.depth.get(), m.color.get()}, &err)) {
-    log_line("pointactd: sensor source: %s", err.c_str());
-    return 1;
+  if (m.source) {
+    if (const Status st = m.source->start({m.depth.get(), m.color.get()}); !st.is_ok()) {
+      log_line("pointactd: sensor source: %s", st.message());
+      return 1;
+    }
   }
   m.helpers_stop = false;
   std::thread ingest([&m] { m.ingest_main(); });

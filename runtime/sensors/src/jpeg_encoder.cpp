@@ -39,8 +39,9 @@ void term_dest(j_compress_ptr) {}
 
 }  // namespace
 
-std::size_t encode_jpeg(const std::uint8_t* rgb, int width, int height, int quality, std::uint8_t* out,
-                        std::size_t capacity, std::string* error) {
+Status encode_jpeg(const std::uint8_t* rgb, int width, int height, int quality, std::uint8_t* out, std::size_t capacity,
+                   std::size_t* written) {
+  *written = 0;
   jpeg_compress_struct cinfo;
   ErrorMgr err;
   FixedDest dest;
@@ -48,10 +49,10 @@ std::size_t encode_jpeg(const std::uint8_t* rgb, int width, int height, int qual
   cinfo.err = jpeg_std_error(&err.pub);
   err.pub.error_exit = on_error;
   if (setjmp(err.jump)) {
-    *error = dest.overflow ? "JPEG larger than the " + std::to_string(capacity) + "-byte buffer"
-                           : std::string("libjpeg: ") + err.message;
     jpeg_destroy_compress(&cinfo);
-    return 0;
+    if (dest.overflow)
+      return Status::error(StatusCode::kInvalidArgument, "JPEG larger than the %zu-byte buffer", capacity);
+    return Status::error(StatusCode::kInternal, "libjpeg: %s", err.message);
   }
   jpeg_create_compress(&cinfo);
   dest.pub.next_output_byte = out;
@@ -72,9 +73,9 @@ std::size_t encode_jpeg(const std::uint8_t* rgb, int width, int height, int qual
     jpeg_write_scanlines(&cinfo, &row, 1);
   }
   jpeg_finish_compress(&cinfo);
-  const std::size_t n = capacity - dest.pub.free_in_buffer;
+  *written = capacity - dest.pub.free_in_buffer;
   jpeg_destroy_compress(&cinfo);
-  return n;
+  return Status::ok();
 }
 
 }  // namespace pointact::sensors

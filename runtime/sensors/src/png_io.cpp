@@ -123,18 +123,27 @@ std::string write_png(const std::string& path, int w, int h, bool depth, const v
 
 }  // namespace
 
-std::string read_png_info(const std::string& path, PngInfo* info) { return read_png(path, info, 0, 0, false, nullptr); }
-std::string read_png_z16(const std::string& path, int w, int h, std::uint16_t* depth) {
-  return read_png(path, nullptr, w, h, true, depth);
+namespace {
+// libpng's error paths above build their message as text; callers get a Status.
+Status as_status(const std::string& error) {
+  return error.empty() ? Status::ok() : Status::error(StatusCode::kFormat, "%s", error.c_str());
 }
-std::string read_png_rgb8(const std::string& path, int w, int h, std::uint8_t* rgb) {
-  return read_png(path, nullptr, w, h, false, rgb);
+}  // namespace
+
+Status read_png_info(const std::string& path, PngInfo* info) {
+  return as_status(read_png(path, info, 0, 0, false, nullptr));
 }
-std::string write_png_z16(const std::string& path, int w, int h, const std::uint16_t* depth) {
-  return write_png(path, w, h, true, depth);
+Status read_png_z16(const std::string& path, int w, int h, std::uint16_t* depth) {
+  return as_status(read_png(path, nullptr, w, h, true, depth));
 }
-std::string write_png_rgb8(const std::string& path, int w, int h, const std::uint8_t* rgb) {
-  return write_png(path, w, h, false, rgb);
+Status read_png_rgb8(const std::string& path, int w, int h, std::uint8_t* rgb) {
+  return as_status(read_png(path, nullptr, w, h, false, rgb));
+}
+Status write_png_z16(const std::string& path, int w, int h, const std::uint16_t* depth) {
+  return as_status(write_png(path, w, h, true, depth));
+}
+Status write_png_rgb8(const std::string& path, int w, int h, const std::uint8_t* rgb) {
+  return as_status(write_png(path, w, h, false, rgb));
 }
 
 }  // namespace pointact::sensors

@@ -15,7 +15,8 @@ bool is_file(const std::string& p) {
 }
 }  // namespace
 
-std::string read_replay_index(const std::string& folder, std::vector<ReplayFrame>* frames) {
+namespace {
+std::string read_index(const std::string& folder, std::vector<ReplayFrame>* frames) {
   frames->clear();
   const std::string index = folder + "/frames.csv";
   std::ifstream in(index);
@@ -51,14 +52,20 @@ std::string read_replay_index(const std::string& folder, std::vector<ReplayFrame
   if (frames->empty()) return index + ": no frames";
   return "";
 }
+}  // namespace
 
-std::string write_replay_index(const std::string& folder, const std::vector<ReplayFrame>& frames) {
+Status read_replay_index(const std::string& folder, std::vector<ReplayFrame>* frames) {
+  const std::string e = read_index(folder, frames);
+  return e.empty() ? Status::ok() : Status::error(StatusCode::kFormat, "%s", e.c_str());
+}
+
+Status write_replay_index(const std::string& folder, const std::vector<ReplayFrame>& frames) {
   const std::string index = folder + "/frames.csv";
   std::ofstream out(index);
-  if (!out) return index + ": cannot create";
+  if (!out) return Status::error(StatusCode::kIoError, "%s: cannot create", index.c_str());
   out << "stamp_ns,depth,color\n";
   for (const ReplayFrame& f : frames) out << f.stamp_ns << ',' << f.depth_path << ',' << f.color_path << '\n';
-  return out.good() ? "" : index + ": write failed";
+  return out.good() ? Status::ok() : Status::error(StatusCode::kIoError, "%s: write failed", index.c_str());
 }
 
 }  // namespace pointact::sensors

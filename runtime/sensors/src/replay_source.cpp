@@ -26,15 +26,14 @@ class ReplaySource final : public SensorSource {
         rgb_(static_cast<std::size_t>(w) * h * 3) {}
   ~ReplaySource() override { stop(); }
 
-  bool start(const SensorSink& sink, std::string* error) override {
+  Status start(const SensorSink& sink) override {
     if (sink.depth == nullptr || sink.depth->width() != width_ || sink.depth->height() != height_) {
-      *error = "replay: depth history size differs from the recording";
-      return false;
+      return Status::error(StatusCode::kInvalidArgument, "replay: depth history size differs from the recording");
     }
     sink_ = sink;
     stop_ = false;
     thread_ = std::thread([this] { run(); });
-    return true;
+    return Status::ok();
   }
   void stop() override {
     stop_ = true;
@@ -62,10 +61,10 @@ class ReplaySource final : public SensorSource {
       }
       if (stop_) break;
       const std::int64_t stamp = wall0 + rel;
-      std::string err = read_png_z16(f.depth_path, width_, height_, depth_.data());
-      if (err.empty() && sink_.color != nullptr) err = read_png_rgb8(f.color_path, width_, height_, rgb_.data());
-      if (!err.empty()) {
-        set_problem(err);
+      Status st = read_png_z16(f.depth_path, width_, height_, depth_.data());
+      if (st.is_ok() && sink_.color != nullptr) st = read_png_rgb8(f.color_path, width_, height_, rgb_.data());
+      if (!st.is_ok()) {
+        set_problem(st.message());
         counters_.rejected.fetch_add(1);
       } else {
         std::copy(depth_.begin(), depth_.end(), sink_.depth->begin_write());
@@ -100,27 +99,24 @@ class ReplaySource final : public SensorSource {
 
 }  // namespace
 
-std::unique_ptr<SensorSource> make_replay_source(const ReplaySettings& settings, const geometry::Intrinsics& color,
-                                                 std::string* error) {
+Status make_replay_source(const ReplaySettings& settings, const geometry::Intrinsics& color,
+                          std::unique_ptr<SensorSource>* out) {
   if (!(settings.rate_scale > 0)) {
-    *error = "sensor.replay.rate_scale must be > 0";
-    return nullptr;
+    return Status::error(StatusCode::kInvalidArgument, "sensor.replay.rate_scale must be > 0");
   }
   std::vector<ReplayFrame> frames;
-  *error = read_replay_index(settings.folder, &frames);
-  if (!error->empty()) return nullptr;
+  POINTACT_RETURN_IF_ERROR(read_replay_index(settings.folder, &frames));
   PngInfo info;
-  *error = read_png_info(frames.front().depth_path, &info);
-  if (!error->empty()) return nullptr;
+  POINTACT_RETURN_IF_ERROR(read_png_info(frames.front().depth_path, &info));
   if (info.width != color.width || info.height != color.height || info.bit_depth != 16 || info.channels != 1) {
-    *error = frames.front().depth_path + ": depth is " + std::to_string(info.width) + "x" +
-             std::to_string(info.height) + " " + std::to_string(info.bit_depth) + "-bit/" +
-             std::to_string(info.channels) + " channel(s); the calibration's color stream is " +
-             std::to_string(color.width) + "x" + std::to_string(color.height) +
-             " and depth must be aligned 16-bit gray";
-    return nullptr;
+    return Status::error(StatusCode::kFormat,
+                         "%s: depth is %dx%d %d-bit/%d channel(s); the calibration's color stream is %dx%d and "
+                         "depth must be aligned 16-bit gray",
+                         frames.front().depth_path.c_str(), info.width, info.height, info.bit_depth, info.channels,
+                         color.width, color.height);
   }
-  return std::make_unique<ReplaySource>(settings, std::move(frames), color.width, color.height);
+  *out = std::make_unique<ReplaySource>(settings, std::move(frames), color.width, color.height);
+  return Status::ok();
 }
 
 }  // namespace pointact::sensors

@@ -5,5 +5,5 @@ pointact_test(geometry_test
 target_compile_definitions(geometry_test PRIVATE POINTACT_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 
 if(POINTACT_OPENCV_TESTS)
-  pointact_test(geometry_opencv_test SOURCES opencv_projection_test.cpp DEPS pointact::geometry pointact_opencv_calib3d pointact_opencv_core)
+  pointact_test(geometry_opencv_test SOURCES opencv_projection_test.cpp DEPS pointact::geometry pointact::opencv_calib3d pointact::opencv_core)
 endif()

@@ -35,7 +35,7 @@ inline std::string model_path() {
 }
 
 inline std::string make_world(const std::string& name) {
-  const std::string dir = std::string(::testing::TempDir()) + "/pointact_node_" + name;
+  std::string dir = std::string(::testing::TempDir()) + "/pointact_node_" + name;
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir + "/replay/depth");
   std::filesystem::create_directories(dir + "/replay/color");
@@ -50,11 +50,11 @@ inline std::string make_world(const std::string& name) {
   for (int i = 0; i < 10; ++i) {
     char n[32];
     std::snprintf(n, sizeof n, "%06d.png", i);
-    EXPECT_EQ(sensors::write_png_z16(dir + "/replay/depth/" + n, kW, kH, depth.data()), "");
-    EXPECT_EQ(sensors::write_png_rgb8(dir + "/replay/color/" + n, kW, kH, rgb.data()), "");
+    EXPECT_TRUE(sensors::write_png_z16(dir + "/replay/depth/" + n, kW, kH, depth.data()).is_ok());
+    EXPECT_TRUE(sensors::write_png_rgb8(dir + "/replay/color/" + n, kW, kH, rgb.data()).is_ok());
     frames.push_back({1'000'000'000 + i * 33'333'333LL, std::string("depth/") + n, std::string("color/") + n});
   }
-  EXPECT_EQ(sensors::write_replay_index(dir + "/replay", frames), "");
+  EXPECT_TRUE(sensors::write_replay_index(dir + "/replay", frames).is_ok());
   return dir;
 }
 

@@ -109,6 +109,9 @@ TEST(NodeZeroAlloc, ControlThreadAndKernelWorkersAllocateNothingOver1000Ticks) {
   node::NodeConfig cfg = make_config(dir, 76);
   cfg.control_mode = "back_to_back";
   cfg.threads = 2;
+  // Freshness is not what this test is about: on a loaded machine the set-up below can take longer than
+  // the default feature age limit, and a stale-features hold would stop the motion it counts.
+  cfg.pipeline.features_max_age_ns = 60'000'000'000;
   std::unique_ptr<node::Node> n;
   const Status created = node::Node::create(cfg, &n, nullptr, track_thread, nullptr);
   ASSERT_TRUE(created.is_ok()) << created.message();

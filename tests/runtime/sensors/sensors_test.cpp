@@ -16,7 +16,7 @@ namespace pointact::sensors {
 namespace {
 
 std::string tmp(const std::string& name) {
-  const std::string d = std::string(::testing::TempDir()) + "/pointact_sensors_" + name;
+  std::string d = std::string(::testing::TempDir()) + "/pointact_sensors_" + name;
   std::filesystem::remove_all(d);
   std::filesystem::create_directories(d);
   return d;
@@ -70,58 +70,62 @@ TEST(PngIo, Z16AndRgb8RoundTripAndSizeChecks) {
   const std::string d = tmp("png");
   std::vector<std::uint16_t> z(5 * 3);
   for (std::size_t i = 0; i < z.size(); ++i) z[i] = static_cast<std::uint16_t>(i * 4099 + 1);
-  ASSERT_EQ(write_png_z16(d + "/z.png", 5, 3, z.data()), "");
+  ASSERT_TRUE(write_png_z16(d + "/z.png", 5, 3, z.data()).is_ok());
   std::vector<std::uint16_t> z2(z.size());
-  ASSERT_EQ(read_png_z16(d + "/z.png", 5, 3, z2.data()), "");
+  ASSERT_TRUE(read_png_z16(d + "/z.png", 5, 3, z2.data()).is_ok());
   EXPECT_EQ(z, z2);
   std::vector<std::uint8_t> c(5 * 3 * 3);
   for (std::size_t i = 0; i < c.size(); ++i) c[i] = static_cast<std::uint8_t>(i * 7);
-  ASSERT_EQ(write_png_rgb8(d + "/c.png", 5, 3, c.data()), "");
+  ASSERT_TRUE(write_png_rgb8(d + "/c.png", 5, 3, c.data()).is_ok());
   std::vector<std::uint8_t> c2(c.size());
-  ASSERT_EQ(read_png_rgb8(d + "/c.png", 5, 3, c2.data()), "");
+  ASSERT_TRUE(read_png_rgb8(d + "/c.png", 5, 3, c2.data()).is_ok());
   EXPECT_EQ(c, c2);
-  EXPECT_NE(read_png_z16(d + "/z.png", 6, 3, z2.data()).find("expected 6x3"), std::string::npos);
-  EXPECT_NE(read_png_z16(d + "/c.png", 5, 3, z2.data()).find("16-bit single-channel"), std::string::npos);
+  EXPECT_NE(std::string(read_png_z16(d + "/z.png", 6, 3, z2.data()).message()).find("expected 6x3"), std::string::npos);
+  EXPECT_NE(std::string(read_png_z16(d + "/c.png", 5, 3, z2.data()).message()).find("16-bit single-channel"),
+            std::string::npos);
   std::ofstream(d + "/bad.png") << "not a png";
-  EXPECT_NE(read_png_z16(d + "/bad.png", 5, 3, z2.data()).find("not a PNG"), std::string::npos);
+  EXPECT_NE(std::string(read_png_z16(d + "/bad.png", 5, 3, z2.data()).message()).find("not a PNG"), std::string::npos);
   // A truncated file is an error, not a partial frame.
   std::ifstream in(d + "/z.png", std::ios::binary);
   std::string bytes((std::istreambuf_iterator<char>(in)), {});
   std::ofstream(d + "/trunc.png", std::ios::binary) << bytes.substr(0, bytes.size() / 2);
-  EXPECT_NE(read_png_z16(d + "/trunc.png", 5, 3, z2.data()), "");
+  EXPECT_FALSE(read_png_z16(d + "/trunc.png", 5, 3, z2.data()).is_ok());
 }
 
 TEST(Jpeg, EncodesIntoTheFixedBufferAndRefusesOverflow) {
   std::vector<std::uint8_t> rgb(64 * 48 * 3);
   for (std::size_t i = 0; i < rgb.size(); ++i) rgb[i] = static_cast<std::uint8_t>((i * 131) ^ (i >> 5));
   std::vector<std::uint8_t> out(200000);
-  std::string err;
-  const std::size_t n = encode_jpeg(rgb.data(), 64, 48, 85, out.data(), out.size(), &err);
-  ASSERT_GT(n, 100u) << err;
+  std::size_t n = 0;
+  const Status st = encode_jpeg(rgb.data(), 64, 48, 85, out.data(), out.size(), &n);
+  ASSERT_TRUE(st.is_ok()) << st.message();
+  ASSERT_GT(n, 100u);
   EXPECT_EQ(out[0], 0xFF);
   EXPECT_EQ(out[1], 0xD8);  // SOI
   EXPECT_EQ(out[n - 2], 0xFF);
   EXPECT_EQ(out[n - 1], 0xD9);  // EOI
-  EXPECT_EQ(encode_jpeg(rgb.data(), 64, 48, 85, out.data(), 300, &err), 0u);
-  EXPECT_NE(err.find("larger than"), std::string::npos) << err;
+  const Status small = encode_jpeg(rgb.data(), 64, 48, 85, out.data(), 300, &n);
+  EXPECT_FALSE(small.is_ok());
+  EXPECT_EQ(n, 0u);
+  EXPECT_NE(std::string(small.message()).find("larger than"), std::string::npos) << small.message();
 }
 
 TEST(ReplayFolder, IndexErrorsNameTheLineAndTheProblem) {
   const std::string d = tmp("replay");
   std::string err;
   std::vector<ReplayFrame> f;
-  EXPECT_NE(read_replay_index(d, &f).find("frames.csv: cannot open"), std::string::npos);
+  EXPECT_NE(std::string(read_replay_index(d, &f).message()).find("frames.csv: cannot open"), std::string::npos);
   std::ofstream(d + "/frames.csv") << "stamp,depth\n";
-  EXPECT_NE(read_replay_index(d, &f).find(":1: expected the header"), std::string::npos);
+  EXPECT_NE(std::string(read_replay_index(d, &f).message()).find(":1: expected the header"), std::string::npos);
   std::ofstream(d + "/a.png") << "x";
   std::ofstream(d + "/frames.csv") << "stamp_ns,depth,color\n100,a.png,a.png\n90,a.png,a.png\n";
-  EXPECT_NE(read_replay_index(d, &f).find(":3: stamp_ns must increase"), std::string::npos);
+  EXPECT_NE(std::string(read_replay_index(d, &f).message()).find(":3: stamp_ns must increase"), std::string::npos);
   std::ofstream(d + "/frames.csv") << "stamp_ns,depth,color\n100,a.png,missing.png\n";
-  EXPECT_NE(read_replay_index(d, &f).find("does not exist"), std::string::npos);
+  EXPECT_NE(std::string(read_replay_index(d, &f).message()).find("does not exist"), std::string::npos);
   std::ofstream(d + "/frames.csv") << "stamp_ns,depth,color\nabc,a.png,a.png\n";
-  EXPECT_NE(read_replay_index(d, &f).find("positive integer"), std::string::npos);
+  EXPECT_NE(std::string(read_replay_index(d, &f).message()).find("positive integer"), std::string::npos);
   std::ofstream(d + "/frames.csv") << "stamp_ns,depth,color\n100,a.png,a.png\n200,a.png,a.png\n";
-  EXPECT_EQ(read_replay_index(d, &f), "");
+  EXPECT_TRUE(read_replay_index(d, &f).is_ok());
   EXPECT_EQ(f.size(), 2u);
 }
 
@@ -134,24 +138,25 @@ TEST(ReplaySource, PlaysFramesWithRebasedStampsIntoTheHistory) {
     std::vector<std::uint16_t> z(8 * 4, static_cast<std::uint16_t>(500 + i));
     std::vector<std::uint8_t> c(8 * 4 * 3, static_cast<std::uint8_t>(i));
     const std::string n = std::to_string(i) + ".png";
-    ASSERT_EQ(write_png_z16(d + "/depth/" + n, 8, 4, z.data()), "");
-    ASSERT_EQ(write_png_rgb8(d + "/color/" + n, 8, 4, c.data()), "");
+    ASSERT_TRUE(write_png_z16(d + "/depth/" + n, 8, 4, z.data()).is_ok());
+    ASSERT_TRUE(write_png_rgb8(d + "/color/" + n, 8, 4, c.data()).is_ok());
     frames.push_back({1000 + i * 10'000'000LL, "depth/" + n, "color/" + n});
   }
-  ASSERT_EQ(write_replay_index(d, frames), "");
+  ASSERT_TRUE(write_replay_index(d, frames).is_ok());
   geometry::Intrinsics k;
   k.width = 8;
   k.height = 4;
-  std::string err;
   ReplaySettings s;
   s.folder = d;
   s.loop = false;
-  auto src = make_replay_source(s, k, &err);
-  ASSERT_TRUE(src) << err;
+  std::unique_ptr<SensorSource> src;
+  const Status made = make_replay_source(s, k, &src);
+  ASSERT_TRUE(made.is_ok()) << made.message();
   DepthHistory h(4, 8, 4);
   core::TripleBuffer<ColorFrame> color;
   for (int i = 0; i < 3; ++i) color.slot(i).rgb.resize(8 * 4 * 3);
-  ASSERT_TRUE(src->start({&h, &color}, &err)) << err;
+  const Status started = src->start({&h, &color});
+  ASSERT_TRUE(started.is_ok()) << started.message();
   for (int i = 0; i < 200 && src->counters().frames.load() < 3; ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   src->stop();
@@ -167,8 +172,11 @@ TEST(ReplaySource, PlaysFramesWithRebasedStampsIntoTheHistory) {
   EXPECT_EQ(color.front().stamp_ns, h.newest_stamp_ns());
   // A calibration of another size is refused at start-up.
   k.width = 16;
-  EXPECT_FALSE(make_replay_source(s, k, &err));
-  EXPECT_NE(err.find("calibration's color stream is 16x4"), std::string::npos) << err;
+  std::unique_ptr<SensorSource> refused;
+  const Status st = make_replay_source(s, k, &refused);
+  EXPECT_FALSE(st.is_ok());
+  EXPECT_EQ(refused, nullptr);
+  EXPECT_NE(std::string(st.message()).find("calibration's color stream is 16x4"), std::string::npos) << st.message();
 }
 
 }  // namespace

@@ -21,7 +21,7 @@ struct DdsCameraSettings {
 /// sensor_msgs/Image (16UC1 aligned depth in mm, rgb8 color) + CameraInfo over DDS on `participant`.
 /// Frames of another size than the calibration are refused, and a CameraInfo that disagrees with the
 /// calibration file is reported (last_problem).
-std::unique_ptr<sensors::SensorSource> make_dds_camera_source(const DdsCameraSettings& settings, int participant,
-                                                              const geometry::Intrinsics& color, std::string* error);
+Status make_dds_camera_source(const DdsCameraSettings& settings, int participant, const geometry::Intrinsics& color,
+                              std::unique_ptr<sensors::SensorSource>* out);
 
 }  // namespace pointact::dds_camera

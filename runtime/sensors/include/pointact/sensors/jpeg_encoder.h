@@ -6,11 +6,13 @@
 #include <cstdint>
 #include <string>
 
+#include "pointact/core/status.h"
+
 namespace pointact::sensors {
 
-/// Compresses `rgb` (width × height × 3) at `quality` (1..100) into out[0, capacity). Returns the byte
-/// count, or 0 with *error set (e.g. the JPEG would not fit).
-std::size_t encode_jpeg(const std::uint8_t* rgb, int width, int height, int quality, std::uint8_t* out,
-                        std::size_t capacity, std::string* error);
+/// Compresses `rgb` (width × height × 3) at `quality` (1..100) into out[0, capacity); *written gets the
+/// byte count (0 on an error, e.g. a JPEG that would not fit).
+Status encode_jpeg(const std::uint8_t* rgb, int width, int height, int quality, std::uint8_t* out, std::size_t capacity,
+                   std::size_t* written);
 
 }  // namespace pointact::sensors

@@ -5,6 +5,8 @@
 #include <cstdint>
 #include <string>
 
+#include "pointact/core/status.h"
+
 namespace pointact::sensors {
 
 struct PngInfo {
@@ -13,14 +15,14 @@ struct PngInfo {
   int channels = 0;  ///< 1 gray, 3 RGB, 4 RGBA
 };
 
-/// Reads only the header. "" on success, else a message naming the file.
-std::string read_png_info(const std::string& path, PngInfo* info);
+/// Reads only the header; an error names the file.
+Status read_png_info(const std::string& path, PngInfo* info);
 /// 16-bit single-channel PNG into `depth` (width × height, host byte order).
-std::string read_png_z16(const std::string& path, int width, int height, std::uint16_t* depth);
+Status read_png_z16(const std::string& path, int width, int height, std::uint16_t* depth);
 /// 8-bit RGB (or RGBA / gray, converted) PNG into `rgb` (width × height × 3).
-std::string read_png_rgb8(const std::string& path, int width, int height, std::uint8_t* rgb);
+Status read_png_rgb8(const std::string& path, int width, int height, std::uint8_t* rgb);
 /// Writes a 16-bit gray or 8-bit RGB PNG (channels 1 with 16-bit data, or 3 with 8-bit data).
-std::string write_png_z16(const std::string& path, int width, int height, const std::uint16_t* depth);
-std::string write_png_rgb8(const std::string& path, int width, int height, const std::uint8_t* rgb);
+Status write_png_z16(const std::string& path, int width, int height, const std::uint16_t* depth);
+Status write_png_rgb8(const std::string& path, int width, int height, const std::uint8_t* rgb);
 
 }  // namespace pointact::sensors

@@ -12,6 +12,8 @@
 #include <string>
 #include <vector>
 
+#include "pointact/core/status.h"
+
 namespace pointact::sensors {
 
 struct ReplayFrame {
@@ -19,9 +21,9 @@ struct ReplayFrame {
   std::string depth_path, color_path;  ///< absolute (folder joined)
 };
 
-/// Reads and checks frames.csv (every file present, stamps increasing). "" on success.
-std::string read_replay_index(const std::string& folder, std::vector<ReplayFrame>* frames);
-/// Writes frames.csv for `frames` (paths relative to the folder). "" on success.
-std::string write_replay_index(const std::string& folder, const std::vector<ReplayFrame>& frames);
+/// Reads and checks frames.csv (every file present, stamps increasing).
+Status read_replay_index(const std::string& folder, std::vector<ReplayFrame>* frames);
+/// Writes frames.csv for `frames` (paths relative to the folder).
+Status write_replay_index(const std::string& folder, const std::vector<ReplayFrame>& frames);
 
 }  // namespace pointact::sensors

@@ -10,6 +10,7 @@
 #include <mutex>
 #include <string>
 
+#include "pointact/core/status.h"
 #include "pointact/core/triple_buffer.h"
 #include "pointact/geometry/intrinsics.h"
 #include "pointact/sensors/depth_history.h"
@@ -29,8 +30,8 @@ struct SourceCounters {
 class SensorSource {
  public:
   virtual ~SensorSource() = default;
-  /// Starts the source's thread. False with *error if it cannot start.
-  virtual bool start(const SensorSink& sink, std::string* error) = 0;
+  /// Starts the source's thread.
+  virtual Status start(const SensorSink& sink) = 0;
   virtual void stop() = 0;
   virtual std::string describe() const = 0;
   /// The last problem the source met (decode error, bad encoding…), "" if none. Thread-safe.
@@ -60,7 +61,7 @@ struct ReplaySettings {
 };
 
 /// A replay folder (format: replay_folder.h) played at its recorded rate, stamps rebased to now.
-std::unique_ptr<SensorSource> make_replay_source(const ReplaySettings& settings, const geometry::Intrinsics& color,
-                                                 std::string* error);
+Status make_replay_source(const ReplaySettings& settings, const geometry::Intrinsics& color,
+                          std::unique_ptr<SensorSource>* out);
 
 }  // namespace pointact::sensors
