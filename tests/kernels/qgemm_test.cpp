@@ -57,25 +57,31 @@ std::vector<std::int8_t> signed_q(const QActivations& a) {
   return q;
 }
 
+// qgemm_s32 on `isa` against the scalar int64 reference: every accumulator equal.
+void expect_exact_s32(Isa isa, int m, int k, int n, unsigned seed, ThreadPool* pool) {
+  const Problem p = make_problem(m, k, n, seed);
+  AlignedBuffer packed(packed_qweights_bytes(isa, n, k));
+  const PackedQWeights w = pack_qweights(isa, p.w.data(), p.w_scale.data(), p.bias.data(), n, k, packed.ptr);
+  AlignedBuffer act(qactivations_bytes(m, k));
+  AlignedBuffer scratch(qgemm_scratch_bytes(m, 2));
+  const QActivations a = quantize_rows(isa, p.x.data(), m, k, k, act.ptr);
+  std::vector<std::int32_t> c(static_cast<std::size_t>(m) * n, -1);
+  qgemm_s32(a, w, c.data(), n, scratch.ptr, pool);
+  std::vector<std::int64_t> ref(static_cast<std::size_t>(m) * n);
+  const std::vector<std::int8_t> q = signed_q(a);
+  ref::gemm_s8s8s32(q.data(), p.w.data(), m, n, k, ref.data());
+  for (std::size_t i = 0; i < ref.size(); ++i) {
+    ASSERT_EQ(c[i], ref[i]) << testing::name(isa) << " m=" << m << " k=" << k << " n=" << n << " at " << i;
+  }
+}
+
 TEST(Qgemm, Int32AccumulatorsEqualTheScalarReferenceExactlyOnEveryPath) {
   ThreadPool pool(2);
   for (Isa isa : testing::runnable_isas()) {
     for (auto [k, n] : kKNs) {
       for (int m : kMs) {
-        const Problem p = make_problem(m, k, n, static_cast<unsigned>(m * 7919 + k * 31 + n));
-        AlignedBuffer packed(packed_qweights_bytes(isa, n, k));
-        const PackedQWeights w = pack_qweights(isa, p.w.data(), p.w_scale.data(), p.bias.data(), n, k, packed.ptr);
-        AlignedBuffer act(qactivations_bytes(m, k));
-        AlignedBuffer scratch(qgemm_scratch_bytes(m, 2));
-        const QActivations a = quantize_rows(isa, p.x.data(), m, k, k, act.ptr);
-        std::vector<std::int32_t> c(static_cast<std::size_t>(m) * n, -1);
-        qgemm_s32(a, w, c.data(), n, scratch.ptr, (m + n) % 2 ? &pool : nullptr);
-        std::vector<std::int64_t> ref(static_cast<std::size_t>(m) * n);
-        const std::vector<std::int8_t> q = signed_q(a);
-        ref::gemm_s8s8s32(q.data(), p.w.data(), m, n, k, ref.data());
-        for (std::size_t i = 0; i < ref.size(); ++i) {
-          ASSERT_EQ(c[i], ref[i]) << testing::name(isa) << " m=" << m << " k=" << k << " n=" << n << " at " << i;
-        }
+        expect_exact_s32(isa, m, k, n, static_cast<unsigned>(m * 7919 + k * 31 + n), (m + n) % 2 ? &pool : nullptr);
+        if (::testing::Test::HasFatalFailure()) return;
       }
     }
   }
@@ -248,19 +254,8 @@ TEST_P(IsaCoverage, Int8GemmMatchesTheScalarReferenceExactly) {
   if (std::find(runnable.begin(), runnable.end(), isa) == runnable.end()) {
     GTEST_SKIP() << "this CPU lacks " << testing::name(isa) << ": its kernel paths are not exercised on this machine";
   }
-  const int m = 17, k = 300, n = 70;
-  const Problem p = make_problem(m, k, n, 4242);
-  AlignedBuffer packed(packed_qweights_bytes(isa, n, k));
-  const PackedQWeights w = pack_qweights(isa, p.w.data(), p.w_scale.data(), p.bias.data(), n, k, packed.ptr);
-  AlignedBuffer act(qactivations_bytes(m, k));
-  AlignedBuffer scratch(qgemm_scratch_bytes(m, 1));
-  const QActivations a = quantize_rows(isa, p.x.data(), m, k, k, act.ptr);
-  std::vector<std::int32_t> c(static_cast<std::size_t>(m) * n, -1);
-  qgemm_s32(a, w, c.data(), n, scratch.ptr, nullptr);
-  std::vector<std::int64_t> ref(static_cast<std::size_t>(m) * n);
-  const std::vector<std::int8_t> q = signed_q(a);
-  ref::gemm_s8s8s32(q.data(), p.w.data(), m, n, k, ref.data());
-  for (std::size_t i = 0; i < ref.size(); ++i) ASSERT_EQ(c[i], ref[i]) << testing::name(isa) << " at " << i;
+  ThreadPool pool(2);
+  expect_exact_s32(isa, 17, 300, 70, 4242, &pool);
 }
 
 #if defined(__x86_64__)

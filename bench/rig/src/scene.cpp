@@ -126,4 +126,14 @@ bool raycast(const Scene& s, double u, double v, Eigen::Vector3d* p_base_m, int*
   return true;
 }
 
+geometry::Calibration ground_truth_calibration(const Scene& scene) {
+  geometry::Calibration cal;
+  cal.camera_name = "rig_d435";
+  cal.color = scene.color;
+  cal.intrinsics_source = "rig ground truth";
+  cal.T_base_cam = scene.T_base_cam;
+  cal.base_extrinsic.method = "rig ground truth";
+  return cal;
+}
+
 }  // namespace pointact::rig

@@ -86,13 +86,7 @@ int render_main(const std::vector<std::string>& args) {
     std::fprintf(stderr, "pointact-rig: cannot create %s: %s\n", out.c_str(), ec.message().c_str());
     return 1;
   }
-  geometry::Calibration cal;
-  cal.camera_name = "rig_d435";
-  cal.color = scene.color;
-  cal.intrinsics_source = "rig ground truth";
-  cal.T_base_cam = scene.T_base_cam;
-  cal.base_extrinsic.method = "rig ground truth";
-  err = geometry::save_calibration(out + "/calibration.yaml", cal).message();
+  err = geometry::save_calibration(out + "/calibration.yaml", rig::ground_truth_calibration(scene)).message();
   std::vector<sensors::ReplayFrame> index;
   rig::RgbdFrame f;
   for (int i = 0; i < frames && err.empty(); ++i) {

@@ -15,14 +15,8 @@ namespace pointact::rig {
 bool PointactdProcess::start(const std::string& pointactd, const std::string& model, const std::string& out_dir,
                              int domain, std::string* error) {
   // The calibration pointactd reads is the rig camera's ground truth.
-  const Scene s = make_tabletop_scene();
-  geometry::Calibration cal;
-  cal.camera_name = "rig_d435";
-  cal.color = s.color;
-  cal.intrinsics_source = "rig ground truth";
-  cal.T_base_cam = s.T_base_cam;
-  cal.base_extrinsic.method = "rig ground truth";
-  *error = geometry::save_calibration(out_dir + "/calibration.yaml", cal).message();
+  *error = geometry::save_calibration(out_dir + "/calibration.yaml", ground_truth_calibration(make_tabletop_scene()))
+               .message();
   if (!error->empty()) return false;
   std::ofstream cfg(out_dir + "/pointactd.yaml");
   cfg << "# written by pointact-rig demo\nmodel:\n  path: " << model << "\n  threads: 2\n  max_vl_tokens: 64\n"

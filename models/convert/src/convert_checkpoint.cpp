@@ -112,6 +112,9 @@ Status convert_checkpoint(const ConvertOptions& o, std::string* report) {
   models::DeviceModelInfo info;
   POINTACT_RETURN_IF_ERROR(
       resolve_embodiment(dir, o.embodiment, ids, stats, &info.embodiment_tag, &info.embodiment_id));
+  // The statistics first: a bad statistics.json is refused before the (long) weight conversion.
+  info.normalization_json = to_json(stats[info.embodiment_tag]);
+  POINTACT_RETURN_IF_ERROR(models::parse_normalization(info.normalization_json, &info.normalization));
   POINTACT_RETURN_IF_ERROR(source_sha256(dir, &info.source_sha256));
   info.source_path = dir;
   Recorder rec;
@@ -124,8 +127,6 @@ Status convert_checkpoint(const ConvertOptions& o, std::string* report) {
   info.quantization = o.precision == models::Precision::kInt8
                           ? "int8 per-output-channel symmetric; W8A8 token linears, weight-only AdaLN"
                           : "none (fp32)";
-  info.normalization_json = to_json(stats[info.embodiment_tag]);
-  POINTACT_RETURN_IF_ERROR(models::parse_normalization(info.normalization_json, &info.normalization));
   std::vector<models::TensorToWrite> out;
   out.reserve(rec.tensors.size());
   for (const auto& t : rec.tensors) out.push_back({t.name, t.dtype, t.shape, t.bytes.data()});

@@ -1,5 +1,7 @@
 #include "pointact/dds/endpoint.h"
 
+#include <cstdio>
+
 namespace pointact::dds::detail {
 
 Endpoint::~Endpoint() {
@@ -12,7 +14,7 @@ Status Endpoint::create(dds_entity_t pp, const dds_topic_descriptor_t* desc, con
   if (topic == nullptr) {
     return Status::error(StatusCode::kInvalidArgument, "dds: a %s %s needs a topic name", desc->m_typename, what);
   }
-  topic_name_ = topic;
+  std::snprintf(topic_name_, sizeof topic_name_, "%s", topic);
   topic_ = dds_create_topic(pp, desc, topic, nullptr, nullptr);
   if (topic_ < 0)
     return Status::error(StatusCode::kUnavailable, "dds_create_topic '%s': %s", topic, dds_strretcode(topic_));

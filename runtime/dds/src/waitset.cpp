@@ -2,13 +2,18 @@
 
 namespace pointact::dds {
 
-WaitSet::~WaitSet() {
+WaitSet::~WaitSet() { destroy(); }
+
+void WaitSet::destroy() {
   for (int i = 0; i < num_conditions_; ++i) dds_delete(conditions_[i]);
   if (guard_ > 0) dds_delete(guard_);
   if (waitset_ > 0) dds_delete(waitset_);
+  num_conditions_ = 0;
+  guard_ = waitset_ = 0;
 }
 
 Status WaitSet::create(dds_entity_t participant) {
+  destroy();  // a source started again gets a fresh wait-set, not a second set of conditions
   waitset_ = dds_create_waitset(participant);
   if (waitset_ < 0) return Status::error(StatusCode::kUnavailable, "dds_create_waitset: %s", dds_strretcode(waitset_));
   guard_ = dds_create_guardcondition(participant);
@@ -35,15 +40,27 @@ Status WaitSet::attach_reader(dds_entity_t reader) {
   return Status::ok();
 }
 
-bool WaitSet::wait(std::int64_t timeout_ns) {
+WaitSet::Woke WaitSet::wait(std::int64_t timeout_ns) {
   dds_attach_t xs[kMaxConditions + 1];
   const dds_return_t n = dds_waitset_wait(waitset_, xs, kMaxConditions + 1, timeout_ns);
-  if (n <= 0) return false;
-  bool data = false;
-  for (dds_return_t i = 0; i < n && i <= kMaxConditions; ++i) data |= xs[i] != 0;
-  return data;
+  if (n < 0) return Woke::kError;
+  bool data = false, woken = false;
+  for (dds_return_t i = 0; i < n && i <= kMaxConditions; ++i) {
+    if (xs[i] == 0) {
+      woken = true;  // the guard (attached with 0)
+    } else {
+      data = true;
+    }
+  }
+  if (woken) dds_set_guardcondition(guard_, false);  // one wake per wake(), not a spinning wait-set
+  return data ? Woke::kData : Woke::kTimeoutOrWake;
 }
 
 void WaitSet::wake() { dds_set_guardcondition(guard_, true); }
+
+bool WaitSet::woken() const {
+  bool triggered = false;
+  return dds_read_guardcondition(guard_, &triggered) == DDS_RETCODE_OK && triggered;
+}
 
 }  // namespace pointact::dds

@@ -174,7 +174,10 @@ class DdsCameraSource final : public SensorSource {
   void run() {
     constexpr std::int64_t kWaitNs = 200'000'000;
     while (!stop_) {
-      waitset_.wait(kWaitNs);
+      if (waitset_.wait(kWaitNs) == dds::WaitSet::Woke::kError) {
+        set_problem("dds camera: the wait-set failed; no more frames are taken");
+        break;
+      }
       if (stop_) break;
       on_depth();
       on_color();

@@ -180,7 +180,10 @@ void Node::Impl::ingest_main() {
   std::uint64_t sample_id = 0;
   const int width = pipe->head().dims().vl_width;
   while (!helpers_stop.load(std::memory_order_acquire)) {
-    ingest_ws.wait(kWaitNs);
+    if (ingest_ws.wait(kWaitNs) == dds::WaitSet::Woke::kError) {
+      log_line("pointactd: VL feature wait-set failed: ingest stopped (features will go stale: no motion)");
+      break;
+    }
     while (features_rd.take(features_sample.get())) {
       pipeline::convert_vl_features(view_of(*features_sample), width, cfg.max_vl_tokens, ++sample_id, &features.back());
       features.publish();

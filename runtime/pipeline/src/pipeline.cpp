@@ -199,7 +199,8 @@ bool Pipeline::run_head(const RobotState& s, const VlFeaturesFrame& f, TickRepor
   hin.vl_sample_id = f.sample_id;
   const std::int64_t t0 = clock_.monotonic();
   const Status st = head_->run(hin, raw_chunk_.data(), pool_);
-  r->timing.head_ns = clock_.monotonic() - t0;
+  const std::int64_t t1 = clock_.monotonic();
+  r->timing.head_ns = t1 - t0;
   chunk.inference_latency_us = static_cast<std::uint32_t>(r->timing.head_ns / 1000);
   if (!st.is_ok()) {
     block(r, Reason::kHeadFailed, "head: %s", st.message());
@@ -225,6 +226,7 @@ bool Pipeline::run_head(const RobotState& s, const VlFeaturesFrame& f, TickRepor
   }
   chunk.kind = ChunkKind::kMotion;
   chunk.horizon = static_cast<std::uint16_t>(d.horizon);
+  r->timing.output_ns = clock_.monotonic() - t1;  // the finite check and unnormalisation
   return true;
 }
 
@@ -263,6 +265,8 @@ bool Pipeline::tick(const TickInputs& in, TickReport* r) {
   r->reasons = r->blocking = 0;
   r->detail[0] = '\0';
   r->state_age_ns = r->features_age_ns = r->grounding_age_ns = r->depth_age_ns = -1;
+  std::memset(r->target_point_m, 0, sizeof r->target_point_m);  // valid only with has_targets
+  std::memset(r->placement_point_m, 0, sizeof r->placement_point_m);
   r->timing = TickTiming{};
   ActionChunk& chunk = r->chunk;
   chunk = ActionChunk{};  // a hold carries no stale numbers from the previous tick
@@ -326,8 +330,7 @@ bool Pipeline::tick(const TickInputs& in, TickReport* r) {
   if (r->blocking == 0) {
     // d = p_t − p_g in the base frame, recomputed every tick from the fresh TCP position.
     for (int i = 0; i < 3; ++i) chunk.displacement_m[i] = p_active[i] - s->tcp_position_m[i];
-    const std::int64_t t3 = clock_.monotonic();
-    if (run_head(*s, *in.features, r)) r->timing.output_ns = clock_.monotonic() - t3 - r->timing.head_ns;
+    run_head(*s, *in.features, r);
   }
   if (r->blocking != 0) {
     // A blocked chunk is a hold: no displacement or actions from a half-finished tick.

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "pointact/geometry/calibration_file.h"
 #include "pointact/geometry/intrinsics.h"
 #include "pointact/geometry/rigid_transform.h"
 
@@ -39,6 +40,10 @@ struct Scene {
 /// cylinder, a plate and a tray; the camera 0.75 m in front of the table centre, 0.55 m up, pitched
 /// down. `objects_shift_m` moves the graspable objects (position perturbation).
 Scene make_tabletop_scene(const Eigen::Vector2d& objects_shift_m = Eigen::Vector2d::Zero());
+
+/// The calibration file of the rig's camera: its true intrinsics and pose (what pointactd reads in the
+/// demo and in recorded replay folders).
+geometry::Calibration ground_truth_calibration(const Scene& scene);
 
 /// Nearest intersection of the ray from the camera through pixel (u, v) with the scene (analytic, for
 /// ground truth). False if the ray hits nothing. *instance gets the body's id.

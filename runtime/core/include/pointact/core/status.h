@@ -22,7 +22,7 @@ const char* to_string(StatusCode code);
 
 class [[nodiscard]] Status {
  public:
-  static constexpr std::size_t kMessageCapacity = 384;
+  static constexpr std::size_t kMessageCapacity = 512;
 
   Status() = default;  ///< ok
   static Status ok() { return {}; }

@@ -38,7 +38,7 @@ class Endpoint {
 
  private:
   dds_entity_t topic_ = 0, entity_ = 0;
-  const char* topic_name_ = "";
+  char topic_name_[128] = {};  ///< a copy: the caller's string may not outlive the endpoint
 };
 
 }  // namespace detail

@@ -24,13 +24,18 @@ class WaitSet {
   Status attach(const Reader<T>& reader) {
     return attach_reader(reader.handle());
   }
-  /// Blocks up to timeout_ns; true when a reader has data, false on a timeout or after wake().
-  bool wait(std::int64_t timeout_ns);
-  /// Wakes a wait() (e.g. to stop its thread); sticky until the next wait() returns.
+  enum class Woke { kData, kTimeoutOrWake, kError };
+  /// Blocks up to timeout_ns: kData when a reader has data; kTimeoutOrWake on a timeout or after wake()
+  /// (which it then clears); kError when Cyclone fails (the caller stops waiting).
+  Woke wait(std::int64_t timeout_ns);
+  /// Wakes the current or next wait() (e.g. to stop its thread).
   void wake();
+  /// A wake() that no wait() has consumed yet.
+  bool woken() const;
 
  private:
   Status attach_reader(dds_entity_t reader);
+  void destroy();
   dds_entity_t waitset_ = 0, guard_ = 0;
   static constexpr int kMaxConditions = 8;
   dds_entity_t conditions_[kMaxConditions] = {};
