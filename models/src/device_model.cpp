@@ -173,25 +173,26 @@ Status open_device_model(const std::string& path, DeviceModel* out) {
 
 std::string device_model_metadata(const DeviceModelInfo& m) {
   const HeadDims& d = m.dims;
+  std::string s;
+  // Appends only (no "literal" + std::string temporaries: GCC 12 at -O3 reports a false -Wrestrict there).
+  auto add = [&s](const auto&... parts) { (s.append(parts), ...); };
   auto num = [](int v) { return std::to_string(v); };
-  std::string s = std::string("{\"format\":\"") + kFormat + "\",\"format_version\":" + num(kFormatVersion) +
-                  ",\"architecture\":\"" + kArchitecture + "\",";
-  s += "\"dims\":{\"hidden\":" + num(d.hidden) + ",\"heads\":" + num(d.heads) + ",\"head_dim\":" + num(d.head_dim) +
-       ",\"ffn\":" + num(d.ffn) + ",\"vl_width\":" + num(d.vl_width) + ",\"layers\":" + num(d.layers) +
-       ",\"out_dim\":" + num(d.out_dim) + ",\"state_dim\":" + num(d.state_dim) +
-       ",\"action_dim\":" + num(d.action_dim) + ",\"state_hidden\":" + num(d.state_hidden) +
-       ",\"decoder_hidden\":" + num(d.decoder_hidden) + ",\"timestep_in\":" + num(d.timestep_in) +
-       ",\"horizon\":" + num(d.horizon) + ",\"num_steps\":" + num(d.num_steps) +
-       ",\"num_buckets\":" + num(d.num_buckets) + "},";
-  s += "\"embodiment\":{\"tag\":" + quote(m.embodiment_tag) + ",\"id\":" + num(m.embodiment_id) + "},";
-  s += "\"spatial_mlp\":{\"present\":" + std::string(d.spatial_hidden > 0 ? "true" : "false") +
-       ",\"hidden\":" + num(d.spatial_hidden) +
-       ",\"input\":\"displacement d = p_target - p_gripper, metres, base frame\",\"injection\":[";
-  for (std::size_t i = 0; i < m.injection.size(); ++i) s += (i ? "," : "") + quote(m.injection[i]);
-  s += "]},";
-  s += "\"quantization\":{\"scheme\":" + quote(m.quantization) + "},";
-  s += "\"normalization\":" + (m.normalization_json.empty() ? std::string("{}") : m.normalization_json) + ",";
-  s += "\"source\":{\"path\":" + quote(m.source_path) + ",\"sha256\":" + quote(m.source_sha256) + "}}";
+  add("{\"format\":\"", kFormat, "\",\"format_version\":", num(kFormatVersion), ",\"architecture\":\"", kArchitecture,
+      "\",");
+  add("\"dims\":{\"hidden\":", num(d.hidden), ",\"heads\":", num(d.heads), ",\"head_dim\":", num(d.head_dim));
+  add(",\"ffn\":", num(d.ffn), ",\"vl_width\":", num(d.vl_width), ",\"layers\":", num(d.layers));
+  add(",\"out_dim\":", num(d.out_dim), ",\"state_dim\":", num(d.state_dim), ",\"action_dim\":", num(d.action_dim));
+  add(",\"state_hidden\":", num(d.state_hidden), ",\"decoder_hidden\":", num(d.decoder_hidden));
+  add(",\"timestep_in\":", num(d.timestep_in), ",\"horizon\":", num(d.horizon), ",\"num_steps\":", num(d.num_steps));
+  add(",\"num_buckets\":", num(d.num_buckets), "},");
+  add("\"embodiment\":{\"tag\":", quote(m.embodiment_tag), ",\"id\":", num(m.embodiment_id), "},");
+  add("\"spatial_mlp\":{\"present\":", d.spatial_hidden > 0 ? "true" : "false", ",\"hidden\":", num(d.spatial_hidden),
+      ",\"input\":\"displacement d = p_target - p_gripper, metres, base frame\",\"injection\":[");
+  for (std::size_t i = 0; i < m.injection.size(); ++i) add(i ? "," : "", quote(m.injection[i]));
+  add("]},");
+  add("\"quantization\":{\"scheme\":", quote(m.quantization), "},");
+  add("\"normalization\":", m.normalization_json.empty() ? std::string("{}") : m.normalization_json, ",");
+  add("\"source\":{\"path\":", quote(m.source_path), ",\"sha256\":", quote(m.source_sha256), "}}");
   return s;
 }
 

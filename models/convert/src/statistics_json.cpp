@@ -13,14 +13,16 @@ std::string to_json(const YAML::Node& n) {
       std::string s = "{";
       bool first = true;
       for (const auto& kv : n) {
-        s += (first ? "" : ",") + core::json_quote(kv.first.as<std::string>()) + ":" + to_json(kv.second);
+        // Appends, not "literal" + std::string (GCC 12 -O3 reports a false -Wrestrict on that).
+        s.append(first ? "" : ",").append(core::json_quote(kv.first.as<std::string>())).append(":");
+        s.append(to_json(kv.second));
         first = false;
       }
       return s + "}";
     }
     case YAML::NodeType::Sequence: {
       std::string s = "[";
-      for (std::size_t i = 0; i < n.size(); ++i) s += (i ? "," : "") + to_json(n[i]);
+      for (std::size_t i = 0; i < n.size(); ++i) s.append(i ? "," : "").append(to_json(n[i]));
       return s + "]";
     }
     case YAML::NodeType::Scalar: {
