@@ -333,10 +333,10 @@ bool Pipeline::tick(const TickInputs& in, TickReport* r) {
     run_head(*s, *in.features, r);
   }
   if (r->blocking != 0) {
-    // A blocked chunk is a hold: no displacement or actions from a half-finished tick.
+    // A blocked chunk is a hold. Its actions are still the zeros set at the top of the tick (run_head
+    // writes them only once every check has passed); only d may have been set for a head that failed.
     chunk.kind = ChunkKind::kHold;
     chunk.horizon = 0;
-    std::memset(chunk.actions, 0, sizeof chunk.actions);
     std::memset(chunk.displacement_m, 0, sizeof chunk.displacement_m);
   }
   finish(now, t0, in, r);

@@ -13,15 +13,20 @@
 namespace pointact::dds {
 namespace {
 
-constexpr int kDomain = 78;  // private to this test
+constexpr int kDomain = 78;  // 78..80: private to this test
+
+// A participant on the loopback profile, or a test failure naming Cyclone's error.
+void loopback(int domain, Participant* pp) {
+  DdsSettings s;
+  s.domain_id = domain;
+  s.profile = "loopback";
+  const Status st = pp->create(s);
+  ASSERT_TRUE(st.is_ok()) << st.message();
+}
 
 TEST(DdsTyped, AWrittenSampleIsTakenOnItsTraitsTopicAndTheWaitSetSeesIt) {
   Participant pp;
-  DdsSettings s;
-  s.domain_id = kDomain;
-  s.profile = "loopback";
-  Status st = pp.create(s);
-  ASSERT_TRUE(st.is_ok()) << st.message();
+  ASSERT_NO_FATAL_FAILURE(loopback(kDomain, &pp));
   Writer<msgs::RobotState> w;
   Reader<msgs::RobotState> r;
   ASSERT_TRUE(w.create(pp.handle()).is_ok());
@@ -48,10 +53,7 @@ TEST(DdsTyped, AWrittenSampleIsTakenOnItsTraitsTopicAndTheWaitSetSeesIt) {
 
 TEST(DdsTyped, WakeEndsOneWaitAndIsThenCleared) {
   Participant pp;
-  DdsSettings s;
-  s.domain_id = kDomain + 1;
-  s.profile = "loopback";
-  ASSERT_TRUE(pp.create(s).is_ok());
+  ASSERT_NO_FATAL_FAILURE(loopback(kDomain + 1, &pp));
   WaitSet ws;
   ASSERT_TRUE(ws.create(pp.handle()).is_ok());
   EXPECT_FALSE(ws.woken());
@@ -66,10 +68,7 @@ TEST(DdsTyped, WakeEndsOneWaitAndIsThenCleared) {
 
 TEST(DdsTyped, AnEndpointWithoutATopicNameIsRefused) {
   Participant pp;
-  DdsSettings s;
-  s.domain_id = kDomain + 2;
-  s.profile = "loopback";
-  ASSERT_TRUE(pp.create(s).is_ok());
+  ASSERT_NO_FATAL_FAILURE(loopback(kDomain + 2, &pp));
   Reader<msgs::RosImage> images;  // camera images have no default topic: the caller must name it
   const Status st = images.create(pp.handle());
   EXPECT_EQ(st.code(), StatusCode::kInvalidArgument);
