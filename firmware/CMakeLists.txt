@@ -41,3 +41,15 @@ if(POINTACT_STATIC_FIRMWARE)
       message(FATAL_ERROR \"bundling pointactd's shared libraries failed\")
     endif()" COMPONENT firmware)
 endif()
+
+# pointact-arm: the arm-side executor process (runtime/arm), next to or on the arm's computer.
+add_executable(pointact-arm pointact-arm/main.cpp)
+target_link_libraries(pointact-arm PRIVATE pointact::arm pointact::dds CycloneDDS::ddsc pointact_warnings)
+target_compile_definitions(pointact-arm PRIVATE
+  POINTACT_VERSION="${PROJECT_VERSION}" POINTACT_GIT_REVISION="${POINTACT_GIT_REVISION}")
+if(POINTACT_STATIC_FIRMWARE)
+  target_link_options(pointact-arm PRIVATE -static-libstdc++ -static-libgcc -Wl,--as-needed -Wl,--disable-new-dtags)
+  set_target_properties(pointact-arm PROPERTIES INSTALL_RPATH "$ORIGIN/../lib")
+endif()
+install(TARGETS pointact-arm RUNTIME DESTINATION bin COMPONENT firmware)
+install(FILES pointact-arm/pointact-arm.yaml DESTINATION share/pointact COMPONENT firmware)

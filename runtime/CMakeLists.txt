@@ -1,6 +1,7 @@
 # runtime/: everything between the sensors and the DDS wire on the robot computer.
 add_subdirectory(config)
 add_subdirectory(geometry)
+add_subdirectory(safety)
 add_subdirectory(msgs)
 add_subdirectory(core)
 add_subdirectory(dds)
@@ -8,3 +9,4 @@ add_subdirectory(sensors)
 add_subdirectory(dds_camera)
 add_subdirectory(pipeline)
 add_subdirectory(node)
+add_subdirectory(arm)

@@ -11,7 +11,8 @@ pointact_library(rig
     src/oracle.cpp
     src/arm_sim.cpp
     src/backbone_sim.cpp
-  DEPS pointact::geometry pointact::msgs Eigen3::Eigen
+    src/blend_replay.cpp
+  DEPS pointact::geometry pointact::msgs pointact::arm Eigen3::Eigen
   PRIVATE_DEPS ${POINTACT_EGL_LIB} ${POINTACT_GLES_LIB} ${_rig_opencv})
 
 add_executable(pointact-rig tool/main.cpp tool/demo.cpp tool/serve.cpp tool/camera_publisher.h tool/pointactd_process.cpp

@@ -14,6 +14,11 @@ calibration: calibration.yaml  # camera calibration file (README "Calibration fi
 dds:
   domain: 0                    # DDS domain id (ROS_DOMAIN_ID), 0..232
   profile: loopback            # loopback | robot | default (Cyclone's, or CYCLONEDDS_URI) | path to an XML file
+  chunk_deadline_ms: 250       # DDS deadline offered on action_chunk (>= one control period); a reader (pointact-arm)
+                               # requesting a shorter one does not match. With on_blocked: no_chunk a blocked
+                               # pointactd misses it by design, and the arm's watchdog stops the arm
+  liveliness_lease_ms: 250     # automatic liveliness lease offered on action_chunk: a killed pointactd is seen as
+                               # gone within it (pointact-arm requests its watchdog_ms)
 
 control:
   mode: fixed_rate             # fixed_rate: tick every 1/rate_hz | back_to_back: tick as soon as the last chunk is out
@@ -29,6 +34,23 @@ limits:
   depth_max_age_ms: 500        # newest depth frame older than this: health degraded (depth_stale)
   grounding_frame_tolerance_ms: 20  # a grounding is lifted with the depth frame nearest its image stamp, if this close
   keep_grounding_on_reject: false   # false: a rejected grounding clears the held targets (no motion until a good one)
+  grounding_max_age_ms: 60000  # a held grounding whose image is older than this blocks motion (grounding_stale)
+  grounding_before_episode_ms: 1000  # a grounding of an image taken more than this before the episode began (pointactd
+                               # saw its instruction) is refused: a reused episode id never brings back an old target
+
+safety:                        # the envelope every motion chunk must satisfy before it is published; a violation
+                               # publishes no motion (a hold) with its own health reason, nothing is clipped
+  workspace_min_m: [0.10, -0.60, 0.00]   # base frame box for every absolute step target T_ref · T_rel_k
+  workspace_max_m: [0.90, 0.60, 0.90]    # (outside_workspace)
+  max_step_translation_m: 0.05 # between consecutive steps, step 0 from the reference pose (step_limit)
+  max_step_rotation_rad: 0.35  # (step_limit)
+  max_speed_mps: 0.5           # step translation / dt_s (step_limit)
+  max_rot_speed_radps: 3.5     # step rotation / dt_s (step_limit)
+  gripper_min_m: 0.0           # gripper width command range (gripper_range)
+  gripper_max_m: 0.08
+  chunk_validity_ms: 0         # a motion chunk may run until observation + this (valid_until_ns); 0 or omitted: its
+                               # whole horizon (horizon x dt_s). Every published number is also checked finite
+                               # (output_invalid)
 
 subgoal:                       # method.md §2: switch to placement when the gripper holds something and has risen
   closed_width_m: 0.04         # finger widths summed below this = closed

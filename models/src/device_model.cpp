@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <string>
+#include <utility>
 
 #include "pointact/core/json_writer.h"
 #include "pointact/kernels/attention.h"
@@ -15,6 +16,8 @@ namespace {
 constexpr const char* kFormat = "pointact-device-model";
 constexpr int kFormatVersion = 1;
 constexpr const char* kArchitecture = "gr00t_n1.6";
+// No robot quantity in SI units comes near this; larger statistics are a broken file, not a robot.
+constexpr double kMaxStatistic = 1e6;
 
 Status read_group(const YAML::Node& group, const char* name, std::vector<double>* lo, std::vector<double>* hi) {
   lo->clear();
@@ -32,6 +35,16 @@ Status read_group(const YAML::Node& group, const char* name, std::vector<double>
     for (std::size_t i = 0; i < mn.size(); ++i) {
       lo->push_back(mn[i].as<double>());
       hi->push_back(mx[i].as<double>());
+      // Unnormalised actions are (y + 1) / 2 · (max − min) + min: statistics near DBL_MAX overflow to inf.
+      const std::pair<const char*, double> bounds[] = {{"min", lo->back()}, {"max", hi->back()}};
+      for (const auto& [which, v] : bounds) {
+        if (!std::isfinite(v) || std::fabs(v) > kMaxStatistic) {
+          return Status::error(StatusCode::kFormat,
+                               "normalization.%s.%s: %s[%zu] = %g is not a finite number within ±%g", name,
+                               key.c_str(), which, i, v, kMaxStatistic);
+        }
+      }
+      // max == min is a constant dimension (real datasets have them): it normalises to 0.
       if (!(hi->back() >= lo->back())) {
         return Status::error(StatusCode::kFormat, "normalization.%s.%s: max < min at index %zu", name, key.c_str(), i);
       }
@@ -91,6 +104,30 @@ Status check_head_dims(const HeadDims& d, const std::string& where) {
     return Status::error(StatusCode::kFormat,
                          "%s: num_attention_heads × attention_head_dim = %d but the DiT is %d wide", where.c_str(),
                          d.heads * d.head_dim, d.hidden);
+  }
+  return Status::ok();
+}
+
+Status check_normalization(const Normalization& n) {
+  const struct {
+    const char* name;
+    const std::vector<double>& lo;
+    const std::vector<double>& hi;
+  } groups[] = {{"state", n.state_min, n.state_max}, {"action", n.action_min, n.action_max}};
+  for (const auto& g : groups) {
+    if (g.lo.size() != g.hi.size()) {
+      return Status::error(StatusCode::kInvalidArgument, "normalization.%s: %zu minima but %zu maxima", g.name,
+                           g.lo.size(), g.hi.size());
+    }
+    for (std::size_t i = 0; i < g.lo.size(); ++i) {
+      const double lo = g.lo[i], hi = g.hi[i];
+      if (!std::isfinite(lo) || !std::isfinite(hi) || std::fabs(lo) > kMaxStatistic || std::fabs(hi) > kMaxStatistic ||
+          !(lo <= hi)) {
+        return Status::error(StatusCode::kInvalidArgument,
+                             "normalization.%s[%zu]: [%g, %g] must be finite, within ±%g, with min <= max", g.name, i,
+                             lo, hi, kMaxStatistic);
+      }
+    }
   }
   return Status::ok();
 }

@@ -173,13 +173,22 @@ def main():
     ids = {"new_embodiment": 0, "libero_panda": 1} if tags else {"new_embodiment": 10, "libero_panda": 2}
     with open(os.path.join(args.out, "embodiment_id.json"), "w") as f:
         json.dump(ids, f, indent=1)
+    # Ranges of method.md §3's layout as a real dataset has them (relative EE position in m, rotation
+    # vector in rad, absolute gripper width in m, then any extra dimensions), so that chunks of the random
+    # head pass the runtime's safety envelope as a trained policy's would.
+    def action_statistics(a):
+        lo = ([-0.02] * 3 + [-0.1] * 3 + [0.0] + [-1.0] * a)[:a]
+        hi = ([0.02] * 3 + [0.1] * 3 + [0.08] + [1.0] * a)[:a]
+        return {"min": lo, "max": hi, "mean": [(x + y) / 2 for x, y in zip(lo, hi)],
+                "std": [(y - x) / 4 for x, y in zip(lo, hi)]}
+
     stats = {}
     for tag in ids:
         a = d["action_dim"]
         stats[tag] = {
             "state": {"eef": {"min": [-1.0] * d["state_dim"], "max": [1.0] * d["state_dim"],
                               "mean": [0.0] * d["state_dim"], "std": [1.0] * d["state_dim"]}},
-            "action": {"eef": {"min": [-0.05] * a, "max": [0.05] * a, "mean": [0.0] * a, "std": [0.02] * a}},
+            "action": {"eef": action_statistics(a)},
         }
     with open(os.path.join(args.out, "statistics.json"), "w") as f:
         json.dump(stats, f, indent=1)

@@ -10,5 +10,5 @@ pointact_library(pipeline
     src/flow_noise.cpp
     src/vl_features.cpp
     src/pipeline.cpp
-  DEPS pointact::geometry pointact::sensors pointact::models pointact::core)
+  DEPS pointact::geometry pointact::safety pointact::sensors pointact::models pointact::core)
 

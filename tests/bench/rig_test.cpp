@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <algorithm>
 #include <cmath>
 
 #include "pointact/geometry/camera_fixtures.h"
@@ -159,30 +160,87 @@ TEST(Rig, NoiseIsDeterministicForASeedAndHolesAreZero) {
   EXPECT_NEAR(holes / (64.0 * 48), 0.2, 0.05);
 }
 
+// The rig's arm follows the arm-side executor, driven here on a synthetic clock at 500 Hz.
+struct ExecutedArm {
+  static constexpr std::int64_t kWall0 = 1'800'000'000'000'000'000LL, kMono0 = 1'000'000'000;
+  arm::Executor ex;
+  ArmSim* sim;
+  Scene* scene;
+  explicit ExecutedArm(ArmSim* a, Scene* s, double max_step_m = 0.05) : sim(a), scene(s) {
+    arm::ExecutorConfig c;
+    c.envelope.max_step_translation_m = max_step_m;
+    c.watchdog_ns = 2'000'000'000;  // one chunk per test phase, not a stream
+    EXPECT_TRUE(arm::Executor::create(c, &ex).is_ok());
+    msgs::RobotState st{};
+    sim->fill_state(&st);
+    ex.set_measured(st.tcp_position_m, st.tcp_rotvec_rad, st.finger_width_m[0] + st.finger_width_m[1]);
+  }
+  static arm::TimePoint at(double t_s) {
+    const auto ns = static_cast<std::int64_t>(t_s * 1e9);
+    return {kWall0 + ns, kMono0 + ns};
+  }
+  /// A chunk observed at t_s with the arm's current pose as its reference.
+  void send(msgs::ActionChunk* c, double t_s, std::uint64_t seq) {
+    msgs::RobotState st{};
+    sim->fill_state(&st);
+    std::copy(st.tcp_position_m, st.tcp_position_m + 3, c->reference_position_m);
+    std::copy(st.tcp_rotvec_rad, st.tcp_rotvec_rad + 3, c->reference_rotvec_rad);
+    c->reference_valid = 1;
+    c->seq = seq;
+    c->observation_stamp_ns = at(t_s).wall_ns;
+    c->valid_until_ns = 0;  // the whole horizon
+    ASSERT_EQ(ex.on_chunk(*c, at(t_s)), arm::ExecEvent::kNone);
+  }
+  void run(double t0_s, double t1_s) {
+    arm::Setpoint sp;
+    for (double t = t0_s; t < t1_s; t += 0.002) {
+      if (ex.next(at(t), &sp)) sim->command(sp);
+      sim->step(t, 0.002, scene);
+    }
+  }
+};
+
+msgs::ActionChunk motion_chunk(int horizon, float dt_s) {
+  msgs::ActionChunk c{};
+  c.kind = static_cast<std::uint8_t>(msgs::ChunkKind::kMotion);
+  c.horizon = static_cast<std::uint16_t>(horizon);
+  c.action_dim = 7;
+  c.dt_s = dt_s;
+  return c;
+}
+
 TEST(Rig, ArmExecutesChunksAsRelativeTransformsFromTheReferencePose) {
   Scene s = make_tabletop_scene();
   ArmSim arm(ArmConfig{}, Eigen::Vector3d(0.4, 0, 0.3));
-  msgs::ActionChunk c{};
-  c.kind = static_cast<std::uint8_t>(msgs::ChunkKind::kMotion);
-  c.horizon = 2;
-  c.action_dim = 7;
-  c.dt_s = 0.5f;
-  c.reference_position_m[0] = 0.4, c.reference_position_m[2] = 0.3;
-  c.reference_rotvec_rad[2] = M_PI / 2;  // EE yawed 90°: its x axis is base +y
+  // EE yawed 90°: its x axis is base +y.
+  const Eigen::Quaterniond yaw(Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()));
+  arm::Setpoint start;
+  start.p_base_m[0] = 0.4, start.p_base_m[2] = 0.3;
+  start.q_base_xyzw[0] = yaw.x(), start.q_base_xyzw[1] = yaw.y(), start.q_base_xyzw[2] = yaw.z(), start.q_base_xyzw[3] = yaw.w();
+  start.gripper_width_m = 0.08;
+  arm.command(start);
+  arm.step(0, 0.002, &s);
+  ExecutedArm ex(&arm, &s);
+  msgs::ActionChunk c = motion_chunk(2, 0.5f);
   const float step0[7] = {0.02f, 0, 0, 0, 0, 0, 0.08f}, step1[7] = {0.05f, 0, -0.01f, 0, 0, 0.3f, 0.03f};
   std::copy(step0, step0 + 7, c.actions);
   std::copy(step1, step1 + 7, c.actions + 7);
-  arm.on_chunk(c, 0.0);
-  for (double t = 0; t < 2.0; t += 0.01) arm.step(t, 0.01, &s);
-  // Last step: p = p_ref + R_ref · (0.05, 0, −0.01) = (0.4, 0.05, 0.29); width 0.03.
-  EXPECT_NEAR(arm.position().x(), 0.4, 1e-6);
-  EXPECT_NEAR(arm.position().y(), 0.05, 1e-6);
-  EXPECT_NEAR(arm.position().z(), 0.29, 1e-6);
-  EXPECT_NEAR(arm.width(), 0.03, 1e-6);
+  ex.send(&c, 0.0, 1);
+  ex.run(0.0, 0.998);  // the chunk's validity ends at 1.0 s
+  // Last step: p = p_ref + R_ref · (0.05, 0, −0.01) = (0.4, 0.05, 0.29); width 0.03. Within 0.5 mm:
+  // 2 ms before the step's time, with the setpoint one 2 ms tick behind.
+  EXPECT_NEAR(arm.position().x(), 0.4, 5e-4);
+  EXPECT_NEAR(arm.position().y(), 0.05, 5e-4);
+  EXPECT_NEAR(arm.position().z(), 0.29, 5e-4);
+  EXPECT_NEAR(arm.width(), 0.03, 5e-4);
   msgs::RobotState st{};
   arm.fill_state(&st);
-  EXPECT_NEAR(st.tcp_rotvec_rad[2], M_PI / 2 + 0.3, 1e-6);  // rotations composed in SO(3)
-  EXPECT_NEAR(st.finger_width_m[0] + st.finger_width_m[1], 0.03, 1e-6);
+  EXPECT_NEAR(st.tcp_rotvec_rad[2], M_PI / 2 + 0.3, 5e-3);  // rotations composed in SO(3)
+  // Past its validity nothing of the chunk runs: the executor decelerates and holds near the last step.
+  ex.run(0.998, 1.5);
+  EXPECT_EQ(ex.ex.state(), arm::ExecState::kHolding);
+  EXPECT_EQ(ex.ex.last_stop(), arm::ExecEvent::kChunkExpired);
+  EXPECT_NEAR(arm.position().y(), 0.05, 1e-3);
 }
 
 TEST(Rig, ArmCarriesABodyItClosesOn) {
@@ -190,21 +248,17 @@ TEST(Rig, ArmCarriesABodyItClosesOn) {
   const int cube = s.find("red cube");
   const Eigen::Vector3d c0 = s.bodies[static_cast<std::size_t>(cube)].T_base_body.translation();
   ArmSim arm(ArmConfig{}, c0 + Eigen::Vector3d(0, 0, 0.005));
-  msgs::ActionChunk c{};
-  c.kind = static_cast<std::uint8_t>(msgs::ChunkKind::kMotion);
-  c.horizon = 1;
-  c.action_dim = 7;
-  c.dt_s = 0.1f;
-  for (int i = 0; i < 3; ++i) c.reference_position_m[i] = c0[i] + (i == 2 ? 0.005 : 0.0);
+  ExecutedArm ex(&arm, &s, 0.2);
+  msgs::ActionChunk c = motion_chunk(1, 1.0f);
   c.actions[6] = 0.0f;  // close
-  arm.on_chunk(c, 0);
-  for (double t = 0; t < 1.0; t += 0.01) arm.step(t, 0.01, &s);
+  ex.send(&c, 0.0, 1);
+  ex.run(0.0, 1.0);
   ASSERT_EQ(arm.carried(), cube);
   EXPECT_NEAR(arm.width(), 0.05, 1e-9);  // fingers stop on the 5 cm cube
-  c.actions[2] = 0.1f;                   // lift 10 cm, still closed
-  arm.on_chunk(c, 1.0);
-  for (double t = 1.0; t < 2.0; t += 0.01) arm.step(t, 0.01, &s);
-  EXPECT_NEAR(s.bodies[static_cast<std::size_t>(cube)].T_base_body.translation().z(), c0.z() + 0.1, 1e-6);
+  c.actions[2] = 0.1f;                   // lift 10 cm in 1 s, still closed
+  ex.send(&c, 1.0, 2);
+  ex.run(1.0, 1.998);
+  EXPECT_NEAR(s.bodies[static_cast<std::size_t>(cube)].T_base_body.translation().z(), c0.z() + 0.1, 1e-3);
 }
 
 }  // namespace

@@ -3,19 +3,10 @@
 #include <algorithm>
 #include <cmath>
 
+#include "pointact/safety/rotation.h"
+
 namespace pointact::rig {
 
-namespace {
-Eigen::Matrix3d exp_so3(const double* w) {
-  const Eigen::Vector3d v(w[0], w[1], w[2]);
-  const double a = v.norm();
-  return a < 1e-12 ? Eigen::Matrix3d::Identity() : Eigen::AngleAxisd(a, v / a).toRotationMatrix();
-}
-Eigen::Vector3d log_so3(const Eigen::Matrix3d& R) {
-  const Eigen::AngleAxisd aa(R);
-  return aa.angle() * aa.axis();
-}
-}  // namespace
 
 ArmSim::ArmSim(const ArmConfig& config, const Eigen::Vector3d& start) : config_(config), p_(start) {
   width_ = width_cmd_ = config.max_width_m;
@@ -25,17 +16,21 @@ void ArmSim::reset(const Eigen::Vector3d& p) {
   p_ = p;
   R_.setIdentity();
   width_ = width_cmd_ = config_.max_width_m;
-  have_chunk_ = false;
+  have_chunk_ = have_setpoint_ = false;
   carried_ = -1;
   phase_ = kAbove;
   trajectory_.clear();
   last_record_t_ = -1;
 }
 
-void ArmSim::on_chunk(const msgs::ActionChunk& c, double t_s) {
+void ArmSim::on_chunk(const msgs::ActionChunk& c) {
   chunk_ = c;
-  chunk_t0_ = t_s;
   have_chunk_ = true;
+}
+
+void ArmSim::command(const arm::Setpoint& sp) {
+  setpoint_ = sp;
+  have_setpoint_ = true;
 }
 
 void ArmSim::move_towards(const Eigen::Vector3d& target, double dt) {
@@ -90,27 +85,11 @@ void ArmSim::servo(double dt) {
 void ArmSim::step(double t, double dt, Scene* scene) {
   if (mode_ == ArmMode::kServoToTarget) {
     servo(dt);
-  } else if (have_chunk_ && chunk_.kind == static_cast<std::uint8_t>(msgs::ChunkKind::kMotion) && chunk_.horizon > 0) {
-    // T_abs_k = T_ref · T_rel_k (method.md §3), k from the time since the chunk arrived; the last step holds.
-    const int k = std::clamp(static_cast<int>((t - chunk_t0_) / std::max(1e-3f, chunk_.dt_s)), 0, chunk_.horizon - 1);
-    const float* a = chunk_.actions + k * chunk_.action_dim;
-    const Eigen::Matrix3d R_ref = exp_so3(chunk_.reference_rotvec_rad);
-    const Eigen::Vector3d p_ref(chunk_.reference_position_m[0], chunk_.reference_position_m[1],
-                                chunk_.reference_position_m[2]);
-    const double rel_w[3] = {a[3], a[4], a[5]};
-    const Eigen::Vector3d goal = p_ref + R_ref * Eigen::Vector3d(a[0], a[1], a[2]);
-    const Eigen::Matrix3d R_goal = R_ref * exp_so3(rel_w);
-    move_towards(goal, dt);
-    const Eigen::Vector3d dw = log_so3(R_.transpose() * R_goal);
-    const double max_a = config_.max_rot_speed_radps * dt;
-    if (dw.norm() <= max_a) {
-      R_ = R_goal;
-    } else {
-      const Eigen::Vector3d s = dw.normalized() * max_a;
-      const double sw[3] = {s.x(), s.y(), s.z()};
-      R_ = R_ * exp_so3(sw);
-    }
-    width_cmd_ = std::clamp(static_cast<double>(a[6]), 0.0, config_.max_width_m);
+  } else if (have_setpoint_) {
+    p_ = Eigen::Vector3d(setpoint_.p_base_m[0], setpoint_.p_base_m[1], setpoint_.p_base_m[2]);
+    const double* q = setpoint_.q_base_xyzw;
+    R_ = Eigen::Quaterniond(q[3], q[0], q[1], q[2]).normalized().toRotationMatrix();
+    width_cmd_ = std::clamp(setpoint_.gripper_width_m, 0.0, config_.max_width_m);
   }
 
   // Gripper: moves towards the command, stops on a grasped body.
@@ -167,7 +146,7 @@ void ArmSim::step(double t, double dt, Scene* scene) {
 
 void ArmSim::fill_state(msgs::RobotState* s) const {
   for (int i = 0; i < 3; ++i) s->tcp_position_m[i] = p_[i];
-  const Eigen::Vector3d w = log_so3(R_);
+  const Eigen::Vector3d w = safety::rotvec_from_quaternion(Eigen::Quaterniond(R_));
   for (int i = 0; i < 3; ++i) s->tcp_rotvec_rad[i] = w[i];
   s->finger_width_m[0] = s->finger_width_m[1] = width_ / 2;
   s->num_joints = 0;

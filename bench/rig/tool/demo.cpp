@@ -13,12 +13,14 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <mutex>
 #include <random>
 #include <sstream>
 #include <thread>
 
 #include "camera_publisher.h"
 #include "demo_types.h"
+#include "pointact/arm/arm_loop.h"
 #include "pointact/core/cli.h"
 #include "pointact/core/clock.h"
 #include "pointact/core/file_io.h"
@@ -27,6 +29,7 @@
 #include "pointact/geometry/calibration_file.h"
 #include "pointact/msgs/msgs.h"
 #include "pointact/rig/backbone_sim.h"
+#include "pointact/rig/blend_replay.h"
 #include "pointactd_process.h"
 #include "rig_tool.h"
 
@@ -53,6 +56,28 @@ struct StoredFrame {
   std::vector<std::uint8_t> mask;
   std::vector<std::uint8_t> rgb;
   Scene scene;
+};
+
+// The simulated arm shared between the demo loop (physics, state, rendering) and the executor's
+// 500 Hz loop (measured pose in, setpoints out).
+struct SharedArm {
+  std::mutex mu;
+  ArmSim* arm = nullptr;
+  static bool measure(void* ctx, arm::MeasuredPose* out) {
+    auto* s = static_cast<SharedArm*>(ctx);
+    std::lock_guard<std::mutex> lock(s->mu);
+    msgs::RobotState st{};
+    s->arm->fill_state(&st);
+    for (int i = 0; i < 3; ++i) out->p_base_m[i] = st.tcp_position_m[i], out->rotvec_rad[i] = st.tcp_rotvec_rad[i];
+    out->gripper_width_m = st.finger_width_m[0] + st.finger_width_m[1];
+    return true;
+  }
+  static void sink(void* ctx, const arm::Setpoint& sp) {
+    auto* s = static_cast<SharedArm*>(ctx);
+    std::lock_guard<std::mutex> lock(s->mu);
+    s->arm->command(sp);
+  }
+  static void log(void*, const char* line) { std::printf("   [arm] %s\n", line); }
 };
 
 class Demo {
@@ -87,6 +112,32 @@ bool Demo::run_episode(const EpisodeSpec& spec, std::uint64_t id, EpisodeResult*
   }
   ArmSim arm(ArmConfig{}, Eigen::Vector3d(0.45, 0.0, 0.30));
   arm.set_mode(spec.mode);
+  // Chunk-executing episodes: the arm follows the arm-side executor (runtime/arm), which takes the
+  // chunks from DDS itself at 500 Hz, as pointact-arm does on a robot.
+  SharedArm shared;
+  shared.arm = &arm;
+  std::unique_ptr<arm::ArmLoop> arm_loop;
+  std::atomic<bool> arm_stop{false};
+  std::thread arm_thread;
+  const bool follow = spec.mode == ArmMode::kFollowSetpoints;
+  if (follow) {
+    const Status st = arm::ArmLoop::create(rig_executor_config(), pp_.handle(), 60, &arm_loop);
+    if (!st.is_ok()) {
+      *error = st.message();
+      return false;
+    }
+    arm_thread = std::thread([&] {
+      arm::ArmLoopIo io;
+      io.measure = SharedArm::measure;
+      io.sink = SharedArm::sink;
+      io.log = SharedArm::log;
+      io.ctx = &shared;
+      arm_loop->run(&arm_stop, io);
+    });
+  }
+  msgs::RobotState start_state{};
+  arm.fill_state(&start_state);
+  std::vector<RecordedChunk> recorded;
   msgs::Instruction ins{};
   ins.stamp_ns = core::now_ns();
   ins.episode_id = id;
@@ -109,12 +160,18 @@ bool Demo::run_episode(const EpisodeSpec& spec, std::uint64_t id, EpisodeResult*
   for (;;) {
     const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (t > spec.max_s || (spec.mode == ArmMode::kServoToTarget && arm.servo_done())) break;
-    arm.step(t, t - last_step, &scene);
+    {
+      std::lock_guard<std::mutex> lock(shared.mu);
+      arm.step(t, t - last_step, &scene);
+    }
     last_step = t;
     const std::int64_t now = core::now_ns();
     if (t - last_state >= 0.01) {
       msgs::RobotState st{};
-      arm.fill_state(&st);
+      {
+        std::lock_guard<std::mutex> lock(shared.mu);
+        arm.fill_state(&st);
+      }
       st.stamp_ns = now;
       (void)peer_.state.write(st);
       last_state = t;
@@ -125,7 +182,10 @@ bool Demo::run_episode(const EpisodeSpec& spec, std::uint64_t id, EpisodeResult*
       last_features = t;
     }
     if (t - last_render >= 1.0 / 15) {
-      if (!renderer_->render(scene, &frame, error)) return false;
+      if (!renderer_->render(scene, &frame, error)) {
+        if (follow) arm_stop = true, arm_thread.join();
+        return false;
+      }
       cam_.publish(frame, scene.color, now);
       frames.push_back({now, frame.mask, frame.rgb, scene});
       if (frames.size() > 40) frames.pop_front();
@@ -198,7 +258,10 @@ bool Demo::run_episode(const EpisodeSpec& spec, std::uint64_t id, EpisodeResult*
         r->have_placement = true;
         r->switch_time_s = t;
       }
-      arm.on_chunk(chunk, t);
+      if (follow && recorded.size() < 4096) {
+        recorded.push_back({chunk, arm::TimePoint{core::now_ns(), core::monotonic_ns()}});
+      }
+      if (!follow) arm.on_chunk(chunk);
     }
     while (peer_.health.take(&health)) {
       if (health.episode_id != id) continue;
@@ -207,6 +270,40 @@ bool Demo::run_episode(const EpisodeSpec& spec, std::uint64_t id, EpisodeResult*
       r->tick_p99_us = health.tick_latency_p99_us;
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  if (follow) {
+    arm_stop = true;
+    arm_thread.join();
+    const arm::JitterSummary j = arm::summarize_periods(arm_loop->stats());
+    r->arm.ran = true;
+    r->arm.period_p50_us = j.p50_us;
+    r->arm.period_p99_us = j.p99_us;
+    r->arm.period_max_us = j.max_us;
+    r->arm.periods = j.count;
+    const core::LatencyStats& lat = arm_loop->stats().chunk_to_setpoint;
+    r->arm.chunk_to_setpoint_p50_us = static_cast<double>(lat.percentile(50)) / 1e3;
+    r->arm.chunk_to_setpoint_p99_us = static_cast<double>(lat.percentile(99)) / 1e3;
+    const arm::ExecutorStats& es = arm_loop->executor().stats();
+    r->arm.accepted = es.motion_accepted;
+    r->arm.refused = es.refused;
+    r->arm.stops = es.stops;
+    r->arm.limited = es.limited_setpoints;
+    r->arm.setpoints = es.setpoints;
+    // The same recorded chunks through the executor with and without crossfading: with the rig's
+    // limits, and with limits out of the way (what the blend alone does to the trajectory).
+    arm::ExecutorConfig cf = rig_executor_config(), none = cf;
+    none.blend = arm::BlendMode::kNone;
+    const double* p0 = start_state.tcp_position_m;
+    const double* w0 = start_state.tcp_rotvec_rad;
+    const double g0 = start_state.finger_width_m[0] + start_state.finger_width_m[1];
+    r->arm.crossfade = replay_boundary_accel(cf, p0, w0, g0, recorded);
+    r->arm.no_blend = replay_boundary_accel(none, p0, w0, g0, recorded);
+    for (arm::ExecutorConfig* c : {&cf, &none}) {
+      c->max_speed_mps = c->max_rot_speed_radps = 1e3;
+      c->max_accel_mps2 = c->max_rot_accel_radps2 = 1e6;
+    }
+    r->arm.crossfade_unlimited = replay_boundary_accel(cf, p0, w0, g0, recorded);
+    r->arm.no_blend_unlimited = replay_boundary_accel(none, p0, w0, g0, recorded);
   }
   r->duration_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   r->final_tcp_m = arm.position();
@@ -227,7 +324,7 @@ void Demo::print(const EpisodeResult& e) const {
   std::printf("\n== episode %llu: %s — \"%s\" (arm: %s)\n", static_cast<unsigned long long>(e.episode_id),
               e.spec.name.c_str(), e.spec.instruction.c_str(),
               e.spec.mode == ArmMode::kServoToTarget ? "servo to pointactd's target point (scripted, not the policy)"
-                                                     : "executing pointactd's action chunks");
+                                                     : "following the executor's setpoints from pointactd's chunks");
   if (e.malformed_sent > 0) {
     std::printf(
         "   malformed VLM replies: %d sent, motion chunks while only those existed: %d, health said "
@@ -259,6 +356,24 @@ void Demo::print(const EpisodeResult& e) const {
       e.chunks, e.motion_chunks, e.seq_increasing ? "yes" : "NO", percentile(e.inference_us, 50),
       percentile(e.inference_us, 99), percentile(e.chunk_age_ms, 50), percentile(e.chunk_age_ms, 99), e.tick_p50_us,
       e.tick_p99_us);
+  if (e.arm.ran) {
+    const ArmFigures& a = e.arm;
+    std::printf(
+        "   executor (runtime/arm, in-process, 500 Hz): %llu setpoints, period p50/p99/max %.0f/%.0f/%.0f us; chunk "
+        "publish -> first setpoint p50/p99 %.2f/%.2f ms; %llu chunks followed, %llu refused, %llu stops, %llu "
+        "setpoints shaped by the limits\n",
+        static_cast<unsigned long long>(a.setpoints), a.period_p50_us, a.period_p99_us, a.period_max_us,
+        a.chunk_to_setpoint_p50_us / 1e3, a.chunk_to_setpoint_p99_us / 1e3, static_cast<unsigned long long>(a.accepted),
+        static_cast<unsigned long long>(a.refused), static_cast<unsigned long long>(a.stops),
+        static_cast<unsigned long long>(a.limited));
+    std::printf(
+        "   peak setpoint acceleration within 100 ms of a chunk boundary (%d boundaries, recorded chunks replayed): "
+        "crossfade %.2f m/s2 (mean %.2f), no blend %.2f m/s2 (mean %.2f) with the rig's limits; %.1f vs %.1f m/s2 "
+        "(mean %.1f vs %.1f) with the limits lifted\n",
+        a.crossfade.boundaries, a.crossfade.peak_mps2, a.crossfade.mean_peak_mps2, a.no_blend.peak_mps2,
+        a.no_blend.mean_peak_mps2, a.crossfade_unlimited.peak_mps2, a.no_blend_unlimited.peak_mps2,
+        a.crossfade_unlimited.mean_peak_mps2, a.no_blend_unlimited.mean_peak_mps2);
+  }
   std::printf(
       "   gripper ended at (%.3f, %.3f, %.3f) m; the object is %.0f mm (xy) from the placement centre after %.1f s\n",
       e.final_tcp_m.x(), e.final_tcp_m.y(), e.final_tcp_m.z(), e.object_to_placement_mm, e.duration_s);
@@ -333,7 +448,7 @@ int Demo::run() {
                      "blue cylinder", "tray", Eigen::Vector2d::Zero(), ArmMode::kServoToTarget, 15, false, oracle});
   }
   specs.push_back({"policy chunks executed (random weights)", "put the green box in the tray", "green box", "tray",
-                   Eigen::Vector2d::Zero(), ArmMode::kExecuteChunks, opt_.short_run ? 2.0 : 4.0, false, oracle});
+                   Eigen::Vector2d::Zero(), ArmMode::kFollowSetpoints, opt_.short_run ? 2.0 : 4.0, false, oracle});
   std::vector<EpisodeResult> results(specs.size());
   for (std::size_t i = 0; i < specs.size(); ++i) {
     if (!run_episode(specs[i], 100 + i, &results[i], &err)) {
@@ -366,6 +481,9 @@ int Demo::run() {
     for (const EpisodeResult& e : results) {
       if (e.motion_chunks == 0) fails.push_back(e.spec.name + ": no motion chunks flowed");
       if (!e.seq_increasing) fails.push_back(e.spec.name + ": chunk seq did not increase");
+      if (e.arm.ran && (e.arm.accepted == 0 || e.arm.setpoints == 0)) {
+        fails.push_back(e.spec.name + ": the executor followed no chunk");
+      }
     }
     const EpisodeResult& g = results.front();
     if (g.switch_time_s < 0) fails.push_back("grasp episode: no sub-goal switch");

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "pointact/rig/arm_sim.h"
+#include "pointact/rig/blend_replay.h"
 #include "pointact/rig/oracle.h"
 #include "pointact/rig/renderer.h"
 #include "pointact/rig/scene.h"
@@ -21,6 +22,19 @@ struct EpisodeSpec {
   bool malformed_first = false;  ///< the VLM's first reply is broken (must give no motion)
   VlmRealism vlm;
 };
+
+/// The arm-side executor's figures of a chunk-executing episode.
+struct ArmFigures {
+  bool ran = false;
+  double period_p50_us = 0, period_p99_us = 0, period_max_us = 0;
+  std::size_t periods = 0;
+  double chunk_to_setpoint_p50_us = 0, chunk_to_setpoint_p99_us = 0;
+  std::uint64_t accepted = 0, refused = 0, stops = 0, limited = 0, setpoints = 0;
+  BoundaryAccel crossfade, no_blend, crossfade_unlimited, no_blend_unlimited;
+};
+
+/// The executor settings of the rig's arm (the envelope matches the rig's pointactd config).
+arm::ExecutorConfig rig_executor_config();
 
 struct EpisodeResult {
   EpisodeSpec spec;
@@ -43,6 +57,7 @@ struct EpisodeResult {
   RgbdFrame snapshot;
   Scene scene_at_grounding;
   std::vector<Eigen::Vector3d> tcp_path;
+  ArmFigures arm;
 };
 
 double percentile(std::vector<double> v, double p);

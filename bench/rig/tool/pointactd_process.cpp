@@ -9,8 +9,31 @@
 
 #include "pointact/geometry/calibration_file.h"
 #include "pointact/rig/scene.h"
+#include "pointact/safety/envelope.h"
+#include "demo_types.h"
 
 namespace pointact::rig {
+
+namespace {
+
+// The demo head has random weights: its steps jump by up to 69 mm between extremes of the statistics,
+// so the rig's envelope allows 0.1 m per step (a real policy's config keeps pointactd.yaml's 0.05).
+safety::Envelope rig_envelope() {
+  safety::Envelope e;
+  e.max_step_translation_m = 0.1;
+  e.max_speed_mps = 1.0;
+  e.max_step_rotation_rad = 0.5;
+  e.max_rot_speed_radps = 5.0;
+  return e;
+}
+
+}  // namespace
+
+arm::ExecutorConfig rig_executor_config() {
+  arm::ExecutorConfig c;
+  c.envelope = rig_envelope();
+  return c;
+}
 
 bool PointactdProcess::start(const std::string& pointactd, const std::string& model, const std::string& out_dir,
                              int domain, std::string* error) {
@@ -25,6 +48,13 @@ bool PointactdProcess::start(const std::string& pointactd, const std::string& mo
       << "limits:\n  state_max_age_ms: 100\n  features_max_age_ms: 1000\n  grounding_frame_tolerance_ms: 20\n"
       << "subgoal:\n  closed_width_m: 0.07\n  empty_width_m: 0.004\n  rise_m: 0.01\n"
       << "sensor:\n  source: dds_camera\nvlm_image:\n  rate_hz: 5\nhealth:\n  rate_hz: 10\n";
+  const safety::Envelope e = rig_envelope();
+  cfg << "safety:\n  workspace_min_m: [" << e.workspace_min_m[0] << ", " << e.workspace_min_m[1] << ", "
+      << e.workspace_min_m[2] << "]\n  workspace_max_m: [" << e.workspace_max_m[0] << ", " << e.workspace_max_m[1]
+      << ", " << e.workspace_max_m[2] << "]\n  max_step_translation_m: " << e.max_step_translation_m
+      << "\n  max_step_rotation_rad: " << e.max_step_rotation_rad << "\n  max_speed_mps: " << e.max_speed_mps
+      << "\n  max_rot_speed_radps: " << e.max_rot_speed_radps << "\n  gripper_min_m: " << e.gripper_min_m
+      << "\n  gripper_max_m: " << e.gripper_max_m << "\n";
   cfg.close();
   std::fflush(stdout);  // or the child inherits (and prints again) what is still buffered
   std::fflush(stderr);

@@ -88,7 +88,7 @@ bool write_report_json(const std::string& path, const std::vector<EpisodeResult>
     w.str("name", e.spec.name)
         .str("instruction", e.spec.instruction)
         .integer("episode_id", static_cast<long long>(e.episode_id));
-    w.str("arm_mode", e.spec.mode == ArmMode::kServoToTarget ? "servo_to_target" : "execute_chunks");
+    w.str("arm_mode", e.spec.mode == ArmMode::kServoToTarget ? "servo_to_target" : "executor_setpoints");
     w.boolean("grounded", e.grounded);
     w.begin_array("target_px").num(nullptr, e.target_px.u).num(nullptr, e.target_px.v).end_array();
     w.begin_array("placement_px").num(nullptr, e.placement_px.u).num(nullptr, e.placement_px.v).end_array();
@@ -108,6 +108,40 @@ bool write_report_json(const std::string& path, const std::vector<EpisodeResult>
     vec(&w, "final_tcp_m", e.final_tcp_m);
     vec(&w, "final_object_m", e.final_object_m);
     w.num("object_to_placement_mm", e.object_to_placement_mm).num("duration_s", e.duration_s);
+    if (e.arm.ran) {
+      const ArmFigures& a = e.arm;
+      auto accel = [&w](const char* key, const BoundaryAccel& b) {
+        w.begin_object(key)
+            .num("peak_mps2", b.peak_mps2)
+            .num("mean_peak_mps2", b.mean_peak_mps2)
+            .integer("boundaries", b.boundaries)
+            .integer("limited_setpoints", static_cast<long long>(b.limited))
+            .end_object();
+      };
+      w.begin_object("executor");
+      w.num("rate_hz", rig_executor_config().rate_hz);
+      w.begin_object("period_us")
+          .num("p50", a.period_p50_us)
+          .num("p99", a.period_p99_us)
+          .num("max", a.period_max_us)
+          .integer("count", static_cast<long long>(a.periods))
+          .end_object();
+      w.begin_object("chunk_to_first_setpoint_us")
+          .num("p50", a.chunk_to_setpoint_p50_us)
+          .num("p99", a.chunk_to_setpoint_p99_us)
+          .end_object();
+      w.integer("chunks_followed", static_cast<long long>(a.accepted))
+          .integer("chunks_refused", static_cast<long long>(a.refused))
+          .integer("stops", static_cast<long long>(a.stops))
+          .integer("limited_setpoints", static_cast<long long>(a.limited));
+      w.begin_object("boundary_acceleration");
+      accel("crossfade", a.crossfade);
+      accel("no_blend", a.no_blend);
+      accel("crossfade_limits_lifted", a.crossfade_unlimited);
+      accel("no_blend_limits_lifted", a.no_blend_unlimited);
+      w.end_object();
+      w.end_object();
+    }
     w.end_object();
   }
   w.end_array();

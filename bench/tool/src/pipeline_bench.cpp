@@ -91,6 +91,14 @@ int run_pipeline(const Options& o) {
         }
         kernels::ThreadPool pool(threads);
         pipeline::PipelineConfig pc;
+        // A random-weight head jumps between the statistics' extremes from step to step: widen the step
+        // limits so that the benchmark times the motion path (the envelope check still runs on every chunk).
+        pc.envelope.max_step_translation_m = 1.0;
+        pc.envelope.max_speed_mps = 10.0;
+        pc.envelope.max_step_rotation_rad = 3.2;
+        pc.envelope.max_rot_speed_radps = 32.0;
+        pc.envelope.gripper_min_m = -1.0;
+        pc.envelope.gripper_max_m = 1.0;
         // Spatial path alone, on this head's MLP, before the pipeline takes ownership of the head.
         std::vector<std::uint16_t> depth_mm(static_cast<std::size_t>(calib.color.width) * calib.color.height);
         for (int v = 0; v < calib.color.height; ++v) {

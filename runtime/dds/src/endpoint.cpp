@@ -9,7 +9,7 @@ Endpoint::~Endpoint() {
 }
 
 Status Endpoint::create(dds_entity_t pp, const dds_topic_descriptor_t* desc, const char* topic, TopicKind kind,
-                        bool writer) {
+                        bool writer, const LivenessQos& liveness) {
   const char* what = writer ? "writer" : "reader";
   if (topic == nullptr) {
     return Status::error(StatusCode::kInvalidArgument, "dds: a %s %s needs a topic name", desc->m_typename, what);
@@ -18,7 +18,7 @@ Status Endpoint::create(dds_entity_t pp, const dds_topic_descriptor_t* desc, con
   topic_ = dds_create_topic(pp, desc, topic, nullptr, nullptr);
   if (topic_ < 0)
     return Status::error(StatusCode::kUnavailable, "dds_create_topic '%s': %s", topic, dds_strretcode(topic_));
-  dds_qos_t* q = make_qos(kind);
+  dds_qos_t* q = make_qos(kind, liveness);
   entity_ = writer ? dds_create_writer(pp, topic_, q, nullptr) : dds_create_reader(pp, topic_, q, nullptr);
   dds_delete_qos(q);
   if (entity_ < 0) {

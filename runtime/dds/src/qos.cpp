@@ -2,7 +2,7 @@
 
 namespace pointact::dds {
 
-dds_qos_t* make_qos(TopicKind kind) {
+dds_qos_t* make_qos(TopicKind kind, const LivenessQos& liveness) {
   dds_qos_t* q = dds_create_qos();
   dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 1);
   dds_qset_durability(q, DDS_DURABILITY_VOLATILE);
@@ -22,9 +22,12 @@ dds_qos_t* make_qos(TopicKind kind) {
     case TopicKind::kVlmImage:
     case TopicKind::kHealth:
     case TopicKind::kCamera:
+    case TopicKind::kSetpoint:
       dds_qset_reliability(q, DDS_RELIABILITY_BEST_EFFORT, 0);
       break;
   }
+  if (liveness.deadline_ns > 0) dds_qset_deadline(q, liveness.deadline_ns);
+  if (liveness.liveliness_lease_ns > 0) dds_qset_liveliness(q, DDS_LIVELINESS_AUTOMATIC, liveness.liveliness_lease_ns);
   return q;
 }
 

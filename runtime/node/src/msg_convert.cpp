@@ -49,7 +49,12 @@ static_assert(same(pipeline::Reason::kStateMissing, msgs::Reason::kStateMissing)
               same(pipeline::Reason::kRobotFault, msgs::Reason::kRobotFault) &&
               same(pipeline::Reason::kHeadFailed, msgs::Reason::kHeadFailed) &&
               same(pipeline::Reason::kOverrun, msgs::Reason::kOverrun) &&
-              same(pipeline::Reason::kFeaturesOtherEpisode, msgs::Reason::kFeaturesOtherEpisode));
+              same(pipeline::Reason::kFeaturesOtherEpisode, msgs::Reason::kFeaturesOtherEpisode) &&
+              same(pipeline::Reason::kGroundingStale, msgs::Reason::kGroundingStale) &&
+              same(pipeline::Reason::kOutsideWorkspace, msgs::Reason::kOutsideWorkspace) &&
+              same(pipeline::Reason::kStepLimit, msgs::Reason::kStepLimit) &&
+              same(pipeline::Reason::kGripperRange, msgs::Reason::kGripperRange) &&
+              same(pipeline::Reason::kOutputInvalid, msgs::Reason::kOutputInvalid));
 
 }  // namespace
 
@@ -62,7 +67,10 @@ void from_msg(const msgs::RobotState& m, pipeline::RobotState* out) {
   out->fault = (m.flags & msgs::kRobotFlagFault) != 0;
 }
 
-void from_msg(const msgs::Instruction& m, pipeline::Instruction* out) { out->episode_id = m.episode_id; }
+void from_msg(const msgs::Instruction& m, pipeline::Instruction* out) {
+  out->stamp_ns = m.stamp_ns;
+  out->episode_id = m.episode_id;
+}
 
 void from_msg(const msgs::Grounding& m, pipeline::Grounding* out) {
   out->source_stamp_ns = m.source_stamp_ns;
@@ -101,8 +109,10 @@ void to_msg(const pipeline::ActionChunk& c, std::int64_t publish_stamp_ns, msgs:
   out->seq = c.seq;
   out->observation_stamp_ns = c.observation_stamp_ns;
   out->publish_stamp_ns = publish_stamp_ns;
+  out->valid_until_ns = c.valid_until_ns;
   out->episode_id = c.episode_id;
   out->kind = static_cast<std::uint8_t>(c.kind);
+  out->reference_valid = c.reference_valid ? 1 : 0;
   std::memcpy(out->reference_position_m, c.reference_position_m, sizeof out->reference_position_m);
   std::memcpy(out->reference_rotvec_rad, c.reference_rotvec_rad, sizeof out->reference_rotvec_rad);
   out->horizon = c.horizon;

@@ -86,7 +86,7 @@ Status Node::Impl::open_dds() {
   POINTACT_RETURN_IF_ERROR(instruction_rd.create(pp));
   POINTACT_RETURN_IF_ERROR(grounding_rd.create(pp));
   POINTACT_RETURN_IF_ERROR(features_rd.create(pp));
-  POINTACT_RETURN_IF_ERROR(chunk_wr.create(pp));
+  POINTACT_RETURN_IF_ERROR(chunk_wr.create(pp, dds::LivenessQos{cfg.chunk_deadline_ns, cfg.liveliness_lease_ns}));
   POINTACT_RETURN_IF_ERROR(health_wr.create(pp));
   POINTACT_RETURN_IF_ERROR(image_wr.create(pp));
   POINTACT_RETURN_IF_ERROR(ingest_ws.create(pp));

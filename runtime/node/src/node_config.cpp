@@ -5,6 +5,7 @@
 
 #include "pointact/config/yaml_reader.h"
 #include "pointact/core/file_io.h"
+#include "pointact/safety/envelope_config.h"
 
 namespace pointact::node {
 
@@ -37,6 +38,8 @@ Status parse_node_config(const std::string& text, const std::string& file, const
     if (root.has("dds")) {
       MapReader m = root.map("dds");
       if (m.has("domain")) c->dds.domain_id = m.integer("domain", 0, 232);
+      if (m.has("chunk_deadline_ms")) c->chunk_deadline_ns = ms_to_ns(m.positive("chunk_deadline_ms"));
+      if (m.has("liveliness_lease_ms")) c->liveliness_lease_ns = ms_to_ns(m.positive("liveliness_lease_ms"));
       if (m.has("profile")) {
         const std::string p = m.string("profile");
         c->dds.profile = (p == "loopback" || p == "robot" || p == "default") ? p : resolve(base, p);
@@ -61,8 +64,18 @@ Status parse_node_config(const std::string& text, const std::string& file, const
       if (m.has("grounding_frame_tolerance_ms")) {
         c->pipeline.grounding_frame_tolerance_ns = ms_to_ns(m.non_negative("grounding_frame_tolerance_ms"));
       }
+      if (m.has("grounding_max_age_ms")) c->pipeline.grounding_max_age_ns = ms_to_ns(m.positive("grounding_max_age_ms"));
+      if (m.has("grounding_before_episode_ms")) {
+        c->pipeline.grounding_before_episode_ns = ms_to_ns(m.non_negative("grounding_before_episode_ms"));
+      }
       if (m.has("keep_grounding_on_reject"))
         c->pipeline.keep_grounding_on_reject = m.boolean("keep_grounding_on_reject");
+      m.finish();
+    }
+    if (root.has("safety")) {
+      MapReader m = root.map("safety");
+      safety::read_envelope(m, &c->pipeline.envelope);
+      if (m.has("chunk_validity_ms")) c->pipeline.chunk_validity_ns = ms_to_ns(m.non_negative("chunk_validity_ms"));
       m.finish();
     }
     if (root.has("subgoal")) {
@@ -146,6 +159,10 @@ Status parse_node_config(const std::string& text, const std::string& file, const
       m.finish();
     }
     root.finish();
+    if (static_cast<double>(c->chunk_deadline_ns) < 1e9 / c->rate_hz) {
+      throw config::YamlError(file + ": field 'dds.chunk_deadline_ms': shorter than one control period (1/control.rate_hz " +
+                              "): every chunk would miss its deadline");
+    }
   } catch (const config::YamlError& e) {
     return Status::error(StatusCode::kFormat, "%s", e.what());
   }

@@ -56,6 +56,12 @@ Status Pipeline::create(const PipelineConfig& config, const geometry::Calibratio
     return Status::error(StatusCode::kInvalidArgument,
                          "horizon x action.dim exceeds ActionChunk's capacity of %d values", kMaxChunkValues);
   }
+  POINTACT_RETURN_IF_ERROR(models::check_normalization(norm));
+  POINTACT_RETURN_IF_ERROR(safety::validate_envelope(config.envelope));
+  if (config.grounding_max_age_ns <= 0 || config.grounding_before_episode_ns < 0 || config.chunk_validity_ns < 0) {
+    return Status::error(StatusCode::kInvalidArgument,
+                         "pipeline: grounding_max_age must be > 0, grounding_before_episode and chunk_validity >= 0");
+  }
   if (d.spatial_hidden == 0) {
     return Status::error(StatusCode::kInvalidArgument,
                          "the model has no spatial MLP: pointactd runs the grounded-point method and needs one "
@@ -93,6 +99,14 @@ void Pipeline::handle_grounding(const Grounding& g, const sensors::DepthHistory*
   const geometry::Intrinsics& k = calib_.color;
   GroundingPixels px;
   GroundingVerdict v = validate_grounding(g, have_episode_, subgoal_.episode_id(), k.width, k.height, &px);
+  if (v.reason == 0 && g.source_stamp_ns < episode_start_ns_ - config_.grounding_before_episode_ns) {
+    v.reason = bit(Reason::kGroundingStale);
+    std::snprintf(v.detail, sizeof v.detail,
+                  "grounding answers an image taken %.1f s before episode %llu began: an old reply cannot set this "
+                  "episode's target",
+                  static_cast<double>(episode_start_ns_ - g.source_stamp_ns) / 1e9,
+                  static_cast<unsigned long long>(subgoal_.episode_id()));
+  }
   double target[3], placement[3];
   if (v.reason == 0) {
     std::int64_t found = 0;
@@ -230,13 +244,44 @@ bool Pipeline::run_head(const RobotState& s, const VlFeaturesFrame& f, TickRepor
   return true;
 }
 
+void Pipeline::check_output(TickReport* r) {
+  ActionChunk& chunk = r->chunk;
+  const std::int64_t t0 = clock_.monotonic();
+  const std::int64_t horizon_ns = static_cast<std::int64_t>(static_cast<double>(chunk.horizon) * chunk.dt_s * 1e9);
+  const std::int64_t valid_ns =
+      config_.chunk_validity_ns > 0 && config_.chunk_validity_ns < horizon_ns ? config_.chunk_validity_ns : horizon_ns;
+  chunk.valid_until_ns = chunk.observation_stamp_ns + valid_ns;
+  safety::ChunkView view;
+  view.reference_position_m = chunk.reference_position_m;
+  view.reference_rotvec_rad = chunk.reference_rotvec_rad;
+  view.horizon = chunk.horizon;
+  view.action_dim = chunk.action_dim;
+  view.dt_s = chunk.dt_s;
+  view.actions = chunk.actions;
+  char detail[kDetailCapacity];
+  safety::Violation v = safety::check_chunk(config_.envelope, view, detail, sizeof detail);
+  if (v == safety::Violation::kNone && !(all_finite(chunk.target_point_m, 3) && all_finite(chunk.displacement_m, 3))) {
+    v = safety::Violation::kNonFinite;
+    std::snprintf(detail, sizeof detail, "the chunk's target point or displacement holds a NaN or infinity");
+  }
+  if (v != safety::Violation::kNone) {
+    ++envelope_violations_;
+    const Reason reason = v == safety::Violation::kOutsideWorkspace ? Reason::kOutsideWorkspace
+                          : v == safety::Violation::kStepLimit      ? Reason::kStepLimit
+                          : v == safety::Violation::kGripperRange   ? Reason::kGripperRange
+                                                                    : Reason::kOutputInvalid;
+    block(r, reason, "safety envelope: %s", detail);
+  }
+  r->timing.output_ns += clock_.monotonic() - t0;
+}
+
 void Pipeline::finish(std::int64_t now, std::int64_t t0, const TickInputs& in, TickReport* r) {
   r->motion = r->chunk.kind == ChunkKind::kMotion;
   // A hold goes out on every blocked tick with on_blocked: hold, and always once when motion stops, so the
   // arm's newest command is never a motion chunk computed from inputs that are now bad.
   r->publish = r->motion || config_.hold_on_blocked || moved_last_tick_;
   moved_last_tick_ = r->motion;
-  r->health = has(r->blocking, Reason::kHeadFailed) ? HealthState::kFault
+  r->health = has(r->blocking, Reason::kHeadFailed) || has(r->blocking, Reason::kOutputInvalid) ? HealthState::kFault
               : r->blocking != 0                    ? HealthState::kHolding
               : r->reasons != 0                     ? HealthState::kDegraded
                                                     : HealthState::kOk;
@@ -252,6 +297,7 @@ void Pipeline::finish(std::int64_t now, std::int64_t t0, const TickInputs& in, T
   if (in.features != nullptr) r->features_age_ns = now - in.features->stamp_ns;
   if (in.depth != nullptr && in.depth->newest_stamp_ns() != 0) r->depth_age_ns = now - in.depth->newest_stamp_ns();
   r->rejected_inputs = rejected_;
+  r->envelope_violations = envelope_violations_;
   r->timing.total_ns = clock_.monotonic() - t0;
 }
 
@@ -280,6 +326,7 @@ bool Pipeline::tick(const TickInputs& in, TickReport* r) {
   } else if (!have_episode_ || in.instruction->episode_id != subgoal_.episode_id()) {
     subgoal_.reset(in.instruction->episode_id);
     have_episode_ = true;
+    episode_start_ns_ = now;
     have_targets_ = false;
     grounding_reject_ = 0;
     r->episode_started = true;
@@ -309,8 +356,13 @@ bool Pipeline::tick(const TickInputs& in, TickReport* r) {
       block(r, Reason::kGroundingMissing, "no grounding for episode %llu yet",
             static_cast<unsigned long long>(subgoal_.episode_id()));
     }
-  } else if (grounding_reject_ != 0) {
-    r->reasons |= grounding_reject_;  // kept the previous grounding (config): say so, but move
+  } else {
+    if (grounding_reject_ != 0) r->reasons |= grounding_reject_;  // kept the previous grounding (config): say so
+    const std::int64_t age = now - grounding_stamp_ns_;
+    if (age > config_.grounding_max_age_ns) {
+      block(r, Reason::kGroundingStale, "the grounding is %.1f s old (limit %.1f s): the VLM must point again",
+            static_cast<double>(age) / 1e9, static_cast<double>(config_.grounding_max_age_ns) / 1e9);
+    }
   }
   const std::int64_t t2 = clock_.monotonic();
   r->timing.grounding_ns = t2 - t1;
@@ -322,22 +374,30 @@ bool Pipeline::tick(const TickInputs& in, TickReport* r) {
   chunk.subgoal = subgoal_.active();
   const double* p_active = subgoal_.active() == Subgoal::kReachTarget ? p_target_m_ : p_placement_m_;
   for (int i = 0; i < 3; ++i) chunk.target_point_m[i] = have_targets_ ? p_active[i] : 0.0;
-  if (s != nullptr) {
+  // Only a checked state (finite, fresh, no fault) is a reference pose; otherwise a hold says it has none.
+  if (state_ok) {
     chunk.observation_stamp_ns = s->stamp_ns;
+    chunk.reference_valid = true;
     std::memcpy(chunk.reference_position_m, s->tcp_position_m, sizeof chunk.reference_position_m);
     std::memcpy(chunk.reference_rotvec_rad, s->tcp_rotvec_rad, sizeof chunk.reference_rotvec_rad);
   }
   if (r->blocking == 0) {
     // d = p_t − p_g in the base frame, recomputed every tick from the fresh TCP position.
     for (int i = 0; i < 3; ++i) chunk.displacement_m[i] = p_active[i] - s->tcp_position_m[i];
-    run_head(*s, *in.features, r);
+    if (run_head(*s, *in.features, r)) check_output(r);
   }
   if (r->blocking != 0) {
-    // A blocked chunk is a hold. Its actions are still the zeros set at the top of the tick (run_head
-    // writes them only once every check has passed); only d may have been set for a head that failed.
+    // A blocked chunk is a hold: no actions, no d, no validity.
     chunk.kind = ChunkKind::kHold;
-    chunk.horizon = 0;
+    if (chunk.horizon != 0) {
+      std::memset(chunk.actions, 0, sizeof(float) * chunk.horizon * chunk.action_dim);
+      chunk.horizon = 0;
+    }
+    chunk.valid_until_ns = 0;
     std::memset(chunk.displacement_m, 0, sizeof chunk.displacement_m);
+    if (!all_finite(chunk.target_point_m, 3)) {  // lifted points are finite, but a hold must never carry NaN
+      std::memset(chunk.target_point_m, 0, sizeof chunk.target_point_m);
+    }
   }
   finish(now, t0, in, r);
   return r->motion;

@@ -22,7 +22,12 @@ const char* reason_name(int index) {
                                                       "robot_fault",
                                                       "head_failed",
                                                       "overrun",
-                                                      "features_other_episode"};
+                                                      "features_other_episode",
+                                                      "grounding_stale",
+                                                      "outside_workspace",
+                                                      "step_limit",
+                                                      "gripper_range",
+                                                      "output_invalid"};
   return index >= 0 && index < kNumReasons ? kNames[index] : "unknown";
 }
 

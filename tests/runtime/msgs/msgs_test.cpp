@@ -47,7 +47,12 @@ TEST(Msgs, ReasonEnumIsOneBitPerReasonInIdlOrder) {
                         Reason::kRobotFault,
                         Reason::kHeadFailed,
                         Reason::kOverrun,
-                        Reason::kFeaturesOtherEpisode};
+                        Reason::kFeaturesOtherEpisode,
+                        Reason::kGroundingStale,
+                        Reason::kOutsideWorkspace,
+                        Reason::kStepLimit,
+                        Reason::kGripperRange,
+                        Reason::kOutputInvalid};
   ASSERT_EQ(sizeof all / sizeof all[0], static_cast<std::size_t>(kNumReasons));
   for (int b = 0; b < kNumReasons; ++b) EXPECT_EQ(bit(all[b]), 1u << b) << b;
 }

@@ -109,10 +109,15 @@ TEST(NodeLoopback, ChunksFlowSubgoalSwitchesAndResetsOnNewEpisode) {
   EXPECT_NEAR(c.target_point_m[0], 0.8, 1e-3);
   EXPECT_NEAR(c.target_point_m[2], 0.5, 0.02);
   for (int i = 0; i < 3; ++i) EXPECT_NEAR(c.displacement_m[i], c.target_point_m[i] - c.reference_position_m[i], 1e-9);
+  // Unnormalised into the statistics: ±0.02 m, ±0.1 rad, gripper [0, 0.08] m; valid for the horizon.
+  const double lo[7] = {-0.02, -0.02, -0.02, -0.1, -0.1, -0.1, 0.0}, hi[7] = {0.02, 0.02, 0.02, 0.1, 0.1, 0.1, 0.08};
   for (int i = 0; i < c.horizon * c.action_dim; ++i) {
     ASSERT_TRUE(std::isfinite(c.actions[i]));
-    EXPECT_LE(std::fabs(c.actions[i]), 0.05f + 1e-6f);  // unnormalised into the statistics' [-0.05, 0.05]
+    EXPECT_GE(c.actions[i], lo[i % 7] - 1e-6);
+    EXPECT_LE(c.actions[i], hi[i % 7] + 1e-6);
   }
+  EXPECT_EQ(c.reference_valid, 1);
+  EXPECT_NEAR(static_cast<double>(c.valid_until_ns - c.observation_stamp_ns), 6 * 0.1e9, 1e3);
 
   // Gripper closes on the object (not fully shut), then the TCP rises past 1 cm: transport to placement.
   fx.peer->set_state([](msgs::RobotState* s) { s->finger_width_m[0] = s->finger_width_m[1] = 0.012; });

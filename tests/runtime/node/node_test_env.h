@@ -75,6 +75,12 @@ inline node::NodeConfig make_config(const std::string& dir, int domain) {
   cfg.pipeline.state_max_age_ns = 200'000'000;
   cfg.pipeline.features_max_age_ns = 2'000'000'000;
   cfg.pipeline.grounding_frame_tolerance_ns = 20'000'000;
+  // The fixture head's random weights jump up to 69 mm between steps: widen the step limits (the
+  // pipeline tests check the envelope itself).
+  cfg.pipeline.envelope.max_step_translation_m = 0.1;
+  cfg.pipeline.envelope.max_speed_mps = 1.0;
+  cfg.pipeline.envelope.max_step_rotation_rad = 0.5;
+  cfg.pipeline.envelope.max_rot_speed_radps = 5.0;
   return cfg;
 }
 

@@ -49,6 +49,16 @@ std::string model_path() {
   return m != nullptr ? m : "";
 }
 
+// The fixture's head has random weights: its steps jump by up to 69 mm (the statistics' ±0.02 m per
+// axis, from one extreme to the other). The other tests need motion, so they widen the step limits;
+// the envelope tests below set their own.
+void widen_for_random_head(safety::Envelope* e) {
+  e->max_step_translation_m = 0.1;
+  e->max_speed_mps = 1.0;
+  e->max_step_rotation_rad = 0.5;
+  e->max_rot_speed_radps = 5.0;
+}
+
 // One pipeline with its inputs; tests mutate the inputs and tick.
 struct World {
   FakeClock fake;
@@ -65,6 +75,7 @@ struct World {
 
   explicit World(const std::function<void(PipelineConfig*)>& tweak = {}) {
     PipelineConfig cfg;
+    widen_for_random_head(&cfg.envelope);
     if (tweak) tweak(&cfg);
     models::DeviceModel model;
     Status st = models::open_device_model(model_path(), &model);
@@ -192,10 +203,15 @@ TEST(PipelineTick, GoodInputsMoveTowardsTheLiftedTarget) {
   for (int i = 0; i < 3; ++i) {
     EXPECT_EQ(r.chunk.displacement_m[i], r.chunk.target_point_m[i] - w.state.tcp_position_m[i]);
   }
+  // Within the statistics: ±0.02 m, ±0.1 rad, gripper [0, 0.08] m.
+  const double lo[7] = {-0.02, -0.02, -0.02, -0.1, -0.1, -0.1, 0.0}, hi[7] = {0.02, 0.02, 0.02, 0.1, 0.1, 0.1, 0.08};
   for (int i = 0; i < r.chunk.horizon * r.chunk.action_dim; ++i) {
     ASSERT_TRUE(std::isfinite(r.chunk.actions[i]));
-    EXPECT_LE(std::fabs(r.chunk.actions[i]), 0.05f + 1e-6f);  // the statistics' [-0.05, 0.05]
+    EXPECT_GE(r.chunk.actions[i], lo[i % 7] - 1e-6);
+    EXPECT_LE(r.chunk.actions[i], hi[i % 7] + 1e-6);
   }
+  EXPECT_TRUE(r.chunk.reference_valid);
+  EXPECT_NEAR(static_cast<double>(r.chunk.valid_until_ns - r.chunk.observation_stamp_ns), 6 * 100 * kMs, 1e3);  // 6 x 0.1 s
   // Ages come from the injected clock.
   EXPECT_EQ(r.state_age_ns, 5 * kMs);
   EXPECT_EQ(r.features_age_ns, 50 * kMs);
@@ -277,6 +293,8 @@ TEST(PipelineTick, EveryBadInputClassYieldsAHoldAndItsReason) {
       {"point on zero depth", Reason::kGroundingNoDepth, [](World& w) { w.set_points(50, 500, 800, 700); }, true},
       {"placement on zero depth", Reason::kGroundingNoDepth, [](World& w) { w.set_points(600, 500, 50, 700); }, true},
       {"grounding for an image not in the depth history", Reason::kGroundingNoFrame,
+       [](World& w) { w.grounding->source_stamp_ns -= 500 * kMs; }, true},
+      {"grounding of an image from before the episode began", Reason::kGroundingStale,
        [](World& w) { w.grounding->source_stamp_ns -= 10'000 * kMs; }, true},
       {"no camera configured", Reason::kGroundingNoFrame, [](World& w) { w.with_depth = false; }, true},
   };

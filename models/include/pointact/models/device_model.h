@@ -54,6 +54,9 @@ Status open_device_model(const std::string& path, DeviceModel* out);
 Status parse_device_model_metadata(const std::string& json, const std::string& where, DeviceModelInfo* out);
 /// Parses GR00T statistics (one embodiment's entry of statistics.json, JSON or YAML) into *out.
 Status parse_normalization(const std::string& statistics_json, Normalization* out);
+/// Statistics a tick can use: min and max lists of one length, every value finite and within ±1e6,
+/// min <= max (equal: a constant dimension). The parsers apply the same rule with the file's key names.
+Status check_normalization(const Normalization& n);
 /// The "pointact" metadata JSON for `info` (the inverse of parse_device_model_metadata).
 std::string device_model_metadata(const DeviceModelInfo& info);
 /// Dimensions in a sane range before anything is sized from them.

@@ -1,13 +1,15 @@
-// A kinematic end effector standing in for the arm: executes ActionChunks (relative EE transforms
-// composed in SO(3) from the chunk's reference pose, absolute gripper width) at its control rate,
-// carries an object when the gripper closes on it, and records its trajectory. A scripted
-// "servo to the published target" mode exists for demos while the head's weights are random.
+// A kinematic end effector standing in for the arm: follows the setpoints of the arm-side executor
+// (runtime/arm, which turns pointactd's action chunks into them) as an ideal Cartesian controller would,
+// moves its gripper at a finite speed, carries an object when the gripper closes on it, and records its
+// trajectory. A scripted "servo to the published target" mode exists for demos while the head's weights
+// are random.
 #pragma once
 
 #include <Eigen/Geometry>
 #include <cstdint>
 #include <vector>
 
+#include "pointact/arm/executor.h"
 #include "pointact/msgs/msgs.h"
 #include "pointact/rig/scene.h"
 
@@ -20,7 +22,7 @@ struct ArmConfig {
   double max_width_m = 0.08;  ///< fully open (sum of both fingers)
 };
 
-enum class ArmMode { kExecuteChunks, kServoToTarget };
+enum class ArmMode { kFollowSetpoints, kServoToTarget };
 
 struct TrajectorySample {
   double t_s = 0;
@@ -33,8 +35,11 @@ class ArmSim {
  public:
   ArmSim(const ArmConfig& config, const Eigen::Vector3d& start_p_m);
   void set_mode(ArmMode m) { mode_ = m; }
-  /// A chunk arrived at sim time t_s (its steps start now).
-  void on_chunk(const msgs::ActionChunk& chunk, double t_s);
+  /// The executor's newest setpoint (kFollowSetpoints): the pose is reached at once, the gripper
+  /// moves towards the width at its speed.
+  void command(const arm::Setpoint& sp);
+  /// The newest chunk's target point, for the scripted servo (kServoToTarget).
+  void on_chunk(const msgs::ActionChunk& chunk);
   /// Advances dt_s; moves carried bodies in `scene`.
   void step(double t_s, double dt_s, Scene* scene);
   /// The RobotState pointactd reads (stamp set by the caller).
@@ -52,13 +57,14 @@ class ArmSim {
   void servo(double dt_s);
   void move_towards(const Eigen::Vector3d& target, double dt_s);
   ArmConfig config_;
-  ArmMode mode_ = ArmMode::kExecuteChunks;
+  ArmMode mode_ = ArmMode::kFollowSetpoints;
   Eigen::Vector3d p_;
   Eigen::Matrix3d R_ = Eigen::Matrix3d::Identity();
   double width_ = 0.08, width_cmd_ = 0.08;
   msgs::ActionChunk chunk_{};
   bool have_chunk_ = false;
-  double chunk_t0_ = 0;
+  bool have_setpoint_ = false;
+  arm::Setpoint setpoint_;
   int carried_ = -1;
   Eigen::Vector3d carry_offset_ = Eigen::Vector3d::Zero();
   Phase phase_ = kAbove;

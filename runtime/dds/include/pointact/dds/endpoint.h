@@ -29,7 +29,7 @@ class Endpoint {
   Endpoint& operator=(const Endpoint&) = delete;
 
   Status create(dds_entity_t participant, const dds_topic_descriptor_t* desc, const char* topic, TopicKind kind,
-                bool writer);
+                bool writer, const LivenessQos& liveness = {});
   bool take(void* sample, std::int64_t* source_stamp_ns);
   Status write(const void* sample);
   int matched_writers() const;
@@ -50,6 +50,11 @@ class Reader {
   Status create(dds_entity_t participant, const char* topic = TopicTraits<T>::kName) {
     return ep_.create(participant, TopicTraits<T>::descriptor(), topic, TopicTraits<T>::kKind, false);
   }
+  /// Requesting a deadline and liveliness lease (see LivenessQos).
+  Status create(dds_entity_t participant, const LivenessQos& liveness) {
+    return ep_.create(participant, TopicTraits<T>::descriptor(), TopicTraits<T>::kName, TopicTraits<T>::kKind, false,
+                      liveness);
+  }
   /// Takes the newest unread sample into *sample (preallocated); true if there was one. *source_stamp_ns
   /// (optional) receives the writer's source timestamp.
   bool take(T* sample, std::int64_t* source_stamp_ns = nullptr) { return ep_.take(sample, source_stamp_ns); }
@@ -66,6 +71,11 @@ class Writer {
  public:
   Status create(dds_entity_t participant, const char* topic = TopicTraits<T>::kName) {
     return ep_.create(participant, TopicTraits<T>::descriptor(), topic, TopicTraits<T>::kKind, true);
+  }
+  /// Offering a deadline and liveliness lease (see LivenessQos).
+  Status create(dds_entity_t participant, const LivenessQos& liveness) {
+    return ep_.create(participant, TopicTraits<T>::descriptor(), TopicTraits<T>::kName, TopicTraits<T>::kKind, true,
+                      liveness);
   }
   Status write(const T& sample) { return ep_.write(&sample); }
   int matched_readers() const { return ep_.matched_readers(); }

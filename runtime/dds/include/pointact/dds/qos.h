@@ -4,6 +4,8 @@
 
 #include <dds/dds.h>
 
+#include <cstdint>
+
 namespace pointact::dds {
 
 enum class TopicKind {
@@ -15,9 +17,18 @@ enum class TopicKind {
   kActionChunk,  ///< reliable, keep-last 1
   kHealth,       ///< best-effort, keep-last 1
   kCamera,       ///< best-effort, keep-last 1 (realsense-ros sensor data QoS)
+  kSetpoint,     ///< best-effort, keep-last 1 (a stream at the arm's rate: the newest wins)
+};
+
+/// Deadline and automatic-liveliness lease for a command stream (action_chunk), 0 = not set. A writer
+/// offers them, a reader requests them: they match when offered <= requested (dds.md §3), so the arm
+/// asks for its watchdog period and pointactd offers something shorter.
+struct LivenessQos {
+  std::int64_t deadline_ns = 0;
+  std::int64_t liveliness_lease_ns = 0;
 };
 
 /// A new QoS object for `kind` (caller deletes with dds_delete_qos).
-dds_qos_t* make_qos(TopicKind kind);
+dds_qos_t* make_qos(TopicKind kind, const LivenessQos& liveness = {});
 
 }  // namespace pointact::dds

@@ -33,6 +33,11 @@ POINTACT_TOPIC(Health, pointact_msgs_msg_dds__Health__desc, msgs::kHealthTopic, 
 POINTACT_TOPIC(RosImage, sensor_msgs_msg_dds__Image__desc, nullptr, TopicKind::kCamera);
 POINTACT_TOPIC(RosCameraInfo, sensor_msgs_msg_dds__CameraInfo__desc, msgs::kCameraInfoTopic, TopicKind::kCamera);
 
+// pointact-arm's ROS 2 outputs (topic names configurable).
+POINTACT_TOPIC(RosPoseStamped, geometry_msgs_msg_dds__PoseStamped__desc, msgs::kArmTargetPoseTopic,
+               TopicKind::kSetpoint);
+POINTACT_TOPIC(RosFloat64, std_msgs_msg_dds__Float64__desc, msgs::kArmGripperTopic, TopicKind::kSetpoint);
+
 #undef POINTACT_TOPIC
 
 }  // namespace pointact::dds

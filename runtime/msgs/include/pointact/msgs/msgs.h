@@ -21,6 +21,8 @@ using ActionChunk = pointact_msgs_msg_dds__ActionChunk_;
 using Health = pointact_msgs_msg_dds__Health_;
 using RosImage = sensor_msgs_msg_dds__Image_;
 using RosCameraInfo = sensor_msgs_msg_dds__CameraInfo_;
+using RosPoseStamped = geometry_msgs_msg_dds__PoseStamped_;
+using RosFloat64 = std_msgs_msg_dds__Float64_;
 
 inline constexpr const char* kGroundingTopic = "rt/pointact/grounding";
 inline constexpr const char* kInstructionTopic = "rt/pointact/instruction";
@@ -29,6 +31,9 @@ inline constexpr const char* kRobotStateTopic = "rt/pointact/robot_state";
 inline constexpr const char* kVlmImageTopic = "rt/pointact/vlm_image";
 inline constexpr const char* kActionChunkTopic = "rt/pointact/action_chunk";
 inline constexpr const char* kHealthTopic = "rt/pointact/health";
+/// pointact-arm's outputs (ROS 2 names /pointact/arm/target_pose and /pointact/arm/gripper_width).
+inline constexpr const char* kArmTargetPoseTopic = "rt/pointact/arm/target_pose";
+inline constexpr const char* kArmGripperTopic = "rt/pointact/arm/gripper_width";
 
 /// realsense-ros's default topics for aligned depth, colour and the colour CameraInfo.
 inline constexpr const char* kCameraDepthTopic = "rt/camera/camera/aligned_depth_to_color/image_raw";
@@ -86,8 +91,13 @@ enum class Reason : std::uint32_t {
   kHeadFailed = pointact_msgs_msg_Health_Constants_REASON_HEAD_FAILED,
   kOverrun = pointact_msgs_msg_Health_Constants_REASON_OVERRUN,
   kFeaturesOtherEpisode = pointact_msgs_msg_Health_Constants_REASON_FEATURES_OTHER_EPISODE,
+  kGroundingStale = pointact_msgs_msg_Health_Constants_REASON_GROUNDING_STALE,
+  kOutsideWorkspace = pointact_msgs_msg_Health_Constants_REASON_OUTSIDE_WORKSPACE,
+  kStepLimit = pointact_msgs_msg_Health_Constants_REASON_STEP_LIMIT,
+  kGripperRange = pointact_msgs_msg_Health_Constants_REASON_GRIPPER_RANGE,
+  kOutputInvalid = pointact_msgs_msg_Health_Constants_REASON_OUTPUT_INVALID,
 };
-inline constexpr int kNumReasons = 18;
+inline constexpr int kNumReasons = 23;
 constexpr std::uint32_t bit(Reason r) { return static_cast<std::uint32_t>(r); }
 
 /// Capacities of the fixed-size fields.

@@ -20,6 +20,10 @@ struct NodeConfig {
   int max_vl_tokens = 256;
   std::string calibration_path;
   dds::DdsSettings dds;
+  /// DDS deadline offered on action_chunk (a chunk at least this often) and the writer's automatic
+  /// liveliness lease (the arm learns within it that pointactd is gone). Readers request at least these.
+  std::int64_t chunk_deadline_ns = 250'000'000;
+  std::int64_t liveliness_lease_ns = 250'000'000;
   std::string control_mode = "fixed_rate";  ///< fixed_rate | back_to_back
   double rate_hz = 10.0;
   pipeline::PipelineConfig pipeline;

@@ -17,6 +17,7 @@
 #include "pointact/kernels/thread_pool.h"
 #include "pointact/models/gr00t_head.h"
 #include "pointact/pipeline/normalization.h"
+#include "pointact/safety/envelope.h"
 #include "pointact/pipeline/subgoal.h"
 #include "pointact/pipeline/tick_types.h"
 #include "pointact/pipeline/vl_features.h"
@@ -29,6 +30,13 @@ struct PipelineConfig {
   std::int64_t features_max_age_ns = 1'000'000'000;
   std::int64_t depth_max_age_ns = 500'000'000;
   std::int64_t grounding_frame_tolerance_ns = 20'000'000;  ///< grounding stamp vs nearest depth frame
+  std::int64_t grounding_max_age_ns = 60'000'000'000;      ///< a held grounding older than this blocks motion
+  /// A grounding of an image taken more than this before the episode began is refused: a reused
+  /// episode id (or a re-delivered old reply) never brings back an old target.
+  std::int64_t grounding_before_episode_ns = 1'000'000'000;
+  /// How long a motion chunk may be executed after its observation: 0 = its whole horizon (horizon·dt).
+  std::int64_t chunk_validity_ns = 0;
+  safety::Envelope envelope;  ///< every motion chunk is checked against it before publishing
   geometry::RobustDepthParams depth;
   SubgoalConfig subgoal;
   int action_dim = 7;                     ///< published per step: dx dy dz rx ry rz gripper
@@ -70,7 +78,8 @@ struct TickReport {
   bool has_targets = false;
   double target_point_m[3] = {}, placement_point_m[3] = {};  ///< base frame, valid when has_targets
   std::int64_t state_age_ns = -1, features_age_ns = -1, grounding_age_ns = -1, depth_age_ns = -1;  ///< −1: none
-  std::uint64_t rejected_inputs = 0;  ///< inputs refused since start
+  std::uint64_t rejected_inputs = 0;      ///< inputs refused since start
+  std::uint64_t envelope_violations = 0;  ///< chunks the safety envelope refused since start
   TickTiming timing;
 };
 
@@ -95,6 +104,7 @@ class Pipeline {
   bool check_state(const RobotState* s, std::int64_t now, TickReport* r);
   void check_features(const VlFeaturesFrame* f, std::int64_t now, TickReport* r);
   void handle_grounding(const Grounding& g, const sensors::DepthHistory* depth);
+  void check_output(TickReport* r);
   bool run_head(const RobotState& s, const VlFeaturesFrame& f, TickReport* r);
   void finish(std::int64_t now, std::int64_t t0, const TickInputs& in, TickReport* r);
 
@@ -106,13 +116,14 @@ class Pipeline {
   core::Clock clock_;
   SubgoalTracker subgoal_;
   bool have_episode_ = false;
+  std::int64_t episode_start_ns_ = 0;  ///< clock.now() when the episode's instruction was first seen
   bool have_targets_ = false;
   bool moved_last_tick_ = false;
   double p_target_m_[3] = {}, p_placement_m_[3] = {};
   std::int64_t grounding_stamp_ns_ = 0;
   ReasonSet grounding_reject_ = 0;  ///< sticky reason of the last rejected grounding
   char grounding_detail_[kDetailCapacity] = {};
-  std::uint64_t seq_ = 0, rejected_ = 0;
+  std::uint64_t seq_ = 0, rejected_ = 0, envelope_violations_ = 0;
   std::vector<std::uint16_t> depth_scratch_;
   std::vector<float> state_, noise_, raw_chunk_, displacement_;
 };

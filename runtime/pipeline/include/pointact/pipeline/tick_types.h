@@ -37,8 +37,13 @@ enum class Reason : std::uint32_t {
   kHeadFailed = 1u << 15,
   kOverrun = 1u << 16,
   kFeaturesOtherEpisode = 1u << 17,
+  kGroundingStale = 1u << 18,    ///< the held grounding's image is older than limits.grounding_max_age_ms
+  kOutsideWorkspace = 1u << 19,  ///< a chunk step's absolute target leaves the workspace box
+  kStepLimit = 1u << 20,         ///< a step moves or turns more than the per-step / per-second limits
+  kGripperRange = 1u << 21,      ///< a gripper command outside the configured range
+  kOutputInvalid = 1u << 22,     ///< a number to be published is not finite
 };
-inline constexpr int kNumReasons = 18;
+inline constexpr int kNumReasons = 23;
 
 /// A set of reasons (bitwise or of Reason values).
 using ReasonSet = std::uint32_t;
@@ -65,6 +70,7 @@ struct RobotState {
 };
 
 struct Instruction {
+  std::int64_t stamp_ns = 0;  ///< when the operator issued it: older groundings cannot belong to it
   std::uint64_t episode_id = 0;
 };
 
@@ -104,8 +110,10 @@ struct VlFeaturesView {
 struct ActionChunk {
   std::uint64_t seq = 0;
   std::int64_t observation_stamp_ns = 0;  ///< stamp of the robot state the chunk is relative to
+  std::int64_t valid_until_ns = 0;        ///< nothing of the chunk may run after this (0 in a hold: nothing to run)
   std::uint64_t episode_id = 0;
   ChunkKind kind = ChunkKind::kHold;
+  bool reference_valid = false;  ///< false: no trustworthy robot state, the reference pose is zeros
   double reference_position_m[3] = {};
   double reference_rotvec_rad[3] = {};
   std::uint16_t horizon = 0, action_dim = 0;
