@@ -68,3 +68,25 @@ if(NOT CMAKE_CROSSCOMPILING)
                      --config ${_cfg}/good.yaml --check)
   set_tests_properties(pointactd_check_good PROPERTIES FIXTURES_REQUIRED small_model)
 endif()
+
+# pointact-arm's command line: help, a good and a broken config, unknown options.
+function(pointact_arm_cli_test name rc regex)
+  add_test(NAME ${name}
+           COMMAND ${CMAKE_COMMAND} "-DCMD=${_emu_arg}|$<TARGET_FILE:pointact-arm>|${ARGN}"
+                   -DEXPECT_RC=${rc} "-DEXPECT_REGEX=${regex}" -P ${CMAKE_CURRENT_SOURCE_DIR}/run_and_check.cmake)
+  set_tests_properties(${name} PROPERTIES LABELS "firmware")
+endfunction()
+set(_arm_example ${PROJECT_SOURCE_DIR}/firmware/pointact-arm/pointact-arm.yaml)
+file(WRITE ${_cfg}/arm_bad_rate.yaml "executor:\n  rate_hz: 5000\n")
+file(WRITE ${_cfg}/arm_unknown_key.yaml "executor:\n  watchdog: 300\n")
+pointact_arm_cli_test(pointact_arm_help 0 "Usage: pointact-arm --config FILE.*--duration-s" --help)
+pointact_arm_cli_test(pointact_arm_without_config 2 "--config is required" --check)
+pointact_arm_cli_test(pointact_arm_unknown_option 2 "unknown option '--frobnicate'" --frobnicate)
+pointact_arm_cli_test(pointact_arm_check_example 0 "500 Hz, blend crossfade.*watchdog 300 ms.*check passed"
+                      --config ${_arm_example} --check)
+pointact_arm_cli_test(pointact_arm_check_bad_rate 1 "arm_bad_rate.yaml:2: field 'executor.rate_hz'"
+                      --config ${_cfg}/arm_bad_rate.yaml --check)
+pointact_arm_cli_test(pointact_arm_check_unknown_key 1 "executor.watchdog" --config ${_cfg}/arm_unknown_key.yaml --check)
+# A short run with nothing publishing: it starts, paces, and stops by itself with a summary.
+pointact_arm_cli_test(pointact_arm_runs_and_stops 0 "\"period_us\".*\"final_state\": \"no_pose\""
+                      --config ${_arm_example} --dds-domain 84 --duration-s 0.5)

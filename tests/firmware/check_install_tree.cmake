@@ -1,6 +1,6 @@
 # Installs the firmware component into PREFIX and checks the tree is self-contained: lib/ holds
 cmake_policy(VERSION 3.25)
-# exactly Cyclone DDS's runtime closure (minus glibc), and bin/pointactd runs from it without
+# exactly Cyclone DDS's runtime closure (minus glibc), and bin/pointactd and bin/pointact-arm run from it without
 # LD_LIBRARY_PATH (under qemu for aarch64, whose loader never sees the build sysroot).
 file(REMOVE_RECURSE "${PREFIX}")
 execute_process(COMMAND ${CMAKE_COMMAND} --install "${BUILD_DIR}" --prefix "${PREFIX}" --component firmware
@@ -58,4 +58,11 @@ execute_process(COMMAND ${run} "${PREFIX}/bin/pointactd" --self-check --dds-doma
 message("${out}${err}")
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "pointactd --self-check from the install tree failed (rc ${rc})")
+endif()
+# pointact-arm ships in the same tree, on the same bundled libraries.
+execute_process(COMMAND ${run} "${PREFIX}/bin/pointact-arm" --config "${PREFIX}/share/pointact/pointact-arm.yaml" --check
+                RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+message("${out}${err}")
+if(NOT rc EQUAL 0 OR NOT out MATCHES "pointact-arm: check passed")
+  message(FATAL_ERROR "pointact-arm --check from the install tree failed (rc ${rc})")
 endif()

@@ -9,6 +9,8 @@ if(NOT CMAKE_CROSSCOMPILING)
 endif()
 
 add_subdirectory(geometry)
+add_subdirectory(safety)
+add_subdirectory(arm)
 add_subdirectory(core)
 add_subdirectory(msgs)
 add_subdirectory(dds)

@@ -241,6 +241,13 @@ bool Demo::run_episode(const EpisodeSpec& spec, std::uint64_t id, EpisodeResult*
         r->grounded = true;
       }
     }
+    // The last seconds of a chunk-executing episode: pointactd dies (SIGKILL) mid-stream; the executor
+    // must bring the arm to a hold by itself.
+    if (follow && spec.kill_pointactd_at_s > 0 && t >= spec.kill_pointactd_at_s && r->arm.killed_mono_ns == 0 &&
+        pointactd_.pid > 0) {
+      kill(pointactd_.pid, SIGKILL);
+      r->arm.killed_mono_ns = core::monotonic_ns();
+    }
     while (peer_.chunk.take(&chunk)) {
       if (chunk.episode_id != id) continue;
       ++r->chunks;
@@ -288,6 +295,11 @@ bool Demo::run_episode(const EpisodeSpec& spec, std::uint64_t id, EpisodeResult*
     r->arm.refused = es.refused;
     r->arm.stops = es.stops;
     r->arm.limited = es.limited_setpoints;
+    const std::int64_t held = arm_loop->stats().held_since_mono_ns;
+    if (r->arm.killed_mono_ns > 0 && held > r->arm.killed_mono_ns) {
+      r->arm.kill_to_hold_ms = static_cast<double>(held - r->arm.killed_mono_ns) / 1e6;
+      r->arm.stop_cause = arm::exec_event_name(arm_loop->executor().last_stop());
+    }
     r->arm.setpoints = es.setpoints;
     // The same recorded chunks through the executor with and without crossfading: with the rig's
     // limits, and with limits out of the way (what the blend alone does to the trajectory).
@@ -374,6 +386,15 @@ void Demo::print(const EpisodeResult& e) const {
         a.no_blend.mean_peak_mps2, a.crossfade_unlimited.peak_mps2, a.no_blend_unlimited.peak_mps2,
         a.crossfade_unlimited.mean_peak_mps2, a.no_blend_unlimited.mean_peak_mps2);
   }
+  if (e.arm.killed_mono_ns > 0) {
+    if (e.arm.kill_to_hold_ms >= 0) {
+      std::printf("   pointactd killed with SIGKILL at %.1f s: the executor held the arm %.0f ms later (stopped by %s)\n",
+                  e.spec.kill_pointactd_at_s, e.arm.kill_to_hold_ms, e.arm.stop_cause.c_str());
+    } else {
+      std::printf("   pointactd killed with SIGKILL at %.1f s: the executor did NOT come to a hold\n",
+                  e.spec.kill_pointactd_at_s);
+    }
+  }
   std::printf(
       "   gripper ended at (%.3f, %.3f, %.3f) m; the object is %.0f mm (xy) from the placement centre after %.1f s\n",
       e.final_tcp_m.x(), e.final_tcp_m.y(), e.final_tcp_m.z(), e.object_to_placement_mm, e.duration_s);
@@ -447,8 +468,9 @@ int Demo::run() {
     specs.push_back({"task perturbation (same scene, new instruction)", "put the blue cylinder in the tray",
                      "blue cylinder", "tray", Eigen::Vector2d::Zero(), ArmMode::kServoToTarget, 15, false, oracle});
   }
-  specs.push_back({"policy chunks executed (random weights)", "put the green box in the tray", "green box", "tray",
-                   Eigen::Vector2d::Zero(), ArmMode::kFollowSetpoints, opt_.short_run ? 2.0 : 4.0, false, oracle});
+  specs.push_back({"policy chunks executed (random weights), then pointactd killed", "put the green box in the tray", "green box", "tray",
+                   Eigen::Vector2d::Zero(), ArmMode::kFollowSetpoints, opt_.short_run ? 2.5 : 4.5, false, oracle});
+  specs.back().kill_pointactd_at_s = specs.back().max_s - 1.0;  // the last episode: pointactd is not restarted
   std::vector<EpisodeResult> results(specs.size());
   for (std::size_t i = 0; i < specs.size(); ++i) {
     if (!run_episode(specs[i], 100 + i, &results[i], &err)) {
@@ -484,6 +506,14 @@ int Demo::run() {
       if (e.arm.ran && (e.arm.accepted == 0 || e.arm.setpoints == 0)) {
         fails.push_back(e.spec.name + ": the executor followed no chunk");
       }
+      if (e.arm.killed_mono_ns > 0) {
+        const arm::ExecutorConfig c = rig_executor_config();
+        const double bound_ms = static_cast<double>(c.watchdog_ns) / 1e6 + 1e3 * arm::max_stop_time_s(c) + 150;
+        if (e.arm.kill_to_hold_ms < 0 || e.arm.kill_to_hold_ms > bound_ms) {
+          fails.push_back(e.spec.name + ": after pointactd's SIGKILL the arm did not hold within " +
+                          std::to_string(static_cast<int>(bound_ms)) + " ms");
+        }
+      }
     }
     const EpisodeResult& g = results.front();
     if (g.switch_time_s < 0) fails.push_back("grasp episode: no sub-goal switch");
@@ -497,7 +527,7 @@ int Demo::run() {
     if (!fails.empty()) return 1;
     std::printf(
         "checks passed: chunks flowed with increasing seq, the grasp episode switched sub-goal, the malformed "
-        "VLM reply gave no motion\n");
+        "VLM reply gave no motion, the executor followed the chunks and held the arm after pointactd's SIGKILL\n");
   }
   return 0;
 }

@@ -21,6 +21,7 @@ struct EpisodeSpec {
   double max_s = 15;
   bool malformed_first = false;  ///< the VLM's first reply is broken (must give no motion)
   VlmRealism vlm;
+  double kill_pointactd_at_s = -1;  ///< SIGKILL pointactd at this episode time (chunk-executing episodes)
 };
 
 /// The arm-side executor's figures of a chunk-executing episode.
@@ -31,6 +32,9 @@ struct ArmFigures {
   double chunk_to_setpoint_p50_us = 0, chunk_to_setpoint_p99_us = 0;
   std::uint64_t accepted = 0, refused = 0, stops = 0, limited = 0, setpoints = 0;
   BoundaryAccel crossfade, no_blend, crossfade_unlimited, no_blend_unlimited;
+  std::int64_t killed_mono_ns = 0;  ///< when pointactd was killed (0: it was not)
+  double kill_to_hold_ms = -1;      ///< from the kill to the executor's hold (−1: no hold)
+  std::string stop_cause;
 };
 
 /// The executor settings of the rig's arm (the envelope matches the rig's pointactd config).

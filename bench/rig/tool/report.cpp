@@ -134,6 +134,13 @@ bool write_report_json(const std::string& path, const std::vector<EpisodeResult>
           .integer("chunks_refused", static_cast<long long>(a.refused))
           .integer("stops", static_cast<long long>(a.stops))
           .integer("limited_setpoints", static_cast<long long>(a.limited));
+      if (a.killed_mono_ns > 0) {
+        w.begin_object("pointactd_sigkill")
+            .num("at_s", e.spec.kill_pointactd_at_s)
+            .num("to_hold_ms", a.kill_to_hold_ms)
+            .str("stopped_by", a.stop_cause)
+            .end_object();
+      }
       w.begin_object("boundary_acceleration");
       accel("crossfade", a.crossfade);
       accel("no_blend", a.no_blend);

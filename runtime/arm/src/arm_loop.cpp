@@ -95,6 +95,7 @@ void ArmLoop::run(const std::atomic<bool>* stop, const ArmLoopIo& io) {
       if (io.sink != nullptr) io.sink(io.ctx, sp);
     }
     if (exec_.state() != last_state) {
+      if (exec_.state() == ExecState::kHolding) stats_.held_since_mono_ns = at.mono_ns;
       if (exec_.state() == ExecState::kStopping) {
         log(io, "executor: stopping (%s)", exec_event_name(exec_.last_stop()));
       } else {

@@ -26,6 +26,30 @@ TEST(NodeConfig, ShippedExampleParses) {
   EXPECT_TRUE(load_node_config(POINTACT_EXAMPLE_CONFIG, &c).is_ok());
   EXPECT_EQ(c.sensor_source, "replay");
   EXPECT_TRUE(c.realtime.cpus.empty());
+  // The documented safety and liveness values are the defaults.
+  const NodeConfig d;
+  EXPECT_EQ(c.pipeline.envelope.max_step_translation_m, d.pipeline.envelope.max_step_translation_m);
+  EXPECT_EQ(c.pipeline.envelope.workspace_min_m[0], d.pipeline.envelope.workspace_min_m[0]);
+  EXPECT_EQ(c.pipeline.envelope.gripper_max_m, d.pipeline.envelope.gripper_max_m);
+  EXPECT_EQ(c.pipeline.grounding_max_age_ns, d.pipeline.grounding_max_age_ns);
+  EXPECT_EQ(c.pipeline.chunk_validity_ns, 0);
+  EXPECT_EQ(c.chunk_deadline_ns, d.chunk_deadline_ns);
+  EXPECT_EQ(c.liveliness_lease_ns, d.liveliness_lease_ns);
+}
+
+TEST(NodeConfig, SafetySectionSetsTheEnvelope) {
+  NodeConfig c;
+  const std::string text =
+      "model:\n  path: m.safetensors\ncalibration: c.yaml\nsafety:\n  workspace_min_m: [0.2, -0.3, 0.05]\n"
+      "  workspace_max_m: [0.7, 0.3, 0.6]\n  max_step_translation_m: 0.02\n  gripper_max_m: 0.1\n"
+      "  chunk_validity_ms: 400\nlimits:\n  grounding_max_age_ms: 5000\n";
+  ASSERT_TRUE(parse_node_config(text, "pointactd.yaml", "/cfg", &c).is_ok());
+  EXPECT_EQ(c.pipeline.envelope.workspace_min_m[2], 0.05);
+  EXPECT_EQ(c.pipeline.envelope.workspace_max_m[1], 0.3);
+  EXPECT_EQ(c.pipeline.envelope.max_step_translation_m, 0.02);
+  EXPECT_EQ(c.pipeline.envelope.gripper_max_m, 0.1);
+  EXPECT_EQ(c.pipeline.chunk_validity_ns, 400'000'000);
+  EXPECT_EQ(c.pipeline.grounding_max_age_ns, 5'000'000'000);
 }
 
 TEST(NodeConfig, ErrorsNameFileLineAndField) {
@@ -45,6 +69,14 @@ TEST(NodeConfig, ErrorsNameFileLineAndField) {
       {"calibration: c.yaml\n", "model"},
       {base + "dds:\n  domain: 500\n", "dds.domain"},
       {"model: [1, 2\n", "pointactd.yaml"},
+      {base + "safety:\n  workspace_min_m: [0.5, 0, 0]\n  workspace_max_m: [0.4, 1, 1]\n", "safety.workspace_max_m"},
+      {base + "safety:\n  workspace_min_m: [0.5, 0]\n", "safety.workspace_min_m"},
+      {base + "safety:\n  max_speed_mps: .inf\n", "safety.max_speed_mps"},
+      {base + "safety:\n  max_step_translation_m: 0\n", "safety.max_step_translation_m"},
+      {base + "safety:\n  gripper_min_m: 0.09\n", "safety.gripper_max_m"},
+      {base + "safety:\n  max_jerk: 1\n", "safety.max_jerk"},
+      {base + "limits:\n  grounding_max_age_ms: -1\n", "limits.grounding_max_age_ms"},
+      {base + "dds:\n  chunk_deadline_ms: 50\n", "dds.chunk_deadline_ms"},
   };
   for (const auto& c : cases) {
     NodeConfig cfg;

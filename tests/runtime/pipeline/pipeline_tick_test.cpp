@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <functional>
@@ -14,6 +15,7 @@
 #include <vector>
 
 #include "pointact/core/clock.h"
+#include "pointact/core/file_io.h"
 #include "pointact/kernels/isa.h"
 #include "pointact/pipeline/pipeline.h"
 #include "test_world.h"
@@ -73,16 +75,17 @@ struct World {
   std::int64_t frame_stamp_ns = 0;
   bool with_state = true, with_instruction = true, with_features = true, with_depth = true;
 
-  explicit World(const std::function<void(PipelineConfig*)>& tweak = {}) {
+  explicit World(const std::function<void(PipelineConfig*)>& tweak = {},
+                 models::Precision precision = models::Precision::kInt8, const std::string& path = model_path()) {
     PipelineConfig cfg;
     widen_for_random_head(&cfg.envelope);
     if (tweak) tweak(&cfg);
     models::DeviceModel model;
-    Status st = models::open_device_model(model_path(), &model);
+    Status st = models::open_device_model(path, &model);
     EXPECT_TRUE(st.is_ok()) << st.message();
     if (!st.is_ok()) return;
     std::unique_ptr<models::Gr00tHead> head;
-    st = models::Gr00tHead::load(model, kernels::detect_isa_support().best(), 32, 1, models::Precision::kInt8, &head);
+    st = models::Gr00tHead::load(model, kernels::detect_isa_support().best(), 32, 1, precision, &head);
     EXPECT_TRUE(st.is_ok()) << st.message();
     if (!st.is_ok()) return;
     st = Pipeline::create(cfg, test_calibration(), std::move(head), model.info.normalization, &pool, fake.clock(),
@@ -546,6 +549,205 @@ TEST(PipelineTick, CreateRefusesModelsThatDoNotFitTheRobot) {
   st = Pipeline::create(PipelineConfig{}, test_calibration(), nullptr, norm, &pool, fake.clock(), &pipe);
   EXPECT_FALSE(st.is_ok());
   EXPECT_EQ(pipe, nullptr);
+}
+
+TEST(PipelineTick, StatisticsThatCannotUnnormaliseAreRefusedAtLoad) {
+  if (!model_available()) return;
+  FakeClock fake;
+  kernels::ThreadPool pool(1);
+  models::DeviceModel model;
+  ASSERT_TRUE(models::open_device_model(model_path(), &model).is_ok());
+  const Normalization good = model.info.normalization;
+  auto create = [&](const Normalization& n) {
+    std::unique_ptr<models::Gr00tHead> head;
+    EXPECT_TRUE(models::Gr00tHead::load(model, kernels::Isa::kScalar, 32, 1, models::Precision::kInt8, &head).is_ok());
+    std::unique_ptr<Pipeline> pipe;
+    return Pipeline::create(PipelineConfig{}, test_calibration(), std::move(head), n, &pool, fake.clock(), &pipe);
+  };
+  Normalization huge = good;  // (y + 1) / 2 · (max − min) overflows: inf, or −nan when the head outputs −1
+  huge.action_min[0] = -1e308;
+  huge.action_max[0] = 1e308;
+  Normalization inf = good;
+  inf.action_max[2] = INFINITY;
+  Normalization nan = good;
+  nan.state_min[3] = std::nan("");
+  Normalization reversed = good;
+  reversed.action_min[6] = 0.1;
+  for (const Normalization* n : {&huge, &inf, &nan, &reversed}) {
+    const Status st = create(*n);
+    EXPECT_EQ(st.code(), StatusCode::kInvalidArgument) << st.message();
+    EXPECT_NE(std::string(st.message()).find("normalization"), std::string::npos) << st.message();
+  }
+  Normalization constant = good;  // a constant dimension is real data, not an error
+  constant.action_min[5] = constant.action_max[5] = 0.0;
+  EXPECT_TRUE(create(constant).is_ok());
+  // The statistics file itself: YAML's .inf and values near DBL_MAX are refused when parsed.
+  const char* files[] = {
+      R"({"state": {"eef": {"min": [0], "max": [1]}}, "action": {"eef": {"min": [-.inf], "max": [1]}}})",
+      R"({"state": {"eef": {"min": [0], "max": [1]}}, "action": {"eef": {"min": [-1e308], "max": [1e308]}}})",
+      R"({"state": {"eef": {"min": [0], "max": [.nan]}}, "action": {"eef": {"min": [0], "max": [1]}}})",
+  };
+  for (const char* f : files) {
+    Normalization n;
+    const Status st = models::parse_normalization(f, &n);
+    EXPECT_FALSE(st.is_ok()) << f;
+    EXPECT_NE(std::string(st.message()).find("not a finite number"), std::string::npos) << st.message();
+  }
+}
+
+TEST(PipelineTick, EveryEnvelopeViolationIsAHoldWithItsOwnReason) {
+  if (!model_available()) return;
+  struct Case {
+    const char* name;
+    std::function<void(PipelineConfig*)> tweak;
+    Reason reason;
+  };
+  const Case cases[] = {
+      // The arm is at x = 0.4: every step target of the chunk lies outside a box starting at 0.5.
+      {"target outside the workspace", [](PipelineConfig* c) { c->envelope.workspace_min_m[0] = 0.5; },
+       Reason::kOutsideWorkspace},
+      {"step above the per-step limit", [](PipelineConfig* c) { c->envelope.max_step_translation_m = 1e-4; },
+       Reason::kStepLimit},
+      {"speed above the limit", [](PipelineConfig* c) { c->envelope.max_speed_mps = 1e-3; }, Reason::kStepLimit},
+      {"turn above the limit", [](PipelineConfig* c) { c->envelope.max_step_rotation_rad = 1e-4; },
+       Reason::kStepLimit},
+      {"gripper outside its range",
+       [](PipelineConfig* c) {
+         c->envelope.gripper_min_m = 0.09;
+         c->envelope.gripper_max_m = 0.1;
+       },
+       Reason::kGripperRange},
+  };
+  for (const Case& k : cases) {
+    World w(k.tweak);
+    ASSERT_TRUE(w.pipe);
+    const TickReport& r = w.tick(true);
+    expect_hold(r, k.reason, k.name);
+    EXPECT_NE(std::string(r.detail).find("safety envelope"), std::string::npos) << r.detail;
+    EXPECT_EQ(r.chunk.valid_until_ns, 0) << k.name;
+    EXPECT_EQ(r.envelope_violations, 1u) << k.name;
+  }
+}
+
+// A copy of the fixture whose action decoder's output weights are all 3e38: finite (the loader accepts
+// them), but the decoder's sums overflow, so the head's chunk holds infinities and NaNs.
+std::string overflowing_model() {
+  std::string bytes;
+  EXPECT_TRUE(core::read_file(model_path(), &bytes).is_ok());
+  std::uint64_t header = 0;
+  std::memcpy(&header, bytes.data(), sizeof header);
+  const std::string json = bytes.substr(8, header);
+  const std::string key = "\"action_head.action_decoder.layer2.weight\"";
+  const std::size_t at = json.find(key);
+  EXPECT_NE(at, std::string::npos);
+  const std::size_t offs = json.find("data_offsets", at);
+  const std::size_t lb = json.find('[', offs);
+  const std::size_t begin = std::stoull(json.substr(lb + 1)), end = std::stoull(json.substr(json.find(',', lb) + 1));
+  const float huge = 3e38f;
+  for (std::size_t b = begin; b + 4 <= end; b += 4) std::memcpy(&bytes[8 + header + b], &huge, 4);
+  const std::string path = ::testing::TempDir() + "/overflowing_model.safetensors";
+  std::FILE* f = std::fopen(path.c_str(), "wb");
+  EXPECT_NE(f, nullptr);
+  std::fwrite(bytes.data(), 1, bytes.size(), f);
+  std::fclose(f);
+  return path;
+}
+
+TEST(PipelineTick, ANanFromTheHeadIsAFaultAndNeverAChunk) {
+  if (!model_available()) return;
+  World w({}, models::Precision::kInt8, overflowing_model());
+  ASSERT_TRUE(w.pipe);
+  const TickReport& r = w.tick(true);
+  expect_hold(r, Reason::kHeadFailed, "head output overflows");
+  EXPECT_NE(std::string(r.detail).find("NaN or infinity"), std::string::npos) << r.detail;
+  EXPECT_EQ(r.health, HealthState::kFault);
+  for (double v : r.chunk.target_point_m) EXPECT_TRUE(std::isfinite(v));
+}
+
+TEST(PipelineTick, AHoldCarriesAValidReferencePoseOrNone) {
+  if (!model_available()) return;
+  World w;
+  ASSERT_TRUE(w.pipe);
+  w.start_moving();
+  // Blocked by something else, with a good state: the hold's reference is that state.
+  w.with_features = false;
+  const TickReport& good = w.tick();
+  EXPECT_FALSE(good.motion);
+  EXPECT_TRUE(good.chunk.reference_valid);
+  EXPECT_EQ(good.chunk.reference_position_m[0], 0.4);
+  w.with_features = true;
+  // A NaN, stale, or faulted state is no reference: none, and zeros.
+  const std::function<void(World&)> bad[] = {
+      [](World& x) { x.state.tcp_position_m[0] = std::nan(""); },
+      [](World& x) { x.state.stamp_ns = kT0 - 500 * kMs; },
+      [](World& x) { x.state.estop = true; },
+  };
+  for (const auto& make_bad : bad) {
+    const RobotState saved = w.state;
+    make_bad(w);
+    const TickReport& r = w.tick();
+    EXPECT_FALSE(r.motion);
+    EXPECT_FALSE(r.chunk.reference_valid);
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_EQ(r.chunk.reference_position_m[i], 0.0);
+      EXPECT_EQ(r.chunk.reference_rotvec_rad[i], 0.0);
+    }
+    w.state = saved;
+  }
+}
+
+TEST(PipelineTick, AGroundingOlderThanItsLimitBlocksMotion) {
+  if (!model_available()) return;
+  World w([](PipelineConfig* c) { c->grounding_max_age_ns = 2'000 * kMs; });
+  ASSERT_TRUE(w.pipe);
+  w.start_moving();
+  // State and features stay fresh; only the grounding's image ages past 2 s.
+  w.fake.now_ns += 2'100 * kMs;
+  w.state.stamp_ns = w.fake.now_ns - 5 * kMs;
+  w.features.stamp_ns = w.fake.now_ns - 50 * kMs;
+  const TickReport& r = w.tick();
+  expect_hold(r, Reason::kGroundingStale, "2.1 s old grounding");
+  EXPECT_TRUE(r.publish);
+  EXPECT_TRUE(r.has_targets);  // still reported, no longer followed
+}
+
+TEST(PipelineTick, AReusedEpisodeIdDoesNotBringBackAnOldTarget) {
+  if (!model_available()) return;
+  World w;
+  ASSERT_TRUE(w.pipe);
+  w.start_moving();  // episode 1, grounded on the image at kT0 − 30 ms
+  const Grounding old = *w.grounding;
+  auto advance = [&w](std::int64_t dt) {
+    w.fake.now_ns += dt;
+    w.state.stamp_ns = w.fake.now_ns - 5 * kMs;
+    w.features.stamp_ns = w.fake.now_ns - 50 * kMs;
+  };
+  advance(3'000 * kMs);
+  w.instruction.episode_id = w.features.episode_id = 2;
+  expect_hold(w.tick(), Reason::kGroundingMissing, "episode 2");
+  // The operator reuses id 1, and the old reply for it arrives again (a bridge re-sending, a replayed
+  // sample). Its depth frame is still in the history, but the image predates the episode.
+  advance(3'000 * kMs);
+  w.instruction.episode_id = w.features.episode_id = 1;
+  expect_hold(w.tick(), Reason::kGroundingMissing, "episode 1 again");
+  *w.grounding = old;
+  const TickReport& r = w.tick(true);
+  expect_hold(r, Reason::kGroundingStale, "the old reply for episode 1");
+  EXPECT_FALSE(r.has_targets);
+}
+
+TEST(PipelineTick, ChunksSayUntilWhenTheyMayRun) {
+  if (!model_available()) return;
+  World w([](PipelineConfig* c) { c->chunk_validity_ns = 250 * kMs; });
+  ASSERT_TRUE(w.pipe);
+  const TickReport& r = w.tick(true);
+  ASSERT_TRUE(r.motion) << r.detail;
+  EXPECT_EQ(r.chunk.valid_until_ns, r.chunk.observation_stamp_ns + 250 * kMs);
+  World longer([](PipelineConfig* c) { c->chunk_validity_ns = 10'000 * kMs; });  // capped at the horizon
+  ASSERT_TRUE(longer.pipe);
+  const TickReport& l = longer.tick(true);
+  ASSERT_TRUE(l.motion) << l.detail;
+  EXPECT_NEAR(static_cast<double>(l.chunk.valid_until_ns - l.chunk.observation_stamp_ns), 600 * kMs, 1e3);
 }
 
 TEST(Reasons, EveryBitHasAStableNameAndTextListsThemInOrder) {

@@ -35,6 +35,7 @@ struct LoopStats {
   std::size_t period_count = 0;          ///< periods measured in all
   core::LatencyStats chunk_to_setpoint;  ///< publish stamp → first setpoint of that chunk, ns
   std::uint64_t liveliness_lost = 0;
+  std::int64_t held_since_mono_ns = 0;  ///< when the executor last came to a hold (0: never)
 };
 
 /// p50 / p99 / max of the periods in µs, and how many there were.
