@@ -188,8 +188,8 @@ int main(int argc, char** argv) {
       e.rate_hz, e.blend == arm::BlendMode::kCrossfade ? "crossfade" : "none", e.blend_window_s * 1e3,
       static_cast<double>(e.watchdog_ns) / 1e6, arm::max_stop_time_s(e) * 1e3, e.max_speed_mps, e.max_accel_mps2,
       e.max_rot_speed_radps, e.max_rot_accel_radps2, env.workspace_min_m[0], env.workspace_max_m[0],
-      env.workspace_min_m[1], env.workspace_max_m[1], env.workspace_min_m[2], env.workspace_max_m[2],
-      env.gripper_min_m, env.gripper_max_m);
+      env.workspace_min_m[1], env.workspace_max_m[1], env.workspace_min_m[2], env.workspace_max_m[2], env.gripper_min_m,
+      env.gripper_max_m);
   std::printf("pointact-arm: dds domain %d, profile %s; outputs %s (PoseStamped, frame '%s'), %s (Float64)\n",
               cfg.dds.domain_id, cfg.dds.profile.c_str(), cfg.pose_topic.c_str(), cfg.frame_id.c_str(),
               cfg.gripper_topic.c_str());

@@ -23,7 +23,8 @@ dds:
 control:
   mode: fixed_rate             # fixed_rate: tick every 1/rate_hz | back_to_back: tick as soon as the last chunk is out
   rate_hz: 10                  # tick rate (fixed_rate), and the retry rate while blocked (back_to_back)
-  on_blocked: no_chunk         # no_chunk: publish nothing when an input is missing/stale/bad | hold: publish KIND_HOLD
+  on_blocked: no_chunk         # no_chunk: publish nothing when an input is missing/stale/bad (one hold when motion
+                               # stops; the arm's watchdog then holds) | hold: a KIND_HOLD heartbeat every tick
   dt_s: 0.1                    # duration of one chunk step, published in every chunk for the arm
   action_dim: 7                # values per step: dx dy dz rx ry rz gripper (more only if the model has them)
   log_ticks: false             # one log line per chunk (head and tick time, d)

@@ -40,8 +40,8 @@ Status read_group(const YAML::Node& group, const char* name, std::vector<double>
       for (const auto& [which, v] : bounds) {
         if (!std::isfinite(v) || std::fabs(v) > kMaxStatistic) {
           return Status::error(StatusCode::kFormat,
-                               "normalization.%s.%s: %s[%zu] = %g is not a finite number within ±%g", name,
-                               key.c_str(), which, i, v, kMaxStatistic);
+                               "normalization.%s.%s: %s[%zu] = %g is not a finite number within ±%g", name, key.c_str(),
+                               which, i, v, kMaxStatistic);
         }
       }
       // max == min is a constant dimension (real datasets have them): it normalises to 0.

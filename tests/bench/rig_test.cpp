@@ -1,7 +1,7 @@
 #include <gtest/gtest.h>
 
-#include <chrono>
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 
 #include "pointact/geometry/camera_fixtures.h"
@@ -216,7 +216,8 @@ TEST(Rig, ArmExecutesChunksAsRelativeTransformsFromTheReferencePose) {
   const Eigen::Quaterniond yaw(Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()));
   arm::Setpoint start;
   start.p_base_m[0] = 0.4, start.p_base_m[2] = 0.3;
-  start.q_base_xyzw[0] = yaw.x(), start.q_base_xyzw[1] = yaw.y(), start.q_base_xyzw[2] = yaw.z(), start.q_base_xyzw[3] = yaw.w();
+  start.q_base_xyzw[0] = yaw.x(), start.q_base_xyzw[1] = yaw.y(), start.q_base_xyzw[2] = yaw.z(),
+  start.q_base_xyzw[3] = yaw.w();
   start.gripper_width_m = 0.08;
   arm.command(start);
   arm.step(0, 0.002, &s);

@@ -7,7 +7,6 @@
 
 namespace pointact::rig {
 
-
 ArmSim::ArmSim(const ArmConfig& config, const Eigen::Vector3d& start) : config_(config), p_(start) {
   width_ = width_cmd_ = config.max_width_m;
 }

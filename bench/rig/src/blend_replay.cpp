@@ -19,7 +19,7 @@ BoundaryAccel replay_boundary_accel(const arm::ExecutorConfig& config, const dou
     end_mono = std::max(end_mono, c.at.mono_ns + static_cast<std::int64_t>(c.chunk.horizon * c.chunk.dt_s * 1e9));
   }
   std::size_t next = 0;
-  Eigen::Vector3d p_prev2, p_prev;
+  Eigen::Vector3d p_prev2 = Eigen::Vector3d::Zero(), p_prev = Eigen::Vector3d::Zero();
   int have = 0;
   std::int64_t boundary_mono = -1;
   double boundary_peak = 0, sum_peaks = 0;

@@ -388,8 +388,9 @@ void Demo::print(const EpisodeResult& e) const {
   }
   if (e.arm.killed_mono_ns > 0) {
     if (e.arm.kill_to_hold_ms >= 0) {
-      std::printf("   pointactd killed with SIGKILL at %.1f s: the executor held the arm %.0f ms later (stopped by %s)\n",
-                  e.spec.kill_pointactd_at_s, e.arm.kill_to_hold_ms, e.arm.stop_cause.c_str());
+      std::printf(
+          "   pointactd killed with SIGKILL at %.1f s: the executor held the arm %.0f ms later (stopped by %s)\n",
+          e.spec.kill_pointactd_at_s, e.arm.kill_to_hold_ms, e.arm.stop_cause.c_str());
     } else {
       std::printf("   pointactd killed with SIGKILL at %.1f s: the executor did NOT come to a hold\n",
                   e.spec.kill_pointactd_at_s);
@@ -468,8 +469,9 @@ int Demo::run() {
     specs.push_back({"task perturbation (same scene, new instruction)", "put the blue cylinder in the tray",
                      "blue cylinder", "tray", Eigen::Vector2d::Zero(), ArmMode::kServoToTarget, 15, false, oracle});
   }
-  specs.push_back({"policy chunks executed (random weights), then pointactd killed", "put the green box in the tray", "green box", "tray",
-                   Eigen::Vector2d::Zero(), ArmMode::kFollowSetpoints, opt_.short_run ? 2.5 : 4.5, false, oracle});
+  specs.push_back({"policy chunks executed (random weights), then pointactd killed", "put the green box in the tray",
+                   "green box", "tray", Eigen::Vector2d::Zero(), ArmMode::kFollowSetpoints, opt_.short_run ? 2.5 : 4.5,
+                   false, oracle});
   specs.back().kill_pointactd_at_s = specs.back().max_s - 1.0;  // the last episode: pointactd is not restarted
   std::vector<EpisodeResult> results(specs.size());
   for (std::size_t i = 0; i < specs.size(); ++i) {

@@ -7,10 +7,10 @@
 #include <cstdio>
 #include <fstream>
 
+#include "demo_types.h"
 #include "pointact/geometry/calibration_file.h"
 #include "pointact/rig/scene.h"
 #include "pointact/safety/envelope.h"
-#include "demo_types.h"
 
 namespace pointact::rig {
 

@@ -22,7 +22,8 @@ Status parse_arm_config(const std::string& text, const std::string& file, ArmCon
       ExecutorConfig& e = c->executor;
       if (m.has("rate_hz")) e.rate_hz = m.positive("rate_hz");
       if (e.rate_hz < 30 || e.rate_hz > 1000) m.fail("rate_hz", "must be in [30, 1000]");
-      if (m.has("blend")) e.blend = m.choice("blend", {"none", "crossfade"}) == "none" ? BlendMode::kNone : BlendMode::kCrossfade;
+      if (m.has("blend"))
+        e.blend = m.choice("blend", {"none", "crossfade"}) == "none" ? BlendMode::kNone : BlendMode::kCrossfade;
       if (m.has("blend_window_s")) e.blend_window_s = m.positive("blend_window_s");
       if (m.has("watchdog_ms")) e.watchdog_ns = ms_to_ns(m.positive("watchdog_ms"));
       if (m.has("max_future_ms")) e.max_future_ns = ms_to_ns(m.non_negative("max_future_ms"));

@@ -25,7 +25,8 @@ Status ArmLoop::create(const ExecutorConfig& config, dds_entity_t participant, d
   std::unique_ptr<ArmLoop> loop(new ArmLoop());
   POINTACT_RETURN_IF_ERROR(Executor::create(config, &loop->exec_));
   // Request what the watchdog needs: pointactd offers a shorter deadline and lease (dds.md §3).
-  POINTACT_RETURN_IF_ERROR(loop->chunk_rd_.create(participant, dds::LivenessQos{config.watchdog_ns, config.watchdog_ns}));
+  POINTACT_RETURN_IF_ERROR(
+      loop->chunk_rd_.create(participant, dds::LivenessQos{config.watchdog_ns, config.watchdog_ns}));
   const auto n = static_cast<std::size_t>(std::clamp(window_s, 1.0, 3600.0) * config.rate_hz);
   loop->stats_.periods_ns.assign(n, 0);
   *out = std::move(loop);

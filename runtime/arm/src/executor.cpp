@@ -39,27 +39,42 @@ bool finite3(const double* v) { return std::isfinite(v[0]) && std::isfinite(v[1]
 
 const char* exec_state_name(ExecState s) {
   switch (s) {
-    case ExecState::kNoPose: return "no_pose";
-    case ExecState::kHolding: return "holding";
-    case ExecState::kTracking: return "tracking";
-    case ExecState::kStopping: return "stopping";
+    case ExecState::kNoPose:
+      return "no_pose";
+    case ExecState::kHolding:
+      return "holding";
+    case ExecState::kTracking:
+      return "tracking";
+    case ExecState::kStopping:
+      return "stopping";
   }
   return "unknown";
 }
 
 const char* exec_event_name(ExecEvent e) {
   switch (e) {
-    case ExecEvent::kNone: return "none";
-    case ExecEvent::kHoldChunk: return "hold_chunk";
-    case ExecEvent::kWatchdog: return "watchdog";
-    case ExecEvent::kChunkExpired: return "chunk_expired";
-    case ExecEvent::kSourceLost: return "source_lost";
-    case ExecEvent::kStale: return "stale_seq";
-    case ExecEvent::kFromTheFuture: return "from_the_future";
-    case ExecEvent::kAlreadyExpired: return "already_expired";
-    case ExecEvent::kMalformed: return "malformed";
-    case ExecEvent::kEnvelope: return "envelope";
-    case ExecEvent::kNoMeasuredPose: return "no_measured_pose";
+    case ExecEvent::kNone:
+      return "none";
+    case ExecEvent::kHoldChunk:
+      return "hold_chunk";
+    case ExecEvent::kWatchdog:
+      return "watchdog";
+    case ExecEvent::kChunkExpired:
+      return "chunk_expired";
+    case ExecEvent::kSourceLost:
+      return "source_lost";
+    case ExecEvent::kStale:
+      return "stale_seq";
+    case ExecEvent::kFromTheFuture:
+      return "from_the_future";
+    case ExecEvent::kAlreadyExpired:
+      return "already_expired";
+    case ExecEvent::kMalformed:
+      return "malformed";
+    case ExecEvent::kEnvelope:
+      return "envelope";
+    case ExecEvent::kNoMeasuredPose:
+      return "no_measured_pose";
   }
   return "unknown";
 }
@@ -131,7 +146,8 @@ ExecEvent Executor::on_chunk(const msgs::ActionChunk& c, TimePoint at, char* det
   const std::int64_t valid_until_ns =
       c.valid_until_ns > 0 ? std::min(c.valid_until_ns, horizon_end_ns) : horizon_end_ns;
   if (at.wall_ns >= valid_until_ns) {
-    std::snprintf(detail, cap, "arrived %.1f ms after its validity ended", static_cast<double>(at.wall_ns - valid_until_ns) / 1e6);
+    std::snprintf(detail, cap, "arrived %.1f ms after its validity ended",
+                  static_cast<double>(at.wall_ns - valid_until_ns) / 1e6);
     return refuse(ExecEvent::kAlreadyExpired);
   }
   safety::ChunkView view;
@@ -293,7 +309,8 @@ void Executor::decelerate(double dt) {
 bool Executor::next(TimePoint at, Setpoint* out) {
   if (state_ == ExecState::kNoPose) return false;
   const std::int64_t t = at.mono_ns;
-  double dt = last_mono_ns_ > 0 && t > last_mono_ns_ ? static_cast<double>(t - last_mono_ns_) / 1e9 : 1.0 / cfg_.rate_hz;
+  double dt =
+      last_mono_ns_ > 0 && t > last_mono_ns_ ? static_cast<double>(t - last_mono_ns_) / 1e9 : 1.0 / cfg_.rate_hz;
   dt = std::min(dt, 0.1);  // a stalled caller must not integrate one huge step
   last_mono_ns_ = std::max(last_mono_ns_, t);
   out->limited = false;

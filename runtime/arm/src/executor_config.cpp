@@ -30,8 +30,8 @@ Status validate_executor_config(const ExecutorConfig& c) {
     return Status::error(StatusCode::kInvalidArgument, "executor: max_future_ms %.1f outside [0, 1000]",
                          static_cast<double>(c.max_future_ns) / 1e6);
   }
-  if (c.blend == BlendMode::kCrossfade &&
-      (!std::isfinite(c.blend_window_s) || c.blend_window_s <= 0 || c.blend_window_s * 1e9 >= static_cast<double>(c.watchdog_ns))) {
+  if (c.blend == BlendMode::kCrossfade && (!std::isfinite(c.blend_window_s) || c.blend_window_s <= 0 ||
+                                           c.blend_window_s * 1e9 >= static_cast<double>(c.watchdog_ns))) {
     return Status::error(StatusCode::kInvalidArgument,
                          "executor: blend_window_s %g must be > 0 and shorter than the watchdog (%.0f ms)",
                          c.blend_window_s, static_cast<double>(c.watchdog_ns) / 1e6);
@@ -40,8 +40,7 @@ Status validate_executor_config(const ExecutorConfig& c) {
 }
 
 double max_stop_time_s(const ExecutorConfig& c) {
-  return std::max(c.max_speed_mps / c.max_accel_mps2, c.max_rot_speed_radps / c.max_rot_accel_radps2) +
-         1.0 / c.rate_hz;
+  return std::max(c.max_speed_mps / c.max_accel_mps2, c.max_rot_speed_radps / c.max_rot_accel_radps2) + 1.0 / c.rate_hz;
 }
 
 }  // namespace pointact::arm

@@ -64,7 +64,8 @@ Status parse_node_config(const std::string& text, const std::string& file, const
       if (m.has("grounding_frame_tolerance_ms")) {
         c->pipeline.grounding_frame_tolerance_ns = ms_to_ns(m.non_negative("grounding_frame_tolerance_ms"));
       }
-      if (m.has("grounding_max_age_ms")) c->pipeline.grounding_max_age_ns = ms_to_ns(m.positive("grounding_max_age_ms"));
+      if (m.has("grounding_max_age_ms"))
+        c->pipeline.grounding_max_age_ns = ms_to_ns(m.positive("grounding_max_age_ms"));
       if (m.has("grounding_before_episode_ms")) {
         c->pipeline.grounding_before_episode_ns = ms_to_ns(m.non_negative("grounding_before_episode_ms"));
       }
@@ -160,7 +161,8 @@ Status parse_node_config(const std::string& text, const std::string& file, const
     }
     root.finish();
     if (static_cast<double>(c->chunk_deadline_ns) < 1e9 / c->rate_hz) {
-      throw config::YamlError(file + ": field 'dds.chunk_deadline_ms': shorter than one control period (1/control.rate_hz " +
+      throw config::YamlError(file +
+                              ": field 'dds.chunk_deadline_ms': shorter than one control period (1/control.rate_hz " +
                               "): every chunk would miss its deadline");
     }
   } catch (const config::YamlError& e) {

@@ -282,9 +282,9 @@ void Pipeline::finish(std::int64_t now, std::int64_t t0, const TickInputs& in, T
   r->publish = r->motion || config_.hold_on_blocked || moved_last_tick_;
   moved_last_tick_ = r->motion;
   r->health = has(r->blocking, Reason::kHeadFailed) || has(r->blocking, Reason::kOutputInvalid) ? HealthState::kFault
-              : r->blocking != 0                    ? HealthState::kHolding
-              : r->reasons != 0                     ? HealthState::kDegraded
-                                                    : HealthState::kOk;
+              : r->blocking != 0                                                                ? HealthState::kHolding
+              : r->reasons != 0                                                                 ? HealthState::kDegraded
+                                                                                                : HealthState::kOk;
   r->episode_id = subgoal_.episode_id();
   r->subgoal = subgoal_.active();
   r->has_targets = have_targets_;

@@ -82,7 +82,8 @@ Violation check_chunk(const Envelope& e, const ChunkView& c, char* detail, std::
     const Eigen::Quaterniond q = q_ref * quaternion_from_rotvec(w);
     const double pk[3] = {p.x(), p.y(), p.z()};
     if (!inside_workspace(e, pk)) {
-      std::snprintf(detail, cap, "step %d target (%.3f, %.3f, %.3f) m is outside the workspace [%.2f..%.2f, %.2f..%.2f, "
+      std::snprintf(detail, cap,
+                    "step %d target (%.3f, %.3f, %.3f) m is outside the workspace [%.2f..%.2f, %.2f..%.2f, "
                     "%.2f..%.2f]",
                     k, p.x(), p.y(), p.z(), e.workspace_min_m[0], e.workspace_max_m[0], e.workspace_min_m[1],
                     e.workspace_max_m[1], e.workspace_min_m[2], e.workspace_max_m[2]);

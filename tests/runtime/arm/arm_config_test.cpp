@@ -1,11 +1,11 @@
 // pointact-arm's config file: the shipped example parses to the documented defaults, unknown keys and
 // out-of-range values are errors naming the file, line and field.
+#include "pointact/arm/arm_config.h"
+
 #include <gtest/gtest.h>
 
 #include <cstring>
 #include <string>
-
-#include "pointact/arm/arm_config.h"
 
 namespace pointact::arm {
 namespace {

@@ -174,7 +174,8 @@ TEST(ArmFault, TheArmLeavingAndReturningPicksUpTheStreamAgain) {
       ASSERT_TRUE(st.is_ok()) << st.message();
       EXPECT_TRUE(arm.wait_for(ExecState::kTracking, 20)) << "the stream was not picked up";
       const std::int64_t end = core::monotonic_ns() + 20'000 * kMs;
-      while (w.wr.matched_readers() < 1 && core::monotonic_ns() < end) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      while (w.wr.matched_readers() < 1 && core::monotonic_ns() < end)
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
       EXPECT_EQ(w.wr.matched_readers(), 1);
       std::lock_guard<std::mutex> lock(arm.mu);
       if (round == 0) {

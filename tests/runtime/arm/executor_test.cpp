@@ -1,5 +1,7 @@
 // The arm-side executor on a synthetic clock (no DDS, no sleeping): latency compensation, SE(3)
 // interpolation, blending, limits, validity, the watchdog, clock jumps, NaN and out-of-order chunks.
+#include "pointact/arm/executor.h"
+
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
@@ -8,8 +10,6 @@
 #include <functional>
 #include <limits>
 #include <vector>
-
-#include "pointact/arm/executor.h"
 
 namespace pointact::arm {
 namespace {
@@ -165,9 +165,9 @@ TEST(Executor, TheWatchdogDeceleratesToAHoldWithinTheStopTime) {
   for (int i = 0; i < 500; ++i) {
     const double t = i * kTick;
     if (i % 50 == 0) {
-      ASSERT_EQ(e.on_chunk(chunk(static_cast<std::uint64_t>(i / 50 + 1), t, 10, 0.1f, 0.02f, 0.0f,
-                                 i == 0 ? kP0 : sp.p_base_m),
-                           at(t)),
+      ASSERT_EQ(e.on_chunk(
+                    chunk(static_cast<std::uint64_t>(i / 50 + 1), t, 10, 0.1f, 0.02f, 0.0f, i == 0 ? kP0 : sp.p_base_m),
+                    at(t)),
                 ExecEvent::kNone);
     }
     sp = next(&e, t);

@@ -13,7 +13,7 @@
 namespace pointact::dds {
 namespace {
 
-constexpr int kDomain = 78;  // 78..80: private to this test
+constexpr int kDomain = 78;  // 78..80 and 85: private to this test
 
 // A participant on the loopback profile, or a test failure naming Cyclone's error.
 void loopback(int domain, Participant* pp) {
@@ -73,6 +73,27 @@ TEST(DdsTyped, AnEndpointWithoutATopicNameIsRefused) {
   const Status st = images.create(pp.handle());
   EXPECT_EQ(st.code(), StatusCode::kInvalidArgument);
   EXPECT_NE(std::string(st.message()).find("needs a topic name"), std::string::npos) << st.message();
+}
+
+// action_chunk carries a deadline and a liveliness lease: a reader asking for a shorter deadline than
+// pointactd offers does not match (so the QoS is really on the wire), one asking for a longer one does.
+TEST(DdsTyped, TheChunkWritersDeadlineAndLeaseDecideWhoMatches) {
+  Participant pp;
+  ASSERT_NO_FATAL_FAILURE(loopback(85, &pp));
+  constexpr std::int64_t kMs = 1'000'000;
+  Writer<msgs::ActionChunk> w;
+  ASSERT_TRUE(w.create(pp.handle(), LivenessQos{250 * kMs, 250 * kMs}).is_ok());
+  Reader<msgs::ActionChunk> stricter, looser;
+  ASSERT_TRUE(stricter.create(pp.handle(), LivenessQos{100 * kMs, 300 * kMs}).is_ok());
+  ASSERT_TRUE(looser.create(pp.handle(), LivenessQos{300 * kMs, 300 * kMs}).is_ok());
+  for (int i = 0; i < 200 && looser.matched_writers() == 0; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  EXPECT_EQ(looser.matched_writers(), 1);
+  EXPECT_EQ(stricter.matched_writers(), 0);
+  dds_requested_incompatible_qos_status_t inc{};
+  ASSERT_EQ(dds_get_requested_incompatible_qos_status(stricter.handle(), &inc), DDS_RETCODE_OK);
+  EXPECT_GE(inc.total_count, 1u);
+  EXPECT_EQ(inc.last_policy_id, static_cast<std::uint32_t>(DDS_DEADLINE_QOS_POLICY_ID));
 }
 
 }  // namespace

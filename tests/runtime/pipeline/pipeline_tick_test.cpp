@@ -214,7 +214,8 @@ TEST(PipelineTick, GoodInputsMoveTowardsTheLiftedTarget) {
     EXPECT_LE(r.chunk.actions[i], hi[i % 7] + 1e-6);
   }
   EXPECT_TRUE(r.chunk.reference_valid);
-  EXPECT_NEAR(static_cast<double>(r.chunk.valid_until_ns - r.chunk.observation_stamp_ns), 6 * 100 * kMs, 1e3);  // 6 x 0.1 s
+  EXPECT_NEAR(static_cast<double>(r.chunk.valid_until_ns - r.chunk.observation_stamp_ns), 6 * 100 * kMs,
+              1e3);  // 6 x 0.1 s
   // Ages come from the injected clock.
   EXPECT_EQ(r.state_age_ns, 5 * kMs);
   EXPECT_EQ(r.features_age_ns, 50 * kMs);
@@ -609,8 +610,7 @@ TEST(PipelineTick, EveryEnvelopeViolationIsAHoldWithItsOwnReason) {
       {"step above the per-step limit", [](PipelineConfig* c) { c->envelope.max_step_translation_m = 1e-4; },
        Reason::kStepLimit},
       {"speed above the limit", [](PipelineConfig* c) { c->envelope.max_speed_mps = 1e-3; }, Reason::kStepLimit},
-      {"turn above the limit", [](PipelineConfig* c) { c->envelope.max_step_rotation_rad = 1e-4; },
-       Reason::kStepLimit},
+      {"turn above the limit", [](PipelineConfig* c) { c->envelope.max_step_rotation_rad = 1e-4; }, Reason::kStepLimit},
       {"gripper outside its range",
        [](PipelineConfig* c) {
          c->envelope.gripper_min_m = 0.09;
@@ -645,10 +645,11 @@ std::string overflowing_model() {
   const std::size_t begin = std::stoull(json.substr(lb + 1)), end = std::stoull(json.substr(json.find(',', lb) + 1));
   const float huge = 3e38f;
   for (std::size_t b = begin; b + 4 <= end; b += 4) std::memcpy(&bytes[8 + header + b], &huge, 4);
-  const std::string path = ::testing::TempDir() + "/overflowing_model.safetensors";
+  std::string path = ::testing::TempDir() + "/overflowing_model.safetensors";
   std::FILE* f = std::fopen(path.c_str(), "wb");
-  EXPECT_NE(f, nullptr);
-  std::fwrite(bytes.data(), 1, bytes.size(), f);
+  EXPECT_NE(f, nullptr) << path;
+  if (f == nullptr) return path;  // the load then fails and says so
+  EXPECT_EQ(std::fwrite(bytes.data(), 1, bytes.size(), f), bytes.size());
   std::fclose(f);
   return path;
 }

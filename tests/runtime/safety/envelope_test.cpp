@@ -1,12 +1,13 @@
 // The output envelope both sides of the action chunk enforce: each limit is hit by the chunk built to
 // break it and no other, the rotation helpers round-trip, and bad limits are refused.
+#include "pointact/safety/envelope.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstring>
 #include <limits>
 
-#include "pointact/safety/envelope.h"
 #include "pointact/safety/rotation.h"
 
 namespace pointact::safety {
@@ -57,7 +58,8 @@ TEST(Envelope, EachLimitIsEnforcedWithItsOwnViolation) {
        Violation::kNonFinite},
       {"NaN reference pose", [](TestChunk* c) { c->p_ref[1] = std::nan(""); }, Violation::kNonFinite},
       {"zero dt", [](TestChunk* c) { c->dt_s = 0; }, Violation::kNonFinite},
-      {"target outside the box (x above 0.9 m)", [](TestChunk* c) { c->p_ref[0] = 0.89; }, Violation::kOutsideWorkspace},
+      {"target outside the box (x above 0.9 m)", [](TestChunk* c) { c->p_ref[0] = 0.89; },
+       Violation::kOutsideWorkspace},
       {"target below the table (z < 0)",
        [](TestChunk* c) {
          c->p_ref[2] = 0.005;

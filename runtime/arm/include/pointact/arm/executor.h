@@ -8,6 +8,7 @@
 #pragma once
 
 #include <Eigen/Geometry>
+#include <array>
 #include <cstdint>
 
 #include "pointact/arm/executor_config.h"
@@ -59,8 +60,9 @@ struct Setpoint {
 
 struct ExecutorStats {
   std::uint64_t chunks_received = 0, motion_accepted = 0, holds_accepted = 0, refused = 0;
-  std::uint64_t refused_by[16] = {};  ///< indexed by ExecEvent
-  std::uint64_t stops = 0, stops_by[16] = {};
+  std::array<std::uint64_t, 16> refused_by{};  ///< indexed by ExecEvent
+  std::uint64_t stops = 0;
+  std::array<std::uint64_t, 16> stops_by{};
   std::uint64_t setpoints = 0, limited_setpoints = 0;
 };
 
@@ -85,14 +87,14 @@ class Executor {
   /// A chunk resampled as knots on the monotonic clock (public for tests and the benchmark).
   struct Plan {
     static constexpr int kMaxKnots = 1 + static_cast<int>(msgs::kChunkActionsCapacity / 7);
-    int knots = 0;                 ///< knot 0 is the reference pose at t_obs
-    std::int64_t t0_mono_ns = 0;   ///< t_obs on the monotonic clock
-    std::int64_t dt_ns = 0;        ///< knot spacing
+    int knots = 0;                ///< knot 0 is the reference pose at t_obs
+    std::int64_t t0_mono_ns = 0;  ///< t_obs on the monotonic clock
+    std::int64_t dt_ns = 0;       ///< knot spacing
     std::int64_t valid_until_mono_ns = 0;
     std::uint64_t seq = 0;
-    Eigen::Vector3d p[kMaxKnots];
-    Eigen::Quaterniond q[kMaxKnots];
-    double gripper_m[kMaxKnots] = {};
+    std::array<Eigen::Vector3d, kMaxKnots> p;
+    std::array<Eigen::Quaterniond, kMaxKnots> q;
+    std::array<double, kMaxKnots> gripper_m{};
   };
 
  private:
@@ -120,7 +122,7 @@ class Executor {
   double gripper_cmd_m_ = 0, gripper_target_m_ = 0;
   Desired last_desired_;
   bool have_last_desired_ = false;
-  Plan plans_[2];  ///< the one followed and the one fading out
+  std::array<Plan, 2> plans_;  ///< the one followed and the one fading out
   int current_ = 0;
   bool fading_ = false;  ///< plans_[1 − current_] still fades out
   bool fade_from_hold_ = false;

@@ -17,10 +17,10 @@
 #include "pointact/kernels/thread_pool.h"
 #include "pointact/models/gr00t_head.h"
 #include "pointact/pipeline/normalization.h"
-#include "pointact/safety/envelope.h"
 #include "pointact/pipeline/subgoal.h"
 #include "pointact/pipeline/tick_types.h"
 #include "pointact/pipeline/vl_features.h"
+#include "pointact/safety/envelope.h"
 #include "pointact/sensors/depth_history.h"
 
 namespace pointact::pipeline {
