@@ -1,6 +1,7 @@
 # pointact-arm configuration. Every key is optional (defaults shown); unknown keys are errors, and a bad
 # value stops pointact-arm at start-up with the file, line and field. runtime/arm/README.md explains
-# the executor; the safety section has the same keys and meaning as pointactd's.
+# the executor; the safety section has the same keys and meaning as pointactd's (but chunk_validity_ms, which
+# only pointactd sets).
 
 executor:
   rate_hz: 500                 # setpoints per second, 30–1000 (the arm controller's command rate)
@@ -15,6 +16,8 @@ executor:
   max_rot_speed_radps: 3.0     # setpoint angular speed limit
   max_rot_accel_radps2: 30.0   # setpoint angular acceleration limit, also the stop deceleration
   gripper_speed_mps: 0.1       # gripper width rate
+  max_reference_offset_m: 0.1  # a chunk whose reference pose is further than this from the commanded pose is refused
+                               # (stale, or computed for another arm)
   stats_window_s: 600          # seconds of setpoint periods kept for the jitter figures printed at exit
 
 safety:                        # every chunk step is checked on receipt; a chunk that breaks it is refused
@@ -29,7 +32,7 @@ safety:                        # every chunk step is checked on receipt; a chunk
 
 dds:
   domain: 0
-  profile: loopback            # loopback | robot | default | path to a Cyclone XML file
+  profile: loopback            # loopback | robot | default | path to a Cyclone XML file (relative: to this file)
 
 output:
   pose_topic: rt/pointact/arm/target_pose     # geometry_msgs/PoseStamped (ROS 2: /pointact/arm/target_pose)

@@ -136,7 +136,10 @@ bool Demo::run_episode(const EpisodeSpec& spec, std::uint64_t id, EpisodeResult*
     });
   }
   msgs::RobotState start_state{};
-  arm.fill_state(&start_state);
+  {
+    std::lock_guard<std::mutex> lock(shared.mu);
+    arm.fill_state(&start_state);
+  }
   std::vector<RecordedChunk> recorded;
   msgs::Instruction ins{};
   ins.stamp_ns = core::now_ns();

@@ -1,5 +1,7 @@
 #include "pointact/arm/arm_config.h"
 
+#include <algorithm>
+
 #include "pointact/config/yaml_reader.h"
 #include "pointact/core/file_io.h"
 #include "pointact/msgs/msgs.h"
@@ -8,10 +10,13 @@
 namespace pointact::arm {
 
 namespace {
-std::int64_t ms_to_ns(double ms) { return static_cast<std::int64_t>(ms * 1e6); }
+// Clamped first: a value like 1e300 ms must reach the range checks, not overflow the cast.
+std::int64_t ms_to_ns(double ms) { return static_cast<std::int64_t>(std::clamp(ms, -1e12, 1e12) * 1e6); }
 }  // namespace
 
 Status parse_arm_config(const std::string& text, const std::string& file, ArmConfig* c) {
+  const std::size_t slash = file.rfind('/');
+  const std::string base = slash == std::string::npos ? "" : file.substr(0, slash);
   using config::MapReader;
   c->pose_topic = msgs::kArmTargetPoseTopic;
   c->gripper_topic = msgs::kArmGripperTopic;
@@ -32,6 +37,7 @@ Status parse_arm_config(const std::string& text, const std::string& file, ArmCon
       if (m.has("max_rot_speed_radps")) e.max_rot_speed_radps = m.positive("max_rot_speed_radps");
       if (m.has("max_rot_accel_radps2")) e.max_rot_accel_radps2 = m.positive("max_rot_accel_radps2");
       if (m.has("gripper_speed_mps")) e.gripper_speed_mps = m.positive("gripper_speed_mps");
+      if (m.has("max_reference_offset_m")) e.max_reference_offset_m = m.positive("max_reference_offset_m");
       if (m.has("stats_window_s")) c->stats_window_s = m.positive("stats_window_s");
       m.finish();
     }
@@ -43,7 +49,11 @@ Status parse_arm_config(const std::string& text, const std::string& file, ArmCon
     if (root.has("dds")) {
       MapReader m = root.map("dds");
       if (m.has("domain")) c->dds.domain_id = m.integer("domain", 0, 232);
-      if (m.has("profile")) c->dds.profile = m.string("profile");
+      if (m.has("profile")) {
+        const std::string p = m.string("profile");
+        const bool shipped = p == "loopback" || p == "robot" || p == "default";
+        c->dds.profile = shipped || p[0] == '/' || base.empty() ? p : base + "/" + p;  // a file: next to this one
+      }
       m.finish();
     }
     if (root.has("output")) {

@@ -62,10 +62,25 @@ void ArmLoop::run(const std::atomic<bool>* stop, const ArmLoopIo& io) {
     if (next_ns < at.mono_ns) next_ns = at.mono_ns;  // overran: no burst of catch-up setpoints
     // Asked to stop: decelerate to a hold first (bounded by max_stop_time_s), then return.
     const bool stopping = stop->load(std::memory_order_acquire);
-    if (stopping) exec_.on_source_lost(at);
+    if (stopping) exec_.shutdown();
 
     if (io.measure != nullptr && io.measure(io.ctx, &measured)) {
-      exec_.set_measured(measured.p_base_m, measured.rotvec_rad, measured.gripper_width_m);
+      const bool usable = exec_.set_measured(measured.p_base_m, measured.rotvec_rad, measured.gripper_width_m);
+      if (!usable && !warned_pose_) {
+        log(io,
+            "executor: the arm's pose (%.3f, %.3f, %.3f) m is not finite or outside the workspace box: no "
+            "setpoints until it is inside",
+            measured.p_base_m[0], measured.p_base_m[1], measured.p_base_m[2]);
+      }
+      warned_pose_ = !usable;
+    }
+    dds_requested_incompatible_qos_status_t inc{};
+    if (dds_get_requested_incompatible_qos_status(chunk_rd_.handle(), &inc) == DDS_RETCODE_OK &&
+        inc.total_count_change > 0) {
+      log(io,
+          "executor: an action_chunk writer offers incompatible QoS (policy %u; its deadline or liveliness lease "
+          "longer than watchdog_ms?): its chunks are not received",
+          inc.last_policy_id);
     }
     dds_liveliness_changed_status_t live{};
     if (dds_get_liveliness_changed_status(chunk_rd_.handle(), &live) == DDS_RETCODE_OK) {
@@ -83,7 +98,7 @@ void ArmLoop::run(const std::atomic<bool>* stop, const ArmLoopIo& io) {
           await_seq_ = chunk_->seq;
           await_publish_ns_ = chunk_->publish_stamp_ns;
         }
-      } else {
+      } else if (e != ExecEvent::kShutdown) {
         log(io, "executor: chunk %llu refused (%s): %s", static_cast<unsigned long long>(chunk_->seq),
             exec_event_name(e), detail);
       }

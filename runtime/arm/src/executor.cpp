@@ -75,6 +75,10 @@ const char* exec_event_name(ExecEvent e) {
       return "envelope";
     case ExecEvent::kNoMeasuredPose:
       return "no_measured_pose";
+    case ExecEvent::kReferenceFar:
+      return "reference_far";
+    case ExecEvent::kShutdown:
+      return "shutdown";
   }
   return "unknown";
 }
@@ -86,15 +90,28 @@ Status Executor::create(const ExecutorConfig& config, Executor* out) {
   return Status::ok();
 }
 
-void Executor::set_measured(const double* p, const double* w, double gripper_m) {
-  if (state_ != ExecState::kNoPose || !finite3(p) || !finite3(w) || !std::isfinite(gripper_m)) return;
+bool Executor::set_measured(const double* p, const double* w, double gripper_m) {
+  if (state_ != ExecState::kNoPose) return true;
+  const Eigen::Quaterniond q = safety::quaternion_from_rotvec(w);
+  if (!finite3(p) || !q.coeffs().allFinite() || !std::isfinite(gripper_m) ||
+      !safety::inside_workspace(cfg_.envelope, p)) {
+    return false;
+  }
   p_cmd_ = Eigen::Vector3d(p[0], p[1], p[2]);
-  q_cmd_ = safety::quaternion_from_rotvec(w);
+  q_cmd_ = q;
   gripper_cmd_m_ = gripper_target_m_ = gripper_m;
   last_good_p_ = p_cmd_;
+  last_good_q_ = q_cmd_;
+  last_good_gripper_m_ = gripper_m;
   v_cmd_.setZero();
   w_cmd_.setZero();
   state_ = ExecState::kHolding;
+  return true;
+}
+
+void Executor::shutdown() {
+  shut_down_ = true;
+  if (state_ == ExecState::kTracking) stop(ExecEvent::kShutdown);
 }
 
 ExecEvent Executor::refuse(ExecEvent why) {
@@ -108,6 +125,10 @@ ExecEvent Executor::on_chunk(const msgs::ActionChunk& c, TimePoint at, char* det
   if (detail == nullptr || cap == 0) detail = scratch, cap = sizeof scratch;
   detail[0] = '\0';
   ++stats_.chunks_received;
+  if (shut_down_) {
+    std::snprintf(detail, cap, "shutting down");
+    return refuse(ExecEvent::kShutdown);
+  }
   if (!seq_reset_ && c.seq <= last_seq_) {
     std::snprintf(detail, cap, "seq %llu is not newer than %llu", static_cast<unsigned long long>(c.seq),
                   static_cast<unsigned long long>(last_seq_));
@@ -128,10 +149,11 @@ ExecEvent Executor::on_chunk(const msgs::ActionChunk& c, TimePoint at, char* det
   if (c.kind != static_cast<std::uint8_t>(msgs::ChunkKind::kMotion) || c.horizon == 0 || c.action_dim < 7 ||
       static_cast<std::size_t>(c.horizon) * c.action_dim > msgs::kChunkActionsCapacity ||
       c.horizon >= Plan::kMaxKnots || !(c.dt_s > 0) || !std::isfinite(c.dt_s) || c.dt_s > 10 ||
-      c.reference_valid == 0) {
-    std::snprintf(detail, cap, "kind %u, horizon %u, action_dim %u, dt %g s, reference_valid %u",
+      c.reference_valid == 0 || c.observation_stamp_ns <= 0 || c.valid_until_ns < 0) {
+    std::snprintf(detail, cap, "kind %u, horizon %u, action_dim %u, dt %g s, reference_valid %u, stamp %lld",
                   static_cast<unsigned>(c.kind), static_cast<unsigned>(c.horizon), static_cast<unsigned>(c.action_dim),
-                  static_cast<double>(c.dt_s), static_cast<unsigned>(c.reference_valid));
+                  static_cast<double>(c.dt_s), static_cast<unsigned>(c.reference_valid),
+                  static_cast<long long>(c.observation_stamp_ns));
     return refuse(ExecEvent::kMalformed);
   }
   const std::int64_t age_ns = at.wall_ns - c.observation_stamp_ns;
@@ -160,6 +182,14 @@ ExecEvent Executor::on_chunk(const msgs::ActionChunk& c, TimePoint at, char* det
   if (safety::check_chunk(cfg_.envelope, view, detail, cap) != safety::Violation::kNone) {
     return refuse(ExecEvent::kEnvelope);
   }
+  const double offset_m =
+      (Eigen::Vector3d(c.reference_position_m[0], c.reference_position_m[1], c.reference_position_m[2]) - p_cmd_)
+          .norm();
+  if (!(offset_m <= cfg_.max_reference_offset_m)) {
+    std::snprintf(detail, cap, "reference pose %.1f mm from the commanded pose (limit %.1f mm)", offset_m * 1e3,
+                  cfg_.max_reference_offset_m * 1e3);
+    return refuse(ExecEvent::kReferenceFar);
+  }
 
   // Accepted: resample onto the monotonic clock, as it runs now.
   const int next = fading_ || state_ == ExecState::kTracking ? 1 - current_ : current_;
@@ -183,12 +213,18 @@ ExecEvent Executor::on_chunk(const msgs::ActionChunk& c, TimePoint at, char* det
   }
   const bool was_tracking = state_ == ExecState::kTracking;
   if (cfg_.blend == BlendMode::kCrossfade) {
-    // Fade from what was followed (or from the hold pose) to the new chunk.
+    // Fade from what was followed to the new chunk. From a hold, or when a fade is interrupted by yet
+    // another chunk, fade from the pose last followed (the blend itself), so the desired pose never jumps.
+    const bool interrupted = was_tracking && fading_;
+    fade_from_hold_ = !was_tracking || interrupted;
+    if (interrupted && have_last_desired_) {
+      fade_hold_ = last_desired_;
+    } else {
+      fade_hold_.p = p_cmd_;
+      fade_hold_.q = q_cmd_;
+      fade_hold_.gripper_m = gripper_cmd_m_;
+    }
     fading_ = true;
-    fade_from_hold_ = !was_tracking;
-    fade_hold_.p = p_cmd_;
-    fade_hold_.q = q_cmd_;
-    fade_hold_.gripper_m = gripper_cmd_m_;
     fade_start_mono_ns_ = at.mono_ns;
   } else {
     fading_ = false;
@@ -253,8 +289,8 @@ Executor::Desired Executor::desired_at(std::int64_t t) const {
     from = fade_hold_;
   } else {
     const Plan& old = plans_[1 - current_];
-    if (t >= old.valid_until_mono_ns) return d;  // the old chunk ran out: nothing to fade from
-    from = sample(old, t);
+    // An old chunk that ran out mid-fade is faded from at its last valid instant (no jump).
+    from = sample(old, std::min(t, old.valid_until_mono_ns));
   }
   const double s = smoothstep(u);
   Desired out;
@@ -309,11 +345,15 @@ void Executor::decelerate(double dt) {
 bool Executor::next(TimePoint at, Setpoint* out) {
   if (state_ == ExecState::kNoPose) return false;
   const std::int64_t t = at.mono_ns;
-  double dt =
-      last_mono_ns_ > 0 && t > last_mono_ns_ ? static_cast<double>(t - last_mono_ns_) / 1e9 : 1.0 / cfg_.rate_hz;
-  dt = std::min(dt, 0.1);  // a stalled caller must not integrate one huge step
-  last_mono_ns_ = std::max(last_mono_ns_, t);
+  // No time elapsed (a repeated or backwards call): the same command again, nothing integrated.
+  const bool first = last_mono_ns_ == 0;
+  const bool elapsed = first || t > last_mono_ns_;
+  const double dt = std::min(first ? 1.0 / cfg_.rate_hz : static_cast<double>(t - last_mono_ns_) / 1e9,
+                             0.1);  // a stalled caller must not integrate one huge step
+  if (elapsed) last_mono_ns_ = t;
   out->limited = false;
+  // No chunk for a watchdog period, whatever the state: the writer may have restarted, from seq 1.
+  if (last_chunk_mono_ns_ != 0 && t - last_chunk_mono_ns_ > cfg_.watchdog_ns) seq_reset_ = true;
   if (state_ == ExecState::kTracking) {
     if (t - last_chunk_mono_ns_ > cfg_.watchdog_ns) {
       stop(ExecEvent::kWatchdog);
@@ -321,7 +361,9 @@ bool Executor::next(TimePoint at, Setpoint* out) {
       stop(ExecEvent::kChunkExpired);
     }
   }
-  if (state_ == ExecState::kTracking) {
+  if (!elapsed) {
+    // keep the command as it is
+  } else if (state_ == ExecState::kTracking) {
     track(desired_at(t), dt, out);
     if (fading_ && static_cast<double>(t - fade_start_mono_ns_) >= cfg_.blend_window_s * 1e9) fading_ = false;
   } else if (state_ == ExecState::kStopping) {
@@ -330,19 +372,25 @@ bool Executor::next(TimePoint at, Setpoint* out) {
     v_cmd_.setZero();
     w_cmd_.setZero();
   }
-  const double g_step = cfg_.gripper_speed_mps * dt;
-  gripper_cmd_m_ += std::clamp(gripper_target_m_ - gripper_cmd_m_, -g_step, g_step);
+  if (elapsed) {
+    const double g_step = cfg_.gripper_speed_mps * dt;
+    gripper_cmd_m_ += std::clamp(gripper_target_m_ - gripper_cmd_m_, -g_step, g_step);
+  }
 
   const double p[3] = {p_cmd_.x(), p_cmd_.y(), p_cmd_.z()};
   // The last guard: a setpoint is finite and inside the box, or the executor holds where it was.
   if (!safety::inside_workspace(cfg_.envelope, p) || !q_cmd_.coeffs().allFinite() || !std::isfinite(gripper_cmd_m_)) {
-    if (state_ == ExecState::kTracking) stop(ExecEvent::kEnvelope);
+    if (state_ == ExecState::kTracking || state_ == ExecState::kStopping) stop(ExecEvent::kEnvelope);
     state_ = ExecState::kHolding;
     v_cmd_.setZero();
     w_cmd_.setZero();
     p_cmd_ = last_good_p_;
+    q_cmd_ = last_good_q_;
+    gripper_cmd_m_ = gripper_target_m_ = last_good_gripper_m_;
   } else {
     last_good_p_ = p_cmd_;
+    last_good_q_ = q_cmd_;
+    last_good_gripper_m_ = gripper_cmd_m_;
   }
   for (int i = 0; i < 3; ++i) out->p_base_m[i] = p_cmd_[i];
   out->q_base_xyzw[0] = q_cmd_.x();

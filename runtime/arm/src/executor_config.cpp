@@ -16,7 +16,8 @@ Status validate_executor_config(const ExecutorConfig& c) {
                   {"max_accel_mps2", c.max_accel_mps2},
                   {"max_rot_speed_radps", c.max_rot_speed_radps},
                   {"max_rot_accel_radps2", c.max_rot_accel_radps2},
-                  {"gripper_speed_mps", c.gripper_speed_mps}};
+                  {"gripper_speed_mps", c.gripper_speed_mps},
+                  {"max_reference_offset_m", c.max_reference_offset_m}};
   for (const auto& p : positive) {
     if (!std::isfinite(p.v) || !(p.v > 0)) {
       return Status::error(StatusCode::kInvalidArgument, "executor: %s = %g must be a finite number > 0", p.name, p.v);

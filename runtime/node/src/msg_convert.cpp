@@ -67,10 +67,7 @@ void from_msg(const msgs::RobotState& m, pipeline::RobotState* out) {
   out->fault = (m.flags & msgs::kRobotFlagFault) != 0;
 }
 
-void from_msg(const msgs::Instruction& m, pipeline::Instruction* out) {
-  out->stamp_ns = m.stamp_ns;
-  out->episode_id = m.episode_id;
-}
+void from_msg(const msgs::Instruction& m, pipeline::Instruction* out) { out->episode_id = m.episode_id; }
 
 void from_msg(const msgs::Grounding& m, pipeline::Grounding* out) {
   out->source_stamp_ns = m.source_stamp_ns;

@@ -16,7 +16,8 @@ std::string resolve(const std::string& base, const std::string& p) {
   return base + "/" + p;
 }
 
-std::int64_t ms_to_ns(double ms) { return static_cast<std::int64_t>(ms * 1e6); }
+// Clamped first: a value like 1e300 ms must reach the range checks, not overflow the cast.
+std::int64_t ms_to_ns(double ms) { return static_cast<std::int64_t>(std::clamp(ms, -1e12, 1e12) * 1e6); }
 
 }  // namespace
 

@@ -90,19 +90,19 @@ Violation check_chunk(const Envelope& e, const ChunkView& c, char* detail, std::
       return Violation::kOutsideWorkspace;
     }
     const double step_m = (p - p_prev).norm();
-    if (step_m > e.max_step_translation_m || step_m / c.dt_s > e.max_speed_mps) {
+    if (!(step_m <= e.max_step_translation_m) || !(step_m / c.dt_s <= e.max_speed_mps)) {
       std::snprintf(detail, cap, "step %d moves %.1f mm in %.0f ms (%.2f m/s; limits %.1f mm per step, %.2f m/s)", k,
                     step_m * 1e3, c.dt_s * 1e3, step_m / c.dt_s, e.max_step_translation_m * 1e3, e.max_speed_mps);
       return Violation::kStepLimit;
     }
     const double step_rad = angle_between(q_prev, q);
-    if (step_rad > e.max_step_rotation_rad || step_rad / c.dt_s > e.max_rot_speed_radps) {
+    if (!(step_rad <= e.max_step_rotation_rad) || !(step_rad / c.dt_s <= e.max_rot_speed_radps)) {
       std::snprintf(detail, cap, "step %d turns %.3f rad in %.0f ms (%.2f rad/s; limits %.3f rad per step, %.2f rad/s)",
                     k, step_rad, c.dt_s * 1e3, step_rad / c.dt_s, e.max_step_rotation_rad, e.max_rot_speed_radps);
       return Violation::kStepLimit;
     }
     const double g = a[6];
-    if (g < e.gripper_min_m || g > e.gripper_max_m) {
+    if (!(g >= e.gripper_min_m && g <= e.gripper_max_m)) {
       std::snprintf(detail, cap, "step %d gripper command %.4f m is outside [%.4f, %.4f] m", k, g, e.gripper_min_m,
                     e.gripper_max_m);
       return Violation::kGripperRange;

@@ -6,7 +6,8 @@ namespace pointact::safety {
 
 Eigen::Quaterniond quaternion_from_rotvec(const double* w) {
   const Eigen::Vector3d v(w[0], w[1], w[2]);
-  const double a = v.norm();
+  const double a = v.stableNorm();                                          // no overflow for huge components
+  if (!std::isfinite(a)) return Eigen::Quaterniond(std::nan(""), 0, 0, 0);  // callers check finiteness
   return a < 1e-12 ? Eigen::Quaterniond::Identity() : Eigen::Quaterniond(Eigen::AngleAxisd(a, v / a));
 }
 

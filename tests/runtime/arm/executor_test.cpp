@@ -292,6 +292,67 @@ TEST(Executor, SetpointsObeyTheSpeedAndAccelerationLimits) {
   EXPECT_GT(e.stats().limited_setpoints, 0u);
 }
 
+TEST(Executor, AChunkArrivingMidFadeDoesNotMakeTheSetpointJump) {
+  ExecutorConfig cfg = unlimited();
+  cfg.blend = BlendMode::kCrossfade;
+  cfg.blend_window_s = 0.08;
+  Executor e = make(cfg);
+  ASSERT_EQ(e.on_chunk(chunk(1, 0.0), at(0.0)), ExecEvent::kNone);
+  double prev_y = 0, max_step = 0;
+  for (int i = 0; i < 200; ++i) {
+    const double t = i * kTick;
+    // Chunks every 30 ms, each 1 cm further to the side: every fade is interrupted by the next chunk.
+    if (i > 0 && i % 15 == 0) {
+      const double shifted[3] = {kP0[0], kP0[1] + 0.01 * (i / 15), kP0[2]};
+      ASSERT_EQ(e.on_chunk(chunk(static_cast<std::uint64_t>(i / 15 + 1), t, 10, 0.1f, 0.005f, 0.0f, shifted), at(t)),
+                ExecEvent::kNone);
+    }
+    const double y = next(&e, t).p_base_m[1];
+    if (i > 0) max_step = std::max(max_step, std::fabs(y - prev_y));
+    prev_y = y;
+  }
+  // Fades that never finish pile the offsets up to about 3 cm, crossed at a smoothstep's steepest
+  // 1.5 / 40 per tick: about 1.1 mm per tick. Restarting a fade from the previous chunk's raw pose instead
+  // of the blend jumps back by the part already faded, about 3 mm here.
+  EXPECT_LT(max_step, 0.002);
+}
+
+TEST(Executor, ARestartedWriterIsFollowedAfterAWatchdogPeriodEvenWhileHolding) {
+  Executor e = make();
+  ASSERT_EQ(e.on_chunk(chunk(40, 0.0), at(0.0)), ExecEvent::kNone);
+  ASSERT_EQ(e.on_chunk(hold(41), at(0.05)), ExecEvent::kNone);  // holding now
+  for (double t = 0.05; t < 0.2; t += kTick) (void)next(&e, t);
+  EXPECT_EQ(e.on_chunk(chunk(1, 0.2), at(0.2)), ExecEvent::kStale);  // within the watchdog: a late sample
+  for (double t = 0.2; t < 0.5; t += kTick) (void)next(&e, t);
+  EXPECT_EQ(e.on_chunk(chunk(1, 0.5), at(0.5)), ExecEvent::kNone);  // silent for > 300 ms: a new stream
+}
+
+TEST(Executor, AnArmOutsideTheBoxOrAFarReferenceGetsNoMotion) {
+  Executor e;
+  ASSERT_TRUE(Executor::create(ExecutorConfig{}, &e).is_ok());
+  const double below_table[3] = {0.4, 0.0, -0.05};
+  EXPECT_FALSE(e.set_measured(below_table, kW0, 0.08));
+  Setpoint sp;
+  EXPECT_FALSE(e.next(at(0), &sp));
+  const double inf_w[3] = {0, std::numeric_limits<double>::infinity(), 0};
+  EXPECT_FALSE(e.set_measured(kP0, inf_w, 0.08));
+  EXPECT_TRUE(e.set_measured(kP0, kW0, 0.08));
+  const double far[3] = {0.6, 0.0, 0.3};  // 20 cm from where the arm is
+  EXPECT_EQ(e.on_chunk(chunk(1, 0.0, 10, 0.1f, 0.005f, 0.0f, far), at(0.0)), ExecEvent::kReferenceFar);
+  EXPECT_EQ(e.on_chunk(chunk(2, 0.0), at(0.0)), ExecEvent::kNone);
+}
+
+TEST(Executor, ShutdownStopsAndRefusesEveryLaterChunk) {
+  Executor e = make();
+  ASSERT_EQ(e.on_chunk(chunk(1, 0.0), at(0.0)), ExecEvent::kNone);
+  (void)next(&e, 0.0);
+  e.shutdown();
+  EXPECT_EQ(e.last_stop(), ExecEvent::kShutdown);
+  EXPECT_EQ(e.on_chunk(chunk(2, 0.01), at(0.01)), ExecEvent::kShutdown);
+  for (double t = 0.002; t < 0.5; t += kTick) (void)next(&e, t);
+  EXPECT_EQ(e.state(), ExecState::kHolding);
+}
+
 // Peak acceleration of the setpoints over the first 100 ms after a second chunk replaces the first: the
 // second one's trajectory is 1 cm to the side (what a new chunk from a new observation looks like).
 double boundary_peak_accel(BlendMode mode) {

@@ -123,7 +123,8 @@ TEST(Envelope, BadLimitsAreRefused) {
 }
 
 TEST(Rotation, RotationVectorsRoundTripThroughQuaternions) {
-  const double cases[][3] = {{0, 0, 0}, {1e-9, 0, 0}, {0.3, -0.2, 0.1}, {0, 0, M_PI - 1e-6}, {-2.0, 1.0, 0.5}};
+  const double cases[][3] = {{0, 0, 0},           {1e-9, 0, 0},     {0.3, -0.2, 0.1},
+                             {0, 0, M_PI - 1e-6}, {-2.0, 1.0, 0.5}, {0, 0, 4}};
   for (const auto& w : cases) {
     const Eigen::Vector3d back = rotvec_from_quaternion(quaternion_from_rotvec(w));
     // Angles above π come back as the equivalent shorter rotation.
@@ -132,6 +133,12 @@ TEST(Rotation, RotationVectorsRoundTripThroughQuaternions) {
     EXPECT_LT((a - rotation_from_rotvec(wb)).norm(), 1e-9);
     EXPECT_LE(back.norm(), M_PI + 1e-9);
   }
+  const double huge[3] = {1e200, 1e200, 0};  // its norm overflows a plain sum of squares, not stableNorm
+  EXPECT_NEAR(quaternion_from_rotvec(huge).norm(), 1.0, 1e-12);
+  const double inf_w[3] = {INFINITY, 0, 0};
+  EXPECT_FALSE(quaternion_from_rotvec(inf_w).coeffs().allFinite());
+  const double nan_w[3] = {std::nan(""), 0, 0};
+  EXPECT_FALSE(quaternion_from_rotvec(nan_w).coeffs().allFinite());
   const double w[3] = {0, 0, 0.25};
   EXPECT_NEAR(angle_between(Eigen::Quaterniond::Identity(), quaternion_from_rotvec(w)), 0.25, 1e-12);
 }

@@ -66,6 +66,7 @@ class ArmLoop {
   std::unique_ptr<msgs::ActionChunk> chunk_ = std::make_unique<msgs::ActionChunk>();
   LoopStats stats_;
   std::uint32_t last_alive_ = 0;
+  bool warned_pose_ = false;
   std::uint64_t await_seq_ = 0;  ///< accepted chunk whose first setpoint is still to come
   std::int64_t await_publish_ns_ = 0;
 };

@@ -44,7 +44,9 @@ enum class ExecEvent : std::uint8_t {
   kAlreadyExpired,  ///< refused: its validity ended before it arrived
   kMalformed,       ///< refused: horizon, action_dim, dt or reference pose unusable
   kEnvelope,        ///< refused: a step leaves the envelope or holds a NaN
-  kNoMeasuredPose,  ///< refused: no robot state yet
+  kNoMeasuredPose,  ///< refused: no robot state yet (or only one outside the workspace)
+  kReferenceFar,    ///< refused: its reference pose is far from where the arm is commanded (stale or foreign)
+  kShutdown,        ///< refused: the executor is shutting down
 };
 const char* exec_event_name(ExecEvent e);
 
@@ -70,12 +72,15 @@ class Executor {
  public:
   static Status create(const ExecutorConfig& config, Executor* out);
 
-  /// The arm's measured pose (from its robot state). The first one becomes the hold pose.
-  void set_measured(const double* p_base_m, const double* rotvec_rad, double gripper_width_m);
+  /// The arm's measured pose (from its robot state). The first finite one inside the workspace becomes
+  /// the hold pose; false while none has been (an arm outside the box gets no setpoint at all).
+  bool set_measured(const double* p_base_m, const double* rotvec_rad, double gripper_width_m);
   /// A chunk arrived at `at`. Returns kNone when accepted, else why it was refused (it then changes nothing).
   ExecEvent on_chunk(const msgs::ActionChunk& chunk, TimePoint at, char* detail = nullptr, std::size_t cap = 0);
   /// The chunk writer is gone (DDS liveliness lost): stop now rather than at the watchdog.
   void on_source_lost(TimePoint at);
+  /// Stop and refuse every later chunk (the process is exiting): the arm comes to a hold and stays.
+  void shutdown();
   /// The setpoint for time `at` (at.mono_ns non-decreasing). False while no pose is known.
   bool next(TimePoint at, Setpoint* out);
 
@@ -118,7 +123,11 @@ class Executor {
   Eigen::Vector3d p_cmd_ = Eigen::Vector3d::Zero(), v_cmd_ = Eigen::Vector3d::Zero();
   Eigen::Quaterniond q_cmd_ = Eigen::Quaterniond::Identity();
   Eigen::Vector3d w_cmd_ = Eigen::Vector3d::Zero();
-  Eigen::Vector3d last_good_p_ = Eigen::Vector3d::Zero();  ///< the last setpoint position that passed the guard
+  // The last setpoint that passed the guard (finite, inside the box): what a failing one is replaced by.
+  Eigen::Vector3d last_good_p_ = Eigen::Vector3d::Zero();
+  Eigen::Quaterniond last_good_q_ = Eigen::Quaterniond::Identity();
+  double last_good_gripper_m_ = 0;
+  bool shut_down_ = false;
   double gripper_cmd_m_ = 0, gripper_target_m_ = 0;
   Desired last_desired_;
   bool have_last_desired_ = false;

@@ -25,6 +25,9 @@ struct ExecutorConfig {
   std::int64_t watchdog_ns = 300'000'000;
   /// A chunk stamped further in the future than this (the producer's clock ahead of ours) is refused.
   std::int64_t max_future_ns = 50'000'000;
+  /// A chunk whose reference pose is further than this from the pose the executor commands is refused
+  /// (a stale or foreign chunk would otherwise send the arm to targets computed for another pose).
+  double max_reference_offset_m = 0.1;
   /// Chunk steps are checked against this on receipt (pointactd checks the same before publishing).
   safety::Envelope envelope;
   double max_speed_mps = 0.5;          ///< setpoint translation speed

@@ -70,7 +70,6 @@ struct RobotState {
 };
 
 struct Instruction {
-  std::int64_t stamp_ns = 0;  ///< when the operator issued it: older groundings cannot belong to it
   std::uint64_t episode_id = 0;
 };
 

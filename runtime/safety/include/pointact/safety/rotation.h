@@ -7,6 +7,7 @@
 namespace pointact::safety {
 
 Eigen::Matrix3d rotation_from_rotvec(const double* w_rad);
+/// A non-finite rotation vector gives a quaternion holding NaN (callers check coeffs().allFinite()).
 Eigen::Quaterniond quaternion_from_rotvec(const double* w_rad);
 Eigen::Vector3d rotvec_from_quaternion(const Eigen::Quaterniond& q);
 /// The angle of a⁻¹ b in [0, π].
