@@ -303,7 +303,7 @@ TEST(Executor, AChunkArrivingMidFadeDoesNotMakeTheSetpointJump) {
     const double t = i * kTick;
     // Chunks every 30 ms, each 1 cm further to the side: every fade is interrupted by the next chunk.
     if (i > 0 && i % 15 == 0) {
-      const double shifted[3] = {kP0[0], kP0[1] + 0.01 * (i / 15), kP0[2]};
+      const double shifted[3] = {kP0[0], kP0[1] + 0.01 * static_cast<double>(i / 15), kP0[2]};
       ASSERT_EQ(e.on_chunk(chunk(static_cast<std::uint64_t>(i / 15 + 1), t, 10, 0.1f, 0.005f, 0.0f, shifted), at(t)),
                 ExecEvent::kNone);
     }
