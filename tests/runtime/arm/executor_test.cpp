@@ -303,8 +303,9 @@ TEST(Executor, AChunkArrivingMidFadeDoesNotMakeTheSetpointJump) {
     const double t = i * kTick;
     // Chunks every 30 ms, each 1 cm further to the side: every fade is interrupted by the next chunk.
     if (i > 0 && i % 15 == 0) {
-      const double shifted[3] = {kP0[0], kP0[1] + 0.01 * static_cast<double>(i / 15), kP0[2]};
-      ASSERT_EQ(e.on_chunk(chunk(static_cast<std::uint64_t>(i / 15 + 1), t, 10, 0.1f, 0.005f, 0.0f, shifted), at(t)),
+      const int n = i / 15;  // the n-th chunk after the first
+      const double shifted[3] = {kP0[0], kP0[1] + 0.01 * n, kP0[2]};
+      ASSERT_EQ(e.on_chunk(chunk(static_cast<std::uint64_t>(n + 1), t, 10, 0.1f, 0.005f, 0.0f, shifted), at(t)),
                 ExecEvent::kNone);
     }
     const double y = next(&e, t).p_base_m[1];
