@@ -2,6 +2,7 @@
 add_subdirectory(config)
 add_subdirectory(geometry)
 add_subdirectory(safety)
+add_subdirectory(vlm_formats)
 add_subdirectory(msgs)
 add_subdirectory(core)
 add_subdirectory(dds)

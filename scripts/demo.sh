@@ -10,7 +10,7 @@ set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 scripts/deps.sh --host
 cmake --preset release >/dev/null
-cmake --build --preset release --target pointactd pointact-rig pointact-convert
+cmake --build --preset release --target pointactd pointact-rig pointact-convert pointact-vlm
 rel=build/release
 out=build/demo
 mkdir -p "$out"
@@ -22,5 +22,6 @@ if [[ ! -f "$out/model.safetensors" ]]; then
   $rel/models/pointact-convert convert --checkpoint "$out/checkpoint" --embodiment new_embodiment \
     --precision int8 --out "$out/model.safetensors" >/dev/null
 fi
-exec $rel/bench/rig/pointact-rig demo --pointactd $rel/firmware/pointactd --model "$out/model.safetensors" \
+exec $rel/bench/rig/pointact-rig demo --pointactd $rel/firmware/pointactd --pointact-vlm $rel/vlm/pointact-vlm \
+  --model "$out/model.safetensors" \
   --out "$out" --domain 90 --check "$@"

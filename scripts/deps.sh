@@ -20,8 +20,10 @@ if [[ $want_host == 0 && $want_cross == 0 ]]; then want_host=1 want_cross=1; fi
 # Host packages. The firmware needs Eigen, yaml-cpp (its static archive), Cyclone DDS and idlc;
 # tests need GoogleTest and OpenCV's calib3d (reference for the camera models); pointact-calib needs
 # calib3d and contrib aruco (ChArUco boards); the rig (bench/rig)
-# renders with EGL + GLES 3 on Mesa (llvmpipe without a GPU) and draws reports with OpenCV.
+# renders with EGL + GLES 3 on Mesa (llvmpipe without a GPU) and draws reports with OpenCV; the VLM
+# bridge (vlm/, pointact-vlm) speaks HTTP through libcurl and JSON through nlohmann-json.
 host_pkgs=(build-essential cmake ninja-build pkg-config file binutils
+  libcurl4-openssl-dev nlohmann-json3-dev
   libeigen3-dev libyaml-cpp-dev cyclonedds-dev cyclonedds-tools
   libpng-dev zlib1g-dev libjpeg62-turbo-dev
   libgtest-dev libgmock-dev libopencv-calib3d-dev libopencv-core-dev libopencv-contrib-dev

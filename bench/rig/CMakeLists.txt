@@ -12,10 +12,21 @@ pointact_library(rig
     src/arm_sim.cpp
     src/backbone_sim.cpp
     src/blend_replay.cpp
-  DEPS pointact::geometry pointact::msgs pointact::arm Eigen3::Eigen
+  DEPS pointact::geometry pointact::msgs pointact::arm pointact::vlm_formats Eigen3::Eigen
   PRIVATE_DEPS ${POINTACT_EGL_LIB} ${POINTACT_GLES_LIB} ${_rig_opencv})
 
+# The stand-in VLM server (OpenAI-compatible, loopback): the demo and the bridge's tests talk to it.
+if(NOT TARGET pointact::vlm_bridge)
+  message(FATAL_ERROR "the rig's demo runs the VLM bridge: POINTACT_BUILD_RIG needs POINTACT_BUILD_VLM")
+endif()
+find_package(nlohmann_json 3.10 REQUIRED)
+pointact_library(rig_vlm_server
+  SOURCES src/vlm_server.cpp
+  DEPS pointact::core
+  PRIVATE_DEPS pointact::vlm_bridge nlohmann_json::nlohmann_json pointact::opencv_core pointact::opencv_imgproc
+               pointact::opencv_imgcodecs)
+
 add_executable(pointact-rig tool/main.cpp tool/demo.cpp tool/serve.cpp tool/camera_publisher.h tool/pointactd_process.cpp
-              tool/report.cpp)
-target_link_libraries(pointact-rig PRIVATE pointact::rig pointact::dds pointact::sensors pointact::geometry
+              tool/report.cpp tool/vlm_server_main.cpp)
+target_link_libraries(pointact-rig PRIVATE pointact::rig pointact::rig_vlm_server pointact::dds pointact::sensors pointact::geometry
                       pointact::config ${_rig_opencv} pointact_warnings)

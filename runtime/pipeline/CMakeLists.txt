@@ -5,10 +5,9 @@ pointact_library(pipeline
   SOURCES
     src/tick_types.cpp
     src/subgoal.cpp
-    src/vlm_reply.cpp
     src/grounding.cpp
     src/flow_noise.cpp
     src/vl_features.cpp
     src/pipeline.cpp
-  DEPS pointact::geometry pointact::safety pointact::sensors pointact::models pointact::core)
+  DEPS pointact::geometry pointact::safety pointact::vlm_formats pointact::sensors pointact::models pointact::core)
 

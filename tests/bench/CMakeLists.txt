@@ -6,6 +6,7 @@ if(POINTACT_BUILD_RIG)
   gtest_discover_tests(rig_test DISCOVERY_MODE PRE_TEST PROPERTIES LABELS "rig")
   add_test(NAME rig_demo_short
            COMMAND $<TARGET_FILE:pointact-rig> demo --short --check --pointactd $<TARGET_FILE:pointactd>
+                   --pointact-vlm $<TARGET_FILE:pointact-vlm>
                    --model ${CMAKE_BINARY_DIR}/tests/runtime/small_model.safetensors
                    --out ${CMAKE_CURRENT_BINARY_DIR}/demo_short --domain 91)
   set_tests_properties(rig_demo_short PROPERTIES FIXTURES_REQUIRED small_model LABELS "rig;integration" RUN_SERIAL TRUE

@@ -38,14 +38,32 @@ double pixel_to_normalized(double px, int size) { return (px + 0.5) / size * 100
 
 std::string vlm_reply_json(const PixelPoint& t, const std::string& tl, const PixelPoint& p, const std::string& pl,
                            int w, int h) {
+  return vlm_reply_text(vlm::ReplyFormat::kQwen3Vl, t, tl, p, pl, w, h);
+}
+
+std::string vlm_reply_text(vlm::ReplyFormat format, const PixelPoint& t, const std::string& tl, const PixelPoint& p,
+                           const std::string& pl, int w, int h, double scale) {
+  const double tx = scale * pixel_to_normalized(t.u, w), ty = scale * pixel_to_normalized(t.v, h);
+  const double px = scale * pixel_to_normalized(p.u, w), py = scale * pixel_to_normalized(p.v, h);
   char buf[512];
-  std::snprintf(buf, sizeof buf,
-                "```json\n[\n  {\"point_2d\": [%d, %d], \"label\": \"%s\", \"role\": \"target\"},\n"
-                "  {\"point_2d\": [%d, %d], \"label\": \"%s\", \"role\": \"placement\"}\n]\n```",
-                static_cast<int>(std::lround(pixel_to_normalized(t.u, w))),
-                static_cast<int>(std::lround(pixel_to_normalized(t.v, h))), tl.c_str(),
-                static_cast<int>(std::lround(pixel_to_normalized(p.u, w))),
-                static_cast<int>(std::lround(pixel_to_normalized(p.v, h))), pl.c_str());
+  switch (format) {
+    case vlm::ReplyFormat::kQwen3Vl:
+      std::snprintf(buf, sizeof buf,
+                    "```json\n[\n  {\"point_2d\": [%d, %d], \"label\": \"%s\", \"role\": \"target\"},\n"
+                    "  {\"point_2d\": [%d, %d], \"label\": \"%s\", \"role\": \"placement\"}\n]\n```",
+                    static_cast<int>(std::lround(tx)), static_cast<int>(std::lround(ty)), tl.c_str(),
+                    static_cast<int>(std::lround(px)), static_cast<int>(std::lround(py)), pl.c_str());
+      break;
+    case vlm::ReplyFormat::kMolmo:  // percent with one decimal, as Molmo writes them
+      std::snprintf(buf, sizeof buf, "<point x=\"%.1f\" y=\"%.1f\" alt=\"%s\">%s</point>\n<point x=\"%.1f\" y=\"%.1f\" alt=\"%s\">%s</point>",
+                    tx / 10, ty / 10, tl.c_str(), tl.c_str(), px / 10, py / 10, pl.c_str(), pl.c_str());
+      break;
+    case vlm::ReplyFormat::kGeminiEr:
+      std::snprintf(buf, sizeof buf, "```json\n[\n  {\"point\": [%d, %d], \"label\": \"%s\"},\n  {\"point\": [%d, %d], \"label\": \"%s\"}\n]\n```",
+                    static_cast<int>(std::lround(ty)), static_cast<int>(std::lround(tx)), tl.c_str(),
+                    static_cast<int>(std::lround(py)), static_cast<int>(std::lround(px)), pl.c_str());
+      break;
+  }
   return buf;
 }
 

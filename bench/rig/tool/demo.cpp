@@ -30,6 +30,7 @@
 #include "pointact/msgs/msgs.h"
 #include "pointact/rig/backbone_sim.h"
 #include "pointact/rig/blend_replay.h"
+#include "pointact/rig/vlm_server.h"
 #include "pointactd_process.h"
 #include "rig_tool.h"
 
@@ -38,7 +39,8 @@ namespace pointact::rig {
 namespace {
 
 struct Options {
-  std::string pointactd, model, out;
+  std::string pointactd, pointact_vlm, model, out;
+  std::string vlm_format = "qwen3vl";
   bool short_run = false, check = false;
   int domain = 90;
   int vl_width = 48;
@@ -96,10 +98,75 @@ class Demo {
   PointactdProcess pointactd_;
   std::unique_ptr<Renderer> renderer_;
   std::unique_ptr<msgs::VlFeatures> feat_ = std::make_unique<msgs::VlFeatures>();
-  std::unique_ptr<msgs::CompressedImage> image_ = std::make_unique<msgs::CompressedImage>();
-  std::mt19937_64 rng_{7};
-  msgs::Grounding ground_{};
+  VlmBridgeProcess bridge_;
+  std::unique_ptr<VlmServer> vlm_server_;
+  vlm::ReplyFormat vlm_format_ = vlm::ReplyFormat::kQwen3Vl;
+  dds::Reader<msgs::Grounding> grounding_rd_;
+  std::unique_ptr<msgs::Grounding> grounding_ = std::make_unique<msgs::Grounding>();
+  // What the stand-in VLM server answers from (its thread, and the episode loop's): this episode's
+  // frames and bodies, and the result its answers' ground truth goes into.
+  struct Oracle {
+    std::mutex mu;
+    std::deque<StoredFrame> frames;
+    const EpisodeSpec* spec = nullptr;
+    int target_idx = -1, place_idx = -1;
+    EpisodeResult* result = nullptr;
+    std::mt19937_64 rng{7};
+  } oracle_;
+  bool answer(const VlmRequestSeen& req, double coord_scale, std::string* content, std::string* error);
 };
+
+// The rig's VLM: the frame the request's image is (nearest in pixels; the JPEG is lossy), the oracle's
+// points on its mask with the episode's realism (noise, latency), in the bridge's point format.
+bool Demo::answer(const VlmRequestSeen& req, double scale, std::string* content, std::string* error) {
+  double latency_s = 0;
+  {
+    std::lock_guard<std::mutex> lock(oracle_.mu);
+    if (oracle_.spec == nullptr || oracle_.frames.empty()) {
+      *error = "no episode running";
+      return false;
+    }
+    const StoredFrame* best = nullptr;
+    double best_diff = 1e300;
+    for (const StoredFrame& f : oracle_.frames) {
+      if (f.rgb.size() != req.rgb.size()) continue;
+      double diff = 0;
+      for (std::size_t i = 0; i < f.rgb.size(); i += 97) diff += std::abs(int{f.rgb[i]} - int{req.rgb[i]});
+      if (diff < best_diff) best_diff = diff, best = &f;
+    }
+    if (best == nullptr) {
+      *error = "the image is none of this episode's frames";
+      return false;
+    }
+    const EpisodeSpec& spec = *oracle_.spec;
+    RgbdFrame fm;
+    fm.width = req.width;
+    fm.height = req.height;
+    fm.mask = best->mask;
+    PixelPoint tp, pp;
+    if (!oracle_target_pixel(fm, best->scene.bodies[static_cast<std::size_t>(oracle_.target_idx)].instance_id, &tp) ||
+        !oracle_region_pixel(best->scene, best->scene.bodies[static_cast<std::size_t>(oracle_.place_idx)], &pp)) {
+      *error = "the target or the placement is not visible";
+      return false;
+    }
+    (void)realistic_vlm(spec.vlm, &oracle_.rng, &tp, &pp);  // noise only: faults are the server's
+    EpisodeResult* r = oracle_.result;
+    r->target_px = tp;
+    r->placement_px = pp;
+    int b = -1;
+    raycast(best->scene, tp.u, tp.v, &r->truth_target_m, &b);
+    raycast(best->scene, pp.u, pp.v, &r->truth_placement_m, &b);
+    r->snapshot.width = fm.width;
+    r->snapshot.height = fm.height;
+    r->snapshot.rgb = best->rgb;
+    r->scene_at_grounding = best->scene;
+    *content = vlm_reply_text(vlm_format_, tp, spec.target, pp, spec.placement, fm.width, fm.height, scale);
+    std::uniform_real_distribution<double> jitter(0.9, 1.1);
+    latency_s = spec.vlm.latency_s * jitter(oracle_.rng);
+  }
+  std::this_thread::sleep_for(std::chrono::duration<double>(latency_s));  // the VLM thinking
+  return true;
+}
 
 bool Demo::run_episode(const EpisodeSpec& spec, std::uint64_t id, EpisodeResult* r, std::string* error) {
   r->spec = spec;
@@ -146,20 +213,26 @@ bool Demo::run_episode(const EpisodeSpec& spec, std::uint64_t id, EpisodeResult*
   ins.episode_id = id;
   ins.text_length = msgs::set_text(ins.text, sizeof ins.text, spec.instruction.c_str());
   (void)peer_.instruction.write(ins);
-  std::deque<StoredFrame> frames;
+  {
+    std::lock_guard<std::mutex> lock(oracle_.mu);
+    oracle_.frames.clear();
+    oracle_.spec = &spec;
+    oracle_.target_idx = target_idx;
+    oracle_.place_idx = place_idx;
+    oracle_.result = r;
+  }
+  // The VLM's first answer is broken text: it must reach pointactd through the bridge and give no motion.
+  if (spec.malformed_first) vlm_server_->push_fault(VlmFault::kBadReply);
   RgbdFrame frame;
   const auto t0 = std::chrono::steady_clock::now();
   double last_state = -1, last_render = -1, last_features = -1, last_step = 0;
-  bool reply_scheduled = false, good_sent = false;
-  double reply_due = 0;
-  std::string reply_text;
+  bool good_sent = false;
   double malformed_t = -1;
   std::uint64_t last_seq = 0;
   msgs::ActionChunk chunk;
   msgs::Health health;
   BackboneConfig bb;
   bb.width = opt_.vl_width;
-  std::uniform_real_distribution<double> jitter(0.9, 1.1);
   for (;;) {
     const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (t > spec.max_s || (spec.mode == ArmMode::kServoToTarget && arm.servo_done())) break;
@@ -190,58 +263,24 @@ bool Demo::run_episode(const EpisodeSpec& spec, std::uint64_t id, EpisodeResult*
         return false;
       }
       cam_.publish(frame, scene.color, now);
-      frames.push_back({now, frame.mask, frame.rgb, scene});
-      if (frames.size() > 40) frames.pop_front();
+      {
+        std::lock_guard<std::mutex> lock(oracle_.mu);
+        oracle_.frames.push_back({now, frame.mask, frame.rgb, scene});
+        if (oracle_.frames.size() > 40) oracle_.frames.pop_front();
+      }
       last_render = t;
     }
-    // VLM: answers about an image pointactd sent, from the mask of exactly that frame.
-    if (peer_.vlm_image.take(image_.get()) && !good_sent && !reply_scheduled) {
-      for (const StoredFrame& f : frames) {
-        if (f.stamp_ns != image_->stamp_ns) continue;
-        RgbdFrame fm;
-        fm.width = scene.color.width;
-        fm.height = scene.color.height;
-        fm.mask = f.mask;
-        PixelPoint tp, pp;
-        if (!oracle_target_pixel(fm, f.scene.bodies[static_cast<std::size_t>(target_idx)].instance_id, &tp) ||
-            !oracle_region_pixel(f.scene, f.scene.bodies[static_cast<std::size_t>(place_idx)], &pp)) {
-          break;
-        }
-        const bool malformed = spec.malformed_first && r->malformed_sent == 0;
-        if (!malformed && realistic_vlm(spec.vlm, &rng_, &tp, &pp) != VlmOutcome::kGood) break;
-        reply_text = malformed ? malformed_reply(&rng_)
-                               : vlm_reply_json(tp, spec.target, pp, spec.placement, fm.width, fm.height);
-        if (!malformed) {
-          r->target_px = tp;
-          r->placement_px = pp;
-          int b = -1;
-          raycast(f.scene, tp.u, tp.v, &r->truth_target_m, &b);
-          raycast(f.scene, pp.u, pp.v, &r->truth_placement_m, &b);
-          r->snapshot.width = fm.width;
-          r->snapshot.height = fm.height;
-          r->snapshot.rgb = f.rgb;
-          r->scene_at_grounding = f.scene;
-        }
-        reply_due = t + spec.vlm.latency_s * jitter(rng_);
-        reply_scheduled = true;
-        ground_.source_stamp_ns = f.stamp_ns;
-        break;
-      }
-    }
-    if (reply_scheduled && t >= reply_due) {
-      ground_.episode_id = id;
-      ground_.image_width = static_cast<std::uint32_t>(scene.color.width);
-      ground_.image_height = static_cast<std::uint32_t>(scene.color.height);
-      ground_.num_points = 0;
-      ground_.reply_length = msgs::set_text(ground_.reply, sizeof ground_.reply, reply_text.c_str());
-      (void)peer_.grounding.write(ground_);
-      reply_scheduled = false;
-      if (spec.malformed_first && r->malformed_sent == 0) {
-        ++r->malformed_sent;
-        malformed_t = t;
-      } else {
+    // Groundings come from pointact-vlm (the stand-in server's answers, through the bridge): without
+    // points, the reply was malformed (pointactd must refuse it); with points, a good one.
+    while (grounding_rd_.take(grounding_.get())) {
+      if (grounding_->episode_id != id) continue;
+      r->grounding_latency_ms.push_back(grounding_->request_latency_us / 1e3);
+      if (grounding_->num_points == 2) {
         good_sent = true;
         r->grounded = true;
+      } else {
+        ++r->malformed_sent;
+        if (malformed_t < 0) malformed_t = t;
       }
     }
     // The last seconds of a chunk-executing episode: pointactd dies (SIGKILL) mid-stream; the executor
@@ -320,18 +359,24 @@ bool Demo::run_episode(const EpisodeSpec& spec, std::uint64_t id, EpisodeResult*
     r->arm.crossfade_unlimited = replay_boundary_accel(cf, p0, w0, g0, recorded);
     r->arm.no_blend_unlimited = replay_boundary_accel(none, p0, w0, g0, recorded);
   }
+  {
+    std::lock_guard<std::mutex> lock(oracle_.mu);
+    oracle_.spec = nullptr;
+    oracle_.result = nullptr;
+    if (r->snapshot.rgb.empty() && !oracle_.frames.empty()) {
+      r->snapshot.width = scene.color.width;
+      r->snapshot.height = scene.color.height;
+      r->snapshot.rgb = oracle_.frames.back().rgb;
+      r->scene_at_grounding = oracle_.frames.back().scene;
+    }
+  }
   r->duration_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   r->final_tcp_m = arm.position();
   r->final_object_m = scene.bodies[static_cast<std::size_t>(target_idx)].T_base_body.translation();
   const Eigen::Vector3d pc = top_center(scene.bodies[static_cast<std::size_t>(place_idx)]);
   r->object_to_placement_mm = 1e3 * std::hypot(r->final_object_m.x() - pc.x(), r->final_object_m.y() - pc.y());
   for (const TrajectorySample& s : arm.trajectory()) r->tcp_path.push_back(s.p_base_m);
-  if (r->snapshot.rgb.empty() && !frames.empty()) {
-    r->snapshot.width = scene.color.width;
-    r->snapshot.height = scene.color.height;
-    r->snapshot.rgb = frames.back().rgb;
-    r->scene_at_grounding = frames.back().scene;
-  }
+
   return true;
 }
 
@@ -345,6 +390,11 @@ void Demo::print(const EpisodeResult& e) const {
         "   malformed VLM replies: %d sent, motion chunks while only those existed: %d, health said "
         "grounding_malformed: %s\n",
         e.malformed_sent, e.motion_while_malformed, e.malformed_reason_seen ? "yes" : "no");
+  }
+  if (!e.grounding_latency_ms.empty()) {
+    std::printf("   groundings through pointact-vlm: %zu (%d malformed), request latency p50/p99 %.0f/%.0f ms\n",
+                e.grounding_latency_ms.size(), e.malformed_sent, percentile(e.grounding_latency_ms, 50),
+                percentile(e.grounding_latency_ms, 99));
   }
   if (!e.grounded) {
     std::printf("   not grounded (no usable VLM reply)\n");
@@ -429,12 +479,35 @@ int Demo::run() {
     return 1;
   }
   std::printf(
-      "pointact demo: the rig (EGL camera on %s, oracle VLM, backbone, arm) and pointactd on loopback DDS domain %d\n",
+      "pointact demo: the rig (EGL camera on %s, stand-in VLM server, backbone, arm) and pointactd on loopback DDS domain "
+      "%d\n",
       renderer_->description().c_str(), opt_.domain);
   std::printf(
       "NOTE: the head's weights are RANDOM (no trained demo policy exists yet). Its action chunks are real\n"
       "      inference but carry no skill; the grasp episodes move the simulated arm with a scripted servo to\n"
       "      the 3D target pointactd grounded, so the sub-goal logic runs for real. No task success is claimed.\n");
+  if (!vlm::reply_format_from_name(opt_.vlm_format, &vlm_format_)) {
+    std::fprintf(stderr, "pointact-rig demo: --vlm-format: unknown format '%s' (qwen3vl, molmo, gemini_er)\n",
+                 opt_.vlm_format.c_str());
+    return 2;
+  }
+  VlmServerConfig vcfg;
+  vcfg.expect_width = s0.color.width;
+  vcfg.expect_height = s0.color.height;
+  st = VlmServer::start(
+      vcfg, [this](const VlmRequestSeen& q, double k, std::string* c, std::string* e) { return answer(q, k, c, e); },
+      &vlm_server_);
+  if (st.is_ok()) st = grounding_rd_.create(pp_.handle());
+  if (!st.is_ok()) {
+    std::fprintf(stderr, "pointact-rig demo: %s\n", st.message());
+    return 1;
+  }
+  if (!bridge_.start(opt_.pointact_vlm, opt_.out, vlm_server_->url(), vcfg.model, opt_.vlm_format, opt_.domain, &err)) {
+    std::fprintf(stderr, "pointact-rig demo: %s\n", err.c_str());
+    return 1;
+  }
+  std::printf("VLM: the stand-in server on %s (%s replies), reached through pointact-vlm\n", vlm_server_->url().c_str(),
+              opt_.vlm_format.c_str());
   if (!pointactd_.start(opt_.pointactd, opt_.model, opt_.out, opt_.domain, &err)) {
     std::fprintf(stderr, "pointact-rig demo: %s\n", err.c_str());
     return 1;
@@ -442,7 +515,7 @@ int Demo::run() {
   // pointactd is up when its chunk writer and health writer match our readers.
   bool up = false;
   for (int i = 0; i < 300 && !up; ++i) {
-    up = peer_.chunk.matched_writers() > 0 && peer_.health.matched_writers() > 0;
+    up = peer_.chunk.matched_writers() > 0 && peer_.health.matched_writers() > 0 && grounding_rd_.matched_writers() > 0;
     int status = 0;
     if (waitpid(pointactd_.pid, &status, WNOHANG) == pointactd_.pid) {
       pointactd_.pid = -1;
@@ -453,8 +526,8 @@ int Demo::run() {
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
   if (!up) {
-    std::fprintf(stderr, "pointact-rig demo: pointactd did not come up within 15 s:\n%s",
-                 read_log(opt_.out + "/pointactd.log").c_str());
+    std::fprintf(stderr, "pointact-rig demo: pointactd or pointact-vlm did not come up within 15 s:\n%s\n%s",
+                 read_log(opt_.out + "/pointactd.log").c_str(), read_log(opt_.out + "/pointact-vlm.log").c_str());
     pointactd_.stop();
     return 1;
   }
@@ -486,6 +559,7 @@ int Demo::run() {
     print(results[i]);
   }
   pointactd_.stop();
+  bridge_.stop();
   char host[128] = "unknown";
   gethostname(host, sizeof host);
   std::string machine = std::string(host) + ", " + std::to_string(std::thread::hardware_concurrency()) + " CPUs";
@@ -551,6 +625,10 @@ int demo_main(const std::vector<std::string>& args) {
     };
     if (args[i] == "--pointactd") {
       o.pointactd = value();
+    } else if (args[i] == "--pointact-vlm") {
+      o.pointact_vlm = value();
+    } else if (args[i] == "--vlm-format") {
+      o.vlm_format = value();
     } else if (args[i] == "--model") {
       o.model = value();
     } else if (args[i] == "--out") {
@@ -568,8 +646,10 @@ int demo_main(const std::vector<std::string>& args) {
       return 2;
     }
   }
-  if (o.pointactd.empty() || o.model.empty() || o.out.empty()) {
-    std::fprintf(stderr, "pointact-rig demo: --pointactd, --model and --out are required (see pointact-rig --help)\n");
+  if (o.pointactd.empty() || o.pointact_vlm.empty() || o.model.empty() || o.out.empty()) {
+    std::fprintf(stderr,
+                 "pointact-rig demo: --pointactd, --pointact-vlm, --model and --out are required (see pointact-rig "
+                 "--help)\n");
     return 2;
   }
   if (o.model[0] != '/') o.model = std::string(std::getenv("PWD") ? std::getenv("PWD") : ".") + "/" + o.model;

@@ -52,6 +52,7 @@ struct EpisodeResult {
   int chunks = 0, motion_chunks = 0;
   bool seq_increasing = true;
   std::vector<double> inference_us, chunk_age_ms;
+  std::vector<double> grounding_latency_ms;  ///< request latency of each grounding pointact-vlm published
   std::uint32_t tick_p50_us = 0, tick_p99_us = 0;
   int malformed_sent = 0, motion_while_malformed = 0;
   bool malformed_reason_seen = false;

@@ -29,10 +29,16 @@ void usage(std::FILE* out) {
                "      calibration.yaml with the true intrinsics and T_base_cam)\n"
                "  bench [--frames N]\n"
                "      640x480 colour + depth + mask renders per second, with the renderer's name\n"
-               "  demo --pointactd BIN --model MODEL --out DIR [--short] [--domain N] [--check]\n"
-               "      start pointactd on loopback DDS and run pick-and-place episodes; prints a report,\n"
-               "      writes DIR/report.json and DIR/contact_sheet.png; --check exits 1 unless chunks\n"
-               "      flowed, the grasp episode switched sub-goal and malformed VLM replies gave no motion\n"
+               "  demo --pointactd BIN --pointact-vlm BIN --model MODEL --out DIR [--short] [--domain N]\n"
+               "       [--vlm-format qwen3vl|molmo|gemini_er] [--check]\n"
+               "      start pointactd and pointact-vlm (against the stand-in VLM server) on loopback DDS and run\n"
+               "      pick-and-place episodes; prints a report, writes DIR/report.json and DIR/contact_sheet.png;\n"
+               "      --check exits 1 unless chunks flowed, the grasp episode switched sub-goal, malformed VLM\n"
+               "      replies gave no motion and the arm held after pointactd's SIGKILL\n"
+               "  vlm-server [--port P] [--format F] [--model NAME] [--seconds S] [--fault NAME]...\n"
+               "      an OpenAI-compatible chat-completions server on 127.0.0.1 answering from the oracle on the\n"
+               "      default tabletop scene; --fault queues one fault for the next request (latency, http500,\n"
+               "      http429, malformed_body, truncated_body, reset, wrong_size, bad_reply)\n"
                "\n"
                "  serve [--domain N] [--seconds S] [--hz F]\n"
                "      publish the camera (realsense-ros topics) and a resting arm's robot state on loopback DDS\n"
@@ -160,6 +166,7 @@ int main(int argc, char** argv) {
   if (cmd == "bench") return bench_main(args);
   if (cmd == "demo") return pointact::rig::demo_main(args);
   if (cmd == "serve") return pointact::rig::serve_main(args);
+  if (cmd == "vlm-server") return pointact::rig::vlm_server_main(args);
   std::fprintf(stderr, "pointact-rig: unknown command '%s' (see --help)\n", cmd.c_str());
   return 2;
 }

@@ -6,6 +6,7 @@
 
 #include <cstdio>
 #include <fstream>
+#include <vector>
 
 #include "demo_types.h"
 #include "pointact/geometry/calibration_file.h"
@@ -25,6 +26,40 @@ safety::Envelope rig_envelope() {
   e.max_step_rotation_rad = 0.5;
   e.max_rot_speed_radps = 5.0;
   return e;
+}
+
+}  // namespace
+
+namespace {
+
+// fork + exec with stdout and stderr into `log`; the child's pid, or −1.
+pid_t spawn(const std::vector<std::string>& argv, const std::string& log, std::string* error) {
+  std::fflush(stdout);  // or the child inherits (and prints again) what is still buffered
+  std::fflush(stderr);
+  const pid_t pid = fork();
+  if (pid < 0) {
+    *error = "fork failed";
+    return -1;
+  }
+  if (pid == 0) {
+    std::FILE* f = std::freopen(log.c_str(), "w", stdout);
+    if (f != nullptr) dup2(fileno(stdout), 2);
+    std::vector<char*> args;
+    for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+    args.push_back(nullptr);
+    execv(args[0], args.data());
+    std::perror("exec");
+    _exit(127);
+  }
+  return pid;
+}
+
+void stop_child(pid_t* pid) {
+  if (*pid <= 0) return;
+  kill(*pid, SIGTERM);
+  int status = 0;
+  waitpid(*pid, &status, 0);
+  *pid = -1;
 }
 
 }  // namespace
@@ -56,30 +91,26 @@ bool PointactdProcess::start(const std::string& pointactd, const std::string& mo
       << "\n  max_rot_speed_radps: " << e.max_rot_speed_radps << "\n  gripper_min_m: " << e.gripper_min_m
       << "\n  gripper_max_m: " << e.gripper_max_m << "\n";
   cfg.close();
-  std::fflush(stdout);  // or the child inherits (and prints again) what is still buffered
-  std::fflush(stderr);
-  pid = fork();
-  if (pid < 0) {
-    *error = "fork failed";
-    return false;
-  }
-  if (pid == 0) {
-    const std::string log = out_dir + "/pointactd.log", conf = out_dir + "/pointactd.yaml";
-    std::FILE* f = std::freopen(log.c_str(), "w", stdout);
-    if (f != nullptr) dup2(fileno(stdout), 2);
-    execl(pointactd.c_str(), pointactd.c_str(), "--config", conf.c_str(), static_cast<char*>(nullptr));
-    std::perror("exec pointactd");
-    _exit(127);
-  }
-  return true;
+  const std::string conf = out_dir + "/pointactd.yaml";
+  pid = spawn({pointactd, "--config", conf}, out_dir + "/pointactd.log", error);
+  return pid > 0;
 }
 
-void PointactdProcess::stop() {
-  if (pid <= 0) return;
-  kill(pid, SIGTERM);
-  int status = 0;
-  waitpid(pid, &status, 0);
-  pid = -1;
+void PointactdProcess::stop() { stop_child(&pid); }
+
+bool VlmBridgeProcess::start(const std::string& bin, const std::string& out_dir, const std::string& url,
+                             const std::string& model, const std::string& format, int domain, std::string* error) {
+  std::ofstream cfg(out_dir + "/pointact-vlm.yaml");
+  cfg << "# written by pointact-rig demo: the bridge to the rig's stand-in VLM server\nserver:\n  url: " << url
+      << "\n  model: " << model << "\n  connect_timeout_ms: 1000\n  timeout_ms: 10000\n  max_tokens: 256\n"
+      << "retry:\n  max_attempts: 4\n  initial_backoff_ms: 100\n  max_backoff_ms: 1000\n"
+      << "format:\n  name: " << format << "\ngrounding:\n  reground_interval_ms: 1000\n  slow_ms: 3000\n"
+      << "dds:\n  domain: " << domain << "\n  profile: loopback\nhealth:\n  rate_hz: 5\n";
+  cfg.close();
+  pid = spawn({bin, "--config", out_dir + "/pointact-vlm.yaml"}, out_dir + "/pointact-vlm.log", error);
+  return pid > 0;
 }
+
+void VlmBridgeProcess::stop() { stop_child(&pid); }
 
 }  // namespace pointact::rig

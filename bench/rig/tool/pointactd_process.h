@@ -1,5 +1,6 @@
-// pointactd as the demo runs it: a child process on loopback DDS with a config and calibration written
-// for the rig (the camera's ground truth), its stdout and stderr in OUT/pointactd.log; SIGTERM stops it.
+// pointactd and pointact-vlm as the demo runs them: child processes on loopback DDS with configs written
+// for the rig (pointactd: the camera's ground truth; the bridge: the stand-in VLM server), their stdout
+// and stderr in OUT/pointactd.log and OUT/pointact-vlm.log; SIGTERM stops them.
 #pragma once
 
 #include <sys/types.h>
@@ -16,6 +17,16 @@ struct PointactdProcess {
   /// SIGTERM, then waits for it (a no-op when not running).
   void stop();
   ~PointactdProcess() { stop(); }
+};
+
+struct VlmBridgeProcess {
+  pid_t pid = -1;
+  /// Writes OUT/pointact-vlm.yaml for the server at `url` (model `model`, point format `format`), then
+  /// starts `pointact-vlm --config`.
+  bool start(const std::string& pointact_vlm, const std::string& out_dir, const std::string& url,
+             const std::string& model, const std::string& format, int domain, std::string* error);
+  void stop();
+  ~VlmBridgeProcess() { stop(); }
 };
 
 }  // namespace pointact::rig

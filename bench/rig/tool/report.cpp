@@ -102,6 +102,8 @@ bool write_report_json(const std::string& path, const std::vector<EpisodeResult>
     w.boolean("seq_increasing", e.seq_increasing);
     p50_p99(&w, "head_latency_us", e.inference_us);
     p50_p99(&w, "chunk_age_ms", e.chunk_age_ms);
+    p50_p99(&w, "grounding_latency_ms", e.grounding_latency_ms);
+    w.integer("groundings", static_cast<long long>(e.grounding_latency_ms.size()));
     w.begin_object("tick_latency_us").integer("p50", e.tick_p50_us).integer("p99", e.tick_p99_us).end_object();
     w.integer("malformed_replies", e.malformed_sent).integer("motion_while_malformed", e.motion_while_malformed);
     w.boolean("malformed_reason_on_health", e.malformed_reason_seen);

@@ -8,5 +8,6 @@ namespace pointact::rig {
 
 int demo_main(const std::vector<std::string>& args);
 int serve_main(const std::vector<std::string>& args);
+int vlm_server_main(const std::vector<std::string>& args);
 
 }  // namespace pointact::rig

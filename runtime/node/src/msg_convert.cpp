@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cstring>
 
+#include "pointact/vlm/reply_format.h"
+
 namespace pointact::node {
 
 namespace {
@@ -17,6 +19,9 @@ static_assert(pipeline::kMaxChunkValues == static_cast<int>(msgs::kChunkActionsC
 static_assert(pipeline::kMaxReplyBytes == msgs::kReplyCapacity);
 static_assert(pipeline::kDetailCapacity == msgs::kHealthDetailCapacity);
 static_assert(pipeline::kNumReasons == msgs::kNumReasons);
+static_assert(static_cast<std::uint8_t>(vlm::ReplyFormat::kQwen3Vl) == msgs::kReplyFormatQwen3Vl &&
+              static_cast<std::uint8_t>(vlm::ReplyFormat::kMolmo) == msgs::kReplyFormatMolmo &&
+              static_cast<std::uint8_t>(vlm::ReplyFormat::kGeminiEr) == msgs::kReplyFormatGeminiEr);
 static_assert(same(pipeline::ChunkKind::kHold, msgs::ChunkKind::kHold) &&
               same(pipeline::ChunkKind::kMotion, msgs::ChunkKind::kMotion));
 static_assert(same(pipeline::Subgoal::kReachTarget, msgs::Subgoal::kReachTarget) &&
@@ -84,6 +89,7 @@ void from_msg(const msgs::Grounding& m, pipeline::Grounding* out) {
   // The length is the sender's claim: the pipeline checks it against the capacity.
   out->reply_length = m.reply_length;
   std::memcpy(out->reply, m.reply, std::min(sizeof out->reply, sizeof m.reply));
+  out->reply_format = m.reply_format;
 }
 
 pipeline::VlFeaturesView view_of(const msgs::VlFeatures& m) {
@@ -135,6 +141,7 @@ void to_msg(const pipeline::TickReport& r, const HealthCounters& n, std::int64_t
   out->ticks = n.ticks;
   out->chunks_published = n.chunks_published;
   out->rejected_inputs = r.rejected_inputs;
+  out->grounding_request = r.grounding_needed ? r.episode_id : 0;
   out->tick_latency_p50_us = n.tick_p50_us;
   out->tick_latency_p99_us = n.tick_p99_us;
   out->head_latency_p50_us = n.head_p50_us;

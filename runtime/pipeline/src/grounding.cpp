@@ -6,7 +6,7 @@
 #include <cstdio>
 
 #include "pointact/geometry/lift.h"
-#include "pointact/pipeline/vlm_reply.h"
+#include "pointact/vlm/vlm_reply.h"
 
 namespace pointact::pipeline {
 
@@ -40,21 +40,10 @@ GroundingVerdict validate_grounding(const Grounding& g, bool have_episode, std::
                   g.image_width, g.image_height, image_width, image_height);
   }
   int roles_seen = 0;
-  if (g.num_points == 0) {
-    if (g.reply_length == 0) return refuse(Reason::kGroundingMalformed, "grounding has neither points nor a VLM reply");
-    VlmReply reply;
-    GroundingVerdict v;
-    const std::size_t n = std::min<std::size_t>(g.reply_length, sizeof g.reply);
-    if (!parse_vlm_reply(g.reply, n, &reply, v.detail, sizeof v.detail)) {
-      v.reason = bit(Reason::kGroundingMalformed);
-      return v;
-    }
-    out->mode = CoordMode::kNormalized1000;
-    for (const VlmPoint& p : reply.points) {
-      out->uv[p.role][0] = p.x;
-      out->uv[p.role][1] = p.y;
-    }
-  } else {
+  if (g.num_points == 0 && g.reply_length == 0) {
+    return refuse(Reason::kGroundingMalformed, "grounding has neither points nor a VLM reply");
+  }
+  if (g.num_points != 0) {
     if (g.num_points != 2 || g.coord_mode > kMaxCoordMode) {
       return refuse(Reason::kGroundingMalformed,
                     "grounding needs 2 points (target, placement) and coord_mode 0 or 1; found %u points, mode %u",
@@ -69,6 +58,37 @@ GroundingVerdict validate_grounding(const Grounding& g, bool have_episode, std::
       out->uv[p.role][1] = p.v;
     }
     out->mode = static_cast<CoordMode>(g.coord_mode);
+  }
+  if (g.reply_length != 0) {
+    // The VLM's own words decide (pointactd is the trust boundary): the bridge's parsed points, when it
+    // sent them too, must say the same.
+    if (g.reply_format >= vlm::kNumReplyFormats) {
+      return refuse(Reason::kGroundingMalformed, "grounding names reply format %u (known: 0 qwen3vl, 1 molmo, "
+                    "2 gemini_er)", g.reply_format);
+    }
+    vlm::VlmReply reply;
+    GroundingVerdict v;
+    const std::size_t n = std::min<std::size_t>(g.reply_length, sizeof g.reply);
+    if (!vlm::parse_vlm_reply(static_cast<vlm::ReplyFormat>(g.reply_format), g.reply, n, &reply, v.detail,
+                              sizeof v.detail)) {
+      v.reason = bit(Reason::kGroundingMalformed);
+      return v;
+    }
+    double uv[2][2];
+    for (const vlm::VlmPoint& p : reply.points) {
+      uv[p.role][0] = p.x;
+      uv[p.role][1] = p.y;
+    }
+    if (g.num_points != 0) {
+      for (int r = 0; r < 2; ++r) {
+        if (out->mode != CoordMode::kNormalized1000 || std::fabs(out->uv[r][0] - uv[r][0]) > 1e-6 ||
+            std::fabs(out->uv[r][1] - uv[r][1]) > 1e-6) {
+          return refuse(Reason::kGroundingMalformed, "grounding's points disagree with its own VLM reply");
+        }
+      }
+    }
+    out->mode = CoordMode::kNormalized1000;
+    for (int r = 0; r < 2; ++r) out->uv[r][0] = uv[r][0], out->uv[r][1] = uv[r][1];
   }
   if (g.source_stamp_ns <= 0) {
     return refuse(Reason::kGroundingMalformed,

@@ -288,6 +288,11 @@ void Pipeline::finish(std::int64_t now, std::int64_t t0, const TickInputs& in, T
   r->episode_id = subgoal_.episode_id();
   r->subgoal = subgoal_.active();
   r->has_targets = have_targets_;
+  constexpr ReasonSet kGroundingReasons =
+      bit(Reason::kGroundingMissing) | bit(Reason::kGroundingOtherEpisode) | bit(Reason::kGroundingMalformed) |
+      bit(Reason::kGroundingOutsideImage) | bit(Reason::kGroundingNoDepth) | bit(Reason::kGroundingNoFrame) |
+      bit(Reason::kGroundingStale);
+  r->grounding_needed = have_episode_ && (r->blocking & kGroundingReasons) != 0;
   if (have_targets_) {
     std::memcpy(r->target_point_m, p_target_m_, sizeof p_target_m_);
     std::memcpy(r->placement_point_m, p_placement_m_, sizeof p_placement_m_);
@@ -307,7 +312,7 @@ bool Pipeline::tick(const TickInputs& in, TickReport* r) {
   // Field by field rather than `*r = TickReport{}`: the report is large and the chunk's actions are
   // zeroed below anyway.
   r->publish = r->motion = r->episode_started = r->subgoal_switched = false;
-  r->grounding_received = r->grounding_accepted = r->has_targets = false;
+  r->grounding_received = r->grounding_accepted = r->grounding_needed = r->has_targets = false;
   r->reasons = r->blocking = 0;
   r->detail[0] = '\0';
   r->state_age_ns = r->features_age_ns = r->grounding_age_ns = r->depth_age_ns = -1;

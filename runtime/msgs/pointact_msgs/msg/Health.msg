@@ -1,5 +1,6 @@
 # pointactd -> all: why there is or is not motion. reasons is a bitmask of REASON_*; detail is a
-# NUL-terminated human-readable sentence about the first blocking reason.
+# NUL-terminated human-readable sentence about the first blocking reason. grounding_request is the episode
+# pointactd needs a (fresh) grounding for (none, rejected or stale), 0 when it has one: the VLM bridge asks again.
 uint8 STATE_OK=0
 uint8 STATE_DEGRADED=1
 uint8 STATE_HOLDING=2
@@ -41,6 +42,7 @@ uint8 subgoal
 uint64 ticks
 uint64 chunks_published
 uint64 rejected_inputs
+uint64 grounding_request
 uint32 tick_latency_p50_us
 uint32 tick_latency_p99_us
 uint32 head_latency_p50_us

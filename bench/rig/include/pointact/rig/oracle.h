@@ -10,6 +10,7 @@
 
 #include "pointact/rig/renderer.h"
 #include "pointact/rig/scene.h"
+#include "pointact/vlm/reply_format.h"
 
 namespace pointact::rig {
 
@@ -28,6 +29,11 @@ double pixel_to_normalized(double px, int size);
 /// The reply text a VLM answering the paper's prompt writes (a JSON array, fenced like Qwen does).
 std::string vlm_reply_json(const PixelPoint& target, const std::string& target_label, const PixelPoint& placement,
                            const std::string& placement_label, int width, int height);
+/// The same answer in `format` (Qwen3-VL JSON, Molmo <point> markup in percent, Gemini Robotics-ER JSON
+/// with [y, x]); coordinates multiplied by `coord_scale` (a VLM answering for another image size).
+std::string vlm_reply_text(vlm::ReplyFormat format, const PixelPoint& target, const std::string& target_label,
+                           const PixelPoint& placement, const std::string& placement_label, int width, int height,
+                           double coord_scale = 1.0);
 
 struct VlmRealism {
   double pixel_noise_px = 0;  ///< Gaussian σ added to both points

@@ -19,6 +19,7 @@ using RobotState = pointact_msgs_msg_dds__RobotState_;
 using CompressedImage = pointact_msgs_msg_dds__CompressedImage_;
 using ActionChunk = pointact_msgs_msg_dds__ActionChunk_;
 using Health = pointact_msgs_msg_dds__Health_;
+using VlmHealth = pointact_msgs_msg_dds__VlmHealth_;
 using RosImage = sensor_msgs_msg_dds__Image_;
 using RosCameraInfo = sensor_msgs_msg_dds__CameraInfo_;
 using RosPoseStamped = geometry_msgs_msg_dds__PoseStamped_;
@@ -31,6 +32,7 @@ inline constexpr const char* kRobotStateTopic = "rt/pointact/robot_state";
 inline constexpr const char* kVlmImageTopic = "rt/pointact/vlm_image";
 inline constexpr const char* kActionChunkTopic = "rt/pointact/action_chunk";
 inline constexpr const char* kHealthTopic = "rt/pointact/health";
+inline constexpr const char* kVlmHealthTopic = "rt/pointact/vlm_health";
 /// pointact-arm's outputs (ROS 2 names /pointact/arm/target_pose and /pointact/arm/gripper_width).
 inline constexpr const char* kArmTargetPoseTopic = "rt/pointact/arm/target_pose";
 inline constexpr const char* kArmGripperTopic = "rt/pointact/arm/gripper_width";
@@ -68,6 +70,25 @@ enum class VlDtype : std::uint8_t {
   kF16 = pointact_msgs_msg_VlFeatures_Constants_DTYPE_F16,
 };
 enum class ImageFormat : std::uint8_t { kJpeg = pointact_msgs_msg_CompressedImage_Constants_FORMAT_JPEG };
+/// VlmHealth.state and VlmHealth.reasons bits.
+enum class VlmState : std::uint8_t {
+  kOk = pointact_msgs_msg_VlmHealth_Constants_STATE_OK,
+  kDegraded = pointact_msgs_msg_VlmHealth_Constants_STATE_DEGRADED,
+  kFault = pointact_msgs_msg_VlmHealth_Constants_STATE_FAULT,
+};
+enum class VlmReason : std::uint32_t {
+  kUnreachable = pointact_msgs_msg_VlmHealth_Constants_REASON_UNREACHABLE,
+  kHttpError = pointact_msgs_msg_VlmHealth_Constants_REASON_HTTP_ERROR,
+  kSlow = pointact_msgs_msg_VlmHealth_Constants_REASON_SLOW,
+  kMalformed = pointact_msgs_msg_VlmHealth_Constants_REASON_MALFORMED,
+  kGaveUp = pointact_msgs_msg_VlmHealth_Constants_REASON_GAVE_UP,
+  kNoImage = pointact_msgs_msg_VlmHealth_Constants_REASON_NO_IMAGE,
+};
+constexpr std::uint32_t bit(VlmReason r) { return static_cast<std::uint32_t>(r); }
+/// Grounding.reply_format values (the same numbers as vlm::ReplyFormat; runtime/node checks).
+inline constexpr std::uint8_t kReplyFormatQwen3Vl = pointact_msgs_msg_Grounding_Constants_FORMAT_QWEN3VL;
+inline constexpr std::uint8_t kReplyFormatMolmo = pointact_msgs_msg_Grounding_Constants_FORMAT_MOLMO;
+inline constexpr std::uint8_t kReplyFormatGeminiEr = pointact_msgs_msg_Grounding_Constants_FORMAT_GEMINI_ER;
 /// RobotState.flags bits.
 inline constexpr std::uint32_t kRobotFlagEstop = pointact_msgs_msg_RobotState_Constants_FLAG_ESTOP;
 inline constexpr std::uint32_t kRobotFlagFault = pointact_msgs_msg_RobotState_Constants_FLAG_FAULT;
@@ -104,6 +125,7 @@ constexpr std::uint32_t bit(Reason r) { return static_cast<std::uint32_t>(r); }
 inline constexpr std::size_t kVlMaxTokens = pointact_msgs_msg_VlFeatures_Constants_MAX_TOKENS;
 inline constexpr std::size_t kChunkActionsCapacity = pointact_msgs_msg_ActionChunk_Constants_ACTIONS_CAPACITY;
 inline constexpr std::size_t kReplyCapacity = pointact_msgs_msg_Grounding_Constants_REPLY_CAPACITY;
+inline constexpr std::size_t kModelCapacity = pointact_msgs_msg_Grounding_Constants_MODEL_CAPACITY;
 inline constexpr std::size_t kHealthDetailCapacity = pointact_msgs_msg_Health_Constants_DETAIL_CAPACITY;
 
 /// Copies a C string into a fixed uint8 field with a length (text fields have no terminator on the

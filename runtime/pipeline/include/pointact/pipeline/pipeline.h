@@ -75,6 +75,7 @@ struct TickReport {
   bool subgoal_switched = false;
   bool grounding_received = false;
   bool grounding_accepted = false;
+  bool grounding_needed = false;  ///< no usable grounding for this episode (none, rejected or stale): ask the VLM
   bool has_targets = false;
   double target_point_m[3] = {}, placement_point_m[3] = {};  ///< base frame, valid when has_targets
   std::int64_t state_age_ns = -1, features_age_ns = -1, grounding_age_ns = -1, depth_age_ns = -1;  ///< −1: none

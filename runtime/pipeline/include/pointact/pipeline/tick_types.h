@@ -78,8 +78,8 @@ struct GroundingPoint {
   std::uint8_t role = 0;  ///< raw PointRole value as received
 };
 
-/// A VLM grounding as received: either two points, or (num_points == 0) the VLM's raw reply, which the
-/// pipeline parses itself (it is the trust boundary).
+/// A VLM grounding as received: two points, the VLM's raw reply, or both (the bridge sends both). A reply
+/// is always parsed by the pipeline itself (it is the trust boundary), and the points must agree with it.
 struct Grounding {
   std::int64_t source_stamp_ns = 0;  ///< stamp of the VLM image it answers
   std::uint64_t episode_id = 0;
@@ -89,6 +89,7 @@ struct Grounding {
   GroundingPoint points[2];
   std::uint32_t reply_length = 0;
   char reply[kMaxReplyBytes] = {};
+  std::uint8_t reply_format = 0;  ///< raw vlm::ReplyFormat value as received (0: Qwen3-VL)
 };
 
 /// A VL feature sample as received (a view: the pointers stay owned by the caller's sample).
