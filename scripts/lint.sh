@@ -34,7 +34,7 @@ trap 'rm -rf "$tmp"' EXIT
 sed -e 's/ -fvect-cost-model=dynamic//g' -e 's/ -Wno-maybe-uninitialized//g' "$build/compile_commands.json" \
   > "$tmp/compile_commands.json"
 # Our headers only: generated code (build/, the IDL's C) and system headers are not ours to lint.
-filter="^$PWD/(runtime|kernels|models|firmware|calibration|bench|tests)/"
+filter="^$PWD/(runtime|kernels|models|firmware|calibration|bench|tests|vlm)/"
 printf '%s\n' "${units[@]}" |
   xargs -P 2 -I{} sh -c 'clang-tidy -p "$1" --header-filter="$2" --quiet "$3" 2>/dev/null | grep -E "(warning|error):" ; printf . >&2' \
     _ "$tmp" "$filter" {} |

@@ -133,7 +133,8 @@ Bridge::Result Bridge::perform(const Job& job) {
       }
       break;
     }
-    r.reasons |= r.last.transport_error ? msgs::bit(msgs::VlmReason::kUnreachable) : msgs::bit(msgs::VlmReason::kHttpError);
+    r.reasons |=
+        r.last.transport_error ? msgs::bit(msgs::VlmReason::kUnreachable) : msgs::bit(msgs::VlmReason::kHttpError);
     r.detail = r.last.transport_error ? "request failed: " + r.last.error
                                       : "HTTP " + std::to_string(r.last.status) + ": " + r.last.body.substr(0, 120);
     if (!retryable(r.last) || r.attempts >= cfg_.retry.max_attempts) {
@@ -172,9 +173,9 @@ void Bridge::publish(const Result& r) {
   g.request_latency_us = static_cast<std::uint32_t>(std::min<std::int64_t>(r.total_ns / 1000, UINT32_MAX));
   VlmReply reply;
   char error[160] = {};
-  const bool parsed = r.answer.content.size() <= sizeof g.reply &&
-                      parse_vlm_reply(cfg_.format, r.answer.content.data(), r.answer.content.size(), &reply, error,
-                                      sizeof error);
+  const bool parsed =
+      r.answer.content.size() <= sizeof g.reply &&
+      parse_vlm_reply(cfg_.format, r.answer.content.data(), r.answer.content.size(), &reply, error, sizeof error);
   bool in_range = parsed;
   for (int i = 0; parsed && i < 2; ++i) {
     const VlmPoint& p = reply.points[i];
@@ -240,6 +241,7 @@ void Bridge::run(const std::atomic<bool>* stop) {
         episode_id_ = ins.episode_id;
         task_ = task;
         want_request_ = true;
+        want_since_mono_ = mono;
         image_since_instruction_ = false;  // ground the scene as it is now, not before the task
         if (in_flight_) {
           generation_.fetch_add(1, std::memory_order_acq_rel);  // abandon the old episode's request
@@ -262,10 +264,18 @@ void Bridge::run(const std::atomic<bool>* stop) {
     if (health_rd_.take(&health) && have_episode_ && health.grounding_request == episode_id_ && !in_flight_ &&
         !want_request_ && mono - last_request_end_mono_ >= cfg_.reground_interval_ns) {
       want_request_ = true;
+      want_since_mono_ = mono;
       log("pointact-vlm: pointactd asks for a grounding of episode %llu again",
           static_cast<unsigned long long>(episode_id_));
     }
+    if (want_request_ && !in_flight_ && !image_since_instruction_ && mono - want_since_mono_ > 1'000'000'000 &&
+        (reasons_ & msgs::bit(msgs::VlmReason::kNoImage)) == 0) {
+      reasons_ |= msgs::bit(msgs::VlmReason::kNoImage);
+      detail_ = "no VLM image since the instruction (pointactd's vlm_image.rate_hz 0, or no camera?)";
+      log("pointact-vlm: %s", detail_.c_str());
+    }
     if (want_request_ && !in_flight_ && image_since_instruction_) {
+      reasons_ &= ~msgs::bit(msgs::VlmReason::kNoImage);
       Job job;
       job.generation = generation_.fetch_add(1, std::memory_order_acq_rel) + 1;
       job.episode_id = episode_id_;

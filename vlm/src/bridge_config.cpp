@@ -17,7 +17,9 @@ Status parse_bridge_config(const std::string& text, const std::string& file, Bri
   using config::MapReader;
   const std::size_t slash = file.rfind('/');
   const std::string base = slash == std::string::npos ? "" : file.substr(0, slash);
-  auto resolve = [&base](const std::string& p) { return p.empty() || p[0] == '/' || base.empty() ? p : base + "/" + p; };
+  auto resolve = [&base](const std::string& p) {
+    return p.empty() || p[0] == '/' || base.empty() ? p : base + "/" + p;
+  };
   try {
     MapReader root(config::parse_yaml(text, file), "", file);
     {
@@ -44,7 +46,8 @@ Status parse_bridge_config(const std::string& text, const std::string& file, Bri
       if (m.has("max_attempts")) c->retry.max_attempts = m.integer("max_attempts", 1, 20);
       if (m.has("initial_backoff_ms")) c->retry.initial_backoff_ns = ms_to_ns(m.positive("initial_backoff_ms"));
       if (m.has("max_backoff_ms")) c->retry.max_backoff_ns = ms_to_ns(m.positive("max_backoff_ms"));
-      if (c->retry.max_backoff_ns < c->retry.initial_backoff_ns) m.fail("max_backoff_ms", "must be >= initial_backoff_ms");
+      if (c->retry.max_backoff_ns < c->retry.initial_backoff_ns)
+        m.fail("max_backoff_ms", "must be >= initial_backoff_ms");
       m.finish();
     }
     if (root.has("format")) {
@@ -54,8 +57,9 @@ Status parse_bridge_config(const std::string& text, const std::string& file, Bri
         reply_format_from_name(name, &c->format);
       }
       if (m.has("prompt")) {
-        c->prompt = m.string("prompt");
-        if (c->prompt.find("{task}") == std::string::npos) m.fail("prompt", "must contain {task}");
+        c->prompt = m.string("prompt");  // "" = the format's default
+        if (!c->prompt.empty() && c->prompt.find("{task}") == std::string::npos)
+          m.fail("prompt", "must contain {task}");
       }
       m.finish();
     }

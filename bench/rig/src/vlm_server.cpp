@@ -185,9 +185,9 @@ void VlmServer::handle(int fd) {
   }
   const bool get_models = head.rfind("GET /v1/models", 0) == 0;
   if (get_models) {
-    send_all(fd, http_response(200, nlohmann::json{{"object", "list"},
-                                                   {"data", {{{"id", cfg_.model}, {"object", "model"}}}}}
-                                        .dump()));
+    send_all(
+        fd, http_response(
+                200, nlohmann::json{{"object", "list"}, {"data", {{{"id", cfg_.model}, {"object", "model"}}}}}.dump()));
     return;
   }
   if (head.rfind("POST /v1/chat/completions", 0) != 0) {
@@ -267,8 +267,13 @@ void VlmServer::handle(int fd) {
     last_ = seen;
   }
   if (have_fault && fault == VlmFault::kLatency) {
+    // Thinking, until the time is up or the client hangs up (a cancelled request frees the server).
     const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(cfg_.fault_latency_s);
-    while (!stop_ && std::chrono::steady_clock::now() < end) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    while (!stop_ && std::chrono::steady_clock::now() < end) {
+      char byte;
+      if (::recv(fd, &byte, 1, MSG_PEEK | MSG_DONTWAIT) == 0) return;
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
   }
   if (have_fault && fault == VlmFault::kMalformedBody) {
     send_all(fd, http_response(200, "<html><body>502 Bad Gateway</body></html>"));
@@ -282,11 +287,12 @@ void VlmServer::handle(int fd) {
     return;
   }
   const std::string reply =
-      nlohmann::json{{"id", "chatcmpl-rig-" + std::to_string(chat_requests_.load())},
-                     {"object", "chat.completion"},
-                     {"model", cfg_.model},
-                     {"choices", {{{"index", 0}, {"message", {{"role", "assistant"}, {"content", content}}},
-                                   {"finish_reason", "stop"}}}}}
+      nlohmann::json{
+          {"id", "chatcmpl-rig-" + std::to_string(chat_requests_.load())},
+          {"object", "chat.completion"},
+          {"model", cfg_.model},
+          {"choices",
+           {{{"index", 0}, {"message", {{"role", "assistant"}, {"content", content}}}, {"finish_reason", "stop"}}}}}
           .dump();
   if (have_fault && fault == VlmFault::kTruncatedBody) {
     send_all(fd, http_response(200, reply.substr(0, reply.size() / 2), reply.size()));

@@ -45,6 +45,7 @@ pid_t spawn(const std::vector<std::string>& argv, const std::string& log, std::s
     std::FILE* f = std::freopen(log.c_str(), "w", stdout);
     if (f != nullptr) dup2(fileno(stdout), 2);
     std::vector<char*> args;
+    args.reserve(argv.size() + 1);
     for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
     args.push_back(nullptr);
     execv(args[0], args.data());

@@ -137,7 +137,11 @@ TEST(NodeZeroAlloc, ControlThreadAndKernelWorkersAllocateNothingOver1000Ticks) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
   peer.set_state([](msgs::RobotState* s) { s->finger_width_m[0] = s->finger_width_m[1] = 0.012; });
+  // The closed gripper must be seen at the old height before the rise (ticks, not a sleep: a loaded
+  // machine stretches a tick past any fixed wait).
+  const std::uint64_t closed_at = st.ticks.load();
   std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  ASSERT_TRUE(eventually([&] { return st.ticks.load() >= closed_at + 5; }, 30));
   peer.set_state([](msgs::RobotState* s) { s->tcp_position_m[2] += 0.02; });
   ASSERT_TRUE(eventually([&] { return st.subgoal_switches.load() == 1; }, 30)) << "no sub-goal switch";
   ASSERT_TRUE(eventually([&] { return st.motion_chunks.load() >= start + 1000; }, 120));

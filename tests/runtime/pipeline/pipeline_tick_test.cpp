@@ -18,6 +18,7 @@
 #include "pointact/core/file_io.h"
 #include "pointact/kernels/isa.h"
 #include "pointact/pipeline/pipeline.h"
+#include "pointact/vlm/reply_format.h"
 #include "test_world.h"
 
 namespace pointact::pipeline {
@@ -505,6 +506,51 @@ TEST(PipelineTick, AFencedVlmReplyIsParsedAndLifted) {
   const TickReport& r = w.tick(true);
   EXPECT_TRUE(r.motion) << r.detail;
   EXPECT_NEAR(r.target_point_m[0], 0.8, 1e-3);
+}
+
+TEST(PipelineTick, EveryPointFormatIsParsedByPointactdItselfAndMustAgreeWithThePoints) {
+  if (!model_available()) return;
+  const struct {
+    vlm::ReplyFormat format;
+    const char* reply;
+  } replies[] = {
+      {vlm::ReplyFormat::kQwen3Vl,
+       "[{\"point_2d\": [600, 500], \"role\": \"target\"}, {\"point_2d\": [800, 700], \"role\": \"placement\"}]"},
+      {vlm::ReplyFormat::kMolmo,
+       "<point x=\"60\" y=\"50\" alt=\"cube\">cube</point><point x=\"80\" y=\"70\">plate</point>"},
+      {vlm::ReplyFormat::kGeminiEr, "[{\"point\": [500, 600], \"label\": \"cube\"}, {\"point\": [700, 800]}]"},
+  };
+  for (const auto& k : replies) {
+    SCOPED_TRACE(vlm::reply_format_name(k.format));
+    World w;
+    ASSERT_TRUE(w.pipe);
+    // As the bridge sends it: the parsed points and the raw reply.
+    w.set_points(600, 500, 800, 700);
+    w.grounding->reply_format = static_cast<std::uint8_t>(k.format);
+    w.grounding->reply_length = static_cast<std::uint32_t>(std::strlen(k.reply));
+    std::memcpy(w.grounding->reply, k.reply, w.grounding->reply_length);
+    const TickReport& r = w.tick(true);
+    EXPECT_TRUE(r.motion) << r.detail;
+    EXPECT_NEAR(r.target_point_m[0], 0.8, 1e-3);
+    // Points that say something else than the reply: refused.
+    World liar;
+    ASSERT_TRUE(liar.pipe);
+    liar.set_points(300, 500, 800, 700);
+    liar.grounding->reply_format = static_cast<std::uint8_t>(k.format);
+    liar.grounding->reply_length = static_cast<std::uint32_t>(std::strlen(k.reply));
+    std::memcpy(liar.grounding->reply, k.reply, liar.grounding->reply_length);
+    expect_hold(liar.tick(true), Reason::kGroundingMalformed, "points disagreeing with the reply");
+    EXPECT_NE(std::string(liar.report->detail).find("disagree"), std::string::npos) << liar.report->detail;
+  }
+  World w;
+  ASSERT_TRUE(w.pipe);
+  w.set_reply(replies[0].reply);
+  w.grounding->reply_format = 7;
+  expect_hold(w.tick(true), Reason::kGroundingMalformed, "an unknown reply format");
+  // A Qwen3-VL reply declared as Gemini's is not read as Gemini's.
+  w.set_reply(replies[0].reply);
+  w.grounding->reply_format = static_cast<std::uint8_t>(vlm::ReplyFormat::kGeminiEr);
+  expect_hold(w.tick(true), Reason::kGroundingMalformed, "a reply in another format than declared");
 }
 
 TEST(PipelineTick, SameInputsGiveBitIdenticalChunksAndTheShutdownHoldContinuesTheSequence) {

@@ -23,13 +23,13 @@
 namespace pointact::vlm {
 
 struct BridgeStats {
-  std::uint64_t requests = 0;        ///< grounding requests started
-  std::uint64_t http_attempts = 0;   ///< HTTP attempts, retries included
-  std::uint64_t failures = 0;        ///< requests that ended without a reply
-  std::uint64_t groundings = 0;      ///< Groundings published
-  std::uint64_t parsed = 0;          ///< of those, with points the bridge could parse
-  std::uint64_t cancelled = 0;       ///< abandoned for a newer episode
-  core::LatencyStats round_trip;     ///< request start → reply, ns (retries included)
+  std::uint64_t requests = 0;       ///< grounding requests started
+  std::uint64_t http_attempts = 0;  ///< HTTP attempts, retries included
+  std::uint64_t failures = 0;       ///< requests that ended without a reply
+  std::uint64_t groundings = 0;     ///< Groundings published
+  std::uint64_t parsed = 0;         ///< of those, with points the bridge could parse
+  std::uint64_t cancelled = 0;      ///< abandoned for a newer episode
+  core::LatencyStats round_trip;    ///< request start → reply, ns (retries included)
 };
 
 class Bridge {
@@ -58,7 +58,7 @@ class Bridge {
     Job job;
     bool answered = false;  ///< a chat answer with text arrived
     ChatAnswer answer;
-    HttpResponse last;      ///< the last attempt
+    HttpResponse last;  ///< the last attempt
     int attempts = 0;
     std::int64_t total_ns = 0;
     std::uint32_t reasons = 0;  ///< VlmHealth reasons of this request
@@ -89,7 +89,7 @@ class Bridge {
   std::int64_t image_stamp_ns_ = 0;
   std::uint32_t image_w_ = 0, image_h_ = 0;
   bool image_since_instruction_ = false;
-  std::int64_t last_request_end_mono_ = 0;
+  std::int64_t last_request_end_mono_ = 0, want_since_mono_ = 0;
   std::uint32_t reasons_ = 0;
   int last_http_status_ = 0;
   std::uint32_t last_latency_us_ = 0;
