@@ -783,6 +783,24 @@ TEST(PipelineTick, AReusedEpisodeIdDoesNotBringBackAnOldTarget) {
   EXPECT_FALSE(r.has_targets);
 }
 
+TEST(PipelineTick, TheReportAsksForAGroundingWhileThereIsNoUsableOne) {
+  if (!model_available()) return;
+  World w([](PipelineConfig* c) { c->grounding_max_age_ns = 2'000 * kMs; });
+  ASSERT_TRUE(w.pipe);
+  EXPECT_TRUE(w.tick().grounding_needed) << "none yet";
+  w.set_reply("The cube is left of the plate.");
+  EXPECT_TRUE(w.tick(true).grounding_needed) << "a refused reply";
+  w.set_points(600, 500, 800, 700);
+  EXPECT_FALSE(w.tick(true).grounding_needed) << "a good one";
+  w.with_features = false;
+  EXPECT_FALSE(w.tick().grounding_needed) << "blocked, but not for want of a grounding";
+  w.with_features = true;
+  w.fake.now_ns += 2'100 * kMs;
+  w.state.stamp_ns = w.fake.now_ns - 5 * kMs;
+  w.features.stamp_ns = w.fake.now_ns - 50 * kMs;
+  EXPECT_TRUE(w.tick().grounding_needed) << "stale";
+}
+
 TEST(PipelineTick, ChunksSayUntilWhenTheyMayRun) {
   if (!model_available()) return;
   World w([](PipelineConfig* c) { c->chunk_validity_ns = 250 * kMs; });
