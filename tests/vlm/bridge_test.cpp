@@ -8,6 +8,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <csignal>
 #include <cstring>
 #include <functional>
 #include <memory>
@@ -22,6 +23,12 @@
 
 namespace pointact::vlm {
 namespace {
+
+// As pointact-vlm's main does: a socket the server closed must not kill the process.
+const bool kSigpipeIgnored = [] {
+  std::signal(SIGPIPE, SIG_IGN);
+  return true;
+}();
 
 constexpr int kW = 64, kH = 48;
 constexpr int kDomain = 86;  // 86: private to this test binary (one test per process under ctest)
@@ -78,11 +85,12 @@ struct World {
   std::unique_ptr<msgs::Grounding> grounding = std::make_unique<msgs::Grounding>();
   BridgeConfig cfg;
 
-  explicit World(ReplyFormat format = ReplyFormat::kQwen3Vl, const std::function<void(BridgeConfig*)>& tweak = {}) {
+  explicit World(ReplyFormat format = ReplyFormat::kQwen3Vl, const std::function<void(BridgeConfig*)>& tweak = {},
+                 double fault_latency_s = 1.5) {
     rig::VlmServerConfig sc;
     sc.expect_width = kW;
     sc.expect_height = kH;
-    sc.fault_latency_s = 1.5;
+    sc.fault_latency_s = fault_latency_s;
     Status st = rig::VlmServer::start(
         sc,
         [format](const rig::VlmRequestSeen&, double scale, std::string* content, std::string*) {
@@ -254,19 +262,17 @@ TEST(Bridge, EveryServerFaultIsRetriedOrReportedAndNeverAWrongGrounding) {
     const msgs::VlmHealth h = w.health_after(0.1);
     EXPECT_EQ(w.server->chat_requests(), c.attempts);
     EXPECT_EQ(h.reasons & c.reasons, c.reasons) << "reasons " << h.reasons << ": " << h.detail;
-    if (!c.grounding) {
-      EXPECT_EQ(h.state,
-                static_cast<std::uint8_t>((c.reasons & R(msgs::VlmReason::kGaveUp)) != 0 ? msgs::VlmState::kFault
-                                                                                         : msgs::VlmState::kDegraded));
-      EXPECT_NE(h.detail[0], 0);
-    }
+    // Fault only when the request ended without a reply; a reply after retries, or a bad one, is degraded.
+    const bool replied = c.grounding;
+    EXPECT_EQ(h.state, static_cast<std::uint8_t>(replied ? msgs::VlmState::kDegraded : msgs::VlmState::kFault));
+    EXPECT_NE(h.detail[0], 0);
   }
 }
 
 TEST(Bridge, ANewEpisodeAbandonsTheRequestInFlight) {
-  World w;
+  World w(ReplyFormat::kQwen3Vl, {}, 5.0);
   ASSERT_TRUE(w.ok());
-  w.server->push_fault(rig::VlmFault::kLatency);  // episode 1's answer would take 1.5 s
+  w.server->push_fault(rig::VlmFault::kLatency);  // episode 1's answer would take 5 s
   w.instruct(1);
   w.send_image(60);
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
@@ -278,7 +284,8 @@ TEST(Bridge, ANewEpisodeAbandonsTheRequestInFlight) {
   const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   EXPECT_EQ(w.grounding->episode_id, 2u) << "a grounding for the abandoned episode was published";
   EXPECT_EQ(w.grounding->source_stamp_ns, stamp2);
-  EXPECT_LT(took, 1.2) << "the new episode waited for the old request";
+  EXPECT_LT(took, 1.5) << "the new episode waited for the old request";
+  EXPECT_EQ(w.server->hangups(), 1) << "the old request was not abandoned (the server never saw the hang-up)";
   EXPECT_FALSE(w.wait_grounding(1.0)) << "a second grounding (the old episode's?) arrived";
   EXPECT_EQ(w.bridge->stats().cancelled, 1u);
 }
@@ -320,10 +327,15 @@ TEST(Bridge, PointactdAskingAgainStartsANewRequestAtMostEveryInterval) {
     ASSERT_TRUE(w.health_wr.write(h).is_ok());
     std::this_thread::sleep_for(std::chrono::milliseconds(30));
   }
+  // Asked again, but no newer image yet: the same picture would get the same answer.
+  EXPECT_EQ(w.server->chat_requests(), 1);
+  w.send_image(90);
+  for (int i = 0; i < 20; ++i) {
+    ASSERT_TRUE(w.health_wr.write(h).is_ok());
+    std::this_thread::sleep_for(std::chrono::milliseconds(30));
+  }
   ASSERT_TRUE(w.wait_grounding(5));
-  const int n = w.server->chat_requests();
-  EXPECT_GE(n, 2);
-  EXPECT_LE(n, 4) << "asked far more often than every 200 ms over 0.6 s";
+  EXPECT_EQ(w.server->chat_requests(), 2) << "one newer image, one more request";
 }
 
 TEST(Bridge, RoundTripThroughTheStandInServer) {

@@ -158,7 +158,15 @@ Bridge::Result Bridge::perform(const Job& job) {
   return r;
 }
 
-void Bridge::publish(const Result& r) {
+bool Bridge::publish(const Result& r) {
+  // pointactd must judge the very text the bridge judged: a reply that does not fit the Grounding, or
+  // holds a NUL (the wire's text ends there), is not forwarded at all.
+  if (r.answer.content.size() > msgs::kReplyCapacity || r.answer.content.find('\0') != std::string::npos) {
+    reasons_ |= msgs::bit(msgs::VlmReason::kMalformed);
+    detail_ = "the VLM's answer is " + std::to_string(r.answer.content.size()) +
+              " bytes or holds a NUL: not a point reply (max_tokens too large?)";
+    return false;
+  }
   msgs::Grounding& g = *grounding_;
   std::memset(&g, 0, sizeof g);
   g.source_stamp_ns = r.job.image_stamp_ns;  // the image actually sent, never a newer one
@@ -174,7 +182,6 @@ void Bridge::publish(const Result& r) {
   VlmReply reply;
   char error[160] = {};
   const bool parsed =
-      r.answer.content.size() <= sizeof g.reply &&
       parse_vlm_reply(cfg_.format, r.answer.content.data(), r.answer.content.size(), &reply, error, sizeof error);
   bool in_range = parsed;
   for (int i = 0; parsed && i < 2; ++i) {
@@ -202,15 +209,17 @@ void Bridge::publish(const Result& r) {
   std::lock_guard<std::mutex> lock(mu_);
   ++stats_.groundings;
   if (parsed && in_range) ++stats_.parsed;
+  return true;
 }
 
 void Bridge::publish_health() {
   msgs::VlmHealth h{};
   h.stamp_ns = core::now_ns();
-  const std::uint32_t fault = msgs::bit(msgs::VlmReason::kGaveUp) | msgs::bit(msgs::VlmReason::kUnreachable);
-  h.state = static_cast<std::uint8_t>((reasons_ & fault) != 0 ? msgs::VlmState::kFault
-                                      : reasons_ != 0         ? msgs::VlmState::kDegraded
-                                                              : msgs::VlmState::kOk);
+  // Fault: the last request ended without a reply. A reply after retries, a slow or a malformed one is
+  // degraded: the bridge works, not well.
+  h.state = static_cast<std::uint8_t>(!last_answered_ && reasons_ != 0 ? msgs::VlmState::kFault
+                                      : reasons_ != 0                  ? msgs::VlmState::kDegraded
+                                                                       : msgs::VlmState::kOk);
   h.reasons = reasons_;
   h.episode_id = episode_id_;
   h.last_http_status = last_http_status_;
@@ -268,14 +277,16 @@ void Bridge::run(const std::atomic<bool>* stop) {
       log("pointact-vlm: pointactd asks for a grounding of episode %llu again",
           static_cast<unsigned long long>(episode_id_));
     }
-    if (want_request_ && !in_flight_ && !image_since_instruction_ && mono - want_since_mono_ > 1'000'000'000 &&
-        (reasons_ & msgs::bit(msgs::VlmReason::kNoImage)) == 0) {
+    if (want_request_ && !in_flight_ && (!image_since_instruction_ || image_stamp_ns_ == last_sent_stamp_ns_) &&
+        mono - want_since_mono_ > 1'000'000'000 && (reasons_ & msgs::bit(msgs::VlmReason::kNoImage)) == 0) {
       reasons_ |= msgs::bit(msgs::VlmReason::kNoImage);
-      detail_ = "no VLM image since the instruction (pointactd's vlm_image.rate_hz 0, or no camera?)";
+      detail_ = "no new VLM image for 1 s (pointactd's vlm_image.rate_hz 0, or no camera?)";
       log("pointact-vlm: %s", detail_.c_str());
     }
-    if (want_request_ && !in_flight_ && image_since_instruction_) {
+    // A newer image than the last one sent: asking again about the same picture gives the same answer.
+    if (want_request_ && !in_flight_ && image_since_instruction_ && image_stamp_ns_ != last_sent_stamp_ns_) {
       reasons_ &= ~msgs::bit(msgs::VlmReason::kNoImage);
+      last_sent_stamp_ns_ = image_stamp_ns_;
       Job job;
       job.generation = generation_.fetch_add(1, std::memory_order_acq_rel) + 1;
       job.episode_id = episode_id_;
@@ -314,6 +325,7 @@ void Bridge::run(const std::atomic<bool>* stop) {
       } else {
         reasons_ = r.reasons;
         detail_ = r.detail;
+        last_answered_ = r.answered;
         last_http_status_ = r.last.status;
         last_latency_us_ = static_cast<std::uint32_t>(std::min<std::int64_t>(r.total_ns / 1000, UINT32_MAX));
         if (r.answered) {
@@ -321,8 +333,8 @@ void Bridge::run(const std::atomic<bool>* stop) {
             std::lock_guard<std::mutex> lock(mu_);
             stats_.round_trip.add(r.total_ns);
           }
-          publish(r);
-          log("pointact-vlm: episode %llu: grounding for image %lld after %.0f ms (%d attempt%s)%s%s",
+          if (!publish(r)) last_answered_ = false;
+          log("pointact-vlm: episode %llu: answer for image %lld after %.0f ms (%d attempt%s)%s%s",
               static_cast<unsigned long long>(r.job.episode_id), static_cast<long long>(r.job.image_stamp_ns),
               static_cast<double>(r.total_ns) / 1e6, r.attempts, r.attempts == 1 ? "" : "s",
               detail_.empty() ? "" : ": ", detail_.c_str());

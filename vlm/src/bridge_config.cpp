@@ -81,6 +81,7 @@ Status parse_bridge_config(const std::string& text, const std::string& file, Bri
     if (root.has("health")) {
       MapReader m = root.map("health");
       if (m.has("rate_hz")) c->health_rate_hz = m.positive("rate_hz");
+      if (c->health_rate_hz < 0.1 || c->health_rate_hz > 100) m.fail("rate_hz", "must be in [0.1, 100]");
       m.finish();
     }
     root.finish();

@@ -13,11 +13,6 @@ std::size_t on_body(char* data, std::size_t size, std::size_t n, void* ctx) {
   return size * n;
 }
 
-int on_progress(void* ctx, curl_off_t, curl_off_t, curl_off_t, curl_off_t) {
-  const auto* req = static_cast<const HttpRequest*>(ctx);
-  return req->cancel != nullptr && req->cancel->load(std::memory_order_acquire) != req->generation ? 1 : 0;
-}
-
 }  // namespace
 
 void http_global_init() { curl_global_init(CURL_GLOBAL_DEFAULT); }
@@ -49,14 +44,35 @@ HttpResponse http_send(const HttpRequest& req) {
   if (!req.ca_file.empty()) curl_easy_setopt(curl, CURLOPT_CAINFO, req.ca_file.c_str());
   curl_easy_setopt(curl, CURLOPT_WRITEFUNCTION, on_body);
   curl_easy_setopt(curl, CURLOPT_WRITEDATA, &res.body);
-  curl_easy_setopt(curl, CURLOPT_NOPROGRESS, 0L);
-  curl_easy_setopt(curl, CURLOPT_XFERINFOFUNCTION, on_progress);
-  curl_easy_setopt(curl, CURLOPT_XFERINFODATA, &req);
+  // The multi interface, polled every 10 ms: a cancelled request is dropped within that, even while the
+  // server is silent (curl's progress callback only runs about once a second then).
+  CURLM* multi = curl_multi_init();
+  curl_multi_add_handle(multi, curl);
   const std::int64_t t0 = core::monotonic_ns();
-  const CURLcode rc = curl_easy_perform(curl);
+  CURLcode rc = CURLE_OK;
+  int running = 1;
+  while (running != 0) {
+    if (curl_multi_perform(multi, &running) != CURLM_OK) {
+      rc = CURLE_FAILED_INIT;
+      break;
+    }
+    if (running == 0) break;
+    if (req.cancel != nullptr && req.cancel->load(std::memory_order_acquire) != req.generation) {
+      res.cancelled = true;
+      break;
+    }
+    curl_multi_poll(multi, nullptr, 0, 10, nullptr);
+  }
+  if (!res.cancelled && rc == CURLE_OK) {
+    int queued = 0;
+    while (CURLMsg* m = curl_multi_info_read(multi, &queued)) {
+      if (m->msg == CURLMSG_DONE) rc = m->data.result;
+    }
+  }
+  curl_multi_remove_handle(multi, curl);
+  curl_multi_cleanup(multi);
   res.latency_ns = core::monotonic_ns() - t0;
-  if (rc == CURLE_ABORTED_BY_CALLBACK) {
-    res.cancelled = true;
+  if (res.cancelled) {
     res.error = "abandoned: a newer episode started";
   } else if (rc != CURLE_OK) {
     res.transport_error = true;

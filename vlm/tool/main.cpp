@@ -146,11 +146,13 @@ int main(int argc, char** argv) {
     return 1;
   }
   if (domain >= 0) cfg.dds.domain_id = domain;
-  std::printf("pointact-vlm: %s, model '%s', format %s, max_tokens %d, timeouts %ld/%ld ms, %d attempts, TLS verify %s\n",
-              cfg.url.c_str(), cfg.model.c_str(), vlm::reply_format_name(cfg.format), cfg.max_tokens,
-              cfg.connect_timeout_ms, cfg.timeout_ms, cfg.retry.max_attempts, cfg.verify_tls ? "on" : "OFF");
+  std::printf(
+      "pointact-vlm: %s, model '%s', format %s, max_tokens %d, timeouts %ld/%ld ms, %d attempts, TLS verify %s\n",
+      cfg.url.c_str(), cfg.model.c_str(), vlm::reply_format_name(cfg.format), cfg.max_tokens, cfg.connect_timeout_ms,
+      cfg.timeout_ms, cfg.retry.max_attempts, cfg.verify_tls ? "on" : "OFF");
   std::fflush(stdout);
   vlm::http_global_init();
+  std::signal(SIGPIPE, SIG_IGN);  // with CURLOPT_NOSIGNAL a dead server's socket must not kill the bridge
   if (do_check) return check(cfg);
   std::string key;
   if (const Status st = vlm::read_api_key(cfg, &key); !st.is_ok()) {

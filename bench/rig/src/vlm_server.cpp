@@ -70,10 +70,10 @@ bool read_request(int fd, std::string* head, std::string* body) {
   }
   *head = buf.substr(0, header_end);
   std::size_t length = 0;
-  std::string lower = *head;
+  std::string lower = "\r\n" + *head;  // a header starts a line: "x-content-length:" is not it
   for (char& c : lower) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  const std::size_t cl = lower.find("content-length:");
-  if (cl != std::string::npos) length = std::strtoull(lower.c_str() + cl + 15, nullptr, 10);
+  const std::size_t cl = lower.find("\r\ncontent-length:");
+  if (cl != std::string::npos) length = std::strtoull(lower.c_str() + cl + 17, nullptr, 10);
   if (length > kMaxRequestBytes) return false;
   *body = buf.substr(header_end + 4);
   while (body->size() < length) {
@@ -271,7 +271,10 @@ void VlmServer::handle(int fd) {
     const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(cfg_.fault_latency_s);
     while (!stop_ && std::chrono::steady_clock::now() < end) {
       char byte;
-      if (::recv(fd, &byte, 1, MSG_PEEK | MSG_DONTWAIT) == 0) return;
+      if (::recv(fd, &byte, 1, MSG_PEEK | MSG_DONTWAIT) == 0) {
+        ++hangups_;
+        return;
+      }
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
   }

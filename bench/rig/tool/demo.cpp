@@ -27,6 +27,7 @@
 #include "pointact/dds/participant.h"
 #include "pointact/dds/pointactd_peer.h"
 #include "pointact/geometry/calibration_file.h"
+#include "pointact/geometry/lift.h"
 #include "pointact/msgs/msgs.h"
 #include "pointact/rig/backbone_sim.h"
 #include "pointact/rig/blend_replay.h"
@@ -98,21 +99,20 @@ class Demo {
   PointactdProcess pointactd_;
   std::unique_ptr<Renderer> renderer_;
   std::unique_ptr<msgs::VlFeatures> feat_ = std::make_unique<msgs::VlFeatures>();
-  VlmBridgeProcess bridge_;
-  std::unique_ptr<VlmServer> vlm_server_;
-  vlm::ReplyFormat vlm_format_ = vlm::ReplyFormat::kQwen3Vl;
-  dds::Reader<msgs::Grounding> grounding_rd_;
-  std::unique_ptr<msgs::Grounding> grounding_ = std::make_unique<msgs::Grounding>();
   // What the stand-in VLM server answers from (its thread, and the episode loop's): this episode's
-  // frames and bodies, and the result its answers' ground truth goes into.
+  // frames and bodies. Declared before the server, so that it outlives the server's thread.
   struct Oracle {
     std::mutex mu;
     std::deque<StoredFrame> frames;
     const EpisodeSpec* spec = nullptr;
     int target_idx = -1, place_idx = -1;
-    EpisodeResult* result = nullptr;
     std::mt19937_64 rng{7};
   } oracle_;
+  VlmBridgeProcess bridge_;
+  std::unique_ptr<VlmServer> vlm_server_;
+  vlm::ReplyFormat vlm_format_ = vlm::ReplyFormat::kQwen3Vl;
+  dds::Reader<msgs::Grounding> grounding_rd_;
+  std::unique_ptr<msgs::Grounding> grounding_ = std::make_unique<msgs::Grounding>();
   bool answer(const VlmRequestSeen& req, double coord_scale, std::string* content, std::string* error);
 };
 
@@ -150,16 +150,6 @@ bool Demo::answer(const VlmRequestSeen& req, double scale, std::string* content,
       return false;
     }
     (void)realistic_vlm(spec.vlm, &oracle_.rng, &tp, &pp);  // noise only: faults are the server's
-    EpisodeResult* r = oracle_.result;
-    r->target_px = tp;
-    r->placement_px = pp;
-    int b = -1;
-    raycast(best->scene, tp.u, tp.v, &r->truth_target_m, &b);
-    raycast(best->scene, pp.u, pp.v, &r->truth_placement_m, &b);
-    r->snapshot.width = fm.width;
-    r->snapshot.height = fm.height;
-    r->snapshot.rgb = best->rgb;
-    r->scene_at_grounding = best->scene;
     *content = vlm_reply_text(vlm_format_, tp, spec.target, pp, spec.placement, fm.width, fm.height, scale);
     std::uniform_real_distribution<double> jitter(0.9, 1.1);
     latency_s = spec.vlm.latency_s * jitter(oracle_.rng);
@@ -219,8 +209,15 @@ bool Demo::run_episode(const EpisodeSpec& spec, std::uint64_t id, EpisodeResult*
     oracle_.spec = &spec;
     oracle_.target_idx = target_idx;
     oracle_.place_idx = place_idx;
-    oracle_.result = r;
   }
+  // However the episode ends, the server stops answering from it (its spec lives on this stack).
+  struct EndOfEpisode {
+    Oracle* o;
+    ~EndOfEpisode() {
+      std::lock_guard<std::mutex> lock(o->mu);
+      o->spec = nullptr;
+    }
+  } end_of_episode{&oracle_};
   // The VLM's first answer is broken text: it must reach pointactd through the bridge and give no motion.
   if (spec.malformed_first) vlm_server_->push_fault(VlmFault::kBadReply);
   RgbdFrame frame;
@@ -278,6 +275,29 @@ bool Demo::run_episode(const EpisodeSpec& spec, std::uint64_t id, EpisodeResult*
       if (grounding_->num_points == 2) {
         good_sent = true;
         r->grounded = true;
+        // Ground truth for exactly the pixels grounded, in exactly the frame they were grounded in.
+        std::lock_guard<std::mutex> lock(oracle_.mu);
+        for (const StoredFrame& f : oracle_.frames) {
+          if (f.stamp_ns != grounding_->source_stamp_ns) continue;
+          const int w = scene.color.width, h = scene.color.height;
+          Eigen::Vector2d t_uv, p_uv;
+          const msgs::GroundingPoint& gt = grounding_->points[0];
+          const msgs::GroundingPoint& gp = grounding_->points[1];
+          if (geometry::normalized_to_pixel(gt.u, gt.v, w, h, &t_uv) != geometry::GeomStatus::kOk ||
+              geometry::normalized_to_pixel(gp.u, gp.v, w, h, &p_uv) != geometry::GeomStatus::kOk) {
+            break;
+          }
+          r->target_px = {t_uv.x(), t_uv.y()};
+          r->placement_px = {p_uv.x(), p_uv.y()};
+          int b = -1;
+          raycast(f.scene, t_uv.x(), t_uv.y(), &r->truth_target_m, &b);
+          raycast(f.scene, p_uv.x(), p_uv.y(), &r->truth_placement_m, &b);
+          r->snapshot.width = w;
+          r->snapshot.height = h;
+          r->snapshot.rgb = f.rgb;
+          r->scene_at_grounding = f.scene;
+          break;
+        }
       } else {
         ++r->malformed_sent;
         if (malformed_t < 0) malformed_t = t;
@@ -362,7 +382,6 @@ bool Demo::run_episode(const EpisodeSpec& spec, std::uint64_t id, EpisodeResult*
   {
     std::lock_guard<std::mutex> lock(oracle_.mu);
     oracle_.spec = nullptr;
-    oracle_.result = nullptr;
     if (r->snapshot.rgb.empty() && !oracle_.frames.empty()) {
       r->snapshot.width = scene.color.width;
       r->snapshot.height = scene.color.height;
@@ -479,7 +498,8 @@ int Demo::run() {
     return 1;
   }
   std::printf(
-      "pointact demo: the rig (EGL camera on %s, stand-in VLM server, backbone, arm) and pointactd on loopback DDS domain "
+      "pointact demo: the rig (EGL camera on %s, stand-in VLM server, backbone, arm) and pointactd on loopback DDS "
+      "domain "
       "%d\n",
       renderer_->description().c_str(), opt_.domain);
   std::printf(

@@ -63,12 +63,18 @@ GroundingVerdict validate_grounding(const Grounding& g, bool have_episode, std::
     // The VLM's own words decide (pointactd is the trust boundary): the bridge's parsed points, when it
     // sent them too, must say the same.
     if (g.reply_format >= vlm::kNumReplyFormats) {
-      return refuse(Reason::kGroundingMalformed, "grounding names reply format %u (known: 0 qwen3vl, 1 molmo, "
-                    "2 gemini_er)", g.reply_format);
+      return refuse(Reason::kGroundingMalformed,
+                    "grounding names reply format %u (known: 0 qwen3vl, 1 molmo, "
+                    "2 gemini_er)",
+                    g.reply_format);
+    }
+    if (g.reply_length > sizeof g.reply) {
+      return refuse(Reason::kGroundingMalformed, "grounding claims a %u-byte reply; it holds at most %zu",
+                    g.reply_length, sizeof g.reply);
     }
     vlm::VlmReply reply;
     GroundingVerdict v;
-    const std::size_t n = std::min<std::size_t>(g.reply_length, sizeof g.reply);
+    const std::size_t n = g.reply_length;
     if (!vlm::parse_vlm_reply(static_cast<vlm::ReplyFormat>(g.reply_format), g.reply, n, &reply, v.detail,
                               sizeof v.detail)) {
       v.reason = bit(Reason::kGroundingMalformed);

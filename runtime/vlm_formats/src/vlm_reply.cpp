@@ -126,7 +126,6 @@ bool read_qwen_point(Cursor& c, VlmPoint* pt) {
   return true;
 }
 
-
 // {"point": [y, x], "label": "..."}: Gemini Robotics-ER's order is y first.
 bool read_gemini_point(Cursor& c, VlmPoint* pt) {
   if (!expect(c, '{')) return c.fail("expected '{'");
@@ -204,7 +203,8 @@ bool read_attribute(Cursor& c, char* name, std::size_t name_cap, char* value, st
   std::size_t v = 0;
   while (c.p < c.end && *c.p != '"') {
     if (static_cast<unsigned char>(*c.p) < 0x20 && *c.p != '\t') return false;
-    if (v + 1 < value_cap) value[v++] = *c.p;
+    if (v + 1 >= value_cap) return false;  // longer than any coordinate or label we keep
+    value[v++] = *c.p;
     ++c.p;
   }
   if (c.p >= c.end) return false;
@@ -214,6 +214,9 @@ bool read_attribute(Cursor& c, char* name, std::size_t name_cap, char* value, st
 }
 
 bool number_of(const char* text, double* v) {
+  for (const char* q = text; *q != '\0'; ++q) {
+    if (std::strchr("+-.eE0123456789", *q) == nullptr) return false;  // no hex, no spaces, no words
+  }
   char* endp = nullptr;
   *v = std::strtod(text, &endp);
   return endp != text && *endp == '\0' && std::isfinite(*v);
@@ -241,7 +244,7 @@ bool parse_molmo_points(Cursor& c, VlmReply* out) {
         ++c.p;
         break;
       }
-      char name[16], value[64];
+      char name[16], value[128];
       if (!read_attribute(c, name, sizeof name, value, sizeof value)) return c.fail("malformed attribute");
       double v = 0;
       const bool coord = name[0] == 'x' || name[0] == 'y';
@@ -256,7 +259,7 @@ bool parse_molmo_points(Cursor& c, VlmReply* out) {
         if (!number_of(value, &v)) return c.fail("a coordinate is not a finite number");
         (name[0] == 'x' ? xs : ys)[index] = v;
       } else if (std::strcmp(name, "alt") == 0) {
-        std::snprintf(alt, sizeof alt, "%s", value);
+        std::snprintf(alt, sizeof alt, "%.63s", value);  // labels are only shown: truncated is fine
       } else {
         return c.fail("unknown attribute (expected x, y, alt)");
       }

@@ -75,7 +75,8 @@ TEST(VlmReplyQwen3Vl, RejectsEverythingElseWithAReason) {
 TEST(VlmReplyGeminiEr, PointsAreYFirstAndTheOrderGivesTheRole) {
   VlmReply r;
   std::string err;
-  const std::string body = "[{\"point\": [300, 512], \"label\": \"red cube\"}, {\"point\": [900, 100], \"label\": \"plate\"}]";
+  const std::string body =
+      "[{\"point\": [300, 512], \"label\": \"red cube\"}, {\"point\": [900, 100], \"label\": \"plate\"}]";
   ASSERT_TRUE(parse(body, &r, &err, ReplyFormat::kGeminiEr)) << err;
   EXPECT_DOUBLE_EQ(r.points[0].x, 512);
   EXPECT_DOUBLE_EQ(r.points[0].y, 300);
@@ -107,9 +108,10 @@ TEST(VlmReplyGeminiEr, PointsAreYFirstAndTheOrderGivesTheRole) {
 TEST(VlmReplyMolmo, PercentPointsInMarkupInEitherForm) {
   VlmReply r;
   std::string err;
-  ASSERT_TRUE(parse("<point x=\"51.2\" y=\"30.0\" alt=\"red cube\">red cube</point>\n"
-                    "<point x=\"10\" y=\"90.5\" alt=\"plate\">plate</point>",
-                    &r, &err, ReplyFormat::kMolmo))
+  ASSERT_TRUE(
+      parse("<point x=\"51.2\" y=\"30.0\" alt=\"red cube\">red cube</point>\n"
+            "<point x=\"10\" y=\"90.5\" alt=\"plate\">plate</point>",
+            &r, &err, ReplyFormat::kMolmo))
       << err;
   EXPECT_DOUBLE_EQ(r.points[0].x, 512);
   EXPECT_DOUBLE_EQ(r.points[0].y, 300);
@@ -135,6 +137,10 @@ TEST(VlmReplyMolmo, PercentPointsInMarkupInEitherForm) {
       {"<point x=\"1\" y=\"2\">a</point><point x=\"3\" y=\"4\">b</point><point x=\"5\" y=\"6\">c</point>",
        "more than two"},
       {"<point x=\"1\" y=\"2\">a</point><point x=\"3\" y=\"4\">b", "expected </point>"},
+      {"<point x=\"0x10\" y=\"2\">a</point><point x=\"3\" y=\"4\">b</point>", "not a finite number"},
+      {"<point x=\" 10\" y=\"2\">a</point><point x=\"3\" y=\"4\">b</point>", "not a finite number"},
+      {"<point x=\"0." + std::string(200, '0') + "1e66\" y=\"2\">a</point><point x=\"3\" y=\"4\">b</point>",
+       "malformed attribute"},
   };
   for (const auto& c : bad) {
     EXPECT_FALSE(parse(c.text, &r, &err, ReplyFormat::kMolmo)) << c.text;

@@ -66,7 +66,7 @@ class Bridge {
   };
   void worker_main();
   Result perform(const Job& job);
-  void publish(const Result& r);
+  bool publish(const Result& r);
   void publish_health();
   void log(const char* fmt, ...) __attribute__((format(printf, 2, 3)));
 
@@ -90,7 +90,9 @@ class Bridge {
   std::uint32_t image_w_ = 0, image_h_ = 0;
   bool image_since_instruction_ = false;
   std::int64_t last_request_end_mono_ = 0, want_since_mono_ = 0;
+  std::int64_t last_sent_stamp_ns_ = 0;
   std::uint32_t reasons_ = 0;
+  bool last_answered_ = true;
   int last_http_status_ = 0;
   std::uint32_t last_latency_us_ = 0;
   std::string detail_;

@@ -46,8 +46,8 @@ struct VlmRequestSeen {
 };
 
 /// The reply text for a request; coordinates are multiplied by `coord_scale` (1 but for kWrongSize).
-using VlmAnswerFn = std::function<bool(const VlmRequestSeen& req, double coord_scale, std::string* content,
-                                       std::string* error)>;
+using VlmAnswerFn =
+    std::function<bool(const VlmRequestSeen& req, double coord_scale, std::string* content, std::string* error)>;
 
 class VlmServer {
  public:
@@ -61,6 +61,8 @@ class VlmServer {
   /// Faults applied to the next requests, one each, in order.
   void push_fault(VlmFault f);
   int chat_requests() const { return chat_requests_.load(); }
+  /// Requests whose client hung up while the server was still thinking (kLatency): cancelled ones.
+  int hangups() const { return hangups_.load(); }
   VlmRequestSeen last_request() const;
 
  private:
@@ -72,7 +74,7 @@ class VlmServer {
   VlmAnswerFn answer_;
   int listen_fd_ = -1, port_ = 0;
   std::atomic<bool> stop_{false};
-  std::atomic<int> chat_requests_{0};
+  std::atomic<int> chat_requests_{0}, hangups_{0};
   mutable std::mutex mu_;
   std::deque<VlmFault> faults_;
   VlmRequestSeen last_;
