@@ -3,6 +3,7 @@ pointact_library(core
   SOURCES
     src/status.cpp
     src/cli.cpp
+    src/service_cli.cpp
     src/json_writer.cpp
     src/file_io.cpp
     src/clock.cpp

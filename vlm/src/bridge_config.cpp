@@ -72,10 +72,7 @@ Status parse_bridge_config(const std::string& text, const std::string& file, Bri
     if (root.has("dds")) {
       MapReader m = root.map("dds");
       if (m.has("domain")) c->dds.domain_id = m.integer("domain", 0, 232);
-      if (m.has("profile")) {
-        const std::string p = m.string("profile");
-        c->dds.profile = (p == "loopback" || p == "robot" || p == "default") ? p : resolve(p);
-      }
+      if (m.has("profile")) c->dds.profile = dds::resolve_profile(m.string("profile"), base);
       m.finish();
     }
     if (root.has("health")) {

@@ -13,7 +13,9 @@
 
 #include "pointact/core/cli.h"
 #include "pointact/core/clock.h"
+#include "pointact/core/file_io.h"
 #include "pointact/core/json_writer.h"
+#include "pointact/core/service_cli.h"
 #include "pointact/dds/participant.h"
 #include "pointact/vlm/bridge.h"
 
@@ -99,47 +101,21 @@ int check(const vlm::BridgeConfig& cfg) {
   return 0;
 }
 
+void print_version() {
+  std::printf("pointact-vlm %s (git %s), Cyclone DDS %s\n", POINTACT_VERSION, POINTACT_GIT_REVISION, DDS_VERSION);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string config_path, stats_path;
-  bool do_check = false;
-  int domain = -1;
-  double duration_s = 0;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) {
-        std::fprintf(stderr, "pointact-vlm: %s needs a value (see --help)\n", a.c_str());
-        std::exit(2);
-      }
-      return argv[++i];
-    };
-    if (a == "--help") {
-      print_usage(stdout);
-      return 0;
-    } else if (a == "--version") {
-      std::printf("pointact-vlm %s (git %s), Cyclone DDS %s\n", POINTACT_VERSION, POINTACT_GIT_REVISION, DDS_VERSION);
-      return 0;
-    } else if (a == "--config") {
-      config_path = value();
-    } else if (a == "--check") {
-      do_check = true;
-    } else if (a == "--dds-domain") {
-      domain = static_cast<int>(core::int_arg("pointact-vlm", "--dds-domain", value(), 0, 232));
-    } else if (a == "--duration-s") {
-      duration_s = core::number_arg("pointact-vlm", "--duration-s", value(), 0.01, 1e7);
-    } else if (a == "--stats-json") {
-      stats_path = value();
-    } else {
-      std::fprintf(stderr, "pointact-vlm: unknown option '%s' (see --help)\n", a.c_str());
-      return 2;
-    }
+  core::ServiceOptions opt;
+  if (const int rc = core::parse_service_options("pointact-vlm", argc, argv, print_usage, print_version, &opt);
+      rc >= 0) {
+    return rc;
   }
-  if (config_path.empty()) {
-    std::fprintf(stderr, "pointact-vlm: --config is required (see --help)\n");
-    return 2;
-  }
+  const std::string& config_path = opt.config_path;
+  const bool do_check = opt.check;
+  const int domain = opt.dds_domain;
   vlm::BridgeConfig cfg;
   if (const Status st = vlm::load_bridge_config(config_path, &cfg); !st.is_ok()) {
     std::fprintf(stderr, "pointact-vlm: config: %s\n", st.message());
@@ -173,21 +149,14 @@ int main(int argc, char** argv) {
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
   std::atomic<bool> stop{false};
-  std::thread timer([&] {
-    const std::int64_t end = duration_s > 0 ? core::monotonic_ns() + static_cast<std::int64_t>(duration_s * 1e9) : 0;
-    while (!g_stop.load() && (end == 0 || core::monotonic_ns() < end)) {
-      core::sleep_until_monotonic(core::monotonic_ns() + 20'000'000);
-    }
-    stop.store(true);
-  });
+  std::unique_ptr<core::StopTimer> timer = std::make_unique<core::StopTimer>(opt.duration_s, &g_stop, &stop);
   bridge->run(&stop);
-  timer.join();
+  timer.reset();
   const std::string json = stats_json(bridge->stats());
   std::printf("pointact-vlm: %s\n", json.c_str());
-  if (!stats_path.empty()) {
-    std::FILE* f = std::fopen(stats_path.c_str(), "w");
-    if (f == nullptr || std::fprintf(f, "%s\n", json.c_str()) < 0 || std::fclose(f) != 0) {
-      std::fprintf(stderr, "pointact-vlm: cannot write %s: %s\n", stats_path.c_str(), std::strerror(errno));
+  if (!opt.stats_path.empty()) {
+    if (const Status written = core::write_text_file(opt.stats_path, json + "\n"); !written.is_ok()) {
+      std::fprintf(stderr, "pointact-vlm: %s\n", written.message());
       return 1;
     }
   }

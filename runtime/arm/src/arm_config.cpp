@@ -49,11 +49,7 @@ Status parse_arm_config(const std::string& text, const std::string& file, ArmCon
     if (root.has("dds")) {
       MapReader m = root.map("dds");
       if (m.has("domain")) c->dds.domain_id = m.integer("domain", 0, 232);
-      if (m.has("profile")) {
-        const std::string p = m.string("profile");
-        const bool shipped = p == "loopback" || p == "robot" || p == "default";
-        c->dds.profile = shipped || p[0] == '/' || base.empty() ? p : base + "/" + p;  // a file: next to this one
-      }
+      if (m.has("profile")) c->dds.profile = dds::resolve_profile(m.string("profile"), base);
       m.finish();
     }
     if (root.has("output")) {

@@ -172,13 +172,7 @@ ExecEvent Executor::on_chunk(const msgs::ActionChunk& c, TimePoint at, char* det
                   static_cast<double>(at.wall_ns - valid_until_ns) / 1e6);
     return refuse(ExecEvent::kAlreadyExpired);
   }
-  safety::ChunkView view;
-  view.reference_position_m = c.reference_position_m;
-  view.reference_rotvec_rad = c.reference_rotvec_rad;
-  view.horizon = c.horizon;
-  view.action_dim = c.action_dim;
-  view.dt_s = c.dt_s;
-  view.actions = c.actions;
+  const safety::ChunkView view = safety::view_of_chunk(c);
   if (safety::check_chunk(cfg_.envelope, view, detail, cap) != safety::Violation::kNone) {
     return refuse(ExecEvent::kEnvelope);
   }

@@ -17,4 +17,13 @@ Status read_file(const std::string& path, std::string* out) {
   return Status::ok();
 }
 
+Status write_text_file(const std::string& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  if (!out) return Status::error(StatusCode::kIoError, "%s: cannot write: %s", path.c_str(), std::strerror(errno));
+  out << text;
+  out.close();
+  if (!out) return Status::error(StatusCode::kIoError, "%s: write error", path.c_str());
+  return Status::ok();
+}
+
 }  // namespace pointact::core

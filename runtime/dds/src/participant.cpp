@@ -8,6 +8,12 @@ namespace pointact::dds {
 
 const char* builtin_profile_xml_impl(const char* name);
 
+std::string resolve_profile(const std::string& profile, const std::string& base_dir) {
+  const bool shipped = profile == "loopback" || profile == "robot" || profile == "default";
+  if (shipped || profile.empty() || profile[0] == '/' || base_dir.empty()) return profile;
+  return base_dir + "/" + profile;
+}
+
 const char* builtin_profile_xml(const std::string& name) {
   const char* xml = builtin_profile_xml_impl(name.c_str());
   return xml != nullptr ? xml : "";

@@ -41,10 +41,7 @@ Status parse_node_config(const std::string& text, const std::string& file, const
       if (m.has("domain")) c->dds.domain_id = m.integer("domain", 0, 232);
       if (m.has("chunk_deadline_ms")) c->chunk_deadline_ns = ms_to_ns(m.positive("chunk_deadline_ms"));
       if (m.has("liveliness_lease_ms")) c->liveliness_lease_ns = ms_to_ns(m.positive("liveliness_lease_ms"));
-      if (m.has("profile")) {
-        const std::string p = m.string("profile");
-        c->dds.profile = (p == "loopback" || p == "robot" || p == "default") ? p : resolve(base, p);
-      }
+      if (m.has("profile")) c->dds.profile = dds::resolve_profile(m.string("profile"), base);
       m.finish();
     }
     if (root.has("control")) {

@@ -251,13 +251,7 @@ void Pipeline::check_output(TickReport* r) {
   const std::int64_t valid_ns =
       config_.chunk_validity_ns > 0 && config_.chunk_validity_ns < horizon_ns ? config_.chunk_validity_ns : horizon_ns;
   chunk.valid_until_ns = chunk.observation_stamp_ns + valid_ns;
-  safety::ChunkView view;
-  view.reference_position_m = chunk.reference_position_m;
-  view.reference_rotvec_rad = chunk.reference_rotvec_rad;
-  view.horizon = chunk.horizon;
-  view.action_dim = chunk.action_dim;
-  view.dt_s = chunk.dt_s;
-  view.actions = chunk.actions;
+  const safety::ChunkView view = safety::view_of_chunk(chunk);
   char detail[kDetailCapacity];
   safety::Violation v = safety::check_chunk(config_.envelope, view, detail, sizeof detail);
   if (v == safety::Violation::kNone && !(all_finite(chunk.target_point_m, 3) && all_finite(chunk.displacement_m, 3))) {
@@ -288,10 +282,10 @@ void Pipeline::finish(std::int64_t now, std::int64_t t0, const TickInputs& in, T
   r->episode_id = subgoal_.episode_id();
   r->subgoal = subgoal_.active();
   r->has_targets = have_targets_;
-  constexpr ReasonSet kGroundingReasons =
-      bit(Reason::kGroundingMissing) | bit(Reason::kGroundingOtherEpisode) | bit(Reason::kGroundingMalformed) |
-      bit(Reason::kGroundingOutsideImage) | bit(Reason::kGroundingNoDepth) | bit(Reason::kGroundingNoFrame) |
-      bit(Reason::kGroundingStale);
+  constexpr ReasonSet kGroundingReasons = bit(Reason::kGroundingMissing) | bit(Reason::kGroundingOtherEpisode) |
+                                          bit(Reason::kGroundingMalformed) | bit(Reason::kGroundingOutsideImage) |
+                                          bit(Reason::kGroundingNoDepth) | bit(Reason::kGroundingNoFrame) |
+                                          bit(Reason::kGroundingStale);
   r->grounding_needed = have_episode_ && (r->blocking & kGroundingReasons) != 0;
   if (have_targets_) {
     std::memcpy(r->target_point_m, p_target_m_, sizeof p_target_m_);

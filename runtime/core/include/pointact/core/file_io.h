@@ -1,5 +1,5 @@
 // The one whole-file reader of pointact (configs, profiles, CSVs, camera_info): the file's bytes, or an
-// error that names the file and why it could not be read.
+// error that names the file and why it could not be read; and the writer of small text reports.
 #pragma once
 
 #include <string>
@@ -9,5 +9,7 @@
 namespace pointact::core {
 
 Status read_file(const std::string& path, std::string* out);
+/// Replaces `path` with `text` (a report, a stats file); the error names the file and why.
+Status write_text_file(const std::string& path, const std::string& text);
 
 }  // namespace pointact::core

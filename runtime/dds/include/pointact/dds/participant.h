@@ -19,6 +19,10 @@ struct DdsSettings {
   std::string profile = "loopback";
 };
 
+/// A config's dds.profile value: a shipped profile's name as is, a relative XML path against the config
+/// file's folder `base_dir` ("" = as is).
+std::string resolve_profile(const std::string& profile, const std::string& base_dir);
+
 /// The XML of a shipped profile (compiled in, so the binary needs no data files), or "" if unknown.
 const char* builtin_profile_xml(const std::string& name);
 

@@ -29,6 +29,19 @@ struct ChunkView {
   const float* actions = nullptr;  ///< [horizon][action_dim]: dx dy dz rx ry rz gripper …
 };
 
+/// The view of any chunk type with the ActionChunk field names (pointactd's and the DDS sample).
+template <class Chunk>
+ChunkView view_of_chunk(const Chunk& c) {
+  ChunkView v;
+  v.reference_position_m = c.reference_position_m;
+  v.reference_rotvec_rad = c.reference_rotvec_rad;
+  v.horizon = c.horizon;
+  v.action_dim = c.action_dim;
+  v.dt_s = c.dt_s;
+  v.actions = c.actions;
+  return v;
+}
+
 enum class Violation { kNone, kNonFinite, kOutsideWorkspace, kStepLimit, kGripperRange };
 
 /// Every limit finite, positive where it bounds motion, and min < max.
