@@ -9,11 +9,12 @@ std::string make_chat_request(const std::string& model, const std::string& promp
   nlohmann::json image_part = {{"type", "image_url"},
                                {"image_url", {{"url", "data:image/jpeg;base64," + jpeg_base64}}}};
   nlohmann::json text_part = {{"type", "text"}, {"text", prompt}};
-  nlohmann::json body = {{"model", model},
-                         {"temperature", 0},
-                         {"max_tokens", max_tokens},
-                         {"stream", false},
-                         {"messages", nlohmann::json::array({{{"role", "user"}, {"content", {image_part, text_part}}}})}};
+  nlohmann::json body = {
+      {"model", model},
+      {"temperature", 0},
+      {"max_tokens", max_tokens},
+      {"stream", false},
+      {"messages", nlohmann::json::array({{{"role", "user"}, {"content", {image_part, text_part}}}})}};
   return body.dump();
 }
 

@@ -55,13 +55,17 @@ std::string vlm_reply_text(vlm::ReplyFormat format, const PixelPoint& t, const s
                     static_cast<int>(std::lround(px)), static_cast<int>(std::lround(py)), pl.c_str());
       break;
     case vlm::ReplyFormat::kMolmo:  // percent with one decimal, as Molmo writes them
-      std::snprintf(buf, sizeof buf, "<point x=\"%.1f\" y=\"%.1f\" alt=\"%s\">%s</point>\n<point x=\"%.1f\" y=\"%.1f\" alt=\"%s\">%s</point>",
-                    tx / 10, ty / 10, tl.c_str(), tl.c_str(), px / 10, py / 10, pl.c_str(), pl.c_str());
+      std::snprintf(
+          buf, sizeof buf,
+          "<point x=\"%.1f\" y=\"%.1f\" alt=\"%s\">%s</point>\n<point x=\"%.1f\" y=\"%.1f\" alt=\"%s\">%s</point>",
+          tx / 10, ty / 10, tl.c_str(), tl.c_str(), px / 10, py / 10, pl.c_str(), pl.c_str());
       break;
     case vlm::ReplyFormat::kGeminiEr:
-      std::snprintf(buf, sizeof buf, "```json\n[\n  {\"point\": [%d, %d], \"label\": \"%s\"},\n  {\"point\": [%d, %d], \"label\": \"%s\"}\n]\n```",
-                    static_cast<int>(std::lround(ty)), static_cast<int>(std::lround(tx)), tl.c_str(),
-                    static_cast<int>(std::lround(py)), static_cast<int>(std::lround(px)), pl.c_str());
+      std::snprintf(
+          buf, sizeof buf,
+          "```json\n[\n  {\"point\": [%d, %d], \"label\": \"%s\"},\n  {\"point\": [%d, %d], \"label\": \"%s\"}\n]\n```",
+          static_cast<int>(std::lround(ty)), static_cast<int>(std::lround(tx)), tl.c_str(),
+          static_cast<int>(std::lround(py)), static_cast<int>(std::lround(px)), pl.c_str());
       break;
   }
   return buf;

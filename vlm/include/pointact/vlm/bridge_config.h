@@ -24,7 +24,7 @@ struct BridgeConfig {
   std::string ca_file;
   RetryPolicy retry;
   ReplyFormat format = ReplyFormat::kQwen3Vl;
-  std::string prompt;  ///< with {task}; "" = the format's default
+  std::string prompt;                                 ///< with {task}; "" = the format's default
   std::int64_t reground_interval_ns = 2'000'000'000;  ///< pointactd asking again: at most this often
   std::int64_t slow_ns = 5'000'000'000;               ///< a grounding slower than this sets health "slow"
   double health_rate_hz = 2;

@@ -11,7 +11,7 @@ namespace pointact::vlm {
 
 struct HttpRequest {
   std::string url;
-  std::string body;                  ///< POST body (JSON); empty with get = true
+  std::string body;  ///< POST body (JSON); empty with get = true
   bool get = false;
   std::vector<std::string> headers;  ///< "Name: value"
   long connect_timeout_ms = 2000;
@@ -24,11 +24,11 @@ struct HttpRequest {
 };
 
 struct HttpResponse {
-  int status = 0;          ///< HTTP status; 0 when no response arrived
+  int status = 0;  ///< HTTP status; 0 when no response arrived
   std::string body;
   bool transport_error = false;  ///< no complete response: refused, reset, timed out, truncated, TLS
   bool cancelled = false;
-  std::string error;       ///< libcurl's words for a transport error
+  std::string error;  ///< libcurl's words for a transport error
   std::int64_t latency_ns = 0;
 };
 
