@@ -36,11 +36,6 @@ bool oracle_region_pixel(const Scene& s, const Body& region, PixelPoint* out) {
 
 double pixel_to_normalized(double px, int size) { return (px + 0.5) / size * 1000.0; }
 
-std::string vlm_reply_json(const PixelPoint& t, const std::string& tl, const PixelPoint& p, const std::string& pl,
-                           int w, int h) {
-  return vlm_reply_text(vlm::ReplyFormat::kQwen3Vl, t, tl, p, pl, w, h);
-}
-
 std::string vlm_reply_text(vlm::ReplyFormat format, const PixelPoint& t, const std::string& tl, const PixelPoint& p,
                            const std::string& pl, int w, int h, double scale) {
   const double tx = scale * pixel_to_normalized(t.u, w), ty = scale * pixel_to_normalized(t.v, h);
@@ -82,17 +77,6 @@ VlmOutcome realistic_vlm(const VlmRealism& r, std::mt19937_64* rng, PixelPoint* 
   p->u += r.pixel_noise_px * g(*rng);
   p->v += r.pixel_noise_px * g(*rng);
   return VlmOutcome::kGood;
-}
-
-std::string malformed_reply(std::mt19937_64* rng) {
-  static const char* kReplies[] = {
-      "[{\"point_2d\": [512, 430], \"label\": \"red cube\", \"role\": \"target\"},",  // cut off
-      "The red cube is on the left of the table and the plate is on the right.",
-      "[{\"point_2d\": [512, 430], \"label\": \"red cube\", \"role\": \"target\"}]",  // no placement
-      "[{\"point_2d\": [512], \"role\": \"target\"}, {\"point_2d\": [700, 300], \"role\": \"placement\"}]",
-  };
-  std::uniform_int_distribution<int> pick(0, 3);
-  return kReplies[pick(*rng)];
 }
 
 }  // namespace pointact::rig

@@ -1,7 +1,7 @@
 // The paper's oracle grounding (method.md §1, issue 6): the target is the innermost pixel of its
 // instance mask (distance transform), a placement region is its 3D top centre projected into the image
-// (pointactd re-lifts it through depth). Answers in the VLM's contract: a JSON reply with points
-// normalised to [0, 1000], or, in "realistic" mode, with pixel noise, latency and broken replies.
+// (pointactd re-lifts it through depth). Answers in any of the VLM point formats, with pixel noise and
+// latency in "realistic" mode (broken replies are the stand-in server's faults).
 #pragma once
 
 #include <cstdint>
@@ -26,11 +26,9 @@ bool oracle_region_pixel(const Scene& scene, const Body& region, PixelPoint* out
 /// Pixel → the VLM's normalised coordinate (inverse of pointact's normalized_to_pixel).
 double pixel_to_normalized(double px, int size);
 
-/// The reply text a VLM answering the paper's prompt writes (a JSON array, fenced like Qwen does).
-std::string vlm_reply_json(const PixelPoint& target, const std::string& target_label, const PixelPoint& placement,
-                           const std::string& placement_label, int width, int height);
-/// The same answer in `format` (Qwen3-VL JSON, Molmo <point> markup in percent, Gemini Robotics-ER JSON
-/// with [y, x]); coordinates multiplied by `coord_scale` (a VLM answering for another image size).
+/// The reply text a VLM answering the grounding prompt writes, in `format` (Qwen3-VL JSON, Molmo <point> markup in
+/// percent, Gemini Robotics-ER JSON with [y, x]); coordinates multiplied by `coord_scale` (a VLM answering for another
+/// image size).
 std::string vlm_reply_text(vlm::ReplyFormat format, const PixelPoint& target, const std::string& target_label,
                            const PixelPoint& placement, const std::string& placement_label, int width, int height,
                            double coord_scale = 1.0);
@@ -46,7 +44,5 @@ enum class VlmOutcome { kGood, kMalformed, kMissing };
 
 /// Draws the outcome of one VLM call and perturbs the points (deterministic for the generator's state).
 VlmOutcome realistic_vlm(const VlmRealism& r, std::mt19937_64* rng, PixelPoint* target, PixelPoint* placement);
-/// A broken reply of the kinds VLMs produce (truncated JSON, prose, a missing role).
-std::string malformed_reply(std::mt19937_64* rng);
 
 }  // namespace pointact::rig
