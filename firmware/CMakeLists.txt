@@ -1,8 +1,15 @@
 # pointactd: the on-robot binary. Links no OpenCV and no EGL (DESIGN.md §2).
+# The service side of pointactd (systemd notify + progress watchdog, the update health gate), a library
+# so that tests/firmware exercises it directly.
+add_library(pointactd_service STATIC pointactd/sd_notify.cpp pointactd/health_gate.cpp)
+target_include_directories(pointactd_service PUBLIC pointactd)
+target_link_libraries(pointactd_service PUBLIC pointact::node pointact::dds pointact::pipeline PRIVATE pointact_warnings)
+
 add_executable(pointactd
   pointactd/main.cpp
   pointactd/dds_probe.cpp)
-target_link_libraries(pointactd PRIVATE pointact::node pointact::geometry CycloneDDS::ddsc pointact_warnings)
+target_link_libraries(pointactd PRIVATE pointactd_service pointact::node pointact::geometry CycloneDDS::ddsc
+                      pointact_warnings)
 target_compile_definitions(pointactd PRIVATE
   POINTACT_VERSION="${PROJECT_VERSION}" POINTACT_GIT_REVISION="${POINTACT_GIT_REVISION}")
 

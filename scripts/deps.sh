@@ -29,7 +29,8 @@ host_pkgs=(build-essential cmake ninja-build pkg-config file binutils
   libgtest-dev libgmock-dev libopencv-calib3d-dev libopencv-core-dev libopencv-contrib-dev
   libegl-dev libgles-dev libegl-mesa0 libgl1-mesa-dri libopencv-imgproc-dev libopencv-imgcodecs-dev
   python3 python3-numpy  # the independent NumPy reference of the head (tests/models)
-  clang-format clang-tidy)  # scripts/lint.sh (run by scripts/test.sh)
+  clang-format clang-tidy  # scripts/lint.sh (run by scripts/test.sh)
+  openssh-server openssh-client lintian)  # pointact-flash's tests (an sshd on 127.0.0.1) and the .deb check
 cross_pkgs=(g++-aarch64-linux-gnu binutils-aarch64-linux-gnu qemu-user-static)
 
 # arm64 packages unpacked into the sysroot: the same Debian builds the firmware links against on
@@ -40,6 +41,9 @@ sysroot_pkgs=(cyclonedds-dev libddsc0debian libcycloneddsidl0
   libyaml-cpp-dev libyaml-cpp0.7 libgtest-dev libgmock-dev
   libpng-dev libpng16-16 zlib1g-dev zlib1g libjpeg62-turbo-dev libjpeg62-turbo)
 sysroot_all_pkgs=(libeigen3-dev)  # Architecture: all
+# arm64 glibc for a minimal arm64 root file system in which scripts/check_deb.sh runs the arm64 .deb's
+# pointactd under qemu (the package carries everything else it needs).
+rootfs_pkgs=(libc6)
 
 if [[ $(id -u) != 0 ]]; then SUDO=sudo; else SUDO=; fi
 export DEBIAN_FRONTEND=noninteractive
@@ -109,5 +113,15 @@ if [[ $want_cross == 1 ]]; then
     done < <(find "$sysroot" -type l)
     echo "$want_stamp" > "$stamp"
     echo "deps: aarch64 sysroot ready ($sysroot)"
+  fi
+  rootfs_debs="$here/.deps/debs-aarch64-rootfs"
+  if [[ -n $(find "$rootfs_debs" -name 'libc6_*_arm64.deb' 2>/dev/null) ]]; then
+    echo "deps: arm64 glibc for the package check present ($rootfs_debs)"
+  else
+    apt_update_once
+    mkdir -p "$rootfs_debs" && chmod 777 "$rootfs_debs"
+    (cd "$rootfs_debs" && apt-get download -q "${rootfs_pkgs[@]/%/:arm64}" 2>&1 | grep -v 'unsandboxed' || true)
+    [[ -n $(find "$rootfs_debs" -name 'libc6_*_arm64.deb') ]] || { echo "deps: downloading libc6:arm64 failed" >&2; exit 1; }
+    echo "deps: arm64 glibc for the package check downloaded ($rootfs_debs)"
   fi
 fi

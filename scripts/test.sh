@@ -3,7 +3,8 @@
 #   1. x86-64 Debug build (preset dev), its ctest suite, then scripts/lint.sh (clang-format, clang-tidy);
 #   2. aarch64 cross build (preset aarch64) and its ctest suite under qemu-aarch64-static;
 #   3. the optimised host build (preset release) and the flashable install trees (presets static,
-#      static-aarch64), each preset built whole; pointactd --version from each tree.
+#      static-aarch64), each preset built whole; pointactd --version from each tree; the .deb of each
+#      (CPack) checked by scripts/check_deb.sh (contents, lintian, --self-check in a minimal root fs).
 # Options: --no-aarch64 (skip 2 and the aarch64 half of 3), --asan (also the ASan+UBSan suite).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -12,7 +13,7 @@ for a in "$@"; do
   case "$a" in
     --no-aarch64) aarch64=0 ;;
     --asan) asan=1 ;;
-    -h|--help) sed -n '2,8p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,9p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "test.sh: unknown option '$a' (see --help)" >&2; exit 2 ;;
   esac
 done
@@ -58,6 +59,8 @@ for preset in static $([[ $aarch64 == 1 ]] && echo static-aarch64); do
   if [[ $preset == static-aarch64 ]]; then run=(qemu-aarch64-static -L /usr/aarch64-linux-gnu); else run=(); fi
   echo "$tree: $(ls "$tree/lib" | tr '\n' ' ')"
   env -u LD_LIBRARY_PATH "${run[@]}" "$tree/bin/pointactd" --version
+  (cd "build/$preset" && cpack --config CPackConfig.cmake >/dev/null)
+  scripts/check_deb.sh "build/$preset/packages/pointact_$(awk '$1 == "version" {print $2}' "$tree/share/pointact/BUILD_INFO")_$(awk '$1 == "arch" {print $2}' "$tree/share/pointact/BUILD_INFO").deb"
 done
 
 step "all tests passed"

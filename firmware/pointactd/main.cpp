@@ -1,21 +1,27 @@
 // pointactd: the on-robot pointact daemon. `--config FILE` runs the control loop over DDS until
-// SIGINT/SIGTERM; `--check` validates config, calibration and model and exits; `--self-check` checks
-// the geometry chain and that Cyclone DDS starts.
+// SIGINT/SIGTERM (a systemd Type=notify service with a progress watchdog when $NOTIFY_SOCKET is set);
+// `--check` validates config, calibration and model and exits; `--wait-healthy` is an update's health
+// gate; `--self-check` checks the geometry chain and that Cyclone DDS starts.
 #include <dds/version.h>
+#include <unistd.h>
 
 #include <atomic>
+#include <chrono>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <string>
 #include <string_view>
+#include <thread>
 
 #include "dds_probe.h"
+#include "health_gate.h"
 #include "pointact/core/cli.h"
 #include "pointact/geometry/calibration_file.h"
 #include "pointact/geometry/self_check.h"
 #include "pointact/node/node.h"
+#include "sd_notify.h"
 
 namespace {
 
@@ -35,6 +41,13 @@ void print_usage(std::FILE* out) {
                "  --config FILE            run the control loop with this config (see pointactd.yaml)\n"
                "  --check                  with --config: load and validate config, calibration and model,\n"
                "                           print a summary, exit 0 if all are usable, 1 if not\n"
+               "  --wait-healthy SECONDS   with --config: wait for the running pointactd's Health on the\n"
+               "                           config's DDS domain to be ok (an update's health gate); exit 0\n"
+               "                           if it was, 1 if not within SECONDS\n"
+               "  --healthy-for SECONDS    with --wait-healthy: how long Health must stay ok (default 3)\n"
+               "  --allow-reasons LIST     with --wait-healthy: hold reasons that still count as healthy,\n"
+               "                           comma-separated (an idle robot: instruction_missing,\n"
+               "                           grounding_missing); default none\n"
                "  --self-check             check the camera geometry chain on synthetic data and that\n"
                "                           Cyclone DDS starts (loopback only); exit 0 if all pass\n"
                "  --calibration FILE       with --self-check: also load and validate FILE and print it\n"
@@ -42,6 +55,9 @@ void print_usage(std::FILE* out) {
                "  --version                print version, build and architecture\n"
                "  --help                   show this help\n"
                "\n"
+               "\n"
+               "Under systemd (Type=notify) pointactd sends READY=1 once the control loop ticks and\n"
+               "WATCHDOG=1 only while it keeps ticking, so WatchdogSec= restarts a stalled loop.\n"
                "Exit status: 0 success, 1 a check failed, 2 usage error.\n");
 }
 
@@ -89,15 +105,40 @@ int self_check(const std::string& calibration_path, int domain) {
 std::atomic<bool> g_stop{false};
 void on_signal(int) { g_stop.store(true); }
 
-int run_config(const std::string& path, bool check_only) {
+int run_config(const std::string& path, bool check_only, const pointact::firmware::HealthGate* gate) {
   pointact::node::NodeConfig cfg;
   if (const pointact::Status loaded = pointact::node::load_node_config(path, &cfg); !loaded.is_ok()) {
     std::fprintf(stderr, "pointactd: config: %s\n", loaded.message());
     return 1;
   }
+  if (gate != nullptr) return pointact::firmware::wait_healthy(cfg, *gate);
+  // systemd's notify socket before the node exists, so a broken one is reported before anything runs.
+  pointact::firmware::NotifySocket notify_socket;
+  if (const pointact::Status st = pointact::firmware::open_notify_socket(std::getenv("NOTIFY_SOCKET"), &notify_socket);
+      !st.is_ok()) {
+    std::fprintf(stderr, "pointactd: %s\n", st.message());
+    return 1;
+  }
+  const std::int64_t ping_ns =
+      pointact::firmware::watchdog_ping_period_ns(std::getenv("WATCHDOG_USEC"), std::getenv("WATCHDOG_PID"), getpid());
   std::string summary;
   std::unique_ptr<pointact::node::Node> node;
+  // Loading a large model can outlast WatchdogSec; the load is bounded by TimeoutStartSec instead.
+  std::atomic<bool> loaded{false};
+  std::thread loading_pinger;
+  if (notify_socket.fd >= 0 && ping_ns > 0 && !check_only) {
+    loading_pinger = std::thread([&] {
+      while (!loaded.load()) {
+        pointact::firmware::notify(notify_socket, "WATCHDOG=1\nSTATUS=loading model and calibration");
+        for (std::int64_t t = 0; t < ping_ns && !loaded.load(); t += 5'000'000) {
+          std::this_thread::sleep_for(std::chrono::milliseconds(5));
+        }
+      }
+    });
+  }
   const pointact::Status st = pointact::node::Node::create(cfg, &node, &summary);
+  loaded.store(true);
+  if (loading_pinger.joinable()) loading_pinger.join();
   if (!st.is_ok()) {
     std::fprintf(stderr, "pointactd: %s\n", st.message());
     return 1;
@@ -113,8 +154,21 @@ int run_config(const std::string& path, bool check_only) {
   sigemptyset(&sa.sa_mask);
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
-  std::fprintf(stderr, "pointactd: running (SIGINT or SIGTERM stops)\n");
+  std::fprintf(stderr, "pointactd: running (SIGINT or SIGTERM stops)%s\n",
+               notify_socket.fd < 0 ? "" : (ping_ns > 0 ? "; systemd notify with watchdog" : "; systemd notify"));
+  std::atomic<bool> watchdog_stop{false};
+  pointact::firmware::ProgressWatchdogStats watchdog_stats;
+  std::thread watchdog;
+  if (notify_socket.fd >= 0) {
+    watchdog = std::thread([&] {
+      pointact::firmware::run_progress_watchdog(notify_socket, node->stats().ticks, ping_ns, watchdog_stop,
+                                                &watchdog_stats);
+    });
+  }
   const int rc = node->run(&g_stop);
+  watchdog_stop.store(true);
+  if (watchdog.joinable()) watchdog.join();
+  pointact::firmware::close_notify_socket(&notify_socket);
   double p50 = 0, p50m = 0, p50h = 0, p50n = 0, p99 = 0, p99m = 0, p99h = 0, p99n = 0;
   node->latency_us(50, &p50, &p50m, &p50h, &p50n);
   node->latency_us(99, &p99, &p99m, &p99h, &p99n);
@@ -131,7 +185,9 @@ int run_config(const std::string& path, bool check_only) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  bool run_self_check = false, check_only = false;
+  bool run_self_check = false, check_only = false, wait_gate = false;
+  pointact::firmware::HealthGate gate;
+  bool gate_options = false;
   std::string calibration_path, config_path;
   int domain = 0;
   for (int i = 1; i < argc; ++i) {
@@ -155,6 +211,20 @@ int main(int argc, char** argv) {
       check_only = true;
     } else if (arg == "--self-check") {
       run_self_check = true;
+    } else if (arg == "--wait-healthy") {
+      wait_gate = true;
+      gate.timeout_s = pointact::core::number_arg("pointactd", "--wait-healthy", value("--wait-healthy"), 0.1, 3600);
+    } else if (arg == "--healthy-for") {
+      gate_options = true;
+      gate.healthy_for_s = pointact::core::number_arg("pointactd", "--healthy-for", value("--healthy-for"), 0, 600);
+    } else if (arg == "--allow-reasons") {
+      gate_options = true;
+      if (const pointact::Status st =
+              pointact::firmware::parse_reason_list(value("--allow-reasons"), &gate.allowed_reasons);
+          !st.is_ok()) {
+        std::fprintf(stderr, "pointactd: --allow-reasons: %s\n", st.message());
+        return 2;
+      }
     } else if (arg == "--calibration") {
       calibration_path = value("--calibration");
     } else if (arg == "--dds-domain") {
@@ -164,15 +234,23 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
+  if (gate_options && !wait_gate) {
+    std::fprintf(stderr, "pointactd: --healthy-for and --allow-reasons are only used with --wait-healthy\n");
+    return 2;
+  }
   if (!config_path.empty()) {
     if (run_self_check || !calibration_path.empty()) {
       std::fprintf(stderr, "pointactd: --config does not combine with --self-check/--calibration (see --help)\n");
       return 2;
     }
-    return run_config(config_path, check_only);
+    if (check_only && wait_gate) {
+      std::fprintf(stderr, "pointactd: --check and --wait-healthy are separate steps (see --help)\n");
+      return 2;
+    }
+    return run_config(config_path, check_only, wait_gate ? &gate : nullptr);
   }
-  if (check_only) {
-    std::fprintf(stderr, "pointactd: --check needs --config FILE\n");
+  if (check_only || wait_gate) {
+    std::fprintf(stderr, "pointactd: %s needs --config FILE\n", check_only ? "--check" : "--wait-healthy");
     return 2;
   }
   if (!run_self_check) {

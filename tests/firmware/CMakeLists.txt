@@ -90,3 +90,6 @@ pointact_arm_cli_test(pointact_arm_check_unknown_key 1 "executor.watchdog" --con
 # A short run with nothing publishing: it starts, paces, and stops by itself with a summary.
 pointact_arm_cli_test(pointact_arm_runs_and_stops 0 "\"period_us\".*\"final_state\": \"no_pose\""
                       --config ${_arm_example} --dds-domain 84 --duration-s 0.5)
+
+# pointactd's service side: systemd notify, the progress watchdog, the health gate's filter.
+pointact_test(sd_notify_test SOURCES sd_notify_test.cpp DEPS pointactd_service)
