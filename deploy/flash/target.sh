@@ -13,7 +13,7 @@ set -euo pipefail
 shopt -s inherit_errexit
 
 root="${POINTACT_ROOT:-/opt/pointact}"
-restart_cmd="${POINTACT_RESTART:-systemctl restart pointactd.service}"
+restart_cmd="${POINTACT_RESTART:-systemctl reset-failed pointactd.service 2>/dev/null; systemctl restart pointactd.service}"
 health_timeout="${POINTACT_HEALTH_TIMEOUT:-60}"
 healthy_for="${POINTACT_HEALTHY_FOR:-3}"
 allow_reasons="${POINTACT_ALLOW_REASONS:-none}"
@@ -118,7 +118,10 @@ cmd_install() {
   find "$root/incoming" -mindepth 1 -maxdepth 1 ! -name "$v.tar.gz" -exec rm -rf {} + 2>/dev/null || true
   [[ -f $tar ]] || fail "install: $tar missing (upload incomplete)"
   local staging="$root/incoming/$v.d"
-  verify_archive "$tar" "$root/trust/bundle-signing.pub" "$staging"
+  if ! (verify_archive "$tar" "$root/trust/bundle-signing.pub" "$staging"); then
+    rm -rf "$staging" "$staging.meta" "$tar"  # a refused upload is not kept
+    exit 1
+  fi
   local arch
   arch=$(manifest_field "$staging" arch)
   if [[ $arch != "$(deb_arch)" ]]; then
@@ -144,7 +147,18 @@ cmd_check() {
   local slot="$root/releases/$1"
   [[ -d $slot ]] || fail "check: release $1 is not installed"
   "$slot/bin/pointactd" --config "$slot/config/pointactd.yaml" --check 2>&1 | sed 's/^/  robot: /'
-  return "${PIPESTATUS[0]}"
+  local rc="${PIPESTATUS[0]}"
+  ((rc == 0)) || return "$rc"
+  # The gate's own options, by the binary that will use them (a misspelt reason must not cause a rollback):
+  # a 0.1 s gate fails for lack of Health (1); only a usage error (2) counts here.
+  local out
+  out=$("$slot/bin/pointactd" --config "$slot/config/pointactd.yaml" --wait-healthy 0.1 --healthy-for "$healthy_for" \
+    --allow-reasons "$allow_reasons" 2>&1) || rc=$?
+  if ((rc == 2)); then
+    echo "$out" | sed 's/^/  robot: /' >&2
+    fail "check: the health gate options are refused (--healthy-for $healthy_for --allow-reasons $allow_reasons)"
+  fi
+  return 0
 }
 
 restart_service() {
