@@ -32,20 +32,20 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/ab/pointactd.service DESTINATION share
 install(PROGRAMS flash/pointact-flash DESTINATION bin COMPONENT firmware)
 install(PROGRAMS flash/target.sh DESTINATION share/pointact/flash COMPONENT firmware)
 
-# The .deb: the firmware tree under /usr/lib/pointact plus these absolute paths (component deb, never
-# part of a plain `cmake --install --component firmware`).
-install(FILES ${CMAKE_CURRENT_BINARY_DIR}/deb/pointactd.service DESTINATION /lib/systemd/system COMPONENT deb)
-install(FILES ${PROJECT_SOURCE_DIR}/firmware/pointactd/pointactd.yaml DESTINATION /etc/pointact COMPONENT deb)
-install(FILES deb/copyright DESTINATION /usr/share/doc/pointact COMPONENT deb)
+# The .deb: the firmware tree under /usr/lib/pointact plus these absolute paths (component deb,
+# EXCLUDE_FROM_ALL: a plain `cmake --install` never writes into this machine's /etc or /lib).
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/deb/pointactd.service DESTINATION /lib/systemd/system COMPONENT deb EXCLUDE_FROM_ALL)
+install(FILES ${PROJECT_SOURCE_DIR}/firmware/pointactd/pointactd.yaml DESTINATION /etc/pointact COMPONENT deb EXCLUDE_FROM_ALL)
+install(FILES deb/copyright DESTINATION /usr/share/doc/pointact COMPONENT deb EXCLUDE_FROM_ALL)
 set(_changelog ${CMAKE_CURRENT_BINARY_DIR}/deb/changelog.gz)  # a native package: changelog.gz
 add_custom_command(OUTPUT ${_changelog}
                    COMMAND gzip -9n -c ${CMAKE_CURRENT_SOURCE_DIR}/deb/changelog > ${_changelog}
                    DEPENDS deb/changelog VERBATIM)
 add_custom_target(pointact_deb_changelog ALL DEPENDS ${_changelog})
-install(FILES ${_changelog} DESTINATION /usr/share/doc/pointact COMPONENT deb)
+install(FILES ${_changelog} DESTINATION /usr/share/doc/pointact COMPONENT deb EXCLUDE_FROM_ALL)
 configure_file(deb/lintian-overrides.in ${CMAKE_CURRENT_BINARY_DIR}/deb/lintian-overrides @ONLY)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/deb/lintian-overrides DESTINATION /usr/share/lintian/overrides RENAME pointact
-        COMPONENT deb)
+        COMPONENT deb EXCLUDE_FROM_ALL)
 
 set(CPACK_GENERATOR DEB)
 set(CPACK_PACKAGE_NAME pointact)

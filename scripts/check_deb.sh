@@ -27,9 +27,11 @@ for s in postinst prerm postrm; do dpkg-deb --ctrl-tarfile "$deb" | tar -tf - | 
 echo "check_deb: contents ok (tree in /usr/lib/pointact, conffile /etc/pointact/pointactd.yaml, unit, maintainer scripts)"
 
 if command -v lintian >/dev/null; then
-  lint=$(lintian --tag-display-limit 0 "$deb" 2>&1 | grep -v 'running with root privileges' || true)
-  if grep -qE '^[EW]: ' <<< "$lint"; then
-    echo "$lint" >&2
+  lint_rc=0
+  lint=$(lintian --fail-on error,warning --tag-display-limit 0 "$deb" 2>&1) || lint_rc=$?
+  lint=$(grep -v 'running with root privileges' <<< "$lint" || true)
+  if ((lint_rc != 0)) || grep -qE '^[EW]: ' <<< "$lint"; then
+    echo "$lint (lintian exit status $lint_rc)" >&2
     fail "lintian reports errors or warnings (fix them, or override in deploy/deb/lintian-overrides with the reason)"
   fi
   echo "check_deb: lintian clean (errors and warnings; overrides with reasons in deploy/deb/lintian-overrides)${lint:+; notes:}"

@@ -35,10 +35,23 @@ release_of() {  # the version a link points at, "" if none
   basename "$(readlink "$l")"
 }
 
-set_link() {  # set_link NAME VERSION|"" : atomic switch by rename(2)
-  if [[ -z $2 ]]; then rm -f "$root/$1"; return; fi
-  ln -sfn "releases/$2" "$root/.$1.new"
-  mv -Tf "$root/.$1.new" "$root/$1"
+set_link() {  # set_link NAME VERSION|"" : atomic switch by rename(2), on disk before it returns
+  if [[ -z $2 ]]; then rm -f "$root/$1" || return 1; sync -f "$root" 2>/dev/null || sync; return 0; fi
+  ln -sfn "releases/$2" "$root/.$1.new" || return 1
+  mv -Tf "$root/.$1.new" "$root/$1" || return 1
+  sync -f "$root" 2>/dev/null || sync
+  [[ $(release_of "$1") == "$2" ]]
+}
+
+# The pointactd processes running the binary of release $1 (by /proc/PID/exe), space separated.
+release_pids() {
+  local exe want out="" p
+  want=$(readlink -f "$root/releases/$1/bin/pointactd")
+  for p in /proc/[0-9]*; do
+    exe=$(readlink -f "$p/exe" 2>/dev/null) || continue
+    [[ $exe != "$want" ]] || out+="${p#/proc/} "
+  done
+  echo "$out"
 }
 
 deb_arch() {
@@ -69,9 +82,17 @@ verify_archive() {
   [[ $(head -1 "$m") == "pointact-bundle 1" ]] || fail "verify: unknown bundle format '$(head -1 "$m")'"
 
   # The listing: only names MANIFEST holds, only files, folders and links.
+  # Every MANIFEST line has a known shape (a malformed line must not slip past the checks below).
+  local bad_line
+  bad_line=$(awk 'NR > 1 && !($1 == "file" && NF == 4 && $2 ~ /^[0-9a-f]+$/ && length($2) == 64 && $3 ~ /^(755|644|640)$/) &&
+    !($1 == "dir" && NF == 3 && $2 == "755") && !($1 == "link" && NF == 3) &&
+    !($1 ~ /^(version|git|arch|multiarch|created|model_sha256|model_source_sha256|calibration_sha256|calibration_provenance|security)$/) {
+      print NR ": " $0; exit}' "$m")
+  [[ -z $bad_line ]] || fail "verify: MANIFEST line $bad_line is malformed (or a mode other than 755/644/640)"
   local listing expected
   listing=$(tar -tzvf "$bundle" 2>/dev/null) || fail "verify: $(basename "$bundle") is truncated or corrupt (tar cannot list it)"
   if grep -qvE '^[-dl]' <<< "$listing"; then fail "verify: the archive holds something other than files, folders and links"; fi
+  if grep -E ' MANIFEST(\.sig)?$' <<< "$listing" | grep -qv '^-'; then fail "verify: MANIFEST or MANIFEST.sig is not a regular file"; fi
   expected=$( (echo MANIFEST; echo MANIFEST.sig; awk '$1 == "file" {print $4} $1 == "dir" {print $3} $1 == "link" {print $3}' "$m") | sort)
   local names
   names=$(tar -tzf "$bundle" | sed -e 's#^\./##' -e 's#/$##' | grep -v '^$' | sort)
@@ -84,16 +105,18 @@ verify_archive() {
 
   tar -xzpf "$bundle" -C "$dest" --no-same-owner 2>/dev/null || fail "verify: unpacking $(basename "$bundle") failed (truncated?)"
   # Every hash in one sha256sum, every mode and link in one find (a process per file is slow here).
-  local bad=0 n problems
+  local bad=0 n problems checked ok_count
   n=$(grep -c '^file ' "$m")
-  problems=$(cd "$dest" && awk '$1 == "file" {print $2 "  " $4}' "$m" | sha256sum -c 2>/dev/null | grep -v ': OK$' |
-    sed 's/: FAILED.*$//; s/^/HASH MISMATCH: /' || true)
+  checked=$(cd "$dest" && awk '$1 == "file" {print $2 "  " $4}' "$m" | sha256sum -c 2>/dev/null || true)
+  ok_count=$(grep -c ': OK$' <<< "$checked" || true)
+  problems=$(grep -v ': OK$' <<< "$checked" | grep -v '^$' | sed 's/: FAILED.*$//; s/^/HASH MISMATCH: /' || true)
+  ((ok_count == n)) || [[ -n $problems ]] || problems="only $ok_count of $n files could be checked"
   local actual expected_meta
   actual=$(cd "$dest" && find . -mindepth 1 ! -path ./MANIFEST ! -path ./MANIFEST.sig \( \( -type l -printf 'link %l %P\n' \) -o \
     \( -type d -printf 'dir %m %P\n' \) -o \( -type f -printf 'file %m %P\n' \) -o -printf 'other - %P\n' \) | LC_ALL=C sort -k3)
   expected_meta=$(awk '$1 == "file" {print "file", $3, $4; next} $1 == "dir" || $1 == "link" {print}' "$m" | LC_ALL=C sort -k3)
   if [[ $actual != "$expected_meta" ]]; then
-    problems+=$'\n'$(diff <(echo "$expected_meta") <(echo "$actual") | awk '/^>/ {print "unpacked as: " $2 " " $3 " " $4} /^</ {print "MANIFEST says: " $2 " " $3 " " $4}' | head -6)
+    problems+=$'\n'$(diff <(echo "$expected_meta") <(echo "$actual") | awk '/^>/ {print "unpacked as: " $2 " " $3 " " $4} /^</ {print "MANIFEST says: " $2 " " $3 " " $4}' | head -6 || true)
   fi
   if awk '$1 == "link" && ($2 ~ /^\// || $2 ~ /\.\./) {found = 1} END {exit !found}' "$m"; then
     problems+=$'\n'"a link in MANIFEST leaves the tree"
@@ -114,8 +137,9 @@ manifest_field() { awk -v k="$2" '$1 == k {sub(/^[^ ]+ /, ""); print; exit}' "$1
 cmd_install() {
   local v="$1" slot="$root/releases/$1" tar="$root/incoming/$1.tar.gz"
   lock
-  # Leftovers of interrupted pushes (never a release slot).
-  find "$root/incoming" -mindepth 1 -maxdepth 1 ! -name "$v.tar.gz" -exec rm -rf {} + 2>/dev/null || true
+  # Leftovers of interrupted pushes: this version's, and any older than 30 minutes (a push to this robot
+  # from another workstation may be uploading right now).
+  find "$root/incoming" -mindepth 1 -maxdepth 1 ! -name "$v.tar.gz" \( -name "$v.*" -o -mmin +30 \) -exec rm -rf {} + 2>/dev/null || true
   [[ -f $tar ]] || fail "install: $tar missing (upload incomplete)"
   local staging="$root/incoming/$v.d"
   if ! (verify_archive "$tar" "$root/trust/bundle-signing.pub" "$staging"); then
@@ -123,6 +147,10 @@ cmd_install() {
     exit 1
   fi
   local arch
+  if [[ $(manifest_field "$staging" version) != "$v" ]]; then
+    rm -rf "$staging" "$tar"
+    fail "install: the signed MANIFEST says version $(manifest_field "$staging" version), the upload was named $v"
+  fi
   arch=$(manifest_field "$staging" arch)
   if [[ $arch != "$(deb_arch)" ]]; then
     rm -rf "$staging" "$tar"
@@ -140,6 +168,7 @@ cmd_install() {
   mv -T "$staging" "$slot"
   touch "$slot"  # the install time orders releases (tar restored the build's times)
   rm -f "$tar"
+  sync -f "$slot" 2>/dev/null || sync  # on disk before anything can switch to it
   say "install: $slot"
 }
 
@@ -148,7 +177,12 @@ cmd_check() {
   [[ -d $slot ]] || fail "check: release $1 is not installed"
   "$slot/bin/pointactd" --config "$slot/config/pointactd.yaml" --check 2>&1 | sed 's/^/  robot: /'
   local rc="${PIPESTATUS[0]}"
-  ((rc == 0)) || return "$rc"
+  if ((rc != 0)); then
+    # A release that fails its check was never switched to: its slot goes, so a fixed bundle of the same
+    # version can be pushed.
+    if [[ $(release_of current) != "$1" && $(release_of previous) != "$1" ]]; then rm -rf "${slot:?}"; fi
+    return "$rc"
+  fi
   # The gate's own options, by the binary that will use them (a misspelt reason must not cause a rollback):
   # a 0.1 s gate fails for lack of Health (1); only a usage error (2) counts here.
   local out
@@ -167,6 +201,17 @@ restart_service() {
   return "${PIPESTATUS[0]}"
 }
 
+running_check() {  # running_check VERSION: its pointactd is running (within 5 s of a restart)
+  local pids i
+  for i in $(seq 50); do
+    pids=$(release_pids "$1")
+    if [[ -n $pids ]]; then say "running: release $1's pointactd is pid ${pids% }"; return 0; fi
+    sleep 0.1
+  done
+  say "running: no process runs $root/releases/$1/bin/pointactd"
+  return 1
+}
+
 health_gate() {  # health_gate VERSION: 0 if its pointactd came up healthy
   local slot="$root/releases/$1"
   "$slot/bin/pointactd" --config "$slot/config/pointactd.yaml" --wait-healthy "$health_timeout" \
@@ -178,14 +223,18 @@ health_gate() {  # health_gate VERSION: 0 if its pointactd came up healthy
 # 1 failed with nothing to go back to.
 switch_to() {
   local from="$1" to="$2" prev_before="$3" action="$4"
-  set_link current "$to"
-  [[ -z $from || $from == "$to" ]] || set_link previous "$from"
+  set_link current "$to" || { log_history "$action ${from:-none} -> $to FAILED (cannot switch current)"; fail "switch: cannot switch current to $to (disk full? read-only?); still on ${from:-none}"; }
+  if [[ -n $from && $from != "$to" ]]; then set_link previous "$from" || say "switch: cannot set previous -> $from"; fi
   say "switch: current -> $to${from:+ (was $from)}"
   local why=""
   if ! restart_service; then
     why="the restart command failed"
+  elif ! running_check "$to"; then
+    why="release $to's pointactd is not running after the restart"
   elif ! health_gate "$to"; then
     why="health gate failed"
+  elif ! running_check "$to"; then
+    why="release $to's pointactd stopped during the health gate"
   fi
   if [[ -z $why ]]; then
     log_history "$action ${from:-none} -> $to ok"
@@ -195,7 +244,7 @@ switch_to() {
   if [[ -z $from || $from == "$to" ]]; then
     log_history "$action ${from:-none} -> $to FAILED ($why; no previous release to go back to)"
     say "switch: $why and there is no previous release to go back to: the robot stays on $to"
-    return 1
+    return 4
   fi
   say "rollback: $why; switching back to $from"
   set_link current "$from"
@@ -203,6 +252,8 @@ switch_to() {
   local back="healthy again"
   if ! restart_service; then
     back="restart of $from FAILED too"
+  elif ! running_check "$from"; then
+    back="$from's pointactd is NOT running either"
   elif ! health_gate "$from"; then
     back="$from is NOT healthy either: check the robot's peers (pointactd Health)"
   fi
@@ -224,7 +275,7 @@ cmd_activate() {
   prev=$(release_of previous)
   local rc=0
   switch_to "$cur" "$v" "$prev" push || rc=$?
-  if ((rc == 0)); then prune_releases || say "prune: failed (harmless: releases left in place)"; fi
+  if ((rc == 0 || rc == 3)); then prune_releases || say "prune: failed (harmless: releases left in place)"; fi
   return "$rc"
 }
 

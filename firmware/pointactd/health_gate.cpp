@@ -87,6 +87,7 @@ int wait_healthy(const node::NodeConfig& cfg, const HealthGate& gate) {
   msgs::Health h{};
   std::int64_t streak_since = -1;  // monotonic time of the first acceptable sample of the current streak
   std::uint64_t streak_ticks = 0;
+  std::int64_t last_sample_mono = 0;
   std::uint64_t samples = 0;
   char last[640] = "none";
   while (core::monotonic_ns() - mono_start < timeout_ns) {
@@ -104,7 +105,10 @@ int wait_healthy(const node::NodeConfig& cfg, const HealthGate& gate) {
         streak_since = -1;
         continue;
       }
-      if (streak_since >= 0 && h.ticks <= streak_ticks) streak_since = -1;  // the loop is not ticking
+      // A streak needs ticks advancing and Health arriving: a gap of more than 1 s (5 samples at the
+      // default rate) starts it again.
+      if (streak_since >= 0 && (h.ticks <= streak_ticks || mono - last_sample_mono > 1'000'000'000)) streak_since = -1;
+      last_sample_mono = mono;
       if (streak_since < 0) streak_since = mono;
       streak_ticks = h.ticks;
       if (mono - streak_since >= hold_ns && h.ticks > 0) {

@@ -123,22 +123,9 @@ int run_config(const std::string& path, bool check_only, const pointact::firmwar
       pointact::firmware::watchdog_ping_period_ns(std::getenv("WATCHDOG_USEC"), std::getenv("WATCHDOG_PID"), getpid());
   std::string summary;
   std::unique_ptr<pointact::node::Node> node;
-  // Loading a large model can outlast WatchdogSec; the load is bounded by TimeoutStartSec instead.
-  std::atomic<bool> loaded{false};
-  std::thread loading_pinger;
-  if (notify_socket.fd >= 0 && ping_ns > 0 && !check_only) {
-    loading_pinger = std::thread([&] {
-      while (!loaded.load()) {
-        pointact::firmware::notify(notify_socket, "WATCHDOG=1\nSTATUS=loading model and calibration");
-        for (std::int64_t t = 0; t < ping_ns && !loaded.load(); t += 5'000'000) {
-          std::this_thread::sleep_for(std::chrono::milliseconds(5));
-        }
-      }
-    });
-  }
+  // No WATCHDOG=1 before READY=1: systemd arms the watchdog on the first ping, and start-up (model load,
+  // camera start) is bounded by TimeoutStartSec instead.
   const pointact::Status st = pointact::node::Node::create(cfg, &node, &summary);
-  loaded.store(true);
-  if (loading_pinger.joinable()) loading_pinger.join();
   if (!st.is_ok()) {
     std::fprintf(stderr, "pointactd: %s\n", st.message());
     return 1;
@@ -216,7 +203,7 @@ int main(int argc, char** argv) {
       gate.timeout_s = pointact::core::number_arg("pointactd", "--wait-healthy", value("--wait-healthy"), 0.1, 3600);
     } else if (arg == "--healthy-for") {
       gate_options = true;
-      gate.healthy_for_s = pointact::core::number_arg("pointactd", "--healthy-for", value("--healthy-for"), 0, 600);
+      gate.healthy_for_s = pointact::core::number_arg("pointactd", "--healthy-for", value("--healthy-for"), 0.1, 600);
     } else if (arg == "--allow-reasons") {
       gate_options = true;
       if (const pointact::Status st =

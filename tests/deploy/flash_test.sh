@@ -72,6 +72,9 @@ setup() {
   mkdir -p "$work/extra" && tar -xzf "$work/bundles/b.tar.gz" -C "$work/extra" && echo evil > "$work/extra/bin/evil"
   (cd "$work/extra" && tar -cf - MANIFEST MANIFEST.sig bin lib share config | gzip -1 > "$work/bundles/extra.tar.gz")
   head -c 300000 "$work/bundles/b.tar.gz" > "$work/bundles/truncated.tar.gz"
+  # Mode: pointactd made world-writable after signing (hashes unchanged).
+  mkdir -p "$work/mode" && tar -xzf "$work/bundles/b.tar.gz" -C "$work/mode" && chmod 777 "$work/mode/bin/pointactd"
+  (cd "$work/mode" && tar -cf - MANIFEST MANIFEST.sig bin lib share config | gzip -1 > "$work/bundles/mode.tar.gz")
 
   echo "setup: sshd on 127.0.0.1"
   ssh-keygen -q -t ed25519 -N '' -f "$work/ssh/host_key"
@@ -120,7 +123,8 @@ robot_with_a() {
   # shellcheck disable=SC2046
   "$flash" trust --target "$user_at" --root "$robot" --pubkey "$work/keys/bundle-signing.pub" $(ssh_opts) > "$work/$case_name.trust.log" 2>&1 ||
     { cat "$work/$case_name.trust.log" >&2; fail "trust failed"; }
-  push "$work/bundles/a.tar.gz" "$work/$case_name.a.log" || { cat "$work/$case_name.a.log" >&2; fail "push of release a failed"; }
+  push "$work/bundles/a.tar.gz" "$work/$case_name.a.log" --pubkey "$work/keys/bundle-signing.pub" ||
+    { cat "$work/$case_name.a.log" >&2; fail "push of release a failed"; }
   [[ $(readlink "$robot/current") == releases/1.0.0-a ]] || fail "current is not release a after its push"
 }
 
@@ -155,7 +159,7 @@ case_bundle_verify() {
   expect_in "$log" "signature good, [0-9]+ files match" "good verify"
   local bad want
   for bad in tampered:"HASH MISMATCH: config/model.safetensors" other_key:"BAD SIGNATURE" extra:"not in MANIFEST: bin/evil" \
-    truncated:"truncated|corrupt|not a pointact bundle"; do
+    truncated:"truncated|corrupt|not a pointact bundle" mode:"unpacked as: file 777 bin/pointactd"; do
     want="${bad#*:}"
     if "$flash" verify "$work/bundles/${bad%%:*}.tar.gz" --pubkey "$pub" > "$log" 2>&1; then fail "${bad%%:*} bundle verified"; fi
     expect_in "$log" "$want" "${bad%%:*} bundle"
@@ -166,7 +170,9 @@ case_bundle_verify() {
 case_push_good() {
   robot_with_a
   local log="$work/push_good.a.log"
+  expect_in "$log" "\[1/6\] verify here" "step 1 with --pubkey"
   expect_in "$log" "\[4/6\] verify on the robot" "step 4"
+  expect_in "$log" "running: release 1.0.0-a's pointactd is pid [0-9]+" "the running binary checked"
   expect_in "$log" "signature good" "robot-side verification"
   expect_in "$log" "check passed" "pointactd --check from the slot"
   expect_in "$log" "health gate: passed" "health gate"

@@ -9,7 +9,9 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstddef>
 #include <cstdio>
+#include <cstring>
 #include <string>
 #include <thread>
 #include <vector>
@@ -80,6 +82,27 @@ TEST(SdNotify, AMessageReachesTheSocket) {
   close_notify_socket(&s);
 }
 
+TEST(SdNotify, AnAbstractSocketNameIsSentWithoutItsAt) {
+  const std::string name = "pointact_notify_test_" + std::to_string(getpid());
+  const int fd = ::socket(AF_UNIX, SOCK_DGRAM, 0);
+  sockaddr_un a{};
+  a.sun_family = AF_UNIX;
+  std::memcpy(a.sun_path + 1, name.data(), name.size());  // sun_path[0] = 0: the abstract namespace
+  ASSERT_EQ(::bind(fd, reinterpret_cast<sockaddr*>(&a),
+                   static_cast<socklen_t>(offsetof(sockaddr_un, sun_path) + 1 + name.size())),
+            0);
+  timeval tv{1, 0};
+  ::setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+  NotifySocket s;
+  ASSERT_TRUE(open_notify_socket(("@" + name).c_str(), &s).is_ok());
+  EXPECT_TRUE(notify(s, "READY=1"));
+  char buf[64];
+  const ssize_t n = ::recv(fd, buf, sizeof buf, 0);
+  EXPECT_EQ(std::string(buf, n > 0 ? static_cast<std::size_t>(n) : 0), "READY=1");
+  close_notify_socket(&s);
+  ::close(fd);
+}
+
 TEST(SdNotify, WatchdogPeriodIsHalfOfWatchdogUsecForThisProcessOnly) {
   EXPECT_EQ(watchdog_ping_period_ns("2000000", nullptr, 42), 1'000'000'000);
   EXPECT_EQ(watchdog_ping_period_ns("2000000", "42", 42), 1'000'000'000);
@@ -97,7 +120,7 @@ TEST(SdNotify, ReadyWaitsForProgressAndPingsStopWhenProgressStops) {
   std::atomic<std::uint64_t> ticks{0};
   std::atomic<bool> stop{false};
   ProgressWatchdogStats stats;
-  std::thread t([&] { run_progress_watchdog(s, ticks, 20'000'000, stop, &stats); });
+  std::thread t([&] { run_progress_watchdog(s, ticks, 50'000'000, stop, &stats); });
 
   std::this_thread::sleep_for(std::chrono::milliseconds(100));
   auto got = sd.drain();
@@ -111,7 +134,7 @@ TEST(SdNotify, ReadyWaitsForProgressAndPingsStopWhenProgressStops) {
       std::this_thread::sleep_for(std::chrono::milliseconds(2));
     }
   });
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  std::this_thread::sleep_for(std::chrono::milliseconds(600));
   got = sd.drain();
   ASSERT_FALSE(got.empty());
   EXPECT_EQ(got[0].rfind("READY=1", 0), 0u) << got[0];
@@ -120,9 +143,9 @@ TEST(SdNotify, ReadyWaitsForProgressAndPingsStopWhenProgressStops) {
   // The loop stalls: no more pings, a STATUS saying so.
   ticking.store(false);
   loop.join();
-  std::this_thread::sleep_for(std::chrono::milliseconds(60));
+  std::this_thread::sleep_for(std::chrono::milliseconds(150));
   (void)sd.drain();  // at most one ping for the period in which the loop stopped
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  std::this_thread::sleep_for(std::chrono::milliseconds(600));
   got = sd.drain();
   EXPECT_EQ(count_prefix(got, "WATCHDOG=1"), 0);
   EXPECT_GE(count_prefix(got, "STATUS=control loop stalled"), 3);
