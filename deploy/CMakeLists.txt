@@ -10,16 +10,22 @@ endif()
 
 # The unit twice: for the .deb (tree in /usr/lib/pointact, config in /etc/pointact) and for A/B releases
 # flashed by pointact-flash (/opt/pointact/current, the release's own config).
-function(pointact_render_unit out flavour bin config)
+function(pointact_render_unit out flavour bin config prestart)
   set(POINTACT_UNIT_FLAVOUR "${flavour}")
+  set(POINTACT_UNIT_PRESTART "${prestart}")
   set(POINTACT_UNIT_BIN "${bin}")
   set(POINTACT_UNIT_CONFIG "${config}")
   configure_file(${CMAKE_CURRENT_SOURCE_DIR}/systemd/pointactd.service.in ${out} @ONLY)
 endfunction()
+# A/B: before each start, as root ("+"), undo a switch whose health gate never finished (reboot or power
+# loss mid-push; deploy/flash/target.sh recover). "-": a robot without state/target.sh still starts.
+set(POINTACT_AB_PRESTART "# A switch whose health gate never finished (reboot, power loss) is undone first.\n\
+ExecStartPre=-+/bin/bash /opt/pointact/state/target.sh recover\n")
+set(POINTACT_AB_PRESTART "${POINTACT_AB_PRESTART}" PARENT_SCOPE)
 pointact_render_unit(${CMAKE_CURRENT_BINARY_DIR}/deb/pointactd.service "Debian package"
-                     /usr/lib/pointact/bin /etc/pointact/pointactd.yaml)
+                     /usr/lib/pointact/bin /etc/pointact/pointactd.yaml "")
 pointact_render_unit(${CMAKE_CURRENT_BINARY_DIR}/ab/pointactd.service "A/B releases of pointact-flash"
-                     /opt/pointact/current/bin /opt/pointact/current/config/pointactd.yaml)
+                     /opt/pointact/current/bin /opt/pointact/current/config/pointactd.yaml "${POINTACT_AB_PRESTART}")
 set(POINTACT_UNIT_TEMPLATE ${CMAKE_CURRENT_SOURCE_DIR}/systemd/pointactd.service.in PARENT_SCOPE)
 
 # What the tree is, for pointact-flash's manifest (a cross tree cannot be asked by running it).

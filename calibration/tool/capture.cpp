@@ -9,7 +9,6 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -18,6 +17,7 @@
 #include "pointact/calibration/handeye.h"
 #include "pointact/core/cli.h"
 #include "pointact/core/clock.h"
+#include "pointact/core/durable_file.h"
 #include "pointact/core/triple_buffer.h"
 #include "pointact/dds/endpoint.h"
 #include "pointact/dds/participant.h"
@@ -104,6 +104,12 @@ int cmd_capture(int argc, char** argv) {
     return 1;
   }
   std::filesystem::create_directories(out_dir);
+  if (std::filesystem::exists(out_dir + "/poses.csv")) {
+    // poses.csv is appended sample by sample; another session's rows must never mix into it.
+    std::fprintf(stderr, "pointact-calib capture: %s/poses.csv exists: capture into a new folder, or remove it\n",
+                 out_dir.c_str());
+    return 1;
+  }
   dds::Participant participant;
   dds::Reader<msgs::RobotState> state_rd;
   Status st = participant.create({domain, profile});
@@ -196,8 +202,14 @@ int cmd_capture(int argc, char** argv) {
     s.image = name;
     s.T_base_tcp = geometry::make_transform(R, Eigen::Vector3d(p[0], p[1], p[2]));
     samples.push_back(s);
-    std::ofstream(base + "poses.csv") << pose_csv(
-        samples);  // rewritten each time: an interrupted session keeps its samples
+    // Appended and synced per sample: an interrupted session keeps every sample captured so far.
+    std::string row = pose_csv({s});
+    if (samples.size() > 1) row = row.substr(row.find('\n') + 1);  // the header once, with the first row
+    row.pop_back();                                                // append_line_durably adds the newline
+    if (const Status e = core::append_line_durably(base + "poses.csv", row); !e.is_ok()) {
+      std::fprintf(stderr, "pointact-calib capture: %s\n", e.message());
+      return 1;
+    }
     std::printf("  captured %zu/%d: %s, skew %.1f ms%s\n", samples.size(), count, name, skew_ms,
                 have_depth ? "" : " (no depth frame within 20 ms: colour only)");
     std::fflush(stdout);

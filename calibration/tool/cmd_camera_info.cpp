@@ -46,9 +46,10 @@ int cmd_camera_info(int argc, char** argv) {
         c.color.model != geometry::DistortionModel::kNone) {
       return fail(path + ": colour model " + geometry::model_name(c.color.model) + " has no plumb_bob equivalent");
     }
-    std::ofstream f(o.at("--export"));
-    f << camera_info_yaml(c.color, c.camera_name);
-    if (!f) return fail("cannot write " + o.at("--export"));
+    if (const Status e = core::write_text_file(o.at("--export"), camera_info_yaml(c.color, c.camera_name));
+        !e.is_ok()) {
+      return fail(e.message());
+    }
     std::printf("wrote %s\n", o.at("--export").c_str());
     return 0;
   }

@@ -113,10 +113,9 @@ int cmd_handeye(int argc, char** argv) {
     if (const Status e = geometry::save_calibration(calib_path, c); !e.is_ok()) return fail(e.message());
     std::printf("updated %s (T_base_cam)\n", calib_path.c_str());
   } else {
-    std::ofstream f(o.at("--out"));
-    f << "# pointact-calib handeye eye-in-hand, " << today() << ", " << robot.size() << " samples\n"
-      << transform_yaml("T_tcp_cam", res.X) << transform_yaml("T_base_board", res.Y);
-    if (!f) return fail("cannot write " + o.at("--out"));
+    const std::string text = "# pointact-calib handeye eye-in-hand, " + today() + ", " + std::to_string(robot.size()) +
+                             " samples\n" + transform_yaml("T_tcp_cam", res.X) + transform_yaml("T_base_board", res.Y);
+    if (const Status e = core::write_text_file(o.at("--out"), text); !e.is_ok()) return fail(e.message());
     std::printf("wrote %s\n", o.at("--out").c_str());
   }
   const std::string report = o.count("--report") ? o.at("--report") : calib_path + ".handeye.png";

@@ -92,9 +92,9 @@ int cmd_intrinsics(int argc, char** argv) {
   if (const Status e = geometry::save_calibration(calib_path, c); !e.is_ok()) return fail(e.message());
   std::printf("%s %s\n", existed ? "updated" : "wrote", calib_path.c_str());
   if (o.count("--camera-info")) {
-    std::ofstream f(o.at("--camera-info"));
-    f << camera_info_yaml(k, c.camera_name);
-    if (!f) return fail("cannot write " + o.at("--camera-info"));
+    if (const Status e = core::write_text_file(o.at("--camera-info"), camera_info_yaml(k, c.camera_name)); !e.is_ok()) {
+      return fail(e.message());
+    }
     std::printf("wrote %s\n", o.at("--camera-info").c_str());
   }
   const std::string report = o.count("--report") ? o.at("--report") : calib_path + ".intrinsics.png";

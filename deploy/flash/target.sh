@@ -9,6 +9,9 @@
 #               incoming/            uploads in progress (an interrupted push leaves only these)
 #               trust/bundle-signing.pub   the key bundles must be signed with
 #               state/history        one line per switch and its outcome; state/lock
+#               state/trial          "FROM TO ACTION" while a switch waits for its health gate: if the robot
+#                                    reboots or loses power then, `recover` (the A/B unit's ExecStartPre)
+#                                    switches back to FROM before the service starts
 set -euo pipefail
 shopt -s inherit_errexit
 
@@ -175,8 +178,8 @@ cmd_install() {
 cmd_check() {
   local slot="$root/releases/$1"
   [[ -d $slot ]] || fail "check: release $1 is not installed"
-  "$slot/bin/pointactd" --config "$slot/config/pointactd.yaml" --check 2>&1 | sed 's/^/  robot: /'
-  local rc="${PIPESTATUS[0]}"
+  local rc=0
+  "$slot/bin/pointactd" --config "$slot/config/pointactd.yaml" --check 2>&1 | sed 's/^/  robot: /' || rc=$?  # pipefail: pointactd's status
   if ((rc != 0)); then
     # A release that fails its check was never switched to: its slot goes, so a fixed bundle of the same
     # version can be pushed.
@@ -197,8 +200,9 @@ cmd_check() {
 
 restart_service() {
   say "restart: $restart_cmd"
-  bash -c "$restart_cmd" 9>&- 2>&1 | sed 's/^/  robot:   /'
-  return "${PIPESTATUS[0]}"
+  local rc=0
+  bash -c "$restart_cmd" 9>&- 2>&1 | sed 's/^/  robot:   /' || rc=$?
+  return "$rc"
 }
 
 running_check() {  # running_check VERSION: its pointactd is running (within 5 s of a restart)
@@ -213,30 +217,42 @@ running_check() {  # running_check VERSION: its pointactd is running (within 5 s
 }
 
 health_gate() {  # health_gate VERSION: 0 if its pointactd came up healthy
-  local slot="$root/releases/$1"
+  local slot="$root/releases/$1" rc=0
   "$slot/bin/pointactd" --config "$slot/config/pointactd.yaml" --wait-healthy "$health_timeout" \
-    --healthy-for "$healthy_for" --allow-reasons "$allow_reasons" 9>&- 2>&1 | sed 's/^/  robot: /'
-  return "${PIPESTATUS[0]}"
+    --healthy-for "$healthy_for" --allow-reasons "$allow_reasons" 9>&- 2>&1 | sed 's/^/  robot: /' || rc=$?
+  return "$rc"
+}
+
+# bring_up VERSION: restart the service, check that VERSION's binary is what runs, and gate its Health.
+# 0 if all passed; else 1 with the reason in $why.
+why=""
+bring_up() {
+  why=""
+  if ! restart_service; then
+    why="the restart command failed"
+  elif ! running_check "$1"; then
+    why="release $1's pointactd is not running after the restart"
+  elif ! health_gate "$1"; then
+    why="health gate failed"
+  elif ! running_check "$1"; then
+    why="release $1's pointactd stopped during the health gate"
+  fi
+  [[ -z $why ]]
 }
 
 # switch_to FROM TO PREV_AFTER ACTION: switch, restart, gate; on failure back to FROM. 0 ok, 3 rolled back,
 # 1 failed with nothing to go back to.
 switch_to() {
   local from="$1" to="$2" prev_before="$3" action="$4"
+  if [[ -n $from && $from != "$to" ]]; then
+    echo "$from $to $action" > "$root/state/trial.new" && mv -f "$root/state/trial.new" "$root/state/trial"
+    sync -f "$root/state" 2>/dev/null || sync
+  fi
   set_link current "$to" || { log_history "$action ${from:-none} -> $to FAILED (cannot switch current)"; fail "switch: cannot switch current to $to (disk full? read-only?); still on ${from:-none}"; }
   if [[ -n $from && $from != "$to" ]]; then set_link previous "$from" || say "switch: cannot set previous -> $from"; fi
   say "switch: current -> $to${from:+ (was $from)}"
-  local why=""
-  if ! restart_service; then
-    why="the restart command failed"
-  elif ! running_check "$to"; then
-    why="release $to's pointactd is not running after the restart"
-  elif ! health_gate "$to"; then
-    why="health gate failed"
-  elif ! running_check "$to"; then
-    why="release $to's pointactd stopped during the health gate"
-  fi
-  if [[ -z $why ]]; then
+  if bring_up "$to"; then
+    rm -f "$root/state/trial"
     log_history "$action ${from:-none} -> $to ok"
     say "switch: release $to is healthy"
     return 0
@@ -249,14 +265,10 @@ switch_to() {
   say "rollback: $why; switching back to $from"
   set_link current "$from"
   set_link previous "$prev_before"
-  local back="healthy again"
-  if ! restart_service; then
-    back="restart of $from FAILED too"
-  elif ! running_check "$from"; then
-    back="$from's pointactd is NOT running either"
-  elif ! health_gate "$from"; then
-    back="$from is NOT healthy either: check the robot's peers (pointactd Health)"
-  fi
+  local failed_why="$why" back="healthy again"
+  bring_up "$from" || back="NOT healthy either: $why; check the robot's peers (pointactd Health)"
+  why="$failed_why"
+  rm -f "$root/state/trial"
   log_history "$action ${from} -> $to ROLLED_BACK ($why; back on $from: $back)"
   say "rollback: back on $from ($back)"
   return 3
@@ -277,6 +289,23 @@ cmd_activate() {
   switch_to "$cur" "$v" "$prev" push || rc=$?
   if ((rc == 0 || rc == 3)); then prune_releases || say "prune: failed (harmless: releases left in place)"; fi
   return "$rc"
+}
+
+# recover: run before pointactd starts (the A/B unit's ExecStartPre). A trial left behind means the
+# health gate never finished (reboot, power loss, a killed push): go back to the release it came from.
+# While a switch holds the lock, this start is that switch's own restart, and nothing is done.
+cmd_recover() {
+  [[ -f $root/state/trial ]] || return 0
+  exec 9> "$root/state/lock"
+  flock -n 9 || return 0
+  local from to action
+  read -r from to action < "$root/state/trial" || true
+  if [[ -n $from && -d $root/releases/$from && $(release_of current) == "$to" ]]; then
+    set_link current "$from" || fail "recover: cannot switch current back to $from"
+    log_history "$action $from -> $to ROLLED_BACK (its health gate never finished: reboot, power loss or a killed push; recovered at service start)"
+    say "recover: the health gate of $to never finished; current -> $from"
+  fi
+  rm -f "$root/state/trial"
 }
 
 cmd_rollback() {
@@ -336,7 +365,7 @@ cmd_status() {
   fi
 }
 
-(($#)) || fail "usage: target.sh verify-archive|install|check|activate|rollback|status ..."
+(($#)) || fail "usage: target.sh verify-archive|install|check|activate|rollback|recover|status ..."
 cmd="$1"; shift
 case "$cmd" in
   verify-archive) verify_archive "$@" ;;
@@ -344,6 +373,7 @@ case "$cmd" in
   check) cmd_check "$@" ;;
   activate) cmd_activate "$@" ;;
   rollback) cmd_rollback ;;
+  recover) cmd_recover ;;
   status) cmd_status ;;
   *) fail "unknown command '$cmd'" ;;
 esac

@@ -15,6 +15,7 @@
 #include <limits>
 #include <sstream>
 
+#include "pointact/core/durable_file.h"
 #include "pointact/core/json_writer.h"
 
 namespace pointact::models {
@@ -395,23 +396,20 @@ std::string write_safetensors(const std::string& path, const std::vector<TensorT
   h << "}";
   std::string header = h.str();
   while ((8 + header.size()) % 8 != 0) header += ' ';  // data starts 8-byte aligned
-  const std::string tmp = path + ".tmp";
-  std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-  if (!out) return path + ": cannot write: " + std::strerror(errno);
+  // Durable: a crash or power cut mid-write leaves the old model, never a truncated one.
+  core::DurableFile out;
+  if (const Status st = out.open(path); !st.is_ok()) return st.message();
   unsigned char len[8];
   std::uint64_t n = header.size();
   for (int i = 0; i < 8; ++i) len[i] = static_cast<unsigned char>(n >> (8 * i));
-  out.write(reinterpret_cast<const char*>(len), 8);
-  out.write(header.data(), static_cast<std::streamsize>(header.size()));
+  if (const Status st = out.write(len, 8); !st.is_ok()) return st.message();
+  if (const Status st = out.write(header.data(), header.size()); !st.is_ok()) return st.message();
   for (const TensorToWrite* t : order) {
     std::uint64_t numel = 1;
     for (std::int64_t d : t->shape) numel *= static_cast<std::uint64_t>(d);
-    out.write(static_cast<const char*>(t->data), static_cast<std::streamsize>(numel * dtype_bytes(t->dtype)));
+    if (const Status st = out.write(t->data, numel * dtype_bytes(t->dtype)); !st.is_ok()) return st.message();
   }
-  out.flush();
-  if (!out) return path + ": write failed";
-  out.close();
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) return path + ": cannot replace: " + std::strerror(errno);
+  if (const Status st = out.commit(); !st.is_ok()) return st.message();
   return "";
 }
 

@@ -6,6 +6,7 @@ pointact_library(core
     src/service_cli.cpp
     src/json_writer.cpp
     src/file_io.cpp
+    src/durable_file.cpp
     src/clock.cpp
     src/latency_stats.cpp
     src/realtime.cpp

@@ -11,6 +11,7 @@
 #   push_unhealthy               a release that never reports healthy is rolled back by itself
 #   push_interrupted             a dropped upload leaves the current release running; the next push works
 #   push_no_ssh                  an unreachable robot is a clear message, nothing changes
+#   recover_after_reboot         a gate interrupted by a reboot is undone before the service starts
 set -euo pipefail
 build="$(cd "$1" && pwd)"
 work="$(realpath -m "$2")"
@@ -191,6 +192,7 @@ case_push_good() {
     --health-timeout 5 --healthy-for 1 --allow-reasons "$no_peers" > "$work/rollback.log" 2>&1 || { cat "$work/rollback.log" >&2; fail "rollback failed"; }
   assert_runs 1.0.0-a
   expect_in "$robot/state/history" "rollback 1.0.0-b -> 1.0.0-a ok" "rollback history"
+  [[ ! -e $robot/state/trial ]] || fail "a passed gate left its trial marker"
   # A third release with --keep 2: the oldest that is neither current nor previous goes.
   push "$work/bundles/c.tar.gz" "$work/push_good.c.log" --keep 2 || { cat "$work/push_good.c.log" >&2; fail "third push failed"; }
   assert_runs 1.0.0-c
@@ -200,28 +202,31 @@ case_push_good() {
   echo "push_good: passed"
 }
 
+# expect_refused BUNDLE LOG REGEX...: the push fails, its log matches every REGEX, and release a keeps
+# running untouched (same process: never restarted).
+expect_refused() {
+  local bundle="$1" log="$2" pid re; shift 2
+  pid=$(service_pid)
+  if push "$bundle" "$log"; then fail "$(basename "$bundle") was pushed"; fi
+  for re in "$@"; do expect_in "$log" "$re" "$(basename "$bundle")"; done
+  assert_runs 1.0.0-a
+  [[ $(service_pid) == "$pid" ]] || fail "the service was restarted by the refused $(basename "$bundle")"
+}
+
 case_push_tampered() {
   robot_with_a
-  local pid; pid=$(service_pid)
-  if push "$work/bundles/tampered.tar.gz" "$work/push_tampered.log"; then fail "a tampered bundle was pushed"; fi
-  expect_in "$work/push_tampered.log" "HASH MISMATCH: config/model.safetensors" "the reason"
-  expect_in "$work/push_tampered.log" "\[4/6\] verify on the robot: release 1.0.0-b refused.*nothing was switched" "the step"
+  expect_refused "$work/bundles/tampered.tar.gz" "$work/push_tampered.log" "HASH MISMATCH: config/model.safetensors" \
+    "\[4/6\] verify on the robot: release 1.0.0-b refused.*nothing was switched"
   [[ ! -e $robot/releases/1.0.0-b ]] || fail "the tampered release got a slot"
-  if push "$work/bundles/other_key.tar.gz" "$work/push_other_key.log"; then fail "a bundle signed by another key was pushed"; fi
-  expect_in "$work/push_other_key.log" "BAD SIGNATURE" "another key"
-  assert_runs 1.0.0-a
-  [[ $(service_pid) == "$pid" ]] || fail "the service was restarted"
+  expect_refused "$work/bundles/other_key.tar.gz" "$work/push_other_key.log" "BAD SIGNATURE"
   echo "push_tampered: passed"
 }
 
 case_push_model_broken() {
   robot_with_a
-  local pid; pid=$(service_pid)
-  if push "$work/bundles/broken.tar.gz" "$work/push_broken.log"; then fail "a release with a broken model was switched"; fi
-  expect_in "$work/push_broken.log" "\[5/6\] check: pointactd --check failed for release 1.0.0-broken.*nothing was switched" "the step"
-  expect_in "$work/push_broken.log" "model.safetensors" "the model named"
-  assert_runs 1.0.0-a
-  [[ $(service_pid) == "$pid" ]] || fail "the service was restarted"
+  expect_refused "$work/bundles/broken.tar.gz" "$work/push_broken.log" \
+    "\[5/6\] check: pointactd --check failed for release 1.0.0-broken.*nothing was switched" "model.safetensors"
+  [[ ! -e $robot/releases/1.0.0-broken ]] || fail "the refused release kept its slot"
   echo "push_model_broken: passed"
 }
 
@@ -267,6 +272,27 @@ EOF
   echo "push_interrupted: passed"
 }
 
+case_recover_after_reboot() {
+  # What a reboot in the middle of a push's health gate leaves: current switched to b, the trial marker
+  # "a b push", no push running. recover (the A/B unit's ExecStartPre) must go back to a; while a switch
+  # holds the lock it must do nothing.
+  robot_with_a
+  push "$work/bundles/b.tar.gz" "$work/recover.b.log" || { cat "$work/recover.b.log" >&2; fail "push of b failed"; }
+  echo "1.0.0-a 1.0.0-b push" > "$robot/state/trial"
+  flock "$robot/state/lock" env POINTACT_ROOT="$robot" bash "$robot/state/target.sh" recover > "$work/recover_locked.log" 2>&1
+  [[ $(readlink "$robot/current") == releases/1.0.0-b && -e $robot/state/trial ]] ||
+    fail "recover acted while a switch held the lock"
+  POINTACT_ROOT="$robot" bash "$robot/state/target.sh" recover > "$work/recover.log" 2>&1 || { cat "$work/recover.log" >&2; fail "recover failed"; }
+  expect_in "$work/recover.log" "health gate of 1.0.0-b never finished; current -> 1.0.0-a" "recover message"
+  [[ $(readlink "$robot/current") == releases/1.0.0-a ]] || fail "recover did not switch back to a"
+  [[ ! -e $robot/state/trial ]] || fail "recover left the trial marker"
+  expect_in "$robot/state/history" "push 1.0.0-a -> 1.0.0-b ROLLED_BACK \(its health gate never finished" "history"
+  # Nothing to do without a marker.
+  POINTACT_ROOT="$robot" bash "$robot/state/target.sh" recover > "$work/recover_none.log" 2>&1
+  [[ ! -s $work/recover_none.log && $(readlink "$robot/current") == releases/1.0.0-a ]] || fail "recover without a marker changed something"
+  echo "recover_after_reboot: passed"
+}
+
 case_push_no_ssh() {
   robot="$work/robot_no_ssh"
   local log="$work/push_no_ssh.log" closed
@@ -283,7 +309,8 @@ case_push_no_ssh() {
 case "$case_name" in
   setup) setup ;;
   cleanup) cleanup ;;
-  bundle_verify | push_good | push_tampered | push_model_broken | push_unhealthy | push_interrupted | push_no_ssh)
+  bundle_verify | push_good | push_tampered | push_model_broken | push_unhealthy | push_interrupted | push_no_ssh | \
+    recover_after_reboot)
     [[ -s $work/ssh/port ]] || fail "no fixture: run the setup case first"
     "case_$case_name" ;;
   *) fail "unknown case $case_name" ;;

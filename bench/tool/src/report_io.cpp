@@ -1,16 +1,13 @@
 #include "report_io.h"
 
 #include <cstdio>
-#include <fstream>
+
+#include "pointact/core/file_io.h"
 
 namespace pointact::bench {
 namespace {
 
-bool write_file(const std::string& path, const std::string& text) {
-  std::ofstream f(path);
-  f << text;
-  return static_cast<bool>(f);
-}
+bool write_file(const std::string& path, const std::string& text) { return core::write_text_file(path, text).is_ok(); }
 
 }  // namespace
 

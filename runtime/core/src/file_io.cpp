@@ -5,6 +5,8 @@
 #include <fstream>
 #include <sstream>
 
+#include "pointact/core/durable_file.h"
+
 namespace pointact::core {
 
 Status read_file(const std::string& path, std::string* out) {
@@ -17,13 +19,6 @@ Status read_file(const std::string& path, std::string* out) {
   return Status::ok();
 }
 
-Status write_text_file(const std::string& path, const std::string& text) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) return Status::error(StatusCode::kIoError, "%s: cannot write: %s", path.c_str(), std::strerror(errno));
-  out << text;
-  out.close();
-  if (!out) return Status::error(StatusCode::kIoError, "%s: write error", path.c_str());
-  return Status::ok();
-}
+Status write_text_file(const std::string& path, const std::string& text) { return write_file_durably(path, text); }
 
 }  // namespace pointact::core

@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "pointact/config/yaml_reader.h"
+#include "pointact/core/durable_file.h"
 #include "pointact/core/file_io.h"
 
 namespace pointact::geometry {
@@ -182,19 +183,8 @@ std::string calibration_to_yaml(const Calibration& c) {
 }
 
 Status save_calibration(const std::string& path, const Calibration& calibration) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    if (!f) return Status::error(StatusCode::kIoError, "%s: cannot write", path.c_str());
-    f << calibration_to_yaml(calibration);
-    f.flush();
-    if (!f) return Status::error(StatusCode::kIoError, "%s: write failed", path.c_str());
-  }
-  // Rename so a crash mid-write never leaves a half-written calibration behind.
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    return Status::error(StatusCode::kIoError, "%s: cannot replace (rename failed)", path.c_str());
-  }
-  return Status::ok();
+  // A crash or power cut mid-save leaves the old calibration, never half of the new one.
+  return core::write_file_durably(path, calibration_to_yaml(calibration));
 }
 
 }  // namespace pointact::geometry

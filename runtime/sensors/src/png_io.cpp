@@ -7,6 +7,8 @@
 #include <memory>
 #include <vector>
 
+#include "pointact/core/durable_file.h"
+
 namespace pointact::sensors {
 
 namespace {
@@ -91,10 +93,16 @@ std::string read_png(const std::string& path, PngInfo* info, int want_w, int wan
   return err;
 }
 
+void append_to_buffer(png_structp png, png_bytep bytes, png_size_t n) {
+  auto* out = static_cast<std::string*>(png_get_io_ptr(png));
+  out->append(reinterpret_cast<const char*>(bytes), n);
+}
+void no_flush(png_structp) {}
+
+// Encoded in memory, then saved durably (core/durable_file.h): every write error reaches the caller and
+// an interrupted save never leaves a truncated PNG under the final name.
 std::string write_png(const std::string& path, int w, int h, bool depth, const void* data) {
-  File file;
-  file.f = std::fopen(path.c_str(), "wb");
-  if (file.f == nullptr) return path + ": cannot create";
+  std::string encoded;
   ErrorState st;
   png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, &st, on_error, on_warning);
   if (png == nullptr) return path + ": out of memory";
@@ -104,7 +112,7 @@ std::string write_png(const std::string& path, int w, int h, bool depth, const v
     png_destroy_write_struct(&png, &pi);
     return path + ": writing failed (" + st.message + ")";
   }
-  png_init_io(png, file.f);
+  png_set_write_fn(png, &encoded, append_to_buffer, no_flush);
   png_set_compression_level(png, 1);  // depth frames compress well even at level 1; speed matters for the rig
   png_set_IHDR(png, pi, static_cast<png_uint_32>(w), static_cast<png_uint_32>(h), depth ? 16 : 8,
                depth ? PNG_COLOR_TYPE_GRAY : PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT,
@@ -118,6 +126,7 @@ std::string write_png(const std::string& path, int w, int h, bool depth, const v
   png_write_image(png, rows.data());
   png_write_end(png, nullptr);
   png_destroy_write_struct(&png, &pi);
+  if (const Status saved = core::write_file_durably(path, encoded); !saved.is_ok()) return saved.message();
   return "";
 }
 

@@ -9,7 +9,8 @@
 namespace pointact::core {
 
 Status read_file(const std::string& path, std::string* out);
-/// Replaces `path` with `text` (a report, a stats file); the error names the file and why.
+/// Replaces `path` with `text` (a report, a stats file) durably (durable_file.h); the error names the
+/// file and why.
 Status write_text_file(const std::string& path, const std::string& text);
 
 }  // namespace pointact::core
