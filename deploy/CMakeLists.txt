@@ -18,9 +18,14 @@ function(pointact_render_unit out flavour bin config prestart)
   configure_file(${CMAKE_CURRENT_SOURCE_DIR}/systemd/pointactd.service.in ${out} @ONLY)
 endfunction()
 # A/B: before each start, as root ("+"), undo a switch whose health gate never finished (reboot or power
-# loss mid-push; deploy/flash/target.sh recover). "-": a robot without state/target.sh still starts.
-set(POINTACT_AB_PRESTART "# A switch whose health gate never finished (reboot, power loss) is undone first.\n\
-ExecStartPre=-+/bin/bash /opt/pointact/state/target.sh recover\n")
+# loss mid-push; deploy/flash/target.sh recover). Only when /opt/pointact, its state/ and target.sh are
+# root's and writable by nobody else: root never runs a script another user could have changed.
+# "-": a robot without state/target.sh still starts. ($$ is a literal $ in a unit file.)
+set(POINTACT_AB_PRESTART "# A switch whose health gate never finished (reboot, power loss) is undone first, if\n\
+# /opt/pointact, its state/ and state/target.sh belong to root and no one else may write them.\n\
+ExecStartPre=-+/bin/sh -c 'for p in /opt/pointact /opt/pointact/state /opt/pointact/state/target.sh; do \
+[ -n \"$$(find \"$$p\" -maxdepth 0 -user 0 ! -perm /022 2>/dev/null)\" ] || exit 0; done; \
+exec /bin/bash /opt/pointact/state/target.sh recover'\n")
 set(POINTACT_AB_PRESTART "${POINTACT_AB_PRESTART}" PARENT_SCOPE)
 pointact_render_unit(${CMAKE_CURRENT_BINARY_DIR}/deb/pointactd.service "Debian package"
                      /usr/lib/pointact/bin /etc/pointact/pointactd.yaml "")

@@ -9,9 +9,9 @@
 #               incoming/            uploads in progress (an interrupted push leaves only these)
 #               trust/bundle-signing.pub   the key bundles must be signed with
 #               state/history        one line per switch and its outcome; state/lock
-#               state/trial          "FROM TO ACTION" while a switch waits for its health gate: if the robot
-#                                    reboots or loses power then, `recover` (the A/B unit's ExecStartPre)
-#                                    switches back to FROM before the service starts
+#               state/trial          "FROM TO PREVIOUS ACTION" while a switch waits for its health gate: if
+#                                    the robot reboots or loses power then, `recover` (the A/B unit's
+#                                    ExecStartPre) switches back to FROM before the service starts
 set -euo pipefail
 shopt -s inherit_errexit
 
@@ -201,7 +201,7 @@ cmd_check() {
 restart_service() {
   say "restart: $restart_cmd"
   local rc=0
-  bash -c "$restart_cmd" 9>&- 2>&1 | sed 's/^/  robot:   /' || rc=$?
+  { bash -c "$restart_cmd" 2>&1 | sed 's/^/  robot:   /'; } 9>&- || rc=$?
   return "$rc"
 }
 
@@ -218,9 +218,14 @@ running_check() {  # running_check VERSION: its pointactd is running (within 5 s
 
 health_gate() {  # health_gate VERSION: 0 if its pointactd came up healthy
   local slot="$root/releases/$1" rc=0
-  "$slot/bin/pointactd" --config "$slot/config/pointactd.yaml" --wait-healthy "$health_timeout" \
-    --healthy-for "$healthy_for" --allow-reasons "$allow_reasons" 9>&- 2>&1 | sed 's/^/  robot: /' || rc=$?
+  { "$slot/bin/pointactd" --config "$slot/config/pointactd.yaml" --wait-healthy "$health_timeout" \
+    --healthy-for "$healthy_for" --allow-reasons "$allow_reasons" 2>&1 | sed 's/^/  robot: /'; } 9>&- || rc=$?
   return "$rc"
+}
+
+clear_trial() {  # on disk before the outcome is logged: a power cut must not bring a passed trial back
+  rm -f "$root/state/trial"
+  sync -f "$root/state" 2>/dev/null || sync
 }
 
 # bring_up VERSION: restart the service, check that VERSION's binary is what runs, and gate its Health.
@@ -245,14 +250,15 @@ bring_up() {
 switch_to() {
   local from="$1" to="$2" prev_before="$3" action="$4"
   if [[ -n $from && $from != "$to" ]]; then
-    echo "$from $to $action" > "$root/state/trial.new" && mv -f "$root/state/trial.new" "$root/state/trial"
+    { echo "$from $to ${prev_before:--} $action" > "$root/state/trial.new" && mv -f "$root/state/trial.new" "$root/state/trial"; } ||
+      fail "switch: cannot write $root/state/trial (disk full? read-only?); nothing was switched"
     sync -f "$root/state" 2>/dev/null || sync
   fi
   set_link current "$to" || { log_history "$action ${from:-none} -> $to FAILED (cannot switch current)"; fail "switch: cannot switch current to $to (disk full? read-only?); still on ${from:-none}"; }
   if [[ -n $from && $from != "$to" ]]; then set_link previous "$from" || say "switch: cannot set previous -> $from"; fi
   say "switch: current -> $to${from:+ (was $from)}"
   if bring_up "$to"; then
-    rm -f "$root/state/trial"
+    clear_trial
     log_history "$action ${from:-none} -> $to ok"
     say "switch: release $to is healthy"
     return 0
@@ -268,7 +274,7 @@ switch_to() {
   local failed_why="$why" back="healthy again"
   bring_up "$from" || back="NOT healthy either: $why; check the robot's peers (pointactd Health)"
   why="$failed_why"
-  rm -f "$root/state/trial"
+  clear_trial
   log_history "$action ${from} -> $to ROLLED_BACK ($why; back on $from: $back)"
   say "rollback: back on $from ($back)"
   return 3
@@ -298,14 +304,20 @@ cmd_recover() {
   [[ -f $root/state/trial ]] || return 0
   exec 9> "$root/state/lock"
   flock -n 9 || return 0
-  local from to action
-  read -r from to action < "$root/state/trial" || true
-  if [[ -n $from && -d $root/releases/$from && $(release_of current) == "$to" ]]; then
+  local from to prev action
+  read -r from to prev action < "$root/state/trial" || true
+  [[ $prev != - ]] || prev=""
+  if [[ $action == rollback ]]; then
+    # A manual rollback went to the release believed good; going back would restore the one rolled away from.
+    log_history "rollback $from -> $to UNCONFIRMED (its health gate never finished; staying on $to)"
+    say "recover: the rollback to $to was not confirmed healthy; staying on it"
+  elif [[ -n $from && -d $root/releases/$from && $(release_of current) == "$to" ]]; then
     set_link current "$from" || fail "recover: cannot switch current back to $from"
+    set_link previous "$prev" || say "recover: cannot set previous back to ${prev:-none}"
     log_history "$action $from -> $to ROLLED_BACK (its health gate never finished: reboot, power loss or a killed push; recovered at service start)"
     say "recover: the health gate of $to never finished; current -> $from"
   fi
-  rm -f "$root/state/trial"
+  clear_trial
 }
 
 cmd_rollback() {

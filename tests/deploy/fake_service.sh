@@ -19,6 +19,9 @@ stop() {
 case "$2" in
   restart)
     stop
+    # As the A/B unit's ExecStartPre does before every start; and what it saw, for the tests.
+    [[ ! -f $root/state/trial ]] || cp "$root/state/trial" "$root/state/trial.seen_at_restart"
+    POINTACT_ROOT="$root" bash "$root/state/target.sh" recover
     [[ -x $root/current/bin/pointactd ]] || { echo "fake_service: no current release" >&2; exit 1; }
     cur=$(readlink -f "$root/current")
     setsid "$cur/bin/pointactd" --config "$cur/config/pointactd.yaml" < /dev/null >> "$root/state/pointactd.log" 2>&1 &

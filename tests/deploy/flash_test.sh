@@ -182,6 +182,9 @@ case_push_good() {
   push "$work/bundles/b.tar.gz" "$work/push_good.b.log" || { cat "$work/push_good.b.log" >&2; fail "second push failed"; }
   assert_runs 1.0.0-b
   [[ $(readlink "$robot/previous") == releases/1.0.0-a ]] || fail "previous is not release a"
+  # The switch's own restart ran recover (as ExecStartPre does), which saw the trial and left it alone.
+  [[ $(cat "$robot/state/trial.seen_at_restart" 2>/dev/null) == "1.0.0-a 1.0.0-b - push" ]] ||
+    fail "no trial marker 'a b - push' during the gate: $(cat "$robot/state/trial.seen_at_restart" 2>&1)"
   # shellcheck disable=SC2046
   "$flash" status --target "$user_at" --root "$robot" $(ssh_opts) > "$work/status.log" 2>&1 || { cat "$work/status.log" >&2; fail "status failed"; }
   expect_in "$work/status.log" "^current:  1.0.0-b" "status current"
@@ -273,23 +276,31 @@ EOF
 }
 
 case_recover_after_reboot() {
-  # What a reboot in the middle of a push's health gate leaves: current switched to b, the trial marker
-  # "a b push", no push running. recover (the A/B unit's ExecStartPre) must go back to a; while a switch
+  # What a reboot in the middle of a push's health gate leaves: current switched to c, the trial marker
+  # "b c a push", no push running. recover (the A/B unit's ExecStartPre) must go back to a; while a switch
   # holds the lock it must do nothing.
   robot_with_a
   push "$work/bundles/b.tar.gz" "$work/recover.b.log" || { cat "$work/recover.b.log" >&2; fail "push of b failed"; }
-  echo "1.0.0-a 1.0.0-b push" > "$robot/state/trial"
+  push "$work/bundles/c.tar.gz" "$work/recover.c.log" || { cat "$work/recover.c.log" >&2; fail "push of c failed"; }
+  # current c, previous b; the interrupted switch was b -> c with a as b's previous.
+  echo "1.0.0-b 1.0.0-c 1.0.0-a push" > "$robot/state/trial"
   flock "$robot/state/lock" env POINTACT_ROOT="$robot" bash "$robot/state/target.sh" recover > "$work/recover_locked.log" 2>&1
-  [[ $(readlink "$robot/current") == releases/1.0.0-b && -e $robot/state/trial ]] ||
+  [[ $(readlink "$robot/current") == releases/1.0.0-c && -e $robot/state/trial ]] ||
     fail "recover acted while a switch held the lock"
   POINTACT_ROOT="$robot" bash "$robot/state/target.sh" recover > "$work/recover.log" 2>&1 || { cat "$work/recover.log" >&2; fail "recover failed"; }
-  expect_in "$work/recover.log" "health gate of 1.0.0-b never finished; current -> 1.0.0-a" "recover message"
-  [[ $(readlink "$robot/current") == releases/1.0.0-a ]] || fail "recover did not switch back to a"
+  expect_in "$work/recover.log" "health gate of 1.0.0-c never finished; current -> 1.0.0-b" "recover message"
+  [[ $(readlink "$robot/current") == releases/1.0.0-b ]] || fail "recover did not switch back to b"
+  [[ $(readlink "$robot/previous") == releases/1.0.0-a ]] || fail "recover did not restore previous (a): $(readlink "$robot/previous")"
   [[ ! -e $robot/state/trial ]] || fail "recover left the trial marker"
-  expect_in "$robot/state/history" "push 1.0.0-a -> 1.0.0-b ROLLED_BACK \(its health gate never finished" "history"
+  expect_in "$robot/state/history" "push 1.0.0-b -> 1.0.0-c ROLLED_BACK \(its health gate never finished" "history"
   # Nothing to do without a marker.
   POINTACT_ROOT="$robot" bash "$robot/state/target.sh" recover > "$work/recover_none.log" 2>&1
-  [[ ! -s $work/recover_none.log && $(readlink "$robot/current") == releases/1.0.0-a ]] || fail "recover without a marker changed something"
+  [[ ! -s $work/recover_none.log && $(readlink "$robot/current") == releases/1.0.0-b ]] || fail "recover without a marker changed something"
+  # An interrupted manual rollback stays where it went.
+  echo "1.0.0-c 1.0.0-b 1.0.0-a rollback" > "$robot/state/trial"
+  POINTACT_ROOT="$robot" bash "$robot/state/target.sh" recover > "$work/recover_rb.log" 2>&1
+  [[ $(readlink "$robot/current") == releases/1.0.0-b && ! -e $robot/state/trial ]] || fail "recover undid a manual rollback"
+  expect_in "$robot/state/history" "rollback 1.0.0-c -> 1.0.0-b UNCONFIRMED" "rollback history"
   echo "recover_after_reboot: passed"
 }
 

@@ -81,7 +81,24 @@ void DurableFile::abandon() {
 Status DurableFile::open(const std::string& path) {
   abandon();
   path_ = path;
-  std::vector<char> name(path.begin(), path.end());
+  // A symlink is followed: the file it names is replaced, next to itself, and the link stays.
+  struct stat target {};
+  const bool exists = ::lstat(path.c_str(), &target) == 0;
+  if (exists && S_ISLNK(target.st_mode)) {
+    char* real = ::realpath(path.c_str(), nullptr);
+    if (real == nullptr) {
+      return Status::error(StatusCode::kIoError, "%s: a symlink whose target cannot be resolved: %s", path.c_str(),
+                           std::strerror(errno));
+    }
+    path_ = real;
+    std::free(real);
+    if (::stat(path_.c_str(), &target) != 0) target = {};
+  }
+  if (exists && target.st_mode != 0 && !S_ISREG(target.st_mode)) {
+    return Status::error(StatusCode::kInvalidArgument, "%s: not a regular file (a device, FIFO or folder)",
+                         path.c_str());
+  }
+  std::vector<char> name(path_.begin(), path_.end());
   const char suffix[] = ".tmp.XXXXXX";
   name.insert(name.end(), suffix, suffix + sizeof suffix);  // with the terminating NUL
   fd_ = ::mkostemp(name.data(), O_CLOEXEC);
@@ -90,8 +107,16 @@ Status DurableFile::open(const std::string& path) {
                          std::strerror(errno));
   }
   tmp_ = name.data();
-  // mkstemp creates 0600; a saved file is as readable as one written by a plain open().
-  (void)::fchmod(fd_, 0666 & ~current_umask());
+  // mkstemp creates 0600. A replaced file keeps its mode (and, for root, its owner); a new one gets what a
+  // plain open() would give it.
+  const bool replacing = target.st_mode != 0;
+  const mode_t mode = replacing ? (target.st_mode & 07777) : (0666 & ~current_umask());
+  if (::fchmod(fd_, mode) != 0 || (replacing && ::geteuid() == 0 && ::fchown(fd_, target.st_uid, target.st_gid) != 0)) {
+    const int err = errno;
+    abandon();
+    return Status::error(StatusCode::kIoError, "%s: cannot set the mode or owner of its temporary: %s", path.c_str(),
+                         std::strerror(err));
+  }
   return Status::ok();
 }
 
@@ -122,10 +147,20 @@ Status DurableFile::commit() {
     return Status::error(StatusCode::kIoError, "%s: cannot replace it (rename): %s", path_.c_str(), std::strerror(err));
   }
   tmp_.clear();
+  // The new content is in place even if this fails; the error says the folder entry may not be on disk.
   return fsync_folder(path_);
 }
 
 Status write_file_durably(const std::string& path, const std::string& bytes) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) == 0 && !S_ISREG(st.st_mode) && !S_ISDIR(st.st_mode)) {
+    // A device or FIFO (--stats-json /dev/stdout, a pipe): nothing to replace, written as a stream.
+    const int fd = ::open(path.c_str(), O_WRONLY | O_CLOEXEC);
+    if (fd < 0) return Status::error(StatusCode::kIoError, "%s: cannot open: %s", path.c_str(), std::strerror(errno));
+    Status written = write_all(fd, bytes.data(), bytes.size(), path);
+    ::close(fd);
+    return written;
+  }
   DurableFile f;
   POINTACT_RETURN_IF_ERROR(f.open(path));
   POINTACT_RETURN_IF_ERROR(f.write(bytes.data(), bytes.size()));
@@ -138,11 +173,17 @@ Status append_line_durably(const std::string& path, const std::string& line) {
   if (fd < 0) return Status::error(StatusCode::kIoError, "%s: cannot open: %s", path.c_str(), std::strerror(errno));
   std::string text = line;
   text += '\n';
+  struct stat before {};
+  const bool sized = ::fstat(fd, &before) == 0;
   Status st = write_all(fd, text.data(), text.size(), path);
+  // A partial line (disk full) would make the whole file unreadable: cut back to the last whole line.
+  if (!st.is_ok() && sized) (void)::ftruncate(fd, before.st_size);
   if (st.is_ok() && ::fsync(fd) != 0) {
     st = Status::error(StatusCode::kIoError, "%s: fsync failed: %s", path.c_str(), std::strerror(errno));
   }
-  ::close(fd);
+  if (::close(fd) != 0 && st.is_ok()) {
+    st = Status::error(StatusCode::kIoError, "%s: close failed: %s", path.c_str(), std::strerror(errno));
+  }
   if (st.is_ok() && !existed) st = fsync_folder(path);  // a new file's name must reach the disk too
   return st;
 }

@@ -95,7 +95,11 @@ std::string read_png(const std::string& path, PngInfo* info, int want_w, int wan
 
 void append_to_buffer(png_structp png, png_bytep bytes, png_size_t n) {
   auto* out = static_cast<std::string*>(png_get_io_ptr(png));
-  out->append(reinterpret_cast<const char*>(bytes), n);
+  try {
+    out->append(reinterpret_cast<const char*>(bytes), n);
+  } catch (...) {  // no C++ exception may cross libpng's C frames
+    png_error(png, "out of memory");
+  }
 }
 void no_flush(png_structp) {}
 

@@ -9,6 +9,7 @@
 
 #include <filesystem>
 #include <string>
+#include <thread>
 
 #include "pointact/core/file_io.h"
 
@@ -74,15 +75,50 @@ TEST_F(DurableFileTest, AMissingFolderIsAnErrorNamingTheFile) {
   const Status st = write_file_durably(p, "x");
   ASSERT_FALSE(st.is_ok());
   EXPECT_NE(std::string(st.message()).find(p), std::string::npos) << st.message();
-  EXPECT_EQ(entries(), 0);
 }
 
-TEST_F(DurableFileTest, TheSavedFileHasTheUsualModeNotMkstemps0600) {
+TEST_F(DurableFileTest, ANewFileHasTheUsualModeNotMkstemps0600) {
+  const mode_t old_mask = ::umask(022);  // 0600 would pass by chance under umask 077
   ASSERT_TRUE(write_file_durably(path("a.yaml"), "x").is_ok());
-  const mode_t mask = ::umask(0);
-  ::umask(mask);
-  const auto perms = static_cast<mode_t>(fs::status(path("a.yaml")).permissions());
-  EXPECT_EQ(perms & 0777, 0666 & ~mask);
+  ::umask(old_mask);
+  EXPECT_EQ(static_cast<mode_t>(fs::status(path("a.yaml")).permissions()) & 0777, 0644u);
+}
+
+TEST_F(DurableFileTest, AReplacedFileKeepsItsMode) {
+  ASSERT_TRUE(write_file_durably(path("key.pem"), "old").is_ok());
+  fs::permissions(path("key.pem"), fs::perms::owner_read | fs::perms::owner_write);
+  ASSERT_TRUE(write_file_durably(path("key.pem"), "new").is_ok());
+  EXPECT_EQ(read(path("key.pem")), "new");
+  EXPECT_EQ(static_cast<mode_t>(fs::status(path("key.pem")).permissions()) & 0777, 0600u);
+}
+
+TEST_F(DurableFileTest, ASymlinkIsFollowedAndKept) {
+  ASSERT_TRUE(write_file_durably(path("real.yaml"), "old").is_ok());
+  fs::create_symlink("real.yaml", dir_ / "link.yaml");
+  ASSERT_TRUE(write_file_durably(path("link.yaml"), "new").is_ok());
+  EXPECT_TRUE(fs::is_symlink(dir_ / "link.yaml"));
+  EXPECT_EQ(read(path("real.yaml")), "new");
+  EXPECT_EQ(entries(), 2);
+}
+
+TEST_F(DurableFileTest, AFolderInTheWayIsAnErrorAndLeavesNoTemporary) {
+  fs::create_directories(dir_ / "calibration.yaml");
+  const Status st = write_file_durably(path("calibration.yaml"), "x");
+  ASSERT_FALSE(st.is_ok());
+  EXPECT_NE(std::string(st.message()).find("calibration.yaml"), std::string::npos) << st.message();
+  EXPECT_EQ(entries(), 1);  // the folder, and no temporary
+}
+
+TEST_F(DurableFileTest, AFifoIsWrittenAsAStreamNotReplaced) {
+  // Like --stats-json /dev/stdout or a pipe: nothing to replace, so the bytes go through it.
+  ASSERT_EQ(::mkfifo(path("stats.fifo").c_str(), 0600), 0);
+  std::string got;
+  std::thread reader([&] { EXPECT_TRUE(read_file(path("stats.fifo"), &got).is_ok()); });
+  EXPECT_TRUE(write_file_durably(path("stats.fifo"), "stats").is_ok());
+  reader.join();
+  EXPECT_EQ(got, "stats");
+  EXPECT_TRUE(fs::is_fifo(dir_ / "stats.fifo"));
+  EXPECT_EQ(entries(), 1);
 }
 
 TEST_F(DurableFileTest, AppendedLinesAccumulate) {

@@ -19,7 +19,9 @@ class DurableFile {
   DurableFile(const DurableFile&) = delete;
   DurableFile& operator=(const DurableFile&) = delete;
 
-  /// Creates the temporary next to `path` (mkstemp: "<path>.tmp.XXXXXX").
+  /// Creates the temporary next to `path` (mkstemp: "<path>.tmp.XXXXXX"). A symlink is followed (the
+  /// file it names is replaced, the link stays); an existing file keeps its mode; a target that is not
+  /// a regular file is an error.
   Status open(const std::string& path);
   Status write(const void* data, std::size_t bytes);
   /// fsync, close, rename over the target, fsync the folder. The error names the file and the step.
@@ -33,7 +35,8 @@ class DurableFile {
   std::string path_, tmp_;
 };
 
-/// Replaces `path` with `bytes` durably (DurableFile in one call).
+/// Replaces `path` with `bytes` durably (DurableFile in one call). A device or FIFO (/dev/stdout, a
+/// pipe) is written as a stream instead: there is nothing to replace.
 Status write_file_durably(const std::string& path, const std::string& bytes);
 
 /// Appends `line` (a newline is added) to `path`, creating it, and fsyncs before returning: a log of
