@@ -59,6 +59,13 @@ if(TARGET pointact-calib)
   add_test(NAME calib_cli_camera_info_round_trip
            COMMAND sh -c "rm -f ci_import.yaml && ${_c} camera-info --calib ci_import.yaml --import ci.yaml && ${_c} camera-info --calib ci_import.yaml --export ci_back.yaml && cmp ci.yaml ci_back.yaml"
            WORKING_DIRECTORY ${_d})
+  # capture appends poses.csv sample by sample: a folder that already has one (another session's) is refused
+  # before anything is captured, and the old file is left as it was.
+  add_test(NAME calib_cli_capture_refuses_an_existing_poses_csv
+           COMMAND sh -c "rm -rf cap_old && mkdir cap_old && echo old > cap_old/poses.csv && out=$(${_c} capture --calib ${PROJECT_SOURCE_DIR}/tests/firmware/data/calibration_good.yaml --out cap_old --count 1 --domain 93 2>&1); rc=$?; echo \"$out\"; test $rc -eq 1 && echo \"$out\" | grep -q 'cap_old/poses.csv exists: capture into a new folder' && test \"$(cat cap_old/poses.csv)\" = old"
+           WORKING_DIRECTORY ${_d})
+  set_tests_properties(calib_cli_capture_refuses_an_existing_poses_csv PROPERTIES FIXTURES_REQUIRED calib_data
+                       LABELS "calibration")
   # capture against the rig's camera and arm on DDS: three synchronised samples in the handeye format.
   if(TARGET pointact-rig)
     add_test(NAME calib_cli_capture_from_the_rig
