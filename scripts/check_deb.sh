@@ -21,9 +21,12 @@ for want in ./usr/lib/pointact/bin/pointactd ./usr/lib/pointact/bin/pointact-arm
   ./lib/systemd/system/pointactd.service ./usr/share/doc/pointact/copyright; do
   grep -qxF "$want" <<< "$contents" || fail "$want is not in the package"
 done
-dpkg-deb --ctrl-tarfile "$deb" | tar -tf - | grep -qx './conffiles' || fail "no conffiles"
+# The control listing is read once into a variable: `… | grep -q` under pipefail fails whenever grep exits
+# before tar has written everything (SIGPIPE), which made this check fail at random.
+control=$(dpkg-deb --ctrl-tarfile "$deb" | tar -tf -)
+grep -qx './conffiles' <<< "$control" || fail "no conffiles"
 [[ $(dpkg-deb -I "$deb" conffiles) == /etc/pointact/pointactd.yaml ]] || fail "conffiles is not /etc/pointact/pointactd.yaml"
-for s in postinst prerm postrm; do dpkg-deb --ctrl-tarfile "$deb" | tar -tf - | grep -qx "./$s" || fail "no $s"; done
+for s in postinst prerm postrm; do grep -qx "./$s" <<< "$control" || fail "no $s"; done
 echo "check_deb: contents ok (tree in /usr/lib/pointact, conffile /etc/pointact/pointactd.yaml, unit, maintainer scripts)"
 
 if command -v lintian >/dev/null; then
@@ -57,7 +60,7 @@ dpkg-deb -x "$libc_deb" "$root"
 dpkg-deb -x "$deb" "$root"
 if [[ $arch == amd64 ]]; then
   # Natively: through the root file system's own dynamic loader and glibc, not the host's.
-  loader=$(find "$root" -name 'ld-linux-x86-64.so.2' | head -1)
+  loader=$(find "$root" -name 'ld-linux-x86-64.so.2' -print -quit)
   [[ -n $loader ]] || fail "no dynamic loader in $libc_deb"
   run=("$loader" --library-path "$root/lib/x86_64-linux-gnu")
 fi

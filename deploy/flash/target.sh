@@ -101,8 +101,8 @@ verify_archive() {
   names=$(tar -tzf "$bundle" | sed -e 's#^\./##' -e 's#/$##' | grep -v '^$' | sort)
   if [[ $names != "$expected" ]]; then
     local extra missing
-    extra=$(comm -13 <(echo "$expected") <(echo "$names") | head -5 | tr '\n' ' ')
-    missing=$(comm -23 <(echo "$expected") <(echo "$names") | head -5 | tr '\n' ' ')
+    extra=$(comm -13 <(echo "$expected") <(echo "$names") | sed -n 1,5p | tr '\n' ' ')
+    missing=$(comm -23 <(echo "$expected") <(echo "$names") | sed -n 1,5p | tr '\n' ' ')
     fail "verify: archive and MANIFEST disagree${extra:+; not in MANIFEST: $extra}${missing:+; missing: $missing}"
   fi
 
@@ -119,7 +119,7 @@ verify_archive() {
     \( -type d -printf 'dir %m %P\n' \) -o \( -type f -printf 'file %m %P\n' \) -o -printf 'other - %P\n' \) | LC_ALL=C sort -k3)
   expected_meta=$(awk '$1 == "file" {print "file", $3, $4; next} $1 == "dir" || $1 == "link" {print}' "$m" | LC_ALL=C sort -k3)
   if [[ $actual != "$expected_meta" ]]; then
-    problems+=$'\n'$(diff <(echo "$expected_meta") <(echo "$actual") | awk '/^>/ {print "unpacked as: " $2 " " $3 " " $4} /^</ {print "MANIFEST says: " $2 " " $3 " " $4}' | head -6 || true)
+    problems+=$'\n'$(diff <(echo "$expected_meta") <(echo "$actual") | awk '/^>/ {print "unpacked as: " $2 " " $3 " " $4} /^</ {print "MANIFEST says: " $2 " " $3 " " $4}' | sed -n 1,6p || true)
   fi
   if awk '$1 == "link" && ($2 ~ /^\// || $2 ~ /\.\./) {found = 1} END {exit !found}' "$m"; then
     problems+=$'\n'"a link in MANIFEST leaves the tree"
