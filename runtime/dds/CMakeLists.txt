@@ -3,6 +3,7 @@
 pointact_library(dds
   SOURCES
     src/participant.cpp
+    src/loopback_confine.cpp
     src/qos.cpp
     src/endpoint.cpp
     src/waitset.cpp

@@ -3,6 +3,7 @@
 #include <cstdio>
 
 #include "pointact/core/file_io.h"
+#include "pointact/dds/loopback_confine.h"
 
 namespace pointact::dds {
 
@@ -25,6 +26,7 @@ void Participant::destroy() {
   if (participant_ > 0) dds_delete(participant_);
   if (domain_ > 0) dds_delete(domain_);
   participant_ = domain_ = 0;
+  loopback_sockets_ = 0;
 }
 
 Status Participant::create(const DdsSettings& settings) {
@@ -62,6 +64,14 @@ Status Participant::create(const DdsSettings& settings) {
     destroy();
     return Status::error(StatusCode::kUnavailable, "dds_create_participant(domain %d): %s", settings.domain_id,
                          dds_strretcode(rc));
+  }
+  if (settings.profile == "loopback") {
+    // Cyclone has now created every socket of the domain (one per purpose: ManySocketsMode single).
+    const Status st = confine_domain_sockets_to_loopback(settings.domain_id, &loopback_sockets_);
+    if (!st.is_ok()) {
+      destroy();
+      return st;
+    }
   }
   return Status::ok();
 }

@@ -143,7 +143,12 @@ Status Node::create(const NodeConfig& cfg, std::unique_ptr<Node>* out, std::stri
   std::memset(m.image_sample.get(), 0, sizeof(msgs::CompressedImage));
 
   POINTACT_RETURN_IF_ERROR(m.open_dds());
-  std::snprintf(buf, sizeof buf, "dds: domain %d, profile %s", cfg.dds.domain_id, cfg.dds.profile.c_str());
+  if (m.participant.loopback_sockets() > 0) {
+    std::snprintf(buf, sizeof buf, "dds: domain %d, profile loopback (%d receive sockets bound to lo)",
+                  cfg.dds.domain_id, m.participant.loopback_sockets());
+  } else {
+    std::snprintf(buf, sizeof buf, "dds: domain %d, profile %s", cfg.dds.domain_id, cfg.dds.profile.c_str());
+  }
   say(buf);
 
   if (cfg.sensor_source == "replay") {

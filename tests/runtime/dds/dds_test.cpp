@@ -1,19 +1,22 @@
 // The typed DDS layer on loopback: a sample written through Writer<T> arrives through Reader<T> on the
 // topic its traits name, and a WaitSet wakes once per wake() (never spins on a consumed wake).
+#include <arpa/inet.h>
 #include <gtest/gtest.h>
+#include <netinet/in.h>
 
 #include <chrono>
 #include <memory>
 #include <thread>
 
 #include "pointact/dds/endpoint.h"
+#include "pointact/dds/loopback_confine.h"
 #include "pointact/dds/participant.h"
 #include "pointact/dds/waitset.h"
 
 namespace pointact::dds {
 namespace {
 
-constexpr int kDomain = 78;  // 78..80 and 85: private to this test
+constexpr int kDomain = 78;  // 78..81 and 85: private to this test
 
 // A participant on the loopback profile, or a test failure naming Cyclone's error.
 void loopback(int domain, Participant* pp) {
@@ -49,6 +52,48 @@ TEST(DdsTyped, AWrittenSampleIsTakenOnItsTraitsTopicAndTheWaitSetSeesIt) {
   EXPECT_EQ(in.tcp_position_m[2], 0.3);
   EXPECT_EQ(in.flags, msgs::kRobotFlagEstop);
   EXPECT_FALSE(r.take(&in)) << "keep-last 1: nothing new";
+}
+
+// Cyclone 0.10 binds receive sockets to 0.0.0.0 even with NetworkInterface lo; the loopback profile
+// must leave none of the domain's sockets reachable from another interface.
+TEST(DdsLoopback, EverySocketOfTheDomainIsOn127001OrBoundToTheLoDevice) {
+  const DomainPorts ports = domain_ports(kDomain + 3);
+  ASSERT_EQ(ports.first, 7400 + 250 * (kDomain + 3));
+  ASSERT_EQ(ports.last, ports.first + 249);
+  Participant pp;
+  ASSERT_NO_FATAL_FAILURE(loopback(kDomain + 3, &pp));
+  int receive_any = 0;
+  int in_domain = 0;
+  for (const UdpSocket& s : list_udp_sockets()) {
+    if (s.port < ports.first || s.port > ports.last) {
+      // Transmit sockets get ephemeral ports; they must still be on 127.0.0.1.
+      if (s.addr != INADDR_ANY) {
+        EXPECT_EQ(s.addr, INADDR_LOOPBACK) << "UDP port " << s.port;
+      }
+      continue;
+    }
+    ++in_domain;
+    if (s.addr == INADDR_ANY) {
+      ++receive_any;
+      EXPECT_EQ(s.device, "lo") << "UDP 0.0.0.0:" << s.port << " accepts datagrams from every interface";
+    } else {
+      EXPECT_EQ(s.addr, INADDR_LOOPBACK) << "UDP port " << s.port;
+    }
+  }
+  EXPECT_GE(in_domain, 2) << "discovery and data receive sockets";
+  EXPECT_EQ(receive_any, pp.loopback_sockets()) << "every 0.0.0.0 socket was confined by create()";
+  EXPECT_GE(receive_any, 1) << "Cyclone 0.10 binds receive sockets to 0.0.0.0; if it no longer does, update "
+                               "loopback_confine.h";
+}
+
+TEST(DdsLoopback, OtherProfilesAreLeftAsCycloneBindsThem) {
+  Participant pp;
+  DdsSettings s;
+  s.domain_id = kDomain + 3;
+  s.profile = "robot";
+  const Status st = pp.create(s);
+  if (!st.is_ok()) GTEST_SKIP() << "no robot-profile participant here: " << st.message();
+  EXPECT_EQ(pp.loopback_sockets(), 0);
 }
 
 TEST(DdsTyped, WakeEndsOneWaitAndIsThenCleared) {

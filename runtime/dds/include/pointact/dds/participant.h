@@ -33,15 +33,19 @@ class Participant {
   Participant(const Participant&) = delete;
   Participant& operator=(const Participant&) = delete;
 
-  /// Creates the domain and participant; an error names the profile or the Cyclone error.
+  /// Creates the domain and participant; an error names the profile or the Cyclone error. On the
+  /// loopback profile, the receive sockets are then bound to the lo device (loopback_confine.h).
   Status create(const DdsSettings& settings);
   void destroy();
   dds_entity_t handle() const { return participant_; }
   bool valid() const { return participant_ > 0; }
+  /// How many receive sockets the loopback profile bound to lo (0 on other profiles).
+  int loopback_sockets() const { return loopback_sockets_; }
 
  private:
   dds_entity_t domain_ = 0;
   dds_entity_t participant_ = 0;
+  int loopback_sockets_ = 0;
 };
 
 }  // namespace pointact::dds
