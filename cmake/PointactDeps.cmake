@@ -3,6 +3,8 @@
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
+# nlohmann-json (header only): the one JSON reader (core/json_read.h) and the VLM bridge's requests.
+find_package(nlohmann_json 3.10 REQUIRED)
 
 # Image files and the VLM's JPEG stream: libpng (16-bit depth PNG of replay folders; OpenCV is not
 # allowed in the firmware) with zlib, and libjpeg-turbo's libjpeg API. All three linked statically.

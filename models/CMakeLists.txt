@@ -8,11 +8,10 @@ pointact_library(models
     src/head_config.cpp
     src/gr00t_head_load.cpp
     src/gr00t_head.cpp
-  DEPS pointact::kernels pointact::core
-  PRIVATE_DEPS pointact::yaml_cpp)
+  DEPS pointact::kernels pointact::core)
 
 add_subdirectory(convert)
 
 add_executable(pointact-convert tools/pointact_convert.cpp)
-target_link_libraries(pointact-convert PRIVATE pointact::convert pointact::models pointact::yaml_cpp pointact_warnings)
+target_link_libraries(pointact-convert PRIVATE pointact::convert pointact::models pointact_warnings)
 install(TARGETS pointact-convert RUNTIME DESTINATION bin COMPONENT tools)

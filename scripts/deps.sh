@@ -40,7 +40,7 @@ sysroot_pkgs=(cyclonedds-dev libddsc0debian libcycloneddsidl0
   libiceoryx-hoofs-dev libiceoryx-hoofs2 libiceoryx-platform2 libacl1 libssl3 libssl-dev
   libyaml-cpp-dev libyaml-cpp0.7 libgtest-dev libgmock-dev
   libpng-dev libpng16-16 zlib1g-dev zlib1g libjpeg62-turbo-dev libjpeg62-turbo)
-sysroot_all_pkgs=(libeigen3-dev)  # Architecture: all
+sysroot_all_pkgs=(libeigen3-dev nlohmann-json3-dev)  # Architecture: all
 # arm64 glibc for a minimal arm64 root file system in which scripts/check_deb.sh runs the arm64 .deb's
 # pointactd under qemu (the package carries everything else it needs).
 rootfs_pkgs=(libc6)

@@ -77,6 +77,7 @@ sensor:                        # omit the section for no camera (every grounding
     depth_topic: rt/camera/camera/aligned_depth_to_color/image_raw
     color_topic: rt/camera/camera/color/image_raw
     info_topic: rt/camera/camera/color/camera_info
+    camera_info_mismatch: block  # block: no depth (no motion) while camera_info disagrees with the calibration; warn
 
 vlm_image:
   rate_hz: 2                   # JPEG color frames on rt/pointact/vlm_image; 0 = off

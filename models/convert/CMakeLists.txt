@@ -4,8 +4,5 @@
 pointact_library(convert
   SOURCES
     src/convert_checkpoint.cpp
-    src/statistics_json.cpp
     src/sha256.cpp
-  DEPS pointact::models pointact::core
-  PRIVATE_DEPS pointact::yaml_cpp)
-target_link_libraries(convert PUBLIC pointact::yaml_cpp)
+  DEPS pointact::models pointact::core)

@@ -1,11 +1,10 @@
 #include "pointact/models/device_model.h"
 
-#include <yaml-cpp/yaml.h>
-
 #include <cmath>
 #include <string>
 #include <utility>
 
+#include "pointact/core/json_read.h"
 #include "pointact/core/json_writer.h"
 #include "pointact/kernels/attention.h"
 
@@ -19,22 +18,32 @@ constexpr const char* kArchitecture = "gr00t_n1.6";
 // No robot quantity in SI units comes near this; larger statistics are a broken file, not a robot.
 constexpr double kMaxStatistic = 1e6;
 
-Status read_group(const YAML::Node& group, const char* name, std::vector<double>* lo, std::vector<double>* hi) {
+using core::json_field;
+using core::json_int;
+using core::json_string;
+
+Status read_group(const core::Json& group, const char* name, std::vector<double>* lo, std::vector<double>* hi) {
   lo->clear();
   hi->clear();
-  if (!group.IsMap() || group.size() == 0) {
+  if (!group.is_object() || group.empty()) {
     return Status::error(StatusCode::kFormat, "normalization.%s: missing or empty", name);
   }
-  for (const auto& kv : group) {
-    const std::string key = kv.first.as<std::string>();
-    const YAML::Node mn = kv.second["min"], mx = kv.second["max"];
-    if (!mn.IsSequence() || !mx.IsSequence() || mn.size() != mx.size() || mn.size() == 0) {
+  for (const auto& [key, stats] : group.items()) {
+    const bool lists = stats.is_object() && stats.contains("min") && stats.contains("max") && stats["min"].is_array() &&
+                       stats["max"].is_array();
+    if (!lists || stats["min"].size() != stats["max"].size() || stats["min"].empty()) {
       return Status::error(StatusCode::kFormat, "normalization.%s.%s: needs non-empty min and max lists of one length",
                            name, key.c_str());
     }
+    const core::Json& mn = stats["min"];
+    const core::Json& mx = stats["max"];
     for (std::size_t i = 0; i < mn.size(); ++i) {
-      lo->push_back(mn[i].as<double>());
-      hi->push_back(mx[i].as<double>());
+      if (!mn[i].is_number() || !mx[i].is_number()) {
+        return Status::error(StatusCode::kFormat, "normalization.%s.%s: entry %zu of min or max is not a number", name,
+                             key.c_str(), i);
+      }
+      lo->push_back(mn[i].get<double>());
+      hi->push_back(mx[i].get<double>());
       // Unnormalised actions are (y + 1) / 2 · (max − min) + min: statistics near DBL_MAX overflow to inf.
       const std::pair<const char*, double> bounds[] = {{"min", lo->back()}, {"max", hi->back()}};
       for (const auto& [which, v] : bounds) {
@@ -53,10 +62,11 @@ Status read_group(const YAML::Node& group, const char* name, std::vector<double>
   return Status::ok();
 }
 
-Status parse_normalization_node(const YAML::Node& n, Normalization* out) {
-  if (!n.IsMap()) return Status::error(StatusCode::kFormat, "no 'normalization' statistics");
-  POINTACT_RETURN_IF_ERROR(read_group(n["state"], "state", &out->state_min, &out->state_max));
-  return read_group(n["action"], "action", &out->action_min, &out->action_max);
+Status parse_normalization_node(const core::Json& n, Normalization* out) {
+  if (!n.is_object()) return Status::error(StatusCode::kFormat, "no 'normalization' statistics");
+  POINTACT_RETURN_IF_ERROR(
+      read_group(n.contains("state") ? n["state"] : core::Json(), "state", &out->state_min, &out->state_max));
+  return read_group(n.contains("action") ? n["action"] : core::Json(), "action", &out->action_min, &out->action_max);
 }
 
 std::string quote(const std::string& s) { return core::json_quote(s); }
@@ -133,62 +143,71 @@ Status check_normalization(const Normalization& n) {
 }
 
 Status parse_normalization(const std::string& statistics_json, Normalization* out) {
-  try {
-    return parse_normalization_node(YAML::Load(statistics_json), out);
-  } catch (const YAML::Exception& e) {
-    return Status::error(StatusCode::kFormat, "malformed statistics: %s", e.what());
-  }
+  core::Json j;
+  POINTACT_RETURN_IF_ERROR(core::parse_json(statistics_json, "statistics", &j));
+  return parse_normalization_node(j, out);
 }
 
 Status parse_device_model_metadata(const std::string& json, const std::string& where, DeviceModelInfo* out) {
+  core::Json meta;
+  POINTACT_RETURN_IF_ERROR(core::parse_json(json, where + ": metadata", &meta));
   try {
-    const YAML::Node meta = YAML::Load(json);
-    if (!meta["format"] || meta["format"].as<std::string>() != kFormat || !meta["format_version"] ||
-        meta["format_version"].as<int>() != kFormatVersion) {
+    if (!meta.is_object() || !meta.contains("format") || meta["format"] != kFormat ||
+        !meta.contains("format_version") || meta["format_version"] != kFormatVersion) {
       return Status::error(StatusCode::kFormat, "%s: not a format-%d pointact device model", where.c_str(),
                            kFormatVersion);
     }
-    const std::string arch = meta["architecture"].as<std::string>();
+    const std::string arch = json_string(meta, "metadata", "architecture");
     if (arch != kArchitecture) {
       return Status::error(StatusCode::kFormat, "%s: architecture '%s' is not %s", where.c_str(), arch.c_str(),
                            kArchitecture);
     }
-    const YAML::Node dm = meta["dims"];
+    const core::Json& dm = json_field(meta, "metadata", "dims");
+    const std::string dp = "metadata.dims";
     HeadDims& d = out->dims;
-    d.hidden = dm["hidden"].as<int>();
-    d.heads = dm["heads"].as<int>();
-    d.head_dim = dm["head_dim"].as<int>();
-    d.ffn = dm["ffn"].as<int>();
-    d.vl_width = dm["vl_width"].as<int>();
-    d.layers = dm["layers"].as<int>();
-    d.out_dim = dm["out_dim"].as<int>();
-    d.state_dim = dm["state_dim"].as<int>();
-    d.action_dim = dm["action_dim"].as<int>();
-    d.state_hidden = dm["state_hidden"].as<int>();
-    d.decoder_hidden = dm["decoder_hidden"].as<int>();
-    d.timestep_in = dm["timestep_in"].as<int>();
-    d.horizon = dm["horizon"].as<int>();
-    d.num_steps = dm["num_steps"].as<int>();
-    d.num_buckets = dm["num_buckets"].as<int>();
-    const YAML::Node sp = meta["spatial_mlp"];
-    d.spatial_hidden = sp["present"].as<bool>() ? sp["hidden"].as<int>() : 0;
+    d.hidden = json_int(dm, dp, "hidden");
+    d.heads = json_int(dm, dp, "heads");
+    d.head_dim = json_int(dm, dp, "head_dim");
+    d.ffn = json_int(dm, dp, "ffn");
+    d.vl_width = json_int(dm, dp, "vl_width");
+    d.layers = json_int(dm, dp, "layers");
+    d.out_dim = json_int(dm, dp, "out_dim");
+    d.state_dim = json_int(dm, dp, "state_dim");
+    d.action_dim = json_int(dm, dp, "action_dim");
+    d.state_hidden = json_int(dm, dp, "state_hidden");
+    d.decoder_hidden = json_int(dm, dp, "decoder_hidden");
+    d.timestep_in = json_int(dm, dp, "timestep_in");
+    d.horizon = json_int(dm, dp, "horizon");
+    d.num_steps = json_int(dm, dp, "num_steps");
+    d.num_buckets = json_int(dm, dp, "num_buckets");
+    const core::Json& sp = json_field(meta, "metadata", "spatial_mlp");
+    const core::Json& present = json_field(sp, "metadata.spatial_mlp", "present");
+    if (!present.is_boolean()) throw core::JsonFieldError("metadata.spatial_mlp.present is not true or false");
+    d.spatial_hidden = present.get<bool>() ? json_int(sp, "metadata.spatial_mlp", "hidden") : 0;
     out->injection.assign(1, "none");
-    if (const YAML::Node inj = sp["injection"]; inj && inj.IsSequence()) {
+    if (sp.contains("injection") && sp["injection"].is_array()) {
       out->injection.clear();
-      for (const auto& e : inj) out->injection.push_back(e.as<std::string>());
+      for (const auto& e : sp["injection"]) {
+        if (!e.is_string())
+          throw core::JsonFieldError("metadata.spatial_mlp.injection holds a non-string: " + e.dump());
+        out->injection.push_back(e.get<std::string>());
+      }
     }
-    out->embodiment_id = meta["embodiment"]["id"].as<int>();
-    out->embodiment_tag = meta["embodiment"]["tag"] ? meta["embodiment"]["tag"].as<std::string>() : "";
-    out->quantization =
-        meta["quantization"] && meta["quantization"]["scheme"] ? meta["quantization"]["scheme"].as<std::string>() : "";
-    if (meta["source"]) {
-      out->source_path = meta["source"]["path"] ? meta["source"]["path"].as<std::string>() : "";
-      out->source_sha256 = meta["source"]["sha256"] ? meta["source"]["sha256"].as<std::string>() : "";
+    const core::Json& emb = json_field(meta, "metadata", "embodiment");
+    out->embodiment_id = json_int(emb, "metadata.embodiment", "id");
+    out->embodiment_tag = json_string(emb, "metadata.embodiment", "tag", false);
+    out->quantization = meta.contains("quantization")
+                            ? json_string(meta["quantization"], "metadata.quantization", "scheme", false)
+                            : "";
+    if (meta.contains("source")) {
+      out->source_path = json_string(meta["source"], "metadata.source", "path", false);
+      out->source_sha256 = json_string(meta["source"], "metadata.source", "sha256", false);
     }
-    Status st = parse_normalization_node(meta["normalization"], &out->normalization);
+    Status st = parse_normalization_node(meta.contains("normalization") ? meta["normalization"] : core::Json(),
+                                         &out->normalization);
     if (!st.is_ok()) return st.prefix("%s: ", where.c_str());
-  } catch (const YAML::Exception& e) {
-    return Status::error(StatusCode::kFormat, "%s: missing or malformed field (%s)", where.c_str(), e.what());
+  } catch (const core::JsonFieldError& e) {
+    return Status::error(StatusCode::kFormat, "%s: missing or malformed field: %s", where.c_str(), e.what());
   }
   return check_head_dims(out->dims, where);
 }

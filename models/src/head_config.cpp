@@ -1,7 +1,6 @@
 #include "head_config.h"
 
-#include <yaml-cpp/yaml.h>
-
+#include "pointact/core/json_read.h"
 #include "pointact/kernels/attention.h"
 
 namespace pointact::models {
@@ -39,21 +38,19 @@ Status source_from_checkpoint(const Checkpoint& ck, const std::string& dir, int 
     return (t != nullptr && t->shape.size() > dim) ? static_cast<int>(t->shape[dim]) : -1;
   };
   HeadDims& d = out->dims;
-  YAML::Node cfg;
+  core::Json cfg;
+  POINTACT_RETURN_IF_ERROR(core::read_json_file(out->cfg_path, &cfg));
   try {
-    cfg = YAML::LoadFile(out->cfg_path);
-  } catch (const YAML::Exception& e) {
-    return Status::error(StatusCode::kNotFound, "%s: %s", out->cfg_path.c_str(), e.what());
-  }
-  try {
-    d.horizon = cfg["action_horizon"].as<int>();
-    d.state_dim = cfg["max_state_dim"].as<int>();
-    d.action_dim = cfg["max_action_dim"].as<int>();
-    d.num_steps = cfg["num_inference_timesteps"].as<int>();
-    d.num_buckets = cfg["num_timestep_buckets"].as<int>();
-    d.heads = cfg["diffusion_model_cfg"]["num_attention_heads"].as<int>();
-    d.head_dim = cfg["diffusion_model_cfg"]["attention_head_dim"].as<int>();
-  } catch (const YAML::Exception& e) {
+    const std::string c = "config";
+    d.horizon = core::json_int(cfg, c, "action_horizon");
+    d.state_dim = core::json_int(cfg, c, "max_state_dim");
+    d.action_dim = core::json_int(cfg, c, "max_action_dim");
+    d.num_steps = core::json_int(cfg, c, "num_inference_timesteps");
+    d.num_buckets = core::json_int(cfg, c, "num_timestep_buckets");
+    const core::Json& dit = core::json_field(cfg, c, "diffusion_model_cfg");
+    d.heads = core::json_int(dit, c + ".diffusion_model_cfg", "num_attention_heads");
+    d.head_dim = core::json_int(dit, c + ".diffusion_model_cfg", "attention_head_dim");
+  } catch (const core::JsonFieldError& e) {
     return Status::error(StatusCode::kFormat, "%s: missing or malformed field (%s)", out->cfg_path.c_str(), e.what());
   }
   d.hidden = shape_of(P + "position_embedding.weight", 1);

@@ -4,11 +4,9 @@
 #include <sys/mman.h>
 #include <sys/stat.h>
 #include <unistd.h>
-#include <yaml-cpp/yaml.h>
 
 #include <algorithm>
 #include <cerrno>
-#include <charconv>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -16,6 +14,7 @@
 #include <sstream>
 
 #include "pointact/core/durable_file.h"
+#include "pointact/core/json_read.h"
 #include "pointact/core/json_writer.h"
 
 namespace pointact::models {
@@ -39,11 +38,11 @@ bool parse_dtype(const std::string& s, DType* out) {
   return true;
 }
 
-bool parse_u64(const YAML::Node& n, std::uint64_t* out) {
-  if (!n.IsScalar()) return false;
-  const std::string& t = n.Scalar();
-  const auto [p, ec] = std::from_chars(t.data(), t.data() + t.size(), *out);
-  return ec == std::errc() && p == t.data() + t.size() && !t.empty();
+// A JSON integer ≥ 0 (not 1.0, not "1", not -1).
+bool parse_u64(const core::Json& n, std::uint64_t* out) {
+  if (!n.is_number_unsigned()) return false;
+  *out = n.get<std::uint64_t>();
+  return true;
 }
 
 std::string shape_string(const std::vector<std::int64_t>& shape) {
@@ -135,95 +134,98 @@ std::unique_ptr<SafetensorsFile> SafetensorsFile::open(const std::string& path, 
   const std::uint64_t data_bytes = file_bytes - 8 - header_bytes;
   const unsigned char* data = bytes + 8 + header_bytes;
 
-  YAML::Node root;
-  try {
-    root = YAML::Load(header);  // JSON is YAML; the project's one parser reads both
-  } catch (const YAML::Exception& e) {
-    *error = path + ": header is not valid JSON: " + e.msg;
+  core::Json root;
+  if (const Status parsed = core::parse_json(header, path + ": header", &root); !parsed.is_ok()) {
+    *error = parsed.message();
     return nullptr;
   }
-  if (!root.IsMap()) {
+  if (!root.is_object()) {
     *error = path + ": header is not a JSON object";
     return nullptr;
   }
-  try {
-    for (const auto& kv : root) {
-      const std::string name = kv.first.as<std::string>();
-      const YAML::Node& v = kv.second;
-      if (name == "__metadata__") {
-        if (!v.IsMap()) {
-          *error = path + ": __metadata__ is not an object of strings";
+  for (const auto& [name, v] : root.items()) {
+    if (name == "__metadata__") {
+      if (!v.is_object()) {
+        *error = path + ": __metadata__ is not an object of strings";
+        return nullptr;
+      }
+      for (const auto& [key, value] : v.items()) {
+        if (!value.is_string()) {
+          *error = path + ": __metadata__ entry '" + key + "' is not a string";
           return nullptr;
         }
-        for (const auto& m : v) {
-          if (!m.second.IsScalar()) {
-            *error = path + ": __metadata__ entry '" + m.first.as<std::string>() + "' is not a string";
-            return nullptr;
-          }
-          f->metadata_[m.first.as<std::string>()] = m.second.Scalar();
-        }
-        continue;
+        f->metadata_[key] = value.get<std::string>();
       }
-      const std::string where = path + ": tensor '" + name + "': ";
-      if (!v.IsMap() || !v["dtype"] || !v["shape"] || !v["data_offsets"]) {
-        *error = where + "expected {dtype, shape, data_offsets}";
-        return nullptr;
-      }
-      TensorView t;
-      t.name = name;
-      if (!v["dtype"].IsScalar() || !parse_dtype(v["dtype"].Scalar(), &t.dtype)) {
-        *error = where + "dtype " + (v["dtype"].IsScalar() ? "'" + v["dtype"].Scalar() + "'" : "?") +
-                 " is not supported (expected F32, BF16, F16 or I8)";
-        return nullptr;
-      }
-      if (!v["shape"].IsSequence()) {
-        *error = where + "shape is not a list";
-        return nullptr;
-      }
-      std::uint64_t numel = 1;
-      for (const auto& d : v["shape"]) {
-        std::uint64_t dim = 0;
-        if (!parse_u64(d, &dim) || dim > (std::uint64_t{1} << 40)) {
-          *error = where + "shape entry is not a non-negative integer";
-          return nullptr;
-        }
-        t.shape.push_back(static_cast<std::int64_t>(dim));
-        if (dim != 0 && numel > std::numeric_limits<std::uint64_t>::max() / dim / 8) {
-          *error = where + "shape " + shape_string(t.shape) + " overflows";
-          return nullptr;
-        }
-        numel *= dim;
-      }
-      std::uint64_t begin = 0, end = 0;
-      if (!v["data_offsets"].IsSequence() || v["data_offsets"].size() != 2 ||
-          !parse_u64(v["data_offsets"][0], &begin) || !parse_u64(v["data_offsets"][1], &end) || begin > end) {
-        *error = where + "data_offsets must be [begin, end] with begin <= end";
-        return nullptr;
-      }
-      const std::uint64_t want = numel * dtype_bytes(t.dtype);
-      if (end - begin != want) {
-        *error = where + t.describe() + " needs " + std::to_string(want) + " bytes but data_offsets [" +
-                 std::to_string(begin) + ", " + std::to_string(end) + "] hold " + std::to_string(end - begin);
-        return nullptr;
-      }
-      if (end > data_bytes) {
-        *error = where + "data_offsets [" + std::to_string(begin) + ", " + std::to_string(end) +
-                 "] run past the end of the data (" + std::to_string(data_bytes) + " bytes): truncated file";
-        return nullptr;
-      }
-      t.data = data + begin;
-      t.bytes = static_cast<std::size_t>(want);
-      f->tensors_.push_back(std::move(t));
+      continue;
     }
-  } catch (const YAML::Exception& e) {
-    *error = path + ": header is not a JSON object of tensor entries: " + e.msg;
-    return nullptr;
+    const std::string where = path + ": tensor '" + name + "': ";
+    if (!v.is_object() || !v.contains("dtype") || !v.contains("shape") || !v.contains("data_offsets")) {
+      *error = where + "expected {dtype, shape, data_offsets}";
+      return nullptr;
+    }
+    TensorView t;
+    t.name = name;
+    const core::Json& dtype = v["dtype"];
+    if (!dtype.is_string() || !parse_dtype(dtype.get<std::string>(), &t.dtype)) {
+      *error = where + "dtype " + (dtype.is_string() ? "'" + dtype.get<std::string>() + "'" : dtype.dump()) +
+               " is not supported (expected F32, BF16, F16 or I8)";
+      return nullptr;
+    }
+    if (!v["shape"].is_array()) {
+      *error = where + "shape is not a list";
+      return nullptr;
+    }
+    std::uint64_t numel = 1;
+    for (const auto& d : v["shape"]) {
+      std::uint64_t dim = 0;
+      if (!parse_u64(d, &dim) || dim > (std::uint64_t{1} << 40)) {
+        *error = where + "shape entry is not a non-negative integer";
+        return nullptr;
+      }
+      t.shape.push_back(static_cast<std::int64_t>(dim));
+      if (dim != 0 && numel > std::numeric_limits<std::uint64_t>::max() / dim / 8) {
+        *error = where + "shape " + shape_string(t.shape) + " overflows";
+        return nullptr;
+      }
+      numel *= dim;
+    }
+    std::uint64_t begin = 0, end = 0;
+    const core::Json& offsets = v["data_offsets"];
+    if (!offsets.is_array() || offsets.size() != 2 || !parse_u64(offsets[0], &begin) || !parse_u64(offsets[1], &end) ||
+        begin > end) {
+      *error = where + "data_offsets must be [begin, end] with begin <= end";
+      return nullptr;
+    }
+    const std::uint64_t want = numel * dtype_bytes(t.dtype);
+    if (end - begin != want) {
+      *error = where + t.describe() + " needs " + std::to_string(want) + " bytes but data_offsets [" +
+               std::to_string(begin) + ", " + std::to_string(end) + "] hold " + std::to_string(end - begin);
+      return nullptr;
+    }
+    if (end > data_bytes) {
+      *error = where + "data_offsets [" + std::to_string(begin) + ", " + std::to_string(end) +
+               "] run past the end of the data (" + std::to_string(data_bytes) + " bytes): truncated file";
+      return nullptr;
+    }
+    // The kernels read elements in place from the mapping (page aligned), so each tensor must start on a
+    // multiple of its element size; the format allows otherwise, writers (ours, PyTorch's) never do it.
+    if ((8 + header_bytes + begin) % dtype_bytes(t.dtype) != 0) {
+      *error = where + "data at file offset " + std::to_string(8 + header_bytes + begin) + " is not aligned to its " +
+               std::to_string(dtype_bytes(t.dtype)) + "-byte elements";
+      return nullptr;
+    }
+    t.data = data + begin;
+    t.bytes = static_cast<std::size_t>(want);
+    f->tensors_.push_back(std::move(t));
   }
   // The format requires the tensors to tile the data buffer exactly: no overlaps, no holes.
   std::vector<std::size_t> order(f->tensors_.size());
   for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
   auto off = [&](std::size_t i) { return static_cast<const unsigned char*>(f->tensors_[i].data) - data; };
-  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return off(a) < off(b); });
+  // By (begin, size): an empty tensor sharing its begin with another must not look like an overlap.
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return off(a) != off(b) ? off(a) < off(b) : f->tensors_[a].bytes < f->tensors_[b].bytes;
+  });
   std::ptrdiff_t cursor = 0;
   for (std::size_t k = 0; k < order.size(); ++k) {
     const TensorView& t = f->tensors_[order[k]];
@@ -244,11 +246,7 @@ std::unique_ptr<SafetensorsFile> SafetensorsFile::open(const std::string& path, 
     return nullptr;
   }
   for (std::size_t i = 0; i < f->tensors_.size(); ++i) {
-    // JSON allows repeated keys and parsers disagree on which wins: refuse the ambiguity.
-    if (!f->index_.emplace(f->tensors_[i].name, i).second) {
-      *error = path + ": tensor '" + f->tensors_[i].name + "' appears twice in the header";
-      return nullptr;
-    }
+    f->index_.emplace(f->tensors_[i].name, i);  // names are unique: core::parse_json refuses repeated keys
   }
   return f;
 }
@@ -292,31 +290,30 @@ std::unique_ptr<Checkpoint> Checkpoint::open(const std::string& path, std::strin
   if (!index_path.empty()) {
     const std::size_t slash = index_path.find_last_of('/');
     dir = slash == std::string::npos ? "" : index_path.substr(0, slash + 1);
-    try {
-      const YAML::Node root = YAML::LoadFile(index_path);
-      if (!root.IsMap() || !root["weight_map"] || !root["weight_map"].IsMap()) {
-        *error = index_path + ": expected an object with a \"weight_map\" object";
+    core::Json root;
+    if (const Status parsed = core::read_json_file(index_path, &root); !parsed.is_ok()) {
+      *error = parsed.message();
+      return nullptr;
+    }
+    if (!root.is_object() || !root.contains("weight_map") || !root["weight_map"].is_object()) {
+      *error = index_path + ": expected an object with a \"weight_map\" object";
+      return nullptr;
+    }
+    for (const auto& [name, value] : root["weight_map"].items()) {
+      if (!value.is_string()) {
+        *error = index_path + ": shard of tensor '" + name + "' is not a string";
         return nullptr;
       }
-      for (const auto& kv : root["weight_map"]) {
-        const std::string name = kv.first.as<std::string>();
-        const std::string shard = kv.second.as<std::string>();
-        // Shards live beside the index: no paths, so an index cannot point the loader elsewhere.
-        if (shard.empty() || shard.find('/') != std::string::npos || shard[0] == '.') {
-          *error = index_path + ": shard '" + shard + "' of tensor '" + name + "' is not a plain file name";
-          return nullptr;
-        }
-        if (!weight_map.emplace(name, shard).second) {
-          *error = index_path + ": tensor '" + name + "' appears twice in weight_map";
-          return nullptr;
-        }
-        if (std::find(shard_paths.begin(), shard_paths.end(), dir + shard) == shard_paths.end()) {
-          shard_paths.push_back(dir + shard);
-        }
+      const std::string shard = value.get<std::string>();
+      // Shards live beside the index: no paths, so an index cannot point the loader elsewhere.
+      if (shard.empty() || shard.find('/') != std::string::npos || shard[0] == '.') {
+        *error = index_path + ": shard '" + shard + "' of tensor '" + name + "' is not a plain file name";
+        return nullptr;
       }
-    } catch (const YAML::Exception& e) {
-      *error = index_path + ": not a valid index (" + e.msg + ")";
-      return nullptr;
+      weight_map.emplace(name, shard);  // a repeated name is refused by the reader
+      if (std::find(shard_paths.begin(), shard_paths.end(), dir + shard) == shard_paths.end()) {
+        shard_paths.push_back(dir + shard);
+      }
     }
   }
   for (const std::string& sp : shard_paths) {

@@ -1,6 +1,5 @@
 // pointact-convert: inspect a GR00T N1.6 checkpoint and run its action head on recorded inputs, so a user
 // can prove the runtime matches their PyTorch policy. (Conversion into the device model file comes with it.)
-#include <yaml-cpp/yaml.h>
 
 #include <algorithm>
 #include <chrono>
@@ -263,25 +262,14 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "pointact-convert: --unnormalise needs a device model (it carries the statistics)\n");
       return 2;
     }
-    std::vector<float> lo, hi;
-    try {
-      const YAML::Node action = YAML::Load(model->metadata().at("pointact"))["normalization"]["action"];
-      for (const auto& kv : action) {
-        const YAML::Node mn = kv.second["min"], mx = kv.second["max"];
-        if (!mn.IsSequence() || !mx.IsSequence() || mn.size() != mx.size()) {
-          std::fprintf(stderr, "%s: action statistics '%s' lack matching min/max lists\n", a.checkpoint.c_str(),
-                       kv.first.as<std::string>().c_str());
-          return 1;
-        }
-        for (std::size_t i = 0; i < mn.size(); ++i) {
-          lo.push_back(mn[i].as<float>());
-          hi.push_back(mx[i].as<float>());
-        }
-      }
-    } catch (const YAML::Exception& e) {
-      std::fprintf(stderr, "%s: malformed normalisation metadata: %s\n", a.checkpoint.c_str(), e.what());
+    models::DeviceModelInfo info;
+    const Status parsed = models::parse_device_model_metadata(model->metadata().at("pointact"), a.checkpoint, &info);
+    if (!parsed.is_ok()) {
+      std::fprintf(stderr, "pointact-convert: %s\n", parsed.message());
       return 1;
     }
+    const std::vector<float> lo(info.normalization.action_min.begin(), info.normalization.action_min.end());
+    const std::vector<float> hi(info.normalization.action_max.begin(), info.normalization.action_max.end());
     const int D = static_cast<int>(lo.size());
     if (D == 0 || D > d.action_dim) {
       std::fprintf(stderr, "%s: %d action statistics for a %d-wide action\n", a.checkpoint.c_str(), D, d.action_dim);

@@ -1,4 +1,4 @@
-pointact_test(models_test SOURCES safetensors_test.cpp DEPS pointact::models)
+pointact_test(models_test SOURCES safetensors_test.cpp device_model_test.cpp DEPS pointact::models)
 
 # Parity against the independent float64 NumPy reference (tests/models/reference_head.py), on the scaled-down
 # fixture (4 blocks: both VL masks in use; 2 embodiments). Host only: the reference runs in Debian's Python.

@@ -13,8 +13,10 @@ namespace {
 std::string temp(const std::string& name) { return ::testing::TempDir() + "pointact_st_" + name; }
 
 // Writes raw bytes: an 8-byte little-endian header length, the header, then `data`.
-void write_raw(const std::string& path, const std::string& header, const std::string& data,
+// The header padded with spaces so that the data starts 8-byte aligned, as every real writer does.
+void write_raw(const std::string& path, std::string header, const std::string& data,
                std::uint64_t claimed_len = UINT64_MAX) {
+  if (claimed_len == UINT64_MAX) header.append((8 - header.size() % 8) % 8, ' ');
   std::ofstream f(path, std::ios::binary | std::ios::trunc);
   const std::uint64_t n = claimed_len == UINT64_MAX ? header.size() : claimed_len;
   for (int i = 0; i < 8; ++i) f.put(static_cast<char>(n >> (8 * i)));
@@ -137,7 +139,19 @@ TEST(Safetensors, OtherMalformedHeaders) {
       {R"({"__metadata__":{"k":[1]},"t":{"dtype":"I8","shape":[1],"data_offsets":[0,1]}})", std::string(1, '\0'),
        "not a string"},
       {R"({"t":{"dtype":"I8","shape":[1],"data_offsets":[0,1]},"t":{"dtype":"I8","shape":[1],"data_offsets":[1,2]}})",
-       std::string(2, '\0'), "appears twice"},
+       std::string(2, '\0'), "key \"t\" appears twice in one object"},
+      // Found in review: the header was read as YAML, so YAML-only syntax passed; and alignment.
+      {R"({"t":{"dtype":"I8","shape":[1],"data_offsets":[0,1]},"u":{"dtype":"F32","shape":[1],"data_offsets":[1,5]}})",
+       std::string(5, '\0'), "data at file offset"},
+      {R"({"__metadata__":{"a":"1"},"__metadata__":{"a":"2"},"t":{"dtype":"I8","shape":[1],"data_offsets":[0,1]}})",
+       std::string(1, '\0'), "key \"__metadata__\" appears twice"},
+      {R"({"__metadata__":{"a":"x\u0000y"},"t":{"dtype":"I8","shape":[1],"data_offsets":[0,1]}})", std::string(1, '\0'),
+       "NUL"},
+      {"{t: {dtype: I8, shape: [1], data_offsets: [0, 1]}}", std::string(1, '\0'), "not valid JSON"},
+      {R"({"t":{"dtype":"I8","shape":[1],"data_offsets":[0,1]},"u":&a})", std::string(1, '\0'), "not valid JSON"},
+      {R"({"t":{"dtype":!!str I8,"shape":[1],"data_offsets":[0,1]}})", std::string(1, '\0'), "not valid JSON"},
+      {R"({"t":{"dtype":"F32","shape":[1.0],"data_offsets":[0,4]}})", std::string(4, '\0'), "not a non-negative"},
+      {R"({"t":{"dtype":"F32","shape":["1"],"data_offsets":[0,4]}})", std::string(4, '\0'), "not a non-negative"},
   };
   int i = 0;
   for (const Case& c : cases) {
@@ -180,7 +194,12 @@ TEST(Checkpoint, ShardedThroughTheIndex) {
   EXPECT_NE(err.find("not a plain file name"), std::string::npos) << err;
   std::ofstream(idx, std::ios::trunc) << R"({"weight_map":{"x.a":[1]}})";
   EXPECT_EQ(Checkpoint::open(idx, &err), nullptr);
-  EXPECT_NE(err.find("not a valid index"), std::string::npos) << err;
+  EXPECT_NE(err.find("is not a string"), std::string::npos) << err;
+  // A tensor named twice: JSON parsers disagree on which entry wins, so the index is refused.
+  std::ofstream(idx, std::ios::trunc)
+      << R"({"weight_map":{"x.a":"model-00001-of-00002.safetensors","x.a":"model-00002-of-00002.safetensors"}})";
+  EXPECT_EQ(Checkpoint::open(idx, &err), nullptr);
+  EXPECT_NE(err.find("key \"x.a\" appears twice"), std::string::npos) << err;
 }
 
 }  // namespace

@@ -1,14 +1,12 @@
 #include "pointact/convert/convert_checkpoint.h"
 
-#include <yaml-cpp/yaml.h>
-
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <vector>
 
 #include "pointact/convert/sha256.h"
-#include "pointact/convert/statistics_json.h"
+#include "pointact/core/json_read.h"
 #include "pointact/models/device_model.h"
 #include "pointact/models/tensor_recorder.h"
 
@@ -48,31 +46,36 @@ struct Recorder final : models::TensorRecorder {
   }
 };
 
-// The embodiment by tag (embodiment_id.json) or number; its tag must have statistics.
-Status resolve_embodiment(const std::string& dir, const std::string& embodiment, const YAML::Node& ids,
-                          const YAML::Node& stats, std::string* tag, int* id) {
+// The embodiment by tag (embodiment_id.json: {"tag": id, ...}) or number; its tag must have statistics.
+Status resolve_embodiment(const std::string& dir, const std::string& embodiment, const core::Json& ids,
+                          const core::Json& stats, std::string* tag, int* id) {
   *id = -1;
-  for (const auto& kv : ids) {
-    if (kv.first.as<std::string>() == embodiment) {
+  if (!ids.is_object()) return Status::error(StatusCode::kFormat, "%s/embodiment_id.json: not an object", dir.c_str());
+  for (const auto& [name, value] : ids.items()) {
+    if (!value.is_number_integer()) {
+      return Status::error(StatusCode::kFormat, "%s/embodiment_id.json: '%s' is not an integer id", dir.c_str(),
+                           name.c_str());
+    }
+    if (name == embodiment) {
       *tag = embodiment;
-      *id = kv.second.as<int>();
+      *id = value.get<int>();
     }
   }
   if (*id < 0) {
     char* end = nullptr;
     const long v = std::strtol(embodiment.c_str(), &end, 10);
-    if (embodiment.empty() || *end != '\0') {
+    if (embodiment.empty() || *end != '\0' || v < 0 || v > 1'000'000) {
       std::string known;
-      for (const auto& kv : ids) known += (known.empty() ? "" : ", ") + kv.first.as<std::string>();
+      for (const auto& [name, value] : ids.items()) known += (known.empty() ? "" : ", ") + name;
       return Status::error(StatusCode::kNotFound, "%s/embodiment_id.json: no embodiment '%s' (known: %s)", dir.c_str(),
                            embodiment.c_str(), known.c_str());
     }
     *id = static_cast<int>(v);
-    for (const auto& kv : ids) {
-      if (kv.second.as<int>() == *id) *tag = kv.first.as<std::string>();
+    for (const auto& [name, value] : ids.items()) {
+      if (value.get<int>() == *id) *tag = name;
     }
   }
-  if (tag->empty() || !stats[*tag]) {
+  if (tag->empty() || !stats.is_object() || !stats.contains(*tag)) {
     return Status::error(StatusCode::kNotFound, "%s/statistics.json: no statistics for embodiment '%s'", dir.c_str(),
                          (tag->empty() ? embodiment : *tag).c_str());
   }
@@ -101,19 +104,14 @@ Status source_sha256(const std::string& dir, std::string* hex) {
 
 Status convert_checkpoint(const ConvertOptions& o, std::string* report) {
   const std::string& dir = o.checkpoint_dir;
-  YAML::Node ids, stats;
-  try {
-    ids = YAML::LoadFile(dir + "/embodiment_id.json");
-    stats = YAML::LoadFile(dir + "/statistics.json");
-  } catch (const YAML::Exception& e) {
-    return Status::error(StatusCode::kNotFound, "%s: embodiment_id.json or statistics.json unreadable: %s", dir.c_str(),
-                         e.what());
-  }
+  core::Json ids, stats;
+  POINTACT_RETURN_IF_ERROR(core::read_json_file(dir + "/embodiment_id.json", &ids));
+  POINTACT_RETURN_IF_ERROR(core::read_json_file(dir + "/statistics.json", &stats));
   models::DeviceModelInfo info;
   POINTACT_RETURN_IF_ERROR(
       resolve_embodiment(dir, o.embodiment, ids, stats, &info.embodiment_tag, &info.embodiment_id));
   // The statistics first: a bad statistics.json is refused before the (long) weight conversion.
-  info.normalization_json = to_json(stats[info.embodiment_tag]);
+  info.normalization_json = stats[info.embodiment_tag].dump();
   POINTACT_RETURN_IF_ERROR(models::parse_normalization(info.normalization_json, &info.normalization));
   POINTACT_RETURN_IF_ERROR(source_sha256(dir, &info.source_sha256));
   info.source_path = dir;

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "pointact/core/clock.h"
 #include "pointact/safety/rotation.h"
 
 namespace pointact::arm {
@@ -149,7 +150,8 @@ ExecEvent Executor::on_chunk(const msgs::ActionChunk& c, TimePoint at, char* det
   if (c.kind != static_cast<std::uint8_t>(msgs::ChunkKind::kMotion) || c.horizon == 0 || c.action_dim < 7 ||
       static_cast<std::size_t>(c.horizon) * c.action_dim > msgs::kChunkActionsCapacity ||
       c.horizon >= Plan::kMaxKnots || !(c.dt_s > 0) || !std::isfinite(c.dt_s) || c.dt_s > 10 ||
-      c.reference_valid == 0 || c.observation_stamp_ns <= 0 || c.valid_until_ns < 0) {
+      c.reference_valid == 0 || !core::plausible_stamp(c.observation_stamp_ns) || c.valid_until_ns < 0 ||
+      c.valid_until_ns > core::kMaxPlausibleStampNs) {
     std::snprintf(detail, cap, "kind %u, horizon %u, action_dim %u, dt %g s, reference_valid %u, stamp %lld",
                   static_cast<unsigned>(c.kind), static_cast<unsigned>(c.horizon), static_cast<unsigned>(c.action_dim),
                   static_cast<double>(c.dt_s), static_cast<unsigned>(c.reference_valid),

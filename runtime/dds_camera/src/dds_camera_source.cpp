@@ -8,11 +8,13 @@
 
 #include <atomic>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <mutex>
 #include <thread>
 #include <vector>
 
+#include "pointact/core/clock.h"
 #include "pointact/dds/endpoint.h"
 #include "pointact/dds/waitset.h"
 #include "pointact/msgs/msgs.h"
@@ -24,8 +26,10 @@ using sensors::SensorSource;
 
 namespace {
 
+// -1 for a stamp that is not a plausible time (core/clock.h): the frame is then rejected.
 std::int64_t stamp_of(const builtin_interfaces_msg_dds__Time_& t) {
-  return static_cast<std::int64_t>(t.sec) * 1'000'000'000 + t.nanosec;
+  const std::int64_t ns = core::ros_time_ns(t.sec, t.nanosec);
+  return core::plausible_stamp(ns) ? ns : -1;
 }
 
 struct ImageSample {
@@ -122,12 +126,23 @@ class DdsCameraSource final : public SensorSource {
         counters_.rejected.fetch_add(1);
         continue;
       }
+      if (info_mismatch_ && settings_.block_on_info_mismatch) {
+        counters_.rejected.fetch_add(1);  // the problem already says why
+        continue;
+      }
+      const std::int64_t stamp_ns = stamp_of(m.header.stamp);
+      if (stamp_ns < 0) {
+        set_problem("depth image stamp (" + std::to_string(m.header.stamp.sec) + " s, " +
+                    std::to_string(m.header.stamp.nanosec) + " ns) is not a time");
+        counters_.rejected.fetch_add(1);
+        continue;
+      }
       std::uint16_t* dst = sink_.depth->begin_write();
       for (int y = 0; y < k_.height; ++y) {
         std::memcpy(dst + static_cast<std::size_t>(y) * k_.width, m.data._buffer + static_cast<std::size_t>(y) * m.step,
                     static_cast<std::size_t>(k_.width) * 2);
       }
-      sink_.depth->end_write(stamp_of(m.header.stamp));
+      sink_.depth->end_write(stamp_ns);
       counters_.frames.fetch_add(1);
     }
   }
@@ -141,8 +156,15 @@ class DdsCameraSource final : public SensorSource {
         continue;
       }
       if (sink_.color == nullptr) continue;
+      const std::int64_t stamp_ns = stamp_of(m.header.stamp);
+      if (stamp_ns < 0) {
+        set_problem("color image stamp (" + std::to_string(m.header.stamp.sec) + " s, " +
+                    std::to_string(m.header.stamp.nanosec) + " ns) is not a time");
+        counters_.rejected.fetch_add(1);
+        continue;
+      }
       sensors::ColorFrame& c = sink_.color->back();
-      c.stamp_ns = stamp_of(m.header.stamp);
+      c.stamp_ns = stamp_ns;
       c.width = k_.width;
       c.height = k_.height;
       c.rgb.resize(static_cast<std::size_t>(k_.width) * k_.height * 3);
@@ -162,13 +184,23 @@ class DdsCameraSource final : public SensorSource {
   void on_info() {
     while (info_reader_.take(&info_)) {
       const double fx = info_.k[0], fy = info_.k[4], cx = info_.k[2], cy = info_.k[5];
-      if (static_cast<int>(info_.width) != k_.width || static_cast<int>(info_.height) != k_.height ||
-          !(std::fabs(fx - k_.fx) < 0.5 && std::fabs(fy - k_.fy) < 0.5 && std::fabs(cx - k_.ppx) < 0.5 &&
-            std::fabs(cy - k_.ppy) < 0.5)) {
-        set_problem(
-            "camera_info disagrees with the calibration file (size or fx/fy/cx/cy by >= 0.5 px): "
-            "is the calibration for this camera and resolution?");
+      const bool mismatch = static_cast<int>(info_.width) != k_.width || static_cast<int>(info_.height) != k_.height ||
+                            !(std::fabs(fx - k_.fx) < 0.5 && std::fabs(fy - k_.fy) < 0.5 &&
+                              std::fabs(cx - k_.ppx) < 0.5 && std::fabs(cy - k_.ppy) < 0.5);
+      if (mismatch) {
+        char buf[320];
+        std::snprintf(buf, sizeof buf,
+                      "camera_info %ux%u fx %.1f fy %.1f cx %.1f cy %.1f disagrees with the calibration file (%dx%d fx "
+                      "%.1f fy %.1f cx %.1f cy %.1f; size, or by >= 0.5 px): is the calibration for this camera and "
+                      "resolution?%s",
+                      info_.width, info_.height, fx, fy, cx, cy, k_.width, k_.height, k_.fx, k_.fy, k_.ppx, k_.ppy,
+                      settings_.block_on_info_mismatch ? " Depth frames are refused until it agrees." : "");
+        set_problem(buf);
+        if (!info_mismatch_) std::fprintf(stderr, "pointactd: WARNING: %s\n", buf);  // once per episode of it
+      } else if (info_mismatch_) {
+        set_problem("camera_info agrees with the calibration file again");
       }
+      info_mismatch_ = mismatch;
     }
   }
   void run() {
@@ -195,6 +227,7 @@ class DdsCameraSource final : public SensorSource {
   dds::Reader<msgs::RosCameraInfo> info_reader_;
   dds::WaitSet waitset_;
   SensorSink sink_;
+  bool info_mismatch_ = false;  // the source's thread only
   std::atomic<bool> stop_{false};
   std::thread thread_;
 };

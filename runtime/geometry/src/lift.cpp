@@ -13,10 +13,15 @@ GeomStatus lift(const Eigen::Vector2d& uv_px, const DepthImageView& depth_aligne
   if (depth_aligned.width != intrinsics.width || depth_aligned.height != intrinsics.height) {
     return GeomStatus::kSizeMismatch;
   }
-  // Pixel centres are integers, so pixel i covers [i − 0.5, i + 0.5).
+  // Pixel centres are integers, so pixel i covers [i − 0.5, i + 0.5). The range is checked in double
+  // first: converting 1e300 to int is undefined behaviour, not a large number.
+  if (!(uv_px.x() >= -0.5 && uv_px.x() < depth_aligned.width - 0.5 && uv_px.y() >= -0.5 &&
+        uv_px.y() < depth_aligned.height - 0.5)) {
+    return GeomStatus::kOutsideImage;
+  }
   const int u = static_cast<int>(std::floor(uv_px.x() + 0.5));
   const int v = static_cast<int>(std::floor(uv_px.y() + 0.5));
-  if (uv_px.x() < -0.5 || uv_px.y() < -0.5 || !depth_aligned.contains(u, v)) return GeomStatus::kOutsideImage;
+  if (!depth_aligned.contains(u, v)) return GeomStatus::kOutsideImage;
   if (const GeomStatus s = robust_depth_at(depth_aligned, u, v, params, &out->depth); s != GeomStatus::kOk) {
     return s;
   }

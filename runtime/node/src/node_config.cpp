@@ -119,6 +119,9 @@ Status parse_node_config(const std::string& text, const std::string& file, const
         if (r.has("depth_topic")) c->dds_camera.depth_topic = r.string("depth_topic");
         if (r.has("color_topic")) c->dds_camera.color_topic = r.string("color_topic");
         if (r.has("info_topic")) c->dds_camera.info_topic = r.string("info_topic");
+        if (r.has("camera_info_mismatch")) {
+          c->dds_camera.block_on_info_mismatch = r.choice("camera_info_mismatch", {"block", "warn"}) == "block";
+        }
         r.finish();
       }
       m.finish();

@@ -5,6 +5,7 @@
 #include <cstdarg>
 #include <cstdio>
 
+#include "pointact/core/clock.h"
 #include "pointact/geometry/lift.h"
 #include "pointact/vlm/vlm_reply.h"
 
@@ -96,9 +97,10 @@ GroundingVerdict validate_grounding(const Grounding& g, bool have_episode, std::
     out->mode = CoordMode::kNormalized1000;
     for (int r = 0; r < 2; ++r) out->uv[r][0] = uv[r][0], out->uv[r][1] = uv[r][1];
   }
-  if (g.source_stamp_ns <= 0) {
+  if (!core::plausible_stamp(g.source_stamp_ns)) {
     return refuse(Reason::kGroundingMalformed,
-                  "grounding has no source image stamp (source_stamp_ns = %lld): it must name the VLM image it answers",
+                  "grounding has no plausible source image stamp (source_stamp_ns = %lld): it must name the VLM image "
+                  "it answers",
                   static_cast<long long>(g.source_stamp_ns));
   }
   return {};

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <cstring>
 
+#include "pointact/core/clock.h"
 #include "pointact/pipeline/flow_noise.h"
 #include "pointact/pipeline/grounding.h"
 
@@ -15,6 +16,11 @@ namespace {
 // The robot state pointactd feeds is method.md §3's 8-D layout; the model must have been trained on it.
 constexpr int kRawState = 8;
 constexpr int kMinActionDim = 7;  // dx dy dz rx ry rz gripper
+// How far outside the workspace box a measured TCP may be before the state is implausible: the arm can
+// start a little outside (a home pose), never metres away.
+constexpr double kStateWorkspaceMarginM = 0.25;
+// Per-finger widths (each half the opening) may read slightly negative or wide from encoder noise.
+constexpr double kFingerWidthSlackM = 0.02;
 
 bool all_finite(const double* v, int n) {
   for (int i = 0; i < n; ++i) {
@@ -159,19 +165,46 @@ bool Pipeline::check_state(const RobotState* s, std::int64_t now, TickReport* r)
     block(r, Reason::kStateMissing, "no robot state received yet");
     return false;
   }
+  // The flags first: a state whose pose is unusable must still stop the arm if it reports an E-stop.
+  if (s->estop || s->fault) {
+    block(r, Reason::kRobotFault, "the arm reports %s", s->estop ? "an emergency stop" : "a fault");
+    return false;
+  }
+  if (!core::plausible_stamp(s->stamp_ns)) {
+    ++rejected_;
+    block(r, Reason::kStateInvalid, "robot state stamp %lld ns is not a time", static_cast<long long>(s->stamp_ns));
+    return false;
+  }
   const std::int64_t age = now - s->stamp_ns;
   if (!all_finite(s->tcp_position_m, 3) || !all_finite(s->tcp_rotvec_rad, 3) || !all_finite(s->finger_width_m, 2)) {
     ++rejected_;
     block(r, Reason::kStateInvalid, "robot state holds a NaN or infinity (TCP pose or finger widths)");
     return false;
   }
+  // Finite is not plausible: a TCP far outside the workspace box, or fingers wider than any gripper, is a
+  // broken or spoofed state, and it would become the reference pose of every action in the chunk.
+  const safety::Envelope& env = config_.envelope;
+  for (int i = 0; i < 3; ++i) {
+    const double p = s->tcp_position_m[i];
+    if (p < env.workspace_min_m[i] - kStateWorkspaceMarginM || p > env.workspace_max_m[i] + kStateWorkspaceMarginM) {
+      ++rejected_;
+      block(r, Reason::kStateInvalid,
+            "robot state TCP (%.3f, %.3f, %.3f) m is more than %.2f m outside the workspace box: implausible",
+            s->tcp_position_m[0], s->tcp_position_m[1], s->tcp_position_m[2], kStateWorkspaceMarginM);
+      return false;
+    }
+  }
+  for (double w : s->finger_width_m) {
+    if (w < -kFingerWidthSlackM || w > env.gripper_max_m + kFingerWidthSlackM) {
+      ++rejected_;
+      block(r, Reason::kStateInvalid, "robot state finger width %.4f m is outside [0, %.3f] m: implausible", w,
+            env.gripper_max_m);
+      return false;
+    }
+  }
   if (!within(age, config_.state_max_age_ns)) {
     block(r, Reason::kStateStale, "robot state is %.1f ms old (limit %.1f ms)", static_cast<double>(age) / 1e6,
           static_cast<double>(config_.state_max_age_ns) / 1e6);
-    return false;
-  }
-  if (s->estop || s->fault) {
-    block(r, Reason::kRobotFault, "the arm reports %s", s->estop ? "an emergency stop" : "a fault");
     return false;
   }
   return true;
@@ -182,6 +215,8 @@ void Pipeline::check_features(const VlFeaturesFrame* f, std::int64_t now, TickRe
     block(r, Reason::kFeaturesMissing, "no VL features received yet");
   } else if (!f->valid) {
     block(r, Reason::kFeaturesInvalid, "%s", f->problem);
+  } else if (!core::plausible_stamp(f->stamp_ns)) {
+    block(r, Reason::kFeaturesInvalid, "VL features stamp %lld ns is not a time", static_cast<long long>(f->stamp_ns));
   } else if (!within(now - f->stamp_ns, config_.features_max_age_ns)) {
     block(r, Reason::kFeaturesStale, "VL features are %.1f ms old (limit %.1f ms)",
           static_cast<double>(now - f->stamp_ns) / 1e6, static_cast<double>(config_.features_max_age_ns) / 1e6);

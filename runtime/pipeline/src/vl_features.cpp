@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <cstring>
 
+#include "pointact/core/clock.h"
 #include "pointact/kernels/ops.h"
 
 namespace pointact::pipeline {
@@ -23,6 +24,12 @@ void convert_vl_features(const VlFeaturesView& msg, int width, int max_tokens, s
   f->num_tokens = static_cast<int>(msg.num_tokens);
   f->width = static_cast<int>(msg.width);
   const int cap = std::min<int>({max_tokens, kMaxVlTokens, static_cast<int>(msg.mask_capacity)});
+  if (!core::plausible_stamp(msg.stamp_ns)) {
+    std::snprintf(f->problem, sizeof f->problem, "vl_features stamp %lld ns is not a time",
+                  static_cast<long long>(msg.stamp_ns));
+    f->stamp_ns = 0;  // ages are never computed from it
+    return;
+  }
   if (static_cast<int>(msg.width) != width) {
     std::snprintf(f->problem, sizeof f->problem, "vl_features width %u, the model's VL width is %d", msg.width, width);
     return;

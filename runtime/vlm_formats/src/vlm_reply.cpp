@@ -55,13 +55,18 @@ bool read_string(Cursor& c, char* out, std::size_t cap) {
         case 't':
           ch = ' ';
           break;
-        case 'u':  // \uXXXX: labels are only shown, so a non-ASCII character becomes '?'
+        case 'u': {  // \uXXXX: labels are only shown, so a non-ASCII character becomes '?'
+          unsigned code = 0;
           for (int i = 0; i < 4; ++i) {
             if (c.p >= c.end || std::strchr("0123456789abcdefABCDEF", *c.p) == nullptr) return false;
-            ++c.p;
+            const char h = *c.p++;
+            code = code * 16 + static_cast<unsigned>(h <= '9' ? h - '0' : (h | 0x20) - 'a' + 10);
           }
-          ch = '?';
+          // An escaped control character (\u0000 above all) would cut or garble the label downstream.
+          if (code < 0x20 || code == 0x7f) return false;
+          ch = code < 0x80 ? static_cast<char>(code) : '?';
           break;
+        }
         default:
           return false;
       }
@@ -90,7 +95,7 @@ bool read_number(Cursor& c, double* v) {
 
 bool read_qwen_point(Cursor& c, VlmPoint* pt) {
   if (!expect(c, '{')) return c.fail("expected '{'");
-  bool have_point = false, have_role = false;
+  bool have_point = false, have_role = false, have_label = false;
   for (bool first = true;; first = false) {
     skip_ws(c);
     if (c.p < c.end && *c.p == '}') {
@@ -100,14 +105,19 @@ bool read_qwen_point(Cursor& c, VlmPoint* pt) {
     if (!first && !expect(c, ',')) return c.fail("expected ',' or '}'");
     char key[32];
     if (!read_string(c, key, sizeof key) || !expect(c, ':')) return c.fail("expected a \"key\":");
+    // A repeated key is refused, not last-wins: two readers of the reply must never disagree on it.
     if (std::strcmp(key, "point_2d") == 0) {
+      if (have_point) return c.fail("duplicate key \"point_2d\"");
       if (!expect(c, '[') || !read_number(c, &pt->x) || !expect(c, ',') || !read_number(c, &pt->y) || !expect(c, ']')) {
         return c.fail("point_2d must be [x, y] with two finite numbers");
       }
       have_point = true;
     } else if (std::strcmp(key, "label") == 0) {
+      if (have_label) return c.fail("duplicate key \"label\"");
       if (!read_string(c, pt->label, sizeof pt->label)) return c.fail("label must be a string");
+      have_label = true;
     } else if (std::strcmp(key, "role") == 0) {
+      if (have_role) return c.fail("duplicate key \"role\"");
       char role[32];
       if (!read_string(c, role, sizeof role)) return c.fail("role must be a string");
       if (std::strcmp(role, "target") == 0) {
@@ -129,7 +139,7 @@ bool read_qwen_point(Cursor& c, VlmPoint* pt) {
 // {"point": [y, x], "label": "..."}: Gemini Robotics-ER's order is y first.
 bool read_gemini_point(Cursor& c, VlmPoint* pt) {
   if (!expect(c, '{')) return c.fail("expected '{'");
-  bool have_point = false;
+  bool have_point = false, have_label = false;
   for (bool first = true;; first = false) {
     skip_ws(c);
     if (c.p < c.end && *c.p == '}') {
@@ -140,12 +150,15 @@ bool read_gemini_point(Cursor& c, VlmPoint* pt) {
     char key[32];
     if (!read_string(c, key, sizeof key) || !expect(c, ':')) return c.fail("expected a \"key\":");
     if (std::strcmp(key, "point") == 0) {
+      if (have_point) return c.fail("duplicate key \"point\"");
       if (!expect(c, '[') || !read_number(c, &pt->y) || !expect(c, ',') || !read_number(c, &pt->x) || !expect(c, ']')) {
         return c.fail("point must be [y, x] with two finite numbers");
       }
       have_point = true;
     } else if (std::strcmp(key, "label") == 0) {
+      if (have_label) return c.fail("duplicate key \"label\"");
       if (!read_string(c, pt->label, sizeof pt->label)) return c.fail("label must be a string");
+      have_label = true;
     } else {
       return c.fail("unknown key (expected point, label)");
     }
@@ -238,6 +251,7 @@ bool parse_molmo_points(Cursor& c, VlmReply* out) {
     c.p += multi ? 6 : 5;
     double xs[2] = {NAN, NAN}, ys[2] = {NAN, NAN};
     char alt[64] = {};
+    bool have_alt = false;
     for (;;) {
       skip_ws(c);
       if (c.p < c.end && *c.p == '>') {
@@ -256,9 +270,13 @@ bool parse_molmo_points(Cursor& c, VlmReply* out) {
         return c.fail("<point> takes x and y");
       }
       if (coord) {
+        double& slot = (name[0] == 'x' ? xs : ys)[index];
+        if (!std::isnan(slot)) return c.fail("duplicate attribute");
         if (!number_of(value, &v)) return c.fail("a coordinate is not a finite number");
-        (name[0] == 'x' ? xs : ys)[index] = v;
+        slot = v;
       } else if (std::strcmp(name, "alt") == 0) {
+        if (have_alt) return c.fail("duplicate attribute");
+        have_alt = true;
         std::snprintf(alt, sizeof alt, "%.63s", value);  // labels are only shown: truncated is fine
       } else {
         return c.fail("unknown attribute (expected x, y, alt)");
@@ -296,6 +314,10 @@ bool parse_vlm_reply(ReplyFormat format, const char* text, std::size_t length, V
                      std::size_t cap) {
   *out = VlmReply{};
   Cursor c{text, text, text + length, error, cap};
+  if (const void* nul = std::memchr(text, '\0', length); nul != nullptr) {
+    c.p = static_cast<const char*>(nul);
+    return c.fail("a NUL byte in the reply");
+  }
   bool ok = false;
   switch (format) {
     case ReplyFormat::kQwen3Vl:

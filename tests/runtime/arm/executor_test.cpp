@@ -258,6 +258,17 @@ TEST(Executor, AChunkWithANanNeverReachesASetpoint) {
     EXPECT_EQ(sp.chunk_seq, 1u);  // still the first chunk
   }
   EXPECT_EQ(e.stats().refused, 3u);
+  // Stamps that would overflow the executor's time arithmetic are malformed, not far in the future.
+  for (const std::int64_t stamp : {INT64_MAX, INT64_MAX - 1'000'000'000, std::int64_t{-1}, INT64_MIN}) {
+    msgs::ActionChunk hostile = chunk(10, 0.05);
+    hostile.observation_stamp_ns = stamp;
+    EXPECT_EQ(e.on_chunk(hostile, at(0.05)), ExecEvent::kMalformed) << stamp;
+    hostile = chunk(11, 0.05);
+    hostile.valid_until_ns = stamp;
+    if (stamp > 0) {
+      EXPECT_EQ(e.on_chunk(hostile, at(0.05)), ExecEvent::kMalformed) << stamp;
+    }
+  }
 }
 
 TEST(Executor, OutOfOrderAndDuplicateChunksLoseToTheNewestSeq) {

@@ -203,6 +203,12 @@ TEST(NodeLoopback, BadSamplesOverDdsYieldNoMotionAndTheirReason) {
   } cases[] = {
       {"emergency stop flag", msgs::Reason::kRobotFault,
        [](Fixture& f) { f.peer->set_state([](msgs::RobotState* s) { s->flags = msgs::kRobotFlagEstop; }); }},
+      {"fault flag", msgs::Reason::kRobotFault,
+       [](Fixture& f) { f.peer->set_state([](msgs::RobotState* s) { s->flags = msgs::kRobotFlagFault; }); }},
+      {"emergency stop flag among unknown flags", msgs::Reason::kRobotFault,
+       [](Fixture& f) {
+         f.peer->set_state([](msgs::RobotState* s) { s->flags = 0xFFFF0000u | msgs::kRobotFlagEstop; });
+       }},
       {"NaN in state", msgs::Reason::kStateInvalid,
        [](Fixture& f) { f.peer->set_state([](msgs::RobotState* s) { s->tcp_position_m[1] = std::nan(""); }); }},
       {"features that are not finite", msgs::Reason::kFeaturesInvalid,

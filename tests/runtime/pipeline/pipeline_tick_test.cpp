@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -302,6 +303,44 @@ TEST(PipelineTick, EveryBadInputClassYieldsAHoldAndItsReason) {
       {"grounding of an image from before the episode began", Reason::kGroundingStale,
        [](World& w) { w.grounding->source_stamp_ns -= 10'000 * kMs; }, true},
       {"no camera configured", Reason::kGroundingNoFrame, [](World& w) { w.with_depth = false; }, true},
+      // Hostile values found in review: stamps that overflow `now - stamp`, a finite but impossible state,
+      // a pixel coordinate that overflows int, and the E-stop flag on an otherwise unusable state.
+      {"robot state stamped INT64_MIN", Reason::kStateInvalid, [](World& w) { w.state.stamp_ns = INT64_MIN; }, false},
+      {"robot state stamped INT64_MAX", Reason::kStateInvalid, [](World& w) { w.state.stamp_ns = INT64_MAX; }, false},
+      {"robot state TCP 3 m away", Reason::kStateInvalid, [](World& w) { w.state.tcp_position_m[0] = 3.4; }, false},
+      {"robot state below the table", Reason::kStateInvalid, [](World& w) { w.state.tcp_position_m[2] = -1.0; }, false},
+      {"robot state finger 0.5 m wide", Reason::kStateInvalid, [](World& w) { w.state.finger_width_m[1] = 0.5; },
+       false},
+      {"emergency stop with a NaN pose", Reason::kRobotFault,
+       [](World& w) {
+         w.state.estop = true;
+         w.state.tcp_position_m[0] = std::nan("");
+       },
+       false},
+      {"fault with an INT64_MIN stamp", Reason::kRobotFault,
+       [](World& w) {
+         w.state.fault = true;
+         w.state.stamp_ns = INT64_MIN;
+       },
+       false},
+      {"VL features stamped INT64_MIN", Reason::kFeaturesInvalid, [](World& w) { w.features.stamp_ns = INT64_MIN; },
+       false},
+      {"grounding stamped INT64_MIN", Reason::kGroundingMalformed,
+       [](World& w) { w.grounding->source_stamp_ns = INT64_MIN; }, true},
+      {"grounding stamped INT64_MAX", Reason::kGroundingMalformed,
+       [](World& w) { w.grounding->source_stamp_ns = INT64_MAX; }, true},
+      {"pixel-mode point at u = 1e300", Reason::kGroundingOutsideImage,
+       [](World& w) {
+         w.set_points(1e300, 20, 40, 30);
+         w.grounding->coord_mode = static_cast<std::uint8_t>(CoordMode::kPixels);
+       },
+       true},
+      {"pixel-mode point at v = -1e300", Reason::kGroundingOutsideImage,
+       [](World& w) {
+         w.set_points(20, -1e300, 40, 30);
+         w.grounding->coord_mode = static_cast<std::uint8_t>(CoordMode::kPixels);
+       },
+       true},
   };
   for (const Case& c : cases) {
     SCOPED_TRACE(c.name);
@@ -628,17 +667,27 @@ TEST(PipelineTick, StatisticsThatCannotUnnormaliseAreRefusedAtLoad) {
   Normalization constant = good;  // a constant dimension is real data, not an error
   constant.action_min[5] = constant.action_max[5] = 0.0;
   EXPECT_TRUE(create(constant).is_ok());
-  // The statistics file itself: YAML's .inf and values near DBL_MAX are refused when parsed.
-  const char* files[] = {
-      R"({"state": {"eef": {"min": [0], "max": [1]}}, "action": {"eef": {"min": [-.inf], "max": [1]}}})",
-      R"({"state": {"eef": {"min": [0], "max": [1]}}, "action": {"eef": {"min": [-1e308], "max": [1e308]}}})",
-      R"({"state": {"eef": {"min": [0], "max": [.nan]}}, "action": {"eef": {"min": [0], "max": [1]}}})",
+  // The statistics file itself: values near DBL_MAX, YAML's .inf/.nan (it is JSON, not YAML), overflow.
+  const struct {
+    const char* text;
+    const char* expect;
+  } files[] = {
+      {R"({"state": {"eef": {"min": [0], "max": [1]}}, "action": {"eef": {"min": [-1e308], "max": [1e308]}}})",
+       "not a finite number"},
+      {R"({"state": {"eef": {"min": [0], "max": [1]}}, "action": {"eef": {"min": [-.inf], "max": [1]}}})",
+       "not valid JSON"},
+      {R"({"state": {"eef": {"min": [0], "max": [.nan]}}, "action": {"eef": {"min": [0], "max": [1]}}})",
+       "not valid JSON"},
+      {R"({"state": {"eef": {"min": [0], "max": [1e999]}}, "action": {"eef": {"min": [0], "max": [1]}}})",
+       "not valid JSON"},
+      {R"({"state": {"eef": {"min": [0], "max": ["1"]}}, "action": {"eef": {"min": [0], "max": [1]}}})",
+       "not a number"},
   };
-  for (const char* f : files) {
+  for (const auto& f : files) {
     Normalization n;
-    const Status st = models::parse_normalization(f, &n);
-    EXPECT_FALSE(st.is_ok()) << f;
-    EXPECT_NE(std::string(st.message()).find("not a finite number"), std::string::npos) << st.message();
+    const Status st = models::parse_normalization(f.text, &n);
+    EXPECT_FALSE(st.is_ok()) << f.text;
+    EXPECT_NE(std::string(st.message()).find(f.expect), std::string::npos) << st.message();
   }
 }
 

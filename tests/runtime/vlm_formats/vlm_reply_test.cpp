@@ -63,6 +63,16 @@ TEST(VlmReplyQwen3Vl, RejectsEverythingElseWithAReason) {
       {"[{\"point_2d\": [1, 2]}," + p + "]", "lacks point_2d or role"},
       {"[{\"point_2d\": [1, 2], \"role\": \"target\", \"z\": 3}," + p + "]", "unknown key"},
       {"```json\n[" + t + "," + p + "]", "unterminated"},
+      // Hostile input found in review: an escaped NUL or control character, and repeated keys that a
+      // last-wins parser would resolve differently from a first-wins one.
+      {"[{\"point_2d\": [1, 2], \"label\": \"a\\u0000b\", \"role\": \"target\"}," + p + "]", "label must be a string"},
+      {"[{\"point_2d\": [1, 2], \"label\": \"a\\u001Bb\", \"role\": \"target\"}," + p + "]", "label must be a string"},
+      {"[{\"point_2d\": [1, 2], \"point_2d\": [500, 500], \"role\": \"target\"}," + p + "]",
+       "duplicate key \"point_2d\""},
+      {"[{\"point_2d\": [1, 2], \"role\": \"placement\", \"role\": \"target\"}," + p + "]", "duplicate key \"role\""},
+      {"[{\"point_2d\": [1, 2], \"label\": \"a\", \"label\": \"b\", \"role\": \"target\"}," + p + "]",
+       "duplicate key \"label\""},
+      {"[" + t + "," + p + std::string("]\0", 2), "a NUL byte in the reply (at byte"},
   };
   for (const auto& c : cases) {
     VlmReply r;
@@ -94,6 +104,9 @@ TEST(VlmReplyGeminiEr, PointsAreYFirstAndTheOrderGivesTheRole) {
       {"[{\"label\": \"a\"}, {\"point\": [1, 2]}]", "lacks point"},
       {"Here: [{\"point\": [1, 2]}, {\"point\": [3, 4]}]", "expected a JSON array"},
       {"[{\"point\": [1, 2]}, {\"point\": [3, 4]}, {\"point\": [5, 6]}]", "more than two"},
+      {"[{\"point\": [1, 2], \"point\": [7, 8]}, {\"point\": [3, 4]}]", "duplicate key \"point\""},
+      {"[{\"point\": [1, 2], \"label\": \"a\", \"label\": \"b\"}, {\"point\": [3, 4]}]", "duplicate key \"label\""},
+      {"[{\"point\": [1, 2], \"label\": \"\\u0000\"}, {\"point\": [3, 4]}]", "label must be a string"},
   };
   for (const auto& c : bad) {
     EXPECT_FALSE(parse(c.text, &r, &err, ReplyFormat::kGeminiEr)) << c.text;
@@ -141,6 +154,11 @@ TEST(VlmReplyMolmo, PercentPointsInMarkupInEitherForm) {
       {"<point x=\" 10\" y=\"2\">a</point><point x=\"3\" y=\"4\">b</point>", "not a finite number"},
       {"<point x=\"0." + std::string(200, '0') + "1e66\" y=\"2\">a</point><point x=\"3\" y=\"4\">b</point>",
        "malformed attribute"},
+      {"<point x=\"1\" y=\"2\" x=\"50\">a</point><point x=\"3\" y=\"4\">b</point>", "duplicate attribute"},
+      {"<point x=\"1\" y=\"2\" alt=\"a\" alt=\"b\">a</point><point x=\"3\" y=\"4\">b</point>", "duplicate attribute"},
+      {"<points x1=\"1\" y1=\"2\" x2=\"3\" y2=\"4\" y2=\"9\">a</points>", "duplicate attribute"},
+      {"<point x=\"1\" y=\"2\">a" + std::string(1, '\0') + "b</point><point x=\"3\" y=\"4\">b</point>",
+       "a NUL byte in the reply"},
   };
   for (const auto& c : bad) {
     EXPECT_FALSE(parse(c.text, &r, &err, ReplyFormat::kMolmo)) << c.text;

@@ -12,6 +12,19 @@ std::int64_t monotonic_ns();  ///< CLOCK_MONOTONIC, ns
 /// Sleeps until the monotonic time `deadline_ns` (returns early only on a signal).
 void sleep_until_monotonic(std::int64_t deadline_ns);
 
+/// Stamps from outside the process (DDS samples, camera headers) are used only when plausible: after
+/// 1970 and before 2116 (2^62 ns). The difference of two plausible stamps, or of one and now_ns(), then
+/// fits in int64; a hostile INT64_MIN stamp would otherwise make `now - stamp` overflow (undefined).
+constexpr std::int64_t kMaxPlausibleStampNs = std::int64_t{1} << 62;
+constexpr bool plausible_stamp(std::int64_t ns) { return ns > 0 && ns <= kMaxPlausibleStampNs; }
+
+/// A ROS 2 / DDS builtin Time as ns since the epoch, or -1 when it is not a time (sec < 0 or
+/// nanosec ≥ 10^9, which no clock produces).
+constexpr std::int64_t ros_time_ns(std::int32_t sec, std::uint32_t nanosec) {
+  if (sec < 0 || nanosec >= 1'000'000'000u) return -1;
+  return static_cast<std::int64_t>(sec) * 1'000'000'000 + nanosec;
+}
+
 /// A clock handed to code that judges ages or times stages (the pipeline), so that tests can drive it
 /// with a fake one instead of sleeping. Plain function pointers: calling it allocates nothing.
 struct Clock {

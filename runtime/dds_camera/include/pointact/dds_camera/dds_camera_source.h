@@ -16,11 +16,15 @@ struct DdsCameraSettings {
   std::string depth_topic = msgs::kCameraDepthTopic;
   std::string color_topic = msgs::kCameraColorTopic;
   std::string info_topic = msgs::kCameraInfoTopic;
+  /// A CameraInfo that disagrees with the calibration file means the calibration is for another camera
+  /// or resolution, and every lifted point would be wrong. true: refuse depth frames while it disagrees
+  /// (no grounding lifts, so no motion); false: keep going and report it as the source's problem.
+  bool block_on_info_mismatch = true;
 };
 
 /// sensor_msgs/Image (16UC1 aligned depth in mm, rgb8 color) + CameraInfo over DDS on `participant`.
-/// Frames of another size than the calibration are refused, and a CameraInfo that disagrees with the
-/// calibration file is reported (last_problem).
+/// Frames of another size than the calibration, or stamped with no plausible time, are refused; a
+/// CameraInfo that disagrees with the calibration file blocks depth (or is only reported, per settings).
 Status make_dds_camera_source(const DdsCameraSettings& settings, int participant, const geometry::Intrinsics& color,
                               std::unique_ptr<sensors::SensorSource>* out);
 
