@@ -21,7 +21,7 @@ dds:
                                # gone within it (pointact-arm requests its watchdog_ms)
 
 control:
-  mode: fixed_rate             # fixed_rate: tick every 1/rate_hz | back_to_back: tick as soon as the last chunk is out
+  mode: fixed_rate             # fixed_rate: tick every 1/rate_hz | back_to_back: tick as soon as the last chunk is out (2 ms apart at least, so DDS threads run under SCHED_FIFO)
   rate_hz: 10                  # tick rate (fixed_rate), and the retry rate while blocked (back_to_back)
   on_blocked: no_chunk         # no_chunk: publish nothing when an input is missing/stale/bad (one hold when motion
                                # stops; the arm's watchdog then holds) | hold: a KIND_HOLD heartbeat every tick

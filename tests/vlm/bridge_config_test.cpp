@@ -43,6 +43,8 @@ TEST(BridgeConfig, BadValuesNameTheField) {
       {server + "retry:\n  max_attempts: 0\n", "retry.max_attempts"},
       {server + "retry:\n  initial_backoff_ms: 500\n  max_backoff_ms: 100\n", "retry.max_backoff_ms"},
       {server + "colour: red\n", "colour"},
+      {server + "retry:\n  max_backoff_ms: 1e300\n", "retry.max_backoff_ms': expected a number in [1, 3600000]"},
+      {server + "health:\n  rate_hz: 1e-300\n", "health.rate_hz': expected a number in [0.1, 100]"},
   };
   for (const auto& c : cases) {
     BridgeConfig cfg;

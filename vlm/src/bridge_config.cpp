@@ -10,7 +10,6 @@ namespace pointact::vlm {
 
 namespace {
 // Clamped first: a value like 1e300 ms must reach the range checks, not overflow the cast.
-std::int64_t ms_to_ns(double ms) { return static_cast<std::int64_t>(std::clamp(ms, 0.0, 1e9) * 1e6); }
 }  // namespace
 
 Status parse_bridge_config(const std::string& text, const std::string& file, BridgeConfig* c) {
@@ -44,8 +43,8 @@ Status parse_bridge_config(const std::string& text, const std::string& file, Bri
     if (root.has("retry")) {
       MapReader m = root.map("retry");
       if (m.has("max_attempts")) c->retry.max_attempts = m.integer("max_attempts", 1, 20);
-      if (m.has("initial_backoff_ms")) c->retry.initial_backoff_ns = ms_to_ns(m.positive("initial_backoff_ms"));
-      if (m.has("max_backoff_ms")) c->retry.max_backoff_ns = ms_to_ns(m.positive("max_backoff_ms"));
+      if (m.has("initial_backoff_ms")) c->retry.initial_backoff_ns = m.duration_ms("initial_backoff_ms", 1, 600'000);
+      if (m.has("max_backoff_ms")) c->retry.max_backoff_ns = m.duration_ms("max_backoff_ms", 1, 3'600'000);
       if (c->retry.max_backoff_ns < c->retry.initial_backoff_ns)
         m.fail("max_backoff_ms", "must be >= initial_backoff_ms");
       m.finish();
@@ -65,8 +64,8 @@ Status parse_bridge_config(const std::string& text, const std::string& file, Bri
     }
     if (root.has("grounding")) {
       MapReader m = root.map("grounding");
-      if (m.has("reground_interval_ms")) c->reground_interval_ns = ms_to_ns(m.positive("reground_interval_ms"));
-      if (m.has("slow_ms")) c->slow_ns = ms_to_ns(m.positive("slow_ms"));
+      if (m.has("reground_interval_ms")) c->reground_interval_ns = m.duration_ms("reground_interval_ms", 1, 3'600'000);
+      if (m.has("slow_ms")) c->slow_ns = m.duration_ms("slow_ms", 1, 600'000);
       m.finish();
     }
     if (root.has("dds")) {
@@ -77,8 +76,7 @@ Status parse_bridge_config(const std::string& text, const std::string& file, Bri
     }
     if (root.has("health")) {
       MapReader m = root.map("health");
-      if (m.has("rate_hz")) c->health_rate_hz = m.positive("rate_hz");
-      if (c->health_rate_hz < 0.1 || c->health_rate_hz > 100) m.fail("rate_hz", "must be in [0.1, 100]");
+      if (m.has("rate_hz")) c->health_rate_hz = m.in_range("rate_hz", 0.1, 100);
       m.finish();
     }
     root.finish();

@@ -11,7 +11,6 @@ namespace pointact::arm {
 
 namespace {
 // Clamped first: a value like 1e300 ms must reach the range checks, not overflow the cast.
-std::int64_t ms_to_ns(double ms) { return static_cast<std::int64_t>(std::clamp(ms, -1e12, 1e12) * 1e6); }
 }  // namespace
 
 Status parse_arm_config(const std::string& text, const std::string& file, ArmConfig* c) {
@@ -25,20 +24,19 @@ Status parse_arm_config(const std::string& text, const std::string& file, ArmCon
     if (root.has("executor")) {
       MapReader m = root.map("executor");
       ExecutorConfig& e = c->executor;
-      if (m.has("rate_hz")) e.rate_hz = m.positive("rate_hz");
-      if (e.rate_hz < 30 || e.rate_hz > 1000) m.fail("rate_hz", "must be in [30, 1000]");
+      if (m.has("rate_hz")) e.rate_hz = m.in_range("rate_hz", 30, 1000);
       if (m.has("blend"))
         e.blend = m.choice("blend", {"none", "crossfade"}) == "none" ? BlendMode::kNone : BlendMode::kCrossfade;
-      if (m.has("blend_window_s")) e.blend_window_s = m.positive("blend_window_s");
-      if (m.has("watchdog_ms")) e.watchdog_ns = ms_to_ns(m.positive("watchdog_ms"));
-      if (m.has("max_future_ms")) e.max_future_ns = ms_to_ns(m.non_negative("max_future_ms"));
+      if (m.has("blend_window_s")) e.blend_window_s = m.in_range("blend_window_s", 0.001, 10);
+      if (m.has("watchdog_ms")) e.watchdog_ns = m.duration_ms("watchdog_ms", 1, 10'000);
+      if (m.has("max_future_ms")) e.max_future_ns = m.duration_ms("max_future_ms", 0, 10'000);
       if (m.has("max_speed_mps")) e.max_speed_mps = m.positive("max_speed_mps");
       if (m.has("max_accel_mps2")) e.max_accel_mps2 = m.positive("max_accel_mps2");
       if (m.has("max_rot_speed_radps")) e.max_rot_speed_radps = m.positive("max_rot_speed_radps");
       if (m.has("max_rot_accel_radps2")) e.max_rot_accel_radps2 = m.positive("max_rot_accel_radps2");
       if (m.has("gripper_speed_mps")) e.gripper_speed_mps = m.positive("gripper_speed_mps");
       if (m.has("max_reference_offset_m")) e.max_reference_offset_m = m.positive("max_reference_offset_m");
-      if (m.has("stats_window_s")) c->stats_window_s = m.positive("stats_window_s");
+      if (m.has("stats_window_s")) c->stats_window_s = m.in_range("stats_window_s", 1, 86'400);
       m.finish();
     }
     if (root.has("safety")) {

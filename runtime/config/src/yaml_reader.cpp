@@ -37,6 +37,14 @@ MapReader::MapReader(const YAML::Node& node, std::string path, std::string file)
     std::string what = path_.empty() ? std::string("document") : "field '" + path_ + "'";
     throw YamlError(where(node_) + what + ": expected a mapping, found " + describe(node_));
   }
+  // YAML allows any node as a key (`? [a, b] : 1`); yaml-cpp would throw its own exception when one is
+  // read as a name, which no caller expects.
+  for (const auto& kv : node_) {
+    if (!kv.first.IsScalar()) {
+      throw YamlError(where(kv.first) + (path_.empty() ? std::string("document") : "field '" + path_ + "'") +
+                      ": a key must be a plain name, found " + describe(kv.first));
+    }
+  }
 }
 
 std::string MapReader::field_path(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }
@@ -117,6 +125,20 @@ int MapReader::integer(const std::string& key, int min_value, int max_value) {
     throw YamlError(where(value) + "field '" + field_path(key) + "': " + expected + ", found '" + text + "'");
   }
   return static_cast<int>(parsed);
+}
+
+double MapReader::in_range(const std::string& key, double min_value, double max_value) {
+  const YAML::Node value = require(key);
+  const double v = finite_scalar(value, field_path(key));
+  if (!(v >= min_value && v <= max_value)) {
+    throw YamlError(where(value) + "field '" + field_path(key) + "': expected a number in [" +
+                    format_double(min_value) + ", " + format_double(max_value) + "], found '" + value.Scalar() + "'");
+  }
+  return v;
+}
+
+std::int64_t MapReader::duration_ms(const std::string& key, double min_ms, double max_ms) {
+  return static_cast<std::int64_t>(std::llround(in_range(key, min_ms, max_ms) * 1e6));
 }
 
 bool MapReader::boolean(const std::string& key) {

@@ -16,9 +16,6 @@ std::string resolve(const std::string& base, const std::string& p) {
   return base + "/" + p;
 }
 
-// Clamped first: a value like 1e300 ms must reach the range checks, not overflow the cast.
-std::int64_t ms_to_ns(double ms) { return static_cast<std::int64_t>(std::clamp(ms, -1e12, 1e12) * 1e6); }
-
 }  // namespace
 
 Status parse_node_config(const std::string& text, const std::string& file, const std::string& base, NodeConfig* c) {
@@ -39,33 +36,34 @@ Status parse_node_config(const std::string& text, const std::string& file, const
     if (root.has("dds")) {
       MapReader m = root.map("dds");
       if (m.has("domain")) c->dds.domain_id = m.integer("domain", 0, 232);
-      if (m.has("chunk_deadline_ms")) c->chunk_deadline_ns = ms_to_ns(m.positive("chunk_deadline_ms"));
-      if (m.has("liveliness_lease_ms")) c->liveliness_lease_ns = ms_to_ns(m.positive("liveliness_lease_ms"));
+      if (m.has("chunk_deadline_ms")) c->chunk_deadline_ns = m.duration_ms("chunk_deadline_ms", 1, 60'000);
+      if (m.has("liveliness_lease_ms")) c->liveliness_lease_ns = m.duration_ms("liveliness_lease_ms", 1, 60'000);
       if (m.has("profile")) c->dds.profile = dds::resolve_profile(m.string("profile"), base);
       m.finish();
     }
     if (root.has("control")) {
       MapReader m = root.map("control");
       if (m.has("mode")) c->control_mode = m.choice("mode", {"fixed_rate", "back_to_back"});
-      if (m.has("rate_hz")) c->rate_hz = m.positive("rate_hz");
+      if (m.has("rate_hz")) c->rate_hz = m.in_range("rate_hz", 0.1, 1000);
       if (m.has("on_blocked")) c->pipeline.hold_on_blocked = m.choice("on_blocked", {"no_chunk", "hold"}) == "hold";
-      if (m.has("dt_s")) c->pipeline.dt_s = static_cast<float>(m.positive("dt_s"));
+      if (m.has("dt_s")) c->pipeline.dt_s = static_cast<float>(m.in_range("dt_s", 0.001, 10));
       if (m.has("action_dim")) c->pipeline.action_dim = m.integer("action_dim", 7, 32);
       if (m.has("log_ticks")) c->log_ticks = m.boolean("log_ticks");
       m.finish();
     }
     if (root.has("limits")) {
       MapReader m = root.map("limits");
-      if (m.has("state_max_age_ms")) c->pipeline.state_max_age_ns = ms_to_ns(m.positive("state_max_age_ms"));
-      if (m.has("features_max_age_ms")) c->pipeline.features_max_age_ns = ms_to_ns(m.positive("features_max_age_ms"));
-      if (m.has("depth_max_age_ms")) c->pipeline.depth_max_age_ns = ms_to_ns(m.positive("depth_max_age_ms"));
+      if (m.has("state_max_age_ms")) c->pipeline.state_max_age_ns = m.duration_ms("state_max_age_ms", 1, 10'000);
+      if (m.has("features_max_age_ms"))
+        c->pipeline.features_max_age_ns = m.duration_ms("features_max_age_ms", 1, 60'000);
+      if (m.has("depth_max_age_ms")) c->pipeline.depth_max_age_ns = m.duration_ms("depth_max_age_ms", 1, 60'000);
       if (m.has("grounding_frame_tolerance_ms")) {
-        c->pipeline.grounding_frame_tolerance_ns = ms_to_ns(m.non_negative("grounding_frame_tolerance_ms"));
+        c->pipeline.grounding_frame_tolerance_ns = m.duration_ms("grounding_frame_tolerance_ms", 0, 10'000);
       }
       if (m.has("grounding_max_age_ms"))
-        c->pipeline.grounding_max_age_ns = ms_to_ns(m.positive("grounding_max_age_ms"));
+        c->pipeline.grounding_max_age_ns = m.duration_ms("grounding_max_age_ms", 1, 86'400'000);
       if (m.has("grounding_before_episode_ms")) {
-        c->pipeline.grounding_before_episode_ns = ms_to_ns(m.non_negative("grounding_before_episode_ms"));
+        c->pipeline.grounding_before_episode_ns = m.duration_ms("grounding_before_episode_ms", 0, 3'600'000);
       }
       if (m.has("keep_grounding_on_reject"))
         c->pipeline.keep_grounding_on_reject = m.boolean("keep_grounding_on_reject");
@@ -74,7 +72,7 @@ Status parse_node_config(const std::string& text, const std::string& file, const
     if (root.has("safety")) {
       MapReader m = root.map("safety");
       safety::read_envelope(m, &c->pipeline.envelope);
-      if (m.has("chunk_validity_ms")) c->pipeline.chunk_validity_ns = ms_to_ns(m.non_negative("chunk_validity_ms"));
+      if (m.has("chunk_validity_ms")) c->pipeline.chunk_validity_ns = m.duration_ms("chunk_validity_ms", 0, 60'000);
       m.finish();
     }
     if (root.has("subgoal")) {
@@ -130,13 +128,13 @@ Status parse_node_config(const std::string& text, const std::string& file, const
     }
     if (root.has("vlm_image")) {
       MapReader m = root.map("vlm_image");
-      if (m.has("rate_hz")) c->vlm_image_rate_hz = m.non_negative("rate_hz");
+      if (m.has("rate_hz")) c->vlm_image_rate_hz = m.in_range("rate_hz", 0, 100);
       if (m.has("jpeg_quality")) c->jpeg_quality = m.integer("jpeg_quality", 1, 100);
       m.finish();
     }
     if (root.has("health")) {
       MapReader m = root.map("health");
-      if (m.has("rate_hz")) c->health_rate_hz = m.positive("rate_hz");
+      if (m.has("rate_hz")) c->health_rate_hz = m.in_range("rate_hz", 0.1, 100);
       m.finish();
     }
     if (root.has("realtime")) {

@@ -40,6 +40,9 @@ TEST(ArmConfig, BadValuesAreErrorsAtStartUp) {
       {"safety:\n  workspace_min_m: [0, 0, 1]\n  workspace_max_m: [1, 1, 0.5]\n", "safety.workspace_max_m"},
       {"safety:\n  gripper_max_m: .inf\n", "safety.gripper_max_m"},
       {"dds:\n  domain: 300\n", "dds.domain"},
+      {"executor:\n  watchdog_ms: 1e300\n", "executor.watchdog_ms': expected a number in [1, 10000]"},
+      {"executor:\n  max_future_ms: 1e19\n", "executor.max_future_ms': expected a number in [0, 10000]"},
+      {"? [executor]\n: 1\n", "document: a key must be a plain name"},
   };
   for (const Case& k : cases) {
     ArmConfig c;

@@ -12,3 +12,7 @@ if(NOT CMAKE_CROSSCOMPILING)
                                     LABELS "integration" TIMEOUT 300 RUN_SERIAL TRUE)
   endforeach()
 endif()
+
+# The control loop's pacing (a private header of runtime/node).
+pointact_test(rate_pacer_test SOURCES rate_pacer_test.cpp DEPS pointact::node)
+target_include_directories(rate_pacer_test PRIVATE ${PROJECT_SOURCE_DIR}/runtime/node/src)

@@ -77,6 +77,17 @@ TEST(NodeConfig, ErrorsNameFileLineAndField) {
       {base + "safety:\n  max_jerk: 1\n", "safety.max_jerk"},
       {base + "limits:\n  grounding_max_age_ms: -1\n", "limits.grounding_max_age_ms"},
       {base + "dds:\n  chunk_deadline_ms: 50\n", "dds.chunk_deadline_ms"},
+      // Values that overflowed or degenerated before they reached a range check (found in review).
+      {base + "limits:\n  grounding_max_age_ms: 1e300\n", "limits.grounding_max_age_ms': expected a number in [1, "},
+      {base + "limits:\n  state_max_age_ms: 1e19\n", "limits.state_max_age_ms': expected a number in [1, 10000]"},
+      {base + "dds:\n  liveliness_lease_ms: 1e300\n", "dds.liveliness_lease_ms': expected a number in"},
+      {base + "control:\n  rate_hz: 1e-300\n", "control.rate_hz': expected a number in [0.1, 1000]"},
+      {base + "health:\n  rate_hz: 1e-9\n", "health.rate_hz': expected a number in [0.1, 100]"},
+      {base + "vlm_image:\n  rate_hz: 1e300\n", "vlm_image.rate_hz': expected a number in [0, 100]"},
+      {base + "control:\n  dt_s: 1e-30\n", "control.dt_s': expected a number in"},
+      // A key that is not a plain name used to escape as yaml-cpp's exception and end the process.
+      {base + "control:\n  ? [rate_hz, mode]\n  : 5\n", "control': a key must be a plain name"},
+      {base + "? {a: 1}\n: 2\n", "document: a key must be a plain name"},
   };
   for (const auto& c : cases) {
     NodeConfig cfg;

@@ -6,6 +6,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <cstddef>
+#include <cstdint>
 #include <set>
 #include <stdexcept>
 #include <string>
@@ -30,6 +31,11 @@ class MapReader {
   double positive(const std::string& key);  ///< finite and > 0
   double non_negative(const std::string& key);
   int integer(const std::string& key, int min_value, int max_value);
+  /// A finite number within [min_value, max_value]: rates and limits that a huge or tiny value would
+  /// overflow or make meaningless (1e300 ms, 1e-300 Hz) are refused here, not clamped.
+  double in_range(const std::string& key, double min_value, double max_value);
+  /// A duration written in milliseconds within [min_ms, max_ms], returned in nanoseconds.
+  std::int64_t duration_ms(const std::string& key, double min_ms, double max_ms);
   bool boolean(const std::string& key);
   std::string string(const std::string& key);
   /// One of `allowed`; the error lists them.
