@@ -1,5 +1,6 @@
 #include "pointact/sensors/depth_history.h"
 
+#include <cstdint>
 #include <cstdlib>
 #include <cstring>
 
@@ -40,7 +41,10 @@ bool DepthHistory::copy_nearest(std::int64_t stamp_ns, std::int64_t tolerance_ns
       if ((s.seq.load(std::memory_order_acquire) & 1) != 0) continue;  // being written
       const std::int64_t st = s.stamp_ns.load(std::memory_order_relaxed);
       if (st == 0) continue;
-      const std::int64_t dt = std::llabs(st - stamp_ns);
+      // |st - stamp_ns| without overflow: a caller's hostile stamp (INT64_MIN) must lose, not wrap.
+      std::int64_t diff = 0;
+      const std::int64_t dt =
+          __builtin_sub_overflow(st, stamp_ns, &diff) || diff == INT64_MIN ? INT64_MAX : std::llabs(diff);
       if (best < 0 || dt < best_dt) best = static_cast<int>(i), best_dt = dt, best_stamp = st;
     }
     if (best < 0) return false;

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <cstdint>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -46,6 +47,19 @@ TEST(DepthHistory, CopiesTheFrameNearestTheStampWithinTolerance) {
   put(h, 233, 5);  // overwrites the oldest (100)
   EXPECT_FALSE(h.copy_nearest(100, 10, out.data(), &found));
   EXPECT_EQ(h.newest_stamp_ns(), 233);
+}
+
+TEST(DepthHistory, AHostileQueryStampFindsNothingInsteadOfOverflowing) {
+  DepthHistory h(4, 3, 2);
+  std::vector<std::uint16_t> out(6);
+  std::int64_t found = 0;
+  put(h, 1'700'000'000'000'000'000, 1);
+  put(h, -5, 2);  // a stamp no source lets through, but the history must still not wrap
+  for (const std::int64_t q : {INT64_MIN, INT64_MAX, INT64_MIN + 1}) {
+    EXPECT_FALSE(h.copy_nearest(q, 1'000'000, out.data(), &found)) << q;
+  }
+  ASSERT_TRUE(h.copy_nearest(1'700'000'000'000'000'100, 1'000, out.data(), &found));
+  EXPECT_EQ(out[0], 1);
 }
 
 TEST(DepthHistory, ConcurrentWriterNeverYieldsAMixedFrame) {
