@@ -3,10 +3,14 @@
 #include <EGL/egl.h>
 #include <EGL/eglext.h>
 #include <GLES3/gl3.h>
+#include <dlfcn.h>
+#include <link.h>
 
 #include <cmath>
 #include <cstring>
 #include <random>
+#include <string>
+#include <vector>
 
 namespace pointact::rig {
 
@@ -126,6 +130,26 @@ GLuint compile(GLenum type, const char* src, std::string* error) {
   return s;
 }
 
+// Mesa's EGL unloads its DRI driver at eglTerminate (Mesa 22.3: swrast_dri.so, the gallium megadriver),
+// and the driver leaves two 56-byte callocs that only its own data segment pointed to. Once unmapped
+// they read as a leak in LeakSanitizer, in an unloaded module no suppression can name (its frames no
+// longer symbolise). Keeping the driver loaded (RTLD_NODELETE) until the process exits costs nothing
+// here (the rig renders until it exits) and keeps reachability true. Names are collected first: dlopen
+// inside dl_iterate_phdr's callback would take the loader's lock again.
+void keep_dri_drivers_loaded() {
+  std::vector<std::string> drivers;
+  dl_iterate_phdr(
+      [](dl_phdr_info* info, std::size_t, void* out) {
+        const std::string name = info->dlpi_name != nullptr ? info->dlpi_name : "";
+        if (name.size() > 7 && name.compare(name.size() - 7, 7, "_dri.so") == 0) {
+          static_cast<std::vector<std::string>*>(out)->push_back(name);
+        }
+        return 0;
+      },
+      &drivers);
+  for (const std::string& d : drivers) (void)dlopen(d.c_str(), RTLD_NOW | RTLD_NOLOAD | RTLD_NODELETE);
+}
+
 }  // namespace
 
 struct Renderer::Gl {
@@ -182,6 +206,7 @@ std::unique_ptr<Renderer> Renderer::create(int width, int height, std::string* e
     *error = "EGL: no device or surfaceless platform display (is Mesa's libegl-mesa0 / libgl1-mesa-dri installed?)";
     return nullptr;
   }
+  keep_dri_drivers_loaded();
   eglBindAPI(EGL_OPENGL_ES_API);
   const EGLint config_attrs[] = {EGL_RENDERABLE_TYPE, EGL_OPENGL_ES3_BIT, EGL_SURFACE_TYPE, EGL_PBUFFER_BIT, EGL_NONE};
   EGLConfig config = nullptr;
