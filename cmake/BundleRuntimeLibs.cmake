@@ -2,7 +2,7 @@
 cmake_policy(VERSION 3.25)
 # install tree's lib/, so the tree runs on a machine without Debian's DDS packages.
 #   -DEXE=<installed executable> -DDEST=<lib dir> -DREADELF=<readelf> -DSEARCH_DIRS=<a;b;…>
-#   -DMULTIARCH=<x86_64-linux-gnu|aarch64-linux-gnu>
+#   -DMULTIARCH=<x86_64-linux-gnu|aarch64-linux-gnu> [-DPLUGINS=<libdds_security_auth.so;…>]
 # Debian's libddsc carries RUNPATH $ORIGIN/../lib/<multiarch>; a lib/<multiarch> -> . link makes that
 # RUNPATH resolve inside the bundle too.
 
@@ -24,6 +24,24 @@ endfunction()
 
 file(MAKE_DIRECTORY "${DEST}")
 _needed("${EXE}" queue)
+# Cyclone's DDS Security plugins (dlopened, so no NEEDED names them): Debian keeps them in
+# <libdir>/libddsc0debian/. In DEST they are found through libddsc's RUNPATH, as "libNAME.so".
+foreach(plugin IN LISTS PLUGINS)
+  set(found "")
+  foreach(dir IN LISTS SEARCH_DIRS)
+    if(EXISTS "${dir}/libddsc0debian/${plugin}")
+      set(found "${dir}/libddsc0debian/${plugin}")
+      break()
+    endif()
+  endforeach()
+  if(NOT found)
+    message(FATAL_ERROR "bundle: the DDS Security plugin ${plugin} is not in <dir>/libddsc0debian for any of ${SEARCH_DIRS}")
+  endif()
+  file(COPY_FILE "${found}" "${DEST}/${plugin}" ONLY_IF_DIFFERENT)
+  message(STATUS "Bundled: ${DEST}/${plugin} (from ${found})")
+  _needed("${found}" more)
+  list(APPEND queue ${more})
+endforeach()
 set(done "")
 while(queue)
   list(POP_FRONT queue lib)

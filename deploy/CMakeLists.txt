@@ -42,6 +42,7 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/ab/pointactd.service DESTINATION share
 # pointact-flash in the tree too: status and rollback can then be run on the robot itself.
 install(PROGRAMS flash/pointact-flash DESTINATION bin COMPONENT firmware)
 install(PROGRAMS flash/target.sh DESTINATION share/pointact/flash COMPONENT firmware)
+install(PROGRAMS security/pointact-security DESTINATION bin COMPONENT firmware)
 
 # The .deb: the firmware tree under /usr/lib/pointact plus these absolute paths (component deb,
 # EXCLUDE_FROM_ALL: a plain `cmake --install` never writes into this machine's /etc or /lib).

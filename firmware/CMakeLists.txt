@@ -21,6 +21,8 @@ else()
   set(POINTACT_MULTIARCH "${CMAKE_SYSTEM_PROCESSOR}-linux-gnu")
 endif()
 set(POINTACT_MULTIARCH "${POINTACT_MULTIARCH}" PARENT_SCOPE)
+# Where Debian's libddsc looks for the DDS Security plugins when the install tree has none.
+target_compile_definitions(pointactd PRIVATE POINTACT_MULTIARCH_DIR="/usr/lib/${POINTACT_MULTIARCH}")
 
 if(POINTACT_STATIC_FIRMWARE)
   # Everything Debian ships as a static archive is linked in (libstdc++, libgcc, yaml-cpp, our own
@@ -43,6 +45,7 @@ if(POINTACT_STATIC_FIRMWARE)
       \"-DEXE=\$ENV{DESTDIR}\${CMAKE_INSTALL_PREFIX}/bin/pointactd\"
       \"-DDEST=\$ENV{DESTDIR}\${CMAKE_INSTALL_PREFIX}/lib\"
       -DREADELF=${CMAKE_READELF} \"-DSEARCH_DIRS=${_search}\" -DMULTIARCH=${POINTACT_MULTIARCH}
+      \"-DPLUGINS=libdds_security_auth.so;libdds_security_ac.so;libdds_security_crypto.so\"
       -P \"${PROJECT_SOURCE_DIR}/cmake/BundleRuntimeLibs.cmake\" RESULT_VARIABLE _rc)
     if(NOT _rc EQUAL 0)
       message(FATAL_ERROR \"bundling pointactd's shared libraries failed\")

@@ -35,12 +35,15 @@ void on_signal(int) { g_stop.store(true); }
 
 const char* kCaptureUsage =
     "Usage: pointact-calib capture --calib FILE --out DIR [--interval S | --key] [--count N] [--domain ID]\n"
-    "                              [--profile loopback|robot|default|FILE.xml] [--max-skew-ms MS]\n"
+    "                              [--profile loopback|robot|secure|default|FILE.xml] [--max-skew-ms MS]\n"
+    "                              [--security DIR]\n"
     "  Subscribes to rt/pointact/robot_state and the realsense-ros colour / aligned-depth topics and saves\n"
     "  synchronised samples into DIR: pose_NNN.png (colour), depth_NNN.png (z16) and poses.csv (TCP in the\n"
     "  base frame, the format handeye reads). --key: Enter captures, q + Enter stops (default: every\n"
     "  --interval seconds, 2). A sample whose robot state is more than --max-skew-ms (default 30) from the\n"
-    "  colour frame's stamp is skipped: hold the robot still while capturing.\n";
+    "  colour frame's stamp is skipped: hold the robot still while capturing. --security DIR: DDS Security\n"
+    "  with the files of pointact-security in DIR, as role 'calibration' (then only the arm's robot_state\n"
+    "  and the camera's frames are accepted); needed with --profile secure.\n";
 
 bool stdin_line(std::string* line) {
   pollfd p{0, POLLIN, 0};
@@ -56,7 +59,7 @@ bool stdin_line(std::string* line) {
 }  // namespace
 
 int cmd_capture(int argc, char** argv) {
-  std::string calib_path, out_dir, profile = "robot";
+  std::string calib_path, out_dir, profile = "robot", security_dir;
   double interval_s = 2.0, max_skew_ms = 30.0;
   int count = 20, domain = 0;
   bool key = false;
@@ -87,6 +90,8 @@ int cmd_capture(int argc, char** argv) {
       domain = static_cast<int>(core::int_arg("pointact-calib capture", "--domain", v, 0, 232));
     } else if (k == "--profile") {
       profile = v;
+    } else if (k == "--security") {
+      security_dir = v;
     } else if (k == "--max-skew-ms") {
       max_skew_ms = core::number_arg("pointact-calib capture", "--max-skew-ms", v, 0.0, 10000.0);
     } else {
@@ -112,7 +117,11 @@ int cmd_capture(int argc, char** argv) {
   }
   dds::Participant participant;
   dds::Reader<msgs::RobotState> state_rd;
-  Status st = participant.create({domain, profile});
+  dds::DdsSettings dds_settings;
+  dds_settings.domain_id = domain;
+  dds_settings.profile = profile;
+  dds_settings.security = {security_dir, security_dir.empty() ? "" : "calibration"};
+  Status st = participant.create(dds_settings);
   if (st.is_ok()) st = state_rd.create(participant.handle());
   if (!st.is_ok()) {
     std::fprintf(stderr, "pointact-calib capture: %s\n", st.message());

@@ -30,7 +30,7 @@ const char* const kUsage =
     "  camera-info --calib FILE (--export OUT.yaml | --import IN.yaml)\n"
     "      ROS camera_info YAML out of / into the calibration file's colour intrinsics\n"
     "  capture --calib FILE --out DIR [--interval S | --key] [--count N] [--domain ID] [--profile P]\n"
-    "          [--max-skew-ms MS]\n"
+    "          [--max-skew-ms MS] [--security DIR]\n"
     "      synchronised colour, aligned depth and TCP pose samples over DDS (see capture --help)\n"
     "  synth intrinsics|eye-to-hand|eye-in-hand --board SPEC --out DIR [--count N] [--robot-noise MM,DEG]\n"
     "        [--seed S]\n"

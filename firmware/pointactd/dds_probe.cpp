@@ -1,6 +1,7 @@
 #include "dds_probe.h"
 
 #include <dds/dds.h>
+#include <dlfcn.h>
 
 namespace pointact::firmware {
 
@@ -24,6 +25,29 @@ std::string probe_dds(int domain_id, const std::string& config_xml) {
   dds_delete(participant);
   dds_delete(domain);
   return "";
+}
+
+std::string probe_security_plugins() {
+  // libddsc looks for "libNAME.so" along its RUNPATH (the install tree's lib/), then, in Debian's
+  // build, in <libdir>/libddsc0debian/; the same two places here.
+  static const char* const kPlugins[][2] = {{"dds_security_auth", "init_authentication"},
+                                            {"dds_security_ac", "init_access_control"},
+                                            {"dds_security_crypto", "init_crypto"}};
+  std::string missing;
+  for (const auto& p : kPlugins) {
+    const std::string name = std::string("lib") + p[0] + ".so";
+    void* h = dlopen(name.c_str(), RTLD_NOW | RTLD_LOCAL);
+#ifdef POINTACT_MULTIARCH_DIR
+    if (h == nullptr) h = dlopen((std::string(POINTACT_MULTIARCH_DIR "/libddsc0debian/") + name).c_str(), RTLD_NOW);
+#endif
+    if (h == nullptr) {
+      missing += (missing.empty() ? "" : "; ") + name + ": " + dlerror();
+      continue;
+    }
+    if (dlsym(h, p[1]) == nullptr) missing += (missing.empty() ? "" : "; ") + name + " lacks " + p[1];
+    dlclose(h);
+  }
+  return missing;
 }
 
 }  // namespace pointact::firmware

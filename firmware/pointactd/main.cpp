@@ -98,6 +98,12 @@ int self_check(const std::string& calibration_path, int domain) {
     std::printf("dds: FAIL %s\n", dds_err.c_str());
     ok = false;
   }
+  if (const std::string plugins = pointact::firmware::probe_security_plugins(); plugins.empty()) {
+    std::printf("dds security: ok   plugins auth, access control and crypto load\n");
+  } else {
+    std::printf("dds security: FAIL %s (dds.security cannot work)\n", plugins.c_str());
+    ok = false;
+  }
   std::printf("%s\n", ok ? "self-check passed" : "self-check FAILED");
   return ok ? 0 : 1;
 }

@@ -11,6 +11,17 @@ if(POINTACT_BUILD_RIG)
                    --out ${CMAKE_CURRENT_BINARY_DIR}/demo_short --domain 91)
   set_tests_properties(rig_demo_short PROPERTIES FIXTURES_REQUIRED small_model LABELS "rig;integration" RUN_SERIAL TRUE
                        TIMEOUT 300)
+  # The same with DDS Security on every participant (roles rig, pointactd, vlm-bridge): authorised
+  # peers work end to end (tests/runtime/dds_security writes the files).
+  add_test(NAME rig_demo_short_secure
+           COMMAND $<TARGET_FILE:pointact-rig> demo --short --check --pointactd $<TARGET_FILE:pointactd>
+                   --pointact-vlm $<TARGET_FILE:pointact-vlm>
+                   --model ${CMAKE_BINARY_DIR}/tests/runtime/small_model.safetensors
+                   --out ${CMAKE_CURRENT_BINARY_DIR}/demo_short_secure --domain 101
+                   --security ${CMAKE_BINARY_DIR}/tests/runtime/dds_security/work/sec)
+  set_tests_properties(rig_demo_short_secure PROPERTIES FIXTURES_REQUIRED "small_model;dds_security"
+                       LABELS "rig;integration;security" RUN_SERIAL TRUE TIMEOUT 300
+                       PASS_REGULAR_EXPRESSION "DDS Security on.*checks passed")
 endif()
 
 # The rig writes a replay folder that pointactd accepts (calibration, frames.csv, 16-bit depth PNGs).

@@ -27,6 +27,17 @@ foreach(l IN LISTS libs)
   endif()
 endforeach()
 
+# Cyclone's DDS Security plugins are dlopened (no NEEDED names them): they must be bundled too.
+foreach(p libdds_security_auth.so libdds_security_ac.so libdds_security_crypto.so)
+  if(NOT EXISTS "${PREFIX}/lib/${p}")
+    message(FATAL_ERROR "the DDS Security plugin ${p} is not bundled in lib/")
+  endif()
+  execute_process(COMMAND ${READELF} -h "${PREFIX}/lib/${p}" OUTPUT_VARIABLE hdr)
+  if((MULTIARCH MATCHES "^aarch64" AND NOT hdr MATCHES "AArch64") OR (MULTIARCH MATCHES "^x86_64" AND NOT hdr MATCHES "X86-64"))
+    message(FATAL_ERROR "${p} is not a ${MULTIARCH} library")
+  endif()
+endforeach()
+
 # DT_RPATH, not RUNPATH: only RPATH is also searched for the dependencies of libddsc's dependencies.
 execute_process(COMMAND ${READELF} -d "${PREFIX}/bin/pointactd" OUTPUT_VARIABLE dyn)
 if(NOT dyn MATCHES "\\(RPATH\\)[^\n]*\\[\\$ORIGIN/\\.\\./lib\\]")

@@ -5,6 +5,7 @@
 
 #include "pointact/config/yaml_reader.h"
 #include "pointact/core/file_io.h"
+#include "pointact/dds/dds_config.h"
 
 namespace pointact::vlm {
 
@@ -70,8 +71,7 @@ Status parse_bridge_config(const std::string& text, const std::string& file, Bri
     }
     if (root.has("dds")) {
       MapReader m = root.map("dds");
-      if (m.has("domain")) c->dds.domain_id = m.integer("domain", 0, 232);
-      if (m.has("profile")) c->dds.profile = dds::resolve_profile(m.string("profile"), base);
+      dds::read_dds_section(m, base, &c->dds);
       m.finish();
     }
     if (root.has("health")) {

@@ -41,6 +41,7 @@ namespace {
 
 struct Options {
   std::string pointactd, pointact_vlm, model, out;
+  std::string security;  ///< DDS Security folder (pointact-security init --rig); "" none
   std::string vlm_format = "qwen3vl";
   bool short_run = false, check = false;
   int domain = 90;
@@ -97,6 +98,7 @@ class Demo {
   dds::PointactdPeer peer_;
   CameraPublisher cam_;
   PointactdProcess pointactd_;
+  std::int64_t pointactd_killed_ns_ = 0;  ///< when the last episode SIGKILLed it (its CPU time ends there)
   std::unique_ptr<Renderer> renderer_;
   std::unique_ptr<msgs::VlFeatures> feat_ = std::make_unique<msgs::VlFeatures>();
   // What the stand-in VLM server answers from (its thread, and the episode loop's): this episode's
@@ -309,6 +311,7 @@ bool Demo::run_episode(const EpisodeSpec& spec, std::uint64_t id, EpisodeResult*
         pointactd_.pid > 0) {
       kill(pointactd_.pid, SIGKILL);
       r->arm.killed_mono_ns = core::monotonic_ns();
+      pointactd_killed_ns_ = r->arm.killed_mono_ns;
     }
     while (peer_.chunk.take(&chunk)) {
       if (chunk.episode_id != id) continue;
@@ -490,6 +493,7 @@ int Demo::run() {
   dds::DdsSettings dds_settings;
   dds_settings.domain_id = opt_.domain;
   dds_settings.profile = "loopback";
+  if (!opt_.security.empty()) dds_settings.security = {opt_.security, "rig"};
   Status st = pp_.create(dds_settings);
   if (st.is_ok()) st = peer_.create(pp_.handle());
   if (st.is_ok()) st = cam_.pub.create(pp_.handle());
@@ -522,16 +526,18 @@ int Demo::run() {
     std::fprintf(stderr, "pointact-rig demo: %s\n", st.message());
     return 1;
   }
-  if (!bridge_.start(opt_.pointact_vlm, opt_.out, vlm_server_->url(), vcfg.model, opt_.vlm_format, opt_.domain, &err)) {
+  if (!bridge_.start(opt_.pointact_vlm, opt_.out, vlm_server_->url(), vcfg.model, opt_.vlm_format, opt_.domain,
+                     opt_.security, &err)) {
     std::fprintf(stderr, "pointact-rig demo: %s\n", err.c_str());
     return 1;
   }
   std::printf("VLM: the stand-in server on %s (%s replies), reached through pointact-vlm\n", vlm_server_->url().c_str(),
               opt_.vlm_format.c_str());
-  if (!pointactd_.start(opt_.pointactd, opt_.model, opt_.out, opt_.domain, &err)) {
+  if (!pointactd_.start(opt_.pointactd, opt_.model, opt_.out, opt_.domain, opt_.security, &err)) {
     std::fprintf(stderr, "pointact-rig demo: %s\n", err.c_str());
     return 1;
   }
+  const std::int64_t pointactd_started_ns = core::monotonic_ns();
   // pointactd is up when its chunk writer and health writer match our readers.
   bool up = false;
   for (int i = 0; i < 300 && !up; ++i) {
@@ -580,6 +586,13 @@ int Demo::run() {
   }
   pointactd_.stop();
   bridge_.stop();
+  const double pointactd_wall_s =
+      static_cast<double>((pointactd_killed_ns_ > 0 ? pointactd_killed_ns_ : core::monotonic_ns()) -
+                          pointactd_started_ns) /
+      1e9;
+  std::printf("\npointactd: %.1f s of CPU over %.1f s (%.0f %% of one core), DDS Security %s\n", pointactd_.cpu_s,
+              pointactd_wall_s, 100 * pointactd_.cpu_s / pointactd_wall_s,
+              opt_.security.empty() ? "off" : ("on (" + opt_.security + ")").c_str());
   char host[128] = "unknown";
   gethostname(host, sizeof host);
   std::string machine = std::string(host) + ", " + std::to_string(std::thread::hardware_concurrency()) + " CPUs";
@@ -657,6 +670,8 @@ int demo_main(const std::vector<std::string>& args) {
       o.domain = static_cast<int>(core::int_arg("pointact-rig demo", "--domain", value(), 0, 232));
     } else if (args[i] == "--vl-width") {
       o.vl_width = static_cast<int>(core::int_arg("pointact-rig demo", "--vl-width", value(), 1, 65536));
+    } else if (args[i] == "--security") {
+      o.security = value();
     } else if (args[i] == "--short") {
       o.short_run = true;
     } else if (args[i] == "--check") {
@@ -673,6 +688,9 @@ int demo_main(const std::vector<std::string>& args) {
     return 2;
   }
   if (o.model[0] != '/') o.model = std::string(std::getenv("PWD") ? std::getenv("PWD") : ".") + "/" + o.model;
+  if (!o.security.empty() && o.security[0] != '/') {
+    o.security = std::string(std::getenv("PWD") ? std::getenv("PWD") : ".") + "/" + o.security;
+  }
   return Demo(o).run();
 }
 

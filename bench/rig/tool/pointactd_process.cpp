@@ -1,6 +1,7 @@
 #include "pointactd_process.h"
 
 #include <signal.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -55,12 +56,23 @@ pid_t spawn(const std::vector<std::string>& argv, const std::string& log, std::s
   return pid;
 }
 
-void stop_child(pid_t* pid) {
-  if (*pid <= 0) return;
+// SIGTERM and wait; the child's user + system CPU seconds.
+double stop_child(pid_t* pid) {
+  if (*pid <= 0) return 0;
   kill(*pid, SIGTERM);
   int status = 0;
-  waitpid(*pid, &status, 0);
+  rusage ru{};
+  wait4(*pid, &status, 0, &ru);
   *pid = -1;
+  return static_cast<double>(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) +
+         static_cast<double>(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec) / 1e6;
+}
+
+// The `dds:` lines of a config: loopback, with DDS Security as `role` when a folder is given.
+std::string dds_section(int domain, const std::string& security_dir, const char* role) {
+  std::string s = "dds:\n  domain: " + std::to_string(domain) + "\n  profile: loopback\n";
+  if (!security_dir.empty()) s += "  security:\n    dir: " + security_dir + "\n    role: " + role + "\n";
+  return s;
 }
 
 }  // namespace
@@ -72,15 +84,15 @@ arm::ExecutorConfig rig_executor_config() {
 }
 
 bool PointactdProcess::start(const std::string& pointactd, const std::string& model, const std::string& out_dir,
-                             int domain, std::string* error) {
+                             int domain, const std::string& security_dir, std::string* error) {
   // The calibration pointactd reads is the rig camera's ground truth.
   *error = geometry::save_calibration(out_dir + "/calibration.yaml", ground_truth_calibration(make_tabletop_scene()))
                .message();
   if (!error->empty()) return false;
   std::ofstream cfg(out_dir + "/pointactd.yaml");
   cfg << "# written by pointact-rig demo\nmodel:\n  path: " << model << "\n  threads: 2\n  max_vl_tokens: 64\n"
-      << "calibration: calibration.yaml\ndds:\n  domain: " << domain << "\n  profile: loopback\n"
-      << "control:\n  mode: fixed_rate\n  rate_hz: 10\n  dt_s: 0.1\n"
+      << "calibration: calibration.yaml\n"
+      << dds_section(domain, security_dir, "pointactd") << "control:\n  mode: fixed_rate\n  rate_hz: 10\n  dt_s: 0.1\n"
       << "limits:\n  state_max_age_ms: 100\n  features_max_age_ms: 1000\n  grounding_frame_tolerance_ms: 20\n"
       << "subgoal:\n  closed_width_m: 0.07\n  empty_width_m: 0.004\n  rise_m: 0.01\n"
       << "sensor:\n  source: dds_camera\nvlm_image:\n  rate_hz: 5\nhealth:\n  rate_hz: 10\n";
@@ -97,21 +109,24 @@ bool PointactdProcess::start(const std::string& pointactd, const std::string& mo
   return pid > 0;
 }
 
-void PointactdProcess::stop() { stop_child(&pid); }
+void PointactdProcess::stop() {
+  if (pid > 0) cpu_s = stop_child(&pid);
+}
 
 bool VlmBridgeProcess::start(const std::string& bin, const std::string& out_dir, const std::string& url,
-                             const std::string& model, const std::string& format, int domain, std::string* error) {
+                             const std::string& model, const std::string& format, int domain,
+                             const std::string& security_dir, std::string* error) {
   std::ofstream cfg(out_dir + "/pointact-vlm.yaml");
   cfg << "# written by pointact-rig demo: the bridge to the rig's stand-in VLM server\nserver:\n  url: " << url
       << "\n  model: " << model << "\n  connect_timeout_ms: 1000\n  timeout_ms: 10000\n  max_tokens: 256\n"
       << "retry:\n  max_attempts: 4\n  initial_backoff_ms: 100\n  max_backoff_ms: 1000\n"
       << "format:\n  name: " << format << "\ngrounding:\n  reground_interval_ms: 1000\n  slow_ms: 3000\n"
-      << "dds:\n  domain: " << domain << "\n  profile: loopback\nhealth:\n  rate_hz: 5\n";
+      << dds_section(domain, security_dir, "vlm-bridge") << "health:\n  rate_hz: 5\n";
   cfg.close();
   pid = spawn({bin, "--config", out_dir + "/pointact-vlm.yaml"}, out_dir + "/pointact-vlm.log", error);
   return pid > 0;
 }
 
-void VlmBridgeProcess::stop() { stop_child(&pid); }
+void VlmBridgeProcess::stop() { (void)stop_child(&pid); }
 
 }  // namespace pointact::rig

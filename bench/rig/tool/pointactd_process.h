@@ -1,4 +1,5 @@
-// pointactd and pointact-vlm as the demo runs them: child processes on loopback DDS with configs written
+// pointactd and pointact-vlm as the demo runs them: child processes on loopback DDS (with DDS Security
+// when asked: roles pointactd and vlm-bridge) with configs written
 // for the rig (pointactd: the camera's ground truth; the bridge: the stand-in VLM server), their stdout
 // and stderr in OUT/pointactd.log and OUT/pointact-vlm.log; SIGTERM stops them.
 #pragma once
@@ -11,9 +12,11 @@ namespace pointact::rig {
 
 struct PointactdProcess {
   pid_t pid = -1;
+  double cpu_s = 0;  ///< user + system CPU seconds of the last run, once stopped
   /// Writes OUT/calibration.yaml and OUT/pointactd.yaml, then starts `pointactd --config`.
+  /// `security_dir`: DDS Security with the files of pointact-security there (role pointactd); "" none.
   bool start(const std::string& pointactd, const std::string& model, const std::string& out_dir, int domain,
-             std::string* error);
+             const std::string& security_dir, std::string* error);
   /// SIGTERM, then waits for it (a no-op when not running).
   void stop();
   ~PointactdProcess() { stop(); }
@@ -24,7 +27,8 @@ struct VlmBridgeProcess {
   /// Writes OUT/pointact-vlm.yaml for the server at `url` (model `model`, point format `format`), then
   /// starts `pointact-vlm --config`.
   bool start(const std::string& pointact_vlm, const std::string& out_dir, const std::string& url,
-             const std::string& model, const std::string& format, int domain, std::string* error);
+             const std::string& model, const std::string& format, int domain, const std::string& security_dir,
+             std::string* error);
   void stop();
   ~VlmBridgeProcess() { stop(); }
 };

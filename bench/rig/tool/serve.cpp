@@ -36,6 +36,7 @@ namespace pointact::rig {
 int serve_main(const std::vector<std::string>& args) {
   int domain = 0;
   double seconds = 10, hz = 15;
+  std::string security;
   for (std::size_t i = 0; i < args.size(); i += 2) {  // --option value pairs
     if (i + 1 >= args.size()) {
       std::fprintf(stderr, "pointact-rig serve: %s needs a value\n", args[i].c_str());
@@ -46,6 +47,8 @@ int serve_main(const std::vector<std::string>& args) {
       domain = static_cast<int>(core::int_arg("pointact-rig serve", "--domain", v, 0, 232));
     } else if (args[i] == "--seconds") {
       seconds = core::number_arg("pointact-rig serve", "--seconds", v, 0.0, 1e7);
+    } else if (args[i] == "--security") {
+      security = v;
     } else if (args[i] == "--hz") {
       hz = core::number_arg("pointact-rig serve", "--hz", v, 0.0, 60.0);
     } else {
@@ -68,6 +71,7 @@ int serve_main(const std::vector<std::string>& args) {
   dds::DdsSettings ds;
   ds.domain_id = domain;
   ds.profile = "loopback";
+  if (!security.empty()) ds.security = {security, "rig"};
   CameraPublisher cam;
   dds::Writer<msgs::RobotState> state_wr;
   Status st = pp.create(ds);

@@ -4,6 +4,7 @@
 
 #include "pointact/config/yaml_reader.h"
 #include "pointact/core/file_io.h"
+#include "pointact/dds/dds_config.h"
 #include "pointact/msgs/msgs.h"
 #include "pointact/safety/envelope_config.h"
 
@@ -46,8 +47,7 @@ Status parse_arm_config(const std::string& text, const std::string& file, ArmCon
     }
     if (root.has("dds")) {
       MapReader m = root.map("dds");
-      if (m.has("domain")) c->dds.domain_id = m.integer("domain", 0, 232);
-      if (m.has("profile")) c->dds.profile = dds::resolve_profile(m.string("profile"), base);
+      dds::read_dds_section(m, base, &c->dds);
       m.finish();
     }
     if (root.has("output")) {

@@ -15,14 +15,20 @@ Status Endpoint::create(dds_entity_t pp, const dds_topic_descriptor_t* desc, con
     return Status::error(StatusCode::kInvalidArgument, "dds: a %s %s needs a topic name", desc->m_typename, what);
   }
   std::snprintf(topic_name_, sizeof topic_name_, "%s", topic);
+  // DDS Security refuses locally what this participant's permissions do not grant: say so plainly.
+  static constexpr const char* kDenied =
+      ": DDS Security: this participant's permissions (dds.security.role) do not allow it";
   topic_ = dds_create_topic(pp, desc, topic, nullptr, nullptr);
-  if (topic_ < 0)
-    return Status::error(StatusCode::kUnavailable, "dds_create_topic '%s': %s", topic, dds_strretcode(topic_));
+  if (topic_ < 0) {
+    return Status::error(StatusCode::kUnavailable, "dds_create_topic '%s': %s%s", topic, dds_strretcode(topic_),
+                         topic_ == DDS_RETCODE_NOT_ALLOWED_BY_SECURITY ? kDenied : "");
+  }
   dds_qos_t* q = make_qos(kind, liveness);
   entity_ = writer ? dds_create_writer(pp, topic_, q, nullptr) : dds_create_reader(pp, topic_, q, nullptr);
   dds_delete_qos(q);
   if (entity_ < 0) {
-    return Status::error(StatusCode::kUnavailable, "dds_create_%s '%s': %s", what, topic, dds_strretcode(entity_));
+    return Status::error(StatusCode::kUnavailable, "dds_create_%s '%s': %s%s", what, topic, dds_strretcode(entity_),
+                         entity_ == DDS_RETCODE_NOT_ALLOWED_BY_SECURITY ? kDenied : "");
   }
   return Status::ok();
 }

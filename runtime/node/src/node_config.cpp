@@ -5,6 +5,7 @@
 
 #include "pointact/config/yaml_reader.h"
 #include "pointact/core/file_io.h"
+#include "pointact/dds/dds_config.h"
 #include "pointact/safety/envelope_config.h"
 
 namespace pointact::node {
@@ -35,10 +36,9 @@ Status parse_node_config(const std::string& text, const std::string& file, const
     c->calibration_path = resolve(base, root.string("calibration"));
     if (root.has("dds")) {
       MapReader m = root.map("dds");
-      if (m.has("domain")) c->dds.domain_id = m.integer("domain", 0, 232);
+      dds::read_dds_section(m, base, &c->dds);
       if (m.has("chunk_deadline_ms")) c->chunk_deadline_ns = m.duration_ms("chunk_deadline_ms", 1, 60'000);
       if (m.has("liveliness_lease_ms")) c->liveliness_lease_ns = m.duration_ms("liveliness_lease_ms", 1, 60'000);
-      if (m.has("profile")) c->dds.profile = dds::resolve_profile(m.string("profile"), base);
       m.finish();
     }
     if (root.has("control")) {
