@@ -10,6 +10,10 @@ if(POINTACT_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)
 endif()
+if(POINTACT_FUZZ)  # libFuzzer's coverage in every library; the fuzz targets add its main
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 # pointact_module(<target> [STATIC|INTERFACE] SOURCES ...): a library for one folder-module with
 # our warning flags and its public include/ directory.

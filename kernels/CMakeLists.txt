@@ -5,6 +5,15 @@ set(_common
   src/common/wgemm.cpp src/common/sgemm.cpp src/common/ops.cpp src/common/attention.cpp
   src/common/elementwise_portable.cpp src/ref/kernels_scalar.cpp src/ref/ops_ref.cpp)
 
+# GCC-only flags (clang builds the fuzz preset): the vectoriser's cost model, and GCC 12's false
+# -Wmaybe-uninitialized in its own AVX-512 headers.
+set(_vec "-fno-trapping-math")
+set(_no_maybe "")
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  set(_vec "-fvect-cost-model=dynamic;-fno-trapping-math")
+  set(_no_maybe "-Wno-maybe-uninitialized")
+endif()
+
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   set(_isa_sources
     src/x86/quantize_avx2.cpp src/x86/qgemm_avx2.cpp src/x86/wgemm_avx2.cpp src/x86/sgemm_avx2.cpp
@@ -16,11 +25,11 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   # No -mfma for the element-wise files: their loops are plain C, and fused multiply-adds would change the
   # bits (contraction is off anyway; this keeps it so even if a flag changes).
   set_source_files_properties(src/x86/elementwise_avx2.cpp PROPERTIES COMPILE_OPTIONS
-    "-mavx2;-fvect-cost-model=dynamic;-fno-trapping-math")
+    "-mavx2;${_vec}")
   set_source_files_properties(src/x86/elementwise_avx512.cpp PROPERTIES COMPILE_OPTIONS
-    "-mavx512f;-mavx512bw;-mavx512vl;-fvect-cost-model=dynamic;-fno-trapping-math;-Wno-maybe-uninitialized")
+    "-mavx512f;-mavx512bw;-mavx512vl;${_vec};${_no_maybe}")
   set_source_files_properties(src/x86/qgemm_avx512vnni.cpp src/x86/wgemm_avx512.cpp src/x86/sgemm_avx512.cpp
-    PROPERTIES COMPILE_OPTIONS "-mavx512f;-mavx512bw;-mavx512vl;-mavx512vnni;-mfma;-Wno-maybe-uninitialized")
+    PROPERTIES COMPILE_OPTIONS "-mavx512f;-mavx512bw;-mavx512vl;-mavx512vnni;-mfma;${_no_maybe}")
   # -Wno-maybe-uninitialized: GCC 12's own AVX-512 headers trip it (_mm512_undefined_* in the masked
   # builtins, GCC bug 105593); our code in these files is still checked by every other warning.
 elseif(CMAKE_SYSTEM_PROCESSOR MATCHES "aarch64|arm64")
@@ -43,6 +52,6 @@ target_compile_options(kernels PRIVATE -O2 -ffp-contract=off)
 # model: GCC 12's -O2 only vectorises loops without a remainder. -fno-trapping-math lets it if-convert the
 # clamps and selects; no result changes (FP exception flags are never read).
 set_source_files_properties(src/common/qgemm.cpp src/common/wgemm.cpp src/common/sgemm.cpp src/common/ops.cpp
-  src/common/elementwise_portable.cpp PROPERTIES COMPILE_OPTIONS "-fvect-cost-model=dynamic;-fno-trapping-math")
+  src/common/elementwise_portable.cpp PROPERTIES COMPILE_OPTIONS "${_vec}")
 find_package(Threads REQUIRED)
 target_link_libraries(kernels PUBLIC Threads::Threads)

@@ -30,6 +30,7 @@ host_pkgs=(build-essential cmake ninja-build pkg-config file binutils
   libegl-dev libgles-dev libegl-mesa0 libgl1-mesa-dri libopencv-imgproc-dev libopencv-imgcodecs-dev
   python3 python3-numpy  # the independent NumPy reference of the head (tests/models)
   clang-format clang-tidy  # scripts/lint.sh (run by scripts/test.sh)
+  clang libclang-rt-14-dev  # the libFuzzer targets (fuzz/, preset fuzz; bench/fuzz.sh)
   openssh-server openssh-client lintian)  # pointact-flash's tests (an sshd on 127.0.0.1) and the .deb check
 cross_pkgs=(g++-aarch64-linux-gnu binutils-aarch64-linux-gnu qemu-user-static)
 

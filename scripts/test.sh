@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs what is missing, builds, and runs every test:
-#   1. x86-64 Debug build (preset dev), its ctest suite, then scripts/lint.sh (clang-format, clang-tidy);
+#   1. x86-64 Debug build (preset dev), its ctest suite, then scripts/lint.sh (clang-format, clang-tidy),
+#      then every libFuzzer target for a bounded time (bench/fuzz.sh --all; POINTACT_FUZZ_SECONDS, 20);
 #   2. aarch64 cross build (preset aarch64) and its ctest suite under qemu-aarch64-static;
 #   3. the optimised host build (preset release) and the flashable install trees (presets static,
 #      static-aarch64), each preset built whole; pointactd --version from each tree; the .deb of each
@@ -31,6 +32,9 @@ ctest --preset dev
 
 step "lint: clang-format and clang-tidy on every source (the repo's .clang-format and .clang-tidy)"
 scripts/lint.sh build/dev
+
+step "fuzz: every libFuzzer target for ${POINTACT_FUZZ_SECONDS:-20} s (preset fuzz; bench/fuzz.sh runs one long)"
+bench/fuzz.sh --all --seconds "${POINTACT_FUZZ_SECONDS:-20}"
 
 if [[ $asan == 1 ]]; then
   step "x86-64 ASan + UBSan (preset asan)"

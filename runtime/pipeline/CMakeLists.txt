@@ -6,6 +6,7 @@ pointact_library(pipeline
     src/tick_types.cpp
     src/subgoal.cpp
     src/grounding.cpp
+    src/state_check.cpp
     src/flow_noise.cpp
     src/vl_features.cpp
     src/pipeline.cpp

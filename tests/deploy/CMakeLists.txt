@@ -37,7 +37,8 @@ add_test(NAME deploy_pointactd_sd_notify
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_sd_notify.py $<TARGET_FILE:pointactd> ${_cfg})
 set_tests_properties(deploy_pointactd_sd_notify PROPERTIES LABELS "deploy" FIXTURES_REQUIRED small_model)
 
-if(SSHD)
+# The flash tests bundle the install tree, which only the static firmware build makes self-contained.
+if(SSHD AND POINTACT_STATIC_FIRMWARE)
   set(_work ${CMAKE_CURRENT_BINARY_DIR}/flash_work)
   set(_script ${CMAKE_CURRENT_SOURCE_DIR}/flash_test.sh)
   add_test(NAME flash_setup COMMAND ${_script} ${CMAKE_BINARY_DIR} ${_work} setup)

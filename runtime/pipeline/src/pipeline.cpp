@@ -8,6 +8,7 @@
 #include "pointact/core/clock.h"
 #include "pointact/pipeline/flow_noise.h"
 #include "pointact/pipeline/grounding.h"
+#include "pointact/pipeline/state_check.h"
 
 namespace pointact::pipeline {
 
@@ -16,11 +17,6 @@ namespace {
 // The robot state pointactd feeds is method.md §3's 8-D layout; the model must have been trained on it.
 constexpr int kRawState = 8;
 constexpr int kMinActionDim = 7;  // dx dy dz rx ry rz gripper
-// How far outside the workspace box a measured TCP may be before the state is implausible: the arm can
-// start a little outside (a home pose), never metres away.
-constexpr double kStateWorkspaceMarginM = 0.25;
-// Per-finger widths (each half the opening) may read slightly negative or wide from encoder noise.
-constexpr double kFingerWidthSlackM = 0.02;
 
 bool all_finite(const double* v, int n) {
   for (int i = 0; i < n; ++i) {
@@ -165,49 +161,11 @@ bool Pipeline::check_state(const RobotState* s, std::int64_t now, TickReport* r)
     block(r, Reason::kStateMissing, "no robot state received yet");
     return false;
   }
-  // The flags first: a state whose pose is unusable must still stop the arm if it reports an E-stop.
-  if (s->estop || s->fault) {
-    block(r, Reason::kRobotFault, "the arm reports %s", s->estop ? "an emergency stop" : "a fault");
-    return false;
-  }
-  if (!core::plausible_stamp(s->stamp_ns)) {
-    ++rejected_;
-    block(r, Reason::kStateInvalid, "robot state stamp %lld ns is not a time", static_cast<long long>(s->stamp_ns));
-    return false;
-  }
-  const std::int64_t age = now - s->stamp_ns;
-  if (!all_finite(s->tcp_position_m, 3) || !all_finite(s->tcp_rotvec_rad, 3) || !all_finite(s->finger_width_m, 2)) {
-    ++rejected_;
-    block(r, Reason::kStateInvalid, "robot state holds a NaN or infinity (TCP pose or finger widths)");
-    return false;
-  }
-  // Finite is not plausible: a TCP far outside the workspace box, or fingers wider than any gripper, is a
-  // broken or spoofed state, and it would become the reference pose of every action in the chunk.
-  const safety::Envelope& env = config_.envelope;
-  for (int i = 0; i < 3; ++i) {
-    const double p = s->tcp_position_m[i];
-    if (p < env.workspace_min_m[i] - kStateWorkspaceMarginM || p > env.workspace_max_m[i] + kStateWorkspaceMarginM) {
-      ++rejected_;
-      block(r, Reason::kStateInvalid,
-            "robot state TCP (%.3f, %.3f, %.3f) m is more than %.2f m outside the workspace box: implausible",
-            s->tcp_position_m[0], s->tcp_position_m[1], s->tcp_position_m[2], kStateWorkspaceMarginM);
-      return false;
-    }
-  }
-  for (double w : s->finger_width_m) {
-    if (w < -kFingerWidthSlackM || w > env.gripper_max_m + kFingerWidthSlackM) {
-      ++rejected_;
-      block(r, Reason::kStateInvalid, "robot state finger width %.4f m is outside [0, %.3f] m: implausible", w,
-            env.gripper_max_m);
-      return false;
-    }
-  }
-  if (!within(age, config_.state_max_age_ns)) {
-    block(r, Reason::kStateStale, "robot state is %.1f ms old (limit %.1f ms)", static_cast<double>(age) / 1e6,
-          static_cast<double>(config_.state_max_age_ns) / 1e6);
-    return false;
-  }
-  return true;
+  const StateVerdict v = validate_robot_state(*s, now, config_.state_max_age_ns, config_.envelope);
+  if (v.ok) return true;
+  if (v.reason == Reason::kStateInvalid) ++rejected_;
+  block(r, v.reason, "%s", v.detail);
+  return false;
 }
 
 void Pipeline::check_features(const VlFeaturesFrame* f, std::int64_t now, TickReport* r) {
@@ -325,11 +283,12 @@ void Pipeline::finish(std::int64_t now, std::int64_t t0, const TickInputs& in, T
   if (have_targets_) {
     std::memcpy(r->target_point_m, p_target_m_, sizeof p_target_m_);
     std::memcpy(r->placement_point_m, p_placement_m_, sizeof p_placement_m_);
-    r->grounding_age_ns = now - grounding_stamp_ns_;
+    r->grounding_age_ns = core::age_ns(now, grounding_stamp_ns_);
   }
-  if (in.state != nullptr) r->state_age_ns = now - in.state->stamp_ns;
-  if (in.features != nullptr) r->features_age_ns = now - in.features->stamp_ns;
-  if (in.depth != nullptr && in.depth->newest_stamp_ns() != 0) r->depth_age_ns = now - in.depth->newest_stamp_ns();
+  if (in.state != nullptr) r->state_age_ns = core::age_ns(now, in.state->stamp_ns);
+  if (in.features != nullptr) r->features_age_ns = core::age_ns(now, in.features->stamp_ns);
+  if (in.depth != nullptr && in.depth->newest_stamp_ns() != 0)
+    r->depth_age_ns = core::age_ns(now, in.depth->newest_stamp_ns());
   r->rejected_inputs = rejected_;
   r->envelope_violations = envelope_violations_;
   r->timing.total_ns = clock_.monotonic() - t0;
@@ -371,7 +330,7 @@ bool Pipeline::tick(const TickInputs& in, TickReport* r) {
   if (in.depth != nullptr) {
     const std::int64_t newest = in.depth->newest_stamp_ns();
     // Held targets stay valid: stale depth only degrades.
-    if (newest == 0 || now - newest > config_.depth_max_age_ns) r->reasons |= bit(Reason::kDepthStale);
+    if (newest == 0 || core::age_ns(now, newest) > config_.depth_max_age_ns) r->reasons |= bit(Reason::kDepthStale);
   }
   const std::int64_t t1 = clock_.monotonic();
   r->timing.checks_ns = t1 - t0;

@@ -18,6 +18,14 @@ void sleep_until_monotonic(std::int64_t deadline_ns);
 constexpr std::int64_t kMaxPlausibleStampNs = std::int64_t{1} << 62;
 constexpr bool plausible_stamp(std::int64_t ns) { return ns > 0 && ns <= kMaxPlausibleStampNs; }
 
+/// now_ns − stamp_ns, saturated to the int64 range: for reports of ages, where a stamp may be one that
+/// was refused as implausible (INT64_MIN) and the subtraction must still be defined.
+constexpr std::int64_t age_ns(std::int64_t now_ns, std::int64_t stamp_ns) {
+  std::int64_t d = 0;
+  if (__builtin_sub_overflow(now_ns, stamp_ns, &d)) return stamp_ns < 0 ? INT64_MAX : INT64_MIN;
+  return d;
+}
+
 /// A ROS 2 / DDS builtin Time as ns since the epoch, or -1 when it is not a time (sec < 0 or
 /// nanosec ≥ 10^9, which no clock produces).
 constexpr std::int64_t ros_time_ns(std::int32_t sec, std::uint32_t nanosec) {
