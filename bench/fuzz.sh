@@ -52,15 +52,16 @@ run_one() {
   local rc=0
   "$build/fuzz/$t" "${args[@]}" "$corpus" "fuzz/corpus/$t" > "$log" 2>&1 || rc=$?
   local execs cov ft speed
-  execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)
-  speed=$(sed -n 's/^stat::average_exec_per_sec: *//p' "$log" | tail -1)
-  cov=$(grep -oE 'cov: [0-9]+' "$log" | tail -1 | cut -d' ' -f2)
-  ft=$(grep -oE 'ft: [0-9]+' "$log" | tail -1 | cut -d' ' -f2)
+  # Any of these may be absent (a seed that crashes before libFuzzer's INITED line): never fatal here.
+  execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1 || true)
+  speed=$(sed -n 's/^stat::average_exec_per_sec: *//p' "$log" | tail -1 || true)
+  cov=$({ grep -oE 'cov: [0-9]+' "$log" || true; } | tail -1 | cut -d' ' -f2)
+  ft=$({ grep -oE 'ft: [0-9]+' "$log" || true; } | tail -1 | cut -d' ' -f2)
   local found
   found=$(find "$findings" -type f | wc -l)
   printf '%-28s %12s execs %8s/s  cov %6s  ft %6s  corpus %5s  findings %s%s\n' "$t" "${execs:-?}" "${speed:-?}" \
     "${cov:-?}" "${ft:-?}" "$(find "$corpus" -type f | wc -l)" "$found" \
-    "$( ((rc != 0 || found > 0)) && echo " (exit $rc; $log: $(grep -m1 -E 'ERROR|SUMMARY|Deadly|timeout' "$log" || echo see log))")"
+    "$( ((rc != 0 || found > 0)) && echo " (exit $rc; $log: $(grep -m1 -E 'ERROR|SUMMARY|Deadly|timeout' "$log" || echo see log))" || true)"
   ((rc == 0 && found == 0))
 }
 

@@ -34,7 +34,10 @@ grounding:
 
 dds:
   domain: 0                    # the robot's DDS domain (pointactd's dds.domain)
-  profile: loopback            # loopback | robot | default | path to a Cyclone XML file (relative: to this file)
+  profile: loopback            # loopback | robot | secure (a robot network: needs security) | default | path to a Cyclone XML file (relative: to this file)
+  # security:                  # DDS Security (README "DDS Security"; needed by profile secure)
+  #   dir: /etc/pointact/security   # the files of pointact-security init (relative: to this file)
+  #   role: vlm-bridge             # this participant's identity and permissions
 
 health:
   rate_hz: 2                   # rt/pointact/vlm_health publications per second

@@ -32,7 +32,10 @@ safety:                        # every chunk step is checked on receipt; a chunk
 
 dds:
   domain: 0
-  profile: loopback            # loopback | robot | default | path to a Cyclone XML file (relative: to this file)
+  profile: loopback            # loopback | robot | secure (a robot network: needs security) | default | path to a Cyclone XML file (relative: to this file)
+  # security:                  # DDS Security (README "DDS Security"; needed by profile secure)
+  #   dir: /etc/pointact/security   # the files of pointact-security init (relative: to this file)
+  #   role: arm                    # this participant's identity and permissions
 
 output:
   pose_topic: rt/pointact/arm/target_pose     # geometry_msgs/PoseStamped (ROS 2: /pointact/arm/target_pose)

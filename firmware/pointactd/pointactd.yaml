@@ -13,7 +13,10 @@ calibration: calibration.yaml  # camera calibration file (README "Calibration fi
 
 dds:
   domain: 0                    # DDS domain id (ROS_DOMAIN_ID), 0..232
-  profile: loopback            # loopback | robot | default (Cyclone's, or CYCLONEDDS_URI) | path to an XML file
+  profile: loopback            # loopback | robot | secure (a robot network: needs security) | default (Cyclone's, or CYCLONEDDS_URI) | path to an XML file
+  # security:                  # DDS Security (README "DDS Security"; needed by profile secure)
+  #   dir: /etc/pointact/security   # the files of pointact-security init (relative: to this file)
+  #   role: pointactd              # this participant's identity and permissions
   chunk_deadline_ms: 250       # DDS deadline offered on action_chunk (>= one control period); a reader (pointact-arm)
                                # requesting a shorter one does not match. With on_blocked: no_chunk a blocked
                                # pointactd misses it by design, and the arm's watchdog stops the arm

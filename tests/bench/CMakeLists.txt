@@ -13,15 +13,16 @@ if(POINTACT_BUILD_RIG)
                        TIMEOUT 300)
   # The same with DDS Security on every participant (roles rig, pointactd, vlm-bridge): authorised
   # peers work end to end (tests/runtime/dds_security writes the files).
+  # Its exit status decides (demo --check), and the report must say security was on.
   add_test(NAME rig_demo_short_secure
-           COMMAND $<TARGET_FILE:pointact-rig> demo --short --check --pointactd $<TARGET_FILE:pointactd>
-                   --pointact-vlm $<TARGET_FILE:pointact-vlm>
-                   --model ${CMAKE_BINARY_DIR}/tests/runtime/small_model.safetensors
-                   --out ${CMAKE_CURRENT_BINARY_DIR}/demo_short_secure --domain 101
-                   --security ${CMAKE_BINARY_DIR}/tests/runtime/dds_security/work/sec)
+           COMMAND sh -c "\"$1\" demo --short --check --pointactd \"$2\" --pointact-vlm \"$3\" --model \"$4\" \
+--out \"$5\" --domain 101 --security \"$6\" > \"$5.log\" 2>&1; rc=$?; cat \"$5.log\"; \
+grep -q 'DDS Security on' \"$5.log\" || { echo 'the demo did not run with DDS Security'; exit 1; }; exit $rc"
+                   _ $<TARGET_FILE:pointact-rig> $<TARGET_FILE:pointactd> $<TARGET_FILE:pointact-vlm>
+                   ${CMAKE_BINARY_DIR}/tests/runtime/small_model.safetensors ${CMAKE_CURRENT_BINARY_DIR}/demo_short_secure
+                   ${CMAKE_BINARY_DIR}/tests/runtime/dds_security/work/sec)
   set_tests_properties(rig_demo_short_secure PROPERTIES FIXTURES_REQUIRED "small_model;dds_security"
-                       LABELS "rig;integration;security" RUN_SERIAL TRUE TIMEOUT 300
-                       PASS_REGULAR_EXPRESSION "DDS Security on.*checks passed")
+                       LABELS "rig;integration;security" RUN_SERIAL TRUE TIMEOUT 300)
 endif()
 
 # The rig writes a replay folder that pointactd accepts (calibration, frames.csv, 16-bit depth PNGs).

@@ -9,9 +9,7 @@
 
 namespace pointact::vlm {
 
-namespace {
-// Clamped first: a value like 1e300 ms must reach the range checks, not overflow the cast.
-}  // namespace
+namespace {}  // namespace
 
 Status parse_bridge_config(const std::string& text, const std::string& file, BridgeConfig* c) {
   using config::MapReader;

@@ -10,9 +10,7 @@
 
 namespace pointact::arm {
 
-namespace {
-// Clamped first: a value like 1e300 ms must reach the range checks, not overflow the cast.
-}  // namespace
+namespace {}  // namespace
 
 Status parse_arm_config(const std::string& text, const std::string& file, ArmConfig* c) {
   const std::size_t slash = file.rfind('/');

@@ -20,6 +20,10 @@ void read_dds_section(config::MapReader& m, const std::string& base_dir, DdsSett
     if (out->security.role.empty() || out->security.dir.empty()) s.fail("role", "dir and role must not be empty");
     s.finish();
   }
+  if (out->security.enabled() && out->domain_id > 230) {
+    m.fail("domain",
+           "DDS Security (governance and permissions) covers domains 0-230, found " + std::to_string(out->domain_id));
+  }
   if (out->profile == "secure" && !out->security.enabled()) {
     m.fail("profile", "secure needs dds.security: {dir: <the files of pointact-security>, role: <this participant>}");
   }

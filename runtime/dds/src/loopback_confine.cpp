@@ -13,8 +13,19 @@
 namespace pointact::dds {
 namespace {
 
-constexpr int kPortBase = 7400;   // DDSI default PB
-constexpr int kDomainGain = 250;  // DDSI default DG
+constexpr int kPortBase = 7400;           // DDSI default PB
+constexpr int kDomainGain = 250;          // DDSI default DG
+constexpr int kParticipantGain = 2;       // PG
+constexpr int kMaxParticipantIndex = 50;  // the loopback profile's MaxAutoParticipantIndex
+
+// A port Cyclone itself binds for the domain: multicast discovery and data (d0 = 0, d2 = 1) and each
+// participant index's unicast discovery and data (d1 = 10, d3 = 11). Nothing else in the domain's
+// range (which can overlap the ephemeral ports for high domain ids) is touched.
+bool cyclone_port(int domain_id, int port) {
+  const int off = port - (kPortBase + kDomainGain * domain_id);
+  if (off == 0 || off == 1) return true;
+  return off >= 10 && off < 10 + kParticipantGain * (kMaxParticipantIndex + 1) + 2;
+}
 
 // fd's IPv4 UDP socket, if that is what it is.
 bool udp_socket_of(int fd, UdpSocket* out) {
@@ -63,7 +74,10 @@ Status confine_domain_sockets_to_loopback(int domain_id, int* confined) {
   *confined = 0;
   const DomainPorts ports = domain_ports(domain_id);
   for (const UdpSocket& s : list_udp_sockets()) {
-    if (s.addr != INADDR_ANY || s.port < ports.first || s.port > ports.last || s.device == "lo") continue;
+    if (s.addr != INADDR_ANY || s.port < ports.first || s.port > ports.last || !cyclone_port(domain_id, s.port) ||
+        s.device == "lo") {
+      continue;
+    }
     if (!s.device.empty()) {
       return Status::error(StatusCode::kUnavailable,
                            "dds.profile loopback: the socket on UDP port %u is bound to device '%s', not lo",

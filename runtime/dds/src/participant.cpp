@@ -75,13 +75,24 @@ Status add_security_to_profile(const std::string& xml, const DdsSecurity& sec, s
                            sec.file(f).c_str(), sec.role.c_str(), sec.role.c_str());
     }
   }
-  if (xml.find("<Security>") != std::string::npos || xml.find("<DDSSecurity>") != std::string::npos) {
+  if (xml.find("<Security") != std::string::npos || xml.find("<DDSSecurity") != std::string::npos) {
     return Status::error(StatusCode::kInvalidArgument,
                          "dds.security is set and the DDS profile has its own Security element: use one of them");
   }
+  // With several Domain elements the Security element could land in one that does not apply to this
+  // domain id, and the participant would start without security: refuse rather than guess.
+  std::size_t domains = 0;
+  for (std::size_t p = xml.find("<Domain"); p != std::string::npos; p = xml.find("<Domain", p + 1)) ++domains;
   const std::size_t at = xml.rfind("</Domain>");
-  if (at == std::string::npos) {
-    return Status::error(StatusCode::kInvalidArgument, "dds.security: the DDS profile has no Domain element");
+  if (domains != 1 || at == std::string::npos) {
+    return Status::error(StatusCode::kInvalidArgument,
+                         "dds.security needs a DDS profile with exactly one Domain element (Id=\"any\"); this one "
+                         "has %zu",
+                         domains);
+  }
+  if (xml.find("Id=\"any\"") == std::string::npos && xml.find("Id='any'") == std::string::npos) {
+    return Status::error(StatusCode::kInvalidArgument,
+                         "dds.security needs the DDS profile's Domain element to be Id=\"any\"");
   }
   auto uri = [&](const std::string& f) { return "file:" + xml_escape(sec.file(f)); };
   const std::string element =
@@ -160,7 +171,11 @@ Status Participant::create(const DdsSettings& settings) {
   LogCapture log;
   if (settings.security.enabled()) dds_set_log_sink(&LogCapture::sink, &log);
   participant_ = dds_create_participant(domain_id, nullptr, nullptr);
-  if (settings.security.enabled()) dds_set_log_sink(nullptr, nullptr);
+  if (settings.security.enabled()) {
+    dds_set_log_sink(nullptr, nullptr);
+    // Cyclone's warnings went to the capture instead of stderr: pass them on.
+    if (participant_ > 0 && !log.text.empty()) std::fprintf(stderr, "dds: %s\n", log.text.c_str());
+  }
   if (participant_ < 0) {
     const dds_return_t rc = participant_;
     participant_ = 0;

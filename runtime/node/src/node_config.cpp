@@ -44,7 +44,7 @@ Status parse_node_config(const std::string& text, const std::string& file, const
     if (root.has("control")) {
       MapReader m = root.map("control");
       if (m.has("mode")) c->control_mode = m.choice("mode", {"fixed_rate", "back_to_back"});
-      if (m.has("rate_hz")) c->rate_hz = m.in_range("rate_hz", 0.1, 1000);
+      if (m.has("rate_hz")) c->rate_hz = m.in_range("rate_hz", 0.1, 200);
       if (m.has("on_blocked")) c->pipeline.hold_on_blocked = m.choice("on_blocked", {"no_chunk", "hold"}) == "hold";
       if (m.has("dt_s")) c->pipeline.dt_s = static_cast<float>(m.in_range("dt_s", 0.001, 10));
       if (m.has("action_dim")) c->pipeline.action_dim = m.integer("action_dim", 7, 32);

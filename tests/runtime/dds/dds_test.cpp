@@ -94,6 +94,12 @@ TEST(DdsLoopback, OtherProfilesAreLeftAsCycloneBindsThem) {
   const Status st = pp.create(s);
   if (!st.is_ok()) GTEST_SKIP() << "no robot-profile participant here: " << st.message();
   EXPECT_EQ(pp.loopback_sockets(), 0);
+  const DomainPorts ports = domain_ports(kDomain + 3);
+  for (const UdpSocket& u : list_udp_sockets()) {
+    if (u.port >= ports.first && u.port <= ports.last) {
+      EXPECT_NE(u.device, "lo") << "UDP port " << u.port;
+    }
+  }
 }
 
 TEST(DdsTyped, WakeEndsOneWaitAndIsThenCleared) {

@@ -131,8 +131,9 @@ TEST(DdsCamera, ACameraInfoThatDisagreesBlocksDepthUntilItAgrees) {
   EXPECT_EQ(cam.frames(), 0u);
   EXPECT_EQ(cam.depth.newest_stamp_ns(), 0);
   // The right camera_info: depth flows again.
-  ASSERT_TRUE(cam.until([&] { cam.info(10); },
-                        [&] { return cam.source->last_problem().find("agrees with") != std::string::npos; }));
+  ASSERT_TRUE(cam.until(
+      [&] { cam.info(10); },
+      [&] { return cam.source->last_problem().find("agrees with the calibration file again") != std::string::npos; }));
   ASSERT_TRUE(cam.until([&] { cam.depth_frame(1'700'000'001, 0); }, [&] { return cam.frames() > 0; }));
 }
 

@@ -81,7 +81,7 @@ TEST(NodeConfig, ErrorsNameFileLineAndField) {
       {base + "limits:\n  grounding_max_age_ms: 1e300\n", "limits.grounding_max_age_ms': expected a number in [1, "},
       {base + "limits:\n  state_max_age_ms: 1e19\n", "limits.state_max_age_ms': expected a number in [1, 10000]"},
       {base + "dds:\n  liveliness_lease_ms: 1e300\n", "dds.liveliness_lease_ms': expected a number in"},
-      {base + "control:\n  rate_hz: 1e-300\n", "control.rate_hz': expected a number in [0.1, 1000]"},
+      {base + "control:\n  rate_hz: 1e-300\n", "control.rate_hz': expected a number in [0.1, 200]"},
       {base + "health:\n  rate_hz: 1e-9\n", "health.rate_hz': expected a number in [0.1, 100]"},
       {base + "vlm_image:\n  rate_hz: 1e300\n", "vlm_image.rate_hz': expected a number in [0, 100]"},
       {base + "control:\n  dt_s: 1e-30\n", "control.dt_s': expected a number in"},
