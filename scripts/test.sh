@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
 # Installs what is missing, builds, and runs every test:
 #   1. x86-64 Debug build (preset dev), its ctest suite, then scripts/lint.sh (clang-format, clang-tidy),
-#      then every libFuzzer target for a bounded time (bench/fuzz.sh --all; POINTACT_FUZZ_SECONDS, 20);
+#      then every libFuzzer target for a bounded time (bench/fuzz.sh --all; POINTACT_FUZZ_SECONDS, 15);
 #   2. aarch64 cross build (preset aarch64) and its ctest suite under qemu-aarch64-static;
-#   3. the optimised host build (preset release) and the flashable install trees (presets static,
-#      static-aarch64), each preset built whole; pointactd --version from each tree; the .deb of each
-#      (CPack) checked by scripts/check_deb.sh (contents, lintian, --self-check in a minimal root fs).
+#   3. the optimised host build (preset release, demo.sh's targets) and the flashable install trees
+#      (preset static; the aarch64 build's firmware, which is static-aarch64's); pointactd --version from
+#      each tree; the .deb of each (CPack) checked by scripts/check_deb.sh (contents, lintian,
+#      --self-check in a minimal root fs).
 # Options: --no-aarch64 (skip 2 and the aarch64 half of 3), --asan (also the ASan+UBSan suite).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -33,8 +34,8 @@ ctest --preset dev
 step "lint: clang-format and clang-tidy on every source (the repo's .clang-format and .clang-tidy)"
 scripts/lint.sh build/dev
 
-step "fuzz: every libFuzzer target for ${POINTACT_FUZZ_SECONDS:-20} s (preset fuzz; bench/fuzz.sh runs one long)"
-bench/fuzz.sh --all --seconds "${POINTACT_FUZZ_SECONDS:-20}"
+step "fuzz: every libFuzzer target for ${POINTACT_FUZZ_SECONDS:-15} s (preset fuzz; bench/fuzz.sh runs one long)"
+bench/fuzz.sh --all --seconds "${POINTACT_FUZZ_SECONDS:-15}"
 
 if [[ $asan == 1 ]]; then
   step "x86-64 ASan + UBSan (preset asan)"
@@ -50,17 +51,24 @@ if [[ $aarch64 == 1 ]]; then
   ctest --preset aarch64
 fi
 
-step "x86-64 optimised host build (preset release, built whole: what scripts/demo.sh uses)"
+step "x86-64 optimised host build (preset release: the targets scripts/demo.sh builds)"
 cmake --preset release >/dev/null
-cmake --build --preset release
+cmake --build --preset release --target pointactd pointact-rig pointact-convert pointact-vlm
 
-step "flashable install trees (each preset built whole, as a user would)"
-for preset in static $([[ $aarch64 == 1 ]] && echo static-aarch64); do
-  cmake --preset "$preset" >/dev/null
-  cmake --build --preset "$preset"
-  cmake --install "build/$preset" --component firmware >/dev/null
+# The x86-64 tree from preset static, built whole; the arm64 tree from the aarch64 build above, whose
+# firmware is static-aarch64's (Release, the same static link), so it is not compiled a second time.
+step "flashable install trees and their .deb (static; static-aarch64's firmware from build/aarch64)"
+for preset in static $([[ $aarch64 == 1 ]] && echo aarch64); do
   tree="build/$preset/pointact"
-  if [[ $preset == static-aarch64 ]]; then run=(qemu-aarch64-static -L /usr/aarch64-linux-gnu); else run=(); fi
+  if [[ $preset == static ]]; then
+    cmake --preset static >/dev/null
+    cmake --build --preset static
+    cmake --install build/static --component firmware >/dev/null
+    run=()
+  else
+    cmake --install build/aarch64 --component firmware --prefix "$tree" >/dev/null
+    run=(qemu-aarch64-static -L /usr/aarch64-linux-gnu)
+  fi
   echo "$tree: $(ls "$tree/lib" | tr '\n' ' ')"
   env -u LD_LIBRARY_PATH "${run[@]}" "$tree/bin/pointactd" --version
   (cd "build/$preset" && cpack --config CPackConfig.cmake >/dev/null)

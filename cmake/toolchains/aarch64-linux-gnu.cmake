@@ -33,8 +33,9 @@ string(JOIN ":" _rpath_link ${POINTACT_CROSS_LIBDIRS})
 set(CMAKE_EXE_LINKER_FLAGS_INIT "-Wl,-rpath-link,${_rpath_link}")
 set(CMAKE_SHARED_LINKER_FLAGS_INIT "-Wl,-rpath-link,${_rpath_link}")
 
-# ctest runs every test binary through qemu; QEMU_CPU (cortex-a72, cortex-a76, max,sve=off) may be set
+# ctest runs every test binary through qemu (the sysroot's libddsc0debian/ too: Cyclone's DDS Security
+# plugins, which libddsc dlopens by name); QEMU_CPU (cortex-a72, cortex-a76, max,sve=off) may be set
 # per test to pick the emulated core.
 set(CMAKE_CROSSCOMPILING_EMULATOR
     /usr/bin/qemu-aarch64-static -L /usr/aarch64-linux-gnu
-    -E "LD_LIBRARY_PATH=${POINTACT_AARCH64_SYSROOT}/usr/lib/aarch64-linux-gnu:${POINTACT_AARCH64_SYSROOT}/lib/aarch64-linux-gnu")
+    -E "LD_LIBRARY_PATH=${POINTACT_AARCH64_SYSROOT}/usr/lib/aarch64-linux-gnu:${POINTACT_AARCH64_SYSROOT}/lib/aarch64-linux-gnu:${POINTACT_AARCH64_SYSROOT}/usr/lib/aarch64-linux-gnu/libddsc0debian")

@@ -40,7 +40,10 @@ bool udp_socket_of(int fd, UdpSocket* out) {
   out->port = ntohs(addr.sin_port);
   char device[IFNAMSIZ + 1] = {};
   len = IFNAMSIZ;
-  if (getsockopt(fd, SOL_SOCKET, SO_BINDTODEVICE, device, &len) == 0) out->device.assign(device, strnlen(device, len));
+  if (getsockopt(fd, SOL_SOCKET, SO_BINDTODEVICE, device, &len) == 0) {
+    out->device.assign(device, strnlen(device, len));
+    out->device_known = true;
+  }
   return true;
 }
 

@@ -100,6 +100,15 @@ class DdsCameraSource final : public SensorSource {
   }
 
  private:
+  // The frame's header stamp, or false (counted and reported) when it is not a time.
+  bool stamp_or_refuse(const char* what, const msgs::RosImage& m, std::int64_t* stamp_ns) {
+    *stamp_ns = stamp_of(m.header.stamp);
+    if (*stamp_ns >= 0) return true;
+    set_problem(std::string(what) + " image stamp (" + std::to_string(m.header.stamp.sec) + " s, " +
+                std::to_string(m.header.stamp.nanosec) + " ns) is not a time");
+    counters_.rejected.fetch_add(1);
+    return false;
+  }
   bool check_image(const msgs::RosImage& m, const char* what, int bytes_per_px) {
     if (static_cast<int>(m.width) != k_.width || static_cast<int>(m.height) != k_.height) {
       set_problem(std::string(what) + " image is " + std::to_string(m.width) + "x" + std::to_string(m.height) +
@@ -130,13 +139,8 @@ class DdsCameraSource final : public SensorSource {
         counters_.rejected.fetch_add(1);  // the problem already says why
         continue;
       }
-      const std::int64_t stamp_ns = stamp_of(m.header.stamp);
-      if (stamp_ns < 0) {
-        set_problem("depth image stamp (" + std::to_string(m.header.stamp.sec) + " s, " +
-                    std::to_string(m.header.stamp.nanosec) + " ns) is not a time");
-        counters_.rejected.fetch_add(1);
-        continue;
-      }
+      std::int64_t stamp_ns = 0;
+      if (!stamp_or_refuse("depth", m, &stamp_ns)) continue;
       std::uint16_t* dst = sink_.depth->begin_write();
       for (int y = 0; y < k_.height; ++y) {
         std::memcpy(dst + static_cast<std::size_t>(y) * k_.width, m.data._buffer + static_cast<std::size_t>(y) * m.step,
@@ -156,13 +160,8 @@ class DdsCameraSource final : public SensorSource {
         continue;
       }
       if (sink_.color == nullptr) continue;
-      const std::int64_t stamp_ns = stamp_of(m.header.stamp);
-      if (stamp_ns < 0) {
-        set_problem("color image stamp (" + std::to_string(m.header.stamp.sec) + " s, " +
-                    std::to_string(m.header.stamp.nanosec) + " ns) is not a time");
-        counters_.rejected.fetch_add(1);
-        continue;
-      }
+      std::int64_t stamp_ns = 0;
+      if (!stamp_or_refuse("color", m, &stamp_ns)) continue;
       sensors::ColorFrame& c = sink_.color->back();
       c.stamp_ns = stamp_ns;
       c.width = k_.width;

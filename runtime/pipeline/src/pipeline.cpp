@@ -6,6 +6,7 @@
 #include <cstring>
 
 #include "pointact/core/clock.h"
+#include "pointact/core/finite.h"
 #include "pointact/pipeline/flow_noise.h"
 #include "pointact/pipeline/grounding.h"
 #include "pointact/pipeline/state_check.h"
@@ -17,13 +18,6 @@ namespace {
 // The robot state pointactd feeds is method.md §3's 8-D layout; the model must have been trained on it.
 constexpr int kRawState = 8;
 constexpr int kMinActionDim = 7;  // dx dy dz rx ry rz gripper
-
-bool all_finite(const double* v, int n) {
-  for (int i = 0; i < n; ++i) {
-    if (!std::isfinite(v[i])) return false;
-  }
-  return true;
-}
 
 bool within(std::int64_t age_ns, std::int64_t limit_ns) { return age_ns <= limit_ns && age_ns >= -limit_ns; }
 
@@ -247,7 +241,8 @@ void Pipeline::check_output(TickReport* r) {
   const safety::ChunkView view = safety::view_of_chunk(chunk);
   char detail[kDetailCapacity];
   safety::Violation v = safety::check_chunk(config_.envelope, view, detail, sizeof detail);
-  if (v == safety::Violation::kNone && !(all_finite(chunk.target_point_m, 3) && all_finite(chunk.displacement_m, 3))) {
+  if (v == safety::Violation::kNone &&
+      !(core::all_finite(chunk.target_point_m, 3) && core::all_finite(chunk.displacement_m, 3))) {
     v = safety::Violation::kNonFinite;
     std::snprintf(detail, sizeof detail, "the chunk's target point or displacement holds a NaN or infinity");
   }
@@ -388,7 +383,7 @@ bool Pipeline::tick(const TickInputs& in, TickReport* r) {
     }
     chunk.valid_until_ns = 0;
     std::memset(chunk.displacement_m, 0, sizeof chunk.displacement_m);
-    if (!all_finite(chunk.target_point_m, 3)) {  // lifted points are finite, but a hold must never carry NaN
+    if (!core::all_finite(chunk.target_point_m, 3)) {  // lifted points are finite, but a hold must never carry NaN
       std::memset(chunk.target_point_m, 0, sizeof chunk.target_point_m);
     }
   }

@@ -5,16 +5,10 @@
 #include <cstdio>
 
 #include "pointact/core/clock.h"
+#include "pointact/core/finite.h"
 
 namespace pointact::pipeline {
 namespace {
-
-bool all_finite(const double* v, int n) {
-  for (int i = 0; i < n; ++i) {
-    if (!std::isfinite(v[i])) return false;
-  }
-  return true;
-}
 
 StateVerdict refuse(Reason reason, const char* fmt, ...) __attribute__((format(printf, 2, 3)));
 StateVerdict refuse(Reason reason, const char* fmt, ...) {
@@ -37,7 +31,8 @@ StateVerdict validate_robot_state(const RobotState& s, std::int64_t now_ns, std:
   if (!core::plausible_stamp(s.stamp_ns)) {
     return refuse(Reason::kStateInvalid, "robot state stamp %lld ns is not a time", static_cast<long long>(s.stamp_ns));
   }
-  if (!all_finite(s.tcp_position_m, 3) || !all_finite(s.tcp_rotvec_rad, 3) || !all_finite(s.finger_width_m, 2)) {
+  if (!core::all_finite(s.tcp_position_m, 3) || !core::all_finite(s.tcp_rotvec_rad, 3) ||
+      !core::all_finite(s.finger_width_m, 2)) {
     return refuse(Reason::kStateInvalid, "robot state holds a NaN or infinity (TCP pose or finger widths)");
   }
   // Finite is not plausible: a TCP far outside the workspace box, or fingers wider than any gripper, is

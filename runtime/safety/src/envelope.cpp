@@ -3,20 +3,12 @@
 #include <cmath>
 #include <cstdio>
 
+#include "pointact/core/finite.h"
 #include "pointact/safety/rotation.h"
 
 namespace pointact::safety {
 
-namespace {
-
-bool finite(const double* v, int n) {
-  for (int i = 0; i < n; ++i) {
-    if (!std::isfinite(v[i])) return false;
-  }
-  return true;
-}
-
-}  // namespace
+namespace {}  // namespace
 
 Status validate_envelope(const Envelope& e) {
   for (int i = 0; i < 3; ++i) {
@@ -55,7 +47,8 @@ bool inside_workspace(const Envelope& e, const double* p) {
 }
 
 Violation check_chunk(const Envelope& e, const ChunkView& c, char* detail, std::size_t cap) {
-  if (!finite(c.reference_position_m, 3) || !finite(c.reference_rotvec_rad, 3) || !std::isfinite(c.dt_s)) {
+  if (!core::all_finite(c.reference_position_m, 3) || !core::all_finite(c.reference_rotvec_rad, 3) ||
+      !std::isfinite(c.dt_s)) {
     std::snprintf(detail, cap, "the chunk's reference pose or dt holds a NaN or infinity");
     return Violation::kNonFinite;
   }

@@ -17,7 +17,8 @@ struct UdpSocket {
   int fd = -1;
   std::uint32_t addr = 0;  ///< bound address, host byte order (0 = INADDR_ANY)
   std::uint16_t port = 0;
-  std::string device;  ///< SO_BINDTODEVICE, "" when not bound to a device
+  std::string device;         ///< SO_BINDTODEVICE, "" when not bound to a device
+  bool device_known = false;  ///< false when the kernel (or an emulator: qemu-user) cannot report it
 };
 
 /// Every IPv4 UDP socket this process holds (from /proc/self/fd).
