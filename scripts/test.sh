@@ -4,7 +4,7 @@
 #      then every libFuzzer target for a bounded time (bench/fuzz.sh --all; POINTACT_FUZZ_SECONDS, 15);
 #   2. aarch64 cross build (preset aarch64) and its ctest suite under qemu-aarch64-static;
 #   3. the optimised host build (preset release, demo.sh's targets) and the flashable install trees
-#      (preset static; the aarch64 build's firmware, which is static-aarch64's); pointactd --version from
+#      (preset static; the arm64 tree from the aarch64 build, static-aarch64's link); pointactd --version from
 #      each tree; the .deb of each (CPack) checked by scripts/check_deb.sh (contents, lintian,
 #      --self-check in a minimal root fs).
 # Options: --no-aarch64 (skip 2 and the aarch64 half of 3), --asan (also the ASan+UBSan suite).
@@ -55,9 +55,10 @@ step "x86-64 optimised host build (preset release: the targets scripts/demo.sh b
 cmake --preset release >/dev/null
 cmake --build --preset release --target pointactd pointact-rig pointact-convert pointact-vlm
 
-# The x86-64 tree from preset static, built whole; the arm64 tree from the aarch64 build above, whose
-# firmware is static-aarch64's (Release, the same static link), so it is not compiled a second time.
-step "flashable install trees and their .deb (static; static-aarch64's firmware from build/aarch64)"
+# The x86-64 tree from preset static, built whole; the arm64 tree from the aarch64 build above (the same
+# static link as static-aarch64, at RelWithDebInfo rather than Release), so the cross build is not
+# compiled a second time within CI's 30 minutes.
+step "flashable install trees and their .deb (static; the arm64 tree from build/aarch64)"
 for preset in static $([[ $aarch64 == 1 ]] && echo aarch64); do
   tree="build/$preset/pointact"
   if [[ $preset == static ]]; then
