@@ -2,6 +2,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "pointact/core/json_read.h"
+
 namespace pointact::vlm {
 
 std::string make_chat_request(const std::string& model, const std::string& prompt, const std::string& jpeg_base64,
@@ -19,23 +21,23 @@ std::string make_chat_request(const std::string& model, const std::string& promp
 }
 
 Status parse_chat_response(const std::string& body, ChatAnswer* out) {
-  const nlohmann::json j = nlohmann::json::parse(body, nullptr, /*allow_exceptions=*/false);
-  if (j.is_discarded()) return Status::error(StatusCode::kFormat, "the server's answer is not JSON");
+  core::Json j;  // the project's one JSON reader: a repeated key or a NUL is refused here too
+  if (const Status st = core::parse_json(body, "the server's answer", &j); !st.is_ok()) return st;
   if (!j.is_object()) return Status::error(StatusCode::kFormat, "the server's answer is not a JSON object");
   if (j.contains("model") && j["model"].is_string()) out->model = j["model"].get<std::string>();
   if (!j.contains("choices") || !j["choices"].is_array() || j["choices"].empty()) {
     return Status::error(StatusCode::kFormat, "the server's answer has no choices");
   }
-  const nlohmann::json& choice = j["choices"][0];
+  const core::Json& choice = j["choices"][0];
   if (!choice.is_object() || !choice.contains("message") || !choice["message"].is_object()) {
     return Status::error(StatusCode::kFormat, "choices[0] has no message");
   }
-  const nlohmann::json& content = choice["message"].value("content", nlohmann::json());
+  const core::Json& content = choice["message"].value("content", core::Json());
   out->content.clear();
   if (content.is_string()) {
     out->content = content.get<std::string>();
   } else if (content.is_array()) {  // some servers answer with content parts
-    for (const nlohmann::json& part : content) {
+    for (const core::Json& part : content) {
       if (part.is_object() && part.value("type", "") == "text" && part.contains("text") && part["text"].is_string()) {
         out->content += part["text"].get<std::string>();
       }
