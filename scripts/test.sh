@@ -21,7 +21,12 @@ for a in "$@"; do
 done
 export CTEST_OUTPUT_ON_FAILURE=1
 
-step() { printf '\n=== %s ===\n' "$*"; }
+# Each step prints how long the previous one took and the time since the start (CI's budget is 30 min).
+t_start=$SECONDS t_step=$SECONDS
+step() {
+  printf '\n=== %s === (previous step %d s; %d s since start)\n' "$*" $((SECONDS - t_step)) $((SECONDS - t_start))
+  t_step=$SECONDS
+}
 
 step "dependencies"
 if [[ $aarch64 == 1 ]]; then scripts/deps.sh; else scripts/deps.sh --host; fi
