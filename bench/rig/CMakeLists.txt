@@ -26,7 +26,7 @@ pointact_library(rig_vlm_server
   PRIVATE_DEPS pointact::vlm_bridge nlohmann_json::nlohmann_json pointact::opencv_core pointact::opencv_imgproc
                pointact::opencv_imgcodecs)
 
-add_executable(pointact-rig tool/main.cpp tool/demo.cpp tool/serve.cpp tool/camera_publisher.h tool/pointactd_process.cpp
+add_executable(pointact-rig tool/main.cpp tool/demo.cpp tool/rig_session.cpp tool/soak.cpp tool/serve.cpp tool/camera_publisher.h tool/pointactd_process.cpp
               tool/report.cpp tool/vlm_server_main.cpp)
-target_link_libraries(pointact-rig PRIVATE pointact::rig pointact::rig_vlm_server pointact::dds pointact::sensors pointact::geometry
+target_link_libraries(pointact-rig PRIVATE pointact::rig pointact::rig_vlm_server pointact::dds pointact::sensors pointact::geometry pointact::pipeline
                       pointact::config ${_rig_opencv} pointact_warnings)

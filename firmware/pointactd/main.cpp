@@ -166,12 +166,14 @@ int run_config(const std::string& path, bool check_only, const pointact::firmwar
   node->latency_us(50, &p50, &p50m, &p50h, &p50n);
   node->latency_us(99, &p99, &p99m, &p99h, &p99n);
   const auto& stats = node->stats();
-  std::fprintf(stderr,
-               "pointactd: stopped after %llu ticks, %llu chunks (%llu with motion); tick p50/p99 %.0f/%.0f us, "
-               "with head %.0f/%.0f us, head %.0f/%.0f us\n",
-               static_cast<unsigned long long>(stats.ticks.load()),
-               static_cast<unsigned long long>(stats.chunks.load()),
-               static_cast<unsigned long long>(stats.motion_chunks.load()), p50, p99, p50m, p99m, p50h, p99h);
+  std::fprintf(
+      stderr,
+      "pointactd: stopped after %llu ticks, %llu chunks (%llu with motion, %llu written to DDS: the rest "
+      "replaced by a newer chunk before the publisher ran); tick p50/p99 %.0f/%.0f us, with head %.0f/%.0f us, "
+      "head %.0f/%.0f us\n",
+      static_cast<unsigned long long>(stats.ticks.load()), static_cast<unsigned long long>(stats.chunks.load()),
+      static_cast<unsigned long long>(stats.motion_chunks.load()),
+      static_cast<unsigned long long>(stats.chunks_written.load()), p50, p99, p50m, p99m, p50h, p99h);
   return rc;
 }
 

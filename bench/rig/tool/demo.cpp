@@ -1,38 +1,23 @@
 // pointact-rig demo: starts pointactd (a child process) on loopback DDS and plays camera, VLM,
 // backbone, arm and operator against it for a few pick-and-place episodes, then reports.
-#include <dds/dds.h>
 #include <signal.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <deque>
-#include <filesystem>
-#include <fstream>
 #include <memory>
 #include <mutex>
-#include <random>
-#include <sstream>
 #include <thread>
 
-#include "camera_publisher.h"
 #include "demo_types.h"
 #include "pointact/arm/arm_loop.h"
-#include "pointact/core/cli.h"
 #include "pointact/core/clock.h"
-#include "pointact/core/file_io.h"
-#include "pointact/dds/participant.h"
-#include "pointact/dds/pointactd_peer.h"
-#include "pointact/geometry/calibration_file.h"
 #include "pointact/geometry/lift.h"
 #include "pointact/msgs/msgs.h"
 #include "pointact/rig/backbone_sim.h"
 #include "pointact/rig/blend_replay.h"
-#include "pointact/rig/vlm_server.h"
-#include "pointactd_process.h"
+#include "rig_session.h"
 #include "rig_tool.h"
 
 namespace pointact::rig {
@@ -40,48 +25,8 @@ namespace pointact::rig {
 namespace {
 
 struct Options {
-  std::string pointactd, pointact_vlm, model, out;
-  std::string security;  ///< DDS Security folder (pointact-security init --rig); "" none
-  std::string vlm_format = "qwen3vl";
+  SessionOptions session;
   bool short_run = false, check = false;
-  int domain = 90;
-  int vl_width = 48;
-};
-
-// The pointactd log, or why it cannot be shown.
-std::string read_log(const std::string& p) {
-  std::string text;
-  const Status st = core::read_file(p, &text);
-  return st.is_ok() ? text : st.message();
-}
-
-struct StoredFrame {
-  std::int64_t stamp_ns = 0;
-  std::vector<std::uint8_t> mask;
-  std::vector<std::uint8_t> rgb;
-  Scene scene;
-};
-
-// The simulated arm shared between the demo loop (physics, state, rendering) and the executor's
-// 500 Hz loop (measured pose in, setpoints out).
-struct SharedArm {
-  std::mutex mu;
-  ArmSim* arm = nullptr;
-  static bool measure(void* ctx, arm::MeasuredPose* out) {
-    auto* s = static_cast<SharedArm*>(ctx);
-    std::lock_guard<std::mutex> lock(s->mu);
-    msgs::RobotState st{};
-    s->arm->fill_state(&st);
-    for (int i = 0; i < 3; ++i) out->p_base_m[i] = st.tcp_position_m[i], out->rotvec_rad[i] = st.tcp_rotvec_rad[i];
-    out->gripper_width_m = st.finger_width_m[0] + st.finger_width_m[1];
-    return true;
-  }
-  static void sink(void* ctx, const arm::Setpoint& sp) {
-    auto* s = static_cast<SharedArm*>(ctx);
-    std::lock_guard<std::mutex> lock(s->mu);
-    s->arm->command(sp);
-  }
-  static void log(void*, const char* line) { std::printf("   [arm] %s\n", line); }
 };
 
 class Demo {
@@ -94,71 +39,9 @@ class Demo {
   void print(const EpisodeResult& r) const;
 
   Options opt_;
-  dds::Participant pp_;
-  dds::PointactdPeer peer_;
-  CameraPublisher cam_;
-  PointactdProcess pointactd_;
+  RigSession s_;
   std::int64_t pointactd_killed_ns_ = 0;  ///< when the last episode SIGKILLed it (its CPU time ends there)
-  std::unique_ptr<Renderer> renderer_;
-  std::unique_ptr<msgs::VlFeatures> feat_ = std::make_unique<msgs::VlFeatures>();
-  // What the stand-in VLM server answers from (its thread, and the episode loop's): this episode's
-  // frames and bodies. Declared before the server, so that it outlives the server's thread.
-  struct Oracle {
-    std::mutex mu;
-    std::deque<StoredFrame> frames;
-    const EpisodeSpec* spec = nullptr;
-    int target_idx = -1, place_idx = -1;
-    std::mt19937_64 rng{7};
-  } oracle_;
-  VlmBridgeProcess bridge_;
-  std::unique_ptr<VlmServer> vlm_server_;
-  vlm::ReplyFormat vlm_format_ = vlm::ReplyFormat::kQwen3Vl;
-  dds::Reader<msgs::Grounding> grounding_rd_;
-  std::unique_ptr<msgs::Grounding> grounding_ = std::make_unique<msgs::Grounding>();
-  bool answer(const VlmRequestSeen& req, double coord_scale, std::string* content, std::string* error);
 };
-
-// The rig's VLM: the frame the request's image is (nearest in pixels; the JPEG is lossy), the oracle's
-// points on its mask with the episode's realism (noise, latency), in the bridge's point format.
-bool Demo::answer(const VlmRequestSeen& req, double scale, std::string* content, std::string* error) {
-  double latency_s = 0;
-  {
-    std::lock_guard<std::mutex> lock(oracle_.mu);
-    if (oracle_.spec == nullptr || oracle_.frames.empty()) {
-      *error = "no episode running";
-      return false;
-    }
-    const StoredFrame* best = nullptr;
-    double best_diff = 1e300;
-    for (const StoredFrame& f : oracle_.frames) {
-      if (f.rgb.size() != req.rgb.size()) continue;
-      double diff = 0;
-      for (std::size_t i = 0; i < f.rgb.size(); i += 97) diff += std::abs(int{f.rgb[i]} - int{req.rgb[i]});
-      if (diff < best_diff) best_diff = diff, best = &f;
-    }
-    if (best == nullptr) {
-      *error = "the image is none of this episode's frames";
-      return false;
-    }
-    const EpisodeSpec& spec = *oracle_.spec;
-    RgbdFrame fm;
-    fm.width = req.width;
-    fm.height = req.height;
-    fm.mask = best->mask;
-    PixelPoint tp, pp;
-    if (!oracle_target_pixel(fm, best->scene.bodies[static_cast<std::size_t>(oracle_.target_idx)].instance_id, &tp) ||
-        !oracle_region_pixel(best->scene, best->scene.bodies[static_cast<std::size_t>(oracle_.place_idx)], &pp)) {
-      *error = "the target or the placement is not visible";
-      return false;
-    }
-    (void)realistic_vlm(spec.vlm, &oracle_.rng, &tp, &pp);  // noise only: faults are the server's
-    *content = vlm_reply_text(vlm_format_, tp, spec.target, pp, spec.placement, fm.width, fm.height, scale);
-    std::uniform_real_distribution<double> jitter(0.9, 1.1);
-    latency_s = spec.vlm.latency_s * jitter(oracle_.rng);
-  }
-  std::this_thread::sleep_for(std::chrono::duration<double>(latency_s));  // the VLM thinking
-  return true;
-}
 
 bool Demo::run_episode(const EpisodeSpec& spec, std::uint64_t id, EpisodeResult* r, std::string* error) {
   r->spec = spec;
@@ -180,19 +63,12 @@ bool Demo::run_episode(const EpisodeSpec& spec, std::uint64_t id, EpisodeResult*
   std::thread arm_thread;
   const bool follow = spec.mode == ArmMode::kFollowSetpoints;
   if (follow) {
-    const Status st = arm::ArmLoop::create(rig_executor_config(), pp_.handle(), 60, &arm_loop);
+    const Status st = arm::ArmLoop::create(rig_executor_config(), s_.pp.handle(), 60, &arm_loop);
     if (!st.is_ok()) {
       *error = st.message();
       return false;
     }
-    arm_thread = std::thread([&] {
-      arm::ArmLoopIo io;
-      io.measure = SharedArm::measure;
-      io.sink = SharedArm::sink;
-      io.log = SharedArm::log;
-      io.ctx = &shared;
-      arm_loop->run(&arm_stop, io);
-    });
+    arm_thread = std::thread([&] { arm_loop->run(&arm_stop, shared.io()); });
   }
   msgs::RobotState start_state{};
   {
@@ -204,24 +80,15 @@ bool Demo::run_episode(const EpisodeSpec& spec, std::uint64_t id, EpisodeResult*
   ins.stamp_ns = core::now_ns();
   ins.episode_id = id;
   ins.text_length = msgs::set_text(ins.text, sizeof ins.text, spec.instruction.c_str());
-  (void)peer_.instruction.write(ins);
-  {
-    std::lock_guard<std::mutex> lock(oracle_.mu);
-    oracle_.frames.clear();
-    oracle_.spec = &spec;
-    oracle_.target_idx = target_idx;
-    oracle_.place_idx = place_idx;
-  }
+  (void)s_.peer.instruction.write(ins);
+  s_.begin_episode(&spec, target_idx, place_idx);
   // However the episode ends, the server stops answering from it (its spec lives on this stack).
   struct EndOfEpisode {
-    Oracle* o;
-    ~EndOfEpisode() {
-      std::lock_guard<std::mutex> lock(o->mu);
-      o->spec = nullptr;
-    }
-  } end_of_episode{&oracle_};
+    RigSession* s;
+    ~EndOfEpisode() { s->end_episode(); }
+  } end_of_episode{&s_};
   // The VLM's first answer is broken text: it must reach pointactd through the bridge and give no motion.
-  if (spec.malformed_first) vlm_server_->push_fault(VlmFault::kBadReply);
+  if (spec.malformed_first) s_.vlm_server->push_fault(VlmFault::kBadReply);
   RgbdFrame frame;
   const auto t0 = std::chrono::steady_clock::now();
   double last_state = -1, last_render = -1, last_features = -1, last_step = 0;
@@ -231,7 +98,7 @@ bool Demo::run_episode(const EpisodeSpec& spec, std::uint64_t id, EpisodeResult*
   msgs::ActionChunk chunk;
   msgs::Health health;
   BackboneConfig bb;
-  bb.width = opt_.vl_width;
+  bb.width = opt_.session.vl_width;
   for (;;) {
     const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (t > spec.max_s || (spec.mode == ArmMode::kServoToTarget && arm.servo_done())) break;
@@ -248,43 +115,39 @@ bool Demo::run_episode(const EpisodeSpec& spec, std::uint64_t id, EpisodeResult*
         arm.fill_state(&st);
       }
       st.stamp_ns = now;
-      (void)peer_.state.write(st);
+      (void)s_.peer.state.write(st);
       last_state = t;
     }
     if (t - last_features >= 0.1) {
-      make_vl_features(bb, spec.instruction, id, now, feat_.get());
-      (void)peer_.features.write(*feat_);
+      make_vl_features(bb, spec.instruction, id, now, s_.features.get());
+      (void)s_.peer.features.write(*s_.features);
       last_features = t;
     }
     if (t - last_render >= 1.0 / 15) {
-      if (!renderer_->render(scene, &frame, error)) {
+      if (!s_.renderer->render(scene, &frame, error)) {
         if (follow) arm_stop = true, arm_thread.join();
         return false;
       }
-      cam_.publish(frame, scene.color, now);
-      {
-        std::lock_guard<std::mutex> lock(oracle_.mu);
-        oracle_.frames.push_back({now, frame.mask, frame.rgb, scene});
-        if (oracle_.frames.size() > 40) oracle_.frames.pop_front();
-      }
+      s_.cam.publish(frame, scene.color, now);
+      s_.remember_frame({now, frame.mask, frame.rgb, scene});
       last_render = t;
     }
     // Groundings come from pointact-vlm (the stand-in server's answers, through the bridge): without
     // points, the reply was malformed (pointactd must refuse it); with points, a good one.
-    while (grounding_rd_.take(grounding_.get())) {
-      if (grounding_->episode_id != id) continue;
-      r->grounding_latency_ms.push_back(grounding_->request_latency_us / 1e3);
-      if (grounding_->num_points == 2) {
+    while (s_.grounding_rd.take(s_.grounding.get())) {
+      if (s_.grounding->episode_id != id) continue;
+      r->grounding_latency_ms.push_back(s_.grounding->request_latency_us / 1e3);
+      if (s_.grounding->num_points == 2) {
         good_sent = true;
         r->grounded = true;
         // Ground truth for exactly the pixels grounded, in exactly the frame they were grounded in.
-        std::lock_guard<std::mutex> lock(oracle_.mu);
-        for (const StoredFrame& f : oracle_.frames) {
-          if (f.stamp_ns != grounding_->source_stamp_ns) continue;
+        std::lock_guard<std::mutex> lock(s_.oracle.mu);
+        for (const StoredFrame& f : s_.oracle.frames) {
+          if (f.stamp_ns != s_.grounding->source_stamp_ns) continue;
           const int w = scene.color.width, h = scene.color.height;
           Eigen::Vector2d t_uv, p_uv;
-          const msgs::GroundingPoint& gt = grounding_->points[0];
-          const msgs::GroundingPoint& gp = grounding_->points[1];
+          const msgs::GroundingPoint& gt = s_.grounding->points[0];
+          const msgs::GroundingPoint& gp = s_.grounding->points[1];
           if (geometry::normalized_to_pixel(gt.u, gt.v, w, h, &t_uv) != geometry::GeomStatus::kOk ||
               geometry::normalized_to_pixel(gp.u, gp.v, w, h, &p_uv) != geometry::GeomStatus::kOk) {
             break;
@@ -308,12 +171,12 @@ bool Demo::run_episode(const EpisodeSpec& spec, std::uint64_t id, EpisodeResult*
     // The last seconds of a chunk-executing episode: pointactd dies (SIGKILL) mid-stream; the executor
     // must bring the arm to a hold by itself.
     if (follow && spec.kill_pointactd_at_s > 0 && t >= spec.kill_pointactd_at_s && r->arm.killed_mono_ns == 0 &&
-        pointactd_.pid > 0) {
-      kill(pointactd_.pid, SIGKILL);
+        s_.pointactd.pid > 0) {
+      kill(s_.pointactd.pid, SIGKILL);
       r->arm.killed_mono_ns = core::monotonic_ns();
       pointactd_killed_ns_ = r->arm.killed_mono_ns;
     }
-    while (peer_.chunk.take(&chunk)) {
+    while (s_.peer.chunk.take(&chunk)) {
       if (chunk.episode_id != id) continue;
       ++r->chunks;
       if (chunk.seq <= last_seq) r->seq_increasing = false;
@@ -335,7 +198,7 @@ bool Demo::run_episode(const EpisodeSpec& spec, std::uint64_t id, EpisodeResult*
       }
       if (!follow) arm.on_chunk(chunk);
     }
-    while (peer_.health.take(&health)) {
+    while (s_.peer.health.take(&health)) {
       if (health.episode_id != id) continue;
       if ((health.reasons & msgs::bit(msgs::Reason::kGroundingMalformed)) != 0) r->malformed_reason_seen = true;
       r->tick_p50_us = health.tick_latency_p50_us;
@@ -383,13 +246,13 @@ bool Demo::run_episode(const EpisodeSpec& spec, std::uint64_t id, EpisodeResult*
     r->arm.no_blend_unlimited = replay_boundary_accel(none, p0, w0, g0, recorded);
   }
   {
-    std::lock_guard<std::mutex> lock(oracle_.mu);
-    oracle_.spec = nullptr;
-    if (r->snapshot.rgb.empty() && !oracle_.frames.empty()) {
+    std::lock_guard<std::mutex> lock(s_.oracle.mu);
+    s_.oracle.spec = nullptr;
+    if (r->snapshot.rgb.empty() && !s_.oracle.frames.empty()) {
       r->snapshot.width = scene.color.width;
       r->snapshot.height = scene.color.height;
-      r->snapshot.rgb = oracle_.frames.back().rgb;
-      r->scene_at_grounding = oracle_.frames.back().scene;
+      r->snapshot.rgb = s_.oracle.frames.back().rgb;
+      r->scene_at_grounding = s_.oracle.frames.back().scene;
     }
   }
   r->duration_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -478,85 +341,16 @@ void Demo::print(const EpisodeResult& e) const {
 
 int Demo::run() {
   std::string err;
-  std::error_code ec;
-  std::filesystem::create_directories(opt_.out, ec);
-  if (ec) {
-    std::fprintf(stderr, "pointact-rig demo: cannot create %s: %s\n", opt_.out.c_str(), ec.message().c_str());
-    return 1;
-  }
-  const Scene s0 = make_tabletop_scene();
-  renderer_ = Renderer::create(s0.color.width, s0.color.height, &err);
-  if (!renderer_) {
-    std::fprintf(stderr, "pointact-rig demo: %s\n", err.c_str());
-    return 1;
-  }
-  dds::DdsSettings dds_settings;
-  dds_settings.domain_id = opt_.domain;
-  dds_settings.profile = "loopback";
-  if (!opt_.security.empty()) dds_settings.security = {opt_.security, "rig"};
-  Status st = pp_.create(dds_settings);
-  if (st.is_ok()) st = peer_.create(pp_.handle());
-  if (st.is_ok()) st = cam_.pub.create(pp_.handle());
-  if (!st.is_ok()) {
-    std::fprintf(stderr, "pointact-rig demo: %s\n", st.message());
-    return 1;
-  }
   std::printf(
-      "pointact demo: the rig (EGL camera on %s, stand-in VLM server, backbone, arm) and pointactd on loopback DDS "
-      "domain "
-      "%d\n",
-      renderer_->description().c_str(), opt_.domain);
+      "pointact demo: the rig (EGL camera, stand-in VLM server, backbone, arm) and pointactd on loopback DDS "
+      "domain %d\n",
+      opt_.session.domain);
+  if (!s_.start(opt_.session, "pointact-rig demo")) return 1;
+  std::printf("camera: %s\n", s_.renderer->description().c_str());
   std::printf(
       "NOTE: the head's weights are RANDOM (no trained demo policy exists yet). Its action chunks are real\n"
       "      inference but carry no skill; the grasp episodes move the simulated arm with a scripted servo to\n"
       "      the 3D target pointactd grounded, so the sub-goal logic runs for real. No task success is claimed.\n");
-  if (!vlm::reply_format_from_name(opt_.vlm_format, &vlm_format_)) {
-    std::fprintf(stderr, "pointact-rig demo: --vlm-format: unknown format '%s' (qwen3vl, molmo, gemini_er)\n",
-                 opt_.vlm_format.c_str());
-    return 2;
-  }
-  VlmServerConfig vcfg;
-  vcfg.expect_width = s0.color.width;
-  vcfg.expect_height = s0.color.height;
-  st = VlmServer::start(
-      vcfg, [this](const VlmRequestSeen& q, double k, std::string* c, std::string* e) { return answer(q, k, c, e); },
-      &vlm_server_);
-  if (st.is_ok()) st = grounding_rd_.create(pp_.handle());
-  if (!st.is_ok()) {
-    std::fprintf(stderr, "pointact-rig demo: %s\n", st.message());
-    return 1;
-  }
-  if (!bridge_.start(opt_.pointact_vlm, opt_.out, vlm_server_->url(), vcfg.model, opt_.vlm_format, opt_.domain,
-                     opt_.security, &err)) {
-    std::fprintf(stderr, "pointact-rig demo: %s\n", err.c_str());
-    return 1;
-  }
-  std::printf("VLM: the stand-in server on %s (%s replies), reached through pointact-vlm\n", vlm_server_->url().c_str(),
-              opt_.vlm_format.c_str());
-  if (!pointactd_.start(opt_.pointactd, opt_.model, opt_.out, opt_.domain, opt_.security, &err)) {
-    std::fprintf(stderr, "pointact-rig demo: %s\n", err.c_str());
-    return 1;
-  }
-  const std::int64_t pointactd_started_ns = core::monotonic_ns();
-  // pointactd is up when its chunk writer and health writer match our readers.
-  bool up = false;
-  for (int i = 0; i < 300 && !up; ++i) {
-    up = peer_.chunk.matched_writers() > 0 && peer_.health.matched_writers() > 0 && grounding_rd_.matched_writers() > 0;
-    int status = 0;
-    if (waitpid(pointactd_.pid, &status, WNOHANG) == pointactd_.pid) {
-      pointactd_.pid = -1;
-      std::fprintf(stderr, "pointact-rig demo: pointactd exited at start-up:\n%s",
-                   read_log(opt_.out + "/pointactd.log").c_str());
-      return 1;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
-  if (!up) {
-    std::fprintf(stderr, "pointact-rig demo: pointactd or pointact-vlm did not come up within 15 s:\n%s\n%s",
-                 read_log(opt_.out + "/pointactd.log").c_str(), read_log(opt_.out + "/pointact-vlm.log").c_str());
-    pointactd_.stop();
-    return 1;
-  }
   VlmRealism realistic;
   realistic.pixel_noise_px = 2.0;
   realistic.latency_s = 0.35;
@@ -579,37 +373,27 @@ int Demo::run() {
   for (std::size_t i = 0; i < specs.size(); ++i) {
     if (!run_episode(specs[i], 100 + i, &results[i], &err)) {
       std::fprintf(stderr, "pointact-rig demo: %s\n", err.c_str());
-      pointactd_.stop();
+      s_.pointactd.stop();
       return 1;
     }
     print(results[i]);
   }
-  pointactd_.stop();
-  bridge_.stop();
+  s_.stop();
   const double pointactd_wall_s =
       static_cast<double>((pointactd_killed_ns_ > 0 ? pointactd_killed_ns_ : core::monotonic_ns()) -
-                          pointactd_started_ns) /
+                          s_.pointactd_started_mono_ns) /
       1e9;
-  std::printf("\npointactd: %.1f s of CPU over %.1f s (%.0f %% of one core), DDS Security %s\n", pointactd_.cpu_s,
-              pointactd_wall_s, 100 * pointactd_.cpu_s / pointactd_wall_s,
-              opt_.security.empty() ? "off" : ("on (" + opt_.security + ")").c_str());
-  char host[128] = "unknown";
-  gethostname(host, sizeof host);
-  std::string machine = std::string(host) + ", " + std::to_string(std::thread::hardware_concurrency()) + " CPUs";
-  std::ifstream cpuinfo("/proc/cpuinfo");
-  for (std::string line; std::getline(cpuinfo, line);) {
-    if (line.rfind("model name", 0) == 0) {
-      machine = line.substr(line.find(':') + 2) + ", " + std::to_string(std::thread::hardware_concurrency()) + " CPUs";
-      break;
-    }
-  }
-  if (!write_report_json(opt_.out + "/report.json", results, machine, renderer_->description(), true, &err) ||
-      !write_contact_sheet(opt_.out + "/contact_sheet.png", results, &err)) {
+  std::printf("\npointactd: %.1f s of CPU over %.1f s (%.0f %% of one core), DDS Security %s\n", s_.pointactd.cpu_s,
+              pointactd_wall_s, 100 * s_.pointactd.cpu_s / pointactd_wall_s,
+              opt_.session.security.empty() ? "off" : ("on (" + opt_.session.security + ")").c_str());
+  const std::string machine = RigSession::machine_description();
+  if (!write_report_json(opt_.session.out + "/report.json", results, machine, s_.renderer->description(), true, &err) ||
+      !write_contact_sheet(opt_.session.out + "/contact_sheet.png", results, &err)) {
     std::fprintf(stderr, "pointact-rig demo: %s\n", err.c_str());
     return 1;
   }
-  std::printf("\nwrote %s/report.json, %s/contact_sheet.png, pointactd log %s/pointactd.log\n", opt_.out.c_str(),
-              opt_.out.c_str(), opt_.out.c_str());
+  std::printf("\nwrote %s/report.json, %s/contact_sheet.png, pointactd log %s/pointactd.log\n",
+              opt_.session.out.c_str(), opt_.session.out.c_str(), opt_.session.out.c_str());
   if (opt_.check) {
     std::vector<std::string> fails;
     for (const EpisodeResult& e : results) {
@@ -648,49 +432,17 @@ int Demo::run() {
 
 int demo_main(const std::vector<std::string>& args) {
   Options o;
+  const char* tool = "pointact-rig demo";
   for (std::size_t i = 0; i < args.size(); ++i) {
-    auto value = [&]() -> std::string {
-      if (i + 1 >= args.size()) {
-        std::fprintf(stderr, "pointact-rig demo: %s needs a value\n", args[i].c_str());
-        std::exit(2);
-      }
-      return args[++i];
-    };
-    if (args[i] == "--pointactd") {
-      o.pointactd = value();
-    } else if (args[i] == "--pointact-vlm") {
-      o.pointact_vlm = value();
-    } else if (args[i] == "--vlm-format") {
-      o.vlm_format = value();
-    } else if (args[i] == "--model") {
-      o.model = value();
-    } else if (args[i] == "--out") {
-      o.out = value();
-    } else if (args[i] == "--domain") {
-      o.domain = static_cast<int>(core::int_arg("pointact-rig demo", "--domain", value(), 0, 232));
-    } else if (args[i] == "--vl-width") {
-      o.vl_width = static_cast<int>(core::int_arg("pointact-rig demo", "--vl-width", value(), 1, 65536));
-    } else if (args[i] == "--security") {
-      o.security = value();
-    } else if (args[i] == "--short") {
+    if (args[i] == "--short") {
       o.short_run = true;
     } else if (args[i] == "--check") {
       o.check = true;
-    } else {
-      std::fprintf(stderr, "pointact-rig demo: unknown option '%s'\n", args[i].c_str());
+    } else if (!parse_session_option(tool, args, &i, &o.session)) {
       return 2;
     }
   }
-  if (o.pointactd.empty() || o.pointact_vlm.empty() || o.model.empty() || o.out.empty()) {
-    std::fprintf(stderr,
-                 "pointact-rig demo: --pointactd, --pointact-vlm, --model and --out are required (see pointact-rig "
-                 "--help)\n");
-    return 2;
-  }
-  if (o.model[0] != '/') o.model = std::string(std::getenv("PWD") ? std::getenv("PWD") : ".") + "/" + o.model;
-  if (!o.security.empty() && o.security[0] != '/') {
-    o.security = std::string(std::getenv("PWD") ? std::getenv("PWD") : ".") + "/" + o.security;
-  }
+  if (!finish_session_options(tool, &o.session)) return 2;
   return Demo(o).run();
 }
 

@@ -2,6 +2,7 @@
 //   render   write a replay folder of the tabletop scene (pointactd's replay format)
 //   bench    rendering throughput
 //   demo     start pointactd and run pick-and-place episodes against it over loopback DDS
+//   soak     the same system for minutes or hours with a fault every few seconds
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -36,6 +37,16 @@ void usage(std::FILE* out) {
                "      --check exits 1 unless chunks flowed, the grasp episode switched sub-goal, malformed VLM\n"
                "      replies gave no motion and the arm held after pointactd's SIGKILL; --security DIR: DDS\n"
                "      Security with DIR from `pointact-security init --rig` (roles rig, pointactd, vlm-bridge)\n"
+               "  soak --pointactd BIN --pointact-vlm BIN --model MODEL --out DIR [--minutes M | --seconds S]\n"
+               "       [--fault-every S] [--episode-s S] [--warmup-s S] [--rss-growth-kib K] [--check] [--domain N]\n"
+               "       [--security DIR]\n"
+               "      run pointactd and pointact-vlm against the rig at full rate (default 2 minutes) with a fault\n"
+               "      every S s (default 5; round robin: malformed/failed/wrong-size VLM answers, camera and state\n"
+               "      gaps, stale features, clock jumps of +-5 s, pointact-vlm and arm executor restarts); reports\n"
+               "      chunks published/received/lost, pointactd's resident memory over time, tick p99 and every\n"
+               "      hold with its reasons and cause (DIR/soak.json). --check exits 1 on a lost chunk, a hold\n"
+               "      without a reason, memory growth after warm-up (default 30 s) beyond K KiB (default 2048),\n"
+               "      a fault not followed by motion, or pointactd dying\n"
                "  vlm-server [--port P] [--format F] [--model NAME] [--seconds S] [--fault NAME]...\n"
                "      an OpenAI-compatible chat-completions server on 127.0.0.1 answering from the oracle on the\n"
                "      default tabletop scene; --fault queues one fault for the next request (latency, http500,\n"
@@ -166,6 +177,7 @@ int main(int argc, char** argv) {
   if (cmd == "render") return render_main(args);
   if (cmd == "bench") return bench_main(args);
   if (cmd == "demo") return pointact::rig::demo_main(args);
+  if (cmd == "soak") return pointact::rig::soak_main(args);
   if (cmd == "serve") return pointact::rig::serve_main(args);
   if (cmd == "vlm-server") return pointact::rig::vlm_server_main(args);
   std::fprintf(stderr, "pointact-rig: unknown command '%s' (see --help)\n", cmd.c_str());

@@ -8,6 +8,7 @@ namespace pointact::rig {
 
 int demo_main(const std::vector<std::string>& args);
 int serve_main(const std::vector<std::string>& args);
+int soak_main(const std::vector<std::string>& args);
 int vlm_server_main(const std::vector<std::string>& args);
 
 }  // namespace pointact::rig

@@ -207,7 +207,11 @@ void Node::Impl::publisher_main() {
     last = helpers_stop.load(std::memory_order_acquire);  // after stop: one final drain (the closing hold)
     if (chunk_out.update()) {
       const Status st = chunk_wr.write(chunk_out.front());
-      if (!st.is_ok()) log_line("pointactd: %s", st.message());
+      if (st.is_ok()) {
+        stats.chunks_written.fetch_add(1, std::memory_order_relaxed);
+      } else {
+        log_line("pointactd: %s", st.message());
+      }
     }
     if (health_out.update()) (void)health_wr.write(health_out.front());  // best effort: the next one follows
   }
@@ -281,7 +285,7 @@ void Node::Impl::record(const pipeline::TickReport& r) {
 void Node::Impl::publish_health(const pipeline::TickReport& r) {
   HealthCounters n;
   n.ticks = stats.ticks.load(std::memory_order_relaxed);
-  n.chunks_published = stats.chunks.load(std::memory_order_relaxed);
+  n.chunks_published = stats.chunks_written.load(std::memory_order_relaxed);
   n.tick_p50_us = static_cast<std::uint32_t>(tick_lat.percentile(50) / 1000);
   n.tick_p99_us = static_cast<std::uint32_t>(tick_lat.percentile(99) / 1000);
   n.head_p50_us = static_cast<std::uint32_t>(head_lat.percentile(50) / 1000);

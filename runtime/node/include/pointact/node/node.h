@@ -21,6 +21,9 @@ using ThreadHook = void (*)(const char* role, void* ctx);
 struct NodeStats {
   std::atomic<std::uint64_t> ticks{0};
   std::atomic<std::uint64_t> chunks{0};  ///< chunks handed to the publisher (motion + hold)
+  /// Chunks the publisher wrote to DDS (health's chunks_published): fewer than `chunks` when the
+  /// publisher thread ran late and a newer chunk replaced one not yet written (newest wins).
+  std::atomic<std::uint64_t> chunks_written{0};
   std::atomic<std::uint64_t> motion_chunks{0};
   std::atomic<std::uint64_t> subgoal_switches{0};
   std::atomic<std::uint64_t> groundings_accepted{0};
