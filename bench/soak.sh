@@ -12,7 +12,7 @@
 # the scaled-down GR00T N1.6 head with random weights, int8 (the soak tests the runtime, not a policy).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
-minutes="" build="" out=build/soak domain=95 extra=()
+minutes="" build="" out=build/soak domain=97 extra=()
 while (($#)); do
   case "$1" in
     --minutes) minutes="${2:?--minutes needs a value}"; shift 2 ;;
