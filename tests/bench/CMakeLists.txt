@@ -24,13 +24,21 @@ grep -q 'DDS Security on' \"$5.log\" || { echo 'the demo did not run with DDS Se
   set_tests_properties(rig_demo_short_secure PROPERTIES FIXTURES_REQUIRED "small_model;dds_security"
                        LABELS "rig;integration;security" RUN_SERIAL TRUE TIMEOUT 300)
   # The soak under faults for 2 minutes (bench/soak.sh runs it for longer): no chunk lost, a reason for
-  # every hold, pointactd's resident memory within 2 MiB of its peak after warm-up, motion after every
+  # every hold, pointactd's resident memory within 2 MiB of its peak after warm-up, recovery from every
   # fault. Not serial: it shares the machine with the other tests, as a robot computer is shared.
+  # Under ASan the allocator's quarantine keeps freed memory resident (Cyclone allocates per sample), so
+  # growth there measures ASan, not pointactd: the sanitizer build checks everything but the memory
+  # bound, which the release build checks (scripts/test.sh runs this test in both).
+  if(POINTACT_SANITIZE)
+    set(_soak_rss --rss-growth-kib 1000000)
+  else()
+    set(_soak_rss --rss-growth-kib 2048)
+  endif()
   add_test(NAME rig_soak_2min
            COMMAND $<TARGET_FILE:pointact-rig> soak --minutes 2 --check --pointactd $<TARGET_FILE:pointactd>
                    --pointact-vlm $<TARGET_FILE:pointact-vlm>
                    --model ${CMAKE_BINARY_DIR}/tests/runtime/small_model.safetensors
-                   --out ${CMAKE_CURRENT_BINARY_DIR}/soak_2min --domain 96)
+                   --out ${CMAKE_CURRENT_BINARY_DIR}/soak_2min --domain 96 ${_soak_rss})
   # COST: started first, so that its two minutes overlap the rest of the suite rather than end it.
   set_tests_properties(rig_soak_2min PROPERTIES FIXTURES_REQUIRED small_model LABELS "rig;integration;soak" TIMEOUT 400
                        COST 1000)

@@ -223,9 +223,15 @@ bool Demo::run_episode(const EpisodeSpec& spec, std::uint64_t id, EpisodeResult*
     r->arm.refused = es.refused;
     r->arm.stops = es.stops;
     r->arm.limited = es.limited_setpoints;
+    // held_since is the last entry into the hold: with the executor holding at the end, a hold entered
+    // before the kill (chunks that expired first, on a loaded machine) was never left, so the arm stood
+    // still from the kill on (0 ms).
     const std::int64_t held = arm_loop->stats().held_since_mono_ns;
-    if (r->arm.killed_mono_ns > 0 && held > r->arm.killed_mono_ns) {
-      r->arm.kill_to_hold_ms = static_cast<double>(held - r->arm.killed_mono_ns) / 1e6;
+    const bool holding_at_end = arm_loop->executor().state() == arm::ExecState::kHolding;
+    if (r->arm.killed_mono_ns > 0 && holding_at_end) {
+      r->arm.kill_to_hold_ms =
+          held > r->arm.killed_mono_ns ? static_cast<double>(held - r->arm.killed_mono_ns) / 1e6 : 0.0;
+      r->arm.held_before_kill = held <= r->arm.killed_mono_ns;
       r->arm.stop_cause = arm::exec_event_name(arm_loop->executor().last_stop());
     }
     r->arm.setpoints = es.setpoints;
@@ -326,9 +332,16 @@ void Demo::print(const EpisodeResult& e) const {
   }
   if (e.arm.killed_mono_ns > 0) {
     if (e.arm.kill_to_hold_ms >= 0) {
-      std::printf(
-          "   pointactd killed with SIGKILL at %.1f s: the executor held the arm %.0f ms later (stopped by %s)\n",
-          e.spec.kill_pointactd_at_s, e.arm.kill_to_hold_ms, e.arm.stop_cause.c_str());
+      if (e.arm.held_before_kill) {
+        std::printf(
+            "   pointactd killed with SIGKILL at %.1f s: the executor was already holding (stopped by %s before the "
+            "kill: chunks arrived too late) and stayed holding\n",
+            e.spec.kill_pointactd_at_s, e.arm.stop_cause.c_str());
+      } else {
+        std::printf(
+            "   pointactd killed with SIGKILL at %.1f s: the executor held the arm %.0f ms later (stopped by %s)\n",
+            e.spec.kill_pointactd_at_s, e.arm.kill_to_hold_ms, e.arm.stop_cause.c_str());
+      }
     } else {
       std::printf("   pointactd killed with SIGKILL at %.1f s: the executor did NOT come to a hold\n",
                   e.spec.kill_pointactd_at_s);

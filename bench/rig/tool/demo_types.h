@@ -34,6 +34,7 @@ struct ArmFigures {
   BoundaryAccel crossfade, no_blend, crossfade_unlimited, no_blend_unlimited;
   std::int64_t killed_mono_ns = 0;  ///< when pointactd was killed (0: it was not)
   double kill_to_hold_ms = -1;      ///< from the kill to the executor's hold (−1: no hold)
+  bool held_before_kill = false;    ///< the executor was holding already when pointactd was killed
   std::string stop_cause;
 };
 

@@ -2,7 +2,7 @@
 // with a fault injected every few seconds (peers restarting, camera and state gaps, malformed and failed
 // VLM answers, stale features, clock jumps). It accounts for every chunk, samples pointactd's resident
 // memory, collects tick p99 and every hold with its reasons, and with --check fails on a lost chunk, a
-// hold without a reason, memory growth beyond the bound, a fault the system did not recover from, or a
+// hold without a reason, memory growth beyond the bound, a fault pointactd did not recover from, or a
 // pointactd that died.
 #include <signal.h>
 #include <sys/wait.h>
@@ -15,6 +15,7 @@
 #include <cstring>
 #include <fstream>
 #include <functional>
+#include <limits>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -75,6 +76,12 @@ constexpr FaultSpec kFaults[] = {
 };
 constexpr int kNumFaults = static_cast<int>(sizeof kFaults / sizeof kFaults[0]);
 
+// Holds for these reasons are the safety envelope refusing the head's output (the rig's head has random
+// weights, so its chunks leave the workspace now and then), not an input fault: pointactd's inputs are
+// fine again once health names nothing else.
+constexpr std::uint32_t kPolicyReasons = msgs::bit(msgs::Reason::kOutsideWorkspace) |
+                                         msgs::bit(msgs::Reason::kStepLimit) | msgs::bit(msgs::Reason::kGripperRange);
+
 struct Task {
   const char* instruction;
   const char* target;
@@ -127,14 +134,23 @@ struct Observer {
   bool hold_open = false;
   std::map<int, std::uint64_t> reason_samples;  ///< non-ok health samples naming each reason bit
   std::vector<std::uint32_t> tick_p99_us;
-  std::function<void(const msgs::ActionChunk&)> on_chunk;  ///< called with each chunk (not under mu)
+  std::vector<std::pair<double, std::uint32_t>> input_ok_s;  ///< health samples whose reasons are policy's only
+  std::function<void(const msgs::ActionChunk&)> on_chunk;    ///< called with each chunk (not under mu)
 
-  void run(dds::PointactdPeer* peer, std::int64_t t0_ns, const std::atomic<bool>* stop) {
+  dds::Reader<msgs::ActionChunk> chunk_rd;  ///< a monitor (keeps 256): a late take loses nothing
+  dds::Reader<msgs::Health> health_rd;
+
+  Status create(dds_entity_t participant) {
+    POINTACT_RETURN_IF_ERROR(chunk_rd.create_monitor(participant, 256));
+    return health_rd.create_monitor(participant, 256);
+  }
+
+  void run(std::int64_t t0_ns, const std::atomic<bool>* stop) {
     auto chunk = std::make_unique<msgs::ActionChunk>();
     msgs::Health h{};
     while (!stop->load()) {
       const double t = static_cast<double>(core::monotonic_ns() - t0_ns) / 1e9;
-      while (peer->chunk.take(chunk.get())) {
+      while (chunk_rd.take(chunk.get())) {
         if (on_chunk) on_chunk(*chunk);
         std::lock_guard<std::mutex> lock(mu);
         ++received;
@@ -145,7 +161,7 @@ struct Observer {
         last_seq = chunk->seq;
         if (chunk->kind == static_cast<std::uint8_t>(msgs::ChunkKind::kMotion)) ++motion, motion_s.push_back(t);
       }
-      while (peer->health.take(&h)) {
+      while (health_rd.take(&h)) {
         std::lock_guard<std::mutex> lock(mu);
         on_health(h, t);
       }
@@ -163,6 +179,7 @@ struct Observer {
         if ((h.reasons & (1u << b)) != 0) ++reason_samples[b];
       }
     }
+    if ((h.reasons & ~kPolicyReasons) == 0) input_ok_s.emplace_back(t, h.reasons);
     const bool holding = h.state >= 2;  // STATE_HOLDING or STATE_FAULT
     if (holding && h.reasons == 0) ++holds_without_reason;
     if (holding && !hold_open) holds.push_back({t, -1, 0, 0, ""}), hold_open = true;
@@ -307,13 +324,18 @@ int Soak::run() {
     arm_.on_chunk(c);
   };
   std::string err;
+  const Status created = obs_.create(s_.pp.handle());
+  if (!created.is_ok()) {
+    std::fprintf(stderr, "pointact-rig soak: %s\n", created.message());
+    return 1;
+  }
   if (!restart_arm(&err)) {
     std::fprintf(stderr, "pointact-rig soak: %s\n", err.c_str());
     return 1;
   }
   t0_ns_ = core::monotonic_ns();
   std::atomic<bool> obs_stop{false};
-  std::thread obs_thread([&] { obs_.run(&s_.peer, t0_ns_, &obs_stop); });
+  std::thread obs_thread([&] { obs_.run(t0_ns_, &obs_stop); });
 
   BackboneConfig bb;
   bb.width = opt_.session.vl_width;
@@ -455,19 +477,26 @@ int Soak::report(double duration_s, bool died, const std::string& died_log) {
     for (double e : episode_starts_s_) {
       if (h.start_s >= e && h.start_s <= e + 3.0 && e > latest) h.cause = "episode_start", latest = e;
     }
+    if ((h.reasons & ~kPolicyReasons) == 0) h.cause = "policy_output";
     by_cause[h.cause].first += 1;
     by_cause[h.cause].second += h.end_s - h.start_s;
     cause_reasons[h.cause] |= h.reasons;
   }
-  // Recovery: the first motion chunk after the fault's end, before the next fault.
+  // Recovery: the first motion chunk after the fault's end, or the first health sample naming no input
+  // problem (a hold for the policy's output only), before the next fault.
   int unrecovered = 0;
   double worst_recovery_s = 0;
   for (std::size_t i = 0; i < faults_.size(); ++i) {
     FaultEvent& f = faults_[i];
     const double limit = i + 1 < faults_.size() ? faults_[i + 1].start_s : duration_s;
+    double first = 1e300;
     const auto it = std::upper_bound(obs_.motion_s.begin(), obs_.motion_s.end(), f.end_s);
-    if (it != obs_.motion_s.end() && *it <= limit) {
-      f.recovered_s = *it - f.end_s;
+    if (it != obs_.motion_s.end()) first = *it;
+    const auto ok = std::upper_bound(obs_.input_ok_s.begin(), obs_.input_ok_s.end(),
+                                     std::make_pair(f.end_s, std::numeric_limits<std::uint32_t>::max()));
+    if (ok != obs_.input_ok_s.end()) first = std::min(first, ok->first);
+    if (first <= limit) {
+      f.recovered_s = first - f.end_s;
       worst_recovery_s = std::max(worst_recovery_s, f.recovered_s);
     } else if (limit - f.end_s >= 1.0) {  // a fault at the very end has had no time to recover
       ++unrecovered;
@@ -511,7 +540,10 @@ int Soak::report(double duration_s, bool died, const std::string& died_log) {
       "follows the scripted servo, not these setpoints)\n",
       static_cast<unsigned long long>(arm_accepted_), static_cast<unsigned long long>(arm_refused_),
       static_cast<unsigned long long>(arm_stops_), static_cast<unsigned long long>(arm_restarts_));
-  std::printf("faults: %d not followed by motion; slowest recovery %.2f s\n", unrecovered, worst_recovery_s);
+  std::printf(
+      "faults: %d not followed by motion or a health sample without an input problem before the next; slowest "
+      "recovery %.2f s\n",
+      unrecovered, worst_recovery_s);
   std::printf("holds: %zu, %llu health samples holding without a reason\n", obs_.holds.size(),
               static_cast<unsigned long long>(obs_.holds_without_reason));
   for (const auto& [cause, n] : by_cause) {
@@ -601,11 +633,11 @@ int Soak::report(double duration_s, bool died, const std::string& died_log) {
   if (rss_base < 0 || static_cast<double>(growth_kib) > opt_.rss_growth_kib) {
     fails.push_back("pointactd's resident memory grew " + std::to_string(growth_kib) + " KiB after warm-up");
   }
-  if (unrecovered != 0) fails.push_back(std::to_string(unrecovered) + " faults not followed by motion");
+  if (unrecovered != 0) fails.push_back(std::to_string(unrecovered) + " faults pointactd did not recover from");
   for (const std::string& f : fails) std::printf("CHECK FAILED: %s\n", f.c_str());
   if (!fails.empty()) return 1;
   std::printf(
-      "checks passed: no chunk lost, every hold had a reason, memory within the bound, motion after every "
+      "checks passed: no chunk lost, every hold had a reason, memory within the bound, recovery from every "
       "fault\n");
   return 0;
 }

@@ -9,7 +9,7 @@ Endpoint::~Endpoint() {
 }
 
 Status Endpoint::create(dds_entity_t pp, const dds_topic_descriptor_t* desc, const char* topic, TopicKind kind,
-                        bool writer, const LivenessQos& liveness) {
+                        bool writer, const LivenessQos& liveness, int history_depth) {
   const char* what = writer ? "writer" : "reader";
   if (topic == nullptr) {
     return Status::error(StatusCode::kInvalidArgument, "dds: a %s %s needs a topic name", desc->m_typename, what);
@@ -23,7 +23,7 @@ Status Endpoint::create(dds_entity_t pp, const dds_topic_descriptor_t* desc, con
     return Status::error(StatusCode::kUnavailable, "dds_create_topic '%s': %s%s", topic, dds_strretcode(topic_),
                          topic_ == DDS_RETCODE_NOT_ALLOWED_BY_SECURITY ? kDenied : "");
   }
-  dds_qos_t* q = make_qos(kind, liveness);
+  dds_qos_t* q = make_qos(kind, liveness, history_depth);
   entity_ = writer ? dds_create_writer(pp, topic_, q, nullptr) : dds_create_reader(pp, topic_, q, nullptr);
   dds_delete_qos(q);
   if (entity_ < 0) {

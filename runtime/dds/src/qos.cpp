@@ -2,9 +2,9 @@
 
 namespace pointact::dds {
 
-dds_qos_t* make_qos(TopicKind kind, const LivenessQos& liveness) {
+dds_qos_t* make_qos(TopicKind kind, const LivenessQos& liveness, int history_depth) {
   dds_qos_t* q = dds_create_qos();
-  dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 1);
+  dds_qset_history(q, DDS_HISTORY_KEEP_LAST, history_depth);
   dds_qset_durability(q, DDS_DURABILITY_VOLATILE);
   switch (kind) {
     case TopicKind::kInstruction:

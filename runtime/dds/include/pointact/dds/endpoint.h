@@ -29,7 +29,7 @@ class Endpoint {
   Endpoint& operator=(const Endpoint&) = delete;
 
   Status create(dds_entity_t participant, const dds_topic_descriptor_t* desc, const char* topic, TopicKind kind,
-                bool writer, const LivenessQos& liveness = {});
+                bool writer, const LivenessQos& liveness = {}, int history_depth = 1);
   bool take(void* sample, std::int64_t* source_stamp_ns);
   Status write(const void* sample);
   int matched_writers() const;
@@ -54,6 +54,12 @@ class Reader {
   Status create(dds_entity_t participant, const LivenessQos& liveness) {
     return ep_.create(participant, TopicTraits<T>::descriptor(), TopicTraits<T>::kName, TopicTraits<T>::kKind, false,
                       liveness);
+  }
+  /// A monitor's reader: it keeps the `history_depth` newest samples, so that one that runs late (a
+  /// soak's observer on a loaded machine) still takes every sample; take() then returns them oldest first.
+  Status create_monitor(dds_entity_t participant, int history_depth) {
+    return ep_.create(participant, TopicTraits<T>::descriptor(), TopicTraits<T>::kName, TopicTraits<T>::kKind, false,
+                      {}, history_depth);
   }
   /// Takes the newest unread sample into *sample (preallocated); true if there was one. *source_stamp_ns
   /// (optional) receives the writer's source timestamp.

@@ -28,7 +28,8 @@ struct LivenessQos {
   std::int64_t liveliness_lease_ns = 0;
 };
 
-/// A new QoS object for `kind` (caller deletes with dds_delete_qos).
-dds_qos_t* make_qos(TopicKind kind, const LivenessQos& liveness = {});
+/// A new QoS object for `kind` (caller deletes with dds_delete_qos). `history_depth` is KEEP_LAST's depth:
+/// 1 for every pointact endpoint (the newest sample wins); more only for a monitor (see Reader::create_monitor).
+dds_qos_t* make_qos(TopicKind kind, const LivenessQos& liveness = {}, int history_depth = 1);
 
 }  // namespace pointact::dds
