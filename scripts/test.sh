@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
 # Installs what is missing, builds, and runs every test:
-#   1. x86-64 ASan + UBSan Debug build (preset asan) and its whole ctest suite (unit, integration, the rig,
-#      the 2-minute soak under faults, DDS Security); then scripts/lint.sh (clang-format, clang-tidy), then
+#   1. x86-64 ASan + UBSan Debug build (preset asan) and its ctest suite (unit, integration, the rig, the
+#      2-minute soak under faults, DDS Security; all but what step 3 runs); scripts/lint.sh (clang-format,
+#      clang-tidy) runs in the background from here at nice 19 and is waited for before the install trees;
 #      every libFuzzer target for a bounded time (bench/fuzz.sh --all; POINTACT_FUZZ_SECONDS, 15);
 #   2. aarch64 cross build (preset aarch64) and its ctest suite under qemu-aarch64-static;
-#   3. the optimised host build (preset release: demo.sh's targets and pointact-arm), its flash tests (they
-#      need the static firmware link, which the sanitizer build does not make) and the soak again (its
-#      memory bound holds only without ASan's quarantine), and the flashable install
+#   3. the optimised host build (preset release: demo.sh's targets and pointact-arm), the tests a sanitizer
+#      build cannot run (the flash tests: static firmware; the zero-allocation test: it interposes malloc;
+#      the soak again, for its memory bound: ASan's quarantine keeps freed memory), and the flashable install
 #      trees (x86-64 from build/release, arm64 from build/aarch64: both the static presets' link);
 #      pointactd --version from each tree; the .deb of each (CPack) checked by scripts/check_deb.sh
 #      (contents, lintian, --self-check in a minimal root fs).
@@ -20,7 +21,7 @@ for a in "$@"; do
     --no-aarch64) aarch64=0 ;;
     --dev) host=dev ;;
     --asan) host=asan ;;  # the default since the sanitizer suite became CI's main suite
-    -h|--help) sed -n '2,13p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,15p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "test.sh: unknown option '$a' (see --help)" >&2; exit 2 ;;
   esac
 done
@@ -43,10 +44,14 @@ else
 fi
 cmake --preset "$host" >/dev/null
 cmake --build --preset "$host"
+# clang-tidy is the longest step, and the test suites below leave part of the CPU idle (DDS, sleeps, the
+# flash tests' ssh): lint runs from here in the background at the lowest priority, so that the tests keep
+# their CPU, and its verdict is read before the install trees are made.
+lint_log="build/$host/lint.log"
+setsid nice -n 19 scripts/lint.sh "build/$host" > "$lint_log" 2>&1 &  # its own process group, for the trap
+lint_pid=$!
+trap 'if [[ -n ${lint_pid:-} ]]; then kill -- "-$lint_pid" 2>/dev/null || true; fi' EXIT
 ctest --preset "$host"
-
-step "lint: clang-format and clang-tidy on every source (the repo's .clang-format and .clang-tidy)"
-scripts/lint.sh "build/$host"
 
 step "fuzz: every libFuzzer target for ${POINTACT_FUZZ_SECONDS:-15} s (preset fuzz; bench/fuzz.sh runs one long)"
 bench/fuzz.sh --all --seconds "${POINTACT_FUZZ_SECONDS:-15}"
@@ -60,13 +65,26 @@ fi
 
 step "x86-64 optimised host build (preset release: demo.sh's targets, pointact-arm), the flash tests and the soak"
 cmake --preset release >/dev/null
-cmake --build --preset release --target pointactd pointact-arm pointact-rig pointact-convert pointact-vlm
+# pointact_deb_changelog: the .deb's changelog.gz, which only an ALL build makes otherwise (CPack with
+# Ninja builds nothing before it packs).
+cmake --build --preset release --target pointactd pointact-arm pointact-rig pointact-convert pointact-vlm \
+  pointact_deb_changelog $([[ $host == asan ]] && echo node_zero_alloc_test)
 if [[ $host == asan ]]; then
-  ctest --preset release -R '^(runtime_small_model|rig_soak_2min|flash_.*|pointactd_needed_allowlist|pointactd_install_tree)$'
+  # What the sanitizer build cannot run: the flash tests (static firmware), the allocation counter
+  # (it interposes malloc, which ASan owns) and the soak's memory bound (ASan's quarantine).
+  ctest --preset release \
+    -R '^(runtime_small_model|rig_soak_2min|NodeZeroAlloc\..*|flash_.*|pointactd_needed_allowlist|pointactd_install_tree)$'
 fi
 
+step "lint: clang-format and clang-tidy on every source (ran in the background since the $host build)"
+lint_rc=0
+wait "$lint_pid" || lint_rc=$?
+lint_pid=""
+cat "$lint_log"
+[[ $lint_rc == 0 ]] || { echo "test.sh: lint failed (above)" >&2; exit 1; }
+
 # The x86-64 tree from build/release (the static preset's link and flags: the same firmware), the arm64
-# tree from the aarch64 build above (static-aarch64's link, at RelWithDebInfo rather than Release), so
+# tree from the aarch64 build above (static-aarch64's link, at -O2 rather than -O3), so
 # that no firmware is compiled twice within CI's 30 minutes.
 step "flashable install trees and their .deb (x86-64 from build/release, arm64 from build/aarch64)"
 for preset in release $([[ $aarch64 == 1 ]] && echo aarch64); do

@@ -24,8 +24,8 @@ grep -q 'DDS Security on' \"$5.log\" || { echo 'the demo did not run with DDS Se
   set_tests_properties(rig_demo_short_secure PROPERTIES FIXTURES_REQUIRED "small_model;dds_security"
                        LABELS "rig;integration;security" RUN_SERIAL TRUE TIMEOUT 300)
   # The soak under faults for 2 minutes (bench/soak.sh runs it for longer): no chunk lost, a reason for
-  # every hold, pointactd's resident memory within 2 MiB of its peak after warm-up, recovery from every
-  # fault. Not serial: it shares the machine with the other tests, as a robot computer is shared.
+  # every hold, the peak resident memory of pointactd's last 30 s within 2 MiB of its first 30 s after
+  # warm-up, every fault landed and recovered from. Not serial: it shares the machine with the other tests, as a robot computer is shared.
   # Under ASan the allocator's quarantine keeps freed memory resident (Cyclone allocates per sample), so
   # growth there measures ASan, not pointactd: the sanitizer build checks everything but the memory
   # bound, which the release build checks (scripts/test.sh runs this test in both).

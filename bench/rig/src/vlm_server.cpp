@@ -159,6 +159,11 @@ void VlmServer::push_fault(VlmFault f) {
   faults_.push_back(f);
 }
 
+int VlmServer::pending_faults() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return static_cast<int>(faults_.size());
+}
+
 VlmRequestSeen VlmServer::last_request() const {
   std::lock_guard<std::mutex> lock(mu_);
   return last_;

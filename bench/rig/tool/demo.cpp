@@ -81,8 +81,8 @@ bool Demo::run_episode(const EpisodeSpec& spec, std::uint64_t id, EpisodeResult*
   ins.episode_id = id;
   ins.text_length = msgs::set_text(ins.text, sizeof ins.text, spec.instruction.c_str());
   (void)s_.peer.instruction.write(ins);
-  s_.begin_episode(&spec, target_idx, place_idx);
-  // However the episode ends, the server stops answering from it (its spec lives on this stack).
+  s_.begin_episode(spec, target_idx, place_idx);
+  // However the episode ends, the server stops answering for it.
   struct EndOfEpisode {
     RigSession* s;
     ~EndOfEpisode() { s->end_episode(); }
@@ -252,8 +252,8 @@ bool Demo::run_episode(const EpisodeSpec& spec, std::uint64_t id, EpisodeResult*
     r->arm.no_blend_unlimited = replay_boundary_accel(none, p0, w0, g0, recorded);
   }
   {
+    s_.end_episode();
     std::lock_guard<std::mutex> lock(s_.oracle.mu);
-    s_.oracle.spec = nullptr;
     if (r->snapshot.rgb.empty() && !s_.oracle.frames.empty()) {
       r->snapshot.width = scene.color.width;
       r->snapshot.height = scene.color.height;
@@ -335,7 +335,7 @@ void Demo::print(const EpisodeResult& e) const {
       if (e.arm.held_before_kill) {
         std::printf(
             "   pointactd killed with SIGKILL at %.1f s: the executor was already holding (stopped by %s before the "
-            "kill: chunks arrived too late) and stayed holding\n",
+            "kill) and stayed holding; the kill-to-hold path was not exercised\n",
             e.spec.kill_pointactd_at_s, e.arm.stop_cause.c_str());
       } else {
         std::printf(

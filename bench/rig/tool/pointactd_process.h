@@ -1,11 +1,13 @@
 // pointactd and pointact-vlm as the demo runs them: child processes on loopback DDS (with DDS Security
 // when asked: roles pointactd and vlm-bridge) with configs written
 // for the rig (pointactd: the camera's ground truth; the bridge: the stand-in VLM server), their stdout
-// and stderr in OUT/pointactd.log and OUT/pointact-vlm.log; SIGTERM stops them.
+// and stderr in OUT/pointactd.log and OUT/pointact-vlm.log; SIGTERM stops them, and they get SIGTERM
+// when the rig dies.
 #pragma once
 
 #include <sys/types.h>
 
+#include <cstdint>
 #include <string>
 
 namespace pointact::rig {
@@ -19,6 +21,8 @@ struct PointactdProcess {
              const std::string& security_dir, std::string* error);
   /// SIGTERM, then waits for it (a no-op when not running).
   void stop();
+  /// True (with its wait status) once it has exited; it is then not running (pid −1).
+  bool exited(int* status);
   ~PointactdProcess() { stop(); }
 };
 
@@ -29,8 +33,16 @@ struct VlmBridgeProcess {
   bool start(const std::string& pointact_vlm, const std::string& out_dir, const std::string& url,
              const std::string& model, const std::string& format, int domain, const std::string& security_dir,
              std::string* error);
+  /// A peer restarting: SIGTERM to the running bridge and a new one started at once with the same config,
+  /// its output appended to the log. Does not wait: reap() collects the old one (SIGKILL after 5 s).
+  bool restart(std::string* error);
+  void reap();
   void stop();
   ~VlmBridgeProcess() { stop(); }
+  pid_t exiting_pid = -1;  ///< the bridge a restart stopped, until reaped
+  std::int64_t exiting_since_mono_ns = 0;
+  int restarts = 0;
+  std::string bin_path, work_dir;  ///< from start(), for restart()
 };
 
 }  // namespace pointact::rig

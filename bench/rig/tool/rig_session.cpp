@@ -48,20 +48,25 @@ arm::ArmLoopIo SharedArm::io() {
   return io;
 }
 
+const std::string* option_value(const char* tool, const std::vector<std::string>& args, std::size_t* i) {
+  if (*i + 1 >= args.size()) {
+    std::fprintf(stderr, "%s: %s needs a value\n", tool, args[*i].c_str());
+    return nullptr;
+  }
+  return &args[++*i];
+}
+
 bool parse_session_option(const char* tool, const std::vector<std::string>& args, std::size_t* ip, SessionOptions* o) {
-  std::size_t& i = *ip;
-  const std::string& a = args[i];
+  const std::string& a = args[*ip];
   const bool takes_value = a == "--pointactd" || a == "--pointact-vlm" || a == "--vlm-format" || a == "--model" ||
                            a == "--out" || a == "--domain" || a == "--vl-width" || a == "--security";
   if (!takes_value) {
     std::fprintf(stderr, "%s: unknown option '%s' (see pointact-rig --help)\n", tool, a.c_str());
     return false;
   }
-  if (i + 1 >= args.size()) {
-    std::fprintf(stderr, "%s: %s needs a value\n", tool, a.c_str());
-    return false;
-  }
-  const std::string& v = args[++i];
+  const std::string* value = option_value(tool, args, ip);
+  if (value == nullptr) return false;
+  const std::string& v = *value;
   if (a == "--pointactd") {
     o->pointactd = v;
   } else if (a == "--pointact-vlm") {
@@ -107,7 +112,7 @@ bool RigSession::answer(const VlmRequestSeen& req, double scale, std::string* co
   double latency_s = 0;
   {
     std::lock_guard<std::mutex> lock(oracle.mu);
-    if (oracle.spec == nullptr || oracle.frames.empty()) {
+    if (!oracle.active || oracle.frames.empty()) {
       *error = "no episode running";
       return false;
     }
@@ -123,7 +128,7 @@ bool RigSession::answer(const VlmRequestSeen& req, double scale, std::string* co
       *error = "the image is none of this episode's frames";
       return false;
     }
-    const EpisodeSpec& spec = *oracle.spec;
+    const EpisodeSpec& spec = oracle.spec;
     RgbdFrame fm;
     fm.width = req.width;
     fm.height = req.height;
@@ -143,29 +148,24 @@ bool RigSession::answer(const VlmRequestSeen& req, double scale, std::string* co
   return true;
 }
 
-void RigSession::begin_episode(const EpisodeSpec* spec, int target_idx, int place_idx) {
+void RigSession::begin_episode(const EpisodeSpec& spec, int target_idx, int place_idx) {
   std::lock_guard<std::mutex> lock(oracle.mu);
   oracle.frames.clear();
   oracle.spec = spec;
+  oracle.active = true;
   oracle.target_idx = target_idx;
   oracle.place_idx = place_idx;
 }
 
 void RigSession::end_episode() {
   std::lock_guard<std::mutex> lock(oracle.mu);
-  oracle.spec = nullptr;
+  oracle.active = false;
 }
 
 void RigSession::remember_frame(StoredFrame frame) {
   std::lock_guard<std::mutex> lock(oracle.mu);
   oracle.frames.push_back(std::move(frame));
   if (oracle.frames.size() > 40) oracle.frames.pop_front();
-}
-
-bool RigSession::restart_bridge(std::string* error) {
-  bridge.stop();
-  return bridge.start(opt_.pointact_vlm, opt_.out, vlm_server->url(), vlm_cfg_.model, opt_.vlm_format, opt_.domain,
-                      opt_.security, error);
 }
 
 bool RigSession::start(const SessionOptions& o, const char* tool) {
@@ -227,8 +227,7 @@ bool RigSession::start(const SessionOptions& o, const char* tool) {
   for (int i = 0; i < 300 && !up; ++i) {
     up = peer.chunk.matched_writers() > 0 && peer.health.matched_writers() > 0 && grounding_rd.matched_writers() > 0;
     int status = 0;
-    if (waitpid(pointactd.pid, &status, WNOHANG) == pointactd.pid) {
-      pointactd.pid = -1;
+    if (pointactd.exited(&status)) {
       std::fprintf(stderr, "%s: pointactd exited at start-up:\n%s", tool,
                    read_log(opt_.out + "/pointactd.log").c_str());
       return false;

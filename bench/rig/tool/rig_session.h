@@ -35,6 +35,8 @@ struct SessionOptions {
   int vl_width = 48;
 };
 
+/// The value after the option at args[*i], advancing *i; nullptr (after printing why) when there is none.
+const std::string* option_value(const char* tool, const std::vector<std::string>& args, std::size_t* i);
 /// One option of the shared set at args[*i] (--pointactd, --pointact-vlm, --model, --out, --domain,
 /// --vl-width, --vlm-format, --security), advancing *i past its value. False (after printing why) for
 /// an unknown option or a missing or bad value.
@@ -72,17 +74,15 @@ class RigSession {
   /// Renderer, participant, VLM server, pointact-vlm and pointactd, then waits until pointactd's chunk
   /// and health writers and the bridge's grounding writer are matched. Prints what failed; false then.
   bool start(const SessionOptions& options, const char* tool);
-  /// Stops pointactd and pointact-vlm (their CPU time is in pointactd.cpu_s).
+  /// Stops pointactd and pointact-vlm (pointactd's CPU time is then in pointactd.cpu_s).
   void stop();
 
-  /// The episode the oracle answers for (`spec` must outlive end_episode()).
-  void begin_episode(const EpisodeSpec* spec, int target_idx, int place_idx);
+  /// The episode the oracle answers for (a copy: the caller may change its own afterwards).
+  void begin_episode(const EpisodeSpec& spec, int target_idx, int place_idx);
+  /// The oracle stops answering (until the next begin_episode).
   void end_episode();
   /// Keeps the frame for the oracle (the newest 40).
   void remember_frame(StoredFrame frame);
-
-  /// SIGTERM to pointact-vlm, then starts it again with the same config (a peer restarting).
-  bool restart_bridge(std::string* error);
 
   const SessionOptions& options() const { return opt_; }
   /// CPU model and count, for reports.
@@ -103,7 +103,8 @@ class RigSession {
   struct Oracle {
     std::mutex mu;
     std::deque<StoredFrame> frames;
-    const EpisodeSpec* spec = nullptr;
+    bool active = false;
+    EpisodeSpec spec;
     int target_idx = -1, place_idx = -1;
     std::mt19937_64 rng{7};
   } oracle;

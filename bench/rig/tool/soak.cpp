@@ -2,10 +2,9 @@
 // with a fault injected every few seconds (peers restarting, camera and state gaps, malformed and failed
 // VLM answers, stale features, clock jumps). It accounts for every chunk, samples pointactd's resident
 // memory, collects tick p99 and every hold with its reasons, and with --check fails on a lost chunk, a
-// hold without a reason, memory growth beyond the bound, a fault pointactd did not recover from, or a
-// pointactd that died.
+// hold without a reason, memory growth beyond the bound, a fault that did not land or that pointactd did
+// not recover from, or a pointactd that died.
 #include <signal.h>
-#include <sys/wait.h>
 
 #include <algorithm>
 #include <atomic>
@@ -15,7 +14,6 @@
 #include <cstring>
 #include <fstream>
 #include <functional>
-#include <limits>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -40,6 +38,9 @@ namespace pointact::rig {
 
 namespace {
 
+using msgs::bit;
+using msgs::Reason;
+
 enum class Fault {
   kVlmBadReply,
   kCameraGap,
@@ -57,30 +58,47 @@ struct FaultSpec {
   Fault fault;
   const char* name;
   double duration_s;  ///< how long the fault lasts (0: an event)
+  /// The VLM faults start a new episode: pointactd asks the VLM only when it needs a grounding, so a
+  /// faulty answer is queued at the server and the new instruction makes pointactd ask for it.
+  bool new_episode;
+  /// The fault has landed when pointactd names one of these before the next fault (0: other evidence).
+  std::uint32_t expect_reasons;
   const char* what;
 };
 
 // In the order they are injected, round robin.
 constexpr FaultSpec kFaults[] = {
-    {Fault::kVlmBadReply, "vlm_bad_reply", 0, "the VLM's next answer is a malformed point reply"},
-    {Fault::kCameraGap, "camera_gap", 1.5, "no camera frames for 1.5 s"},
-    {Fault::kBridgeRestart, "bridge_restart", 0, "pointact-vlm stopped (SIGTERM) and started again"},
-    {Fault::kStaleFeatures, "stale_features", 1.5, "VL features stamped 2 s in the past, for 1.5 s"},
-    {Fault::kVlmHttpErrors, "vlm_http_errors", 0, "the VLM answers 500, then a truncated body, then a reset"},
-    {Fault::kClockJumpForward, "clock_jump_forward", 1.0, "every rig stamp 5 s ahead for 1 s (a peer's clock stepped)"},
-    {Fault::kArmRestart, "arm_restart", 0, "the arm-side executor destroyed and created again (its DDS endpoints too)"},
-    {Fault::kStateGap, "state_gap", 0.5, "no robot state for 0.5 s"},
-    {Fault::kClockJumpBack, "clock_jump_back", 1.0, "every rig stamp 5 s behind for 1 s"},
-    {Fault::kVlmWrongSize, "vlm_wrong_size", 0,
-     "the VLM answers in pixels of a 2.56x larger image, then with a body that is no completion"},
+    {Fault::kVlmBadReply, "vlm_bad_reply", 0, true, bit(Reason::kGroundingMalformed),
+     "a new episode, and the VLM's first answer is a malformed point reply"},
+    {Fault::kCameraGap, "camera_gap", 1.5, false, bit(Reason::kDepthStale), "no camera frames for 1.5 s"},
+    {Fault::kBridgeRestart, "bridge_restart", 0, false, 0,
+     "pointact-vlm stopped (SIGTERM) and a new one started at once"},
+    {Fault::kStaleFeatures, "stale_features", 1.5, false, bit(Reason::kFeaturesStale),
+     "VL features stamped 2 s in the past, for 1.5 s"},
+    {Fault::kVlmHttpErrors, "vlm_http_errors", 0, true, 0,
+     "a new episode, and the VLM answers 500, then a truncated body, then resets the connection"},
+    {Fault::kClockJumpForward, "clock_jump_forward", 1.0, false,
+     bit(Reason::kStateStale) | bit(Reason::kStateInvalid) | bit(Reason::kFeaturesStale) |
+         bit(Reason::kFeaturesInvalid),
+     "every rig stamp 5 s ahead for 1 s (a peer's clock stepped)"},
+    {Fault::kArmRestart, "arm_restart", 0, false, 0,
+     "the arm-side executor destroyed and created again (its DDS endpoints too)"},
+    {Fault::kStateGap, "state_gap", 0.5, false, bit(Reason::kStateStale), "no robot state for 0.5 s"},
+    {Fault::kClockJumpBack, "clock_jump_back", 1.0, false, bit(Reason::kStateStale) | bit(Reason::kFeaturesStale),
+     "every rig stamp 5 s behind for 1 s"},
+    {Fault::kVlmWrongSize, "vlm_wrong_size", 0, true,
+     bit(Reason::kGroundingOutsideImage) | bit(Reason::kGroundingMalformed),
+     "a new episode; the VLM answers in pixels of a 2.56x larger image, then with a body that is no completion"},
 };
 constexpr int kNumFaults = static_cast<int>(sizeof kFaults / sizeof kFaults[0]);
 
 // Holds for these reasons are the safety envelope refusing the head's output (the rig's head has random
 // weights, so its chunks leave the workspace now and then), not an input fault: pointactd's inputs are
-// fine again once health names nothing else.
-constexpr std::uint32_t kPolicyReasons = msgs::bit(msgs::Reason::kOutsideWorkspace) |
-                                         msgs::bit(msgs::Reason::kStepLimit) | msgs::bit(msgs::Reason::kGripperRange);
+// fine once health names nothing else.
+constexpr std::uint32_t kPolicyReasons =
+    bit(Reason::kOutsideWorkspace) | bit(Reason::kStepLimit) | bit(Reason::kGripperRange);
+// Recovered: health named no input problem for this long without a break.
+constexpr double kRecoveredFor_s = 0.5;
 
 struct Task {
   const char* instruction;
@@ -95,7 +113,7 @@ struct SoakOptions {
   SessionOptions session;
   double duration_s = 120;
   double fault_every_s = 5;
-  double episode_s = 20;
+  double episode_s = 20;         ///< the longest episode (VLM faults start one earlier)
   double warmup_s = 30;          ///< resident memory is measured from here (start-up, discovery, first episode)
   double rss_growth_kib = 2048;  ///< --check: allowed growth of pointactd's resident memory after warm-up
   bool check = false;
@@ -104,7 +122,9 @@ struct SoakOptions {
 struct FaultEvent {
   int kind = 0;
   double start_s = 0, end_s = 0;
-  double recovered_s = -1;  ///< from the fault's end to the next motion chunk (−1: none before the next fault)
+  double recovered_s = -1;  ///< from the fault's end to kRecoveredFor_s of clean input (−1: not before the next)
+  bool landed = false;
+  std::string evidence;  ///< what showed it landed, or what was missing
 };
 
 struct Hold {
@@ -114,8 +134,13 @@ struct Hold {
   std::string cause;
 };
 
-// What pointactd said, taken by its own thread so that a main loop busy restarting a peer or rendering
-// loses nothing: chunks (keep-last 1) and health are drained every millisecond.
+struct HealthSample {
+  double t_s;
+  std::uint32_t reasons;
+};
+
+// What pointactd said, taken by its own thread with monitor readers (they keep 256 samples), so that a
+// main loop busy rendering or a thread starved on a loaded machine loses nothing.
 struct Observer {
   std::mutex mu;
   std::uint64_t received = 0, motion = 0;
@@ -130,14 +155,13 @@ struct Observer {
   msgs::Health last_health{};
   bool have_health = false;
   std::uint64_t health_samples = 0, holds_without_reason = 0;
+  std::vector<HealthSample> health;  ///< every health sample's time and reasons
   std::vector<Hold> holds;
   bool hold_open = false;
   std::map<int, std::uint64_t> reason_samples;  ///< non-ok health samples naming each reason bit
   std::vector<std::uint32_t> tick_p99_us;
-  std::vector<std::pair<double, std::uint32_t>> input_ok_s;  ///< health samples whose reasons are policy's only
-  std::function<void(const msgs::ActionChunk&)> on_chunk;    ///< called with each chunk (not under mu)
-
-  dds::Reader<msgs::ActionChunk> chunk_rd;  ///< a monitor (keeps 256): a late take loses nothing
+  std::function<void(const msgs::ActionChunk&)> on_chunk;  ///< called with each chunk (not under mu)
+  dds::Reader<msgs::ActionChunk> chunk_rd;
   dds::Reader<msgs::Health> health_rd;
 
   Status create(dds_entity_t participant) {
@@ -174,12 +198,12 @@ struct Observer {
     have_health = true;
     ++health_samples;
     tick_p99_us.push_back(h.tick_latency_p99_us);
+    health.push_back({t, h.reasons});
     if (h.state != 0) {
       for (int b = 0; b < msgs::kNumReasons; ++b) {
         if ((h.reasons & (1u << b)) != 0) ++reason_samples[b];
       }
     }
-    if ((h.reasons & ~kPolicyReasons) == 0) input_ok_s.emplace_back(t, h.reasons);
     const bool holding = h.state >= 2;  // STATE_HOLDING or STATE_FAULT
     if (holding && h.reasons == 0) ++holds_without_reason;
     if (holding && !hold_open) holds.push_back({t, -1, 0, 0, ""}), hold_open = true;
@@ -208,16 +232,22 @@ long long rss_kib(pid_t pid) {
   return -1;
 }
 
+// SIGINT / SIGTERM end the soak early; it still stops its children and reports (exit 1).
+std::atomic<bool> g_interrupted{false};
+void on_signal(int) { g_interrupted.store(true); }
+
 class Soak {
  public:
   explicit Soak(SoakOptions o) : opt_(std::move(o)) {}
   int run();
 
  private:
+  void start_episode(double t);
   bool inject(int kind, double t, std::string* error);
+  void settle_fault(double t);
   bool restart_arm(std::string* error);
   void stop_arm();
-  int report(double duration_s, bool died, const std::string& died_log);
+  int report(double duration_s, const std::string& aborted, const std::string& died_log);
 
   SoakOptions opt_;
   RigSession s_;
@@ -229,15 +259,22 @@ class Soak {
   std::unique_ptr<arm::ArmLoop> arm_loop_;
   std::atomic<bool> arm_stop_{false};
   std::thread arm_thread_;
+  int arm_loop_fault_ = -1;  ///< the arm_restart fault that created the running loop (−1: the first loop)
   std::uint64_t arm_accepted_ = 0, arm_refused_ = 0, arm_stops_ = 0, arm_restarts_ = 0;
+  // The episode.
+  EpisodeSpec spec_;
+  Scene scene_;
+  std::uint64_t episode_id_ = 1000;
+  int task_ = -1;
+  double episode_end_s_ = -1;
+  std::atomic<std::uint64_t> current_episode_{0};
+  std::vector<double> episode_starts_s_;
   // Fault state the main loop applies to what it publishes.
-  double camera_off_until_ = -1, state_off_until_ = -1, stale_features_until_ = -1, skew_until_ = -1;
+  double camera_off_until_s_ = -1, state_off_until_s_ = -1, stale_features_until_s_ = -1, skew_until_s_ = -1;
   std::int64_t skew_ns_ = 0;
   std::vector<FaultEvent> faults_;
-  std::vector<double> episode_starts_s_;
-  std::vector<std::pair<double, long long>> rss_;  ///< (s, KiB) once a second
+  std::vector<std::pair<double, long long>> rss_kib_;  ///< (s, KiB) once a second
   Observer obs_;
-  std::atomic<std::uint64_t> current_episode_{0};
 };
 
 bool Soak::restart_arm(std::string* error) {
@@ -260,24 +297,62 @@ void Soak::stop_arm() {
   arm_accepted_ += es.motion_accepted;
   arm_refused_ += es.refused;
   arm_stops_ += es.stops;
+  // The loop a restart created must have taken chunks: the restart landed only then.
+  if (arm_loop_fault_ >= 0) {
+    FaultEvent& f = faults_[static_cast<std::size_t>(arm_loop_fault_)];
+    if (es.motion_accepted + es.refused == 0) {
+      f.landed = false;
+      f.evidence += "; the new executor took no chunk";
+    } else {
+      f.evidence += "; the new executor took " + std::to_string(es.motion_accepted + es.refused) + " chunks";
+    }
+  }
   arm_loop_.reset();
+}
+
+void Soak::start_episode(double t) {
+  task_ = (task_ + 1) % 3;
+  const int n = static_cast<int>(episode_starts_s_.size());
+  spec_ = EpisodeSpec{};
+  spec_.name = std::string("soak ") + kTasks[task_].instruction;
+  spec_.instruction = kTasks[task_].instruction;
+  spec_.target = kTasks[task_].target;
+  spec_.placement = kTasks[task_].placement;
+  spec_.objects_shift_m = Eigen::Vector2d(0.02 * ((n % 5) - 2), 0.015 * ((n % 3) - 1));
+  spec_.mode = ArmMode::kServoToTarget;
+  spec_.vlm.latency_s = 0.2;
+  scene_ = make_tabletop_scene(spec_.objects_shift_m);
+  {
+    std::lock_guard<std::mutex> lock(shared_.mu);
+    arm_.reset(Eigen::Vector3d(0.42 + 0.01 * (n % 4), -0.03 + 0.02 * (n % 3), 0.30));
+  }
+  s_.begin_episode(spec_, scene_.find(spec_.target), scene_.find(spec_.placement));
+  ++episode_id_;
+  current_episode_ = episode_id_;
+  msgs::Instruction ins{};
+  ins.stamp_ns = core::now_ns();
+  ins.episode_id = episode_id_;
+  ins.text_length = msgs::set_text(ins.text, sizeof ins.text, spec_.instruction.c_str());
+  (void)s_.peer.instruction.write(ins);
+  episode_starts_s_.push_back(t);
+  episode_end_s_ = t + opt_.episode_s;
 }
 
 bool Soak::inject(int kind, double t, std::string* error) {
   const FaultSpec& f = kFaults[kind];
-  faults_.push_back({kind, t, t + f.duration_s, -1});
+  faults_.push_back({kind, t, t + f.duration_s, -1, false, ""});
   switch (f.fault) {
     case Fault::kVlmBadReply:
       s_.vlm_server->push_fault(VlmFault::kBadReply);
       break;
     case Fault::kCameraGap:
-      camera_off_until_ = t + f.duration_s;
+      camera_off_until_s_ = t + f.duration_s;
       break;
     case Fault::kBridgeRestart:
-      if (!s_.restart_bridge(error)) return false;
+      if (!s_.bridge.restart(error)) return false;
       break;
     case Fault::kStaleFeatures:
-      stale_features_until_ = t + f.duration_s;
+      stale_features_until_s_ = t + f.duration_s;
       break;
     case Fault::kVlmHttpErrors:
       s_.vlm_server->push_fault(VlmFault::kHttp500);
@@ -287,28 +362,72 @@ bool Soak::inject(int kind, double t, std::string* error) {
     case Fault::kClockJumpForward:
     case Fault::kClockJumpBack:
       skew_ns_ = (f.fault == Fault::kClockJumpForward ? 5 : -5) * 1'000'000'000LL;
-      skew_until_ = t + f.duration_s;
+      skew_until_s_ = t + f.duration_s;
       break;
     case Fault::kArmRestart:
       ++arm_restarts_;
       if (!restart_arm(error)) return false;
+      arm_loop_fault_ = static_cast<int>(faults_.size()) - 1;
       break;
     case Fault::kStateGap:
-      state_off_until_ = t + f.duration_s;
+      state_off_until_s_ = t + f.duration_s;
       break;
     case Fault::kVlmWrongSize:
       s_.vlm_server->push_fault(VlmFault::kWrongSize);
       s_.vlm_server->push_fault(VlmFault::kMalformedBody);
       break;
   }
+  if (f.new_episode) start_episode(t);
   return true;
+}
+
+// Just before the next fault (or at the end): the evidence only the main loop can see that the last
+// fault landed. Reasons pointactd named are checked in report().
+void Soak::settle_fault(double t) {
+  if (faults_.empty()) return;
+  FaultEvent& f = faults_.back();
+  const FaultSpec& spec = kFaults[f.kind];
+  (void)t;
+  switch (spec.fault) {
+    case Fault::kVlmBadReply:
+    case Fault::kVlmHttpErrors:
+    case Fault::kVlmWrongSize: {
+      const int pending = s_.vlm_server->pending_faults();
+      f.landed = pending == 0;
+      f.evidence = pending == 0 ? "the server answered with every queued fault"
+                                : std::to_string(pending) + " queued server faults never asked for";
+      break;
+    }
+    case Fault::kBridgeRestart: {
+      s_.bridge.reap();
+      const bool old_gone = s_.bridge.exiting_pid <= 0;
+      const bool new_matched = s_.grounding_rd.matched_writers() > 0;
+      f.landed = old_gone && new_matched;
+      f.evidence = std::string(old_gone ? "the old pointact-vlm exited" : "the old pointact-vlm is still running") +
+                   (new_matched ? ", the new one's grounding writer matched" : ", the new one never matched");
+      break;
+    }
+    case Fault::kArmRestart: {
+      const bool matched = arm_loop_ && arm_loop_->matched_writers() > 0;
+      f.landed = matched;  // and, once it stops, it must have taken chunks (stop_arm)
+      f.evidence = matched ? "the new executor matched pointactd's chunk writer" : "the new executor never matched";
+      break;
+    }
+    default:
+      f.landed = true;  // decided by the reasons pointactd named (report)
+      break;
+  }
 }
 
 int Soak::run() {
   std::printf(
       "pointact soak: pointactd and pointact-vlm against the rig on loopback DDS domain %d for %.0f s, a fault "
-      "every %.1f s (%d kinds, round robin), episodes of %.0f s\n",
+      "every %.1f s (%d kinds, round robin), episodes of at most %.0f s\n",
       opt_.session.domain, opt_.duration_s, opt_.fault_every_s, kNumFaults, opt_.episode_s);
+  struct sigaction sa {};
+  sa.sa_handler = on_signal;
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
   if (!s_.start(opt_.session, "pointact-rig soak")) return 1;
   std::printf("camera: %s; pointactd pid %d\n", s_.renderer->description().c_str(), static_cast<int>(s_.pointactd.pid));
   shared_.arm = &arm_;
@@ -329,6 +448,13 @@ int Soak::run() {
     std::fprintf(stderr, "pointact-rig soak: %s\n", created.message());
     return 1;
   }
+  for (int i = 0; i < 200 && (obs_.chunk_rd.matched_writers() == 0 || obs_.health_rd.matched_writers() == 0); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  if (obs_.chunk_rd.matched_writers() == 0 || obs_.health_rd.matched_writers() == 0) {
+    std::fprintf(stderr, "pointact-rig soak: the observer's readers did not match pointactd's writers in 10 s\n");
+    return 1;
+  }
   if (!restart_arm(&err)) {
     std::fprintf(stderr, "pointact-rig soak: %s\n", err.c_str());
     return 1;
@@ -339,61 +465,40 @@ int Soak::run() {
 
   BackboneConfig bb;
   bb.width = opt_.session.vl_width;
-  EpisodeSpec spec;
-  Scene scene;
   RgbdFrame frame;
-  std::uint64_t episode_id = 1000;
-  int next_fault = 0, task = -1;
-  double episode_end = -1, next_fault_t = 7.5, last_state = -1, last_features = -1, last_render = -1, last_rss = -1,
-         last_step = 0, last_progress = 0;
-  bool died = false;
-  std::string died_log;
+  int next_fault = 0;
+  // The first fault half-way between two episode starts' 5 s steps: with the default rates a fault never
+  // falls on a timed episode start (at multiples of 20 s), so their holds are told apart.
+  double next_fault_s = 7.5, last_state_s = -1, last_features_s = -1, last_render_s = -1, last_rss_s = -1,
+         last_step_s = 0, last_progress_s = 0;
+  std::string aborted, died_log;
   double t = 0;
   for (;;) {
     t = static_cast<double>(core::monotonic_ns() - t0_ns_) / 1e9;
     if (t >= opt_.duration_s) break;
-    if (t >= episode_end) {  // the next task, objects and start pose
-      task = (task + 1) % 3;
-      const int n = static_cast<int>(episode_starts_s_.size());
-      spec = EpisodeSpec{};
-      spec.name = std::string("soak ") + kTasks[task].instruction;
-      spec.instruction = kTasks[task].instruction;
-      spec.target = kTasks[task].target;
-      spec.placement = kTasks[task].placement;
-      spec.objects_shift_m = Eigen::Vector2d(0.02 * ((n % 5) - 2), 0.015 * ((n % 3) - 1));
-      spec.mode = ArmMode::kServoToTarget;
-      spec.vlm.latency_s = 0.2;
-      scene = make_tabletop_scene(spec.objects_shift_m);
-      {
-        std::lock_guard<std::mutex> lock(shared_.mu);
-        arm_.reset(Eigen::Vector3d(0.42 + 0.01 * (n % 4), -0.03 + 0.02 * (n % 3), 0.30));
-      }
-      s_.begin_episode(&spec, scene.find(spec.target), scene.find(spec.placement));
-      ++episode_id;
-      current_episode_ = episode_id;
-      msgs::Instruction ins{};
-      ins.stamp_ns = core::now_ns();
-      ins.episode_id = episode_id;
-      ins.text_length = msgs::set_text(ins.text, sizeof ins.text, spec.instruction.c_str());
-      (void)s_.peer.instruction.write(ins);
-      episode_starts_s_.push_back(t);
-      episode_end = t + opt_.episode_s;
+    if (g_interrupted.load()) {
+      aborted = "interrupted by a signal";
+      break;
     }
-    if (t >= next_fault_t) {
+    if (t >= episode_end_s_) start_episode(t);
+    if (t >= next_fault_s) {
+      settle_fault(t);
       if (!inject(next_fault, t, &err)) {
-        std::fprintf(stderr, "pointact-rig soak: fault %s: %s\n", kFaults[next_fault].name, err.c_str());
+        aborted = std::string("fault ") + kFaults[next_fault].name + ": " + err;
         break;
       }
       next_fault = (next_fault + 1) % kNumFaults;
-      next_fault_t += opt_.fault_every_s;
+      next_fault_s += opt_.fault_every_s;
+      if (next_fault_s < t) next_fault_s = t + opt_.fault_every_s;  // a stalled loop does not fire a burst
     }
+    s_.bridge.reap();
     {
       std::lock_guard<std::mutex> lock(shared_.mu);
-      arm_.step(t, t - last_step, &scene);
+      arm_.step(t, t - last_step_s, &scene_);
     }
-    last_step = t;
-    const std::int64_t stamp = core::now_ns() + (t < skew_until_ ? skew_ns_ : 0);
-    if (t - last_state >= 0.01 && t >= state_off_until_) {
+    last_step_s = t;
+    const std::int64_t stamp = core::now_ns() + (t < skew_until_s_ ? skew_ns_ : 0);
+    if (t - last_state_s >= 0.01 && t >= state_off_until_s_) {
       msgs::RobotState st{};
       {
         std::lock_guard<std::mutex> lock(shared_.mu);
@@ -401,72 +506,69 @@ int Soak::run() {
       }
       st.stamp_ns = stamp;
       (void)s_.peer.state.write(st);
-      last_state = t;
+      last_state_s = t;
     }
-    if (t - last_features >= 0.1) {
-      const std::int64_t fs = t < stale_features_until_ ? stamp - 2'000'000'000LL : stamp;
-      make_vl_features(bb, spec.instruction, episode_id, fs, s_.features.get());
+    if (t - last_features_s >= 0.1) {
+      const std::int64_t fs = t < stale_features_until_s_ ? stamp - 2'000'000'000LL : stamp;
+      make_vl_features(bb, spec_.instruction, episode_id_, fs, s_.features.get());
       (void)s_.peer.features.write(*s_.features);
-      last_features = t;
+      last_features_s = t;
     }
-    if (t - last_render >= 1.0 / 15 && t >= camera_off_until_) {
-      if (!s_.renderer->render(scene, &frame, &err)) {
-        std::fprintf(stderr, "pointact-rig soak: %s\n", err.c_str());
+    if (t - last_render_s >= 1.0 / 15 && t >= camera_off_until_s_) {
+      if (!s_.renderer->render(scene_, &frame, &err)) {
+        aborted = "render: " + err;
         break;
       }
-      s_.cam.publish(frame, scene.color, stamp);
-      s_.remember_frame({stamp, frame.mask, frame.rgb, scene});
-      last_render = t;
+      s_.cam.publish(frame, scene_.color, stamp);
+      s_.remember_frame({stamp, frame.mask, frame.rgb, scene_});
+      last_render_s = t;
     }
     while (s_.grounding_rd.take(s_.grounding.get())) {
     }
-    if (t - last_rss >= 1.0) {
+    if (t - last_rss_s >= 1.0) {
       int status = 0;
-      if (waitpid(s_.pointactd.pid, &status, WNOHANG) == s_.pointactd.pid) {
-        s_.pointactd.pid = -1;
-        died = true;
+      if (s_.pointactd.exited(&status)) {
         died_log = read_log(opt_.session.out + "/pointactd.log");
-        std::fprintf(stderr, "pointact-rig soak: pointactd exited at %.1f s (status %d)\n", t, status);
+        aborted = "pointactd exited (wait status " + std::to_string(status) + ")";
         break;
       }
-      rss_.emplace_back(t, rss_kib(s_.pointactd.pid));
-      last_rss = t;
+      rss_kib_.emplace_back(t, rss_kib(s_.pointactd.pid));
+      last_rss_s = t;
     }
-    if (t - last_progress >= 30) {
+    if (t - last_progress_s >= 30) {
       std::lock_guard<std::mutex> lock(obs_.mu);
       std::printf("[%3d:%02d] chunks received %llu (%llu motion), faults %zu, holds %zu, pointactd %.1f MiB\n",
                   static_cast<int>(t) / 60, static_cast<int>(t) % 60, static_cast<unsigned long long>(obs_.received),
                   static_cast<unsigned long long>(obs_.motion), faults_.size(), obs_.holds.size(),
-                  static_cast<double>(rss_.back().second) / 1024);
+                  static_cast<double>(rss_kib_.back().second) / 1024);
       std::fflush(stdout);
-      last_progress = t;
+      last_progress_s = t;
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
   }
+  settle_fault(t);
   // The end: inputs stop, so pointactd holds once and then publishes nothing; after a quiet second its
-  // count of chunks published is final and must equal what arrived.
+  // count of chunks written is final and must equal what arrived.
   s_.end_episode();
   std::this_thread::sleep_for(std::chrono::milliseconds(1500));
   obs_stop = true;
   obs_thread.join();
   end_s_ = static_cast<double>(core::monotonic_ns() - t0_ns_) / 1e9;
   stop_arm();
-  const double duration_s = t;
-  if (!died) s_.stop();
-  return report(duration_s, died, died_log);
+  s_.stop();
+  return report(t, aborted, died_log);
 }
 
-int Soak::report(double duration_s, bool died, const std::string& died_log) {
+int Soak::report(double duration_s, const std::string& aborted, const std::string& died_log) {
   std::lock_guard<std::mutex> lock(obs_.mu);
   if (obs_.hold_open) obs_.holds.back().end_s = end_s_;
   // A hold's cause: the most recent event at or before its start (a fault, whose window is its duration
-  // plus 2 s to recover, or an episode's start, 3 s: no grounding yet), else unexplained. A heuristic:
-  // a fault can act later (a queued VLM fault waits for the next request), so the reasons are the facts.
+  // plus 2 s to recover, or an episode's start, 3 s: no grounding yet), else unexplained; a hold for the
+  // head's output alone is policy_output. A heuristic: the reasons are the facts.
   std::map<std::string, std::pair<int, double>> by_cause;  // cause -> (holds, seconds)
   std::map<std::string, std::uint32_t> cause_reasons;
   for (Hold& h : obs_.holds) {
-    // The end: inputs stop on purpose.
-    double latest = h.start_s >= duration_s ? 1e300 : -1;
+    double latest = h.start_s >= duration_s ? 1e300 : -1;  // the end: inputs stop on purpose
     h.cause = h.start_s >= duration_s ? "end_of_run" : "unexplained";
     for (const FaultEvent& f : faults_) {
       if (h.start_s >= f.start_s && h.start_s <= f.end_s + 2.0 && f.start_s > latest) {
@@ -477,73 +579,107 @@ int Soak::report(double duration_s, bool died, const std::string& died_log) {
     for (double e : episode_starts_s_) {
       if (h.start_s >= e && h.start_s <= e + 3.0 && e > latest) h.cause = "episode_start", latest = e;
     }
-    if ((h.reasons & ~kPolicyReasons) == 0) h.cause = "policy_output";
+    if (h.reasons != 0 && (h.reasons & ~kPolicyReasons) == 0) h.cause = "policy_output";
     by_cause[h.cause].first += 1;
     by_cause[h.cause].second += h.end_s - h.start_s;
     cause_reasons[h.cause] |= h.reasons;
   }
-  // Recovery: the first motion chunk after the fault's end, or the first health sample naming no input
-  // problem (a hold for the policy's output only), before the next fault.
-  int unrecovered = 0;
+  // Each fault, within its own window (to the next fault): it landed (pointactd named an expected reason,
+  // or the evidence settle_fault found), and pointactd recovered (kRecoveredFor_s of health naming no
+  // input problem, after the fault's end).
+  int unrecovered = 0, not_landed = 0;
   double worst_recovery_s = 0;
   for (std::size_t i = 0; i < faults_.size(); ++i) {
     FaultEvent& f = faults_[i];
-    const double limit = i + 1 < faults_.size() ? faults_[i + 1].start_s : duration_s;
-    double first = 1e300;
-    const auto it = std::upper_bound(obs_.motion_s.begin(), obs_.motion_s.end(), f.end_s);
-    if (it != obs_.motion_s.end()) first = *it;
-    const auto ok = std::upper_bound(obs_.input_ok_s.begin(), obs_.input_ok_s.end(),
-                                     std::make_pair(f.end_s, std::numeric_limits<std::uint32_t>::max()));
-    if (ok != obs_.input_ok_s.end()) first = std::min(first, ok->first);
-    if (first <= limit) {
-      f.recovered_s = first - f.end_s;
-      worst_recovery_s = std::max(worst_recovery_s, f.recovered_s);
-    } else if (limit - f.end_s >= 1.0) {  // a fault at the very end has had no time to recover
+    const FaultSpec& spec = kFaults[f.kind];
+    const bool last = i + 1 == faults_.size();
+    const double limit = last ? duration_s : faults_[i + 1].start_s;
+    if (spec.expect_reasons != 0) {
+      std::uint32_t seen = 0;
+      for (const HealthSample& h : obs_.health) {
+        if (h.t_s >= f.start_s && h.t_s <= limit) seen |= h.reasons & spec.expect_reasons;
+      }
+      const bool named = seen != 0;
+      f.landed = f.landed && named;
+      f.evidence +=
+          (f.evidence.empty() ? "" : "; ") + (named ? "pointactd named " + reasons_text(seen)
+                                                    : "pointactd never named " + reasons_text(spec.expect_reasons));
+    }
+    double run_start = -1;
+    for (const HealthSample& h : obs_.health) {
+      if (h.t_s <= f.end_s) continue;
+      if (h.t_s > limit) break;
+      if ((h.reasons & ~kPolicyReasons) != 0) {
+        run_start = -1;
+      } else if (run_start < 0) {
+        run_start = h.t_s;
+      }
+      if (run_start >= 0 && h.t_s - run_start >= kRecoveredFor_s) {
+        f.recovered_s = run_start - f.end_s;
+        break;
+      }
+    }
+    // A fault at the very end, or one cut short by an abort, has had no time to show either.
+    const bool judged = !last || (aborted.empty() && limit - f.end_s >= 3.0);
+    if (!judged) continue;
+    if (!f.landed) ++not_landed;
+    if (f.recovered_s < 0) {
       ++unrecovered;
+    } else {
+      worst_recovery_s = std::max(worst_recovery_s, f.recovered_s);
     }
   }
   const std::uint64_t published = obs_.have_health ? obs_.last_health.chunks_published : 0;
   const long long lost = static_cast<long long>(published) - static_cast<long long>(obs_.received);
   // Growth: the peak of the last window against the peak of the first window after warm-up (peaks,
   // because the allocator returns and takes pages as DDS buffers come and go).
-  const double warm = std::min(opt_.warmup_s, duration_s / 4);
-  const double window = std::clamp((duration_s - warm) / 4, 1.0, 30.0);
+  const double warm_s = std::min(opt_.warmup_s, duration_s / 4);
+  const double window_s = std::clamp((duration_s - warm_s) / 4, 1.0, 30.0);
   long long rss_base = -1, rss_end = -1, rss_max = -1;
-  for (const auto& [ts, kib] : rss_) {
+  for (const auto& [ts, kib] : rss_kib_) {
     if (kib < 0) continue;
-    if (ts >= warm && ts <= warm + window) rss_base = std::max(rss_base, kib);
-    if (ts >= duration_s - window) rss_end = std::max(rss_end, kib);
+    if (ts >= warm_s && ts <= warm_s + window_s) rss_base = std::max(rss_base, kib);
+    if (ts >= duration_s - window_s) rss_end = std::max(rss_end, kib);
     rss_max = std::max(rss_max, kib);
   }
-  const long long growth_kib = rss_base >= 0 && rss_end >= 0 ? rss_end - rss_base : 0;
+  const bool rss_measured = rss_base >= 0 && rss_end >= 0;
+  const long long growth_kib = rss_measured ? rss_end - rss_base : 0;
   std::vector<std::uint32_t> p99 = obs_.tick_p99_us;
   const std::uint32_t p99_max = p99.empty() ? 0 : *std::max_element(p99.begin(), p99.end());
   const std::uint32_t p99_med = core::percentile_in_place(p99.data(), p99.size(), 50);
 
+  if (!aborted.empty()) std::printf("\nABORTED at %.1f s: %s\n", duration_s, aborted.c_str());
   std::printf("\n== soak: %.0f s, %zu faults, %zu episodes\n", duration_s, faults_.size(), episode_starts_s_.size());
-  std::printf("chunks: published %llu (pointactd's count), received %llu, lost %lld; %llu with motion; seq %s\n",
+  std::printf("chunks: written by pointactd %llu, received %llu, lost %lld; %llu with motion; seq %s\n",
               static_cast<unsigned long long>(published), static_cast<unsigned long long>(obs_.received), lost,
               static_cast<unsigned long long>(obs_.motion), obs_.seq_increasing ? "increasing" : "NOT increasing");
-  std::printf(
-      "pointactd resident memory: %.2f MiB after warm-up, %.2f MiB at the end, max %.2f MiB: growth %+lld KiB "
-      "(bound %.0f KiB)\n",
-      static_cast<double>(rss_base) / 1024, static_cast<double>(rss_end) / 1024, static_cast<double>(rss_max) / 1024,
-      growth_kib, opt_.rss_growth_kib);
   for (const Observer::SeqAnomaly& a : obs_.seq_anomalies) {
     std::printf("  chunk seq %llu after %llu at %.2f s\n", static_cast<unsigned long long>(a.seq),
                 static_cast<unsigned long long>(a.after), a.t_s);
   }
+  std::printf(
+      "pointactd resident memory (peaks of %.0f s windows): %.2f MiB after warm-up (%.0f s), %.2f MiB at the end, "
+      "max %.2f MiB: growth %+lld KiB (bound %.0f KiB)\n",
+      window_s, static_cast<double>(rss_base) / 1024, warm_s, static_cast<double>(rss_end) / 1024,
+      static_cast<double>(rss_max) / 1024, growth_kib, opt_.rss_growth_kib);
   std::printf("tick p99 (pointactd's health, %llu samples): median %u us, max %u us; pointactd CPU %.1f s\n",
               static_cast<unsigned long long>(obs_.health_samples), p99_med, p99_max, s_.pointactd.cpu_s);
   std::printf(
-      "arm-side executor: %llu chunks followed, %llu refused, %llu stops, %llu restarts (the simulated arm "
-      "follows the scripted servo, not these setpoints)\n",
+      "arm-side executor: %llu chunks followed, %llu refused, %llu stops, %llu restarts (the simulated arm follows "
+      "the scripted servo, not these setpoints)\n",
       static_cast<unsigned long long>(arm_accepted_), static_cast<unsigned long long>(arm_refused_),
       static_cast<unsigned long long>(arm_stops_), static_cast<unsigned long long>(arm_restarts_));
   std::printf(
-      "faults: %d not followed by motion or a health sample without an input problem before the next; slowest "
-      "recovery %.2f s\n",
-      unrecovered, worst_recovery_s);
+      "faults: %d did not land, %d not recovered from (%.1f s of health naming no input problem) before "
+      "the next; slowest recovery %.2f s\n",
+      not_landed, unrecovered, kRecoveredFor_s, worst_recovery_s);
+  for (const FaultEvent& f : faults_) {
+    if (!f.landed || f.recovered_s < 0) {
+      std::printf("  %-18s at %7.2f s: %s, %s; %s\n", kFaults[f.kind].name, f.start_s,
+                  f.landed ? "landed" : "DID NOT LAND", f.recovered_s >= 0 ? "recovered" : "NOT RECOVERED",
+                  f.evidence.c_str());
+    }
+  }
   std::printf("holds: %zu, %llu health samples holding without a reason\n", obs_.holds.size(),
               static_cast<unsigned long long>(obs_.holds_without_reason));
   for (const auto& [cause, n] : by_cause) {
@@ -565,6 +701,7 @@ int Soak::report(double duration_s, bool died, const std::string& died_log) {
   core::JsonWriter j;
   j.begin_object();
   j.str("machine", RigSession::machine_description());
+  j.str("aborted", aborted);
   j.num("duration_s", duration_s).num("fault_every_s", opt_.fault_every_s).num("episode_s", opt_.episode_s);
   j.begin_object("chunks")
       .integer("published", static_cast<long long>(published))
@@ -580,7 +717,7 @@ int Soak::report(double duration_s, bool died, const std::string& died_log) {
       .integer("growth", growth_kib)
       .num("bound", opt_.rss_growth_kib);
   j.begin_array("series");
-  for (const auto& [ts, kib] : rss_) j.begin_array().num(nullptr, ts).integer(nullptr, kib).end_array();
+  for (const auto& [ts, kib] : rss_kib_) j.begin_array().num(nullptr, ts).integer(nullptr, kib).end_array();
   j.end_array().end_object();
   j.begin_object("tick_p99_us").integer("median", p99_med).integer("max", p99_max).end_object();
   j.num("pointactd_cpu_s", s_.pointactd.cpu_s);
@@ -608,6 +745,8 @@ int Soak::report(double duration_s, bool died, const std::string& died_log) {
         .str("name", kFaults[f.kind].name)
         .num("start_s", f.start_s)
         .num("end_s", f.end_s)
+        .boolean("landed", f.landed)
+        .str("evidence", f.evidence)
         .num("recovered_after_s", f.recovered_s >= 0 ? f.recovered_s : NAN)
         .end_object();
   }
@@ -623,22 +762,26 @@ int Soak::report(double duration_s, bool died, const std::string& died_log) {
     return 1;
   }
   std::printf("wrote %s; pointactd's log %s/pointactd.log\n", path.c_str(), opt_.session.out.c_str());
-  if (!opt_.check) return died ? 1 : 0;
+  if (!died_log.empty()) std::printf("pointactd's log:\n%s\n", died_log.c_str());
+  if (!aborted.empty()) return 1;  // a soak cut short proves nothing, --check or not
+  if (!opt_.check) return 0;
   std::vector<std::string> fails;
-  if (died) fails.push_back("pointactd died:\n" + died_log);
   if (published == 0 || obs_.motion == 0) fails.push_back("no chunks with motion flowed");
-  if (lost != 0) fails.push_back(std::to_string(lost) + " chunks published by pointactd never arrived");
+  if (lost != 0) fails.push_back(std::to_string(lost) + " chunks written by pointactd never arrived");
   if (!obs_.seq_increasing) fails.push_back("chunk seq did not increase");
   if (obs_.holds_without_reason != 0) fails.push_back("a hold without a reason");
-  if (rss_base < 0 || static_cast<double>(growth_kib) > opt_.rss_growth_kib) {
-    fails.push_back("pointactd's resident memory grew " + std::to_string(growth_kib) + " KiB after warm-up");
+  if (!rss_measured || static_cast<double>(growth_kib) > opt_.rss_growth_kib) {
+    fails.push_back(rss_measured
+                        ? "pointactd's resident memory grew " + std::to_string(growth_kib) + " KiB after warm-up"
+                        : "pointactd's resident memory was not measured after warm-up and at the end");
   }
+  if (not_landed != 0) fails.push_back(std::to_string(not_landed) + " faults did not land");
   if (unrecovered != 0) fails.push_back(std::to_string(unrecovered) + " faults pointactd did not recover from");
   for (const std::string& f : fails) std::printf("CHECK FAILED: %s\n", f.c_str());
   if (!fails.empty()) return 1;
   std::printf(
-      "checks passed: no chunk lost, every hold had a reason, memory within the bound, recovery from every "
-      "fault\n");
+      "checks passed: no chunk lost, every hold had a reason, memory within the bound, every fault landed and "
+      "pointactd recovered from each\n");
   return 0;
 }
 
@@ -648,29 +791,32 @@ int soak_main(const std::vector<std::string>& args) {
   SoakOptions o;
   const char* tool = "pointact-rig soak";
   for (std::size_t i = 0; i < args.size(); ++i) {
-    auto value = [&]() -> std::string {
-      if (i + 1 >= args.size()) {
-        std::fprintf(stderr, "%s: %s needs a value\n", tool, args[i].c_str());
-        std::exit(2);
-      }
-      return args[++i];
-    };
-    if (args[i] == "--minutes") {
-      o.duration_s = 60 * core::number_arg(tool, "--minutes", value(), 0.1, 7 * 24 * 60);
-    } else if (args[i] == "--seconds") {
-      o.duration_s = core::number_arg(tool, "--seconds", value(), 5, 7 * 24 * 3600);
-    } else if (args[i] == "--fault-every") {
-      o.fault_every_s = core::number_arg(tool, "--fault-every", value(), 2, 3600);
-    } else if (args[i] == "--episode-s") {
-      o.episode_s = core::number_arg(tool, "--episode-s", value(), 5, 3600);
-    } else if (args[i] == "--warmup-s") {
-      o.warmup_s = core::number_arg(tool, "--warmup-s", value(), 0, 3600);
-    } else if (args[i] == "--rss-growth-kib") {
-      o.rss_growth_kib = core::number_arg(tool, "--rss-growth-kib", value(), 0, 1e9);
-    } else if (args[i] == "--check") {
+    const std::string& a = args[i];
+    const bool takes_number = a == "--minutes" || a == "--seconds" || a == "--fault-every" || a == "--episode-s" ||
+                              a == "--warmup-s" || a == "--rss-growth-kib";
+    if (a == "--check") {
       o.check = true;
-    } else if (!parse_session_option(tool, args, &i, &o.session)) {
-      return 2;
+      continue;
+    }
+    if (!takes_number) {
+      if (!parse_session_option(tool, args, &i, &o.session)) return 2;
+      continue;
+    }
+    const std::string* v = option_value(tool, args, &i);
+    if (v == nullptr) return 2;
+    if (a == "--minutes") {
+      o.duration_s = 60 * core::number_arg(tool, "--minutes", *v, 0.1, 7 * 24 * 60);
+    } else if (a == "--seconds") {
+      o.duration_s = core::number_arg(tool, "--seconds", *v, 5, 7 * 24 * 3600);
+    } else if (a == "--fault-every") {
+      // The longest fault lasts 1.5 s; recovery needs 0.5 s of clean input and some slack.
+      o.fault_every_s = core::number_arg(tool, "--fault-every", *v, 3, 3600);
+    } else if (a == "--episode-s") {
+      o.episode_s = core::number_arg(tool, "--episode-s", *v, 5, 3600);
+    } else if (a == "--warmup-s") {
+      o.warmup_s = core::number_arg(tool, "--warmup-s", *v, 0, 3600);
+    } else {
+      o.rss_growth_kib = core::number_arg(tool, "--rss-growth-kib", *v, 0, 1e9);
     }
   }
   if (!finish_session_options(tool, &o.session)) return 2;

@@ -36,7 +36,7 @@ Status Endpoint::create(dds_entity_t pp, const dds_topic_descriptor_t* desc, con
 bool Endpoint::take(void* sample, std::int64_t* source_stamp_ns) {
   void* buf[1] = {sample};
   dds_sample_info_t info;
-  // KEEP_LAST 1: at most one sample waits; a take returns 0 when nothing new arrived. Only samples
+  // KEEP_LAST 1 (a monitor: up to its depth, oldest first): a take returns 0 when nothing new arrived. Only samples
   // with valid data are taken: an "instance has no writers" notification (a peer left) would
   // otherwise overwrite the caller's last good sample with an empty one.
   const dds_return_t n = dds_take_mask(entity_, buf, &info, 1, 1, kTakeMask);

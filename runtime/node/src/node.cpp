@@ -331,6 +331,7 @@ void Node::Impl::control_loop(const std::atomic<bool>* stop) {
   // Shutting down: leave a hold as the arm's newest command.
   to_msg(pipe->shutdown_hold(), core::now_ns(), &chunk_out.back());
   chunk_out.publish();
+  stats.chunks.fetch_add(1, std::memory_order_relaxed);
 }
 
 int Node::run(const std::atomic<bool>* stop) {

@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <memory>
 #include <thread>
+#include <vector>
 
 #include "pointact/dds/endpoint.h"
 #include "pointact/dds/loopback_confine.h"
@@ -53,6 +54,37 @@ TEST(DdsTyped, AWrittenSampleIsTakenOnItsTraitsTopicAndTheWaitSetSeesIt) {
   EXPECT_EQ(in.tcp_position_m[2], 0.3);
   EXPECT_EQ(in.flags, msgs::kRobotFlagEstop);
   EXPECT_FALSE(r.take(&in)) << "keep-last 1: nothing new";
+}
+
+// A monitor (the soak's observer) must see every sample even when it takes late; pointact's own
+// readers keep only the newest. Grounding: reliable and volatile, and no other test of this domain uses it.
+TEST(DdsTyped, AMonitorKeepsEverySampleOldestFirstWhileAPlainReaderKeepsTheNewest) {
+  Participant pp;
+  ASSERT_NO_FATAL_FAILURE(loopback(kDomain, &pp));
+  Writer<msgs::Grounding> w;
+  Reader<msgs::Grounding> plain, monitor;
+  ASSERT_TRUE(w.create(pp.handle()).is_ok());
+  ASSERT_TRUE(plain.create(pp.handle()).is_ok());
+  ASSERT_TRUE(monitor.create_monitor(pp.handle(), 8).is_ok());
+  for (int i = 0; i < 200 && (plain.matched_writers() == 0 || monitor.matched_writers() == 0); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  ASSERT_GT(monitor.matched_writers(), 0);
+  auto g = std::make_unique<msgs::Grounding>();
+  for (std::uint64_t e = 1; e <= 5; ++e) {  // written before either reader takes anything
+    g->episode_id = e;
+    ASSERT_TRUE(w.write(*g).is_ok());
+  }
+  std::vector<std::uint64_t> seen;
+  for (int i = 0; i < 100 && seen.size() < 5; ++i) {
+    while (monitor.take(g.get())) seen.push_back(g->episode_id);
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  EXPECT_EQ(seen, (std::vector<std::uint64_t>{1, 2, 3, 4, 5}));
+  EXPECT_FALSE(monitor.take(g.get())) << "nothing more";
+  ASSERT_TRUE(plain.take(g.get()));
+  EXPECT_EQ(g->episode_id, 5u) << "keep-last 1: the newest";
+  EXPECT_FALSE(plain.take(g.get()));
 }
 
 // Cyclone 0.10 binds receive sockets to 0.0.0.0 even with NetworkInterface lo; the loopback profile

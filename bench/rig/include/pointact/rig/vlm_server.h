@@ -60,6 +60,8 @@ class VlmServer {
   std::string url() const;  ///< http://127.0.0.1:PORT/v1/chat/completions
   /// Faults applied to the next requests, one each, in order.
   void push_fault(VlmFault f);
+  /// Faults pushed but not yet applied to a request.
+  int pending_faults() const;
   int chat_requests() const { return chat_requests_.load(); }
   /// Requests whose client hung up while the server was still thinking (kLatency): cancelled ones.
   int hangups() const { return hangups_.load(); }

@@ -61,7 +61,8 @@ class Reader {
     return ep_.create(participant, TopicTraits<T>::descriptor(), TopicTraits<T>::kName, TopicTraits<T>::kKind, false,
                       {}, history_depth);
   }
-  /// Takes the newest unread sample into *sample (preallocated); true if there was one. *source_stamp_ns
+  /// Takes an unread sample into *sample (preallocated): the newest, with KEEP_LAST 1; a monitor's oldest
+  /// first. True if there was one. *source_stamp_ns
   /// (optional) receives the writer's source timestamp.
   bool take(T* sample, std::int64_t* source_stamp_ns = nullptr) { return ep_.take(sample, source_stamp_ns); }
   /// Number of writers currently matched (liveliness): lets a test or log see a peer come and go.
