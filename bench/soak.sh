@@ -5,7 +5,7 @@
 # Reports chunks published / received / lost, pointactd's resident memory over time, tick p99 and every
 # hold with its reasons and cause; exit 1 if a chunk was lost, a hold had no reason, memory grew beyond
 # the bound after warm-up, a fault did not land or pointactd did not recover from it before the next one
-# (0.5 s of health naming no input problem), or pointactd died.
+# (0.5 s of health naming none of the reasons the fault causes), or pointactd died.
 #   bench/soak.sh --minutes N [--build-dir DIR] [--out DIR] [--domain D] [-- MORE pointact-rig soak OPTIONS]
 # --build-dir: an already built tree holding firmware/pointactd, vlm/pointact-vlm, bench/rig/pointact-rig
 # and models/pointact-convert (default: build/release, built here with demo.sh's targets).

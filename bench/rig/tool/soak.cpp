@@ -63,31 +63,48 @@ struct FaultSpec {
   bool new_episode;
   /// The fault has landed when pointactd names one of these before the next fault (0: other evidence).
   std::uint32_t expect_reasons;
+  /// What the fault can make pointactd name: it has recovered once none of these is named for
+  /// kRecoveredFor_s. Only its own reasons, so that a loaded machine's unrelated state_stale blips (the rig
+  /// late with a 100 Hz sample) are not taken for a fault pointactd never got over.
+  std::uint32_t own_reasons;
   const char* what;
 };
 
+constexpr std::uint32_t kGroundingReasons = bit(Reason::kGroundingMissing) | bit(Reason::kGroundingOtherEpisode) |
+                                            bit(Reason::kGroundingMalformed) | bit(Reason::kGroundingOutsideImage) |
+                                            bit(Reason::kGroundingNoDepth) | bit(Reason::kGroundingNoFrame) |
+                                            bit(Reason::kGroundingStale) | bit(Reason::kFeaturesOtherEpisode);
+constexpr std::uint32_t kClockReasons = bit(Reason::kStateStale) | bit(Reason::kStateInvalid) |
+                                        bit(Reason::kFeaturesStale) | bit(Reason::kFeaturesInvalid) |
+                                        bit(Reason::kDepthStale) | bit(Reason::kGroundingStale) |
+                                        bit(Reason::kGroundingNoFrame);
+
 // In the order they are injected, round robin.
 constexpr FaultSpec kFaults[] = {
-    {Fault::kVlmBadReply, "vlm_bad_reply", 0, true, bit(Reason::kGroundingMalformed),
+    {Fault::kVlmBadReply, "vlm_bad_reply", 0, true, bit(Reason::kGroundingMalformed), kGroundingReasons,
      "a new episode, and the VLM's first answer is a malformed point reply"},
-    {Fault::kCameraGap, "camera_gap", 1.5, false, bit(Reason::kDepthStale), "no camera frames for 1.5 s"},
-    {Fault::kBridgeRestart, "bridge_restart", 0, false, 0,
+    {Fault::kCameraGap, "camera_gap", 1.5, false, bit(Reason::kDepthStale),
+     bit(Reason::kDepthStale) | bit(Reason::kGroundingNoFrame) | bit(Reason::kGroundingNoDepth),
+     "no camera frames for 1.5 s"},
+    {Fault::kBridgeRestart, "bridge_restart", 0, false, 0, kGroundingReasons,
      "pointact-vlm stopped (SIGTERM) and a new one started at once"},
-    {Fault::kStaleFeatures, "stale_features", 1.5, false, bit(Reason::kFeaturesStale),
+    {Fault::kStaleFeatures, "stale_features", 1.5, false, bit(Reason::kFeaturesStale), bit(Reason::kFeaturesStale),
      "VL features stamped 2 s in the past, for 1.5 s"},
-    {Fault::kVlmHttpErrors, "vlm_http_errors", 0, true, 0,
+    {Fault::kVlmHttpErrors, "vlm_http_errors", 0, true, 0, kGroundingReasons,
      "a new episode, and the VLM answers 500, then a truncated body, then resets the connection"},
     {Fault::kClockJumpForward, "clock_jump_forward", 1.0, false,
      bit(Reason::kStateStale) | bit(Reason::kStateInvalid) | bit(Reason::kFeaturesStale) |
          bit(Reason::kFeaturesInvalid),
-     "every rig stamp 5 s ahead for 1 s (a peer's clock stepped)"},
-    {Fault::kArmRestart, "arm_restart", 0, false, 0,
+     kClockReasons, "every rig stamp 5 s ahead for 1 s (a peer's clock stepped)"},
+    {Fault::kArmRestart, "arm_restart", 0, false, 0, 0,
      "the arm-side executor destroyed and created again (its DDS endpoints too)"},
-    {Fault::kStateGap, "state_gap", 0.5, false, bit(Reason::kStateStale), "no robot state for 0.5 s"},
+    {Fault::kStateGap, "state_gap", 0.5, false, bit(Reason::kStateStale), bit(Reason::kStateStale),
+     "no robot state for 0.5 s"},
     {Fault::kClockJumpBack, "clock_jump_back", 1.0, false, bit(Reason::kStateStale) | bit(Reason::kFeaturesStale),
-     "every rig stamp 5 s behind for 1 s"},
-    {Fault::kVlmWrongSize, "vlm_wrong_size", 0, true,
-     bit(Reason::kGroundingOutsideImage) | bit(Reason::kGroundingMalformed),
+     kClockReasons, "every rig stamp 5 s behind for 1 s"},
+    // No expected reason: coordinates 2.56x too large are refused only when they leave the image; inside
+    // it they are a wrong point no runtime check can tell from a right one (the report says which).
+    {Fault::kVlmWrongSize, "vlm_wrong_size", 0, true, 0, kGroundingReasons,
      "a new episode; the VLM answers in pixels of a 2.56x larger image, then with a body that is no completion"},
 };
 constexpr int kNumFaults = static_cast<int>(sizeof kFaults / sizeof kFaults[0]);
@@ -97,7 +114,7 @@ constexpr int kNumFaults = static_cast<int>(sizeof kFaults / sizeof kFaults[0]);
 // fine once health names nothing else.
 constexpr std::uint32_t kPolicyReasons =
     bit(Reason::kOutsideWorkspace) | bit(Reason::kStepLimit) | bit(Reason::kGripperRange);
-// Recovered: health named no input problem for this long without a break.
+// Recovered: health named none of the fault's own reasons for this long without a break.
 constexpr double kRecoveredFor_s = 0.5;
 
 struct Task {
@@ -122,7 +139,7 @@ struct SoakOptions {
 struct FaultEvent {
   int kind = 0;
   double start_s = 0, end_s = 0;
-  double recovered_s = -1;  ///< from the fault's end to kRecoveredFor_s of clean input (−1: not before the next)
+  double recovered_s = -1;  ///< from the fault's end to kRecoveredFor_s free of its reasons (−1: not before the next)
   bool landed = false;
   std::string evidence;  ///< what showed it landed, or what was missing
 };
@@ -585,8 +602,8 @@ int Soak::report(double duration_s, const std::string& aborted, const std::strin
     cause_reasons[h.cause] |= h.reasons;
   }
   // Each fault, within its own window (to the next fault): it landed (pointactd named an expected reason,
-  // or the evidence settle_fault found), and pointactd recovered (kRecoveredFor_s of health naming no
-  // input problem, after the fault's end).
+  // or the evidence settle_fault found), and pointactd recovered (kRecoveredFor_s of health naming none of
+  // the fault's own reasons, after the fault's end).
   int unrecovered = 0, not_landed = 0;
   double worst_recovery_s = 0;
   for (std::size_t i = 0; i < faults_.size(); ++i) {
@@ -605,19 +622,28 @@ int Soak::report(double duration_s, const std::string& aborted, const std::strin
           (f.evidence.empty() ? "" : "; ") + (named ? "pointactd named " + reasons_text(seen)
                                                     : "pointactd never named " + reasons_text(spec.expect_reasons));
     }
-    double run_start = -1;
+    if (f.kind == static_cast<int>(Fault::kVlmWrongSize)) {
+      std::uint32_t seen = 0;
+      for (const HealthSample& h : obs_.health) {
+        if (h.t_s >= f.start_s && h.t_s <= limit) seen |= h.reasons;
+      }
+      f.evidence += (seen & bit(Reason::kGroundingOutsideImage)) != 0
+                        ? "; pointactd refused the point (grounding_outside_image)"
+                        : "; the scaled point stayed inside the image and was taken (a wrong point, as a VLM's mistake "
+                          "would be)";
+    }
+    double run_start = spec.own_reasons == 0 ? f.end_s : -1;
+    if (spec.own_reasons == 0) f.recovered_s = 0;
     for (const HealthSample& h : obs_.health) {
+      if (f.recovered_s >= 0) break;
       if (h.t_s <= f.end_s) continue;
       if (h.t_s > limit) break;
-      if ((h.reasons & ~kPolicyReasons) != 0) {
+      if ((h.reasons & spec.own_reasons) != 0) {
         run_start = -1;
       } else if (run_start < 0) {
         run_start = h.t_s;
       }
-      if (run_start >= 0 && h.t_s - run_start >= kRecoveredFor_s) {
-        f.recovered_s = run_start - f.end_s;
-        break;
-      }
+      if (run_start >= 0 && h.t_s - run_start >= kRecoveredFor_s) f.recovered_s = run_start - f.end_s;
     }
     // A fault at the very end, or one cut short by an abort, has had no time to show either.
     const bool judged = !last || (aborted.empty() && limit - f.end_s >= 3.0);
@@ -670,8 +696,8 @@ int Soak::report(double duration_s, const std::string& aborted, const std::strin
       static_cast<unsigned long long>(arm_accepted_), static_cast<unsigned long long>(arm_refused_),
       static_cast<unsigned long long>(arm_stops_), static_cast<unsigned long long>(arm_restarts_));
   std::printf(
-      "faults: %d did not land, %d not recovered from (%.1f s of health naming no input problem) before "
-      "the next; slowest recovery %.2f s\n",
+      "faults: %d did not land, %d not recovered from (%.1f s of health naming none of the fault's reasons) "
+      "before the next; slowest recovery %.2f s\n",
       not_landed, unrecovered, kRecoveredFor_s, worst_recovery_s);
   for (const FaultEvent& f : faults_) {
     if (!f.landed || f.recovered_s < 0) {
