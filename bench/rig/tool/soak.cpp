@@ -261,7 +261,7 @@ class Soak {
  private:
   void start_episode(double t);
   bool inject(int kind, double t, std::string* error);
-  void settle_fault(double t);
+  void settle_fault();
   bool restart_arm(std::string* error);
   void stop_arm();
   int report(double duration_s, const std::string& aborted, const std::string& died_log);
@@ -400,12 +400,10 @@ bool Soak::inject(int kind, double t, std::string* error) {
 
 // Just before the next fault (or at the end): the evidence only the main loop can see that the last
 // fault landed. Reasons pointactd named are checked in report().
-void Soak::settle_fault(double t) {
+void Soak::settle_fault() {
   if (faults_.empty()) return;
   FaultEvent& f = faults_.back();
-  const FaultSpec& spec = kFaults[f.kind];
-  (void)t;
-  switch (spec.fault) {
+  switch (kFaults[f.kind].fault) {
     case Fault::kVlmBadReply:
     case Fault::kVlmHttpErrors:
     case Fault::kVlmWrongSize: {
@@ -499,7 +497,7 @@ int Soak::run() {
     }
     if (t >= episode_end_s_) start_episode(t);
     if (t >= next_fault_s) {
-      settle_fault(t);
+      settle_fault();
       if (!inject(next_fault, t, &err)) {
         aborted = std::string("fault ") + kFaults[next_fault].name + ": " + err;
         break;
@@ -563,7 +561,7 @@ int Soak::run() {
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
   }
-  settle_fault(t);
+  settle_fault();
   // The end: inputs stop, so pointactd holds once and then publishes nothing; after a quiet second its
   // count of chunks written is final and must equal what arrived.
   s_.end_episode();
