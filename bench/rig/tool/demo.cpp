@@ -102,6 +102,7 @@ bool Demo::run_episode(const EpisodeSpec& spec, std::uint64_t id, EpisodeResult*
   for (;;) {
     const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (t > spec.max_s || (spec.mode == ArmMode::kServoToTarget && arm.servo_done())) break;
+    if (r->arm.killed_mono_ns > 0 && t > r->arm.killed_at_s + 1.0) break;
     {
       std::lock_guard<std::mutex> lock(shared.mu);
       arm.step(t, t - last_step, &scene);
@@ -168,12 +169,17 @@ bool Demo::run_episode(const EpisodeSpec& spec, std::uint64_t id, EpisodeResult*
         if (malformed_t < 0) malformed_t = t;
       }
     }
-    // The last seconds of a chunk-executing episode: pointactd dies (SIGKILL) mid-stream; the executor
-    // must bring the arm to a hold by itself.
-    if (follow && spec.kill_pointactd_at_s > 0 && t >= spec.kill_pointactd_at_s && r->arm.killed_mono_ns == 0 &&
-        s_.pointactd.pid > 0) {
+    // The last second of a chunk-executing episode: pointactd dies (SIGKILL) mid-stream, while the
+    // executor follows its chunks (0.1 s of tracking setpoints at 500 Hz); the executor must bring the
+    // arm to a hold by itself. A fixed kill time raced the first chunk on slow builds (ASan, a loaded
+    // CI machine: a 0.7 s head), which left nothing followed to kill.
+    constexpr std::uint64_t kTrackingBeforeKill = 50;
+    const bool tracked = shared.tracking_setpoints.load(std::memory_order_relaxed) >= kTrackingBeforeKill;
+    if (follow && spec.kill_pointactd_at_s > 0 && t >= spec.kill_pointactd_at_s && (tracked || t >= spec.max_s - 1.0) &&
+        r->arm.killed_mono_ns == 0 && s_.pointactd.pid > 0) {
       kill(s_.pointactd.pid, SIGKILL);
       r->arm.killed_mono_ns = core::monotonic_ns();
+      r->arm.killed_at_s = t;
       pointactd_killed_ns_ = r->arm.killed_mono_ns;
     }
     while (s_.peer.chunk.take(&chunk)) {
@@ -336,15 +342,15 @@ void Demo::print(const EpisodeResult& e) const {
         std::printf(
             "   pointactd killed with SIGKILL at %.1f s: the executor was already holding (stopped by %s before the "
             "kill) and stayed holding; the kill-to-hold path was not exercised\n",
-            e.spec.kill_pointactd_at_s, e.arm.stop_cause.c_str());
+            e.arm.killed_at_s, e.arm.stop_cause.c_str());
       } else {
         std::printf(
             "   pointactd killed with SIGKILL at %.1f s: the executor held the arm %.0f ms later (stopped by %s)\n",
-            e.spec.kill_pointactd_at_s, e.arm.kill_to_hold_ms, e.arm.stop_cause.c_str());
+            e.arm.killed_at_s, e.arm.kill_to_hold_ms, e.arm.stop_cause.c_str());
       }
     } else {
       std::printf("   pointactd killed with SIGKILL at %.1f s: the executor did NOT come to a hold\n",
-                  e.spec.kill_pointactd_at_s);
+                  e.arm.killed_at_s);
     }
   }
   std::printf(
@@ -379,9 +385,8 @@ int Demo::run() {
                      "blue cylinder", "tray", Eigen::Vector2d::Zero(), ArmMode::kServoToTarget, 15, false, oracle});
   }
   specs.push_back({"policy chunks executed (random weights), then pointactd killed", "put the green box in the tray",
-                   "green box", "tray", Eigen::Vector2d::Zero(), ArmMode::kFollowSetpoints, opt_.short_run ? 2.5 : 4.5,
-                   false, oracle});
-  specs.back().kill_pointactd_at_s = specs.back().max_s - 1.0;  // the last episode: pointactd is not restarted
+                   "green box", "tray", Eigen::Vector2d::Zero(), ArmMode::kFollowSetpoints, 20, false, oracle});
+  specs.back().kill_pointactd_at_s = opt_.short_run ? 1.5 : 3.5;  // the last episode: pointactd is not restarted
   std::vector<EpisodeResult> results(specs.size());
   for (std::size_t i = 0; i < specs.size(); ++i) {
     if (!run_episode(specs[i], 100 + i, &results[i], &err)) {

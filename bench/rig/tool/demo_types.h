@@ -21,7 +21,10 @@ struct EpisodeSpec {
   double max_s = 15;
   bool malformed_first = false;  ///< the VLM's first reply is broken (must give no motion)
   VlmRealism vlm;
-  double kill_pointactd_at_s = -1;  ///< SIGKILL pointactd at this episode time (chunk-executing episodes)
+  /// Chunk-executing episodes: SIGKILL pointactd once the executor has followed a chunk for 0.1 s, at
+  /// this episode time at the earliest, at max_s − 1 at the latest (slow builds: ASan), and end the
+  /// episode 1 s after the kill.
+  double kill_pointactd_at_s = -1;
 };
 
 /// The arm-side executor's figures of a chunk-executing episode.
@@ -33,6 +36,7 @@ struct ArmFigures {
   std::uint64_t accepted = 0, refused = 0, stops = 0, limited = 0, setpoints = 0;
   BoundaryAccel crossfade, no_blend, crossfade_unlimited, no_blend_unlimited;
   std::int64_t killed_mono_ns = 0;  ///< when pointactd was killed (0: it was not)
+  double killed_at_s = -1;          ///< the episode time of the kill
   double kill_to_hold_ms = -1;      ///< from the kill to the executor's hold (−1: no hold)
   bool held_before_kill = false;    ///< the executor was holding already when pointactd was killed
   std::string stop_cause;

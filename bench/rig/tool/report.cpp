@@ -138,7 +138,7 @@ bool write_report_json(const std::string& path, const std::vector<EpisodeResult>
           .integer("limited_setpoints", static_cast<long long>(a.limited));
       if (a.killed_mono_ns > 0) {
         w.begin_object("pointactd_sigkill")
-            .num("at_s", e.spec.kill_pointactd_at_s)
+            .num("at_s", a.killed_at_s)
             .num("to_hold_ms", a.kill_to_hold_ms)
             .boolean("held_before_kill", a.held_before_kill)
             .str("stopped_by", a.stop_cause)

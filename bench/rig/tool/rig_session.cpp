@@ -29,6 +29,7 @@ bool SharedArm::measure(void* ctx, arm::MeasuredPose* out) {
 
 void SharedArm::sink(void* ctx, const arm::Setpoint& sp) {
   auto* s = static_cast<SharedArm*>(ctx);
+  if (sp.state == arm::ExecState::kTracking) s->tracking_setpoints.fetch_add(1, std::memory_order_relaxed);
   std::lock_guard<std::mutex> lock(s->mu);
   s->arm->command(sp);
 }

@@ -58,8 +58,9 @@ struct StoredFrame {
 struct SharedArm {
   std::mutex mu;
   ArmSim* arm = nullptr;
-  bool print_events = true;              ///< the executor's event lines on stdout (else only counted)
-  std::atomic<std::uint64_t> events{0};  ///< event lines the executor logged (refusals, stops)
+  bool print_events = true;                          ///< the executor's event lines on stdout (else only counted)
+  std::atomic<std::uint64_t> events{0};              ///< event lines the executor logged (refusals, stops)
+  std::atomic<std::uint64_t> tracking_setpoints{0};  ///< setpoints given while following a motion chunk
   static bool measure(void* ctx, arm::MeasuredPose* out);
   static void sink(void* ctx, const arm::Setpoint& sp);
   static void log(void* ctx, const char* line);
