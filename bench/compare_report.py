@@ -3,10 +3,12 @@
 markdown summary, side by side per (horizon, threads), and checks the issue's targets (printed, never
 asserted: a miss is reported with the ratio reached).
 
-  /usr/bin/python3 bench/compare_report.py RESULTS_DIR   (reads head.json, pipeline.json, memory.json, peer*.json)
+  /usr/bin/python3 bench/compare_report.py RESULTS_DIR   (reads head.json or head-rR.json, pipeline.json,
+                                                         memory.json, peer*.json)
 """
 import json
 import os
+import re
 import sys
 
 
@@ -15,20 +17,94 @@ def load(d, name):
     return json.load(open(p)) if os.path.exists(p) else None
 
 
+def median(v):
+    v = sorted(v)
+    n = len(v)
+    return v[n // 2] if n % 2 else 0.5 * (v[n // 2 - 1] + v[n // 2])
+
+
+def merge_rounds(reports, key, list_name):
+    """One row per key over the rounds: p50 = the median of the rounds' p50s, with their min and max (the
+    rounds' other percentiles are not merged and are left out)."""
+    groups = {}
+    for rep in reports:
+        for r in rep[list_name]:
+            groups.setdefault(key(r), []).append(r)
+    rows = []
+    for k, rs in groups.items():
+        ok = [r for r in rs if "p50_ms" in r]
+        if not ok:
+            rows.append(dict(rs[0]))
+            continue
+        row = {n: v for n, v in ok[0].items() if n not in ("p90_ms", "p99_ms", "min_ms", "max_ms", "mean_ms")}
+        p50s = [r["p50_ms"] for r in ok]
+        row.update(p50_ms=median(p50s), p50_ms_rounds=p50s, p50_ms_min=min(p50s), p50_ms_max=max(p50s),
+                   rounds=len(ok))
+        rows.append(row)
+    return rows
+
+
+def set_floor(row, machine):
+    """The floor of a merged pointact row from the merged machine figures, as pointact-bench computes it."""
+    m = next(p for p in machine["per_threads"] if p["threads"] == row["threads"])
+    i8, f32, bw = m["int8_peak_gmacs"], m["fp32_peak_gmacs"], m["dram_read_gbs"]
+    nan = float("nan")
+    compute = ((row["int8_gmac"] * 1e3 / i8 if i8 > 0 else nan) if row["int8_gmac"] > 0 else 0.0) + \
+              ((row["fp32_gmac"] * 1e3 / f32 if f32 > 0 else nan) if row["fp32_gmac"] > 0 else 0.0)
+    memory = row["weight_gb_streamed"] * 1e3 / bw
+    floor = max(compute, memory) if compute == compute else None
+    row.update(floor_compute_ms=compute if compute == compute else None, floor_memory_ms=memory, floor_ms=floor,
+               bound="compute" if floor is not None and compute >= memory else ("memory" if floor else "undefined"),
+               ratio_to_floor=row["p50_ms"] / floor if floor else None)
+
+
+def merge_machines(machines):
+    """The best figure of every probe of every round, per thread count, with every DRAM probe listed."""
+    m = dict(machines[0])
+    per = {}
+    for mm in machines:
+        for p in mm["per_threads"]:
+            q = per.setdefault(p["threads"], dict(p, dram_read_gbs_probes=[]))
+            for k in ("int8_peak_gmacs", "fp32_peak_gmacs"):
+                q[k] = max(q[k], p[k])
+            if p["dram_read_gbs"] >= q["dram_read_gbs"]:
+                q["dram_read_gbs"], q["dram_read_method"] = p["dram_read_gbs"], p.get("dram_read_method", "")
+            q["dram_read_gbs_probes"] += p.get("dram_read_gbs_probes", [p["dram_read_gbs"]])
+    m["per_threads"] = [per[t] for t in sorted(per)]
+    return m
+
+
 def main():
     d = sys.argv[1]
-    head, pipe, mem = (load(d, n) for n in ("head.json", "pipeline.json", "memory.json"))
-    # The peer runs once per thread count (peer-t1.json, peer-t2.json): merged into one report here.
-    peer = None
-    for name in sorted(f for f in os.listdir(d) if f.startswith("peer") and f.endswith(".json")):
-        part = load(d, name)
-        if peer is None:
-            peer = part
-        else:
-            peer["peer"] += part["peer"]
-    if head is None:
-        print("compare_report: %s/head.json missing" % d, file=sys.stderr)
+    # In round order (head-r2 before head-r10), then the rest.
+    num = lambda f: int(re.match(r"[a-z]+-r(\d+)", f).group(1)) if re.match(r"[a-z]+-r\d+", f) else 0
+    files = sorted(os.listdir(d), key=lambda f: (num(f), f))
+    pipe, mem = (load(d, n) for n in ("pipeline.json", "memory.json"))
+    # Round R of bench/compare.sh wrote head-rR.json and peer-rR-tT.json (one peer process per thread
+    # count); a single pointact-bench run writes head.json.
+    heads = [load(d, f) for f in files if f.startswith("head") and f.endswith(".json")]
+    peers = [load(d, f) for f in files if f.startswith("peer") and f.endswith(".json")]
+    if not heads:
+        print("compare_report: no head.json or head-rR.json in %s" % d, file=sys.stderr)
         return 1
+    head = dict(heads[0], machine=merge_machines([h["machine"] for h in heads]),
+                head=merge_rounds(heads, lambda r: (r["horizon"], r["precision"], r["threads"], r["kv_cache"]), "head"),
+                rounds=len(heads))
+    # Each round probed the machine: every floor uses the best figures of all of them (the lowest floor).
+    for r in head["head"]:
+        set_floor(r, head["machine"])
+    peer = None
+    if peers:
+        # The metadata of a run with the environment's BLAS settings (not the -blas-auto rerun), and every
+        # BLAS setting the peer ran with.
+        main_peer = next((p for f, p in zip([f for f in files if f.startswith("peer") and f.endswith(".json")], peers)
+                          if not f.endswith("-blas-auto.json")), peers[0])
+        blas = []
+        for p in peers:
+            if p.get("blas") not in blas:
+                blas.append(p.get("blas"))
+        peer = dict(main_peer, blas="; ".join(b for b in blas if b), peer=merge_rounds(
+            peers, lambda r: (r["horizon"], r["precision"], r.get("threads")), "peer"))
     m = head["machine"]
     rows = []
     key = lambda r: (r["horizon"], r["threads"])
@@ -41,10 +117,10 @@ def main():
             return None
 
         def pt(prefix):
-            for r in peer_rows:
-                if key(r) == (h, t) and r["precision"].startswith(prefix):
-                    return r
-            return None
+            # The peer at its best: the fastest of every engine, setting and thread count up to t it tried
+            # for this precision (PyTorch's fp32 can be slower on 2 threads than on 1).
+            tried = [r for r in peer_rows if r["horizon"] == h and r["threads"] <= t and r["precision"].startswith(prefix)]
+            return min(tried, key=lambda r: r["p50_ms"]) if tried else None
 
         row = dict(horizon=h, threads=t)
         for prec in ("int8", "fp32"):
@@ -54,10 +130,11 @@ def main():
                     row["pointact_%s_%s_p50_ms" % (prec, kv)] = r["p50_ms"]
                     row["floor_%s_%s_ms" % (prec, kv)] = r["floor_ms"]
                     row["ratio_to_floor_%s_%s" % (prec, kv)] = r["ratio_to_floor"]
-        for prefix, name in (("fp32", "torch_fp32_eager"), ("int8", "torch_int8_dynamic")):
+        for prefix, name in (("fp32", "torch_fp32_best"), ("int8", "torch_int8_best")):
             r = pt(prefix)
             if r:
                 row[name + "_p50_ms"] = r["p50_ms"]
+                row[name + "_config"] = "%s, %d thread%s" % (r["precision"], r["threads"], "s" if r["threads"] > 1 else "")
                 if "pointact_int8_cold_p50_ms" in row:
                     # Same work: the peer computes the cross-attention K/V once per call, as pointact's cold case.
                     row["speedup_pointact_int8_vs_" + name] = r["p50_ms"] / row["pointact_int8_cold_p50_ms"]
@@ -73,14 +150,21 @@ def main():
     if t16:
         for kv in ("cold", "warm"):
             v = t16.get("ratio_to_floor_int8_%s" % kv)
-            target("H16 int8 2 threads, K/V %s: latency <= 2x floor" % kv, v, v is not None and v <= 2.0,
+            target("H16 int8 2 threads, K/V %s: latency <= 1.5x floor" % kv, v, v is not None and v <= 1.5,
                    "measured / floor = %.2f" % v if v is not None else "not measured")
-        v = t16.get("speedup_pointact_int8_vs_torch_fp32_eager")
-        target("H16 int8 2 threads: >= 5x faster than PyTorch fp32 eager", v, v is not None and v >= 5.0,
-               "%.1fx" % v if v is not None else "peer not run")
-        v = t16.get("speedup_pointact_int8_vs_torch_int8_dynamic")
-        target("H16 int8 2 threads: faster than PyTorch dynamic int8", v, v is not None and v > 1.0,
-               "%.1fx" % v if v is not None else "peer int8 not run")
+    t16_1 = next((r for r in rows if r["horizon"] == 16 and r["threads"] == 1), None)
+    if t16_1:
+        for kv in ("cold", "warm"):
+            v = t16_1.get("ratio_to_floor_int8_%s" % kv)
+            target("H16 int8 1 thread, K/V %s: latency <= 1.4x floor" % kv, v, v is not None and v <= 1.4,
+                   "measured / floor = %.2f" % v if v is not None else "not measured")
+    if t16:
+        v = t16.get("speedup_pointact_int8_vs_torch_fp32_best")
+        target("H16 int8 2 threads: >= 5x faster than the fastest PyTorch fp32", v, v is not None and v >= 5.0,
+               "%.1fx (vs %s)" % (v, t16["torch_fp32_best_config"]) if v is not None else "peer not run")
+        v = t16.get("speedup_pointact_int8_vs_torch_int8_best")
+        target("H16 int8 2 threads: >= 5x faster than the fastest PyTorch int8", v, v is not None and v >= 5.0,
+               "%.1fx (vs %s)" % (v, t16["torch_int8_best_config"]) if v is not None else "peer int8 not run")
     if pipe:
         sp = [p for p in pipe["pipeline"] if p["horizon"] == 16 and p["precision"] == "int8" and p["threads"] == 2]
         v = sp[0]["spatial_path_us"]["p50"] if sp else None
@@ -94,25 +178,56 @@ def main():
 
     per = {p["threads"]: p for p in m["per_threads"]}
     md = ["Machine: %s, %d CPUs, ISA %s; %s." % (m["cpu"], m["cpus"], m["isa"], "; ".join(
-        "%d thread(s): int8 peak %.0f GMAC/s, fp32 peak %.0f GMAC/s, DRAM read %.1f GB/s" % (
-            t, p["int8_peak_gmacs"], p["fp32_peak_gmacs"], p["dram_read_gbs"]) for t, p in sorted(per.items()))), ""]
+        "%d thread(s): int8 peak %.0f GMAC/s, fp32 peak %.0f GMAC/s, DRAM read %.1f GB/s (%s; every probe: %s)" % (
+            t, p["int8_peak_gmacs"], p["fp32_peak_gmacs"], p["dram_read_gbs"], p.get("dram_read_method") or "?",
+            ", ".join("%.1f" % g for g in p.get("dram_read_gbs_probes", []))) for t, p in sorted(per.items()))), ""]
     if peer:
-        md.append("PyTorch %s, BLAS %s, quantised engine %s, K/V %s." % (
-            peer["torch_version"], peer.get("blas", "?"), peer.get("quantized_engine"), peer["kv_cache"]))
+        md.append("PyTorch %s, BLAS %s, quantised engines tried: %s, K/V %s. The PyTorch columns are its fastest "
+                  "configuration for that row (named under the table; every configuration in the next table)." % (
+                      peer["torch_version"], peer.get("blas", "?"), ", ".join(peer.get("quantized_engines", [])) or "none",
+                      peer["kv_cache"]))
         md.append("")
     f = lambda r, k, fmt="%.0f": (fmt % r[k]) if r.get(k) is not None else "–"
     md.append("| H | threads | pointact int8 cold / warm ms | floor int8 cold / warm ms | measured / floor | pointact fp32 "
-              "cold / warm ms | PyTorch fp32 ms | PyTorch int8 ms | int8 speedup vs PyTorch fp32 / int8 |")
+              "cold / warm ms | fastest PyTorch fp32 ms | fastest PyTorch int8 ms | int8 speedup vs fastest PyTorch fp32 / int8 |")
     md.append("|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         md.append("| %d | %d | %s / %s | %s / %s | %s / %s | %s / %s | %s | %s | %s / %s |" % (
             r["horizon"], r["threads"], f(r, "pointact_int8_cold_p50_ms"), f(r, "pointact_int8_warm_p50_ms"),
             f(r, "floor_int8_cold_ms"), f(r, "floor_int8_warm_ms"), f(r, "ratio_to_floor_int8_cold", "%.2f"),
             f(r, "ratio_to_floor_int8_warm", "%.2f"), f(r, "pointact_fp32_cold_p50_ms"), f(r, "pointact_fp32_warm_p50_ms"),
-            f(r, "torch_fp32_eager_p50_ms"), f(r, "torch_int8_dynamic_p50_ms"),
-            f(r, "speedup_pointact_int8_vs_torch_fp32_eager", "%.1fx"),
-            f(r, "speedup_pointact_int8_vs_torch_int8_dynamic", "%.1fx")))
+            f(r, "torch_fp32_best_p50_ms"), f(r, "torch_int8_best_p50_ms"),
+            f(r, "speedup_pointact_int8_vs_torch_fp32_best", "%.1fx"),
+            f(r, "speedup_pointact_int8_vs_torch_int8_best", "%.1fx")))
     md.append("")
+    if head["rounds"] > 1:
+        md.append("%s %d rounds; each figure is the median of the rounds' p50s (min / max over the rounds below); "
+                  "each floor uses the best probe of all rounds." % (
+                      "pointact and the PyTorch peer ran interleaved (A B A B ...)," if peer else "pointact ran",
+                      head["rounds"]))
+        md.append("")
+    md.append("| pointact | H | threads | K/V | p50 ms (median) | min / max over rounds | floor ms | measured / floor |")
+    md.append("|---|---|---|---|---|---|---|---|")
+    for r in sorted(head["head"], key=lambda r: (r["horizon"], r["precision"], r["threads"], r["kv_cache"])):
+        md.append("| %s | %d | %d | %s | %.1f | %.1f / %.1f | %s | %s |" % (
+            r["precision"], r["horizon"], r["threads"], r["kv_cache"], r["p50_ms"], r.get("p50_ms_min", r["p50_ms"]),
+            r.get("p50_ms_max", r["p50_ms"]), f(r, "floor_ms", "%.1f"), f(r, "ratio_to_floor", "%.2f")))
+    md.append("")
+    if peer:
+        md.append("Fastest PyTorch configuration per row: " + "; ".join(
+            "H %d %dt: fp32 %s, int8 %s" % (r["horizon"], r["threads"], r.get("torch_fp32_best_config", "–"),
+                                            r.get("torch_int8_best_config", "–")) for r in rows) + ".")
+        md.append("")
+        md.append("| PyTorch configuration | H | threads | p50 ms (median) | min / max over rounds | chunks per round |")
+        md.append("|---|---|---|---|---|---|")
+        for r in sorted(peer["peer"], key=lambda r: (r["horizon"], r.get("threads") or 0, r["precision"])):
+            if "p50_ms" in r:
+                md.append("| %s | %d | %d | %.0f | %.0f / %.0f | %d |" % (
+                    r["precision"], r["horizon"], r["threads"], r["p50_ms"], r["p50_ms_min"], r["p50_ms_max"],
+                    r["chunks"]))
+            else:
+                md.append("| %s | %d | – | not run: %s | | |" % (r["precision"], r["horizon"], r["skipped"]))
+        md.append("")
     if peer_rows:
         errs = ["H %d %s %dt: pointact %s" % (r["horizon"], r["precision"], r["threads"], ", ".join(
             "%s %.1e" % (k.replace("rel_error_pointact_", "").replace("_vs_this", ""), v)

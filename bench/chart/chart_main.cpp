@@ -1,6 +1,6 @@
 // pointact-bench-chart: draws bench/compare.sh's comparison (compare.json) as a PNG bar chart, one group
-// per (horizon, threads): pointact int8 (cold / warm K/V), its floor, pointact fp32, PyTorch fp32 eager
-// and PyTorch dynamic int8, on a log scale so a 10x gap and a 10 % gap both stay readable.
+// per (horizon, threads): pointact int8 (cold / warm K/V), its floor, pointact fp32, and PyTorch's fastest
+// fp32 and int8 configurations, on a log scale so a 10x gap and a 10 % gap both stay readable.
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -25,8 +25,8 @@ const Series kSeries[] = {
     {"pointact_int8_warm_p50_ms", "pointact int8 (K/V warm)", {120, 200, 90}},
     {"floor_int8_cold_ms", "floor int8 (cold)", {150, 150, 150}},
     {"pointact_fp32_cold_p50_ms", "pointact fp32 (cold)", {200, 130, 40}},
-    {"torch_fp32_eager_p50_ms", "PyTorch fp32 eager", {40, 40, 200}},
-    {"torch_int8_dynamic_p50_ms", "PyTorch int8 dynamic", {60, 140, 240}},
+    {"torch_fp32_best_p50_ms", "PyTorch fp32 (fastest)", {40, 40, 200}},
+    {"torch_int8_best_p50_ms", "PyTorch int8 (fastest)", {60, 140, 240}},
 };
 
 }  // namespace

@@ -203,18 +203,21 @@ int main(int argc, char** argv) {
   g_isa = choice.isa;
 
   // Machine figures, measured now, in this process.
-  double peak_gops[3] = {}, bw_gbs[3] = {};
+  double peak_gops[3] = {}, bw_gbs[3] = {}, bw_before_gbs[3] = {}, bw_after_gbs[3] = {};
+  std::string bw_method[3];
   const char* peak_instr = "";
   for (int t : kThreads) {
     kernels::ThreadPool pool(t);
     const bench::PeakResult p = bench::measure_int8_peak(g_isa, pool);
     peak_gops[t] = 2 * p.gmacs;
     peak_instr = p.instruction;
-    bw_gbs[t] = bench::measure_read_bandwidth_gbs(pool, std::size_t{1} << 30, 3);
-    std::printf("machine: %d thread(s): int8 peak %.0f GOPS (%s), DRAM read %.1f GB/s\n", t, peak_gops[t],
-                p.instruction, bw_gbs[t]);
+    const bench::ReadBandwidth bw = bench::measure_read_bandwidth(g_isa, pool, std::size_t{1} << 30, 3);
+    bw_gbs[t] = bw.gbs;
+    bw_method[t] = bw.method;
+    std::printf("machine: %d thread(s): int8 peak %.0f GOPS (%s), DRAM read %.1f GB/s (%s)\n", t, peak_gops[t],
+                p.instruction, bw_gbs[t], bw.method);
     benchmark::AddCustomContext("int8_peak_gops_" + std::to_string(t) + "t", std::to_string(peak_gops[t]));
-    benchmark::AddCustomContext("dram_read_gbs_" + std::to_string(t) + "t", std::to_string(bw_gbs[t]));
+    benchmark::AddCustomContext("dram_read_gbs_probe_before_" + std::to_string(t) + "t", std::to_string(bw_gbs[t]));
   }
   benchmark::AddCustomContext("isa", kernels::isa_name(g_isa));
   benchmark::AddCustomContext("int8_peak_instruction", peak_instr);
@@ -245,6 +248,20 @@ int main(int argc, char** argv) {
   benchmark::RunSpecifiedBenchmarks(&reporter);
   benchmark::Shutdown();
 
+  // DRAM read is the best of the probe before and after the kernels, and never below what a kernel of
+  // this run streamed (the GEMV reading 133 % of a probe that under-read is how this rule came about).
+  for (int t : kThreads) {
+    kernels::ThreadPool pool(t);
+    const bench::ReadBandwidth after = bench::measure_read_bandwidth(g_isa, pool, std::size_t{1} << 30, 3);
+    bw_before_gbs[t] = bw_gbs[t];
+    bw_after_gbs[t] = after.gbs;
+    if (after.gbs > bw_gbs[t]) bw_gbs[t] = after.gbs, bw_method[t] = std::string(after.method) + " (after)";
+    const Result g = g_results[key("pointact_wgemv_dram", 1, {6144, 1536}, t)];
+    if (g.gbps > bw_gbs[t]) bw_gbs[t] = g.gbps, bw_method[t] = "the GEMV benchmark itself";
+    std::printf("machine: %d thread(s): DRAM read %.1f GB/s before, %.1f after, used %.1f (%s)\n", t, bw_before_gbs[t],
+                bw_after_gbs[t], bw_gbs[t], bw_method[t].c_str());
+  }
+
   if (!markdown_path.empty()) {
     std::FILE* f = std::fopen(markdown_path.c_str(), "w");
     if (f == nullptr) {
@@ -253,8 +270,11 @@ int main(int argc, char** argv) {
     }
     std::fprintf(f,
                  "ISA %s. Measured in this run: int8 peak %.0f GOPS (1 thread) / %.0f GOPS (2 threads) with %s; "
-                 "DRAM read %.1f / %.1f GB/s. GOPS = 2 × MAC/s.\n\n",
-                 kernels::isa_name(g_isa), peak_gops[1], peak_gops[2], peak_instr, bw_gbs[1], bw_gbs[2]);
+                 "DRAM read %.1f / %.1f GB/s (best of four access patterns, probed before (%.1f / %.1f) and after "
+                 "(%.1f / %.1f) the kernels, never below a kernel's own: %s / %s). GOPS = 2 × MAC/s.\n\n",
+                 kernels::isa_name(g_isa), peak_gops[1], peak_gops[2], peak_instr, bw_gbs[1], bw_gbs[2],
+                 bw_before_gbs[1], bw_before_gbs[2], bw_after_gbs[1], bw_after_gbs[2], bw_method[1].c_str(),
+                 bw_method[2].c_str());
     std::fprintf(
         f,
         "| M | K | N | threads | pointact qgemm GOPS | %% of int8 peak | pointact incl. quantise | "
@@ -275,7 +295,7 @@ int main(int argc, char** argv) {
     }
     std::fprintf(f,
                  "\n| M = 1 weight-only GEMV, K × N, weights cycled through 75 MB | threads | weight GB/s | "
-                 "%% of DRAM read |\n|---|---|---|---|\n");
+                 "%% of DRAM read (at most 100 %%: the DRAM figure is never below it) |\n|---|---|---|---|\n");
     for (int t : kThreads) {
       const Result g = g_results[key("pointact_wgemv_dram", 1, {6144, 1536}, t)];
       if (g.gbps == 0) continue;

@@ -1,7 +1,10 @@
 #!/usr/bin/python3
 """The PyTorch peer of `pointact-bench head`: the same GR00T N1.6 checkpoint's action head (with the paper's
-spatial MLP), the same inputs and start noise, run in PyTorch on the CPU, eager fp32 and, where the build
-has a quantised engine, dynamic int8 (torch.ao.quantization.quantize_dynamic on every nn.Linear).
+spatial MLP), the same inputs and start noise, run in PyTorch on the CPU in every configuration the build offers, so that pointact is compared
+against the peer at its best: fp32 eager (TorchScript with --fp32-jit: measured no faster here, and
+memory-hungry), and dynamic int8 (torch.ao.quantization.quantize_dynamic on every nn.Linear) on every
+quantised engine (Debian's torch 1.13: qnnpack and onednn; fbgemm where built), eager and TorchScript
+(trace + freeze + optimize_for_inference).
 
 It is what a user would otherwise deploy: nn.Linear layers sliced to one embodiment, attention written out
 (PyTorch 1.13 has no fused SDPA), the cross-attention K/V over the VL tokens computed once per call and
@@ -9,7 +12,8 @@ reused by the four Euler steps (pointact's "cold" case: a new VL sample every ch
 shared/docs/gr00t-n1.6-action-head.md; it shares no code with pointact.
 
   /usr/bin/python3 bench/peer/gr00t_head_torch.py --checkpoint DIR [--checkpoint DIR ...] --embodiment ID
-      --io DIR [--threads 1,2] [--precision fp32,int8] [--chunks 10] [--json OUT.json]
+      --io DIR [--threads 1,2] [--precision fp32,int8] [--engines all|E,E] [--no-jit] [--fp32-jit]
+      [--chunks 10] [--json OUT.json]
 
 --io is the folder `pointact-bench head --save-io` wrote: inputs-hH.safetensors per horizon (the peer's
 inputs) and pointact-hH-PREC.safetensors (pointact's chunk, compared against the peer's fp32 chunk).
@@ -186,6 +190,52 @@ def percentile(v, p):  # nearest rank, as pointact-bench
     return v[min(len(v), max(1, math.ceil(p * len(v)))) - 1]
 
 
+ORDER = ("state", "vl", "image_mask", "attention_mask", "noise", "displacement")
+
+
+def jit_frozen(model, inputs):
+    """TorchScript: traced with these inputs, frozen (weights folded in as constants) and optimised for
+    inference, the fastest TorchScript path torch 1.13 offers on the CPU. (model, None) or (None, why)."""
+    try:
+        with torch.no_grad():
+            traced = torch.jit.trace(model, tuple(inputs[k] for k in ORDER), check_trace=False)
+            return torch.jit.optimize_for_inference(torch.jit.freeze(traced.eval())), None
+    except Exception as e:  # a peer setting that does not work here is reported, not fatal
+        return None, "%s: %s" % (type(e).__name__, str(e).splitlines()[0] if str(e) else "")
+
+
+def configurations(model, inputs, precisions, engines, jit, fp32_jit):
+    """Every way this PyTorch build can run the head: (name, engine or None, callable or None, why not)."""
+    # fp32 runs on OpenBLAS, whose kernels follow OPENBLAS_CORETYPE (bench/compare.sh runs the peer with
+    # it as the environment sets it and unset, OpenBLAS's own choice): named so that both can be told apart.
+    blas = "OpenBLAS %s" % os.environ.get("OPENBLAS_CORETYPE", "autodetected core")
+    for prec in precisions:
+        if prec == "fp32":
+            yield "fp32-eager (%s)" % blas, None, model, None
+            if fp32_jit:
+                m, why = jit_frozen(model, inputs)
+                yield "fp32-jit-frozen (%s)" % blas, None, m, why
+                m = None  # freed before the next copy of the model is made
+            continue
+        if not engines:
+            yield "int8-dynamic", None, None, "no quantised engine in this build"
+        for engine in engines:
+            # The engine packs the weights when quantising and runs them: set for both.
+            torch.backends.quantized.engine = engine
+            try:
+                # A copy: the fp32 model stays the reference whatever the order of --precision.
+                q = torch.ao.quantization.quantize_dynamic(copy.deepcopy(model), {nn.Linear}, dtype=torch.qint8)
+                why = None
+            except Exception as e:
+                q, why = None, "%s: %s" % (type(e).__name__, str(e).splitlines()[0] if str(e) else "")
+            yield "int8-dynamic (%s)" % engine, engine, q, why
+            if jit and q is not None:
+                m, why = jit_frozen(q, inputs)
+                yield "int8-dynamic (%s) jit-frozen" % engine, engine, m, why
+                m = None
+            q = None
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--checkpoint", action="append", required=True, help="one per horizon")
@@ -193,14 +243,32 @@ def main():
     ap.add_argument("--io", required=True)
     ap.add_argument("--threads", default="1,2")
     ap.add_argument("--precision", default="fp32,int8")
+    ap.add_argument("--engines", default="all",
+                    help="quantised engines to try, comma-separated, or 'all' (every one this build offers but 'none')")
+    ap.add_argument("--no-jit", action="store_true", help="skip the TorchScript (trace + freeze + optimise) int8 variants")
+    # Measured at full size on this machine (H16): 6.1 s vs eager's 5.5 s on 1 thread, 6.37 s vs 6.33 s on 2,
+    # and about 20 GB resident while freezing, which got the peer OOM-killed on a 24 GB machine once the int8
+    # copies followed. Off unless asked for.
+    ap.add_argument("--fp32-jit", action="store_true",
+                    help="also run fp32 through TorchScript (no faster here, and ~20 GB while freezing at full size)")
     ap.add_argument("--chunks", type=int, default=10)
     ap.add_argument("--warmup", type=int, default=1)
     ap.add_argument("--json", default=None)
     args = ap.parse_args()
     threads = [int(t) for t in args.threads.split(",")]
     precisions = args.precision.split(",")
-    engines = torch.backends.quantized.supported_engines
-    engine = "fbgemm" if "fbgemm" in engines else ("qnnpack" if "qnnpack" in engines else None)
+    offered = [e for e in torch.backends.quantized.supported_engines if e != "none"]
+    if args.engines == "all":
+        engines = offered
+    else:
+        engines = args.engines.split(",")
+        missing = [e for e in engines if e not in offered]
+        if missing:
+            print("peer: engine(s) %s not offered by this build (it offers %s)" % (", ".join(missing), ", ".join(offered)),
+                  file=sys.stderr)
+            return 2
+    print("peer: torch %s, quantised engines %s, TorchScript variants %s" % (
+        torch.__version__, ", ".join(engines) or "none", "off" if args.no_jit else "on"), file=sys.stderr, flush=True)
     rows = []
     for ck in args.checkpoint:
         print("peer: loading %s (embodiment %d, fp32) ..." % (ck, args.embodiment), file=sys.stderr, flush=True)
@@ -216,47 +284,58 @@ def main():
                 t = open_safetensors(p)["action_chunk"]
                 pointact[prec] = torch.from_numpy(np.array(t[2]).reshape(t[1]).astype(np.float32))
         reference = None
-        for prec in precisions:
-            if prec == "int8":
-                if engine is None:
-                    rows.append(dict(horizon=H, precision="int8-dynamic", skipped="no quantised engine in this build"))
-                    continue
+        for name, engine, run, why in configurations(model, inputs, precisions, engines, not args.no_jit, args.fp32_jit):
+            if run is None:
+                print("peer: H %d, %s: not run (%s)" % (H, name, why), file=sys.stderr, flush=True)
+                rows.append(dict(horizon=H, precision=name, skipped=why))
+                continue
+            if engine is not None:
                 torch.backends.quantized.engine = engine
-                # A copy: the fp32 model stays the reference whatever the order of --precision.
-                model = torch.ao.quantization.quantize_dynamic(copy.deepcopy(model), {nn.Linear}, dtype=torch.qint8)
+            # TorchScript's profiling executor optimises the graph on the second call: one more warm-up.
+            warmup = args.warmup + (1 if "jit" in name else 0)
             for t in threads:
                 torch.set_num_threads(t)
                 ms, out = [], None
-                for i in range(args.warmup + args.chunks):
-                    c0 = time.perf_counter()
-                    out = model(**inputs)
-                    if i >= args.warmup:
-                        ms.append(1e3 * (time.perf_counter() - c0))
-                row = dict(horizon=H, precision="fp32-eager" if prec == "fp32" else "int8-dynamic (%s)" % engine,
-                           threads=t, chunks=len(ms), p50_ms=percentile(ms, 0.5), p90_ms=percentile(ms, 0.9),
-                           p99_ms=percentile(ms, 0.99), min_ms=min(ms), max_ms=max(ms), load_s=load_s)
-                if prec == "fp32":
+                try:
+                    with torch.no_grad():
+                        for i in range(warmup + args.chunks):
+                            c0 = time.perf_counter()
+                            out = run(*(inputs[k] for k in ORDER))
+                            if i >= warmup:
+                                ms.append(1e3 * (time.perf_counter() - c0))
+                except Exception as e:  # one configuration failing does not end the comparison
+                    why = "%s: %s" % (type(e).__name__, str(e).splitlines()[0] if str(e) else "")
+                    print("peer: H %d, %s, %d thread(s): failed (%s)" % (H, name, t, why), file=sys.stderr, flush=True)
+                    rows.append(dict(horizon=H, precision=name, threads=t, skipped=why))
+                    continue
+                row = dict(horizon=H, precision=name, engine=engine, threads=t, chunks=len(ms),
+                           p50_ms=percentile(ms, 0.5), p90_ms=percentile(ms, 0.9), p99_ms=percentile(ms, 0.99),
+                           min_ms=min(ms), max_ms=max(ms), load_s=load_s)
+                if name.startswith("fp32-eager") and reference is None:
                     reference = out
                 # Same weights and inputs: the chunks must agree (pointact int8 vs PyTorch fp32 within int8 error).
                 for pp, chunk in pointact.items():
-                    base = reference if reference is not None else out
                     row["rel_error_pointact_%s_vs_this" % pp] = float(torch.linalg.norm(chunk - out) / torch.linalg.norm(out))
-                    if base is not out:
+                    if reference is not None and reference is not out:
                         row["rel_error_pointact_%s_vs_torch_fp32" % pp] = float(
-                            torch.linalg.norm(chunk - base) / torch.linalg.norm(base))
-                print("peer: H %d, %s, %d thread(s): p50 %.1f ms (%d chunks)%s" % (
-                    H, row["precision"], t, row["p50_ms"], len(ms),
+                            torch.linalg.norm(chunk - reference) / torch.linalg.norm(reference))
+                if reference is not None and reference is not out:
+                    row["rel_error_vs_torch_fp32_eager"] = float(
+                        torch.linalg.norm(out - reference) / torch.linalg.norm(reference))
+                print("peer: H %d, %s, %d thread(s): p50 %.1f ms (min %.1f, max %.1f; %d chunks)%s" % (
+                    H, name, t, row["p50_ms"], row["min_ms"], row["max_ms"], len(ms),
                     "".join(", rel. error vs pointact %s %.2e" % (k.split("_")[3], v)
-                            for k, v in row.items() if k.startswith("rel_error") and k.endswith("vs_this"))),
+                            for k, v in row.items() if k.startswith("rel_error_pointact") and k.endswith("vs_this"))),
                     file=sys.stderr, flush=True)
                 rows.append(row)
+            run = None
         del model
     blas = os.path.realpath("/etc/alternatives/libblas.so.3-%s-linux-gnu" % platform.machine())
     blas += " (OPENBLAS_CORETYPE=%s, OPENBLAS_NUM_THREADS=%s)" % (
         os.environ.get("OPENBLAS_CORETYPE", "unset"), os.environ.get("OPENBLAS_NUM_THREADS", "unset"))
     report = dict(report="PyTorch peer (bench/peer/gr00t_head_torch.py)", torch_version=torch.__version__, blas=blas,
                   torch_config=torch.__config__.parallel_info().splitlines()[:6], python=platform.python_version(),
-                  quantized_engine=engine, kv_cache="cross-attention K/V once per call (= pointact cold)", peer=rows)
+                  quantized_engines=engines, kv_cache="cross-attention K/V once per call (= pointact cold)", peer=rows)
     text = json.dumps(report, indent=1)
     if args.json:
         with open(args.json, "w") as f:

@@ -91,6 +91,12 @@ if(NOT CMAKE_CROSSCOMPILING)
                      "/usr/bin/python3 ${PROJECT_SOURCE_DIR}/bench/compare_report.py . && $<TARGET_FILE:pointact-bench-chart> compare.json compare.png && test -s compare.md && test -s compare.png")
     set_tests_properties(pointact_bench_compare_report_and_chart PROPERTIES FIXTURES_REQUIRED bench_reports LABELS "bench")
   endif()
+  # Rounds merged by their median, floors from the best probe figures of all rounds, the fastest PyTorch
+  # configuration of each precision (any thread count up to the row's) named. Reports of known content.
+  add_test(NAME pointact_bench_compare_merges_rounds_and_picks_the_fastest_peer
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_compare_merge.py
+                   ${PROJECT_SOURCE_DIR}/bench/compare_report.py ${CMAKE_CURRENT_BINARY_DIR}/compare_merge)
+  set_tests_properties(pointact_bench_compare_merges_rounds_and_picks_the_fastest_peer PROPERTIES LABELS "bench")
   add_test(NAME pointact_bench_rejects_bad_counts
            COMMAND ${CMAKE_COMMAND} "-DCMD=$<TARGET_FILE:pointact-bench>|head|--checkpoint|${_fx}|--chunks|0"
                    -DEXPECT_RC=2 "-DEXPECT_REGEX=--chunks: expected an integer in \\[1, 1000000\\], found '0'"

@@ -7,8 +7,10 @@
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <vector>
 
 #include "peak_loops.h"
+#include "pointact/kernels/wgemm.h"
 
 namespace pointact::bench {
 namespace {
@@ -24,18 +26,6 @@ struct PeakJob {
 void peak_task(void* ctx, int /*task*/, int /*thread*/) {
   const auto* j = static_cast<const PeakJob*>(ctx);
   j->fn(j->iterations);
-}
-
-struct ReadJob {
-  const std::uint64_t* data;
-  std::size_t words_per_task;
-  std::uint64_t sink[64];
-};
-
-void read_task(void* ctx, int task, int /*thread*/) {
-  auto* j = static_cast<ReadJob*>(ctx);
-  const std::uint64_t* p = j->data + j->words_per_task * static_cast<std::size_t>(task);
-  j->sink[task % 64] = read_sum(p, j->words_per_task);
 }
 
 }  // namespace
@@ -92,22 +82,71 @@ int online_cpus() {
   return CPU_COUNT(&set);
 }
 
-double measure_read_bandwidth_gbs(kernels::ThreadPool& pool, std::size_t bytes, int repeats) {
+namespace {
+
+using ReadFn = std::uint64_t (*)(const std::uint64_t*, std::size_t);
+
+struct ReadJob {
+  ReadFn fn;
+  const std::uint64_t* data;
+  std::size_t words_per_task;
+  std::uint64_t sink[64];
+};
+
+void read_task(void* ctx, int task, int /*thread*/) {
+  auto* j = static_cast<ReadJob*>(ctx);
+  const std::uint64_t* p = j->data + j->words_per_task * static_cast<std::size_t>(task);
+  j->sink[task % 64] = j->fn(p, j->words_per_task);
+}
+
+}  // namespace
+
+ReadBandwidth measure_read_bandwidth(kernels::Isa isa, kernels::ThreadPool& pool, std::size_t bytes, int repeats) {
   const int tasks = pool.size();
   const std::size_t words = bytes / 8 / static_cast<std::size_t>(tasks) * tasks;
   auto* data = static_cast<std::uint64_t*>(std::aligned_alloc(64, words * 8));
   std::memset(data, 1, words * 8);
-  ReadJob job{data, words / tasks, {}};
-  pool.run(tasks, read_task, &job);
-  double best = 0;
-  for (int rep = 0; rep < repeats; ++rep) {
-    const double t0 = now_s();
-    pool.run(tasks, read_task, &job);
-    const double gbs = static_cast<double>(words * 8) / (now_s() - t0) / 1e9;
-    best = gbs > best ? gbs : best;
+  ReadBandwidth r;
+  const ReadFn fns[] = {read_sum, read_sum_4_streams, read_sum_nontemporal};
+  for (int m = 0; m < 3; ++m) {
+    ReadJob job{fns[m], data, words / tasks, {}};
+    pool.run(tasks, read_task, &job);  // page-in, clocks
+    for (int rep = 0; rep < repeats; ++rep) {
+      const double t0 = now_s();
+      pool.run(tasks, read_task, &job);
+      const double gbs = static_cast<double>(words * 8) / (now_s() - t0) / 1e9;
+      r.by_method_gbs[m] = gbs > r.by_method_gbs[m] ? gbs : r.by_method_gbs[m];
+    }
+  }
+  // The weight-only GEMV reads the same buffer as its packed weights ([n / nr][k][nr] int8, n a multiple
+  // of nr: exactly n·k bytes); their values do not change its time.
+  const kernels::PackLayout layout = kernels::wgemm_layout(isa);
+  {  // wgemm returns false (and the figure stays 0) where this build has no kernel for isa
+    constexpr int kK = 2048;
+    const int n = static_cast<int>(words * 8 / kK / static_cast<std::size_t>(layout.nr)) * layout.nr;
+    std::vector<float> scale(static_cast<std::size_t>(n), 1.0f), y(static_cast<std::size_t>(n)), x(kK, 1.0f);
+    kernels::PackedWWeights w;
+    w.isa = isa;
+    w.n = w.n_padded = n;
+    w.k = kK;
+    w.layout = layout;
+    w.data = reinterpret_cast<const std::int8_t*>(data);
+    w.scale = scale.data();
+    const std::size_t gemv_bytes = static_cast<std::size_t>(n) * kK;
+    if (kernels::wgemm(x.data(), 1, kK, w, y.data(), n, kernels::Activation::kNone, &pool)) {
+      for (int rep = 0; rep < repeats; ++rep) {
+        const double t0 = now_s();
+        (void)kernels::wgemm(x.data(), 1, kK, w, y.data(), n, kernels::Activation::kNone, &pool);
+        const double gbs = static_cast<double>(gemv_bytes) / (now_s() - t0) / 1e9;
+        r.by_method_gbs[3] = gbs > r.by_method_gbs[3] ? gbs : r.by_method_gbs[3];
+      }
+    }
   }
   std::free(data);
-  return best;
+  for (int m = 0; m < ReadBandwidth::kMethods; ++m) {
+    if (r.by_method_gbs[m] > r.gbs) r.gbs = r.by_method_gbs[m], r.method = ReadBandwidth::kMethodNames[m];
+  }
+  return r;
 }
 
 }  // namespace pointact::bench

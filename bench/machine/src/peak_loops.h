@@ -31,5 +31,11 @@ void fma_neon_loop(std::int64_t iterations);
 
 /// Sums `words` 64-bit words with wide loads; returns the sum so the reads cannot be elided.
 std::uint64_t read_sum(const std::uint64_t* p, std::size_t words);
+/// The same sum reading four quarters of the range at once, each with a software prefetch ahead (more
+/// streams in flight than one hardware prefetcher keeps).
+std::uint64_t read_sum_4_streams(const std::uint64_t* p, std::size_t words);
+/// The same sum with a non-temporal prefetch ahead of each load (no cache pollution: PREFETCHNTA on
+/// x86, PLDL1STRM on Arm).
+std::uint64_t read_sum_nontemporal(const std::uint64_t* p, std::size_t words);
 
 }  // namespace pointact::bench

@@ -76,4 +76,49 @@ std::uint64_t read_sum(const std::uint64_t* p, std::size_t words) {
   return out;
 }
 
+std::uint64_t read_sum_4_streams(const std::uint64_t* p, std::size_t words) {
+  const std::size_t q = words / 4 / 8 * 8;  // 64-byte lines per stream
+  const std::uint64_t* a = p;
+  const std::uint64_t* b = p + q;
+  const std::uint64_t* c = p + 2 * q;
+  const std::uint64_t* d = p + 3 * q;
+  constexpr std::size_t kAhead = 64;  // words: 512 bytes ahead in each stream
+  __m256i s0 = _mm256_setzero_si256(), s1 = s0, s2 = s0, s3 = s0;
+  for (std::size_t i = 0; i + 8 <= q; i += 8) {
+    _mm_prefetch(reinterpret_cast<const char*>(a + i + kAhead), _MM_HINT_T0);
+    _mm_prefetch(reinterpret_cast<const char*>(b + i + kAhead), _MM_HINT_T0);
+    _mm_prefetch(reinterpret_cast<const char*>(c + i + kAhead), _MM_HINT_T0);
+    _mm_prefetch(reinterpret_cast<const char*>(d + i + kAhead), _MM_HINT_T0);
+    s0 = _mm256_add_epi64(s0, _mm256_add_epi64(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(a + i)),
+                                               _mm256_loadu_si256(reinterpret_cast<const __m256i*>(a + i + 4))));
+    s1 = _mm256_add_epi64(s1, _mm256_add_epi64(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(b + i)),
+                                               _mm256_loadu_si256(reinterpret_cast<const __m256i*>(b + i + 4))));
+    s2 = _mm256_add_epi64(s2, _mm256_add_epi64(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(c + i)),
+                                               _mm256_loadu_si256(reinterpret_cast<const __m256i*>(c + i + 4))));
+    s3 = _mm256_add_epi64(s3, _mm256_add_epi64(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(d + i)),
+                                               _mm256_loadu_si256(reinterpret_cast<const __m256i*>(d + i + 4))));
+  }
+  const __m256i s = _mm256_add_epi64(_mm256_add_epi64(s0, s1), _mm256_add_epi64(s2, s3));
+  std::uint64_t out = static_cast<std::uint64_t>(_mm256_extract_epi64(s, 0) + _mm256_extract_epi64(s, 1) +
+                                                 _mm256_extract_epi64(s, 2) + _mm256_extract_epi64(s, 3));
+  for (std::size_t i = 4 * q; i < words; ++i) out += p[i];
+  return out;
+}
+
+std::uint64_t read_sum_nontemporal(const std::uint64_t* p, std::size_t words) {
+  constexpr std::size_t kAhead = 128;  // words: 1 KiB ahead
+  __m256i s0 = _mm256_setzero_si256(), s1 = s0;
+  std::size_t i = 0;
+  for (; i + 8 <= words; i += 8) {
+    _mm_prefetch(reinterpret_cast<const char*>(p + i + kAhead), _MM_HINT_NTA);
+    s0 = _mm256_add_epi64(s0, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p + i)));
+    s1 = _mm256_add_epi64(s1, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p + i + 4)));
+  }
+  const __m256i s = _mm256_add_epi64(s0, s1);
+  std::uint64_t out = static_cast<std::uint64_t>(_mm256_extract_epi64(s, 0) + _mm256_extract_epi64(s, 1) +
+                                                 _mm256_extract_epi64(s, 2) + _mm256_extract_epi64(s, 3));
+  for (; i < words; ++i) out += p[i];
+  return out;
+}
+
 }  // namespace pointact::bench

@@ -41,6 +41,17 @@ struct Row {
   double floor_compute_ms = 0, floor_memory_ms = 0, load_s = 0;
 };
 
+// The floor of a row from the machine's figures for its thread count. A peak the probe could not
+// measure (scalar path) leaves the floor undefined, not smaller.
+void set_floor(const MachineFigures& machine, Row* r) {
+  const int t = r->threads;
+  const double i8 = machine.int8_gmacs.at(t), f32 = machine.fp32_gmacs.at(t), bw = machine.read_gbs.at(t);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  r->floor_compute_ms = (r->cost.int8_macs > 0 ? (i8 > 0 ? r->cost.int8_macs / (i8 * 1e6) : nan) : 0.0) +
+                        (r->cost.fp32_macs > 0 ? (f32 > 0 ? r->cost.fp32_macs / (f32 * 1e6) : nan) : 0.0);
+  r->floor_memory_ms = r->cost.weight_bytes / (bw * 1e6);
+}
+
 }  // namespace
 
 int run_head(const Options& o) {
@@ -117,17 +128,12 @@ int run_head(const Options& o) {
           for (const std::uint8_t m : in.image_mask) image_keys += m;
           r.cost = head->cost(o.vl_tokens, warm, o.vl_tokens - image_keys, image_keys);
           r.load_s = load_s;
-          const double i8 = machine.int8_gmacs.at(t), f32 = machine.fp32_gmacs.at(t), bw = machine.read_gbs.at(t);
-          // A peak the probe could not measure (scalar path) leaves the floor undefined, not smaller.
-          const double nan = std::numeric_limits<double>::quiet_NaN();
-          r.floor_compute_ms = (r.cost.int8_macs > 0 ? (i8 > 0 ? r.cost.int8_macs / (i8 * 1e6) : nan) : 0.0) +
-                               (r.cost.fp32_macs > 0 ? (f32 > 0 ? r.cost.fp32_macs / (f32 * 1e6) : nan) : 0.0);
-          r.floor_memory_ms = r.cost.weight_bytes / (bw * 1e6);
+          set_floor(machine, &r);
           const double floor = floor_of(r.floor_compute_ms, r.floor_memory_ms);
           std::fprintf(
               stderr,
               "head: H %d, %s, %d thread(s), K/V %s: p50 %.1f ms, p90 %.1f, p99 %.1f (%d chunks); floor %.1f ms "
-              "(%s-bound), ratio %.2f\n",
+              "(%s-bound, first probe), ratio %.2f\n",
               d.horizon, prec.c_str(), t, kv.c_str(), r.ms.p50, r.ms.p90, r.ms.p99, r.ms.n, floor,
               r.floor_compute_ms >= r.floor_memory_ms ? "compute" : "memory", r.ms.p50 / floor);
           rows.push_back(r);
@@ -144,6 +150,17 @@ int run_head(const Options& o) {
         }
       }
     }
+  }
+
+  // The probe again, now that the timed work is done; the floors use the better figures of the two.
+  remeasure_machine(isa, &machine);
+  for (Row& r : rows) {
+    set_floor(machine, &r);
+    const double floor = floor_of(r.floor_compute_ms, r.floor_memory_ms);
+    std::fprintf(stderr,
+                 "head: H %d, %s, %d thread(s), K/V %s: with both probes, floor %.1f ms (%s-bound), ratio %.2f\n",
+                 r.horizon, r.precision.c_str(), r.threads, r.kv.c_str(), floor,
+                 r.floor_compute_ms >= r.floor_memory_ms ? "compute" : "memory", r.ms.p50 / floor);
   }
 
   core::JsonWriter w;

@@ -1,5 +1,6 @@
 #include "machine_report.h"
 
+#include <algorithm>
 #include <cstdio>
 
 #include "pointact/bench/machine_probe.h"
@@ -22,11 +23,31 @@ MachineFigures measure_machine(const kernels::IsaChoice& isa, const std::vector<
     m.fp32_gmacs[t] = f32.gmacs;
     m.int8_instruction = i8.instruction;
     m.fp32_instruction = f32.instruction;
-    m.read_gbs[t] = measure_read_bandwidth_gbs(pool, std::size_t{1} << 30, 3);
-    std::fprintf(stderr, "machine: %d thread(s): int8 %.0f GMAC/s (%s), fp32 %.0f GMAC/s (%s), DRAM read %.1f GB/s\n",
-                 t, i8.gmacs, i8.instruction, f32.gmacs, f32.instruction, m.read_gbs[t]);
+    const ReadBandwidth bw = measure_read_bandwidth(isa.isa, pool, std::size_t{1} << 30, 3);
+    m.read_gbs[t] = bw.gbs;
+    m.read_method[t] = bw.method;
+    m.read_gbs_probes[t].push_back(bw.gbs);
+    std::fprintf(stderr,
+                 "machine: %d thread(s): int8 %.0f GMAC/s (%s), fp32 %.0f GMAC/s (%s), DRAM read %.1f GB/s (best of: "
+                 "streaming %.1f, 4 prefetched streams %.1f, non-temporal %.1f, GEMV %.1f)\n",
+                 t, i8.gmacs, i8.instruction, f32.gmacs, f32.instruction, bw.gbs, bw.by_method_gbs[0],
+                 bw.by_method_gbs[1], bw.by_method_gbs[2], bw.by_method_gbs[3]);
   }
   return m;
+}
+
+void remeasure_machine(const kernels::IsaChoice& isa, MachineFigures* m) {
+  std::vector<int> threads;
+  for (const auto& [t, g] : m->int8_gmacs) threads.push_back(t);
+  std::fprintf(stderr, "machine: measuring again after the timed work\n");
+  const MachineFigures again = measure_machine(isa, threads);
+  for (const int t : threads) {
+    m->int8_gmacs[t] = std::max(m->int8_gmacs[t], again.int8_gmacs.at(t));
+    m->fp32_gmacs[t] = std::max(m->fp32_gmacs[t], again.fp32_gmacs.at(t));
+    m->read_gbs_probes[t].push_back(again.read_gbs.at(t));
+    if (again.read_gbs.at(t) > m->read_gbs[t])
+      m->read_gbs[t] = again.read_gbs.at(t), m->read_method[t] = again.read_method.at(t);
+  }
 }
 
 void write_machine(const MachineFigures& m, core::JsonWriter* w) {
@@ -39,6 +60,12 @@ void write_machine(const MachineFigures& m, core::JsonWriter* w) {
     w->begin_object();
     w->integer("threads", t).num("int8_peak_gmacs", g).num("fp32_peak_gmacs", m.fp32_gmacs.at(t));
     w->num("dram_read_gbs", m.read_gbs.at(t));
+    w->str("dram_read_method", m.read_method.count(t) != 0 ? m.read_method.at(t) : "");
+    w->begin_array("dram_read_gbs_probes");
+    if (m.read_gbs_probes.count(t) != 0) {
+      for (const double probe : m.read_gbs_probes.at(t)) w->num(nullptr, probe);
+    }
+    w->end_array();
     w->end_object();
   }
   w->end_array();

@@ -17,11 +17,16 @@ struct MachineFigures {
   kernels::Isa isa = kernels::Isa::kScalar;
   kernels::Isa detected = kernels::Isa::kScalar;
   std::string int8_instruction, fp32_instruction;
-  std::map<int, double> int8_gmacs, fp32_gmacs, read_gbs;  ///< per thread count
+  std::map<int, double> int8_gmacs, fp32_gmacs, read_gbs;  ///< per thread count: the best of every probe
+  std::map<int, std::string> read_method;                  ///< the access pattern that gave read_gbs
+  std::map<int, std::vector<double>> read_gbs_probes;      ///< each probe's figure, in order (before, after …)
 };
 
 /// Measures the figures for each of `threads` (a few seconds per thread count).
 MachineFigures measure_machine(const kernels::IsaChoice& isa, const std::vector<int>& threads);
+/// Measures again (after the timed work) and keeps, per figure, the better of the two: a probe that
+/// under-reads (another process, a cold clock) would inflate every floor and flatter every ratio.
+void remeasure_machine(const kernels::IsaChoice& isa, MachineFigures* m);
 void write_machine(const MachineFigures& m, core::JsonWriter* w);
 /// One line for markdown and logs.
 std::string machine_line(const MachineFigures& m);

@@ -25,8 +25,18 @@ PeakResult measure_fp32_peak(kernels::Isa isa, kernels::ThreadPool& pool);
 std::string cpu_model();
 int online_cpus();
 
-/// Read bandwidth in GB/s (1e9 bytes/s) streaming `bytes` (well above the last-level cache), split
-/// across the pool's threads; best of `repeats`.
-double measure_read_bandwidth_gbs(kernels::ThreadPool& pool, std::size_t bytes, int repeats);
+/// DRAM read bandwidth in GB/s (1e9 bytes/s), reading `bytes` (well above the last-level cache) split
+/// across the pool's threads, by every access pattern below, best of `repeats` each. A single pattern
+/// under-reads on some machines (one plain stream read 36–69 GB/s across runs here while the weight-only
+/// GEMV streamed 47 GB/s), and an under-read flatters every memory-bound floor: the probe is the best.
+struct ReadBandwidth {
+  static constexpr int kMethods = 4;
+  static constexpr const char* kMethodNames[kMethods] = {"streaming loads", "4 prefetched streams",
+                                                         "non-temporal hint loads", "weight-only GEMV (M = 1)"};
+  double by_method_gbs[kMethods] = {};
+  double gbs = 0;           ///< the best of them
+  const char* method = "";  ///< which one it was
+};
+ReadBandwidth measure_read_bandwidth(kernels::Isa isa, kernels::ThreadPool& pool, std::size_t bytes, int repeats);
 
 }  // namespace pointact::bench
