@@ -146,18 +146,15 @@ def main():
     def target(name, value, ok, detail):
         targets.append(dict(target=name, value=value, met=bool(ok) if value is not None else None, detail=detail))
 
+    # Issue 17's floor targets: H16 int8 at <= 1.5x its floor on 2 threads, <= 1.4x on 1.
+    for threads, bound in ((2, 1.5), (1, 1.4)):
+        r16 = next((r for r in rows if r["horizon"] == 16 and r["threads"] == threads), None)
+        for kv in ("cold", "warm") if r16 else ():
+            v = r16.get("ratio_to_floor_int8_%s" % kv)
+            target("H16 int8 %d thread%s, K/V %s: latency <= %.1fx floor" % (threads, "s" if threads > 1 else "", kv,
+                                                                              bound),
+                   v, v is not None and v <= bound, "measured / floor = %.2f" % v if v is not None else "not measured")
     t16 = next((r for r in rows if r["horizon"] == 16 and r["threads"] == 2), None)
-    if t16:
-        for kv in ("cold", "warm"):
-            v = t16.get("ratio_to_floor_int8_%s" % kv)
-            target("H16 int8 2 threads, K/V %s: latency <= 1.5x floor" % kv, v, v is not None and v <= 1.5,
-                   "measured / floor = %.2f" % v if v is not None else "not measured")
-    t16_1 = next((r for r in rows if r["horizon"] == 16 and r["threads"] == 1), None)
-    if t16_1:
-        for kv in ("cold", "warm"):
-            v = t16_1.get("ratio_to_floor_int8_%s" % kv)
-            target("H16 int8 1 thread, K/V %s: latency <= 1.4x floor" % kv, v, v is not None and v <= 1.4,
-                   "measured / floor = %.2f" % v if v is not None else "not measured")
     if t16:
         v = t16.get("speedup_pointact_int8_vs_torch_fp32_best")
         target("H16 int8 2 threads: >= 5x faster than the fastest PyTorch fp32", v, v is not None and v >= 5.0,
