@@ -145,9 +145,6 @@ int run_pipeline(const Options& o) {
           return 1;
         }
         sensors::DepthHistory depth(4, calib.color.width, calib.color.height);
-        auto* dst = depth.begin_write();
-        std::memcpy(dst, depth_mm.data(), depth_mm.size() * sizeof(std::uint16_t));
-        depth.end_write(core::now_ns());
         const HeadInputs hin = make_head_inputs(d, o.vl_tokens, 7);
         pipeline::VlFeaturesFrame feat;
         pipeline::reserve_vl_frame(o.vl_tokens, d.vl_width, &feat);
@@ -181,6 +178,11 @@ int run_pipeline(const Options& o) {
         std::vector<double> total, checks, grounding, head_us, output;
         for (int i = 0; i < o.warmup + o.ticks; ++i) {
           const std::int64_t now = core::now_ns();
+          // A new depth frame every tick, as the camera delivers them: the grounding below quotes it, so its
+          // age stays that of one tick (with a single frame, a slow head aged it past the grounding limit:
+          // 60 s after 85 ticks of 0.7 s).
+          std::memcpy(depth.begin_write(), depth_mm.data(), depth_mm.size() * sizeof(std::uint16_t));
+          depth.end_write(now);
           state->stamp_ns = now;
           feat.stamp_ns = now;
           feat.sample_id = static_cast<std::uint64_t>(i) + 1;  // a new VL sample every tick: cold K/V (worst case)
