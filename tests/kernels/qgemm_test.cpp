@@ -178,12 +178,13 @@ TEST(Qgemm, QuantiserSemantics) {
 
 TEST(Qgemm, Fp32OutputIsBitIdenticalAcrossPathsForEveryActivation) {
   ThreadPool pool(2);
+  const std::vector<Isa> isas = testing::runnable_isas();
   for (Activation act : {Activation::kNone, Activation::kRelu, Activation::kGeluTanh, Activation::kSilu}) {
     for (auto [k, n] : {std::pair{67, 45}, std::pair{1536, 70}}) {
       for (int m : {1, 17, 51}) {
         const Problem p = make_problem(m, k, n, 11u + static_cast<unsigned>(act));
         std::vector<float> ref_y;
-        for (Isa isa : testing::runnable_isas()) {
+        for (Isa isa : isas) {
           AlignedBuffer packed(packed_qweights_bytes(isa, n, k));
           const PackedQWeights w = pack_qweights(isa, p.w.data(), p.w_scale.data(), p.bias.data(), n, k, packed.ptr);
           AlignedBuffer ws(qlinear_workspace_bytes(m, k, 2));

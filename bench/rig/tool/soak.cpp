@@ -261,6 +261,7 @@ class Soak {
  private:
   void start_episode(double t);
   bool inject(int kind, double t, std::string* error);
+  double fault_duration_s(const FaultSpec& f);
   void settle_fault();
   bool restart_arm(std::string* error);
   void stop_arm();
@@ -355,8 +356,26 @@ void Soak::start_episode(double t) {
   episode_end_s_ = t + opt_.episode_s;
 }
 
+// A timed fault must outlast a tick, or it can fall between two ticks' input checks and pointactd never
+// sees it: on a slow machine (CI measured 0.58 s tick p99 with the head) a 0.5 s state gap did. So the
+// spec's duration is stretched to twice the worst tick p99 pointactd has reported so far, plus 0.2 s for
+// the staleness limits; the report gives every fault's actual span.
+double Soak::fault_duration_s(const FaultSpec& f) {
+  if (f.duration_s <= 0) return 0;
+  std::uint32_t worst_us = 0;
+  {
+    std::lock_guard<std::mutex> lock(obs_.mu);
+    for (std::uint32_t us : obs_.tick_p99_us) worst_us = std::max(worst_us, us);
+  }
+  // Never past most of the interval: faults must not overlap.
+  const double stretched = std::min(2.0 * static_cast<double>(worst_us) / 1e6 + 0.2, 0.8 * opt_.fault_every_s);
+  return std::max(f.duration_s, stretched);
+}
+
 bool Soak::inject(int kind, double t, std::string* error) {
-  const FaultSpec& f = kFaults[kind];
+  const FaultSpec& spec = kFaults[kind];
+  FaultSpec f = spec;
+  f.duration_s = fault_duration_s(spec);
   faults_.push_back({kind, t, t + f.duration_s, -1, false, ""});
   switch (f.fault) {
     case Fault::kVlmBadReply:
@@ -697,6 +716,16 @@ int Soak::report(double duration_s, const std::string& aborted, const std::strin
       "faults: %d did not land, %d not recovered from (%.1f s of health naming none of the fault's reasons) "
       "before the next; slowest recovery %.2f s\n",
       not_landed, unrecovered, kRecoveredFor_s, worst_recovery_s);
+  int stretched = 0;
+  double longest_s = 0;
+  for (const FaultEvent& f : faults_) {
+    if (f.end_s - f.start_s > kFaults[f.kind].duration_s + 1e-9) ++stretched;
+    longest_s = std::max(longest_s, f.end_s - f.start_s);
+  }
+  if (stretched != 0) {
+    std::printf("  %d timed faults lasted longer than their kind's span, to outlast two ticks (longest %.2f s)\n",
+                stretched, longest_s);
+  }
   for (const FaultEvent& f : faults_) {
     if (!f.landed || f.recovered_s < 0) {
       std::printf("  %-18s at %7.2f s: %s, %s; %s\n", kFaults[f.kind].name, f.start_s,
