@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <type_traits>
 
 #include "gr00t_head_impl.h"
+#include "pointact/core/clock.h"
 #include "pointact/kernels/attention.h"
 #include "pointact/kernels/ops.h"
 
@@ -92,6 +94,72 @@ struct CostExec {
   }
 };
 
+HeadPart part_of(const Gr00tHead::Impl& m, const Linear* l) {
+  if (l == &m.sp1 || l == &m.sp2) return HeadPart::kSpatial;
+  if (l == &m.proj_out_1) return HeadPart::kAdaLn;
+  for (const auto& b : m.blocks) {
+    if (l == &b.ada) return HeadPart::kAdaLn;
+    if (l == &b.ff0 || l == &b.ff2) return HeadPart::kFfn;
+    if (l == &b.k || l == &b.v) return b.cross ? HeadPart::kCrossKv : HeadPart::kAttnLinears;
+    if (l == &b.q || l == &b.o) return HeadPart::kAttnLinears;
+  }
+  return HeadPart::kCodec;
+}
+
+// RunExec with a clock around every op.
+struct ProfileExec : RunExec {
+  const Gr00tHead::Impl* m = nullptr;
+  Gr00tHeadProfile* prof = nullptr;
+  template <class F>
+  void linear(const Linear& l, double rows, F&& call) {
+    const std::int64_t t0 = core::monotonic_ns();
+    ok &= call();
+    Gr00tHeadProfile::Part& p = prof->parts[static_cast<int>(part_of(*m, &l))];
+    p.ns += static_cast<double>(core::monotonic_ns() - t0);
+    p.weight_bytes += static_cast<double>(l.packed_bytes);
+    p.macs += rows * l.in * l.out;
+    ++p.calls;
+  }
+  template <class F>
+  void compute(F&& f) {
+    const std::int64_t t0 = core::monotonic_ns();
+    f();
+    Gr00tHeadProfile::Part& p = prof->parts[static_cast<int>(HeadPart::kElementwise)];
+    p.ns += static_cast<double>(core::monotonic_ns() - t0);
+    ++p.calls;
+  }
+  template <class F>
+  void attention(double queries, double keys, F&& call) {
+    const std::int64_t t0 = core::monotonic_ns();
+    attention_ok &= call();
+    Gr00tHeadProfile::Part& p = prof->parts[static_cast<int>(HeadPart::kAttention)];
+    p.ns += static_cast<double>(core::monotonic_ns() - t0);
+    p.macs += 2.0 * queries * keys * m->d.hidden;
+    ++p.calls;
+  }
+};
+
+// f(r0, r1) over rows [0, rows) split in contiguous parts, one per pool thread: the norms, modulations and
+// residual adds between the linears are row-wise, so a split gives the same bits (they were 9 % of the
+// chunk on 2 threads, serial on the calling thread).
+template <class F>
+void for_rows(kernels::ThreadPool* pool, int rows, F&& f) {
+  struct Ctx {
+    std::remove_reference_t<F>* f;
+    int rows, parts;
+  };
+  const int threads = pool != nullptr ? pool->size() : 1;
+  Ctx job{&f, rows, threads < rows ? threads : rows};
+  kernels::parallel_run_on_each(
+      pool,
+      [](void* ctx, int part, int) {
+        const Ctx& c = *static_cast<const Ctx*>(ctx);
+        if (part >= c.parts) return;
+        (*c.f)(c.rows * part / c.parts, c.rows * (part + 1) / c.parts);
+      },
+      &job);
+}
+
 template <class Exec>
 void forward(Gr00tHead::Impl& m, const Pass& p, Exec& x) {
   const Gr00tHeadDims& d = m.d;
@@ -150,18 +218,40 @@ void forward(Gr00tHead::Impl& m, const Pass& p, Exec& x) {
   }
 
   x.compute([&] { std::copy(in->noise, in->noise + static_cast<std::size_t>(H) * d.action_dim, m.x.begin()); });
+
+  // Every AdaLN regression for every Euler step, in one pass: cond depends on the step (temb) and the
+  // call (z_spatial) but not on the flow's state, so each regression's weights stream once per chunk
+  // (M = num_steps) instead of once per step (they were 10 % of the chunk's time, at M = 1).
+  const int S = d.num_steps;
+  x.compute([&] {
+    // The paper's injection: every AdaLN consumer regresses from cond = temb + z_spatial.
+    for (int step = 0; step < S; ++step) {
+      const float* temb = m.temb_steps.data() + static_cast<std::size_t>(step) * hd;
+      float* sc = m.silu_cond.data() + static_cast<std::size_t>(step) * hd;
+      for (int c = 0; c < hd; ++c) sc[c] = temb[c] + m.zspatial[c];
+    }
+    kernels::silu(m.silu_cond.data(), m.silu_cond.size());
+    // For the consumers the metadata leaves without injection.
+    std::copy(m.temb_steps.begin(), m.temb_steps.end(), m.silu_temb.begin());
+    kernels::silu(m.silu_temb.data(), m.silu_temb.size());
+  });
+  const std::size_t mod_stride = static_cast<std::size_t>(S) * 2 * hd;  // one regression's outputs
+  for (std::size_t b = 0; b < m.blocks.size(); ++b) {
+    const auto& blk = m.blocks[b];
+    x.linear(blk.ada, S, [&] {
+      return apply(blk.ada, blk.spatial ? m.silu_cond.data() : m.silu_temb.data(), S, hd, m.mod.data() + b * mod_stride,
+                   2 * hd, Activation::kNone, m.qws, pool);
+    });
+  }
+  float* mod_final = m.mod.data() + m.blocks.size() * mod_stride;
+  x.linear(m.proj_out_1, S, [&] {
+    return apply(m.proj_out_1, m.final_spatial ? m.silu_cond.data() : m.silu_temb.data(), S, hd, mod_final, 2 * hd,
+                 Activation::kNone, m.qws, pool);
+  });
+
   const float scale = 1.0f / std::sqrt(static_cast<float>(d.head_dim));
   for (int step = 0; step < d.num_steps; ++step) {
-    const float* temb = m.temb_steps.data() + static_cast<std::size_t>(step) * hd;
     const float* tau = m.tau_steps.data() + static_cast<std::size_t>(step) * hd;
-    x.compute([&] {
-      // The paper's injection: every AdaLN consumer regresses from cond = temb + z_spatial.
-      for (int c = 0; c < hd; ++c) m.cond[c] = temb[c] + m.zspatial[c];
-      std::copy(m.cond.begin(), m.cond.end(), m.silu_cond.begin());
-      kernels::silu(m.silu_cond.data(), m.silu_cond.size());
-      std::copy(temb, temb + hd, m.silu_temb.begin());  // for consumers the metadata leaves without injection
-      kernels::silu(m.silu_temb.data(), m.silu_temb.size());
-    });
 
     // Action encoder: W3(swish(W2([W1(x), τ]))) + pos; τ = [sin, cos], f_i = e^(−i·ln(1e4)/half).
     x.linear(m.act1, H, [&] {
@@ -185,15 +275,17 @@ void forward(Gr00tHead::Impl& m, const Pass& p, Exec& x) {
     });
 
     int cross_index = 0;
-    for (const auto& blk : m.blocks) {
-      x.linear(blk.ada, 1, [&] {
-        return apply(blk.ada, blk.spatial ? m.silu_cond.data() : m.silu_temb.data(), 1, hd, m.mod.data(), 2 * hd,
-                     Activation::kNone, m.qws, pool);
-      });
+    for (std::size_t b = 0; b < m.blocks.size(); ++b) {
+      const auto& blk = m.blocks[b];
+      const float* mod = m.mod.data() + b * mod_stride + static_cast<std::size_t>(step) * 2 * hd;
       // Blocks: scale = e[:hidden], shift = e[hidden:].
       x.compute([&] {
-        kernels::layer_norm(m.z.data(), T, hd, hd, nullptr, nullptr, 1e-5f, m.hn.data(), hd);
-        kernels::adaln_modulate(m.hn.data(), T, hd, hd, m.mod.data(), m.mod.data() + hd);
+        for_rows(pool, T, [&](int r0, int r1) {
+          float* hn = m.hn.data() + static_cast<std::size_t>(r0) * hd;
+          kernels::layer_norm(m.z.data() + static_cast<std::size_t>(r0) * hd, r1 - r0, hd, hd, nullptr, nullptr, 1e-5f,
+                              hn, hd);
+          kernels::adaln_modulate(hn, r1 - r0, hd, hd, mod, mod + hd);
+        });
       });
       x.linear(blk.q, T,
                [&] { return apply(blk.q, m.hn.data(), T, hd, m.q.data(), hd, Activation::kNone, m.qws, pool); });
@@ -222,24 +314,36 @@ void forward(Gr00tHead::Impl& m, const Pass& p, Exec& x) {
       x.linear(blk.o, T,
                [&] { return apply(blk.o, m.attn.data(), T, hd, m.tmp.data(), hd, Activation::kNone, m.qws, pool); });
       x.compute([&] {
-        kernels::add_inplace(m.z.data(), m.tmp.data(), static_cast<std::size_t>(T) * hd);
-        kernels::layer_norm(m.z.data(), T, hd, hd, nullptr, nullptr, 1e-5f, m.hn.data(), hd);
+        for_rows(pool, T, [&](int r0, int r1) {
+          float* z = m.z.data() + static_cast<std::size_t>(r0) * hd;
+          kernels::add_inplace(z, m.tmp.data() + static_cast<std::size_t>(r0) * hd,
+                               static_cast<std::size_t>(r1 - r0) * hd);
+          kernels::layer_norm(z, r1 - r0, hd, hd, nullptr, nullptr, 1e-5f,
+                              m.hn.data() + static_cast<std::size_t>(r0) * hd, hd);
+        });
       });
       x.linear(blk.ff0, T, [&] {
         return apply(blk.ff0, m.hn.data(), T, hd, m.ff.data(), d.ffn, Activation::kGeluTanh, m.qws, pool);
       });
       x.linear(blk.ff2, T,
                [&] { return apply(blk.ff2, m.ff.data(), T, d.ffn, m.tmp.data(), hd, Activation::kNone, m.qws, pool); });
-      x.compute([&] { kernels::add_inplace(m.z.data(), m.tmp.data(), static_cast<std::size_t>(T) * hd); });
+      x.compute([&] {
+        for_rows(pool, T, [&](int r0, int r1) {
+          kernels::add_inplace(m.z.data() + static_cast<std::size_t>(r0) * hd,
+                               m.tmp.data() + static_cast<std::size_t>(r0) * hd,
+                               static_cast<std::size_t>(r1 - r0) * hd);
+        });
+      });
     }
     // Final layer: shift = e[:hidden], scale = e[hidden:] (the opposite order from the blocks).
-    x.linear(m.proj_out_1, 1, [&] {
-      return apply(m.proj_out_1, m.final_spatial ? m.silu_cond.data() : m.silu_temb.data(), 1, hd, m.mod.data(), 2 * hd,
-                   Activation::kNone, m.qws, pool);
-    });
     x.compute([&] {
-      kernels::layer_norm(m.z.data(), T, hd, hd, nullptr, nullptr, 1e-6f, m.hn.data(), hd);
-      kernels::adaln_modulate(m.hn.data(), T, hd, hd, m.mod.data() + hd, m.mod.data());
+      const float* mod = mod_final + static_cast<std::size_t>(step) * 2 * hd;
+      for_rows(pool, T, [&](int r0, int r1) {
+        float* hn = m.hn.data() + static_cast<std::size_t>(r0) * hd;
+        kernels::layer_norm(m.z.data() + static_cast<std::size_t>(r0) * hd, r1 - r0, hd, hd, nullptr, nullptr, 1e-6f,
+                            hn, hd);
+        kernels::adaln_modulate(hn, r1 - r0, hd, hd, mod + hd, mod);
+      });
     });
     // Only the action tokens are decoded (per-token identical to decoding all T and keeping the last H).
     x.linear(m.proj_out_2, H, [&] {
@@ -261,7 +365,36 @@ void forward(Gr00tHead::Impl& m, const Pass& p, Exec& x) {
 
 }  // namespace
 
+const char* head_part_name(HeadPart part) {
+  switch (part) {
+    case HeadPart::kAdaLn:
+      return "AdaLN regressions (every step at once)";
+    case HeadPart::kAttnLinears:
+      return "q, k, v, o projections";
+    case HeadPart::kCrossKv:
+      return "cross-attention K/V (new VL sample)";
+    case HeadPart::kFfn:
+      return "feed-forward";
+    case HeadPart::kCodec:
+      return "state / action encoder, decoder";
+    case HeadPart::kSpatial:
+      return "spatial MLP";
+    case HeadPart::kAttention:
+      return "attention";
+    case HeadPart::kElementwise:
+      return "norms, modulation, adds";
+    case HeadPart::kCount:
+      break;
+  }
+  return "?";
+}
+
 Status Gr00tHead::run(const Gr00tHeadInputs& in, float* chunk, kernels::ThreadPool* pool) {
+  return run_profiled(in, chunk, pool, nullptr);
+}
+
+Status Gr00tHead::run_profiled(const Gr00tHeadInputs& in, float* chunk, kernels::ThreadPool* pool,
+                               Gr00tHeadProfile* profile) {
   Impl& m = *impl_;
   const Gr00tHeadDims& d = m.d;
   if (in.num_vl < 1 || in.num_vl > d.max_vl_tokens) {
@@ -279,7 +412,19 @@ Status Gr00tHead::run(const Gr00tHeadInputs& in, float* chunk, kernels::ThreadPo
   p.new_vl = in.vl_sample_id == 0 || in.vl_sample_id != m.cached_vl_sample || in.num_vl != m.cached_num_vl;
   p.spatial = in.displacement_m != nullptr;
   RunExec x;
-  forward(m, p, x);
+  if (profile == nullptr) {
+    forward(m, p, x);
+  } else {
+    const std::int64_t t0 = core::monotonic_ns();
+    ProfileExec px;
+    px.m = &m;
+    px.prof = profile;
+    forward(m, p, px);
+    x.ok = px.ok;
+    x.attention_ok = px.attention_ok;
+    profile->total_ns += static_cast<double>(core::monotonic_ns() - t0);
+    ++profile->runs;
+  }
   if (!x.attention_ok || !x.ok) {
     m.cached_vl_sample = 0;  // the cached K/V may be half-written
     return Status::error(StatusCode::kInternal, !x.attention_ok ? "attention shape out of range"

@@ -32,7 +32,9 @@ struct Gr00tHead::Impl {
   };
   std::vector<Block> blocks;
   // Buffers, sized at load.
-  FloatSpan vl, state_feat, cond, silu_cond, mod, x, a, catbuf, h, z, hn, q, kv_k, kv_v, attn, tmp, ff, y, dec_h, vel,
+  // silu(cond) and silu(temb) per Euler step [num_steps][hidden]; mod: every AdaLN regression's output for
+  // every step, [blocks + final][num_steps][2 hidden], computed in one pass per chunk (see forward()).
+  FloatSpan vl, state_feat, silu_cond, mod, x, a, catbuf, h, z, hn, q, kv_k, kv_v, attn, tmp, ff, y, dec_h, vel,
       scratch, proj, spatial_h, zspatial;
   std::vector<FloatSpan> cross_k, cross_v;  // per cross block, [max_vl][hidden]
   std::uint8_t* mask_text = nullptr;

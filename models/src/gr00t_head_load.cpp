@@ -128,10 +128,10 @@ Status Gr00tHead::load_impl(const HeadSource& source, kernels::Isa isa, int max_
   auto buf = [&plan](FloatSpan& v, std::size_t n) { plan.add(&v, n); };
   buf(m.vl, static_cast<std::size_t>(V) * d.vl_width);
   buf(m.state_feat, hd);
-  buf(m.cond, hd);
-  buf(m.silu_cond, hd);
-  buf(m.silu_temb, hd);
-  buf(m.mod, 2 * hd);
+  const std::size_t S = static_cast<std::size_t>(d.num_steps);
+  buf(m.silu_cond, S * hd);
+  buf(m.silu_temb, S * hd);
+  buf(m.mod, (m.blocks.size() + 1) * S * 2 * hd);
   buf(m.x, static_cast<std::size_t>(H) * d.action_dim);
   buf(m.a, static_cast<std::size_t>(H) * hd);
   buf(m.catbuf, static_cast<std::size_t>(H) * 2 * hd);

@@ -276,7 +276,8 @@ TEST(Gr00tHead, CostCountsTheWorkOfEveryCallFromTheDims) {
     } else {
       EXPECT_GT(cold.int8_macs, cold.fp32_macs);  // the token linears dominate and run in int8
     }
-    // Every DiT linear is streamed once per step; the cold call also reads the cross K/V weights once.
+    // Every DiT linear is streamed once per step (the AdaLN regressions once per call, all steps at
+    // once); the cold call also reads the cross K/V weights once.
     EXPECT_GT(warm.weight_bytes, d.num_steps * static_cast<double>(head->weight_bytes()) * 0.5);
     EXPECT_GT(cold.weight_bytes, warm.weight_bytes);
   }
@@ -519,6 +520,43 @@ TEST(Gr00tHead, FewerVlTokensThanCapacityAndPoolLimits) {
   EXPECT_EQ(st.code(), StatusCode::kInvalidArgument);
   EXPECT_NE(std::string(st.message()).find("thread pool of 3 larger than the 2 threads"), std::string::npos)
       << st.message();
+}
+
+TEST(Gr00tHead, ProfiledRunsAreTheRunAndCountWhatCostCounts) {
+  // run_profiled() is run() with clocks: the same chunk to the bit, on one thread and on two (the row-split
+  // norms and the batched AdaLN regressions give every thread count the same bits), and the work it
+  // attributes to its parts adds up to what cost() counts for the same call.
+  std::string err;
+  for (const Precision prec : {Precision::kFp32, Precision::kInt8}) {
+    auto head = Gr00tHead::load(fixture("fixture_small"), 1, kernels::detect_isa_support().best(), 20, 2, &err, prec);
+    ASSERT_NE(head, nullptr) << err;
+    const Inputs in = make_inputs(head->dims(), 20);
+    const float d[3] = {0.1f, -0.2f, 0.3f};
+    const std::vector<float> want = run(*head, in, d);
+    kernels::ThreadPool pool2(2);
+    std::vector<float> two(want.size()), profiled(want.size());
+    ASSERT_TRUE(head->run(in.view(d), two.data(), &pool2).is_ok());
+    EXPECT_EQ(std::memcmp(two.data(), want.data(), sizeof(float) * want.size()), 0) << "2 threads differ from 1";
+    Gr00tHeadProfile prof;
+    ASSERT_TRUE(head->run_profiled(in.view(d), profiled.data(), &pool2, &prof).is_ok());
+    EXPECT_EQ(std::memcmp(profiled.data(), want.data(), sizeof(float) * want.size()), 0) << "the profiled run differs";
+    EXPECT_EQ(prof.runs, 1);
+    const Gr00tHeadCost cost = head->cost(20, false);  // sample id 0: the K/V are computed on every call
+    double macs = 0, bytes = 0, part_ns = 0;
+    for (const Gr00tHeadProfile::Part& p : prof.parts) {
+      macs += p.macs;
+      bytes += p.weight_bytes;
+      part_ns += p.ns;
+      EXPECT_GE(p.ns, 0.0);
+    }
+    EXPECT_DOUBLE_EQ(macs, cost.int8_macs + cost.fp32_macs);
+    EXPECT_DOUBLE_EQ(bytes, cost.weight_bytes);
+    EXPECT_LE(part_ns, prof.total_ns);
+    const auto& dims = head->dims();
+    EXPECT_EQ(prof.parts[static_cast<int>(HeadPart::kAdaLn)].calls, dims.layers + 1) << "one pass per regression";
+    EXPECT_EQ(prof.parts[static_cast<int>(HeadPart::kAttention)].calls, dims.layers * dims.num_steps);
+    EXPECT_EQ(prof.parts[static_cast<int>(HeadPart::kSpatial)].calls, 2);
+  }
 }
 
 TEST(Gr00tHead, InputsBeyondCapacityAreRefused) {

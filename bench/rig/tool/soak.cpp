@@ -116,6 +116,10 @@ constexpr std::uint32_t kPolicyReasons =
     bit(Reason::kOutsideWorkspace) | bit(Reason::kStepLimit) | bit(Reason::kGripperRange);
 // Recovered: health named none of the fault's own reasons for this long without a break.
 constexpr double kRecoveredFor_s = 0.5;
+// A fault is not injected while pointactd has not yet recovered from the previous one: its slot is skipped,
+// at most this many in a row, so a loaded machine gives each recovery more time instead of piling faults
+// on a pointactd still recovering (which the check would then call "not recovered").
+constexpr int kMaxSkippedSlots = 2;
 
 struct Task {
   const char* instruction;
@@ -261,7 +265,9 @@ class Soak {
  private:
   void start_episode(double t);
   bool inject(int kind, double t, std::string* error);
+  bool last_fault_recovered();
   double fault_duration_s(const FaultSpec& f);
+  int skipped_slots_ = 0;
   void settle_fault();
   bool restart_arm(std::string* error);
   void stop_arm();
@@ -288,8 +294,10 @@ class Soak {
   std::atomic<std::uint64_t> current_episode_{0};
   std::vector<double> episode_starts_s_;
   // Fault state the main loop applies to what it publishes.
-  double camera_off_until_s_ = -1, state_off_until_s_ = -1, stale_features_until_s_ = -1, skew_until_s_ = -1;
-  std::int64_t skew_ns_ = 0;
+  double camera_off_until_s_ = -1, stale_features_until_s_ = -1;
+  // Read by the state thread too. skew_ns_ is written before skew_until_s_ (release), read after it.
+  std::atomic<double> state_off_until_s_{-1}, skew_until_s_{-1};
+  std::atomic<std::int64_t> skew_ns_{0};
   std::vector<FaultEvent> faults_;
   std::vector<std::pair<double, long long>> rss_kib_;  ///< (s, KiB) once a second
   Observer obs_;
@@ -372,6 +380,25 @@ double Soak::fault_duration_s(const FaultSpec& f) {
   return std::max(f.duration_s, stretched);
 }
 
+// Live form of report()'s recovery rule: health has named none of the last fault's own reasons since its
+// end for kRecoveredFor_s (plus a health period of margin).
+bool Soak::last_fault_recovered() {
+  if (faults_.empty()) return true;
+  const FaultEvent& f = faults_.back();
+  const std::uint32_t own = kFaults[f.kind].own_reasons;
+  if (own == 0) return true;
+  std::lock_guard<std::mutex> lock(obs_.mu);
+  if (obs_.health.empty() || obs_.health.back().t_s <= f.end_s) return false;
+  double last_named = f.end_s;
+  for (auto it = obs_.health.rbegin(); it != obs_.health.rend() && it->t_s > f.end_s; ++it) {
+    if ((it->reasons & own) != 0) {
+      last_named = it->t_s;
+      break;
+    }
+  }
+  return obs_.health.back().t_s - last_named >= kRecoveredFor_s + 0.15;
+}
+
 bool Soak::inject(int kind, double t, std::string* error) {
   const FaultSpec& spec = kFaults[kind];
   FaultSpec f = spec;
@@ -397,8 +424,8 @@ bool Soak::inject(int kind, double t, std::string* error) {
       break;
     case Fault::kClockJumpForward:
     case Fault::kClockJumpBack:
-      skew_ns_ = (f.fault == Fault::kClockJumpForward ? 5 : -5) * 1'000'000'000LL;
-      skew_until_s_ = t + f.duration_s;
+      skew_ns_.store((f.fault == Fault::kClockJumpForward ? 5 : -5) * 1'000'000'000LL);
+      skew_until_s_.store(t + f.duration_s, std::memory_order_release);
       break;
     case Fault::kArmRestart:
       ++arm_restarts_;
@@ -494,17 +521,40 @@ int Soak::run() {
     return 1;
   }
   t0_ns_ = core::monotonic_ns();
-  std::atomic<bool> obs_stop{false};
+  std::atomic<bool> obs_stop{false}, state_stop{false};
   std::thread obs_thread([&] { obs_.run(t0_ns_, &obs_stop); });
+  // The arm's state at 100 Hz from its own thread, as a real arm publishes it: from the main loop, a
+  // slow render (llvmpipe under ASan on a loaded 2-core machine) delayed it past pointactd's 100 ms limit,
+  // and the state_stale holds that followed hid the faults' own.
+  std::thread state_thread([&] {
+    auto next = std::chrono::steady_clock::now();
+    while (!state_stop.load()) {
+      const double ts = static_cast<double>(core::monotonic_ns() - t0_ns_) / 1e9;
+      if (ts >= state_off_until_s_.load()) {
+        msgs::RobotState st{};
+        {
+          std::lock_guard<std::mutex> lock(shared_.mu);
+          arm_.fill_state(&st);
+        }
+        const bool skewed = ts < skew_until_s_.load(std::memory_order_acquire);
+        st.stamp_ns = core::now_ns() + (skewed ? skew_ns_.load() : 0);
+        (void)s_.peer.state.write(st);
+      }
+      next += std::chrono::milliseconds(10);
+      const auto now = std::chrono::steady_clock::now();
+      if (next < now) next = now;  // late: no burst to catch up
+      std::this_thread::sleep_until(next);
+    }
+  });
 
   BackboneConfig bb;
   bb.width = opt_.session.vl_width;
   RgbdFrame frame;
-  int next_fault = 0;
+  int next_fault = 0, skipped_in_row = 0;
   // The first fault half-way between two episode starts' 5 s steps: with the default rates a fault never
   // falls on a timed episode start (at multiples of 20 s), so their holds are told apart.
-  double next_fault_s = 7.5, last_state_s = -1, last_features_s = -1, last_render_s = -1, last_rss_s = -1,
-         last_step_s = 0, last_progress_s = 0;
+  double next_fault_s = 7.5, last_features_s = -1, last_render_s = -1, last_rss_s = -1, last_step_s = 0,
+         last_progress_s = 0;
   std::string aborted, died_log;
   double t = 0;
   for (;;) {
@@ -516,12 +566,18 @@ int Soak::run() {
     }
     if (t >= episode_end_s_) start_episode(t);
     if (t >= next_fault_s) {
-      settle_fault();
-      if (!inject(next_fault, t, &err)) {
-        aborted = std::string("fault ") + kFaults[next_fault].name + ": " + err;
-        break;
+      if (!last_fault_recovered() && skipped_in_row < kMaxSkippedSlots) {
+        ++skipped_in_row;
+        ++skipped_slots_;
+      } else {
+        skipped_in_row = 0;
+        settle_fault();
+        if (!inject(next_fault, t, &err)) {
+          aborted = std::string("fault ") + kFaults[next_fault].name + ": " + err;
+          break;
+        }
+        next_fault = (next_fault + 1) % kNumFaults;
       }
-      next_fault = (next_fault + 1) % kNumFaults;
       next_fault_s += opt_.fault_every_s;
       if (next_fault_s < t) next_fault_s = t + opt_.fault_every_s;  // a stalled loop does not fire a burst
     }
@@ -531,17 +587,8 @@ int Soak::run() {
       arm_.step(t, t - last_step_s, &scene_);
     }
     last_step_s = t;
-    const std::int64_t stamp = core::now_ns() + (t < skew_until_s_ ? skew_ns_ : 0);
-    if (t - last_state_s >= 0.01 && t >= state_off_until_s_) {
-      msgs::RobotState st{};
-      {
-        std::lock_guard<std::mutex> lock(shared_.mu);
-        arm_.fill_state(&st);
-      }
-      st.stamp_ns = stamp;
-      (void)s_.peer.state.write(st);
-      last_state_s = t;
-    }
+    const std::int64_t stamp =
+        core::now_ns() + (t < skew_until_s_.load(std::memory_order_acquire) ? skew_ns_.load() : 0);
     if (t - last_features_s >= 0.1) {
       const std::int64_t fs = t < stale_features_until_s_ ? stamp - 2'000'000'000LL : stamp;
       make_vl_features(bb, spec_.instruction, episode_id_, fs, s_.features.get());
@@ -580,6 +627,8 @@ int Soak::run() {
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
   }
+  state_stop = true;
+  state_thread.join();
   settle_fault();
   // The end: inputs stop, so pointactd holds once and then publishes nothing; after a quiet second its
   // count of chunks written is final and must equal what arrived.
@@ -722,6 +771,11 @@ int Soak::report(double duration_s, const std::string& aborted, const std::strin
     if (f.end_s - f.start_s > kFaults[f.kind].duration_s + 1e-9) ++stretched;
     longest_s = std::max(longest_s, f.end_s - f.start_s);
   }
+  if (skipped_slots_ != 0) {
+    std::printf(
+        "  %d fault slots skipped: pointactd was still recovering from the fault before (at most %d in a row)\n",
+        skipped_slots_, kMaxSkippedSlots);
+  }
   if (stretched != 0) {
     std::printf("  %d timed faults lasted longer than their kind's span, to outlast two ticks (longest %.2f s)\n",
                 stretched, longest_s);
@@ -756,6 +810,7 @@ int Soak::report(double duration_s, const std::string& aborted, const std::strin
   j.str("machine", RigSession::machine_description());
   j.str("aborted", aborted);
   j.num("duration_s", duration_s).num("fault_every_s", opt_.fault_every_s).num("episode_s", opt_.episode_s);
+  j.integer("skipped_fault_slots", skipped_slots_);
   j.begin_object("chunks")
       .integer("published", static_cast<long long>(published))
       .integer("received", static_cast<long long>(obs_.received))

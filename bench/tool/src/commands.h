@@ -15,6 +15,7 @@ struct Options {
   int vl_tokens = 122;
   int chunks = 30, warmup = 2;
   int ticks = 200;          ///< pipeline: timed ticks
+  int profile_chunks = 0;   ///< head: profiled chunks per configuration (0: no profile)
   int spatial_reps = 2000;  ///< pipeline: spatial-path repetitions
   std::string json_path, markdown_path;
   std::string save_dir;  ///< head: inputs and pointact's chunks for the peer

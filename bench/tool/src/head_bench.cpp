@@ -37,6 +37,7 @@ struct Row {
   std::string checkpoint, precision, kv;
   int horizon = 0, vl_tokens = 0, threads = 0;
   Summary ms;
+  models::Gr00tHeadProfile profile;  // runs == 0: not profiled
   models::Gr00tHeadCost cost;
   double floor_compute_ms = 0, floor_memory_ms = 0, load_s = 0;
 };
@@ -50,6 +51,33 @@ void set_floor(const MachineFigures& machine, Row* r) {
   r->floor_compute_ms = (r->cost.int8_macs > 0 ? (i8 > 0 ? r->cost.int8_macs / (i8 * 1e6) : nan) : 0.0) +
                         (r->cost.fp32_macs > 0 ? (f32 > 0 ? r->cost.fp32_macs / (f32 * 1e6) : nan) : 0.0);
   r->floor_memory_ms = r->cost.weight_bytes / (bw * 1e6);
+}
+
+// Where the profiled chunks' time went, per kind of work: ms per chunk, share, and the rates it reached
+// (weights streamed, MACs), to set beside the machine's DRAM bandwidth and peaks.
+std::string profile_table(const models::Gr00tHeadProfile& p) {
+  const double runs = p.runs;
+  std::string t = "| work | calls / chunk | ms / chunk | share | weight GB/s | GMAC/s |\n|---|---|---|---|---|---|\n";
+  double parts_ns = 0;
+  char b[256];
+  for (int i = 0; i < static_cast<int>(models::HeadPart::kCount); ++i) {
+    const models::Gr00tHeadProfile::Part& q = p.parts[i];
+    if (q.calls == 0) continue;
+    parts_ns += q.ns;
+    const double s = q.ns / 1e9;
+    char gbs[32] = "", gmacs[32] = "";
+    if (q.weight_bytes > 0) std::snprintf(gbs, sizeof gbs, "%.1f", q.weight_bytes / 1e9 / s);
+    if (q.macs > 0) std::snprintf(gmacs, sizeof gmacs, "%.0f", q.macs / 1e9 / s);
+    std::snprintf(b, sizeof b, "| %s | %.0f | %.2f | %.1f %% | %s | %s |\n",
+                  models::head_part_name(static_cast<models::HeadPart>(i)), static_cast<double>(q.calls) / runs,
+                  q.ns / 1e6 / runs, 100.0 * q.ns / p.total_ns, gbs, gmacs);
+    t += b;
+  }
+  std::snprintf(
+      b, sizeof b, "| (between ops: loop, clock reads) | | %.2f | %.1f %% | | |\n| whole chunk | | %.2f | | | |\n",
+      (p.total_ns - parts_ns) / 1e6 / runs, 100.0 * (p.total_ns - parts_ns) / p.total_ns, p.total_ns / 1e6 / runs);
+  t += b;
+  return t;
 }
 
 }  // namespace
@@ -117,6 +145,13 @@ int run_head(const Options& o) {
             if (i >= o.warmup) ms.push_back(now_ms() - t0);
           }
           Row r;
+          for (int i = 0; i < o.profile_chunks; ++i) {
+            const std::uint64_t id = warm ? fixed : ++sample;
+            if (const Status st = head->run_profiled(in.view(id), chunk.data(), &pool, &r.profile); !st.is_ok()) {
+              std::fprintf(stderr, "pointact-bench head: %s\n", st.message());
+              return 1;
+            }
+          }
           r.checkpoint = ck;
           r.precision = prec;
           r.kv = kv;
@@ -136,6 +171,7 @@ int run_head(const Options& o) {
               "(%s-bound, first probe), ratio %.2f\n",
               d.horizon, prec.c_str(), t, kv.c_str(), r.ms.p50, r.ms.p90, r.ms.p99, r.ms.n, floor,
               r.floor_compute_ms >= r.floor_memory_ms ? "compute" : "memory", r.ms.p50 / floor);
+          if (r.profile.runs > 0) std::fputs(profile_table(r.profile).c_str(), stderr);
           rows.push_back(r);
           if (!o.save_dir.empty() && t == o.threads.front() && kv == o.kv.front()) {
             const std::string opath =
@@ -182,6 +218,22 @@ int run_head(const Options& o) {
                    : r.floor_compute_ms >= r.floor_memory_ms ? "compute"
                                                              : "memory");
     w.num("ratio_to_floor", r.ms.p50 / floor).num("load_s", r.load_s);
+    if (r.profile.runs > 0) {
+      w.begin_object("profile")
+          .integer("chunks", r.profile.runs)
+          .num("ms_per_chunk", r.profile.total_ns / 1e6 / r.profile.runs);
+      w.begin_array("parts");
+      for (int i = 0; i < static_cast<int>(models::HeadPart::kCount); ++i) {
+        const models::Gr00tHeadProfile::Part& q = r.profile.parts[i];
+        w.begin_object().str("work", models::head_part_name(static_cast<models::HeadPart>(i)));
+        w.num("ms_per_chunk", q.ns / 1e6 / r.profile.runs)
+            .num("calls_per_chunk", static_cast<double>(q.calls) / r.profile.runs);
+        w.num("weight_gb_per_chunk", q.weight_bytes / 1e9 / r.profile.runs)
+            .num("gmac_per_chunk", q.macs / 1e9 / r.profile.runs);
+        w.end_object();
+      }
+      w.end_array().end_object();
+    }
     w.end_object();
   }
   w.end_array();
@@ -200,6 +252,13 @@ int run_head(const Options& o) {
                   r.cost.int8_macs / 1e9, r.cost.fp32_macs / 1e9, r.cost.weight_bytes / 1e9, floor,
                   r.floor_compute_ms >= r.floor_memory_ms ? "compute" : "memory", r.ms.p50 / floor);
     md += b;
+  }
+  for (const Row& r : rows) {
+    if (r.profile.runs == 0) continue;
+    char b[200];
+    std::snprintf(b, sizeof b, "\nProfile: H %d, %s, %d thread(s), K/V %s, %d chunks with every op timed\n\n",
+                  r.horizon, r.precision.c_str(), r.threads, r.kv.c_str(), r.profile.runs);
+    md += b + profile_table(r.profile);
   }
   return write_reports("head", o, json, md) ? 0 : 1;
 }

@@ -35,6 +35,8 @@ void usage(std::FILE* out) {
                "  --chunks N              timed chunks per configuration (default 30; head)\n"
                "  --warmup N              untimed chunks or ticks first (default 2, at least 1)\n"
                "  --ticks N               timed ticks (default 200; pipeline)\n"
+               "  --profile N             head: N more chunks per configuration with every op timed, and a table of\n"
+               "                          where the time goes (GB/s and GMAC/s per kind of work; default 0: none)\n"
                "  --json FILE             JSON report (default: stdout)\n"
                "  --markdown FILE         markdown table\n"
                "  --save-io DIR           head: write the inputs (inputs-hH.safetensors) and pointact's first chunk\n"
@@ -112,6 +114,8 @@ int main(int argc, char** argv) {
       o.warmup = positive(k, v);
     } else if (k == "--ticks") {
       o.ticks = positive(k, v);
+    } else if (k == "--profile") {
+      o.profile_chunks = static_cast<int>(pointact::core::int_arg("pointact-bench", "--profile", v, 0, 100000));
     } else if (k == "--json") {
       o.json_path = v;
     } else if (k == "--markdown") {

@@ -46,6 +46,31 @@ struct Gr00tHeadCost {
   double weight_bytes = 0;  ///< packed weight bytes streamed, each linear counted once per application
 };
 
+/// Kinds of work in one run(), for a profile of where the time goes (pointact-bench head --profile).
+enum class HeadPart : int {
+  kAdaLn,        ///< the AdaLN regressions (every block's and the final layer's), all Euler steps in one pass
+  kAttnLinears,  ///< q, o and the self-attention k, v projections
+  kCrossKv,      ///< the cross-attention K/V over the VL tokens (a new VL sample only)
+  kFfn,          ///< the two feed-forward linears of every block
+  kCodec,        ///< state encoder, action encoder, final projection, action decoder
+  kSpatial,      ///< the spatial MLP
+  kAttention,    ///< the attention itself (scores, softmax, weighted values)
+  kElementwise,  ///< norms, modulation, residual adds, copies
+  kCount
+};
+const char* head_part_name(HeadPart part);
+
+/// Time, calls and the work counted the way cost() counts it, per kind, summed over profiled runs.
+struct Gr00tHeadProfile {
+  struct Part {
+    double ns = 0, weight_bytes = 0, macs = 0;
+    long long calls = 0;
+  };
+  Part parts[static_cast<int>(HeadPart::kCount)];
+  double total_ns = 0;  ///< whole run() calls
+  int runs = 0;
+};
+
 enum class Precision {
   kFp32,  ///< every linear in fp32
   kInt8,  ///< W8A8 token linears, int8 weight-only AdaLN regressions, the rest fp32
@@ -71,6 +96,9 @@ class Gr00tHead {
   /// One action chunk, normalised, [horizon][action_dim]. An error on inputs outside the capacity;
   /// non-finite inputs are the caller's to reject. Allocates nothing, on success or failure.
   Status run(const Gr00tHeadInputs& in, float* chunk, kernels::ThreadPool* pool);
+  /// run(), timing every op into `profile` (added to what it holds). The clock reads cost about 1 %;
+  /// for benchmarks, not the control loop.
+  Status run_profiled(const Gr00tHeadInputs& in, float* chunk, kernels::ThreadPool* pool, Gr00tHeadProfile* profile);
 
   const Gr00tHeadDims& dims() const { return dims_; }
   /// The work run() does for `num_vl` tokens, with a displacement (the spatial MLP runs); vl_cached: the
