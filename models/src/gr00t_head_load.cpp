@@ -74,8 +74,8 @@ Status Gr00tHead::load_impl(const HeadSource& source, kernels::Isa isa, int max_
   m.state1 = L.category(isa, P + "state_encoder.layer1", E, eid, d.state_dim, d.state_hidden);
   m.state2 = L.category(isa, P + "state_encoder.layer2", E, eid, d.state_hidden, hd);
   m.act1 = L.category(isa, P + "action_encoder.W1", E, eid, d.action_dim, hd);
-  // int8: the DiT's and action encoder's token linears are W8A8; the M = 1 AdaLN regressions are int8
-  // weight-only (fp32 activations); timestep encoder, final projection, small MLPs stay fp32 (DESIGN §6).
+  // int8: the DiT's and action encoder's token linears are W8A8; the AdaLN regressions (M = steps) are
+  // int8 weight-only (fp32 activations); timestep encoder, final projection, small MLPs stay fp32 (DESIGN §6).
   const bool q8 = precision == Precision::kInt8;
   const Kind w8a8 = q8 ? Kind::kW8A8 : Kind::kF32;
   const Kind wonly = q8 ? Kind::kInt8WeightOnly : Kind::kF32;

@@ -14,6 +14,7 @@
 #include <cstring>
 #include <fstream>
 #include <functional>
+#include <limits>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -85,23 +86,23 @@ constexpr FaultSpec kFaults[] = {
      "a new episode, and the VLM's first answer is a malformed point reply"},
     {Fault::kCameraGap, "camera_gap", 1.5, false, bit(Reason::kDepthStale),
      bit(Reason::kDepthStale) | bit(Reason::kGroundingNoFrame) | bit(Reason::kGroundingNoDepth),
-     "no camera frames for 1.5 s"},
+     "no camera frames for 1.5 s (longer on a slow machine: outlasts two ticks)"},
     {Fault::kBridgeRestart, "bridge_restart", 0, false, 0, kGroundingReasons,
      "pointact-vlm stopped (SIGTERM) and a new one started at once"},
     {Fault::kStaleFeatures, "stale_features", 1.5, false, bit(Reason::kFeaturesStale), bit(Reason::kFeaturesStale),
-     "VL features stamped 2 s in the past, for 1.5 s"},
+     "VL features stamped 2 s in the past, for 1.5 s (or two ticks)"},
     {Fault::kVlmHttpErrors, "vlm_http_errors", 0, true, 0, kGroundingReasons,
      "a new episode, and the VLM answers 500, then a truncated body, then resets the connection"},
     {Fault::kClockJumpForward, "clock_jump_forward", 1.0, false,
      bit(Reason::kStateStale) | bit(Reason::kStateInvalid) | bit(Reason::kFeaturesStale) |
          bit(Reason::kFeaturesInvalid),
-     kClockReasons, "every rig stamp 5 s ahead for 1 s (a peer's clock stepped)"},
+     kClockReasons, "every rig stamp 5 s ahead for 1 s or two ticks (a peer's clock stepped)"},
     {Fault::kArmRestart, "arm_restart", 0, false, 0, 0,
      "the arm-side executor destroyed and created again (its DDS endpoints too)"},
     {Fault::kStateGap, "state_gap", 0.5, false, bit(Reason::kStateStale), bit(Reason::kStateStale),
-     "no robot state for 0.5 s"},
+     "no robot state for 0.5 s (or two ticks)"},
     {Fault::kClockJumpBack, "clock_jump_back", 1.0, false, bit(Reason::kStateStale) | bit(Reason::kFeaturesStale),
-     kClockReasons, "every rig stamp 5 s behind for 1 s"},
+     kClockReasons, "every rig stamp 5 s behind for 1 s (or two ticks)"},
     // No expected reason: coordinates 2.56x too large are refused only when they leave the image; inside
     // it they are a wrong point no runtime check can tell from a right one (the report says which).
     {Fault::kVlmWrongSize, "vlm_wrong_size", 0, true, 0, kGroundingReasons,
@@ -159,6 +160,24 @@ struct HealthSample {
   double t_s;
   std::uint32_t reasons;
 };
+
+// From a fault's end (end_s) to the start of the first kRecoveredFor_s of health naming none of its own
+// reasons, among the samples in (end_s, limit_s]; −1 if there is none. 0 for a fault with no own reasons.
+double recovery_s(const std::vector<HealthSample>& health, double end_s, double limit_s, std::uint32_t own) {
+  if (own == 0) return 0;
+  double run_start = -1;
+  for (const HealthSample& h : health) {
+    if (h.t_s <= end_s) continue;
+    if (h.t_s > limit_s) break;
+    if ((h.reasons & own) != 0) {
+      run_start = -1;
+    } else if (run_start < 0) {
+      run_start = h.t_s;
+    }
+    if (run_start >= 0 && h.t_s - run_start >= kRecoveredFor_s) return run_start - end_s;
+  }
+  return -1;
+}
 
 // What pointactd said, taken by its own thread with monitor readers (they keep 256 samples), so that a
 // main loop busy rendering or a thread starved on a loaded machine loses nothing.
@@ -266,7 +285,7 @@ class Soak {
   void start_episode(double t);
   bool inject(int kind, double t, std::string* error);
   bool last_fault_recovered();
-  double fault_duration_s(const FaultSpec& f);
+  double fault_duration_s(const FaultSpec& f, double t);
   int skipped_slots_ = 0;
   void settle_fault();
   bool restart_arm(std::string* error);
@@ -366,43 +385,35 @@ void Soak::start_episode(double t) {
 
 // A timed fault must outlast a tick, or it can fall between two ticks' input checks and pointactd never
 // sees it: on a slow machine (CI measured 0.58 s tick p99 with the head) a 0.5 s state gap did. So the
-// spec's duration is stretched to twice the worst tick p99 pointactd has reported so far, plus 0.2 s for
-// the staleness limits; the report gives every fault's actual span.
-double Soak::fault_duration_s(const FaultSpec& f) {
+// spec's duration is stretched to twice the worst tick p99 pointactd reported in the last 10 s (recent,
+// so that one slow start-up tick does not stretch every fault), plus 0.2 s for the staleness limits; the
+// report gives every fault's actual span.
+double Soak::fault_duration_s(const FaultSpec& f, double t) {
   if (f.duration_s <= 0) return 0;
   std::uint32_t worst_us = 0;
   {
     std::lock_guard<std::mutex> lock(obs_.mu);
-    for (std::uint32_t us : obs_.tick_p99_us) worst_us = std::max(worst_us, us);
+    for (std::size_t i = obs_.health.size(); i-- > 0 && obs_.health[i].t_s >= t - 10;) {
+      worst_us = std::max(worst_us, obs_.tick_p99_us[i]);
+    }
   }
   // Never past most of the interval: faults must not overlap.
   const double stretched = std::min(2.0 * static_cast<double>(worst_us) / 1e6 + 0.2, 0.8 * opt_.fault_every_s);
   return std::max(f.duration_s, stretched);
 }
 
-// Live form of report()'s recovery rule: health has named none of the last fault's own reasons since its
-// end for kRecoveredFor_s (plus a health period of margin).
+// report()'s recovery rule, applied live: the skip decision and the verdict cannot disagree.
 bool Soak::last_fault_recovered() {
   if (faults_.empty()) return true;
   const FaultEvent& f = faults_.back();
-  const std::uint32_t own = kFaults[f.kind].own_reasons;
-  if (own == 0) return true;
   std::lock_guard<std::mutex> lock(obs_.mu);
-  if (obs_.health.empty() || obs_.health.back().t_s <= f.end_s) return false;
-  double last_named = f.end_s;
-  for (auto it = obs_.health.rbegin(); it != obs_.health.rend() && it->t_s > f.end_s; ++it) {
-    if ((it->reasons & own) != 0) {
-      last_named = it->t_s;
-      break;
-    }
-  }
-  return obs_.health.back().t_s - last_named >= kRecoveredFor_s + 0.15;
+  return recovery_s(obs_.health, f.end_s, std::numeric_limits<double>::infinity(), kFaults[f.kind].own_reasons) >= 0;
 }
 
 bool Soak::inject(int kind, double t, std::string* error) {
   const FaultSpec& spec = kFaults[kind];
   FaultSpec f = spec;
-  f.duration_s = fault_duration_s(spec);
+  f.duration_s = fault_duration_s(spec, t);
   faults_.push_back({kind, t, t + f.duration_s, -1, false, ""});
   switch (f.fault) {
     case Fault::kVlmBadReply:
@@ -698,19 +709,7 @@ int Soak::report(double duration_s, const std::string& aborted, const std::strin
                         : "; the scaled point stayed inside the image and was taken (a wrong point, as a VLM's mistake "
                           "would be)";
     }
-    double run_start = spec.own_reasons == 0 ? f.end_s : -1;
-    if (spec.own_reasons == 0) f.recovered_s = 0;
-    for (const HealthSample& h : obs_.health) {
-      if (f.recovered_s >= 0) break;
-      if (h.t_s <= f.end_s) continue;
-      if (h.t_s > limit) break;
-      if ((h.reasons & spec.own_reasons) != 0) {
-        run_start = -1;
-      } else if (run_start < 0) {
-        run_start = h.t_s;
-      }
-      if (run_start >= 0 && h.t_s - run_start >= kRecoveredFor_s) f.recovered_s = run_start - f.end_s;
-    }
+    f.recovered_s = recovery_s(obs_.health, f.end_s, limit, spec.own_reasons);
     // A fault at the very end, or one cut short by an abort, has had no time to show either.
     const bool judged = !last || (aborted.empty() && limit - f.end_s >= 3.0);
     if (!judged) continue;

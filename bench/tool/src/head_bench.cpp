@@ -66,8 +66,8 @@ std::string profile_table(const models::Gr00tHeadProfile& p) {
     parts_ns += q.ns;
     const double s = q.ns / 1e9;
     char gbs[32] = "", gmacs[32] = "";
-    if (q.weight_bytes > 0) std::snprintf(gbs, sizeof gbs, "%.1f", q.weight_bytes / 1e9 / s);
-    if (q.macs > 0) std::snprintf(gmacs, sizeof gmacs, "%.0f", q.macs / 1e9 / s);
+    if (q.weight_bytes > 0 && s > 0) std::snprintf(gbs, sizeof gbs, "%.1f", q.weight_bytes / 1e9 / s);
+    if (q.macs > 0 && s > 0) std::snprintf(gmacs, sizeof gmacs, "%.0f", q.macs / 1e9 / s);
     std::snprintf(b, sizeof b, "| %s | %.0f | %.2f | %.1f %% | %s | %s |\n",
                   models::head_part_name(static_cast<models::HeadPart>(i)), static_cast<double>(q.calls) / runs,
                   q.ns / 1e6 / runs, 100.0 * q.ns / p.total_ns, gbs, gmacs);

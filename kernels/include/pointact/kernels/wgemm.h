@@ -1,5 +1,5 @@
-// Int8 weight-only linear layers with fp32 activations: y = (x · wᵀ) ⊙ scale + bias. For M = 1 (the AdaLN
-// modulation, small projections) this streams one byte per weight, so it runs at memory bandwidth.
+// Int8 weight-only linear layers with fp32 activations: y = (x · wᵀ) ⊙ scale + bias. For small M (the AdaLN
+// regressions, one row per Euler step) this streams one byte per weight, so it runs near memory bandwidth.
 #pragma once
 
 #include <cstddef>

@@ -96,8 +96,8 @@ class Gr00tHead {
   /// One action chunk, normalised, [horizon][action_dim]. An error on inputs outside the capacity;
   /// non-finite inputs are the caller's to reject. Allocates nothing, on success or failure.
   Status run(const Gr00tHeadInputs& in, float* chunk, kernels::ThreadPool* pool);
-  /// run(), timing every op into `profile` (added to what it holds). The clock reads cost about 1 %;
-  /// for benchmarks, not the control loop.
+  /// run(), timing every op into `profile` (added to what it holds). Two clock reads per op (about
+  /// 1,300 per chunk at full size): for benchmarks, not the control loop.
   Status run_profiled(const Gr00tHeadInputs& in, float* chunk, kernels::ThreadPool* pool, Gr00tHeadProfile* profile);
 
   const Gr00tHeadDims& dims() const { return dims_; }
