@@ -120,6 +120,9 @@ TEST(NodeLoopback, ChunksFlowSubgoalSwitchesAndResetsOnNewEpisode) {
   EXPECT_NEAR(static_cast<double>(c.valid_until_ns - c.observation_stamp_ns), 6 * 0.1e9, 1e3);
 
   // Gripper closes on the object (not fully shut), then the TCP rises past 1 cm: transport to placement.
+  // Fresh VL features first: the episode's one sample is valid for 2 s, and a machine stall longer than
+  // that (seen once under ASan on a 2-core machine) left every later tick held for stale features.
+  fx.peer->features(1);
   fx.peer->set_state([](msgs::RobotState* s) { s->finger_width_m[0] = s->finger_width_m[1] = 0.012; });
   fx.wait_ticks(3);
   fx.peer->set_state([](msgs::RobotState* s) { s->tcp_position_m[2] = 0.315; });
