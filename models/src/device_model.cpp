@@ -1,6 +1,7 @@
 #include "pointact/models/device_model.h"
 
 #include <cmath>
+#include <cstdio>
 #include <string>
 #include <utility>
 
@@ -14,7 +15,6 @@ namespace {
 
 constexpr const char* kFormat = "pointact-device-model";
 constexpr int kFormatVersion = 1;
-constexpr const char* kArchitecture = "gr00t_n1.6";
 // No robot quantity in SI units comes near this; larger statistics are a broken file, not a robot.
 constexpr double kMaxStatistic = 1e6;
 
@@ -118,6 +118,45 @@ Status check_head_dims(const HeadDims& d, const std::string& where) {
   return Status::ok();
 }
 
+Status check_pi05_dims(const Pi05Dims& d, const std::string& where) {
+  struct Range {
+    const char* name;
+    int value, lo, hi;
+  };
+  const Range ranges[] = {
+      {"width", d.width, 2, 65536},
+      {"depth", d.depth, 1, 1024},
+      {"ffn", d.ffn, 1, 262144},
+      {"heads", d.heads, 1, 1024},
+      {"kv_heads", d.kv_heads, 1, d.heads > 0 ? d.heads : 1},
+      {"head_dim", d.head_dim, 2, 4096},
+      {"action_dim", d.action_dim, 1, 4096},
+      {"horizon", d.horizon, 1, kernels::kMaxAttentionQueries},
+      {"num_steps", d.num_steps, 1, 1000},
+      {"spatial_hidden", d.spatial_hidden, 0, 65536},
+  };
+  for (const Range& r : ranges) {
+    if (r.value < r.lo || r.value > r.hi) {
+      return Status::error(StatusCode::kFormat, "%s: %s = %d outside [%d, %d]", where.c_str(), r.name, r.value, r.lo,
+                           r.hi);
+    }
+  }
+  if (d.width % 2 != 0 || d.head_dim % 2 != 0) {
+    return Status::error(StatusCode::kFormat,
+                         "%s: width and head_dim must be even (the time sinusoid and RoPE have two halves)",
+                         where.c_str());
+  }
+  if (d.heads % d.kv_heads != 0) {
+    return Status::error(StatusCode::kFormat, "%s: %d query heads cannot share %d KV heads evenly", where.c_str(),
+                         d.heads, d.kv_heads);
+  }
+  if (!(d.min_period > 0 && d.max_period >= d.min_period && d.max_period < 1e9)) {
+    return Status::error(StatusCode::kFormat, "%s: time sinusoid periods [%g, %g] must satisfy 0 < min <= max",
+                         where.c_str(), d.min_period, d.max_period);
+  }
+  return Status::ok();
+}
+
 Status check_normalization(const Normalization& n) {
   const struct {
     const char* name;
@@ -158,13 +197,33 @@ Status parse_device_model_metadata(const std::string& json, const std::string& w
                            kFormatVersion);
     }
     const std::string arch = json_string(meta, "metadata", "architecture");
-    if (arch != kArchitecture) {
-      return Status::error(StatusCode::kFormat, "%s: architecture '%s' is not %s", where.c_str(), arch.c_str(),
-                           kArchitecture);
+    if (arch != kArchitectureGr00t && arch != kArchitecturePi05) {
+      return Status::error(StatusCode::kFormat, "%s: architecture '%s' is neither %s nor %s", where.c_str(),
+                           arch.c_str(), kArchitectureGr00t, kArchitecturePi05);
     }
+    out->architecture = arch;
     const core::Json& dm = json_field(meta, "metadata", "dims");
     const std::string dp = "metadata.dims";
+    const bool pi05 = arch == kArchitecturePi05;
+    if (pi05) {
+      Pi05Dims& e = out->pi05;
+      e.width = json_int(dm, dp, "width");
+      e.depth = json_int(dm, dp, "depth");
+      e.ffn = json_int(dm, dp, "ffn");
+      e.heads = json_int(dm, dp, "heads");
+      e.kv_heads = json_int(dm, dp, "kv_heads");
+      e.head_dim = json_int(dm, dp, "head_dim");
+      e.action_dim = json_int(dm, dp, "action_dim");
+      e.horizon = json_int(dm, dp, "horizon");
+      e.num_steps = json_int(dm, dp, "num_steps");
+      const core::Json& mn = json_field(dm, dp, "min_period");
+      const core::Json& mx = json_field(dm, dp, "max_period");
+      if (!mn.is_number() || !mx.is_number()) throw core::JsonFieldError("metadata.dims.min_period / max_period");
+      e.min_period = mn.get<double>();
+      e.max_period = mx.get<double>();
+    }
     HeadDims& d = out->dims;
+    if (!pi05) {
     d.hidden = json_int(dm, dp, "hidden");
     d.heads = json_int(dm, dp, "heads");
     d.head_dim = json_int(dm, dp, "head_dim");
@@ -180,10 +239,12 @@ Status parse_device_model_metadata(const std::string& json, const std::string& w
     d.horizon = json_int(dm, dp, "horizon");
     d.num_steps = json_int(dm, dp, "num_steps");
     d.num_buckets = json_int(dm, dp, "num_buckets");
+    }
     const core::Json& sp = json_field(meta, "metadata", "spatial_mlp");
     const core::Json& present = json_field(sp, "metadata.spatial_mlp", "present");
     if (!present.is_boolean()) throw core::JsonFieldError("metadata.spatial_mlp.present is not true or false");
-    d.spatial_hidden = present.get<bool>() ? json_int(sp, "metadata.spatial_mlp", "hidden") : 0;
+    (pi05 ? out->pi05.spatial_hidden : d.spatial_hidden) =
+        present.get<bool>() ? json_int(sp, "metadata.spatial_mlp", "hidden") : 0;
     out->injection.assign(1, "none");
     if (sp.contains("injection") && sp["injection"].is_array()) {
       out->injection.clear();
@@ -209,7 +270,7 @@ Status parse_device_model_metadata(const std::string& json, const std::string& w
   } catch (const core::JsonFieldError& e) {
     return Status::error(StatusCode::kFormat, "%s: missing or malformed field: %s", where.c_str(), e.what());
   }
-  return check_head_dims(out->dims, where);
+  return out->architecture == kArchitecturePi05 ? check_pi05_dims(out->pi05, where) : check_head_dims(out->dims, where);
 }
 
 Status open_device_model(const std::string& path, DeviceModel* out) {
@@ -229,20 +290,36 @@ Status open_device_model(const std::string& path, DeviceModel* out) {
 
 std::string device_model_metadata(const DeviceModelInfo& m) {
   const HeadDims& d = m.dims;
+  const Pi05Dims& e = m.pi05;
+  const bool pi05 = m.architecture == kArchitecturePi05;
   std::string s;
   // Appends only (no "literal" + std::string temporaries: GCC 12 at -O3 reports a false -Wrestrict there).
   auto add = [&s](const auto&... parts) { (s.append(parts), ...); };
   auto num = [](int v) { return std::to_string(v); };
-  add("{\"format\":\"", kFormat, "\",\"format_version\":", num(kFormatVersion), ",\"architecture\":\"", kArchitecture,
-      "\",");
-  add("\"dims\":{\"hidden\":", num(d.hidden), ",\"heads\":", num(d.heads), ",\"head_dim\":", num(d.head_dim));
-  add(",\"ffn\":", num(d.ffn), ",\"vl_width\":", num(d.vl_width), ",\"layers\":", num(d.layers));
-  add(",\"out_dim\":", num(d.out_dim), ",\"state_dim\":", num(d.state_dim), ",\"action_dim\":", num(d.action_dim));
-  add(",\"state_hidden\":", num(d.state_hidden), ",\"decoder_hidden\":", num(d.decoder_hidden));
-  add(",\"timestep_in\":", num(d.timestep_in), ",\"horizon\":", num(d.horizon), ",\"num_steps\":", num(d.num_steps));
-  add(",\"num_buckets\":", num(d.num_buckets), "},");
+  auto real = [](double v) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.17g", v);
+    return std::string(buf);
+  };
+  add("{\"format\":\"", kFormat, "\",\"format_version\":", num(kFormatVersion), ",\"architecture\":\"",
+      pi05 ? kArchitecturePi05 : kArchitectureGr00t, "\",");
+  if (pi05) {
+    add("\"dims\":{\"width\":", num(e.width), ",\"depth\":", num(e.depth), ",\"ffn\":", num(e.ffn));
+    add(",\"heads\":", num(e.heads), ",\"kv_heads\":", num(e.kv_heads), ",\"head_dim\":", num(e.head_dim));
+    add(",\"action_dim\":", num(e.action_dim), ",\"horizon\":", num(e.horizon), ",\"num_steps\":", num(e.num_steps));
+    add(",\"min_period\":", real(e.min_period), ",\"max_period\":", real(e.max_period), "},");
+  } else {
+    add("\"dims\":{\"hidden\":", num(d.hidden), ",\"heads\":", num(d.heads), ",\"head_dim\":", num(d.head_dim));
+    add(",\"ffn\":", num(d.ffn), ",\"vl_width\":", num(d.vl_width), ",\"layers\":", num(d.layers));
+    add(",\"out_dim\":", num(d.out_dim), ",\"state_dim\":", num(d.state_dim), ",\"action_dim\":", num(d.action_dim));
+    add(",\"state_hidden\":", num(d.state_hidden), ",\"decoder_hidden\":", num(d.decoder_hidden));
+    add(",\"timestep_in\":", num(d.timestep_in), ",\"horizon\":", num(d.horizon), ",\"num_steps\":",
+        num(d.num_steps));
+    add(",\"num_buckets\":", num(d.num_buckets), "},");
+  }
+  const int spatial_hidden = pi05 ? e.spatial_hidden : d.spatial_hidden;
   add("\"embodiment\":{\"tag\":", quote(m.embodiment_tag), ",\"id\":", num(m.embodiment_id), "},");
-  add("\"spatial_mlp\":{\"present\":", d.spatial_hidden > 0 ? "true" : "false", ",\"hidden\":", num(d.spatial_hidden),
+  add("\"spatial_mlp\":{\"present\":", spatial_hidden > 0 ? "true" : "false", ",\"hidden\":", num(spatial_hidden),
       ",\"input\":\"displacement d = p_target - p_gripper, metres, base frame\",\"injection\":[");
   for (std::size_t i = 0; i < m.injection.size(); ++i) add(i ? "," : "", quote(m.injection[i]));
   add("]},");

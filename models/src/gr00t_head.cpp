@@ -2,9 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
-#include <type_traits>
 
 #include "gr00t_head_impl.h"
+#include "head_exec.h"
 #include "pointact/core/clock.h"
 #include "pointact/kernels/attention.h"
 #include "pointact/kernels/ops.h"
@@ -59,41 +59,6 @@ struct Pass {
   int text_keys = -1, image_keys = -1;  // counting: attended keys of the text / image blocks (−1: num_vl)
 };
 
-struct RunExec {
-  bool ok = true;  // every kernel call must accept its operands (all packed for one ISA)
-  bool attention_ok = true;
-  template <class F>
-  void linear(const Linear&, double, F&& call) {
-    ok &= call();
-  }
-  template <class F>
-  void compute(F&& f) {
-    f();
-  }
-  template <class F>
-  void attention(double, double, F&& call) {
-    attention_ok &= call();
-  }
-};
-
-struct CostExec {
-  Gr00tHeadCost c;
-  double hidden = 0;
-  template <class F>
-  void linear(const Linear& l, double rows, F&&) {
-    if (l.out <= 0) return;
-    (l.kind == Kind::kW8A8 ? c.int8_macs : c.fp32_macs) += rows * l.in * l.out;
-    // Each application streams the packed weights (far larger than the caches).
-    c.weight_bytes += static_cast<double>(l.packed_bytes);
-  }
-  template <class F>
-  void compute(F&&) {}
-  template <class F>
-  void attention(double queries, double keys, F&&) {
-    c.fp32_macs += 2.0 * queries * keys * hidden;  // Q·Kᵀ and P·V over all heads
-  }
-};
-
 HeadPart part_of(const Gr00tHead::Impl& m, const Linear* l) {
   if (l == &m.sp1 || l == &m.sp2) return HeadPart::kSpatial;
   if (l == &m.proj_out_1) return HeadPart::kAdaLn;
@@ -138,27 +103,6 @@ struct ProfileExec : RunExec {
     ++p.calls;
   }
 };
-
-// f(r0, r1) over rows [0, rows) split in contiguous parts, one per pool thread: the norms, modulations and
-// residual adds between the linears are row-wise, so a split gives the same bits (they were 9 % of the
-// chunk on 2 threads, serial on the calling thread).
-template <class F>
-void for_rows(kernels::ThreadPool* pool, int rows, F&& f) {
-  struct Ctx {
-    std::remove_reference_t<F>* f;
-    int rows, parts;
-  };
-  const int threads = pool != nullptr ? pool->size() : 1;
-  Ctx job{&f, rows, threads < rows ? threads : rows};
-  kernels::parallel_run_on_each(
-      pool,
-      [](void* ctx, int part, int) {
-        const Ctx& c = *static_cast<const Ctx*>(ctx);
-        if (part >= c.parts) return;
-        (*c.f)(c.rows * part / c.parts, c.rows * (part + 1) / c.parts);
-      },
-      &job);
-}
 
 template <class Exec>
 void forward(Gr00tHead::Impl& m, const Pass& p, Exec& x) {
@@ -443,7 +387,7 @@ Gr00tHeadCost Gr00tHead::cost(int num_vl, bool vl_cached, int text_keys, int ima
   p.text_keys = text_keys;
   p.image_keys = image_keys;
   CostExec x;
-  x.hidden = impl_->d.hidden;
+  x.width = impl_->d.hidden;
   forward(*impl_, p, x);
   return x.c;
 }

@@ -10,6 +10,10 @@ constexpr const char* kPrefix = "action_head.";
 }
 
 Status source_from_device_model(const DeviceModel& model, int embodiment, HeadSource* out) {
+  if (model.info.architecture != kArchitectureGr00t) {
+    return Status::error(StatusCode::kFormat, "%s: holds a %s model, not a GR00T N1.6 head", model.path.c_str(),
+                         model.info.architecture.c_str());
+  }
   out->tensors = model.tensors.get();
   out->where = model.path;
   out->cfg_path = model.path + " (metadata 'pointact')";

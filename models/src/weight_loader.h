@@ -88,8 +88,9 @@ struct Loader {
   }
 
   // Packs (and, converting, records) one linear from fp32 weights, quantising when `kind` asks for int8.
+  // has_bias false: a linear without bias (Gemma's); `bias` is zeros and the device model stores none.
   Linear pack(kernels::Isa isa, const std::string& prefix, const std::vector<float>& w_out_in,
-              const std::vector<float>& bias, int out, int in, Kind kind) {
+              const std::vector<float>& bias, int out, int in, Kind kind, bool has_bias = true) {
     Linear l;
     if (!error.empty()) return l;  // the weights were not read: never pack from them
     l.in = in;
@@ -99,7 +100,7 @@ struct Loader {
       l.storage = aligned_bytes(kernels::packed_sweights_bytes(isa, out, in));
       l.w = kernels::pack_sweights(isa, w_out_in.data(), bias.data(), out, in, l.storage.get());
       record(recorder, prefix + ".weight", DType::kF32, {out, in}, w_out_in);
-      record(recorder, prefix + ".bias", DType::kF32, {out}, bias);
+      if (has_bias) record(recorder, prefix + ".bias", DType::kF32, {out}, bias);
       return l;
     }
     std::vector<std::int8_t> q;
@@ -118,7 +119,7 @@ struct Loader {
       recorder->quantised(prefix, den > 0 ? std::sqrt(num / den) : 0.0);
       record(recorder, prefix + ".qweight", DType::kI8, {out, in}, q);
       record(recorder, prefix + ".scale", DType::kF32, {out}, scale);
-      record(recorder, prefix + ".bias", DType::kF32, {out}, bias);
+      if (has_bias) record(recorder, prefix + ".bias", DType::kF32, {out}, bias);
     }
     return pack_int8(isa, q, scale, bias, out, in, kind);
   }
@@ -140,17 +141,19 @@ struct Loader {
   }
 
   // A device model's linear: int8 as stored (no requantisation), dequantised for the fp32 path.
-  Linear device_linear(kernels::Isa isa, const std::string& prefix, int out, int in, Kind kind) {
+  Linear device_linear(kernels::Isa isa, const std::string& prefix, int out, int in, Kind kind,
+                       bool has_bias = true) {
     if (error.empty() && ck.find(prefix + ".qweight") == nullptr && ck.find(prefix + ".weight") == nullptr) {
       error = "tensor '" + prefix + ".qweight' (int8) or '" + prefix + ".weight' (fp32) is missing (expected [" +
               std::to_string(out) + ", " + std::to_string(in) + "])";
       return Linear{};
     }
-    const std::vector<float> bias = floats(get(prefix + ".bias", {out}), 0, out);
+    const std::vector<float> bias =
+        has_bias ? floats(get(prefix + ".bias", {out}), 0, out) : std::vector<float>(static_cast<std::size_t>(out));
     if (!error.empty()) return Linear{};
     if (ck.find(prefix + ".qweight") == nullptr) {
       const TensorView* w = get(prefix + ".weight", {out, in});
-      return pack(isa, prefix, floats(w, 0, static_cast<std::size_t>(out) * in), bias, out, in, kind);
+      return pack(isa, prefix, floats(w, 0, static_cast<std::size_t>(out) * in), bias, out, in, kind, has_bias);
     }
     const TensorView* qt = get(prefix + ".qweight", {out, in}, true);
     const std::vector<float> scale = floats(get(prefix + ".scale", {out}), 0, out);
@@ -163,17 +166,19 @@ struct Loader {
       for (int i = 0; i < in; ++i)
         w[static_cast<std::size_t>(o) * in + i] = q[static_cast<std::size_t>(o) * in + i] * scale[o];
     }
-    return pack(isa, prefix, w, bias, out, in, Kind::kF32);
+    return pack(isa, prefix, w, bias, out, in, Kind::kF32, has_bias);
   }
 
-  // nn.Linear: prefix.weight [out, in], prefix.bias [out].
-  Linear linear(kernels::Isa isa, const std::string& prefix, int out, int in, Kind kind = Kind::kF32) {
-    if (device) return device_linear(isa, prefix, out, in, kind);
+  // nn.Linear: prefix.weight [out, in], prefix.bias [out] (none when !has_bias).
+  Linear linear(kernels::Isa isa, const std::string& prefix, int out, int in, Kind kind = Kind::kF32,
+                bool has_bias = true) {
+    if (device) return device_linear(isa, prefix, out, in, kind, has_bias);
     const TensorView* w = get(prefix + ".weight", {out, in});
     const std::vector<float> wf = floats(w, 0, static_cast<std::size_t>(out) * in);
-    const std::vector<float> b = floats(get(prefix + ".bias", {out}), 0, out);
+    const std::vector<float> b =
+        has_bias ? floats(get(prefix + ".bias", {out}), 0, out) : std::vector<float>(static_cast<std::size_t>(out));
     if (!error.empty()) return Linear{};
-    return pack(isa, prefix, wf, b, out, in, kind);
+    return pack(isa, prefix, wf, b, out, in, kind, has_bias);
   }
 
   // CategorySpecificLinear: prefix.W [E, in, out], prefix.b [E, out]; slice `eid`, transpose to [out, in].

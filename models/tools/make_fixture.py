@@ -1,15 +1,21 @@
 #!/usr/bin/python3
-"""Writes a GR00T-N1.6-layout checkpoint folder with random weights, for tests and benchmarks.
+"""Writes a GR00T-N1.6-layout or π0.5-layout checkpoint folder with random weights, for tests and benchmarks.
 
-Tensor names and layouts follow shared/docs/gr00t-n1.6-action-head.md (embodiment-specific layers as
-W[E, in, out] / b[E, out]; nn.Linear as weight[out, in]). Sizes: "small" (scaled down, seconds) or
-"full" (the released N1.6 envelope: 32 blocks, 1536 wide, 2048 VL width; several GB, never committed).
+GR00T (--arch gr00t): tensor names and layouts follow shared/docs/gr00t-n1.6-action-head.md
+(embodiment-specific layers as W[E, in, out] / b[E, out]; nn.Linear as weight[out, in]). Sizes: "small"
+(scaled down, seconds) or "full" (the released N1.6 envelope: 32 blocks, 1536 wide, 2048 VL width;
+several GB, never committed). Writes model.safetensors (or shards + model.safetensors.index.json for
+"full"), config.json, statistics.json, processor_config.json and embodiment_id.json.
 
-  /usr/bin/python3 models/tools/make_fixture.py --size small --out /tmp/fixture [--seed 1]
-      [--dtype f32|bf16] [--spatial random|zero-fc2|none] [--horizon N]
+π0.5 (--arch pi05): the action expert of openpi's PyTorch conversion (--layout openpi) or of LeRobot's
+pi05 (--layout lerobot: every name under "model."), plus a few backbone tensors and the unused expert
+lm_head that real checkpoints carry (the loader must ignore them). Sizes: "small" (openpi's "dummy"
+expert: 64 wide, 8 query heads of 16 sharing 1 KV head; 3 layers) or "full" (gemma_300m: 18 layers,
+1024 wide, 8 × 256 heads, 1 KV head, MLP 4096; ~0.9 GB in BF16, generated on demand). Writes
+model.safetensors, config.json (the layout's own fields) and norm_stats.json (openpi's format).
 
-Writes model.safetensors (or shards + model.safetensors.index.json for "full"), config.json,
-statistics.json, processor_config.json and embodiment_id.json.
+  /usr/bin/python3 models/tools/make_fixture.py [--arch gr00t|pi05] --size small --out /tmp/fixture
+      [--seed 1] [--dtype f32|bf16] [--spatial random|zero-fc2|none] [--horizon N] [--layout openpi|lerobot]
 """
 import argparse
 import json
@@ -97,6 +103,103 @@ def tensors(d, rng, spatial):
         yield p + "spatial_mlp.fc2.bias", np.zeros(hd, np.float32) if spatial == "zero-fc2" else bias(hd)
 
 
+PI05_SIZES = {
+    "small": dict(width=64, depth=3, ffn=128, variant="dummy", heads=8, kv_heads=1, head_dim=16, action_dim=8,
+                  horizon=5, steps=10, spatial_hidden=64),
+    "full": dict(width=1024, depth=18, ffn=4096, variant="gemma_300m", heads=8, kv_heads=1, head_dim=256,
+                 action_dim=32, horizon=50, steps=10, spatial_hidden=1024),
+}
+
+
+def pi05_tensors(d, rng, spatial, root):
+    """Yields (name, array[float32]) of a π0.5 checkpoint's action expert (names per openpi's converter)."""
+    w, qw, kvw, f = d["width"], d["heads"] * d["head_dim"], d["kv_heads"] * d["head_dim"], d["ffn"]
+
+    def lin(out, inp, gain=1.0):
+        return (gain * rng.standard_normal((out, inp), dtype=np.float32) / np.sqrt(inp)).astype(np.float32)
+
+    def bias(n):
+        return (0.1 * rng.standard_normal(n, dtype=np.float32)).astype(np.float32)
+
+    def ada():
+        # Trained adaRMS regressions start at zero (openpi zero-inits them); small weights, and a gate bias
+        # near 1 so that every residual branch contributes.
+        b = np.concatenate([0.1 * rng.standard_normal(w), 0.1 * rng.standard_normal(w),
+                            1.0 + 0.1 * rng.standard_normal(w)]).astype(np.float32)
+        return lin(3 * w, w, 0.1), b
+
+    yield root + "action_in_proj.weight", lin(w, d["action_dim"])
+    yield root + "action_in_proj.bias", bias(w)
+    yield root + "action_out_proj.weight", lin(d["action_dim"], w)
+    yield root + "action_out_proj.bias", bias(d["action_dim"])
+    yield root + "time_mlp_in.weight", lin(w, w)
+    yield root + "time_mlp_in.bias", bias(w)
+    yield root + "time_mlp_out.weight", lin(w, w)
+    yield root + "time_mlp_out.bias", bias(w)
+    e = root + "paligemma_with_expert.gemma_expert."
+    for i in range(d["depth"]):
+        l = e + "model.layers.%d." % i
+        for norm in ("input_layernorm", "post_attention_layernorm"):
+            wt, b = ada()
+            yield l + norm + ".dense.weight", wt
+            yield l + norm + ".dense.bias", b
+        yield l + "self_attn.q_proj.weight", lin(qw, w)
+        yield l + "self_attn.k_proj.weight", lin(kvw, w)
+        yield l + "self_attn.v_proj.weight", lin(kvw, w)
+        yield l + "self_attn.o_proj.weight", lin(w, qw, 0.5)
+        yield l + "mlp.gate_proj.weight", lin(f, w)
+        yield l + "mlp.up_proj.weight", lin(f, w)
+        yield l + "mlp.down_proj.weight", lin(w, f, 0.5)
+    wt, b = ada()
+    yield e + "model.norm.dense.weight", wt
+    yield e + "model.norm.dense.bias", b
+    # What a real checkpoint also holds and the expert never reads: its lm_head, and the backbone.
+    yield e + "lm_head.weight", lin(16, w)
+    yield root + "paligemma_with_expert.paligemma.model.language_model.layers.0.self_attn.q_proj.weight", lin(qw, w)
+    if spatial != "none":
+        h = d["spatial_hidden"]
+        yield root + "spatial_mlp.fc1.weight", lin(h, 3)
+        yield root + "spatial_mlp.fc1.bias", bias(h)
+        yield root + "spatial_mlp.fc2.weight", (np.zeros((w, h), np.float32) if spatial == "zero-fc2"
+                                                 else lin(w, h, 0.5))
+        yield root + "spatial_mlp.fc2.bias", np.zeros(w, np.float32) if spatial == "zero-fc2" else bias(w)
+
+
+def write_pi05(args):
+    d = dict(PI05_SIZES[args.size])
+    if args.horizon:
+        d["horizon"] = args.horizon
+    os.makedirs(args.out, exist_ok=True)
+    rng = np.random.default_rng(args.seed)
+    root = "model." if args.layout == "lerobot" else ""
+    items = list(pi05_tensors(d, rng, args.spatial, root))
+    write_safetensors(os.path.join(args.out, "model.safetensors"), items, args.dtype)
+    if args.layout == "lerobot":
+        config = {"type": "pi05", "paligemma_variant": "gemma_2b", "action_expert_variant": d["variant"],
+                  "dtype": "bfloat16" if args.dtype == "bf16" else "float32", "n_obs_steps": 1,
+                  "chunk_size": d["horizon"], "n_action_steps": d["horizon"], "max_state_dim": 32,
+                  "max_action_dim": d["action_dim"], "num_inference_steps": d["steps"],
+                  "min_period": 0.004, "max_period": 4.0, "tokenizer_max_length": 200}
+    else:
+        config = {"action_dim": d["action_dim"], "action_horizon": d["horizon"], "paligemma_variant": "gemma_2b",
+                  "action_expert_variant": d["variant"], "precision": "bfloat16" if args.dtype == "bf16" else "float32"}
+    with open(os.path.join(args.out, "config.json"), "w") as f:
+        json.dump(config, f, indent=1)
+    # openpi's norm_stats.json; π0.5 normalises with the 1st / 99th percentiles. Action ranges as a real
+    # dataset has them (method.md §3: relative EE position in m, rotation vector in rad, gripper width in m).
+    a = d["action_dim"]
+    q01 = ([-0.02] * 3 + [-0.1] * 3 + [0.0] + [-1.0] * a)[:a]
+    q99 = ([0.02] * 3 + [0.1] * 3 + [0.08] + [1.0] * a)[:a]
+    stats = {"norm_stats": {
+        "state": {"mean": [0.0] * 8, "std": [1.0] * 8, "q01": [-1.0] * 8, "q99": [1.0] * 8},
+        "actions": {"mean": [(x + y) / 2 for x, y in zip(q01, q99)], "std": [(y - x) / 4 for x, y in zip(q01, q99)],
+                    "q01": q01, "q99": q99}}}
+    with open(os.path.join(args.out, "norm_stats.json"), "w") as f:
+        json.dump(stats, f, indent=1)
+    total = sum(x.size for _, x in items) * (2 if args.dtype == "bf16" else 4)
+    print("wrote %s: pi05 %s (%s layout), %.1f MB" % (args.out, args.size, args.layout, total / 1e6))
+
+
 def to_bf16_bytes(a):
     """fp32 → bf16, round to nearest even (the weights' on-disk dtype in released checkpoints)."""
     u = a.astype(np.float32).view(np.uint32)
@@ -130,7 +233,13 @@ def main():
     ap.add_argument("--dtype", choices=["f32", "bf16"], default="f32")
     ap.add_argument("--spatial", choices=["random", "zero-fc2", "none"], default="random")
     ap.add_argument("--horizon", type=int, default=None)
+    ap.add_argument("--arch", choices=["gr00t", "pi05"], default="gr00t")
+    ap.add_argument("--layout", choices=["openpi", "lerobot"], default="lerobot",
+                    help="pi05 only: tensor names and config.json of openpi's PyTorch conversion or LeRobot's pi05")
     args = ap.parse_args()
+    if args.arch == "pi05":
+        write_pi05(args)
+        return
     d = dict(SIZES[args.size])
     if args.horizon:
         d["horizon"] = args.horizon

@@ -1,5 +1,6 @@
-// pointact-convert: inspect a GR00T N1.6 checkpoint and run its action head on recorded inputs, so a user
-// can prove the runtime matches their PyTorch policy. (Conversion into the device model file comes with it.)
+// pointact-convert: convert a GR00T N1.6 or π0.5 checkpoint into a device model, inspect it, and run its
+// action head on recorded inputs, so a user can prove the runtime matches their PyTorch policy. The π0.5
+// commands are in pi05_commands.cpp; the checkpoint's architecture picks them.
 
 #include <algorithm>
 #include <chrono>
@@ -9,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "convert_args.h"
 #include "pointact/convert/convert_checkpoint.h"
 #include "pointact/core/cli.h"
 #include "pointact/kernels/isa.h"
@@ -25,6 +27,7 @@ void usage(std::FILE* out) {
       "Usage:\n"
       "  pointact-convert convert --checkpoint DIR --embodiment TAG|ID --out MODEL.safetensors\n"
       "                           [--precision int8|fp32] [--spatial-mlp FILE.safetensors]\n"
+      "                           [--norm-stats FILE] [--injection adarms_cond|time_mlp_input]   (pi0.5)\n"
       "      writes the device model: one embodiment, its statistics, quantised linears, a report\n"
       "  pointact-convert inspect --checkpoint DIR|MODEL [--embodiment ID] [--vl-tokens N] [--precision fp32|int8]\n"
       "      dimensions, DiT parameter count, packed weight and activation bytes of the head\n"
@@ -34,18 +37,19 @@ void usage(std::FILE* out) {
       "      --unnormalise (device models: they carry the statistics) also 'action_chunk_unnormalised'\n"
       "      [horizon, D]: each action key min-max inverted, (clip(x, -1, 1) + 1) / 2 * (max - min) + min\n"
       "\n"
-      "--checkpoint takes a GR00T N1.6 checkpoint folder (then --embodiment is required) or a device model\n"
-      "file (--model is the same option).\n"
-      "IN tensors: state [S] F32, vl_features [L, VL] F32, image_mask [L] I8, attention_mask [L] I8,\n"
+      "--checkpoint takes a GR00T N1.6 checkpoint folder (then --embodiment is required), a pi0.5\n"
+      "checkpoint folder (openpi's PyTorch conversion or LeRobot's pi05; --embodiment optional, a name) or a\n"
+      "device model file (--model is the same option).\n"
+      "GR00T IN tensors: state [S] F32, vl_features [L, VL] F32, image_mask [L] I8, attention_mask [L] I8,\n"
       "noise [H, A] F32, and displacement [3] F32 or target_point + gripper_point [3] F32 (metres, base frame).\n"
+      "pi0.5 IN tensors: prefix_k, prefix_v [layers, P, kv_heads * head_dim] F32/BF16/F16 (the backbone's\n"
+      "post-RoPE KV cache), prefix_valid [P] I8, noise [H, A] F32, displacement as above. pi0.5 statistics:\n"
+      "openpi's norm_stats.json (q01 / q99), default <checkpoint>/norm_stats.json; --injection: where the\n"
+      "checkpoint adds MLP(d) (default adarms_cond, after the time MLP). inspect: --prefix-tokens N (816).\n"
       "POINTACT_MAX_ISA caps the kernels' instruction set. Exit: 0 ok, 1 failure, 2 usage.\n");
 }
 
-struct Args {
-  std::string cmd, checkpoint, inputs, out, embodiment_arg, spatial_mlp;
-  int embodiment = -1, vl_tokens = 122, threads = 2, repeat = 1;
-  bool int8 = false, no_spatial = false, unnormalise = false;
-};
+using Args = tools::ConvertArgs;
 
 bool parse(int argc, char** argv, Args* a) {
   if (argc < 2) return false;
@@ -72,6 +76,12 @@ bool parse(int argc, char** argv, Args* a) {
       char* end = nullptr;
       const long v = std::strtol(a->embodiment_arg.c_str(), &end, 10);
       a->embodiment = (*end == '\0' && !a->embodiment_arg.empty()) ? static_cast<int>(v) : -2;  // -2: a tag
+    } else if (k == "--norm-stats") {
+      a->norm_stats = val();
+    } else if (k == "--injection") {
+      a->injection = val();
+    } else if (k == "--prefix-tokens") {
+      a->prefix_tokens = static_cast<int>(core::int_arg("pointact-convert", "--prefix-tokens", val(), 1, 4096));
     } else if (k == "--vl-tokens") {
       a->vl_tokens = static_cast<int>(core::int_arg("pointact-convert", "--vl-tokens", val(), 1, 4096));
     } else if (k == "--threads") {
@@ -114,6 +124,7 @@ int main(int argc, char** argv) {
     usage(stderr);
     return 2;
   }
+  if (tools::is_pi05_path(a.checkpoint)) return tools::pi05_main(a);
   if (a.cmd == "convert") {
     if (a.out.empty() || a.embodiment_arg.empty()) {
       std::fprintf(stderr, "pointact-convert convert: --embodiment and --out are required\n");

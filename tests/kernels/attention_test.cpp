@@ -68,6 +68,53 @@ TEST(Attention, OutputIsBitIdenticalOnEveryIsaBuild) {
   }
 }
 
+// Grouped-query attention (π0.5: 8 query heads share 1 KV head): the same as multi-head attention over
+// K and V with each KV head repeated for its group, and the same bits for every thread count and ISA
+// (the group's rows are split over the pool).
+TEST(Attention, GroupedQueryMatchesRepeatedKvAndIsSplitInvariant) {
+  for (int kv : {1, 2}) {
+    for (int nk : {1, 65, 300}) {
+      const int heads = 8, dh = 32, nq = 10, width = heads * dh, kv_width = kv * dh;
+      const auto q = testing::random_floats(static_cast<std::size_t>(nq) * width, 11);
+      const auto k = testing::random_floats(static_cast<std::size_t>(nk) * kv_width, 12);
+      const auto v = testing::random_floats(static_cast<std::size_t>(nk) * kv_width, 13);
+      std::vector<std::uint8_t> mask(static_cast<std::size_t>(nk));
+      for (int t = 0; t < nk; ++t) mask[t] = t % 4 != 2;
+      AttentionShape s{nq, nk, heads, dh, width, kv_width, kv_width, width, kv};
+      // The reference: K and V with KV head h / (heads / kv) copied into every query head's columns.
+      std::vector<double> qd(q.begin(), q.end()), kd(static_cast<std::size_t>(nk) * width),
+          vd(static_cast<std::size_t>(nk) * width), want(static_cast<std::size_t>(nq) * width);
+      for (int t = 0; t < nk; ++t) {
+        for (int h = 0; h < heads; ++h) {
+          for (int d = 0; d < dh; ++d) {
+            const std::size_t src = static_cast<std::size_t>(t) * kv_width + (h / (heads / kv)) * dh + d;
+            kd[static_cast<std::size_t>(t) * width + h * dh + d] = k[src];
+            vd[static_cast<std::size_t>(t) * width + h * dh + d] = v[src];
+          }
+        }
+      }
+      ref::attention(qd.data(), kd.data(), vd.data(), mask.data(), nq, nk, heads, dh, 0.25, want.data());
+      std::vector<float> first;
+      for (int threads : {1, 2, 3}) {
+        ThreadPool pool(threads);
+        for (Isa isa : testing::runnable_isas()) {
+          std::vector<float> out(static_cast<std::size_t>(nq) * width),
+              scratch(attention_scratch_floats(s) * threads);
+          ASSERT_TRUE(
+              attention(s, q.data(), k.data(), v.data(), mask.data(), 0.25f, out.data(), scratch.data(), &pool, isa));
+          EXPECT_LE(testing::rel_frobenius(out, want), 2e-6) << "kv=" << kv << " nk=" << nk;
+          if (first.empty()) {
+            first = out;
+          } else {
+            EXPECT_EQ(std::memcmp(out.data(), first.data(), sizeof(float) * out.size()), 0)
+                << "threads=" << threads << " " << testing::name(isa) << " kv=" << kv << " nk=" << nk;
+          }
+        }
+      }
+    }
+  }
+}
+
 TEST(Attention, MaskedKeysHaveNoInfluenceAndAllMaskedGivesZeros) {
   const int nq = 2, nk = 4, heads = 1, dh = 8;
   auto q = testing::random_floats(nq * dh, 1), k = testing::random_floats(nk * dh, 2),
@@ -94,6 +141,8 @@ TEST(Attention, RejectsShapesBeyondTheLimits) {
   s = {4, kMaxAttentionKeys + 1, 1, 4, 4, 4, 4, 4};
   EXPECT_FALSE(attention(s, buf.data(), buf.data(), buf.data(), nullptr, 1, buf.data(), buf.data(), nullptr));
   s = {4, 4, 2, 4, 4, 8, 8, 8};  // ldq narrower than heads · head_dim
+  EXPECT_FALSE(attention(s, buf.data(), buf.data(), buf.data(), nullptr, 1, buf.data(), buf.data(), nullptr));
+  s = {1, 1, 3, 1, 3, 2, 2, 3, 2};  // 3 query heads cannot share 2 KV heads evenly
   EXPECT_FALSE(attention(s, buf.data(), buf.data(), buf.data(), nullptr, 1, buf.data(), buf.data(), nullptr));
 }
 

@@ -40,6 +40,21 @@ TEST(Ops, LayerNormWithAndWithoutAffine) {
   }
 }
 
+TEST(Ops, RmsNormMatchesFp64Reference) {
+  for (int n : {1, 7, 64, 1024}) {
+    const int m = 3;
+    std::vector<float> x = testing::random_floats(m * n, n, 3.0f);
+    for (auto& v : x) v += 2.0f;  // RMS, not variance: a mean must not be removed
+    for (float eps : {1e-6f, 1e-2f}) {
+      std::vector<float> y(static_cast<std::size_t>(m) * n);
+      rms_norm(x.data(), m, n, n, eps, y.data(), n);
+      std::vector<double> want(y.size());
+      ref::rms_norm(to_double(x).data(), m, n, eps, want.data());
+      EXPECT_LE(testing::rel_frobenius(y, want), 1e-6) << n << " eps " << eps;
+    }
+  }
+}
+
 TEST(Ops, AdaLnModulate) {
   const int m = 4, n = 33;
   std::vector<float> x = testing::random_floats(m * n, 1);

@@ -1,14 +1,20 @@
 #include "pointact/kernels/attention.h"
 
+#include <algorithm>
+
 #include "ukernels.h"
 
 namespace pointact::kernels {
 namespace {
 
+int kv_heads(const AttentionShape& s) { return s.num_kv_heads == 0 ? s.num_heads : s.num_kv_heads; }
+
 bool valid(const AttentionShape& s) {
+  const int kv = kv_heads(s);
   return s.num_queries >= 1 && s.num_queries <= kMaxAttentionQueries && s.num_keys >= 1 &&
-         s.num_keys <= kMaxAttentionKeys && s.num_heads >= 1 && s.head_dim >= 1 && s.ldq >= s.num_heads * s.head_dim &&
-         s.ldk >= s.num_heads * s.head_dim && s.ldv >= s.num_heads * s.head_dim && s.ldo >= s.num_heads * s.head_dim;
+         s.num_keys <= kMaxAttentionKeys && s.num_heads >= 1 && s.head_dim >= 1 && kv >= 1 && kv <= s.num_heads &&
+         s.num_heads % kv == 0 && s.ldq >= s.num_heads * s.head_dim && s.ldk >= kv * s.head_dim &&
+         s.ldv >= kv * s.head_dim && s.ldo >= s.num_heads * s.head_dim;
 }
 
 }  // namespace
@@ -17,7 +23,8 @@ std::size_t attention_scratch_floats(const AttentionShape& shape) {
   // Scores [num_queries][keys], then the head's keys transposed [head_dim][keys], keys padded to the
   // score loop's register block.
   const int keys = (shape.num_keys + internal::kAttnKeyBlock - 1) / internal::kAttnKeyBlock * internal::kAttnKeyBlock;
-  return static_cast<std::size_t>(shape.num_queries + shape.head_dim) * keys;
+  const int kv = kv_heads(shape) > 0 ? kv_heads(shape) : 1;
+  return static_cast<std::size_t>(shape.num_heads / kv * shape.num_queries + shape.head_dim) * keys;
 }
 
 bool attention(const AttentionShape& shape, const float* q, const float* k, const float* v,
@@ -27,7 +34,11 @@ bool attention(const AttentionShape& shape, const float* q, const float* k, cons
   static const IsaSupport support = detect_isa_support();
   if (!support.has(isa)) return false;
   internal::AttentionJob job{&shape, q, k, v, key_mask, scale, out, scratch, attention_scratch_floats(shape)};
-  parallel_run(pool, shape.num_heads, internal::ekernel(isa)->attention_head, &job);
+  const int kv = kv_heads(shape), threads = pool != nullptr ? pool->size() : 1;
+  job.group = shape.num_heads / kv;
+  // Fewer KV heads than threads (π0.5: one): split each group's rows so every thread has work.
+  job.parts = kv < threads ? std::min((threads + kv - 1) / kv, job.group * shape.num_queries) : 1;
+  parallel_run(pool, kv * job.parts, internal::ekernel(isa)->attention_head, &job);
   return true;
 }
 

@@ -42,9 +42,16 @@ typedef float Vec16 __attribute__((vector_size(64), aligned(4)));
 // sum in d order, 64 keys at a time from a transposed, zero-padded copy of those keys (kᵀ[d][j] in
 // scratch), so the accumulators stay in registers with no horizontal sums; then softmax and
 // out = Σ_j p[j]·v[key j] in key order.
-static inline void attention_head_impl(const AttentionJob& j, int h, int thread) {
+// Task `task` of an attention call: KV head g = task / parts and one contiguous part of the rows of its
+// group (the group's query heads × queries, head-major), so that one KV head shared by many query heads
+// (GQA) is transposed once per part and its rows still spread over the pool. Each row is computed the
+// same way whatever the split: every split gives the same bits.
+static inline void attention_head_impl(const AttentionJob& j, int task, int thread) {
   const AttentionShape& s = *j.shape;
   const int dh = s.head_dim, nq = s.num_queries;
+  const int g = task / j.parts, part = task % j.parts;
+  const int rows = j.group * nq;
+  const int r0 = rows * part / j.parts, r1 = rows * (part + 1) / j.parts;
   int keys[kMaxAttentionKeys];
   int nk = 0;
   for (int t = 0; t < s.num_keys; ++t) {
@@ -54,23 +61,25 @@ static inline void attention_head_impl(const AttentionJob& j, int h, int thread)
   const int nkb = (nk + kAttnKeyBlock - 1) / kAttnKeyBlock * kAttnKeyBlock;          // blocks actually used
   // __restrict: scores, the transposed keys and the inputs never overlap.
   float* __restrict scores = j.scratch + j.scratch_stride * static_cast<std::size_t>(thread);
-  float* __restrict kt = scores + static_cast<std::size_t>(nq) * nkp;  // [dh][nkp]
+  float* __restrict kt = scores + static_cast<std::size_t>(r1 - r0) * nkp;  // [dh][nkp]
   for (int d = 0; d < dh; ++d) {
     float* __restrict row = kt + static_cast<std::size_t>(d) * nkp;
     for (int t = nk; t < nkb; ++t) row[t] = 0.0f;
   }
   for (int t = 0; t < nk; ++t) {
-    const float* __restrict kr = j.k + static_cast<std::size_t>(keys[t]) * s.ldk + h * dh;
+    const float* __restrict kr = j.k + static_cast<std::size_t>(keys[t]) * s.ldk + g * dh;
     for (int d = 0; d < dh; ++d) kt[static_cast<std::size_t>(d) * nkp + t] = kr[d];
   }
-  for (int i = 0; i < nq; ++i) {
+  const float* __restrict vg = j.v + g * dh;  // the group's values: column g · dh of every key row
+  for (int r = r0; r < r1; ++r) {
+    const int h = g * j.group + r / nq, i = r % nq;
     const float* __restrict qi = j.q + static_cast<std::size_t>(i) * s.ldq + h * dh;
     float* __restrict oi = j.out + static_cast<std::size_t>(i) * s.ldo + h * dh;
     if (nk == 0) {  // every key masked: defined as zeros
       for (int d = 0; d < dh; ++d) oi[d] = 0;
       continue;
     }
-    float* __restrict si = scores + static_cast<std::size_t>(i) * nkp;
+    float* __restrict si = scores + static_cast<std::size_t>(r - r0) * nkp;
     for (int t0 = 0; t0 < nkb; t0 += kAttnKeyBlock) {
       // Four named accumulators (not an array): GCC keeps arrays of vectors in memory.
       Vec16 a0 = {}, a1 = {}, a2 = {}, a3 = {}, k0, k1, k2, k3;
@@ -107,7 +116,7 @@ static inline void attention_head_impl(const AttentionJob& j, int h, int thread)
       Vec16 o0 = {}, o1 = {}, o2 = {}, v0, v1, v2;
       for (int t = 0; t < nk; ++t) {
         const float p = si[t];
-        const float* vt = j.v + static_cast<std::size_t>(keys[t]) * s.ldv + h * dh + d0;
+        const float* vt = vg + static_cast<std::size_t>(keys[t]) * s.ldv + d0;
         std::memcpy(&v0, vt, sizeof v0);
         std::memcpy(&v1, vt + 16, sizeof v1);
         std::memcpy(&v2, vt + 32, sizeof v2);
@@ -123,14 +132,14 @@ static inline void attention_head_impl(const AttentionJob& j, int h, int thread)
       Vec16 o = {};
       for (int t = 0; t < nk; ++t) {
         Vec16 v;
-        std::memcpy(&v, j.v + static_cast<std::size_t>(keys[t]) * s.ldv + h * dh + d0, sizeof v);
+        std::memcpy(&v, vg + static_cast<std::size_t>(keys[t]) * s.ldv + d0, sizeof v);
         o += si[t] * v;
       }
       std::memcpy(oi + d0, &o, sizeof o);
     }
     for (; d0 < dh; ++d0) {
       float o = 0;
-      for (int t = 0; t < nk; ++t) o += si[t] * j.v[static_cast<std::size_t>(keys[t]) * s.ldv + h * dh + d0];
+      for (int t = 0; t < nk; ++t) o += si[t] * vg[static_cast<std::size_t>(keys[t]) * s.ldv + d0];
       oi[d0] = o;
     }
   }

@@ -64,6 +64,15 @@ void layer_norm(const float* x, int m, int n, int ldx, const float* gamma, const
   }
 }
 
+void rms_norm(const float* x, int m, int n, int ldx, float eps, float* y, int ldy) {
+  for (int r = 0; r < m; ++r) {
+    const float* xr = x + static_cast<std::size_t>(r) * ldx;
+    float* yr = y + static_cast<std::size_t>(r) * ldy;
+    const float inv = 1.0f / std::sqrt(row_sq_dev(xr, n, 0.0f) / static_cast<float>(n) + eps);
+    for (int c = 0; c < n; ++c) yr[c] = xr[c] * inv;
+  }
+}
+
 void adaln_modulate(float* x, int m, int n, int ldx, const float* scale, const float* shift) {
   for (int r = 0; r < m; ++r) {
     float* xr = x + static_cast<std::size_t>(r) * ldx;

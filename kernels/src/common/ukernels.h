@@ -57,9 +57,11 @@ struct AttentionJob {
   float* out;
   float* scratch;
   std::size_t scratch_stride;  ///< floats per thread
+  int group = 1;               ///< query heads per KV head
+  int parts = 1;               ///< tasks per KV head (its group's rows split in contiguous parts)
 };
-/// One head of attention (a ThreadPool task: ctx is an AttentionJob, task = head).
-using AttentionHeadFn = void (*)(void* ctx, int head, int thread);
+/// A part of one KV head's attention (a ThreadPool task: ctx is an AttentionJob, task = g · parts + part).
+using AttentionHeadFn = void (*)(void* ctx, int task, int thread);
 struct ElementwiseKernel {
   ActivateFn activate;
   AttentionHeadFn attention_head;

@@ -61,6 +61,15 @@ void layer_norm(const double* x, int m, int n, const double* gamma, const double
   }
 }
 
+void rms_norm(const double* x, int m, int n, double eps, double* y) {
+  for (int i = 0; i < m; ++i) {
+    double ms = 0;
+    for (int j = 0; j < n; ++j) ms += x[i * n + j] * x[i * n + j];
+    const double inv = 1.0 / std::sqrt(ms / n + eps);
+    for (int j = 0; j < n; ++j) y[i * n + j] = x[i * n + j] * inv;
+  }
+}
+
 void softmax(double* x, int m, int n) {
   for (int i = 0; i < m; ++i) {
     double mx = x[i * n];

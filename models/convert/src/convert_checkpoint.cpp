@@ -8,6 +8,7 @@
 #include "pointact/convert/sha256.h"
 #include "pointact/core/json_read.h"
 #include "pointact/models/device_model.h"
+#include "pointact/models/pi05_head.h"
 #include "pointact/models/tensor_recorder.h"
 
 namespace pointact::convert {
@@ -139,6 +140,76 @@ Status convert_checkpoint(const ConvertOptions& o, std::string* report) {
     }
     std::snprintf(line, sizeof line, "%zu tensors, embodiment '%s' (id %d), source sha256 %s\n", out.size(),
                   info.embodiment_tag.c_str(), info.embodiment_id, info.source_sha256.c_str());
+    *report += line;
+  }
+  return Status::ok();
+}
+
+namespace {
+
+// openpi's norm_stats.json {"norm_stats": {"state": {q01, q99, ...}, "actions": {...}}} as the device model's
+// statistics: {"state": {"state": {min, max}}, "action": {"actions": {min, max}}}, min = q01, max = q99.
+Status pi05_statistics(const std::string& path, std::string* json) {
+  core::Json ns;
+  POINTACT_RETURN_IF_ERROR(core::read_json_file(path, &ns));
+  if (!ns.is_object() || !ns.contains("norm_stats") || !ns["norm_stats"].is_object()) {
+    return Status::error(StatusCode::kFormat, "%s: no 'norm_stats' object (openpi's norm_stats.json)", path.c_str());
+  }
+  const core::Json& n = ns["norm_stats"];
+  core::Json out = core::Json::object();
+  const std::pair<const char*, const char*> groups[] = {{"state", "state"}, {"actions", "action"}};
+  for (const auto& [key, group] : groups) {
+    if (!n.contains(key) || !n[key].is_object() || !n[key].contains("q01") || !n[key].contains("q99")) {
+      return Status::error(StatusCode::kFormat, "%s: norm_stats.%s needs q01 and q99 (π0.5 normalises by quantiles)",
+                           path.c_str(), key);
+    }
+    out[group][key] = {{"min", n[key]["q01"]}, {"max", n[key]["q99"]}};
+  }
+  *json = out.dump();
+  return Status::ok();
+}
+
+}  // namespace
+
+Status convert_pi05_checkpoint(const Pi05ConvertOptions& o, std::string* report) {
+  const std::string& dir = o.checkpoint_dir;
+  if (o.injection != "adarms_cond" && o.injection != "time_mlp_input") {
+    return Status::error(StatusCode::kInvalidArgument, "injection '%s' is neither adarms_cond nor time_mlp_input",
+                         o.injection.c_str());
+  }
+  models::DeviceModelInfo info;
+  info.architecture = models::kArchitecturePi05;
+  info.embodiment_tag = o.embodiment_tag;
+  info.embodiment_id = 0;
+  const std::string stats_path = o.norm_stats_path.empty() ? dir + "/norm_stats.json" : o.norm_stats_path;
+  POINTACT_RETURN_IF_ERROR(pi05_statistics(stats_path, &info.normalization_json));
+  POINTACT_RETURN_IF_ERROR(models::parse_normalization(info.normalization_json, &info.normalization)
+                               .prefix("%s: ", stats_path.c_str()));
+  POINTACT_RETURN_IF_ERROR(source_sha256(dir, &info.source_sha256));
+  info.source_path = dir;
+  Recorder rec;
+  rec.progress = o.progress;
+  std::unique_ptr<models::Pi05Head> head;
+  POINTACT_RETURN_IF_ERROR(models::Pi05Head::load_for_conversion(dir, o.precision, o.spatial_mlp_path, &rec, &head));
+  info.pi05 = head->dims();
+  info.injection = {o.injection};
+  info.quantization = o.precision == models::Precision::kInt8
+                          ? "int8 per-output-channel symmetric; W8A8 token linears, weight-only adaRMS"
+                          : "none (fp32)";
+  std::vector<models::TensorToWrite> out;
+  out.reserve(rec.tensors.size());
+  for (const auto& t : rec.tensors) out.push_back({t.name, t.dtype, t.shape, t.bytes.data()});
+  const std::string err =
+      models::write_safetensors(o.out_path, out, {{"pointact", models::device_model_metadata(info)}});
+  if (!err.empty()) return Status::error(StatusCode::kIoError, "%s", err.c_str());
+  if (report != nullptr) {
+    char line[256];
+    for (const auto& [name, e] : rec.quant_error) {
+      std::snprintf(line, sizeof line, "%-70s int8 error %.3f %%\n", name.c_str(), 100 * e);
+      *report += line;
+    }
+    std::snprintf(line, sizeof line, "%zu tensors, π0.5 expert (%d layers), statistics %s, source sha256 %s\n",
+                  out.size(), info.pi05.depth, stats_path.c_str(), info.source_sha256.c_str());
     *report += line;
   }
   return Status::ok();

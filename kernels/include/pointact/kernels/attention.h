@@ -1,5 +1,6 @@
-// Scaled-dot-product attention in fp32 for the DiT head: ≤ 64 queries over ≤ 1024 keys, multi-head,
-// optional boolean key mask. Allocation-free: the caller passes the score scratch.
+// Scaled-dot-product attention in fp32 for the action heads: ≤ 64 queries over ≤ 1024 keys, multi-head
+// (GR00T's DiT) or grouped-query with several query heads per KV head (π0.5's Gemma expert), optional
+// boolean key mask. Allocation-free: the caller passes the score scratch.
 #pragma once
 
 #include <cstddef>
@@ -17,11 +18,15 @@ struct AttentionShape {
   int num_queries = 0;  ///< ≤ kMaxAttentionQueries
   int num_keys = 0;     ///< ≤ kMaxAttentionKeys
   int num_heads = 0;
-  int head_dim = 0;                        ///< any; 48 and 64 in the GR00T head
+  int head_dim = 0;                        ///< any; 48 and 64 in the GR00T head, 256 in π0.5's
   int ldq = 0, ldk = 0, ldv = 0, ldo = 0;  ///< row strides in floats (head h starts at column h·head_dim)
+  /// KV heads (0: num_heads). Query head h reads KV head h / (num_heads / num_kv_heads), whose K and V
+  /// start at column (that index)·head_dim; num_heads must be a multiple.
+  int num_kv_heads = 0;
 };
 
-/// Scratch floats per thread: (num_queries + head_dim) × num_keys rounded up to 64.
+/// Scratch floats per thread: (query heads per KV head × num_queries + head_dim) × num_keys, keys
+/// rounded up to 64.
 std::size_t attention_scratch_floats(const AttentionShape& shape);
 
 /// out = softmax(q kᵀ · scale, masked) v per head. key_mask[j] = 0 excludes key j (nullptr: all keys);

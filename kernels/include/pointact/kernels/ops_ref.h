@@ -15,6 +15,7 @@ void gemm_s8s8s32(const std::int8_t* a, const std::int8_t* w, int m, int n, int 
 void linear(const double* x, const double* w, const double* bias, int m, int n, int k, double* y);
 void activation(Activation act, double* x, std::size_t n);
 void layer_norm(const double* x, int m, int n, const double* gamma, const double* beta, double eps, double* y);
+void rms_norm(const double* x, int m, int n, double eps, double* y);
 void softmax(double* x, int m, int n);
 /// Multi-head attention on contiguous [rows][heads · head_dim] arrays.
 void attention(const double* q, const double* k, const double* v, const std::uint8_t* key_mask, int nq, int nk,

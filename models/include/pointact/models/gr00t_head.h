@@ -14,6 +14,7 @@
 #include "pointact/kernels/sgemm.h"
 #include "pointact/kernels/thread_pool.h"
 #include "pointact/models/device_model.h"
+#include "pointact/models/head_types.h"
 #include "pointact/models/safetensors.h"
 
 namespace pointact::models {
@@ -39,12 +40,7 @@ struct Gr00tHeadInputs {
   std::uint64_t vl_sample_id = 0;
 };
 
-/// Work of one run() call, counted from the loaded linears (for benchmark floors).
-struct Gr00tHeadCost {
-  double int8_macs = 0;     ///< multiply-accumulates in W8A8 linears (int8 dot-product units)
-  double fp32_macs = 0;     ///< fp32 linears, int8 weight-only GEMVs (dequantised to fp32) and attention
-  double weight_bytes = 0;  ///< packed weight bytes streamed, each linear counted once per application
-};
+using Gr00tHeadCost = HeadCost;
 
 /// Kinds of work in one run(), for a profile of where the time goes (pointact-bench head --profile).
 enum class HeadPart : int {
@@ -69,11 +65,6 @@ struct Gr00tHeadProfile {
   Part parts[static_cast<int>(HeadPart::kCount)];
   double total_ns = 0;  ///< whole run() calls
   int runs = 0;
-};
-
-enum class Precision {
-  kFp32,  ///< every linear in fp32
-  kInt8,  ///< W8A8 token linears, int8 weight-only AdaLN regressions, the rest fp32
 };
 
 class Gr00tHead {
