@@ -224,21 +224,21 @@ Status parse_device_model_metadata(const std::string& json, const std::string& w
     }
     HeadDims& d = out->dims;
     if (!pi05) {
-    d.hidden = json_int(dm, dp, "hidden");
-    d.heads = json_int(dm, dp, "heads");
-    d.head_dim = json_int(dm, dp, "head_dim");
-    d.ffn = json_int(dm, dp, "ffn");
-    d.vl_width = json_int(dm, dp, "vl_width");
-    d.layers = json_int(dm, dp, "layers");
-    d.out_dim = json_int(dm, dp, "out_dim");
-    d.state_dim = json_int(dm, dp, "state_dim");
-    d.action_dim = json_int(dm, dp, "action_dim");
-    d.state_hidden = json_int(dm, dp, "state_hidden");
-    d.decoder_hidden = json_int(dm, dp, "decoder_hidden");
-    d.timestep_in = json_int(dm, dp, "timestep_in");
-    d.horizon = json_int(dm, dp, "horizon");
-    d.num_steps = json_int(dm, dp, "num_steps");
-    d.num_buckets = json_int(dm, dp, "num_buckets");
+      d.hidden = json_int(dm, dp, "hidden");
+      d.heads = json_int(dm, dp, "heads");
+      d.head_dim = json_int(dm, dp, "head_dim");
+      d.ffn = json_int(dm, dp, "ffn");
+      d.vl_width = json_int(dm, dp, "vl_width");
+      d.layers = json_int(dm, dp, "layers");
+      d.out_dim = json_int(dm, dp, "out_dim");
+      d.state_dim = json_int(dm, dp, "state_dim");
+      d.action_dim = json_int(dm, dp, "action_dim");
+      d.state_hidden = json_int(dm, dp, "state_hidden");
+      d.decoder_hidden = json_int(dm, dp, "decoder_hidden");
+      d.timestep_in = json_int(dm, dp, "timestep_in");
+      d.horizon = json_int(dm, dp, "horizon");
+      d.num_steps = json_int(dm, dp, "num_steps");
+      d.num_buckets = json_int(dm, dp, "num_buckets");
     }
     const core::Json& sp = json_field(meta, "metadata", "spatial_mlp");
     const core::Json& present = json_field(sp, "metadata.spatial_mlp", "present");
@@ -313,8 +313,7 @@ std::string device_model_metadata(const DeviceModelInfo& m) {
     add(",\"ffn\":", num(d.ffn), ",\"vl_width\":", num(d.vl_width), ",\"layers\":", num(d.layers));
     add(",\"out_dim\":", num(d.out_dim), ",\"state_dim\":", num(d.state_dim), ",\"action_dim\":", num(d.action_dim));
     add(",\"state_hidden\":", num(d.state_hidden), ",\"decoder_hidden\":", num(d.decoder_hidden));
-    add(",\"timestep_in\":", num(d.timestep_in), ",\"horizon\":", num(d.horizon), ",\"num_steps\":",
-        num(d.num_steps));
+    add(",\"timestep_in\":", num(d.timestep_in), ",\"horizon\":", num(d.horizon), ",\"num_steps\":", num(d.num_steps));
     add(",\"num_buckets\":", num(d.num_buckets), "},");
   }
   const int spatial_hidden = pi05 ? e.spatial_hidden : d.spatial_hidden;

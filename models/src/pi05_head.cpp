@@ -18,7 +18,7 @@ struct Pass {
   const Pi05HeadInputs* in = nullptr;  // null when counting
   kernels::ThreadPool* pool = nullptr;
   int prefix_tokens = 0;
-  int valid_tokens = 0;   // attended prefix rows (positions of the actions start after them)
+  int valid_tokens = 0;    // attended prefix rows (positions of the actions start after them)
   bool new_prefix = true;  // the prefix K/V are converted into the cache this call
   bool spatial = true;     // the spatial MLP runs (a displacement is given)
 };
@@ -123,12 +123,10 @@ void forward(Pi05Head::Impl& m, const Pass& p, Exec& x) {
   });
   if (before_mlp) {
     // The variant that adds MLP(d) to the sinusoid: the time MLP runs per call (M = steps).
-    x.linear(m.time_in, S, [&] {
-      return apply(m.time_in, m.th.data(), S, w, m.tmp.data(), w, Activation::kSilu, m.qws, pool);
-    });
-    x.linear(m.time_out, S, [&] {
-      return apply(m.time_out, m.tmp.data(), S, w, m.cond.data(), w, Activation::kSilu, m.qws, pool);
-    });
+    x.linear(m.time_in, S,
+             [&] { return apply(m.time_in, m.th.data(), S, w, m.tmp.data(), w, Activation::kSilu, m.qws, pool); });
+    x.linear(m.time_out, S,
+             [&] { return apply(m.time_out, m.tmp.data(), S, w, m.cond.data(), w, Activation::kSilu, m.qws, pool); });
   }
   const std::size_t mod_stride = static_cast<std::size_t>(S) * 3 * w;  // one regression, every step
   for (std::size_t l = 0; l < m.layers.size(); ++l) {
@@ -143,9 +141,8 @@ void forward(Pi05Head::Impl& m, const Pass& p, Exec& x) {
     });
   }
   float* mod_final = m.mod.data() + 2 * m.layers.size() * mod_stride;
-  x.linear(m.final_mod, S, [&] {
-    return apply(m.final_mod, m.cond.data(), S, w, mod_final, 3 * w, Activation::kNone, m.qws, pool);
-  });
+  x.linear(m.final_mod, S,
+           [&] { return apply(m.final_mod, m.cond.data(), S, w, mod_final, 3 * w, Activation::kNone, m.qws, pool); });
 
   x.compute([&] { std::copy(in->noise, in->noise + static_cast<std::size_t>(H) * d.action_dim, m.x.begin()); });
   // adaRMS: hn = rms(z) · (1 + scale) + shift, scale / shift / gate = the regression's three thirds.
@@ -178,15 +175,12 @@ void forward(Pi05Head::Impl& m, const Pass& p, Exec& x) {
       float* k_act = kc + static_cast<std::size_t>(P) * kvw;  // the actions' rows follow the prefix's
       float* v_act = vc + static_cast<std::size_t>(P) * kvw;
       x.compute([&] { ada_rms(mod_a); });
-      x.linear(layer.q, H, [&] {
-        return apply(layer.q, m.hn.data(), H, w, m.q.data(), qw, Activation::kNone, m.qws, pool);
-      });
-      x.linear(layer.k, H, [&] {
-        return apply(layer.k, m.hn.data(), H, w, k_act, kvw, Activation::kNone, m.qws, pool);
-      });
-      x.linear(layer.v, H, [&] {
-        return apply(layer.v, m.hn.data(), H, w, v_act, kvw, Activation::kNone, m.qws, pool);
-      });
+      x.linear(layer.q, H,
+               [&] { return apply(layer.q, m.hn.data(), H, w, m.q.data(), qw, Activation::kNone, m.qws, pool); });
+      x.linear(layer.k, H,
+               [&] { return apply(layer.k, m.hn.data(), H, w, k_act, kvw, Activation::kNone, m.qws, pool); });
+      x.linear(layer.v, H,
+               [&] { return apply(layer.v, m.hn.data(), H, w, v_act, kvw, Activation::kNone, m.qws, pool); });
       x.compute([&] {
         rope(m.q.data(), H, d.heads, d.head_dim, qw, m.rope_cos.data(), m.rope_sin.data());
         rope(k_act, H, d.kv_heads, d.head_dim, kvw, m.rope_cos.data(), m.rope_sin.data());
@@ -196,18 +190,16 @@ void forward(Pi05Head::Impl& m, const Pass& p, Exec& x) {
         return kernels::attention(shape, m.q.data(), kc, vc, m.key_mask, scale, m.attn.data(), m.scratch.data(), pool,
                                   m.isa);
       });
-      x.linear(layer.o, H, [&] {
-        return apply(layer.o, m.attn.data(), H, qw, m.tmp.data(), w, Activation::kNone, m.qws, pool);
-      });
+      x.linear(layer.o, H,
+               [&] { return apply(layer.o, m.attn.data(), H, qw, m.tmp.data(), w, Activation::kNone, m.qws, pool); });
       x.compute([&] { gated_add(mod_a + 2 * w); });
       x.compute([&] { ada_rms(mod_f); });
       // GeGLU: down(gelu_tanh(gate(h)) · up(h)).
       x.linear(layer.gate, H, [&] {
         return apply(layer.gate, m.hn.data(), H, w, m.g.data(), d.ffn, Activation::kGeluTanh, m.qws, pool);
       });
-      x.linear(layer.up, H, [&] {
-        return apply(layer.up, m.hn.data(), H, w, m.u.data(), d.ffn, Activation::kNone, m.qws, pool);
-      });
+      x.linear(layer.up, H,
+               [&] { return apply(layer.up, m.hn.data(), H, w, m.u.data(), d.ffn, Activation::kNone, m.qws, pool); });
       x.compute([&] {
         for_rows(pool, H, [&](int r0, int r1) {
           float* g = m.g.data();
@@ -257,7 +249,8 @@ Status Pi05Head::run(const Pi05HeadInputs& in, float* chunk, kernels::ThreadPool
     valid = 0;
     for (int t = 0; t < pf.num_tokens; ++t) valid += pf.valid[t] != 0 ? 1 : 0;
   }
-  if (valid == 0) return Status::error(StatusCode::kInvalidArgument, "prefix of %d tokens has none valid", pf.num_tokens);
+  if (valid == 0)
+    return Status::error(StatusCode::kInvalidArgument, "prefix of %d tokens has none valid", pf.num_tokens);
   Pass p;
   p.in = &in;
   p.pool = pool;

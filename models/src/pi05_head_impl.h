@@ -38,7 +38,7 @@ struct Pi05Head::Impl {
   std::size_t arena_bytes = 0;
   int threads = 1;
   kernels::Isa isa = kernels::Isa::kScalar;
-  std::vector<float> times;  // the flow time of each Euler step: 1, 1 + dt, … (float32, as openpi steps it)
+  std::vector<float> times;         // the flow time of each Euler step: 1, 1 + dt, … (float32, as openpi steps it)
   std::uint64_t cached_sample = 0;  // 0: nothing cached
   int cached_tokens = 0, cached_valid = 0;
   std::int64_t params = 0;

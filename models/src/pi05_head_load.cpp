@@ -64,9 +64,10 @@ Status source_from_checkpoint(const Checkpoint& ck, const std::string& dir, Sour
   try {
     const std::string c = "config";
     // LeRobot's pi05 names first, then openpi's converted config.json.
-    d.horizon = cfg.contains("chunk_size") ? core::json_int(cfg, c, "chunk_size") : core::json_int(cfg, c, "action_horizon");
-    d.action_dim =
-        cfg.contains("max_action_dim") ? core::json_int(cfg, c, "max_action_dim") : core::json_int(cfg, c, "action_dim");
+    d.horizon =
+        cfg.contains("chunk_size") ? core::json_int(cfg, c, "chunk_size") : core::json_int(cfg, c, "action_horizon");
+    d.action_dim = cfg.contains("max_action_dim") ? core::json_int(cfg, c, "max_action_dim")
+                                                  : core::json_int(cfg, c, "action_dim");
     d.num_steps = cfg.contains("num_inference_steps") ? core::json_int(cfg, c, "num_inference_steps") : 10;
     variant = core::json_string(cfg, c, "action_expert_variant");
     for (const char* key : {"min_period", "max_period"}) {
@@ -160,8 +161,9 @@ Status load_impl(const Source& s, kernels::Isa isa, int max_prefix_tokens, int t
   }
   POINTACT_RETURN_IF_ERROR(check_pi05_dims(dims, s.cfg_path));
   if (s.injection != "adarms_cond" && s.injection != "time_mlp_input") {
-    return Status::error(StatusCode::kFormat, "%s: spatial_mlp.injection '%s' is neither adarms_cond nor time_mlp_input",
-                         s.cfg_path.c_str(), s.injection.c_str());
+    return Status::error(StatusCode::kFormat,
+                         "%s: spatial_mlp.injection '%s' is neither adarms_cond nor time_mlp_input", s.cfg_path.c_str(),
+                         s.injection.c_str());
   }
   if (max_prefix_tokens < 1 || max_prefix_tokens + dims.horizon > kernels::kMaxAttentionKeys) {
     return Status::error(StatusCode::kInvalidArgument,
@@ -269,8 +271,8 @@ Status load_impl(const Source& s, kernels::Isa isa, int max_prefix_tokens, int t
   plan.add(&m.spatial_h, d.spatial_hidden > 0 ? d.spatial_hidden : 1);
   plan.add(&m.zspatial, w);
   {
-    kernels::AttentionShape widest{d.horizon, m.max_keys, d.heads, d.head_dim, qw, m.kv_width, m.kv_width, qw,
-                                   d.kv_heads};
+    kernels::AttentionShape widest{d.horizon,  m.max_keys, d.heads, d.head_dim, qw,
+                                   m.kv_width, m.kv_width, qw,      d.kv_heads};
     plan.add(&m.scratch, kernels::attention_scratch_floats(widest) * m.threads);
   }
   const int max_rows = std::max(d.horizon, d.num_steps), max_k = std::max({d.ffn, qw, w});
@@ -278,17 +280,19 @@ Status load_impl(const Source& s, kernels::Isa isa, int max_prefix_tokens, int t
   plan.add_bytes(reinterpret_cast<void**>(&m.key_mask), static_cast<std::size_t>(m.max_keys));
   m.arena_bytes = plan.bytes;
   m.arena = aligned_bytes(plan.bytes);
-  if (!m.arena) return Status::error(StatusCode::kUnavailable, "cannot allocate the %zu-byte activation arena", plan.bytes);
+  if (!m.arena)
+    return Status::error(StatusCode::kUnavailable, "cannot allocate the %zu-byte activation arena", plan.bytes);
   plan.commit(m.arena.get());
   if (!compute_time_constants(m)) {
     return Status::error(StatusCode::kInternal,
-                         "%s: the time MLP could not run (weights packed for an ISA this build lacks?)", s.where.c_str());
+                         "%s: the time MLP could not run (weights packed for an ISA this build lacks?)",
+                         s.where.c_str());
   }
   auto params = [](const Linear& l) { return static_cast<std::int64_t>(l.out) * l.in + l.out; };
   std::vector<Linear*> all = {&m.act_in, &m.act_out, &m.time_in, &m.time_out, &m.final_mod, &m.sp1, &m.sp2};
   for (auto& layer : m.layers) {
-    for (Linear* l : {&layer.mod_attn, &layer.mod_ffn, &layer.q, &layer.k, &layer.v, &layer.o, &layer.gate,
-                      &layer.up, &layer.down})
+    for (Linear* l :
+         {&layer.mod_attn, &layer.mod_ffn, &layer.q, &layer.k, &layer.v, &layer.o, &layer.gate, &layer.up, &layer.down})
       all.push_back(l);
   }
   for (Linear* l : all) {
@@ -329,7 +333,8 @@ Status Pi05Head::load(const std::string& path, kernels::Isa isa, int max_prefix_
   if (!ck) return Status::error(StatusCode::kNotFound, "%s", err.c_str());
   if (is_device_model(*ck)) {
     if (!spatial_mlp_path.empty()) {
-      return Status::error(StatusCode::kInvalidArgument, "%s: a device model carries its spatial MLP (--spatial-mlp is for checkpoints)",
+      return Status::error(StatusCode::kInvalidArgument,
+                           "%s: a device model carries its spatial MLP (--spatial-mlp is for checkpoints)",
                            path.c_str());
     }
     DeviceModel model;
@@ -359,8 +364,7 @@ Status Pi05Head::load_for_conversion(const std::string& checkpoint_dir, Precisio
   Source s;
   POINTACT_RETURN_IF_ERROR(source_from_checkpoint(*ck, checkpoint_dir, &s));
   std::unique_ptr<Impl> impl;
-  POINTACT_RETURN_IF_ERROR(
-      load_impl(s, kernels::Isa::kScalar, 1, 1, precision, recorder, spatial_mlp_path, &impl));
+  POINTACT_RETURN_IF_ERROR(load_impl(s, kernels::Isa::kScalar, 1, 1, precision, recorder, spatial_mlp_path, &impl));
   std::unique_ptr<Pi05Head> head(new Pi05Head());
   head->dims_ = impl->d;
   head->impl_ = std::move(impl);

@@ -141,8 +141,7 @@ struct Loader {
   }
 
   // A device model's linear: int8 as stored (no requantisation), dequantised for the fp32 path.
-  Linear device_linear(kernels::Isa isa, const std::string& prefix, int out, int in, Kind kind,
-                       bool has_bias = true) {
+  Linear device_linear(kernels::Isa isa, const std::string& prefix, int out, int in, Kind kind, bool has_bias = true) {
     if (error.empty() && ck.find(prefix + ".qweight") == nullptr && ck.find(prefix + ".weight") == nullptr) {
       error = "tensor '" + prefix + ".qweight' (int8) or '" + prefix + ".weight' (fp32) is missing (expected [" +
               std::to_string(out) + ", " + std::to_string(in) + "])";

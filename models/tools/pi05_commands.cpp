@@ -75,15 +75,16 @@ int pi05_main(const ConvertArgs& a) {
       std::fprintf(stderr, "%s\n", err.c_str());
       return 1;
     }
-    if (const auto* k = in->find("prefix_k"); k != nullptr && k->shape.size() == 3) prefix = static_cast<int>(k->shape[1]);
+    if (const auto* k = in->find("prefix_k"); k != nullptr && k->shape.size() == 3)
+      prefix = static_cast<int>(k->shape[1]);
   }
   std::fprintf(stderr, "loading π0.5 expert %s (%s, %s) ...\n", a.checkpoint.c_str(), a.int8 ? "int8" : "fp32",
                kernels::isa_name(isa.isa));
   const double t0 = now_s();
   std::unique_ptr<models::Pi05Head> head;
-  if (const Status st = models::Pi05Head::load(a.checkpoint, isa.isa, prefix, a.threads,
-                                               a.int8 ? models::Precision::kInt8 : models::Precision::kFp32, &head,
-                                               a.spatial_mlp);
+  if (const Status st =
+          models::Pi05Head::load(a.checkpoint, isa.isa, prefix, a.threads,
+                                 a.int8 ? models::Precision::kInt8 : models::Precision::kFp32, &head, a.spatial_mlp);
       !st.is_ok()) {
     std::fprintf(stderr, "%s\n", st.message());
     return 1;

@@ -98,8 +98,7 @@ TEST(Attention, GroupedQueryMatchesRepeatedKvAndIsSplitInvariant) {
       for (int threads : {1, 2, 3}) {
         ThreadPool pool(threads);
         for (Isa isa : testing::runnable_isas()) {
-          std::vector<float> out(static_cast<std::size_t>(nq) * width),
-              scratch(attention_scratch_floats(s) * threads);
+          std::vector<float> out(static_cast<std::size_t>(nq) * width), scratch(attention_scratch_floats(s) * threads);
           ASSERT_TRUE(
               attention(s, q.data(), k.data(), v.data(), mask.data(), 0.25f, out.data(), scratch.data(), &pool, isa));
           EXPECT_LE(testing::rel_frobenius(out, want), 2e-6) << "kv=" << kv << " nk=" << nk;

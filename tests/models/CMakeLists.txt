@@ -63,6 +63,52 @@ if(NOT CMAKE_CROSSCOMPILING)
            COMMAND sh -c "mkdir -p ${_sem} && ${_py} ${_ref} make-inputs --checkpoint ${_fx} --out ${_sem}/d.safetensors --displacement 0.125 -0.25 0.5 && ${_py} ${_ref} make-inputs --checkpoint ${_fx} --out ${_sem}/p1.safetensors --points --displacement 0.125 -0.25 0.5 --gripper 0.5 0.25 0.75 && ${_py} ${_ref} make-inputs --checkpoint ${_fx} --out ${_sem}/p2.safetensors --points --displacement 0.125 -0.25 0.5 --gripper -1.0 2.0 0.0625 && for f in d p1 p2; do $<TARGET_FILE:pointact-convert> run --checkpoint ${_fx} --embodiment 1 --inputs ${_sem}/$f.safetensors --out ${_sem}/$f.out.safetensors || exit 1; done && cmp ${_sem}/d.out.safetensors ${_sem}/p1.out.safetensors && cmp ${_sem}/d.out.safetensors ${_sem}/p2.out.safetensors")
   set_tests_properties(head_displacement_semantics PROPERTIES FIXTURES_REQUIRED head_fixture LABELS "models")
 
+  # π0.5's action expert: fixtures in LeRobot's layout (F32) and openpi's (BF16), the zero-fc2 / no-spatial
+  # pair of the identity test, inputs with F32 and BF16 prefix K/V; parity against reference_pi05.py.
+  set(_p5 ${CMAKE_CURRENT_BINARY_DIR}/pi05_small)
+  set(_p5o ${CMAKE_CURRENT_BINARY_DIR}/pi05_openpi_bf16)
+  set(_p5ref ${CMAKE_CURRENT_SOURCE_DIR}/reference_pi05.py)
+  set(_mkfx ${PROJECT_SOURCE_DIR}/models/tools/make_fixture.py --arch pi05 --size small)
+  add_test(NAME pi05_fixture_small COMMAND ${_py} ${_mkfx} --out ${_p5} --seed 3)
+  add_test(NAME pi05_fixture_openpi_bf16 COMMAND ${_py} ${_mkfx} --out ${_p5o} --seed 5 --layout openpi --dtype bf16)
+  add_test(NAME pi05_fixture_zero_fc2
+           COMMAND ${_py} ${_mkfx} --out ${CMAKE_CURRENT_BINARY_DIR}/pi05_zero_fc2 --seed 3 --spatial zero-fc2)
+  add_test(NAME pi05_fixture_no_spatial
+           COMMAND ${_py} ${_mkfx} --out ${CMAKE_CURRENT_BINARY_DIR}/pi05_no_spatial --seed 3 --spatial none)
+  add_test(NAME pi05_inputs
+           COMMAND sh -c "${_py} ${_p5ref} make-inputs --checkpoint ${_p5} --out ${_p5}/inputs.safetensors && ${_py} ${_p5ref} make-inputs --checkpoint ${_p5o} --out ${_p5o}/inputs.safetensors --kv-dtype bf16 --prefix-tokens 100")
+  set_tests_properties(pi05_fixture_small pi05_fixture_openpi_bf16 pi05_fixture_zero_fc2 pi05_fixture_no_spatial
+                       PROPERTIES FIXTURES_SETUP pi05_fixture)
+  set_tests_properties(pi05_inputs PROPERTIES FIXTURES_SETUP pi05_fixture
+                       DEPENDS "pi05_fixture_small;pi05_fixture_openpi_bf16")
+  add_executable(pi05_head_test pi05_head_test.cpp)
+  target_link_libraries(pi05_head_test PRIVATE pointact::convert pointact::models GTest::gtest GTest::gtest_main
+                                               pointact_warnings)
+  gtest_discover_tests(pi05_head_test DISCOVERY_MODE PRE_TEST
+                       PROPERTIES ENVIRONMENT "POINTACT_FIXTURE_DIR=${CMAKE_CURRENT_BINARY_DIR}"
+                                  FIXTURES_REQUIRED pi05_fixture LABELS "models")
+  # fp32 ≤ 1e-4 against float64 (measured 0.6–0.8 × 10⁻⁶); int8 ≤ 2e-2 (measured 0.5 %). The converted
+  # device model, with the other injection point, must match the reference of that variant.
+  set(_conv $<TARGET_FILE:pointact-convert>)
+  foreach(_case "pi05_parity_lerobot_fp32;${_p5};;;1e-4" "pi05_parity_openpi_bf16_fp32;${_p5o};;;1e-4"
+                "pi05_parity_no_spatial;${_p5};--no-spatial;--no-spatial;1e-4"
+                "pi05_parity_lerobot_int8;${_p5};--precision int8;;2e-2"
+                "pi05_parity_openpi_bf16_int8;${_p5o};--precision int8;;2e-2")
+    list(GET _case 0 _name)
+    list(GET _case 1 _dir)
+    list(GET _case 2 _run_flag)
+    list(GET _case 3 _ref_flag)
+    list(GET _case 4 _tol)
+    add_test(NAME ${_name}
+             COMMAND sh -c "${_conv} run --checkpoint ${_dir} --inputs ${_dir}/inputs.safetensors --out ${CMAKE_CURRENT_BINARY_DIR}/${_name}.safetensors ${_run_flag} && ${_py} ${_p5ref} compare --checkpoint ${_dir} --inputs ${_dir}/inputs.safetensors --actual ${CMAKE_CURRENT_BINARY_DIR}/${_name}.safetensors --tolerance ${_tol} ${_ref_flag}")
+    set_tests_properties(${_name} PROPERTIES FIXTURES_REQUIRED pi05_fixture LABELS "models")
+  endforeach()
+  set(_p5dm ${CMAKE_CURRENT_BINARY_DIR}/pi05_device_model)
+  add_test(NAME pi05_parity_device_model_time_mlp_input
+           COMMAND sh -c "mkdir -p ${_p5dm} && ${_conv} convert --checkpoint ${_p5} --precision fp32 --injection time_mlp_input --out ${_p5dm}/before.safetensors && ${_conv} run --model ${_p5dm}/before.safetensors --inputs ${_p5}/inputs.safetensors --out ${_p5dm}/before.out.safetensors && ${_py} ${_p5ref} compare --checkpoint ${_p5} --inputs ${_p5}/inputs.safetensors --actual ${_p5dm}/before.out.safetensors --injection time_mlp_input")
+  set_tests_properties(pi05_parity_device_model_time_mlp_input PROPERTIES FIXTURES_REQUIRED pi05_fixture
+                       LABELS "models")
+
   # The device model runs exactly like the checkpoint it was converted from (same weights, same packing).
   set(_dm ${CMAKE_CURRENT_BINARY_DIR}/device_model)
   foreach(_prec fp32 int8)

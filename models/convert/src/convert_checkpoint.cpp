@@ -183,8 +183,8 @@ Status convert_pi05_checkpoint(const Pi05ConvertOptions& o, std::string* report)
   info.embodiment_id = 0;
   const std::string stats_path = o.norm_stats_path.empty() ? dir + "/norm_stats.json" : o.norm_stats_path;
   POINTACT_RETURN_IF_ERROR(pi05_statistics(stats_path, &info.normalization_json));
-  POINTACT_RETURN_IF_ERROR(models::parse_normalization(info.normalization_json, &info.normalization)
-                               .prefix("%s: ", stats_path.c_str()));
+  POINTACT_RETURN_IF_ERROR(
+      models::parse_normalization(info.normalization_json, &info.normalization).prefix("%s: ", stats_path.c_str()));
   POINTACT_RETURN_IF_ERROR(source_sha256(dir, &info.source_sha256));
   info.source_path = dir;
   Recorder rec;

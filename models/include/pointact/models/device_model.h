@@ -26,7 +26,7 @@ struct HeadDims {
 struct Pi05Dims {
   int width = 0, depth = 0, ffn = 0, heads = 0, kv_heads = 0, head_dim = 0;
   int action_dim = 0, horizon = 0, num_steps = 0;
-  int spatial_hidden = 0;                     ///< 0: no spatial MLP
+  int spatial_hidden = 0;                      ///< 0: no spatial MLP
   double min_period = 4e-3, max_period = 4.0;  ///< the flow time's sinusoid (openpi's posemb_sincos)
 };
 

@@ -52,8 +52,8 @@ class Pi05Head {
                      Precision precision, std::unique_ptr<Pi05Head>* out);
   /// From a path: a π0.5 PyTorch checkpoint folder (openpi's conversion or LeRobot's pi05: safetensors +
   /// config.json), or a π0.5 device model file. `spatial_mlp_path`: the spatial MLP from that file.
-  static Status load(const std::string& path, kernels::Isa isa, int max_prefix_tokens, int threads,
-                     Precision precision, std::unique_ptr<Pi05Head>* out, const std::string& spatial_mlp_path = "");
+  static Status load(const std::string& path, kernels::Isa isa, int max_prefix_tokens, int threads, Precision precision,
+                     std::unique_ptr<Pi05Head>* out, const std::string& spatial_mlp_path = "");
   /// Loads a checkpoint for the converter: every tensor as the device model stores it goes to `recorder`.
   static Status load_for_conversion(const std::string& checkpoint_dir, Precision precision,
                                     const std::string& spatial_mlp_path, TensorRecorder* recorder,

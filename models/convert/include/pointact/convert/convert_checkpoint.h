@@ -25,11 +25,11 @@ struct ConvertOptions {
 Status convert_checkpoint(const ConvertOptions& options, std::string* report);
 
 struct Pi05ConvertOptions {
-  std::string checkpoint_dir;  ///< openpi's PyTorch conversion or LeRobot's pi05 (safetensors + config.json)
-  std::string norm_stats_path;  ///< openpi's norm_stats.json; "" = <checkpoint_dir>/norm_stats.json
+  std::string checkpoint_dir;           ///< openpi's PyTorch conversion or LeRobot's pi05 (safetensors + config.json)
+  std::string norm_stats_path;          ///< openpi's norm_stats.json; "" = <checkpoint_dir>/norm_stats.json
   std::string embodiment_tag = "pi05";  ///< a name for the robot the checkpoint was fine-tuned on
   models::Precision precision = models::Precision::kInt8;
-  std::string spatial_mlp_path;  ///< "" = the spatial MLP from the checkpoint (if it has one)
+  std::string spatial_mlp_path;           ///< "" = the spatial MLP from the checkpoint (if it has one)
   std::string injection = "adarms_cond";  ///< or "time_mlp_input": where the checkpoint was trained to add MLP(d)
   std::string out_path;
   bool progress = true;
