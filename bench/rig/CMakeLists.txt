@@ -12,7 +12,7 @@ pointact_library(rig
     src/arm_sim.cpp
     src/backbone_sim.cpp
     src/blend_replay.cpp
-  DEPS pointact::geometry pointact::msgs pointact::arm pointact::vlm_formats Eigen3::Eigen
+  DEPS pointact::geometry pointact::msgs pointact::arm pointact::vlm_formats pointact::kernels Eigen3::Eigen
   PRIVATE_DEPS ${POINTACT_EGL_LIB} ${POINTACT_GLES_LIB} ${_rig_opencv})
 
 # The stand-in VLM server (OpenAI-compatible, loopback): the demo and the bridge's tests talk to it.

@@ -9,6 +9,7 @@ pointact_library(pipeline
     src/state_check.cpp
     src/flow_noise.cpp
     src/vl_features.cpp
+    src/prefix_kv.cpp
     src/pipeline.cpp
   DEPS pointact::geometry pointact::safety pointact::vlm_formats pointact::sensors pointact::models pointact::core)
 

@@ -6,6 +6,12 @@ if(NOT CMAKE_CROSSCOMPILING)
   add_test(NAME runtime_small_model
            COMMAND sh -c "/usr/bin/python3 ${PROJECT_SOURCE_DIR}/models/tools/make_fixture.py --size small --out ${_fx} --seed 5 >/dev/null && $<TARGET_FILE:pointact-convert> convert --checkpoint ${_fx} --embodiment new_embodiment --precision int8 --out ${POINTACT_SMALL_MODEL} >/dev/null")
   set_tests_properties(runtime_small_model PROPERTIES FIXTURES_SETUP small_model)
+  # π0.5: the small expert (3 layers, KV width 16, horizon 5) in LeRobot's layout, converted to int8.
+  set(POINTACT_PI05_MODEL ${CMAKE_CURRENT_BINARY_DIR}/pi05_small_model.safetensors)
+  set(_fx5 ${CMAKE_CURRENT_BINARY_DIR}/pi05_small_fixture)
+  add_test(NAME runtime_pi05_small_model
+           COMMAND sh -c "/usr/bin/python3 ${PROJECT_SOURCE_DIR}/models/tools/make_fixture.py --arch pi05 --size small --out ${_fx5} --seed 5 >/dev/null && $<TARGET_FILE:pointact-convert> convert --checkpoint ${_fx5} --precision int8 --out ${POINTACT_PI05_MODEL} >/dev/null")
+  set_tests_properties(runtime_pi05_small_model PROPERTIES FIXTURES_SETUP pi05_small_model)
 endif()
 
 add_subdirectory(geometry)

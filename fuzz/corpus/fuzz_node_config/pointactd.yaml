@@ -7,6 +7,7 @@ model:
   precision: int8              # int8 (W8A8 + int8 weight-only AdaLN) | fp32
   threads: 2                   # kernel threads, counting the control thread
   max_vl_tokens: 256           # capacity for VL tokens per sample (1..256, the VlFeatures bound)
+  max_prefix_tokens: 816       # pi0.5 models: prefix rows of the backbone's KV cache (1..1024 - horizon)
   noise_seed: 1                # the flow's start noise is deterministic per seed and chunk seq
 
 calibration: calibration.yaml  # camera calibration file (README "Calibration file"); required

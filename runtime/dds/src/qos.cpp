@@ -4,7 +4,9 @@ namespace pointact::dds {
 
 dds_qos_t* make_qos(TopicKind kind, const LivenessQos& liveness, int history_depth) {
   dds_qos_t* q = dds_create_qos();
-  dds_qset_history(q, DDS_HISTORY_KEEP_LAST, history_depth);
+  // The prefix K/V arrive as one sample per layer: the history holds a whole observation.
+  const int depth = kind == TopicKind::kPrefixKv && history_depth < kPrefixKvHistory ? kPrefixKvHistory : history_depth;
+  dds_qset_history(q, DDS_HISTORY_KEEP_LAST, depth);
   dds_qset_durability(q, DDS_DURABILITY_VOLATILE);
   switch (kind) {
     case TopicKind::kInstruction:
@@ -16,6 +18,7 @@ dds_qos_t* make_qos(TopicKind kind, const LivenessQos& liveness, int history_dep
       dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_MSECS(100));
       break;
     case TopicKind::kVlFeatures:
+    case TopicKind::kPrefixKv:
       dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_MSECS(200));
       break;
     case TopicKind::kRobotState:

@@ -5,6 +5,6 @@ project(pointact_msgs)
 find_package(ament_cmake REQUIRED)
 find_package(rosidl_default_generators REQUIRED)
 rosidl_generate_interfaces(${PROJECT_NAME}
-  msg/GroundingPoint.msg msg/Grounding.msg msg/Instruction.msg msg/VlFeatures.msg msg/RobotState.msg
+  msg/GroundingPoint.msg msg/Grounding.msg msg/Instruction.msg msg/VlFeatures.msg msg/PrefixKv.msg msg/RobotState.msg
   msg/CompressedImage.msg msg/ActionChunk.msg msg/Health.msg msg/VlmHealth.msg)
 ament_package()

@@ -108,6 +108,26 @@ pipeline::VlFeaturesView view_of(const msgs::VlFeatures& m) {
   return v;
 }
 
+pipeline::PrefixKvLayerView view_of(const msgs::PrefixKv& m) {
+  static_assert(static_cast<int>(msgs::PrefixKvDtype::kBf16) == 1 && static_cast<int>(msgs::PrefixKvDtype::kF16) == 2,
+                "pipeline/prefix_kv.cpp reads the wire dtype values 1 (bf16) and 2 (f16)");
+  pipeline::PrefixKvLayerView v;
+  v.stamp_ns = m.stamp_ns;
+  v.episode_id = m.episode_id;
+  v.observation_id = m.observation_id;
+  v.layer = m.layer;
+  v.num_layers = m.num_layers;
+  v.num_tokens = m.num_tokens;
+  v.kv_width = m.kv_width;
+  v.dtype = m.dtype;
+  v.valid = m.valid;
+  v.valid_capacity = sizeof m.valid;
+  v.data = m.data;
+  v.data_length = m.data_length;
+  v.data_capacity = sizeof m.data;
+  return v;
+}
+
 void to_msg(const pipeline::ActionChunk& c, std::int64_t publish_stamp_ns, msgs::ActionChunk* out) {
   out->seq = c.seq;
   out->observation_stamp_ns = c.observation_stamp_ns;

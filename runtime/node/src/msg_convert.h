@@ -11,6 +11,7 @@ void from_msg(const msgs::RobotState& m, pipeline::RobotState* out);
 void from_msg(const msgs::Instruction& m, pipeline::Instruction* out);
 void from_msg(const msgs::Grounding& m, pipeline::Grounding* out);
 pipeline::VlFeaturesView view_of(const msgs::VlFeatures& m);
+pipeline::PrefixKvLayerView view_of(const msgs::PrefixKv& m);
 void to_msg(const pipeline::ActionChunk& c, std::int64_t publish_stamp_ns, msgs::ActionChunk* out);
 /// Health from the tick's report; tick/head latency percentiles and counters are the node's.
 struct HealthCounters {

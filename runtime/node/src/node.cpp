@@ -33,6 +33,7 @@ struct Node::Impl {
   dds::Reader<msgs::Instruction> instruction_rd;
   dds::Reader<msgs::Grounding> grounding_rd;
   dds::Reader<msgs::VlFeatures> features_rd;
+  dds::Reader<msgs::PrefixKv> prefix_rd;  // π0.5 models: the backbone's KV cache instead of VL tokens
   dds::Writer<msgs::ActionChunk> chunk_wr;
   dds::Writer<msgs::Health> health_wr;
   dds::Writer<msgs::CompressedImage> image_wr;
@@ -44,6 +45,9 @@ struct Node::Impl {
   std::unique_ptr<core::TripleBuffer<sensors::ColorFrame>> color;
   std::unique_ptr<sensors::SensorSource> source;
   core::TripleBuffer<pipeline::VlFeaturesFrame> features;
+  core::TripleBuffer<pipeline::PrefixKvFrame> prefix;
+  pipeline::PrefixKvAssembly prefix_assembly;  // ingest thread
+  bool pi05 = false;
   core::TripleBuffer<msgs::ActionChunk> chunk_out;
   core::TripleBuffer<msgs::Health> health_out;
   std::atomic<std::uint32_t> publish_signal{0};
@@ -56,8 +60,9 @@ struct Node::Impl {
   pipeline::Instruction instruction{};
   pipeline::Grounding grounding{};
   pipeline::TickReport report{};
-  bool have_state = false, have_instruction = false, have_features = false;
+  bool have_state = false, have_instruction = false, have_features = false, have_prefix = false;
   std::unique_ptr<msgs::VlFeatures> features_sample;    // ingest thread
+  std::unique_ptr<msgs::PrefixKv> prefix_sample;        // ingest thread
   std::unique_ptr<msgs::CompressedImage> image_sample;  // VLM image thread
   NodeStats stats;
   core::LatencyStats tick_lat, motion_tick_lat, head_lat, non_head_lat;
@@ -85,12 +90,17 @@ Status Node::Impl::open_dds() {
   POINTACT_RETURN_IF_ERROR(state_rd.create(pp));
   POINTACT_RETURN_IF_ERROR(instruction_rd.create(pp));
   POINTACT_RETURN_IF_ERROR(grounding_rd.create(pp));
-  POINTACT_RETURN_IF_ERROR(features_rd.create(pp));
+  // The backbone input the model consumes: VL tokens (GR00T) or per-layer prefix K/V (π0.5).
+  if (pi05) {
+    POINTACT_RETURN_IF_ERROR(prefix_rd.create(pp));
+  } else {
+    POINTACT_RETURN_IF_ERROR(features_rd.create(pp));
+  }
   POINTACT_RETURN_IF_ERROR(chunk_wr.create(pp, dds::LivenessQos{cfg.chunk_deadline_ns, cfg.liveliness_lease_ns}));
   POINTACT_RETURN_IF_ERROR(health_wr.create(pp));
   POINTACT_RETURN_IF_ERROR(image_wr.create(pp));
   POINTACT_RETURN_IF_ERROR(ingest_ws.create(pp));
-  return ingest_ws.attach(features_rd);
+  return pi05 ? ingest_ws.attach(prefix_rd) : ingest_ws.attach(features_rd);
 }
 
 Status Node::create(const NodeConfig& cfg, std::unique_ptr<Node>* out, std::string* summary, ThreadHook hook,
@@ -119,27 +129,47 @@ Status Node::create(const NodeConfig& cfg, std::unique_ptr<Node>* out, std::stri
   models::DeviceModel model;
   POINTACT_RETURN_IF_ERROR(models::open_device_model(cfg.model_path, &model));
   const auto precision = cfg.precision == "fp32" ? models::Precision::kFp32 : models::Precision::kInt8;
-  std::unique_ptr<models::Gr00tHead> head;
-  POINTACT_RETURN_IF_ERROR(models::Gr00tHead::load(model, isa.isa, cfg.max_vl_tokens, cfg.threads, precision, &head));
-  const models::Gr00tHeadDims d = head->dims();
-  std::snprintf(buf, sizeof buf,
-                "model: %s, %s on %s, %d threads: %d blocks x %d wide, horizon %d, VL width %d (up to %d tokens), "
-                "spatial MLP hidden %d; weights %.1f MB, arena %.1f MB",
-                cfg.model_path.c_str(), cfg.precision.c_str(), kernels::isa_name(isa.isa), cfg.threads, d.layers,
-                d.hidden, d.horizon, d.vl_width, d.max_vl_tokens, d.spatial_hidden,
-                static_cast<double>(head->weight_bytes()) / 1e6, static_cast<double>(head->activation_bytes()) / 1e6);
-  say(buf);
   m.pool = std::make_unique<kernels::ThreadPool>(cfg.threads);
-  POINTACT_RETURN_IF_ERROR(pipeline::Pipeline::create(cfg.pipeline, m.calib, std::move(head), model.info.normalization,
-                                                      m.pool.get(), m.clock, &m.pipe));
-
-  for (int i = 0; i < 3; ++i) pipeline::reserve_vl_frame(cfg.max_vl_tokens, d.vl_width, &m.features.slot(i));
+  m.pi05 = model.info.architecture == models::kArchitecturePi05;
+  if (m.pi05) {
+    std::unique_ptr<models::Pi05Head> head;
+    POINTACT_RETURN_IF_ERROR(
+        models::Pi05Head::load(model, isa.isa, cfg.max_prefix_tokens, cfg.threads, precision, &head));
+    const models::Pi05HeadDims d = head->dims();
+    std::snprintf(buf, sizeof buf,
+                  "model: %s, %s on %s, %d threads: pi0.5 expert, %d layers x %d wide, %d heads x %d (%d KV), horizon "
+                  "%d, prefix up to %d tokens, spatial MLP hidden %d (%s); weights %.1f MB, arena %.1f MB",
+                  cfg.model_path.c_str(), cfg.precision.c_str(), kernels::isa_name(isa.isa), cfg.threads, d.depth,
+                  d.width, d.heads, d.head_dim, d.kv_heads, d.horizon, d.max_prefix_tokens, d.spatial_hidden,
+                  head->injection().c_str(), static_cast<double>(head->weight_bytes()) / 1e6,
+                  static_cast<double>(head->activation_bytes()) / 1e6);
+    say(buf);
+    POINTACT_RETURN_IF_ERROR(pipeline::Pipeline::create(cfg.pipeline, m.calib, std::move(head),
+                                                        model.info.normalization, m.pool.get(), m.clock, &m.pipe));
+    for (int i = 0; i < 3; ++i) pipeline::reserve_prefix_frame(m.pipe->prefix_shape(), &m.prefix.slot(i));
+    m.prefix_sample = std::make_unique<msgs::PrefixKv>();
+    std::memset(m.prefix_sample.get(), 0, sizeof(msgs::PrefixKv));
+  } else {
+    std::unique_ptr<models::Gr00tHead> head;
+    POINTACT_RETURN_IF_ERROR(models::Gr00tHead::load(model, isa.isa, cfg.max_vl_tokens, cfg.threads, precision, &head));
+    const models::Gr00tHeadDims d = head->dims();
+    std::snprintf(buf, sizeof buf,
+                  "model: %s, %s on %s, %d threads: %d blocks x %d wide, horizon %d, VL width %d (up to %d tokens), "
+                  "spatial MLP hidden %d; weights %.1f MB, arena %.1f MB",
+                  cfg.model_path.c_str(), cfg.precision.c_str(), kernels::isa_name(isa.isa), cfg.threads, d.layers,
+                  d.hidden, d.horizon, d.vl_width, d.max_vl_tokens, d.spatial_hidden,
+                  static_cast<double>(head->weight_bytes()) / 1e6, static_cast<double>(head->activation_bytes()) / 1e6);
+    say(buf);
+    POINTACT_RETURN_IF_ERROR(pipeline::Pipeline::create(cfg.pipeline, m.calib, std::move(head),
+                                                        model.info.normalization, m.pool.get(), m.clock, &m.pipe));
+    for (int i = 0; i < 3; ++i) pipeline::reserve_vl_frame(cfg.max_vl_tokens, d.vl_width, &m.features.slot(i));
+    m.features_sample = std::make_unique<msgs::VlFeatures>();
+    std::memset(m.features_sample.get(), 0, sizeof(msgs::VlFeatures));
+  }
   m.depth = std::make_unique<sensors::DepthHistory>(cfg.depth_history_frames, k.width, k.height);
   m.color = std::make_unique<core::TripleBuffer<sensors::ColorFrame>>();
   for (int i = 0; i < 3; ++i) m.color->slot(i).rgb.assign(static_cast<std::size_t>(k.width) * k.height * 3, 0);
-  m.features_sample = std::make_unique<msgs::VlFeatures>();
   m.image_sample = std::make_unique<msgs::CompressedImage>();
-  std::memset(m.features_sample.get(), 0, sizeof(msgs::VlFeatures));
   std::memset(m.image_sample.get(), 0, sizeof(msgs::CompressedImage));
 
   POINTACT_RETURN_IF_ERROR(m.open_dds());
@@ -183,13 +213,24 @@ void Node::Impl::ingest_main() {
   call_hook("ingest");
   constexpr std::int64_t kWaitNs = 100'000'000;
   std::uint64_t sample_id = 0;
-  const int width = pipe->head().dims().vl_width;
+  const int width = pi05 ? 0 : pipe->head().dims().vl_width;
+  const pipeline::PrefixKvShape shape = pi05 ? pipe->prefix_shape() : pipeline::PrefixKvShape{};
   while (!helpers_stop.load(std::memory_order_acquire)) {
     if (ingest_ws.wait(kWaitNs) == dds::WaitSet::Woke::kError) {
       log_line("pointactd: VL feature wait-set failed: ingest stopped (features will go stale: no motion)");
       break;
     }
-    while (features_rd.take(features_sample.get())) {
+    // π0.5: one sample per layer; an observation is published once all its layers are in (or one is bad).
+    while (pi05 && prefix_rd.take(prefix_sample.get())) {
+      if (pipeline::add_prefix_layer(view_of(*prefix_sample), shape, sample_id + 1, &prefix_assembly, &prefix.back())) {
+        ++sample_id;
+        const bool whole = prefix.back().valid;
+        prefix.publish();
+        if (whole) prefix_assembly = pipeline::PrefixKvAssembly{};  // a refused observation stays ignored
+        stats.features_received.fetch_add(1, std::memory_order_relaxed);
+      }
+    }
+    while (!pi05 && features_rd.take(features_sample.get())) {
       pipeline::convert_vl_features(view_of(*features_sample), width, cfg.max_vl_tokens, ++sample_id, &features.back());
       features.publish();
       stats.features_received.fetch_add(1, std::memory_order_relaxed);
@@ -259,10 +300,12 @@ void Node::Impl::take_inputs(pipeline::TickInputs* in) {
   const bool new_grounding = grounding_rd.take(&grounding_msg);
   if (new_grounding) from_msg(grounding_msg, &grounding);
   if (features.update()) have_features = true;
+  if (prefix.update()) have_prefix = true;
   in->state = have_state ? &state : nullptr;
   in->instruction = have_instruction ? &instruction : nullptr;
   in->new_grounding = new_grounding ? &grounding : nullptr;
   in->features = have_features ? &features.front() : nullptr;
+  in->prefix = have_prefix ? &prefix.front() : nullptr;
   in->depth = source ? depth.get() : nullptr;
 }
 

@@ -29,6 +29,7 @@ Status parse_node_config(const std::string& text, const std::string& file, const
       if (m.has("precision")) c->precision = m.choice("precision", {"int8", "fp32"});
       if (m.has("threads")) c->threads = m.integer("threads", 1, 64);
       if (m.has("max_vl_tokens")) c->max_vl_tokens = m.integer("max_vl_tokens", 1, 256);
+      if (m.has("max_prefix_tokens")) c->max_prefix_tokens = m.integer("max_prefix_tokens", 1, 1024);
       if (m.has("noise_seed"))
         c->pipeline.noise_seed = static_cast<std::uint64_t>(m.integer("noise_seed", 0, 2147483647));
       m.finish();

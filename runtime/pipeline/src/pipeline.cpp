@@ -23,32 +23,20 @@ bool within(std::int64_t age_ns, std::int64_t limit_ns) { return age_ns <= limit
 
 }  // namespace
 
-Status Pipeline::create(const PipelineConfig& config, const geometry::Calibration& calibration,
-                        std::unique_ptr<models::Gr00tHead> head, const Normalization& norm, kernels::ThreadPool* pool,
-                        const core::Clock& clock, std::unique_ptr<Pipeline>* out) {
-  if (!head) return Status::error(StatusCode::kInvalidArgument, "pipeline: no head");
+Status Pipeline::init(const PipelineConfig& config, const geometry::Calibration& calibration, const Normalization& norm,
+                      int horizon, int action_dim, int spatial_hidden, kernels::ThreadPool* pool,
+                      const core::Clock& clock, std::unique_ptr<Pipeline>* out) {
   if (clock.now_fn == nullptr || clock.monotonic_fn == nullptr) {
     return Status::error(StatusCode::kInvalidArgument, "pipeline: no clock");
   }
-  const models::Gr00tHeadDims& d = head->dims();
-  if (static_cast<int>(norm.state_min.size()) != kRawState) {
-    return Status::error(StatusCode::kInvalidArgument,
-                         "model statistics describe a %zu-D state; pointactd feeds 8-D robot state (TCP position 3, "
-                         "rotation vector 3, finger widths 2)",
-                         norm.state_min.size());
-  }
-  if (d.state_dim < kRawState) {
-    return Status::error(StatusCode::kInvalidArgument,
-                         "the model's state input is %d wide, below pointactd's 8-D robot state", d.state_dim);
-  }
   if (config.action_dim < kMinActionDim || config.action_dim > static_cast<int>(norm.action_min.size()) ||
-      config.action_dim > d.action_dim) {
+      config.action_dim > action_dim) {
     return Status::error(StatusCode::kInvalidArgument,
                          "action.dim %d: needs 7 (dx dy dz rx ry rz gripper) up to the %zu action dimensions the "
                          "model's statistics describe",
                          config.action_dim, norm.action_min.size());
   }
-  if (static_cast<std::size_t>(d.horizon) * config.action_dim > static_cast<std::size_t>(kMaxChunkValues)) {
+  if (static_cast<std::size_t>(horizon) * config.action_dim > static_cast<std::size_t>(kMaxChunkValues)) {
     return Status::error(StatusCode::kInvalidArgument,
                          "horizon x action.dim exceeds ActionChunk's capacity of %d values", kMaxChunkValues);
   }
@@ -58,7 +46,7 @@ Status Pipeline::create(const PipelineConfig& config, const geometry::Calibratio
     return Status::error(StatusCode::kInvalidArgument,
                          "pipeline: grounding_max_age must be > 0, grounding_before_episode and chunk_validity >= 0");
   }
-  if (d.spatial_hidden == 0) {
+  if (spatial_hidden == 0) {
     return Status::error(StatusCode::kInvalidArgument,
                          "the model has no spatial MLP: pointactd runs the grounded-point method and needs one "
                          "(convert with --spatial-mlp)");
@@ -71,13 +59,49 @@ Status Pipeline::create(const PipelineConfig& config, const geometry::Calibratio
   p->clock_ = clock;
   p->subgoal_ = SubgoalTracker(config.subgoal);
   p->depth_scratch_.resize(static_cast<std::size_t>(calibration.color.width) * calibration.color.height);
-  p->state_.assign(static_cast<std::size_t>(d.state_dim), 0.0f);
-  p->noise_.assign(static_cast<std::size_t>(d.horizon) * d.action_dim, 0.0f);
-  p->raw_chunk_.assign(static_cast<std::size_t>(d.horizon) * d.action_dim, 0.0f);
+  p->noise_.assign(static_cast<std::size_t>(horizon) * action_dim, 0.0f);
+  p->raw_chunk_.assign(static_cast<std::size_t>(horizon) * action_dim, 0.0f);
   p->displacement_.assign(3, 0.0f);
-  p->head_ = std::move(head);
   *out = std::move(p);
   return Status::ok();
+}
+
+Status Pipeline::create(const PipelineConfig& config, const geometry::Calibration& calibration,
+                        std::unique_ptr<models::Gr00tHead> head, const Normalization& norm, kernels::ThreadPool* pool,
+                        const core::Clock& clock, std::unique_ptr<Pipeline>* out) {
+  if (!head) return Status::error(StatusCode::kInvalidArgument, "pipeline: no head");
+  const models::Gr00tHeadDims& d = head->dims();
+  if (static_cast<int>(norm.state_min.size()) != kRawState) {
+    return Status::error(StatusCode::kInvalidArgument,
+                         "model statistics describe a %zu-D state; pointactd feeds 8-D robot state (TCP position 3, "
+                         "rotation vector 3, finger widths 2)",
+                         norm.state_min.size());
+  }
+  if (d.state_dim < kRawState) {
+    return Status::error(StatusCode::kInvalidArgument,
+                         "the model's state input is %d wide, below pointactd's 8-D robot state", d.state_dim);
+  }
+  POINTACT_RETURN_IF_ERROR(
+      init(config, calibration, norm, d.horizon, d.action_dim, d.spatial_hidden, pool, clock, out));
+  (*out)->state_.assign(static_cast<std::size_t>(d.state_dim), 0.0f);
+  (*out)->head_ = std::move(head);
+  return Status::ok();
+}
+
+Status Pipeline::create(const PipelineConfig& config, const geometry::Calibration& calibration,
+                        std::unique_ptr<models::Pi05Head> head, const Normalization& norm, kernels::ThreadPool* pool,
+                        const core::Clock& clock, std::unique_ptr<Pipeline>* out) {
+  if (!head) return Status::error(StatusCode::kInvalidArgument, "pipeline: no head");
+  const models::Pi05HeadDims& d = head->dims();
+  POINTACT_RETURN_IF_ERROR(
+      init(config, calibration, norm, d.horizon, d.action_dim, d.spatial_hidden, pool, clock, out));
+  (*out)->pi05_ = std::move(head);
+  return Status::ok();
+}
+
+PrefixKvShape Pipeline::prefix_shape() const {
+  const models::Pi05HeadDims& d = pi05_->dims();
+  return PrefixKvShape{d.depth, d.kv_heads * d.head_dim, d.max_prefix_tokens};
 }
 
 void Pipeline::block(TickReport* r, Reason reason, const char* fmt, ...) {
@@ -162,19 +186,37 @@ bool Pipeline::check_state(const RobotState* s, std::int64_t now, TickReport* r)
   return false;
 }
 
+// The checks every backbone sample gets, whichever head consumes it: a time, fresh, this episode's.
+void Pipeline::check_backbone_sample(const char* what, std::int64_t stamp_ns, std::uint64_t episode_id,
+                                     std::int64_t now, TickReport* r) {
+  if (!core::plausible_stamp(stamp_ns)) {
+    block(r, Reason::kFeaturesInvalid, "%s stamp %lld ns is not a time", what, static_cast<long long>(stamp_ns));
+  } else if (!within(now - stamp_ns, config_.features_max_age_ns)) {
+    block(r, Reason::kFeaturesStale, "%s are %.1f ms old (limit %.1f ms)", what,
+          static_cast<double>(now - stamp_ns) / 1e6, static_cast<double>(config_.features_max_age_ns) / 1e6);
+  } else if (have_episode_ && episode_id != subgoal_.episode_id()) {
+    block(r, Reason::kFeaturesOtherEpisode, "%s are for episode %llu, the current episode is %llu", what,
+          static_cast<unsigned long long>(episode_id), static_cast<unsigned long long>(subgoal_.episode_id()));
+  }
+}
+
 void Pipeline::check_features(const VlFeaturesFrame* f, std::int64_t now, TickReport* r) {
   if (f == nullptr) {
     block(r, Reason::kFeaturesMissing, "no VL features received yet");
   } else if (!f->valid) {
     block(r, Reason::kFeaturesInvalid, "%s", f->problem);
-  } else if (!core::plausible_stamp(f->stamp_ns)) {
-    block(r, Reason::kFeaturesInvalid, "VL features stamp %lld ns is not a time", static_cast<long long>(f->stamp_ns));
-  } else if (!within(now - f->stamp_ns, config_.features_max_age_ns)) {
-    block(r, Reason::kFeaturesStale, "VL features are %.1f ms old (limit %.1f ms)",
-          static_cast<double>(now - f->stamp_ns) / 1e6, static_cast<double>(config_.features_max_age_ns) / 1e6);
-  } else if (have_episode_ && f->episode_id != subgoal_.episode_id()) {
-    block(r, Reason::kFeaturesOtherEpisode, "VL features are for episode %llu, the current episode is %llu",
-          static_cast<unsigned long long>(f->episode_id), static_cast<unsigned long long>(subgoal_.episode_id()));
+  } else {
+    check_backbone_sample("VL features", f->stamp_ns, f->episode_id, now, r);
+  }
+}
+
+void Pipeline::check_prefix(const PrefixKvFrame* f, std::int64_t now, TickReport* r) {
+  if (f == nullptr) {
+    block(r, Reason::kFeaturesMissing, "no prefix K/V received yet (π0.5: the backbone's KV cache)");
+  } else if (!f->valid) {
+    block(r, Reason::kFeaturesInvalid, "%s", f->problem);
+  } else {
+    check_backbone_sample("prefix K/V", f->stamp_ns, f->episode_id, now, r);
   }
 }
 
@@ -207,26 +249,57 @@ bool Pipeline::run_head(const RobotState& s, const VlFeaturesFrame& f, TickRepor
     block(r, Reason::kHeadFailed, "head: %s", st.message());
     return false;
   }
+  return finish_chunk(d.horizon, d.action_dim, r);
+}
+
+bool Pipeline::run_pi05(const PrefixKvFrame& f, TickReport* r) {
+  const models::Pi05HeadDims& d = pi05_->dims();
+  ActionChunk& chunk = r->chunk;
+  for (int i = 0; i < 3; ++i) displacement_[static_cast<std::size_t>(i)] = static_cast<float>(chunk.displacement_m[i]);
+  fill_flow_noise(config_.noise_seed, seq_, noise_.data(), noise_.size());
+  models::Pi05HeadInputs hin;
+  hin.prefix.k = f.k.data();
+  hin.prefix.v = f.v.data();
+  hin.prefix.type = f.bf16 ? models::KvType::kBF16 : models::KvType::kF16;
+  hin.prefix.num_tokens = f.num_tokens;
+  hin.prefix.valid = f.token_valid.data();
+  hin.prefix.sample_id = f.sample_id;
+  hin.noise = noise_.data();
+  hin.displacement_m = displacement_.data();
+  const std::int64_t t0 = clock_.monotonic();
+  const Status st = pi05_->run(hin, raw_chunk_.data(), pool_);
+  r->timing.head_ns = clock_.monotonic() - t0;
+  chunk.inference_latency_us = static_cast<std::uint32_t>(r->timing.head_ns / 1000);
+  if (!st.is_ok()) {
+    block(r, Reason::kHeadFailed, "head: %s", st.message());
+    return false;
+  }
+  return finish_chunk(d.horizon, d.action_dim, r);
+}
+
+bool Pipeline::finish_chunk(int horizon, int action_dim, TickReport* r) {
+  ActionChunk& chunk = r->chunk;
+  const std::int64_t t1 = clock_.monotonic();
   // Finite inputs can still overflow inside the head (e.g. VL features near FLT_MAX): never publish NaN.
-  const int n = d.horizon * d.action_dim;
+  const int n = horizon * action_dim;
   for (int i = 0; i < n; ++i) {
     if (!std::isfinite(raw_chunk_[static_cast<std::size_t>(i)])) {
       block(r, Reason::kHeadFailed, "head output holds a NaN or infinity (step %d, dimension %d): inputs out of range?",
-            i / d.action_dim, i % d.action_dim);
+            i / action_dim, i % action_dim);
       return false;
     }
   }
   // Unnormalise into method.md §3's layout: relative EE (position, rotation vector), then gripper.
   const int A = config_.action_dim;
-  for (int t = 0; t < d.horizon; ++t) {
+  for (int t = 0; t < horizon; ++t) {
     for (int c = 0; c < A; ++c) {
       const auto ci = static_cast<std::size_t>(c);
-      const double y = raw_chunk_[static_cast<std::size_t>(t) * d.action_dim + ci];
+      const double y = raw_chunk_[static_cast<std::size_t>(t) * action_dim + ci];
       chunk.actions[t * A + c] = static_cast<float>(unnormalize_min_max(y, norm_.action_min[ci], norm_.action_max[ci]));
     }
   }
   chunk.kind = ChunkKind::kMotion;
-  chunk.horizon = static_cast<std::uint16_t>(d.horizon);
+  chunk.horizon = static_cast<std::uint16_t>(horizon);
   r->timing.output_ns = clock_.monotonic() - t1;  // the finite check and unnormalisation
   return true;
 }
@@ -281,7 +354,8 @@ void Pipeline::finish(std::int64_t now, std::int64_t t0, const TickInputs& in, T
     r->grounding_age_ns = core::age_ns(now, grounding_stamp_ns_);
   }
   if (in.state != nullptr) r->state_age_ns = core::age_ns(now, in.state->stamp_ns);
-  if (in.features != nullptr) r->features_age_ns = core::age_ns(now, in.features->stamp_ns);
+  if (in.features != nullptr && !pi05_) r->features_age_ns = core::age_ns(now, in.features->stamp_ns);
+  if (in.prefix != nullptr && pi05_) r->features_age_ns = core::age_ns(now, in.prefix->stamp_ns);
   if (in.depth != nullptr && in.depth->newest_stamp_ns() != 0)
     r->depth_age_ns = core::age_ns(now, in.depth->newest_stamp_ns());
   r->rejected_inputs = rejected_;
@@ -321,7 +395,11 @@ bool Pipeline::tick(const TickInputs& in, TickReport* r) {
   }
   chunk.episode_id = subgoal_.episode_id();
   const bool state_ok = check_state(in.state, now, r);
-  check_features(in.features, now, r);
+  if (pi05_) {
+    check_prefix(in.prefix, now, r);
+  } else {
+    check_features(in.features, now, r);
+  }
   if (in.depth != nullptr) {
     const std::int64_t newest = in.depth->newest_stamp_ns();
     // Held targets stay valid: stale depth only degrades.
@@ -372,7 +450,7 @@ bool Pipeline::tick(const TickInputs& in, TickReport* r) {
   if (r->blocking == 0) {
     // d = p_t − p_g in the base frame, recomputed every tick from the fresh TCP position.
     for (int i = 0; i < 3; ++i) chunk.displacement_m[i] = p_active[i] - s->tcp_position_m[i];
-    if (run_head(*s, *in.features, r)) check_output(r);
+    if (pi05_ ? run_pi05(*in.prefix, r) : run_head(*s, *in.features, r)) check_output(r);
   }
   if (r->blocking != 0) {
     // A blocked chunk is a hold: no actions, no d, no validity.

@@ -11,9 +11,9 @@ namespace {
 TEST(Msgs, EveryPointactTypeIsFixedSize) {
   for (const dds_topic_descriptor_t* d :
        {&pointact_msgs_msg_dds__Grounding__desc, &pointact_msgs_msg_dds__Instruction__desc,
-        &pointact_msgs_msg_dds__VlFeatures__desc, &pointact_msgs_msg_dds__RobotState__desc,
-        &pointact_msgs_msg_dds__CompressedImage__desc, &pointact_msgs_msg_dds__ActionChunk__desc,
-        &pointact_msgs_msg_dds__Health__desc}) {
+        &pointact_msgs_msg_dds__VlFeatures__desc, &pointact_msgs_msg_dds__PrefixKv__desc,
+        &pointact_msgs_msg_dds__RobotState__desc, &pointact_msgs_msg_dds__CompressedImage__desc,
+        &pointact_msgs_msg_dds__ActionChunk__desc, &pointact_msgs_msg_dds__Health__desc}) {
     EXPECT_NE(d->m_flagset & DDS_TOPIC_FIXED_SIZE, 0u) << d->m_typename;
   }
   EXPECT_STREQ(pointact_msgs_msg_dds__Grounding__desc.m_typename, "pointact_msgs::msg::dds_::Grounding_");

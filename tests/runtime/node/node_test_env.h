@@ -33,6 +33,13 @@ inline std::string model_path() {
   const char* m = std::getenv("POINTACT_SMALL_MODEL");
   return m != nullptr ? m : "";
 }
+/// The small π0.5 expert (3 layers, KV width 16, horizon 5), int8, beside the small model
+/// (tests/runtime/CMakeLists.txt makes both).
+inline std::string pi05_model_path() {
+  const std::string m = model_path();
+  return m.empty() ? m : std::filesystem::path(m).parent_path().string() + "/pi05_small_model.safetensors";
+}
+inline constexpr int kPi05Layers = 3, kPi05KvWidth = 16;
 
 inline std::string make_world(const std::string& name) {
   std::string dir = std::string(::testing::TempDir()) + "/pointact_node_" + name;
@@ -87,15 +94,17 @@ inline node::NodeConfig make_config(const std::string& dir, int domain) {
 /// VLM, backbone, arm and operator in one participant on the node's domain.
 class Peer {
  public:
-  explicit Peer(int domain) { start(domain); }
+  /// `pi05`: the backbone sends prefix K/V (π0.5 models) instead of VL features.
+  explicit Peer(int domain, bool pi05 = false) : pi05_(pi05) { start(domain); }
   ~Peer() { stop(); }
 
   void start(int domain) {
     pp_ = dds_create_participant(static_cast<dds_domainid_t>(domain), nullptr, nullptr);
     ASSERT_GT(pp_, 0);
-    const Status st = peer_.create(pp_);
+    const Status st = peer_.create(pp_, pi05_);
     ASSERT_TRUE(st.is_ok()) << st.message();
     feat_ = std::make_unique<msgs::VlFeatures>();
+    prefix_ = std::make_unique<msgs::PrefixKv>();
     image_ = std::make_unique<msgs::CompressedImage>();
     stop_arm_ = false;
     arm_ = std::thread([this] {
@@ -142,6 +151,36 @@ class Peer {
     feat_->data_length = kVlTokens * kVlWidth * 4;
     ASSERT_TRUE(peer_.features.write(*feat_).is_ok());
   }
+  /// One observation of π0.5 prefix K/V: every layer (bf16, `tokens` rows, the last 2 padding), or only
+  /// `edit`ed ones; `edit` may change a layer's sample before it is written (a hostile or broken backbone).
+  void prefix(std::uint64_t episode, std::uint64_t observation, int tokens = 20,
+              const std::function<void(msgs::PrefixKv*)>& edit = {}) {
+    const std::int64_t stamp = core::now_ns();
+    for (int l = 0; l < kPi05Layers; ++l) {
+      msgs::PrefixKv& p = *prefix_;
+      std::memset(&p, 0, sizeof p);
+      p.stamp_ns = stamp;
+      p.episode_id = episode;
+      p.observation_id = observation;
+      p.layer = static_cast<std::uint32_t>(l);
+      p.num_layers = kPi05Layers;
+      p.num_tokens = static_cast<std::uint32_t>(tokens);
+      p.kv_width = kPi05KvWidth;
+      p.dtype = static_cast<std::uint8_t>(msgs::PrefixKvDtype::kBf16);
+      for (int t = 0; t < tokens; ++t) p.valid[t] = t < tokens - 2 ? 1 : 0;
+      const int n = 2 * tokens * kPi05KvWidth;
+      for (int i = 0; i < n; ++i) {
+        const float v = 0.5f * std::sin(0.31f * static_cast<float>(i + 97 * l));
+        std::uint32_t bits;
+        std::memcpy(&bits, &v, 4);
+        const auto b = static_cast<std::uint16_t>(bits >> 16);  // truncation is a valid bf16
+        std::memcpy(p.data + 2 * i, &b, 2);
+      }
+      p.data_length = static_cast<std::uint32_t>(2 * n);
+      if (edit) edit(&p);
+      ASSERT_TRUE(peer_.prefix.write(p).is_ok());
+    }
+  }
   /// Waits for a VLM image from the node and returns its stamp (0 on timeout).
   std::int64_t wait_image(double timeout_s = 5) {
     for (auto t0 = std::chrono::steady_clock::now();
@@ -181,7 +220,9 @@ class Peer {
  private:
   dds_entity_t pp_ = 0;
   dds::PointactdPeer peer_;
+  bool pi05_ = false;
   std::unique_ptr<msgs::VlFeatures> feat_;
+  std::unique_ptr<msgs::PrefixKv> prefix_;
   std::unique_ptr<msgs::CompressedImage> image_;
   std::mutex mu_;
   msgs::RobotState state_{};

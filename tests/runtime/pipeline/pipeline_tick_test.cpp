@@ -632,7 +632,8 @@ TEST(PipelineTick, CreateRefusesModelsThatDoNotFitTheRobot) {
   wide.action_dim = 30;
   st = Pipeline::create(wide, test_calibration(), load(), norm, &pool, fake.clock(), &pipe);
   EXPECT_NE(std::string(st.message()).find("action.dim 30"), std::string::npos) << st.message();
-  st = Pipeline::create(PipelineConfig{}, test_calibration(), nullptr, norm, &pool, fake.clock(), &pipe);
+  st = Pipeline::create(PipelineConfig{}, test_calibration(), std::unique_ptr<models::Gr00tHead>(), norm, &pool,
+                        fake.clock(), &pipe);
   EXPECT_FALSE(st.is_ok());
   EXPECT_EQ(pipe, nullptr);
 }

@@ -15,17 +15,19 @@ struct PointactdPeer {
   Writer<msgs::Instruction> instruction;
   Writer<msgs::Grounding> grounding;
   Writer<msgs::VlFeatures> features;
+  Writer<msgs::PrefixKv> prefix;  ///< π0.5 models: the backbone's KV cache, one sample per layer
   // Outputs of pointactd.
   Reader<msgs::ActionChunk> chunk;
   Reader<msgs::Health> health;
   Reader<msgs::CompressedImage> vlm_image;
 
-  /// Opens all seven endpoints on `participant`.
-  Status create(dds_entity_t participant) {
+  /// Opens the endpoints on `participant`; the backbone's writer for the model's architecture only
+  /// (`pi05`: prefix K/V, else VL features).
+  Status create(dds_entity_t participant, bool pi05 = false) {
     POINTACT_RETURN_IF_ERROR(state.create(participant));
     POINTACT_RETURN_IF_ERROR(instruction.create(participant));
     POINTACT_RETURN_IF_ERROR(grounding.create(participant));
-    POINTACT_RETURN_IF_ERROR(features.create(participant));
+    POINTACT_RETURN_IF_ERROR(pi05 ? prefix.create(participant) : features.create(participant));
     POINTACT_RETURN_IF_ERROR(chunk.create(participant));
     POINTACT_RETURN_IF_ERROR(health.create(participant));
     return vlm_image.create(participant);

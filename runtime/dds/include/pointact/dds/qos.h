@@ -12,6 +12,7 @@ enum class TopicKind {
   kGrounding,    ///< reliable, keep-last 1
   kInstruction,  ///< reliable, transient-local, keep-last 1
   kVlFeatures,   ///< reliable, keep-last 1 (best-effort loses whole large samples)
+  kPrefixKv,     ///< reliable, keep-last kPrefixKvHistory: one sample per layer, an observation must fit
   kRobotState,   ///< best-effort, keep-last 1
   kVlmImage,     ///< best-effort, keep-last 1
   kActionChunk,  ///< reliable, keep-last 1
@@ -27,6 +28,9 @@ struct LivenessQos {
   std::int64_t deadline_ns = 0;
   std::int64_t liveliness_lease_ns = 0;
 };
+
+/// KEEP_LAST depth of the prefix K/V topic: every layer of one observation (PrefixKv MAX_LAYERS).
+inline constexpr int kPrefixKvHistory = 64;
 
 /// A new QoS object for `kind` (caller deletes with dds_delete_qos). `history_depth` is KEEP_LAST's depth:
 /// 1 for every pointact endpoint (the newest sample wins); more only for a monitor (see Reader::create_monitor).

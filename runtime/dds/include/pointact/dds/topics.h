@@ -24,6 +24,7 @@ struct TopicTraits;  // only the specialisations below exist
 POINTACT_TOPIC(Grounding, pointact_msgs_msg_dds__Grounding__desc, msgs::kGroundingTopic, TopicKind::kGrounding);
 POINTACT_TOPIC(Instruction, pointact_msgs_msg_dds__Instruction__desc, msgs::kInstructionTopic, TopicKind::kInstruction);
 POINTACT_TOPIC(VlFeatures, pointact_msgs_msg_dds__VlFeatures__desc, msgs::kVlFeaturesTopic, TopicKind::kVlFeatures);
+POINTACT_TOPIC(PrefixKv, pointact_msgs_msg_dds__PrefixKv__desc, msgs::kPrefixKvTopic, TopicKind::kPrefixKv);
 POINTACT_TOPIC(RobotState, pointact_msgs_msg_dds__RobotState__desc, msgs::kRobotStateTopic, TopicKind::kRobotState);
 POINTACT_TOPIC(CompressedImage, pointact_msgs_msg_dds__CompressedImage__desc, msgs::kVlmImageTopic,
                TopicKind::kVlmImage);
@@ -40,5 +41,8 @@ POINTACT_TOPIC(RosPoseStamped, geometry_msgs_msg_dds__PoseStamped__desc, msgs::k
 POINTACT_TOPIC(RosFloat64, std_msgs_msg_dds__Float64__desc, msgs::kArmGripperTopic, TopicKind::kSetpoint);
 
 #undef POINTACT_TOPIC
+
+static_assert(kPrefixKvHistory == static_cast<int>(msgs::kPrefixMaxLayers),
+              "the prefix K/V history must hold every layer of one observation");
 
 }  // namespace pointact::dds

@@ -15,6 +15,7 @@ using Grounding = pointact_msgs_msg_dds__Grounding_;
 using GroundingPoint = pointact_msgs_msg_dds__GroundingPoint_;
 using Instruction = pointact_msgs_msg_dds__Instruction_;
 using VlFeatures = pointact_msgs_msg_dds__VlFeatures_;
+using PrefixKv = pointact_msgs_msg_dds__PrefixKv_;
 using RobotState = pointact_msgs_msg_dds__RobotState_;
 using CompressedImage = pointact_msgs_msg_dds__CompressedImage_;
 using ActionChunk = pointact_msgs_msg_dds__ActionChunk_;
@@ -28,6 +29,7 @@ using RosFloat64 = std_msgs_msg_dds__Float64_;
 inline constexpr const char* kGroundingTopic = "rt/pointact/grounding";
 inline constexpr const char* kInstructionTopic = "rt/pointact/instruction";
 inline constexpr const char* kVlFeaturesTopic = "rt/pointact/vl_features";
+inline constexpr const char* kPrefixKvTopic = "rt/pointact/prefix_kv";
 inline constexpr const char* kRobotStateTopic = "rt/pointact/robot_state";
 inline constexpr const char* kVlmImageTopic = "rt/pointact/vlm_image";
 inline constexpr const char* kActionChunkTopic = "rt/pointact/action_chunk";
@@ -68,6 +70,10 @@ enum class VlDtype : std::uint8_t {
   kF32 = pointact_msgs_msg_VlFeatures_Constants_DTYPE_F32,
   kBf16 = pointact_msgs_msg_VlFeatures_Constants_DTYPE_BF16,
   kF16 = pointact_msgs_msg_VlFeatures_Constants_DTYPE_F16,
+};
+enum class PrefixKvDtype : std::uint8_t {
+  kBf16 = pointact_msgs_msg_PrefixKv_Constants_DTYPE_BF16,
+  kF16 = pointact_msgs_msg_PrefixKv_Constants_DTYPE_F16,
 };
 enum class ImageFormat : std::uint8_t { kJpeg = pointact_msgs_msg_CompressedImage_Constants_FORMAT_JPEG };
 /// VlmHealth.state and VlmHealth.reasons bits.
@@ -123,6 +129,8 @@ constexpr std::uint32_t bit(Reason r) { return static_cast<std::uint32_t>(r); }
 
 /// Capacities of the fixed-size fields.
 inline constexpr std::size_t kVlMaxTokens = pointact_msgs_msg_VlFeatures_Constants_MAX_TOKENS;
+inline constexpr std::size_t kPrefixMaxLayers = pointact_msgs_msg_PrefixKv_Constants_MAX_LAYERS;
+inline constexpr std::size_t kPrefixMaxTokens = pointact_msgs_msg_PrefixKv_Constants_MAX_TOKENS;
 inline constexpr std::size_t kChunkActionsCapacity = pointact_msgs_msg_ActionChunk_Constants_ACTIONS_CAPACITY;
 inline constexpr std::size_t kReplyCapacity = pointact_msgs_msg_Grounding_Constants_REPLY_CAPACITY;
 inline constexpr std::size_t kModelCapacity = pointact_msgs_msg_Grounding_Constants_MODEL_CAPACITY;

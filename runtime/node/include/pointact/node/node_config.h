@@ -18,6 +18,7 @@ struct NodeConfig {
   std::string precision = "int8";  ///< int8 | fp32
   int threads = 2;                 ///< kernel threads, counting the control thread
   int max_vl_tokens = 256;
+  int max_prefix_tokens = 816;  ///< π0.5: prefix rows of the backbone's KV cache (3 images of 256 + prompt)
   std::string calibration_path;
   dds::DdsSettings dds;
   /// DDS deadline offered on action_chunk (a chunk at least this often) and the writer's automatic

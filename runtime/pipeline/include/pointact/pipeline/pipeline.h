@@ -16,7 +16,9 @@
 #include "pointact/geometry/robust_depth.h"
 #include "pointact/kernels/thread_pool.h"
 #include "pointact/models/gr00t_head.h"
+#include "pointact/models/pi05_head.h"
 #include "pointact/pipeline/normalization.h"
+#include "pointact/pipeline/prefix_kv.h"
 #include "pointact/pipeline/subgoal.h"
 #include "pointact/pipeline/tick_types.h"
 #include "pointact/pipeline/vl_features.h"
@@ -50,8 +52,9 @@ struct PipelineConfig {
 struct TickInputs {
   const RobotState* state = nullptr;
   const Instruction* instruction = nullptr;
-  const Grounding* new_grounding = nullptr;  ///< only on the tick it arrived
-  const VlFeaturesFrame* features = nullptr;
+  const Grounding* new_grounding = nullptr;      ///< only on the tick it arrived
+  const VlFeaturesFrame* features = nullptr;     ///< GR00T: the backbone's VL tokens
+  const PrefixKvFrame* prefix = nullptr;         ///< π0.5: the backbone's per-layer prefix K/V
   const sensors::DepthHistory* depth = nullptr;  ///< null: no camera configured
 };
 
@@ -90,13 +93,24 @@ class Pipeline {
   static Status create(const PipelineConfig& config, const geometry::Calibration& calibration,
                        std::unique_ptr<models::Gr00tHead> head, const Normalization& norm, kernels::ThreadPool* pool,
                        const core::Clock& clock, std::unique_ptr<Pipeline>* out);
+  /// The same with π0.5's action expert: its input is the backbone's prefix K/V (TickInputs::prefix), not
+  /// VL tokens, and the robot state reaches it through the backbone's prompt, not the head.
+  static Status create(const PipelineConfig& config, const geometry::Calibration& calibration,
+                       std::unique_ptr<models::Pi05Head> head, const Normalization& norm, kernels::ThreadPool* pool,
+                       const core::Clock& clock, std::unique_ptr<Pipeline>* out);
 
   /// One tick at clock.now(). Returns report->motion.
   bool tick(const TickInputs& in, TickReport* report);
   /// The hold to leave as the arm's newest command when pointactd stops (the sequence goes on).
   ActionChunk shutdown_hold();
 
+  /// The GR00T head; only when !is_pi05().
   const models::Gr00tHead& head() const { return *head_; }
+  bool is_pi05() const { return pi05_ != nullptr; }
+  /// The π0.5 expert; only when is_pi05().
+  const models::Pi05Head& pi05_head() const { return *pi05_; }
+  /// What the expert's prefix frames must match (π0.5 only).
+  PrefixKvShape prefix_shape() const;
   const PipelineConfig& config() const { return config_; }
 
  private:
@@ -104,6 +118,14 @@ class Pipeline {
   void block(TickReport* r, Reason reason, const char* fmt, ...) __attribute__((format(printf, 4, 5)));
   bool check_state(const RobotState* s, std::int64_t now, TickReport* r);
   void check_features(const VlFeaturesFrame* f, std::int64_t now, TickReport* r);
+  void check_prefix(const PrefixKvFrame* f, std::int64_t now, TickReport* r);
+  void check_backbone_sample(const char* what, std::int64_t stamp_ns, std::uint64_t episode_id, std::int64_t now,
+                             TickReport* r);
+  static Status init(const PipelineConfig& config, const geometry::Calibration& calibration, const Normalization& norm,
+                     int horizon, int action_dim, int spatial_hidden, kernels::ThreadPool* pool,
+                     const core::Clock& clock, std::unique_ptr<Pipeline>* out);
+  bool run_pi05(const PrefixKvFrame& f, TickReport* r);
+  bool finish_chunk(int horizon, int action_dim, TickReport* r);
   void handle_grounding(const Grounding& g, const sensors::DepthHistory* depth);
   void check_output(TickReport* r);
   bool run_head(const RobotState& s, const VlFeaturesFrame& f, TickReport* r);
@@ -112,6 +134,7 @@ class Pipeline {
   PipelineConfig config_;
   geometry::Calibration calib_;
   std::unique_ptr<models::Gr00tHead> head_;
+  std::unique_ptr<models::Pi05Head> pi05_;
   Normalization norm_;
   kernels::ThreadPool* pool_ = nullptr;
   core::Clock clock_;
