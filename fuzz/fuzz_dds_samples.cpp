@@ -2,7 +2,8 @@
 // byte picks the type, the rest are the sample's bytes as they would arrive (a hostile writer controls
 // all of them). robot_state, instruction and grounding go through pointactd's DDS boundary and its
 // checks (a grounding that passes is lifted through a synthetic depth image); vl_features through the
-// ingest conversion; action_chunk through the arm executor, which then runs for a while.
+// ingest conversion; π0.5's prefix_kv layers through the ingest assembly; action_chunk through the arm
+// executor, which then runs for a while.
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -16,6 +17,7 @@
 #include "pointact/msgs/msgs.h"
 #include "pointact/pipeline/grounding.h"
 #include "pointact/pipeline/state_check.h"
+#include "pointact/pipeline/prefix_kv.h"
 #include "pointact/pipeline/vl_features.h"
 
 namespace {
@@ -106,6 +108,44 @@ void fuzz_features(const std::uint8_t* d, std::size_t n) {
   }
 }
 
+void fuzz_prefix(const std::uint8_t* d, std::size_t n) {
+  // π0.5's per-layer prefix K/V: header fields from the input, the mask and data from the rest; an
+  // observation is assembled over calls (layers, ids and lengths may lie).
+  if (n < 40) return;
+  static const auto sample = std::make_unique<msgs::PrefixKv>();
+  msgs::PrefixKv& m = *sample;
+  std::memcpy(&m.stamp_ns, d, 8);
+  std::memcpy(&m.episode_id, d + 8, 8);
+  std::memcpy(&m.observation_id, d + 16, 8);
+  std::memcpy(&m.layer, d + 24, 4);
+  std::memcpy(&m.num_layers, d + 28, 4);
+  std::memcpy(&m.num_tokens, d + 32, 4);
+  std::memcpy(&m.kv_width, d + 36, 4);
+  pipeline::PrefixKvLayerView view = node::view_of(m);
+  view.dtype = n > 40 ? d[40] % 4 : 0;
+  view.valid = d;
+  view.valid_capacity = n;
+  view.data = d;
+  view.data_capacity = n;
+  view.data_length = static_cast<std::uint32_t>(n);
+  const pipeline::PrefixKvShape shape{3, 4, 16};
+  static pipeline::PrefixKvFrame frame = [&] {
+    pipeline::PrefixKvFrame f;
+    pipeline::reserve_prefix_frame(shape, &f);
+    return f;
+  }();
+  static pipeline::PrefixKvAssembly assembly;
+  static std::uint64_t id = 0;
+  if (pipeline::add_prefix_layer(view, shape, ++id, &assembly, &frame) && frame.valid) {
+    if (frame.num_tokens < 1 || frame.num_tokens > shape.max_tokens) __builtin_trap();
+    const std::uint16_t mask = frame.bf16 ? 0x7F80 : 0x7C00;
+    for (int i = 0; i < 3 * frame.num_tokens * shape.kv_width; ++i) {
+      if ((frame.k[static_cast<std::size_t>(i)] & mask) == mask) __builtin_trap();  // never a non-finite value
+    }
+    assembly = pipeline::PrefixKvAssembly{};
+  }
+}
+
 void fuzz_chunk(const std::uint8_t* d, std::size_t n) {
   const auto c = sample_from<msgs::ActionChunk>(d, n);
   arm::Executor e;
@@ -136,7 +176,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (size == 0) return 0;
   const std::uint8_t* d = data + 1;
   const std::size_t n = size - 1;
-  switch (data[0] % 5) {
+  switch (data[0] % 6) {
     case 0:
       fuzz_state(d, n);
       break;
@@ -148,6 +188,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       break;
     case 3:
       fuzz_features(d, n);
+      break;
+    case 5:
+      fuzz_prefix(d, n);
       break;
     default:
       fuzz_chunk(d, n);

@@ -1,4 +1,4 @@
-pointact_test(pipeline_test SOURCES subgoal_test.cpp node_config_test.cpp vl_features_test.cpp
+pointact_test(pipeline_test SOURCES subgoal_test.cpp node_config_test.cpp vl_features_test.cpp prefix_kv_test.cpp
               DEPS pointact::pipeline pointact::node)
 target_compile_definitions(pipeline_test PRIVATE POINTACT_EXAMPLE_CONFIG="${PROJECT_SOURCE_DIR}/firmware/pointactd/pointactd.yaml")
 
