@@ -388,6 +388,7 @@ Gr00tHeadCost Gr00tHead::cost(int num_vl, bool vl_cached, int text_keys, int ima
   p.image_keys = image_keys;
   CostExec x;
   x.width = impl_->d.hidden;
+  x.kv_width = impl_->d.hidden;
   forward(*impl_, p, x);
   return x.c;
 }

@@ -30,7 +30,8 @@ struct RunExec {
 
 struct CostExec {
   HeadCost c;
-  double width = 0;  // query heads × head_dim: the attention's MACs per query and key, for Q·Kᵀ and for P·V
+  double width = 0;     // query heads × head_dim: the attention's MACs per query and key, for Q·Kᵀ and for P·V
+  double kv_width = 0;  // KV heads × head_dim: floats of K (and of V) per key the attention reads
   template <class F>
   void linear(const Linear& l, double rows, F&&) {
     if (l.out <= 0) return;
@@ -43,6 +44,7 @@ struct CostExec {
   template <class F>
   void attention(double queries, double keys, F&&) {
     c.fp32_macs += 2.0 * queries * keys * width;
+    c.kv_bytes += 2.0 * keys * kv_width * sizeof(float);  // far larger than L2 across the layers: streamed
   }
 };
 

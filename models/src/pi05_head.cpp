@@ -280,6 +280,7 @@ HeadCost Pi05Head::cost(int prefix_tokens, bool prefix_cached, int valid_tokens)
   p.spatial = true;
   CostExec x;
   x.width = impl_->d.heads * impl_->d.head_dim;
+  x.kv_width = impl_->kv_width;
   forward(*impl_, p, x);
   return x.c;
 }

@@ -372,10 +372,14 @@ Status Pi05Head::load_for_conversion(const std::string& checkpoint_dir, Precisio
   return Status::ok();
 }
 
-bool Pi05Head::is_pi05_checkpoint(const std::string& dir) {
+bool Pi05Head::is_pi05(const std::string& path) {
   std::string err;
-  auto ck = Checkpoint::open(dir, &err);
-  return ck && !is_device_model(*ck) && find_root(*ck) != "?";
+  auto ck = Checkpoint::open(path, &err);
+  if (!ck) return false;
+  if (!is_device_model(*ck)) return find_root(*ck) != "?";
+  DeviceModelInfo info;
+  return parse_device_model_metadata(ck->shards()[0]->metadata().at("pointact"), path, &info).is_ok() &&
+         info.architecture == kArchitecturePi05;
 }
 
 const std::string& Pi05Head::injection() const { return impl_->injection; }

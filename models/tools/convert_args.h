@@ -12,8 +12,6 @@ struct ConvertArgs {
   bool int8 = false, no_spatial = false, unnormalise = false;
 };
 
-/// True when `path` is a π0.5 checkpoint folder or a π0.5 device model.
-bool is_pi05_path(const std::string& path);
 /// convert / inspect / run for a π0.5 expert; the exit status (0 ok, 1 failure, 2 usage).
 int pi05_main(const ConvertArgs& a);
 

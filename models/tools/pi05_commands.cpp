@@ -20,18 +20,6 @@ double now_s() { return std::chrono::duration<double>(std::chrono::steady_clock:
 
 }  // namespace
 
-bool is_pi05_path(const std::string& path) {
-  std::string err;
-  auto ck = models::Checkpoint::open(path, &err);
-  if (!ck) return false;
-  if (models::is_device_model(*ck)) {
-    models::DeviceModelInfo info;
-    return models::parse_device_model_metadata(ck->shards()[0]->metadata().at("pointact"), path, &info).is_ok() &&
-           info.architecture == models::kArchitecturePi05;
-  }
-  return models::Pi05Head::is_pi05_checkpoint(path);
-}
-
 int pi05_main(const ConvertArgs& a) {
   if (a.cmd == "convert") {
     if (a.out.empty()) {

@@ -15,6 +15,7 @@
 #include "pointact/core/cli.h"
 #include "pointact/kernels/isa.h"
 #include "pointact/models/gr00t_head.h"
+#include "pointact/models/pi05_head.h"
 #include "pointact/models/safetensors.h"
 
 namespace {
@@ -124,7 +125,7 @@ int main(int argc, char** argv) {
     usage(stderr);
     return 2;
   }
-  if (tools::is_pi05_path(a.checkpoint)) return tools::pi05_main(a);
+  if (models::Pi05Head::is_pi05(a.checkpoint)) return tools::pi05_main(a);
   if (a.cmd == "convert") {
     if (a.out.empty() || a.embodiment_arg.empty()) {
       std::fprintf(stderr, "pointact-convert convert: --embodiment and --out are required\n");

@@ -11,6 +11,15 @@ if(POINTACT_BUILD_RIG)
                    --out ${CMAKE_CURRENT_BINARY_DIR}/demo_short --domain 91)
   set_tests_properties(rig_demo_short PROPERTIES FIXTURES_REQUIRED small_model LABELS "rig;integration" RUN_SERIAL TRUE
                        TIMEOUT 300)
+  # The same with a π0.5 device model: the rig's backbone sends per-layer prefix K/V, pointactd runs the
+  # expert (tests/runtime/CMakeLists.txt makes the model).
+  add_test(NAME rig_demo_short_pi05
+           COMMAND $<TARGET_FILE:pointact-rig> demo --short --check --pointactd $<TARGET_FILE:pointactd>
+                   --pointact-vlm $<TARGET_FILE:pointact-vlm>
+                   --model ${CMAKE_BINARY_DIR}/tests/runtime/pi05_small_model.safetensors
+                   --out ${CMAKE_CURRENT_BINARY_DIR}/demo_short_pi05 --domain 88)
+  set_tests_properties(rig_demo_short_pi05 PROPERTIES FIXTURES_REQUIRED pi05_small_model LABELS "rig;integration"
+                       RUN_SERIAL TRUE TIMEOUT 300 PASS_REGULAR_EXPRESSION "pi0.5 expert.*checks passed")
   # The same with DDS Security on every participant (roles rig, pointactd, vlm-bridge): authorised
   # peers work end to end (tests/runtime/dds_security writes the files).
   # Its exit status decides (demo --check), and the report must say security was on.

@@ -302,7 +302,9 @@ TEST(Pi05Head, BrokenCheckpointsAreRefusedWithAPreciseMessage) {
   std::string err;
   EXPECT_EQ(load(dir, &err), nullptr);
   EXPECT_NE(err.find("model.safetensors"), std::string::npos) << err;
-  EXPECT_FALSE(Pi05Head::is_pi05_checkpoint(fixture("nowhere")));
+  EXPECT_FALSE(Pi05Head::is_pi05(fixture("nowhere")));
+  EXPECT_TRUE(Pi05Head::is_pi05(fixture("pi05_small")));
+  EXPECT_TRUE(Pi05Head::is_pi05(fixture("pi05_openpi_bf16")));
 }
 
 bool convert(const std::string& dir, Precision p, const std::string& injection, const std::string& out,
@@ -377,6 +379,8 @@ TEST(Pi05Head, CostCountsTheWorkOfEveryCall) {
   const double codec = S * H * (d.action_dim * w + w * d.action_dim);
   const double attention = S * d.depth * 2 * H * (26 + H) * qw;
   EXPECT_DOUBLE_EQ(c.fp32_macs, ada + spatial + codec + attention);
+  // The attention reads K and V (fp32) of every attended key, every layer and step.
+  EXPECT_DOUBLE_EQ(c.kv_bytes, S * d.depth * 2 * (26 + H) * kvw * 4);
   EXPECT_GT(c.weight_bytes, 0);
 }
 

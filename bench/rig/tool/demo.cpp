@@ -120,8 +120,7 @@ bool Demo::run_episode(const EpisodeSpec& spec, std::uint64_t id, EpisodeResult*
       last_state = t;
     }
     if (t - last_features >= 0.1) {
-      make_vl_features(bb, spec.instruction, id, now, s_.features.get());
-      (void)s_.peer.features.write(*s_.features);
+      s_.publish_backbone(bb, spec.instruction, id, now);
       last_features = t;
     }
     if (t - last_render >= 1.0 / 15) {

@@ -13,6 +13,7 @@
 #include "pointact/core/cli.h"
 #include "pointact/core/clock.h"
 #include "pointact/core/file_io.h"
+#include "pointact/models/device_model.h"
 #include "pointact/rig/oracle.h"
 
 namespace pointact::rig {
@@ -193,8 +194,17 @@ bool RigSession::start(const SessionOptions& o, const char* tool) {
   dds_settings.domain_id = opt_.domain;
   dds_settings.profile = "loopback";
   if (!opt_.security.empty()) dds_settings.security = {opt_.security, "rig"};
+  // The model says what the backbone must send (pointactd reports a model it cannot open).
+  models::DeviceModel dm;
+  if (models::open_device_model(opt_.model, &dm).is_ok() && dm.info.architecture == models::kArchitecturePi05) {
+    pi05 = true;
+    prefix_cfg.layers = dm.info.pi05.depth;
+    prefix_cfg.kv_width = dm.info.pi05.kv_heads * dm.info.pi05.head_dim;
+    std::printf("model: pi0.5 expert (%d layers): the backbone stand-in sends prefix K/V, %d tokens per layer\n",
+                prefix_cfg.layers, prefix_cfg.tokens);
+  }
   Status st = pp.create(dds_settings);
-  if (st.is_ok()) st = peer.create(pp.handle());
+  if (st.is_ok()) st = peer.create(pp.handle(), pi05);
   if (st.is_ok()) st = cam.pub.create(pp.handle());
   if (!st.is_ok()) {
     std::fprintf(stderr, "%s: %s\n", tool, st.message());
@@ -261,6 +271,20 @@ std::string RigSession::machine_description() {
     }
   }
   return machine;
+}
+
+void RigSession::publish_backbone(const BackboneConfig& vl, const std::string& instruction, std::uint64_t episode_id,
+                                  std::int64_t stamp_ns) {
+  if (!pi05) {
+    make_vl_features(vl, instruction, episode_id, stamp_ns, features.get());
+    (void)peer.features.write(*features);
+    return;
+  }
+  ++prefix_observation;
+  for (int l = 0; l < prefix_cfg.layers; ++l) {
+    make_prefix_kv_layer(prefix_cfg, instruction, episode_id, prefix_observation, l, stamp_ns, prefix.get());
+    (void)peer.prefix.write(*prefix);
+  }
 }
 
 }  // namespace pointact::rig

@@ -19,6 +19,7 @@
 #include "pointact/arm/arm_loop.h"
 #include "pointact/dds/participant.h"
 #include "pointact/dds/pointactd_peer.h"
+#include "pointact/rig/backbone_sim.h"
 #include "pointact/rig/renderer.h"
 #include "pointact/rig/scene.h"
 #include "pointact/rig/vlm_server.h"
@@ -96,6 +97,16 @@ class RigSession {
   std::int64_t pointactd_started_mono_ns = 0;
   std::unique_ptr<Renderer> renderer;
   std::unique_ptr<msgs::VlFeatures> features = std::make_unique<msgs::VlFeatures>();
+  /// The model's backbone input, read from the device model at start: π0.5's prefix K/V (per layer) or
+  /// GR00T's VL features.
+  bool pi05 = false;
+  PrefixConfig prefix_cfg;
+  std::unique_ptr<msgs::PrefixKv> prefix = std::make_unique<msgs::PrefixKv>();
+  std::uint64_t prefix_observation = 0;
+  /// One backbone output for `instruction`, stamped `stamp_ns`: VL features (GR00T, `vl` sizes them) or
+  /// every layer of one prefix observation (π0.5). Write errors are the next sample's to fix.
+  void publish_backbone(const BackboneConfig& vl, const std::string& instruction, std::uint64_t episode_id,
+                        std::int64_t stamp_ns);
   dds::Reader<msgs::Grounding> grounding_rd;
   std::unique_ptr<msgs::Grounding> grounding = std::make_unique<msgs::Grounding>();
 

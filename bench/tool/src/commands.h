@@ -13,6 +13,7 @@ struct Options {
   std::vector<int> threads = {1, 2};
   std::vector<std::string> kv = {"cold", "warm"};
   int vl_tokens = 122;
+  int prefix_tokens = 816;  ///< π0.5 models: prefix rows per layer (3 images of 256 + the prompt)
   int chunks = 30, warmup = 2;
   int ticks = 200;          ///< pipeline: timed ticks
   int profile_chunks = 0;   ///< head: profiled chunks per configuration (0: no profile)

@@ -1,12 +1,13 @@
-// pointact-bench head: chunk latency of the full head per (horizon, precision, threads, K/V cache), with
-// the floor max(int8 MACs / int8 peak + fp32 MACs / fp32 peak, weight bytes / DRAM bandwidth) computed
-// from the loaded model's own counts.
+// pointact-bench head: chunk latency of the full head (GR00T N1.6's DiT or π0.5's expert, as the model
+// says) per (horizon, precision, threads, K/V cache), with the floor max(int8 MACs / int8 peak + fp32
+// MACs / fp32 peak, weight bytes / DRAM bandwidth) computed from the loaded model's own counts.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <limits>
 #include <memory>
 #include <string>
@@ -17,6 +18,7 @@
 #include "pointact/core/json_writer.h"
 #include "pointact/kernels/thread_pool.h"
 #include "pointact/models/gr00t_head.h"
+#include "pointact/models/pi05_head.h"
 #include "pointact/models/safetensors.h"
 #include "report_io.h"
 #include "stats.h"
@@ -34,8 +36,8 @@ double floor_of(double compute_ms, double memory_ms) {
 }
 
 struct Row {
-  std::string checkpoint, precision, kv;
-  int horizon = 0, vl_tokens = 0, threads = 0;
+  std::string checkpoint, architecture, precision, kv;
+  int horizon = 0, vl_tokens = 0, threads = 0;  // vl_tokens: GR00T's VL tokens or π0.5's prefix rows
   Summary ms;
   models::Gr00tHeadProfile profile;  // runs == 0: not profiled
   models::Gr00tHeadCost cost;
@@ -50,7 +52,8 @@ void set_floor(const MachineFigures& machine, Row* r) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   r->floor_compute_ms = (r->cost.int8_macs > 0 ? (i8 > 0 ? r->cost.int8_macs / (i8 * 1e6) : nan) : 0.0) +
                         (r->cost.fp32_macs > 0 ? (f32 > 0 ? r->cost.fp32_macs / (f32 * 1e6) : nan) : 0.0);
-  r->floor_memory_ms = r->cost.weight_bytes / (bw * 1e6);
+  // Memory: the weights and the K/V the attention reads (both stream from DRAM at these sizes).
+  r->floor_memory_ms = (r->cost.weight_bytes + r->cost.kv_bytes) / (bw * 1e6);
 }
 
 // Where the profiled chunks' time went, per kind of work: ms per chunk, share, and the rates it reached
@@ -80,6 +83,61 @@ std::string profile_table(const models::Gr00tHeadProfile& p) {
   return t;
 }
 
+// The head under test, whichever architecture: one chunk for a backbone sample id (a new id: the VL K/V or
+// the prefix cache are recomputed), its work, its inputs for the peer.
+struct Subject {
+  std::string architecture;
+  int horizon = 0, action_dim = 0, tokens = 0;
+  bool can_profile = false;
+  std::function<Status(std::uint64_t, float*, kernels::ThreadPool*, models::Gr00tHeadProfile*)> run;
+  std::function<models::HeadCost(bool warm)> cost;
+  std::function<std::string(const std::string& path)> save_inputs;
+};
+
+Status load_subject(const std::string& ck, const Options& o, kernels::Isa isa, int max_threads,
+                    models::Precision precision, Subject* s) {
+  if (models::Pi05Head::is_pi05(ck)) {
+    std::unique_ptr<models::Pi05Head> loaded;
+    POINTACT_RETURN_IF_ERROR(models::Pi05Head::load(ck, isa, o.prefix_tokens, max_threads, precision, &loaded));
+    std::shared_ptr<models::Pi05Head> head(std::move(loaded));
+    const models::Pi05HeadDims& d = head->dims();
+    auto in = std::make_shared<Pi05Inputs>(make_pi05_inputs(d, o.prefix_tokens, 7));
+    s->architecture = "pi0.5";
+    s->horizon = d.horizon;
+    s->action_dim = d.action_dim;
+    s->tokens = o.prefix_tokens;
+    s->run = [head, in](std::uint64_t id, float* chunk, kernels::ThreadPool* pool, models::Gr00tHeadProfile*) {
+      return head->run(in->view(id), chunk, pool);
+    };
+    const int valid = static_cast<int>(std::count(in->valid.begin(), in->valid.end(), 1));
+    s->cost = [head, valid, tokens = o.prefix_tokens](bool warm) { return head->cost(tokens, warm, valid); };
+    s->save_inputs = [in, d](const std::string& path) { return save_pi05_inputs(path, *in, d); };
+    return Status::ok();
+  }
+  std::string err;
+  std::shared_ptr<models::Gr00tHead> head =
+      models::Gr00tHead::load(ck, o.embodiment, isa, o.vl_tokens, max_threads, &err, precision);
+  if (!head) return Status::error(StatusCode::kFormat, "%s", err.c_str());
+  const models::Gr00tHeadDims& d = head->dims();
+  auto in = std::make_shared<HeadInputs>(make_head_inputs(d, o.vl_tokens, 7));
+  s->architecture = "gr00t_n1.6";
+  s->horizon = d.horizon;
+  s->action_dim = d.action_dim;
+  s->tokens = o.vl_tokens;
+  s->can_profile = true;
+  s->run = [head, in](std::uint64_t id, float* chunk, kernels::ThreadPool* pool, models::Gr00tHeadProfile* profile) {
+    return profile != nullptr ? head->run_profiled(in->view(id), chunk, pool, profile)
+                              : head->run(in->view(id), chunk, pool);
+  };
+  int image_keys = 0;
+  for (const std::uint8_t m : in->image_mask) image_keys += m;
+  s->cost = [head, image_keys, tokens = o.vl_tokens](bool warm) {
+    return head->cost(tokens, warm, tokens - image_keys, image_keys);
+  };
+  s->save_inputs = [in, d](const std::string& path) { return save_head_inputs(path, *in, d); };
+  return Status::ok();
+}
+
 }  // namespace
 
 int run_head(const Options& o) {
@@ -105,12 +163,12 @@ int run_head(const Options& o) {
     for (const std::string& prec : o.precisions) {
       std::fprintf(stderr, "head: loading %s (%s, %s, up to %d threads) ...\n", ck.c_str(), prec.c_str(),
                    kernels::isa_name(isa.isa), max_threads);
-      std::string err;
       const double l0 = now_ms();
-      auto head = models::Gr00tHead::load(ck, o.embodiment, isa.isa, o.vl_tokens, max_threads, &err,
-                                          prec == "int8" ? models::Precision::kInt8 : models::Precision::kFp32);
-      if (!head) {
-        std::fprintf(stderr, "pointact-bench head: %s\n", err.c_str());
+      Subject head;
+      if (const Status st = load_subject(ck, o, isa.isa, max_threads,
+                                         prec == "int8" ? models::Precision::kInt8 : models::Precision::kFp32, &head);
+          !st.is_ok()) {
+        std::fprintf(stderr, "pointact-bench head: %s\n", st.message());
         return 1;
       }
       const double load_s = (now_ms() - l0) / 1e3;
@@ -118,12 +176,11 @@ int run_head(const Options& o) {
         machine = measure_machine(isa, o.threads);
         measured = true;
       }
-      const models::Gr00tHeadDims& d = head->dims();
-      const HeadInputs in = make_head_inputs(d, o.vl_tokens, 7);
+      const Subject& d = head;
       std::vector<float> chunk(static_cast<std::size_t>(d.horizon) * d.action_dim);
       if (!o.save_dir.empty()) {
         const std::string ipath = o.save_dir + "/inputs-h" + std::to_string(d.horizon) + ".safetensors";
-        if (std::string e = save_head_inputs(ipath, in, d); !e.empty()) {
+        if (std::string e = head.save_inputs(ipath); !e.empty()) {
           std::fprintf(stderr, "pointact-bench head: %s\n", e.c_str());
           return 1;
         }
@@ -138,39 +195,38 @@ int run_head(const Options& o) {
           for (int i = 0; i < o.warmup + o.chunks; ++i) {
             const std::uint64_t id = warm ? fixed : ++sample;  // cold: a new VL sample every chunk
             const double t0 = now_ms();
-            if (const Status st = head->run(in.view(id), chunk.data(), &pool); !st.is_ok()) {
+            if (const Status st = head.run(id, chunk.data(), &pool, nullptr); !st.is_ok()) {
               std::fprintf(stderr, "pointact-bench head: %s\n", st.message());
               return 1;
             }
             if (i >= o.warmup) ms.push_back(now_ms() - t0);
           }
           Row r;
-          for (int i = 0; i < o.profile_chunks; ++i) {
+          for (int i = 0; i < (head.can_profile ? o.profile_chunks : 0); ++i) {
             const std::uint64_t id = warm ? fixed : ++sample;
-            if (const Status st = head->run_profiled(in.view(id), chunk.data(), &pool, &r.profile); !st.is_ok()) {
+            if (const Status st = head.run(id, chunk.data(), &pool, &r.profile); !st.is_ok()) {
               std::fprintf(stderr, "pointact-bench head: %s\n", st.message());
               return 1;
             }
           }
           r.checkpoint = ck;
+          r.architecture = head.architecture;
           r.precision = prec;
           r.kv = kv;
           r.horizon = d.horizon;
-          r.vl_tokens = o.vl_tokens;
+          r.vl_tokens = head.tokens;
           r.threads = t;
           r.ms = summarize(ms);
-          int image_keys = 0;
-          for (const std::uint8_t m : in.image_mask) image_keys += m;
-          r.cost = head->cost(o.vl_tokens, warm, o.vl_tokens - image_keys, image_keys);
+          r.cost = head.cost(warm);
           r.load_s = load_s;
           set_floor(machine, &r);
           const double floor = floor_of(r.floor_compute_ms, r.floor_memory_ms);
           std::fprintf(
               stderr,
-              "head: H %d, %s, %d thread(s), K/V %s: p50 %.1f ms, p90 %.1f, p99 %.1f (%d chunks); floor %.1f ms "
+              "head: %s H %d, %s, %d thread(s), K/V %s: p50 %.1f ms, p90 %.1f, p99 %.1f (%d chunks); floor %.1f ms "
               "(%s-bound, first probe), ratio %.2f\n",
-              d.horizon, prec.c_str(), t, kv.c_str(), r.ms.p50, r.ms.p90, r.ms.p99, r.ms.n, floor,
-              r.floor_compute_ms >= r.floor_memory_ms ? "compute" : "memory", r.ms.p50 / floor);
+              head.architecture.c_str(), d.horizon, prec.c_str(), t, kv.c_str(), r.ms.p50, r.ms.p90, r.ms.p99, r.ms.n,
+              floor, r.floor_compute_ms >= r.floor_memory_ms ? "compute" : "memory", r.ms.p50 / floor);
           if (r.profile.runs > 0) std::fputs(profile_table(r.profile).c_str(), stderr);
           rows.push_back(r);
           if (!o.save_dir.empty() && t == o.threads.front() && kv == o.kv.front()) {
@@ -207,12 +263,13 @@ int run_head(const Options& o) {
   for (const Row& r : rows) {
     const double floor = floor_of(r.floor_compute_ms, r.floor_memory_ms);
     w.begin_object();
-    w.str("checkpoint", r.checkpoint).integer("horizon", r.horizon).integer("vl_tokens", r.vl_tokens);
+    w.str("checkpoint", r.checkpoint).str("architecture", r.architecture).integer("horizon", r.horizon);
+    w.integer(r.architecture == "pi0.5" ? "prefix_tokens" : "vl_tokens", r.vl_tokens);
     w.str("precision", r.precision).integer("threads", r.threads).str("kv_cache", r.kv).integer("chunks", r.ms.n);
     w.num("p50_ms", r.ms.p50).num("p90_ms", r.ms.p90).num("p99_ms", r.ms.p99).num("mean_ms", r.ms.mean);
     w.num("min_ms", r.ms.min).num("max_ms", r.ms.max);
     w.num("int8_gmac", r.cost.int8_macs / 1e9).num("fp32_gmac", r.cost.fp32_macs / 1e9);
-    w.num("weight_gb_streamed", r.cost.weight_bytes / 1e9);
+    w.num("weight_gb_streamed", r.cost.weight_bytes / 1e9).num("kv_gb_read", r.cost.kv_bytes / 1e9);
     w.num("floor_compute_ms", r.floor_compute_ms).num("floor_memory_ms", r.floor_memory_ms).num("floor_ms", floor);
     w.str("bound", std::isnan(r.floor_compute_ms)            ? "undefined (a peak could not be measured)"
                    : r.floor_compute_ms >= r.floor_memory_ms ? "compute"
@@ -242,14 +299,16 @@ int run_head(const Options& o) {
 
   std::string md = "Machine: " + machine_line(machine) + "\n\n";
   md +=
-      "| horizon | precision | threads | K/V | p50 ms | p90 ms | p99 ms | GMAC int8 / fp32 | GB weights | floor ms | "
-      "measured / floor |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
+      "| model | horizon | precision | threads | K/V | p50 ms | p90 ms | p99 ms | GMAC int8 / fp32 | GB weights | "
+      "floor ms | "
+      "measured / floor |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const Row& r : rows) {
     const double floor = floor_of(r.floor_compute_ms, r.floor_memory_ms);
     char b[320];
-    std::snprintf(b, sizeof b, "| %d | %s | %d | %s | %.1f | %.1f | %.1f | %.1f / %.1f | %.2f | %.1f (%s) | %.2f |\n",
-                  r.horizon, r.precision.c_str(), r.threads, r.kv.c_str(), r.ms.p50, r.ms.p90, r.ms.p99,
-                  r.cost.int8_macs / 1e9, r.cost.fp32_macs / 1e9, r.cost.weight_bytes / 1e9, floor,
+    std::snprintf(b, sizeof b,
+                  "| %s | %d | %s | %d | %s | %.1f | %.1f | %.1f | %.1f / %.1f | %.2f | %.1f (%s) | %.2f |\n",
+                  r.architecture.c_str(), r.horizon, r.precision.c_str(), r.threads, r.kv.c_str(), r.ms.p50, r.ms.p90,
+                  r.ms.p99, r.cost.int8_macs / 1e9, r.cost.fp32_macs / 1e9, r.cost.weight_bytes / 1e9, floor,
                   r.floor_compute_ms >= r.floor_memory_ms ? "compute" : "memory", r.ms.p50 / floor);
     md += b;
   }

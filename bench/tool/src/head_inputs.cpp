@@ -2,6 +2,7 @@
 
 #include <random>
 
+#include "pointact/kernels/ops.h"
 #include "pointact/models/safetensors.h"
 
 namespace pointact::bench {
@@ -45,6 +46,50 @@ std::string save_head_inputs(const std::string& path, const HeadInputs& in, cons
                                     {"vl_features", models::DType::kF32, {in.num_vl, d.vl_width}, in.vl.data()},
                                     {"image_mask", models::DType::kI8, {in.num_vl}, im.data()},
                                     {"attention_mask", models::DType::kI8, {in.num_vl}, am.data()},
+                                    {"noise", models::DType::kF32, {d.horizon, d.action_dim}, in.noise.data()},
+                                    {"displacement", models::DType::kF32, {3}, in.displacement_m}},
+                                   {});
+}
+
+models::Pi05HeadInputs Pi05Inputs::view(std::uint64_t sample_id) const {
+  models::Pi05HeadInputs in;
+  in.prefix.k = k.data();
+  in.prefix.v = v.data();
+  in.prefix.type = models::KvType::kBF16;
+  in.prefix.num_tokens = static_cast<int>(valid.size());
+  in.prefix.valid = valid.data();
+  in.prefix.sample_id = sample_id;
+  in.noise = noise.data();
+  in.displacement_m = displacement_m;
+  return in;
+}
+
+Pi05Inputs make_pi05_inputs(const models::Pi05HeadDims& d, int tokens, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<float> normal(0.0f, 1.0f);
+  Pi05Inputs in;
+  const std::size_t n = static_cast<std::size_t>(d.depth) * tokens * d.kv_heads * d.head_dim;
+  std::vector<float> f(n);
+  for (auto* dst : {&in.k, &in.v}) {
+    for (float& x : f) x = normal(rng);
+    dst->resize(n);
+    kernels::f32_to_bf16(f.data(), dst->data(), n);
+  }
+  in.valid.assign(static_cast<std::size_t>(tokens), 1);
+  for (int t = tokens - tokens / 16; t < tokens; ++t) in.valid[static_cast<std::size_t>(t)] = 0;
+  in.noise.resize(static_cast<std::size_t>(d.horizon) * d.action_dim);
+  for (float& x : in.noise) x = normal(rng);
+  return in;
+}
+
+std::string save_pi05_inputs(const std::string& path, const Pi05Inputs& in, const models::Pi05HeadDims& d) {
+  const auto tokens = static_cast<std::int64_t>(in.valid.size());
+  const std::int64_t kvw = static_cast<std::int64_t>(d.kv_heads) * d.head_dim;
+  std::vector<std::int8_t> valid(in.valid.begin(), in.valid.end());
+  return models::write_safetensors(path,
+                                   {{"prefix_k", models::DType::kBF16, {d.depth, tokens, kvw}, in.k.data()},
+                                    {"prefix_v", models::DType::kBF16, {d.depth, tokens, kvw}, in.v.data()},
+                                    {"prefix_valid", models::DType::kI8, {tokens}, valid.data()},
                                     {"noise", models::DType::kF32, {d.horizon, d.action_dim}, in.noise.data()},
                                     {"displacement", models::DType::kF32, {3}, in.displacement_m}},
                                    {});

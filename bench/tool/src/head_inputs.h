@@ -1,5 +1,6 @@
-// Deterministic inputs for one head call (state, VL features and masks, start noise, displacement), the
-// same for pointact and the PyTorch peer: pointact-bench writes them, bench/peer reads them.
+// Deterministic inputs for one head call, the same for pointact and the PyTorch peer (pointact-bench
+// writes them, bench/peer reads them): GR00T's state, VL features and masks, start noise, displacement;
+// π0.5's prefix K/V (bf16, as openpi's cache holds them) with its validity, start noise, displacement.
 #pragma once
 
 #include <cstdint>
@@ -7,6 +8,7 @@
 #include <vector>
 
 #include "pointact/models/gr00t_head.h"
+#include "pointact/models/pi05_head.h"
 
 namespace pointact::bench {
 
@@ -22,5 +24,18 @@ struct HeadInputs {
 HeadInputs make_head_inputs(const models::Gr00tHeadDims& d, int num_vl, std::uint64_t seed);
 /// Writes them as the tensors reference_head.py and pointact-convert read ("" on success).
 std::string save_head_inputs(const std::string& path, const HeadInputs& in, const models::Gr00tHeadDims& d);
+
+struct Pi05Inputs {
+  std::vector<std::uint16_t> k, v;  ///< [layers][tokens][kv_width] bf16
+  std::vector<std::uint8_t> valid;
+  std::vector<float> noise;
+  float displacement_m[3] = {0.12f, -0.05f, 0.21f};
+  models::Pi05HeadInputs view(std::uint64_t sample_id) const;
+};
+
+/// `tokens` prefix rows per layer, the last 1/16 padding (not attended), values ~N(0, 1) in bf16.
+Pi05Inputs make_pi05_inputs(const models::Pi05HeadDims& d, int tokens, std::uint64_t seed);
+/// Writes them as the tensors reference_pi05.py and pointact-convert read ("" on success).
+std::string save_pi05_inputs(const std::string& path, const Pi05Inputs& in, const models::Pi05HeadDims& d);
 
 }  // namespace pointact::bench

@@ -14,36 +14,40 @@ namespace {
 using pointact::bench::Options;
 
 void usage(std::FILE* out) {
-  std::fprintf(out,
-               "Usage: pointact-bench head|pipeline|memory --checkpoint DIR|MODEL [--checkpoint ...] [options]\n"
-               "\n"
-               "  head      chunk latency p50/p90/p99 per horizon (one --checkpoint each), precision, threads and\n"
-               "            K/V cache (cold: a new VL sample every chunk; warm: the cached one), with the floor\n"
-               "            max(MACs / measured peak, weight bytes / measured DRAM bandwidth) and measured / floor\n"
-               "  pipeline  one pointactd control tick end to end, split into stages, and the spatial path alone\n"
-               "            (lift + d + MLP), in microseconds\n"
-               "  memory    resident memory per configuration against the plan (packed weights + arena)\n"
-               "\n"
-               "Options:\n"
-               "  --checkpoint DIR|MODEL  GR00T N1.6 checkpoint folder (needs --embodiment) or device model; repeat\n"
-               "                          it for several horizons (the horizon is the model's)\n"
-               "  --embodiment ID         embodiment number for checkpoint folders\n"
-               "  --precision LIST        int8,fp32 (default both)\n"
-               "  --threads LIST          1,2 (default)\n"
-               "  --kv LIST               cold,warm (default both; head only)\n"
-               "  --vl-tokens N           VL tokens per sample (default 122)\n"
-               "  --chunks N              timed chunks per configuration (default 30; head)\n"
-               "  --warmup N              untimed chunks or ticks first (default 2, at least 1)\n"
-               "  --ticks N               timed ticks (default 200; pipeline)\n"
-               "  --profile N             head: N more chunks per configuration with every op timed, and a table of\n"
-               "                          where the time goes (GB/s and GMAC/s per kind of work; default 0: none)\n"
-               "  --json FILE             JSON report (default: stdout)\n"
-               "  --markdown FILE         markdown table\n"
-               "  --save-io DIR           head: write the inputs (inputs-hH.safetensors) and pointact's first chunk\n"
-               "                          per precision (pointact-hH-PREC.safetensors) for the PyTorch peer\n"
-               "\n"
-               "POINTACT_MAX_ISA caps the kernels' instruction set. Progress goes to stderr. Exit: 0 ok, 1 failure,\n"
-               "2 usage.\n");
+  std::fprintf(
+      out,
+      "Usage: pointact-bench head|pipeline|memory --checkpoint DIR|MODEL [--checkpoint ...] [options]\n"
+      "\n"
+      "  head      chunk latency p50/p90/p99 per horizon (one --checkpoint each), precision, threads and\n"
+      "            K/V cache (cold: a new VL sample every chunk; warm: the cached one), with the floor\n"
+      "            max(MACs / measured peak, (weight + K/V bytes) / measured DRAM bandwidth) and measured / floor\n"
+      "  pipeline  one pointactd control tick end to end, split into stages, and the spatial path alone\n"
+      "            (lift + d + MLP), in microseconds\n"
+      "  memory    resident memory per configuration against the plan (packed weights + arena)\n"
+      "\n"
+      "Options:\n"
+      "  --checkpoint DIR|MODEL  GR00T N1.6 checkpoint folder (needs --embodiment), pi0.5 checkpoint folder,\n"
+      "                          or a device model of either; repeat it for several horizons (the\n"
+      "                          horizon is the model's)\n"
+      "  --embodiment ID         embodiment number for checkpoint folders\n"
+      "  --precision LIST        int8,fp32 (default both)\n"
+      "  --threads LIST          1,2 (default)\n"
+      "  --kv LIST               cold,warm (default both; head only)\n"
+      "  --vl-tokens N           VL tokens per sample (default 122; GR00T models)\n"
+      "  --prefix-tokens N       prefix rows per layer of the backbone's KV cache (default 816; pi0.5\n"
+      "                          models: cold = a new observation every chunk, warm = the cached one)\n"
+      "  --chunks N              timed chunks per configuration (default 30; head)\n"
+      "  --warmup N              untimed chunks or ticks first (default 2, at least 1)\n"
+      "  --ticks N               timed ticks (default 200; pipeline)\n"
+      "  --profile N             head: N more chunks per configuration with every op timed, and a table of\n"
+      "                          where the time goes (GB/s and GMAC/s per kind of work; default 0: none)\n"
+      "  --json FILE             JSON report (default: stdout)\n"
+      "  --markdown FILE         markdown table\n"
+      "  --save-io DIR           head: write the inputs (inputs-hH.safetensors) and pointact's first chunk\n"
+      "                          per precision (pointact-hH-PREC.safetensors) for the PyTorch peer\n"
+      "\n"
+      "POINTACT_MAX_ISA caps the kernels' instruction set. Progress goes to stderr. Exit: 0 ok, 1 failure,\n"
+      "2 usage.\n");
 }
 
 [[noreturn]] void bad(const std::string& msg) {
@@ -108,6 +112,8 @@ int main(int argc, char** argv) {
       }
     } else if (k == "--vl-tokens") {
       o.vl_tokens = positive(k, v);
+    } else if (k == "--prefix-tokens") {
+      o.prefix_tokens = static_cast<int>(pointact::core::int_arg("pointact-bench", "--prefix-tokens", v, 1, 1024));
     } else if (k == "--chunks") {
       o.chunks = positive(k, v);
     } else if (k == "--warmup") {

@@ -1,5 +1,6 @@
 #include "pointact/pipeline/prefix_kv.h"
 
+#include <cstdarg>
 #include <cstdio>
 #include <cstring>
 
@@ -21,6 +22,19 @@ bool finite16(const std::uint16_t* x, std::size_t n, bool bf16, std::size_t* bad
       return false;
     }
   }
+  return true;
+}
+
+// Publishes the observation as refused, with why; its other layers are then ignored.
+__attribute__((format(printf, 4, 5))) bool refuse(PrefixKvFrame* f, PrefixKvAssembly* a, std::uint64_t sample_id,
+                                                  const char* fmt, ...) {
+  va_list ap;
+  va_start(ap, fmt);
+  std::vsnprintf(f->problem, sizeof f->problem, fmt, ap);
+  va_end(ap);
+  f->valid = false;
+  f->sample_id = sample_id;
+  a->failed = true;
   return true;
 }
 
@@ -48,48 +62,44 @@ bool add_prefix_layer(const PrefixKvLayerView& m, const PrefixKvShape& s, std::u
     f->bf16 = m.dtype == kDtypeBf16;
   }
   if (a->failed) return false;
-  auto fail = [&](const char* fmt, auto... args) {
-    std::snprintf(f->problem, sizeof f->problem, fmt, args...);
-    f->valid = false;
-    f->sample_id = sample_id;
-    a->failed = true;
-    return true;
-  };
   if (!core::plausible_stamp(m.stamp_ns)) {
     f->stamp_ns = 0;  // ages are never computed from it
-    return fail("prefix_kv stamp %lld ns is not a time", static_cast<long long>(m.stamp_ns));
+    return refuse(f, a, sample_id, "prefix_kv stamp %lld ns is not a time", static_cast<long long>(m.stamp_ns));
   }
   if (static_cast<int>(m.num_layers) != s.num_layers || m.layer >= m.num_layers) {
-    return fail("prefix_kv layer %u of %u: the model's expert has %d layers", m.layer, m.num_layers, s.num_layers);
+    return refuse(f, a, sample_id, "prefix_kv layer %u of %u: the model's expert has %d layers", m.layer, m.num_layers,
+                  s.num_layers);
   }
   if (static_cast<int>(m.kv_width) != s.kv_width) {
-    return fail("prefix_kv kv_width %u, the model's expert attends with %d (kv_heads x head_dim)", m.kv_width,
-                s.kv_width);
+    return refuse(f, a, sample_id, "prefix_kv kv_width %u, the model's expert attends with %d (kv_heads x head_dim)",
+                  m.kv_width, s.kv_width);
   }
   const int cap = static_cast<int>(m.valid_capacity) < s.max_tokens ? static_cast<int>(m.valid_capacity) : s.max_tokens;
   if (m.num_tokens == 0 || static_cast<int>(m.num_tokens) > cap) {
-    return fail("prefix_kv has %u tokens, expected 1..%d (pointactd's prefix capacity)", m.num_tokens, cap);
+    return refuse(f, a, sample_id, "prefix_kv has %u tokens, expected 1..%d (pointactd's prefix capacity)",
+                  m.num_tokens, cap);
   }
   if (m.dtype != kDtypeBf16 && m.dtype != kDtypeF16) {
-    return fail("prefix_kv dtype %u is not bf16 (1) or f16 (2)", m.dtype);
+    return refuse(f, a, sample_id, "prefix_kv dtype %u is not bf16 (1) or f16 (2)", m.dtype);
   }
   if (static_cast<int>(m.num_tokens) != f->num_tokens || (m.dtype == kDtypeBf16) != f->bf16 ||
       m.stamp_ns != f->stamp_ns || m.episode_id != f->episode_id) {
-    return fail(
-        "prefix_kv layer %u of observation %llu disagrees with its first layer (tokens, dtype, stamp or "
-        "episode)",
-        m.layer, static_cast<unsigned long long>(m.observation_id));
+    return refuse(f, a, sample_id,
+                  "prefix_kv layer %u of observation %llu disagrees with its first layer (tokens, dtype, stamp or "
+                  "episode)",
+                  m.layer, static_cast<unsigned long long>(m.observation_id));
   }
   const std::size_t n = static_cast<std::size_t>(m.num_tokens) * m.kv_width;
   if (2 * n * 2 > m.data_capacity || m.data_length != 2 * n * 2) {
-    return fail("prefix_kv data_length %u, expected %zu (K and V of %u tokens x %u x 2 B) within %zu", m.data_length,
-                2 * n * 2, m.num_tokens, m.kv_width, m.data_capacity);
+    return refuse(f, a, sample_id,
+                  "prefix_kv data_length %u, expected %zu (K and V of %u tokens x %u x 2 B) within %zu", m.data_length,
+                  2 * n * 2, m.num_tokens, m.kv_width, m.data_capacity);
   }
   for (std::uint32_t t = 0; t < m.num_tokens; ++t) {
-    if (m.valid[t] > 1) return fail("prefix_kv valid[%u] = %u: must be 0 or 1", t, m.valid[t]);
+    if (m.valid[t] > 1) return refuse(f, a, sample_id, "prefix_kv valid[%u] = %u: must be 0 or 1", t, m.valid[t]);
   }
   if (a->layers_seen != 0 && std::memcmp(m.valid, f->token_valid.data(), m.num_tokens) != 0) {
-    return fail("prefix_kv layer %u's validity mask differs from its first layer's", m.layer);
+    return refuse(f, a, sample_id, "prefix_kv layer %u's validity mask differs from its first layer's", m.layer);
   }
   if ((a->layers_seen >> m.layer & 1u) != 0) return false;  // a duplicate (retransmission): already have it
   std::uint16_t* k = f->k.data() + static_cast<std::size_t>(m.layer) * n;
@@ -98,12 +108,13 @@ bool add_prefix_layer(const PrefixKvLayerView& m, const PrefixKvShape& s, std::u
   std::memcpy(v, m.data + n * 2, n * 2);
   std::size_t bad = 0;
   if (!finite16(k, n, f->bf16, &bad) || !finite16(v, n, f->bf16, &bad)) {
-    return fail("prefix_kv layer %u: token %zu element %zu is not finite", m.layer, bad / m.kv_width, bad % m.kv_width);
+    return refuse(f, a, sample_id, "prefix_kv layer %u: token %zu element %zu is not finite", m.layer, bad / m.kv_width,
+                  bad % m.kv_width);
   }
   if (a->layers_seen == 0) {
     int attended = 0;
     for (std::uint32_t t = 0; t < m.num_tokens; ++t) attended += m.valid[t];
-    if (attended == 0) return fail("prefix_kv valid is all zero: no prefix token to attend to");
+    if (attended == 0) return refuse(f, a, sample_id, "prefix_kv valid is all zero: no prefix token to attend to");
     std::memcpy(f->token_valid.data(), m.valid, m.num_tokens);
   }
   a->layers_seen |= std::uint64_t{1} << m.layer;

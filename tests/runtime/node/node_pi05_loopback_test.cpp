@@ -68,7 +68,7 @@ std::string detail_of(const msgs::Health& h) {
 
 TEST(NodePi05Loopback, TheModelPicksTheExpertAndChunksFlowFromPrefixKv) {
   if (!pi05_model_available()) return;
-  Pi05Fixture fx("pi05_flow", 81);
+  Pi05Fixture fx("pi05_flow", 86);
   ASSERT_TRUE(fx.running);
   EXPECT_NE(fx.summary.find("pi0.5 expert, 3 layers x 64 wide"), std::string::npos) << fx.summary;
   fx.peer->instruction(1, "put the red cube on the plate");
@@ -106,7 +106,7 @@ TEST(NodePi05Loopback, TheModelPicksTheExpertAndChunksFlowFromPrefixKv) {
 
 TEST(NodePi05Loopback, BadPrefixSamplesYieldNoMotionAndTheirReason) {
   if (!pi05_model_available()) return;
-  Pi05Fixture fx("pi05_bad", 82);
+  Pi05Fixture fx("pi05_bad", 87);
   ASSERT_TRUE(fx.running);
   fx.peer->instruction(1, "put the red cube on the plate");
   fx.ground(1);

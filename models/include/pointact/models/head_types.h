@@ -14,6 +14,7 @@ struct HeadCost {
   double int8_macs = 0;     ///< multiply-accumulates in W8A8 linears (int8 dot-product units)
   double fp32_macs = 0;     ///< fp32 linears, int8 weight-only GEMVs (dequantised to fp32) and attention
   double weight_bytes = 0;  ///< packed weight bytes streamed, each linear counted once per application
+  double kv_bytes = 0;      ///< K and V the attention reads (fp32, each attended key once per query block)
 };
 
 }  // namespace pointact::models

@@ -58,8 +58,9 @@ class Pi05Head {
   static Status load_for_conversion(const std::string& checkpoint_dir, Precision precision,
                                     const std::string& spatial_mlp_path, TensorRecorder* recorder,
                                     std::unique_ptr<Pi05Head>* out);
-  /// True when `dir` holds a π0.5 checkpoint (its expert's first layer is there, under either layout's names).
-  static bool is_pi05_checkpoint(const std::string& dir);
+  /// True when `path` is a π0.5 checkpoint folder (its expert's first layer is there, under either
+  /// layout's names) or a device model whose architecture is π0.5.
+  static bool is_pi05(const std::string& path);
 
   /// One action chunk, normalised, [horizon][action_dim]. An error on a prefix outside the capacity or
   /// without a valid token; non-finite inputs are the caller's to reject. Allocates nothing.
