@@ -65,19 +65,36 @@ void forward(Pi05Head::Impl& m, const Pass& p, Exec& x) {
   kernels::ThreadPool* pool = p.pool;
   const int w = d.width, H = d.horizon, S = d.num_steps, P = p.prefix_tokens, kvw = m.kv_width;
   const int qw = d.heads * d.head_dim, half = d.head_dim / 2;
-  const std::size_t layer_rows = static_cast<std::size_t>(m.max_keys) * kvw;  // one layer's cache
+  const int kt_blocks = m.kt_blocks, hd = d.head_dim;
+  const std::size_t layer_k = static_cast<std::size_t>(d.kv_heads) * kt_blocks * 32 * hd;  // one layer's K
+  const std::size_t layer_v = static_cast<std::size_t>(m.max_keys) * kvw;                 // one layer's V
+  // Element c (of kv_width) of key t in a layer's transposed K.
+  auto kt_at = [&](int t, int c) { return kernels::attention_kt_index(hd, kt_blocks, c / hd, t, c % hd); };
 
-  // Once per observation: the backbone's K/V into the cache (fp32), the key mask, the actions' RoPE angles.
+  // Once per observation: the backbone's K/V into the cache (fp32; K transposed), the key mask, the actions'
+  // RoPE angles.
   if (p.new_prefix) {
     x.compute([&] {
       const std::size_t n = static_cast<std::size_t>(P) * kvw, bytes = kv_type_bytes(in->prefix.type);
       for_rows(pool, d.depth, [&](int l0, int l1) {
+        float row[256];
         for (int l = l0; l < l1; ++l) {
-          const std::size_t src = static_cast<std::size_t>(l) * n * bytes;
-          convert_rows(static_cast<const unsigned char*>(in->prefix.k) + src, in->prefix.type, n,
-                       m.kcache.data() + l * layer_rows);
-          convert_rows(static_cast<const unsigned char*>(in->prefix.v) + src, in->prefix.type, n,
-                       m.vcache.data() + l * layer_rows);
+          const auto* ksrc = static_cast<const unsigned char*>(in->prefix.k) + static_cast<std::size_t>(l) * n * bytes;
+          const auto* vsrc = static_cast<const unsigned char*>(in->prefix.v) + static_cast<std::size_t>(l) * n * bytes;
+          convert_rows(vsrc, in->prefix.type, n, m.vcache.data() + l * layer_v);
+          float* kt = m.kcache.data() + l * layer_k;
+          for (int t = 0; t < P; ++t) {
+            for (int c0 = 0; c0 < kvw; c0 += 256) {
+              const int c1 = c0 + 256 < kvw ? c0 + 256 : kvw;
+              convert_rows(ksrc + (static_cast<std::size_t>(t) * kvw + c0) * bytes, in->prefix.type,
+                           static_cast<std::size_t>(c1 - c0), row);
+              for (int c = c0; c < c1; ++c) kt[kt_at(t, c)] = row[c - c0];
+            }
+          }
+          // Keys past the actions' are read by the score blocks: keep them finite (zero).
+          for (int t = P + H; t < kt_blocks * 32; ++t) {
+            for (int c = 0; c < kvw; ++c) kt[kt_at(t, c)] = 0.0f;
+          }
         }
       });
       for (int t = 0; t < P; ++t) m.key_mask[t] = in->prefix.valid == nullptr || in->prefix.valid[t] != 0 ? 1 : 0;
@@ -170,10 +187,10 @@ void forward(Pi05Head::Impl& m, const Pass& p, Exec& x) {
       const auto& layer = m.layers[l];
       const float* mod_a = m.mod.data() + 2 * l * mod_stride + static_cast<std::size_t>(step) * 3 * w;
       const float* mod_f = m.mod.data() + (2 * l + 1) * mod_stride + static_cast<std::size_t>(step) * 3 * w;
-      float* kc = m.kcache.data() + l * layer_rows;
-      float* vc = m.vcache.data() + l * layer_rows;
-      float* k_act = kc + static_cast<std::size_t>(P) * kvw;  // the actions' rows follow the prefix's
-      float* v_act = vc + static_cast<std::size_t>(P) * kvw;
+      float* kt = m.kcache.data() + l * layer_k;
+      float* vc = m.vcache.data() + l * layer_v;
+      float* k_act = m.kact.data();
+      float* v_act = vc + static_cast<std::size_t>(P) * kvw;  // the actions' keys follow the prefix's
       x.compute([&] { ada_rms(mod_a); });
       x.linear(layer.q, H,
                [&] { return apply(layer.q, m.hn.data(), H, w, m.q.data(), qw, Activation::kNone, m.qws, pool); });
@@ -184,11 +201,14 @@ void forward(Pi05Head::Impl& m, const Pass& p, Exec& x) {
       x.compute([&] {
         rope(m.q.data(), H, d.heads, d.head_dim, qw, m.rope_cos.data(), m.rope_sin.data());
         rope(k_act, H, d.kv_heads, d.head_dim, kvw, m.rope_cos.data(), m.rope_sin.data());
+        for (int r = 0; r < H; ++r) {  // into the transposed cache, after the prefix's keys
+          for (int c = 0; c < kvw; ++c) kt[kt_at(P + r, c)] = k_act[r * kvw + c];
+        }
       });
       kernels::AttentionShape shape{H, keys, d.heads, d.head_dim, qw, kvw, kvw, qw, d.kv_heads};
       x.attention(H, attended, [&] {
-        return kernels::attention(shape, m.q.data(), kc, vc, m.key_mask, scale, m.attn.data(), m.scratch.data(), pool,
-                                  m.isa);
+        return kernels::attention_kt(shape, m.q.data(), kt, kt_blocks, vc, m.key_mask, scale, m.attn.data(),
+                                     m.scratch.data(), pool, m.isa);
       });
       x.linear(layer.o, H,
                [&] { return apply(layer.o, m.attn.data(), H, qw, m.tmp.data(), w, Activation::kNone, m.qws, pool); });

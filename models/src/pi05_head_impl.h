@@ -22,15 +22,17 @@ struct Pi05Head::Impl {
     Linear q, k, v, o, gate, up, down;
   };
   std::vector<Layer> layers;
-  int max_keys = 0;  // prefix capacity + horizon: the rows of each layer's K/V cache
-  int kv_width = 0;  // kv_heads × head_dim
-  // Buffers, sized at load. kcache / vcache: per layer [max_keys][kv_width], the prefix rows converted from
-  // the backbone's cache once per observation, the action rows rewritten every step.
-  FloatSpan kcache, vcache;
-  FloatSpan sinus;      // [steps][width] the flow time's sinusoid per step (load)
-  FloatSpan time_cond;  // [steps][width] swish(time_mlp_out(swish(time_mlp_in(sinus)))) per step (load)
-  FloatSpan cond;       // [steps][width] what every adaRMS regresses from, this call
-  FloatSpan mod;        // [2 depth + 1][steps][3 width]: every regression's output for every step, this call
+  int max_keys = 0;   // prefix capacity + horizon: the keys of each layer's K/V cache
+  int kv_width = 0;   // kv_heads × head_dim
+  int kt_blocks = 0;  // blocks of 32 keys per KV head in the transposed K cache (attention_kt_blocks(max_keys))
+  // Buffers, sized at load. The K/V cache of every layer: kcache transposed in attention_kt's blocked layout
+  // (the attention reads it without a per-step transpose), vcache [max_keys][kv_width]; the prefix keys
+  // converted from the backbone's cache once per observation, the action keys rewritten every step.
+  FloatSpan kcache, vcache, kact;  // kact [horizon][kv_width]: this step's action keys before the scatter
+  FloatSpan sinus;                 // [steps][width] the flow time's sinusoid per step (load)
+  FloatSpan time_cond;             // [steps][width] swish(time_mlp_out(swish(time_mlp_in(sinus)))) per step (load)
+  FloatSpan cond;                  // [steps][width] what every adaRMS regresses from, this call
+  FloatSpan mod;                   // [2 depth + 1][steps][3 width]: every regression's output for every step, this call
   FloatSpan x, z, hn, q, attn, tmp, g, u, vel, th, scratch, rope_cos, rope_sin, spatial_h, zspatial;
   std::uint8_t* key_mask = nullptr;  // [max_keys]: prefix validity, then the action tokens (always 1)
   void* qws = nullptr;

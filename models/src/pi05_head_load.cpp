@@ -248,10 +248,11 @@ Status load_impl(const Source& s, kernels::Isa isa, int max_prefix_tokens, int t
   if (!L.error.empty()) return Status::error(StatusCode::kFormat, "%s: %s", s.where.c_str(), L.error.c_str());
 
   const std::size_t H = static_cast<std::size_t>(d.horizon), S = static_cast<std::size_t>(d.num_steps);
-  const std::size_t cache = static_cast<std::size_t>(d.depth) * m.max_keys * m.kv_width;
+  m.kt_blocks = kernels::attention_kt_blocks(m.max_keys);
   ArenaPlan plan;
-  plan.add(&m.kcache, cache);
-  plan.add(&m.vcache, cache);
+  plan.add(&m.kcache, static_cast<std::size_t>(d.depth) * d.kv_heads * m.kt_blocks * 32 * d.head_dim);
+  plan.add(&m.vcache, static_cast<std::size_t>(d.depth) * m.max_keys * m.kv_width);
+  plan.add(&m.kact, H * m.kv_width);
   plan.add(&m.sinus, S * w);
   plan.add(&m.time_cond, S * w);
   plan.add(&m.cond, S * w);

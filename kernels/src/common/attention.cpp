@@ -27,19 +27,44 @@ std::size_t attention_scratch_floats(const AttentionShape& shape) {
   return static_cast<std::size_t>(shape.num_heads / kv * shape.num_queries + shape.head_dim) * keys;
 }
 
-bool attention(const AttentionShape& shape, const float* q, const float* k, const float* v,
-               const std::uint8_t* key_mask, float scale, float* out, float* scratch, ThreadPool* pool, Isa isa) {
+namespace {
+
+bool run(const AttentionShape& shape, const float* q, const float* k, const float* kt, int kt_blocks, const float* v,
+         const std::uint8_t* key_mask, float scale, float* out, float* scratch, ThreadPool* pool, Isa isa) {
   if (!valid(shape)) return false;
   // The GEMMs are guarded by their packed weights; here the caller names the ISA, so check it.
   static const IsaSupport support = detect_isa_support();
   if (!support.has(isa)) return false;
   internal::AttentionJob job{&shape, q, k, v, key_mask, scale, out, scratch, attention_scratch_floats(shape)};
+  job.kt = kt;
+  job.kt_blocks = kt_blocks;
   const int kv = kv_heads(shape), threads = pool != nullptr ? pool->size() : 1;
   job.group = shape.num_heads / kv;
   // Fewer KV heads than threads (π0.5: one): split each group's rows so every thread has work.
   job.parts = kv < threads ? std::min((threads + kv - 1) / kv, job.group * shape.num_queries) : 1;
   parallel_run(pool, kv * job.parts, internal::ekernel(isa)->attention_head, &job);
   return true;
+}
+
+}  // namespace
+
+bool attention(const AttentionShape& shape, const float* q, const float* k, const float* v,
+               const std::uint8_t* key_mask, float scale, float* out, float* scratch, ThreadPool* pool, Isa isa) {
+  return run(shape, q, k, nullptr, 0, v, key_mask, scale, out, scratch, pool, isa);
+}
+
+bool attention_kt(const AttentionShape& shape, const float* q, const float* kt, int kt_blocks, const float* v,
+                  const std::uint8_t* key_mask, float scale, float* out, float* scratch, ThreadPool* pool, Isa isa) {
+  if (kt == nullptr || kt_blocks < attention_kt_blocks(shape.num_keys)) return false;
+  return run(shape, q, nullptr, kt, kt_blocks, v, key_mask, scale, out, scratch, pool, isa);
+}
+
+int attention_kt_blocks(int num_keys) { return (num_keys + internal::kAttnKtBlock - 1) / internal::kAttnKtBlock; }
+
+std::size_t attention_kt_index(int head_dim, int kt_blocks, int kv_head, int key, int c) {
+  const std::size_t block = static_cast<std::size_t>(head_dim) * internal::kAttnKtBlock;
+  return (static_cast<std::size_t>(kv_head) * kt_blocks + key / internal::kAttnKtBlock) * block +
+         static_cast<std::size_t>(c) * internal::kAttnKtBlock + key % internal::kAttnKtBlock;
 }
 
 }  // namespace pointact::kernels

@@ -44,61 +44,138 @@ typedef float Vec16 __attribute__((vector_size(64), aligned(4)));
 // out = Σ_j p[j]·v[key j] in key order.
 // Task `task` of an attention call: KV head g = task / parts and one contiguous part of the rows of its
 // group (the group's query heads × queries, head-major), so that one KV head shared by many query heads
-// (GQA) is transposed once per part and its rows still spread over the pool. Each row is computed the
-// same way whatever the split: every split gives the same bits.
+// (GQA) is transposed once per part and its rows still spread over the pool.
+// Loops run key block outermost and two rows at a time: a block of K (transposed) or V is loaded once
+// for every row of the part while it sits in L1/L2. π0.5's expert (400 rows over 850 keys of 256) read
+// all of K and V once per row before, 0.7 GB per layer and step. Every score is still
+// Σ_d q[d]·k[d] in d order from 0, and every output element Σ_t p[t]·v[t][d] in key order from 0, so
+// every split, blocking and ISA gives the same bits.
+// Four rows per pass where 8 accumulators and 2 loads fit the vector registers (AVX-512: 32 of 512 bits);
+// two elsewhere. The blocking changes no element's operations, only how often K and V are loaded.
+#if defined(__AVX512F__)
+inline constexpr bool kQuadRows = true;
+#else
+inline constexpr bool kQuadRows = false;
+#endif
+
 static inline void attention_head_impl(const AttentionJob& j, int task, int thread) {
   const AttentionShape& s = *j.shape;
   const int dh = s.head_dim, nq = s.num_queries;
   const int g = task / j.parts, part = task % j.parts;
   const int rows = j.group * nq;
-  const int r0 = rows * part / j.parts, r1 = rows * (part + 1) / j.parts;
+  const int r0 = rows * part / j.parts, r1 = rows * (part + 1) / j.parts, nr = r1 - r0;
   int keys[kMaxAttentionKeys];
   int nk = 0;
   for (int t = 0; t < s.num_keys; ++t) {
     if (j.mask == nullptr || j.mask[t] != 0) keys[nk++] = t;
   }
   const int nkp = (s.num_keys + kAttnKeyBlock - 1) / kAttnKeyBlock * kAttnKeyBlock;  // the scratch's stride
-  const int nkb = (nk + kAttnKeyBlock - 1) / kAttnKeyBlock * kAttnKeyBlock;          // blocks actually used
+  constexpr int kB = kAttnKtBlock;                                                   // keys per score block
+  // K transposed in blocks of 32 keys, each block [dh][32] contiguous (the score loop reads it in order):
+  // the caller's (every key, masked ones too: their scores are computed and dropped), or built here over
+  // the attended keys only.
+  const bool given = j.kt != nullptr;
+  const int nkb = ((given ? s.num_keys : nk) + kB - 1) / kB * kB;  // keys the score blocks cover
   // __restrict: scores, the transposed keys and the inputs never overlap.
   float* __restrict scores = j.scratch + j.scratch_stride * static_cast<std::size_t>(thread);
-  float* __restrict kt = scores + static_cast<std::size_t>(r1 - r0) * nkp;  // [dh][nkp]
-  for (int d = 0; d < dh; ++d) {
-    float* __restrict row = kt + static_cast<std::size_t>(d) * nkp;
-    for (int t = nk; t < nkb; ++t) row[t] = 0.0f;
-  }
-  for (int t = 0; t < nk; ++t) {
-    const float* __restrict kr = j.k + static_cast<std::size_t>(keys[t]) * s.ldk + g * dh;
-    for (int d = 0; d < dh; ++d) kt[static_cast<std::size_t>(d) * nkp + t] = kr[d];
-  }
-  const float* __restrict vg = j.v + g * dh;  // the group's values: column g · dh of every key row
-  for (int r = r0; r < r1; ++r) {
-    const int h = g * j.group + r / nq, i = r % nq;
-    const float* __restrict qi = j.q + static_cast<std::size_t>(i) * s.ldq + h * dh;
-    float* __restrict oi = j.out + static_cast<std::size_t>(i) * s.ldo + h * dh;
-    if (nk == 0) {  // every key masked: defined as zeros
-      for (int d = 0; d < dh; ++d) oi[d] = 0;
-      continue;
+  const std::size_t block = static_cast<std::size_t>(dh) * kB;  // floats per block of keys
+  const float* __restrict kt = given ? j.kt + static_cast<std::size_t>(g) * j.kt_blocks * block : nullptr;
+  if (!given) {
+    float* __restrict built = scores + static_cast<std::size_t>(nr) * nkp;  // [nkb / 32][dh][32]
+    for (int t = nk; t < nkb; ++t) {
+      for (int d = 0; d < dh; ++d) built[(t / kB) * block + static_cast<std::size_t>(d) * kB + t % kB] = 0.0f;
     }
-    float* __restrict si = scores + static_cast<std::size_t>(r - r0) * nkp;
-    for (int t0 = 0; t0 < nkb; t0 += kAttnKeyBlock) {
-      // Four named accumulators (not an array): GCC keeps arrays of vectors in memory.
-      Vec16 a0 = {}, a1 = {}, a2 = {}, a3 = {}, k0, k1, k2, k3;
+    for (int t = 0; t < nk; ++t) {
+      const float* __restrict kr = j.k + static_cast<std::size_t>(keys[t]) * s.ldk + g * dh;
+      float* __restrict col = built + (t / kB) * block + t % kB;
+      for (int d = 0; d < dh; ++d) col[static_cast<std::size_t>(d) * kB] = kr[d];
+    }
+    kt = built;
+  }
+  auto q_row = [&](int r) {
+    const int h = g * j.group + r / nq, i = r % nq;
+    return j.q + static_cast<std::size_t>(i) * s.ldq + h * dh;
+  };
+  auto out_row = [&](int r) {
+    const int h = g * j.group + r / nq, i = r % nq;
+    return j.out + static_cast<std::size_t>(i) * s.ldo + h * dh;
+  };
+  if (nk == 0) {  // every key masked: defined as zeros
+    for (int r = r0; r < r1; ++r) {
+      float* __restrict o = out_row(r);
+      for (int d = 0; d < dh; ++d) o[d] = 0;
+    }
+    return;
+  }
+  // Scores: per block of 32 keys, rows four at a time where the registers hold them (AVX-512: 8
+  // accumulators), then in pairs (named accumulators: GCC keeps arrays of vectors in memory).
+  for (int t0 = 0; t0 < nkb; t0 += kB) {
+    int r = r0;
+    for (; kQuadRows && r + 4 <= r1; r += 4) {
+      const float* __restrict qa = q_row(r);
+      const float* __restrict qb = q_row(r + 1);
+      const float* __restrict qc = q_row(r + 2);
+      const float* __restrict qe = q_row(r + 3);
+      Vec16 a0 = {}, a1 = {}, b0 = {}, b1 = {}, c0 = {}, c1 = {}, e0 = {}, e1 = {}, k0, k1;
+      const float* kb = kt + (t0 / kB) * block;
       for (int d = 0; d < dh; ++d) {
-        const float qd = qi[d];
-        const float* kd = kt + static_cast<std::size_t>(d) * nkp + t0;
+        const float* kd = kb + static_cast<std::size_t>(d) * kB;
         std::memcpy(&k0, kd, sizeof k0);
         std::memcpy(&k1, kd + 16, sizeof k1);
-        std::memcpy(&k2, kd + 32, sizeof k2);
-        std::memcpy(&k3, kd + 48, sizeof k3);
-        a0 += qd * k0;
-        a1 += qd * k1;
-        a2 += qd * k2;
-        a3 += qd * k3;
+        a0 += qa[d] * k0;
+        a1 += qa[d] * k1;
+        b0 += qb[d] * k0;
+        b1 += qb[d] * k1;
+        c0 += qc[d] * k0;
+        c1 += qc[d] * k1;
+        e0 += qe[d] * k0;
+        e1 += qe[d] * k1;
       }
-      std::memcpy(si + t0, &a0, sizeof a0);
-      std::memcpy(si + t0 + 16, &a1, sizeof a1);
-      std::memcpy(si + t0 + 32, &a2, sizeof a2);
-      std::memcpy(si + t0 + 48, &a3, sizeof a3);
+      float* sa = scores + static_cast<std::size_t>(r - r0) * nkp + t0;
+      const Vec16* acc[8] = {&a0, &a1, &b0, &b1, &c0, &c1, &e0, &e1};
+      for (int i = 0; i < 8; ++i) std::memcpy(sa + (i / 2) * nkp + (i % 2) * 16, acc[i], sizeof a0);
+    }
+    for (; r + 2 <= r1; r += 2) {
+      const float* __restrict qa = q_row(r);
+      const float* __restrict qb = q_row(r + 1);
+      Vec16 a0 = {}, a1 = {}, b0 = {}, b1 = {}, k0, k1;
+      const float* kb = kt + (t0 / kB) * block;
+      for (int d = 0; d < dh; ++d) {
+        const float* kd = kb + static_cast<std::size_t>(d) * kB;
+        std::memcpy(&k0, kd, sizeof k0);
+        std::memcpy(&k1, kd + 16, sizeof k1);
+        a0 += qa[d] * k0;
+        a1 += qa[d] * k1;
+        b0 += qb[d] * k0;
+        b1 += qb[d] * k1;
+      }
+      float* sa = scores + static_cast<std::size_t>(r - r0) * nkp + t0;
+      float* sb = sa + nkp;
+      std::memcpy(sa, &a0, sizeof a0);
+      std::memcpy(sa + 16, &a1, sizeof a1);
+      std::memcpy(sb, &b0, sizeof b0);
+      std::memcpy(sb + 16, &b1, sizeof b1);
+    }
+    for (; r < r1; ++r) {
+      const float* __restrict qa = q_row(r);
+      Vec16 a0 = {}, a1 = {}, k0, k1;
+      const float* kb = kt + (t0 / kB) * block;
+      for (int d = 0; d < dh; ++d) {
+        const float* kd = kb + static_cast<std::size_t>(d) * kB;
+        std::memcpy(&k0, kd, sizeof k0);
+        std::memcpy(&k1, kd + 16, sizeof k1);
+        a0 += qa[d] * k0;
+        a1 += qa[d] * k1;
+      }
+      float* sa = scores + static_cast<std::size_t>(r - r0) * nkp + t0;
+      std::memcpy(sa, &a0, sizeof a0);
+      std::memcpy(sa + 16, &a1, sizeof a1);
+    }
+  }
+  for (int r = 0; r < nr; ++r) {
+    float* __restrict si = scores + static_cast<std::size_t>(r) * nkp;
+    if (given) {
+      for (int t = 0; t < nk; ++t) si[t] = si[keys[t]];  // the attended keys' scores, in order (keys[t] >= t)
     }
     float mx = -std::numeric_limits<float>::infinity();
     for (int t = 0; t < nk; ++t) {
@@ -110,37 +187,140 @@ static inline void attention_head_impl(const AttentionJob& j, int task, int thre
     for (int t = 0; t < nk; ++t) sum += si[t];
     const float inv = 1.0f / sum;
     for (int t = 0; t < nk; ++t) si[t] *= inv;
-    // out[d] = Σ_j p[j]·v[key j][d], in key order: 16 columns per register, 3 registers at a time (head_dim 48).
-    int d0 = 0;
-    for (; d0 + 48 <= dh; d0 += 48) {
-      Vec16 o0 = {}, o1 = {}, o2 = {}, v0, v1, v2;
-      for (int t = 0; t < nk; ++t) {
-        const float p = si[t];
-        const float* vt = vg + static_cast<std::size_t>(keys[t]) * s.ldv + d0;
-        std::memcpy(&v0, vt, sizeof v0);
-        std::memcpy(&v1, vt + 16, sizeof v1);
-        std::memcpy(&v2, vt + 32, sizeof v2);
-        o0 += p * v0;
-        o1 += p * v1;
-        o2 += p * v2;
+    float* __restrict o = out_row(r0 + r);
+    for (int d = 0; d < dh; ++d) o[d] = 0;  // the outputs accumulate in place, block by block of keys
+  }
+  // out[d] += p[t]·v[key t][d] per block of 64 keys (its V stays in cache for every row), rows in pairs,
+  // 32 columns per register pair, then 16, then single columns.
+  const float* __restrict vg = j.v + g * dh;  // the group's values: column g · dh of every key row
+  constexpr int kVB = 64;
+  for (int t0 = 0; t0 < nk; t0 += kVB) {
+    const int t1 = t0 + kVB < nk ? t0 + kVB : nk;
+    int r = r0;
+    for (; kQuadRows && r + 4 <= r1; r += 4) {
+      const float* __restrict pa = scores + static_cast<std::size_t>(r - r0) * nkp;
+      const float* __restrict pb = pa + nkp;
+      const float* __restrict pc = pb + nkp;
+      const float* __restrict pe = pc + nkp;
+      float* __restrict oa = out_row(r);
+      float* __restrict ob = out_row(r + 1);
+      float* __restrict oc = out_row(r + 2);
+      float* __restrict oe = out_row(r + 3);
+      int d0 = 0;
+      for (; d0 + 32 <= dh; d0 += 32) {
+        Vec16 a0, a1, b0, b1, c0, c1, e0, e1, v0, v1;
+        std::memcpy(&a0, oa + d0, sizeof a0);
+        std::memcpy(&a1, oa + d0 + 16, sizeof a1);
+        std::memcpy(&b0, ob + d0, sizeof b0);
+        std::memcpy(&b1, ob + d0 + 16, sizeof b1);
+        std::memcpy(&c0, oc + d0, sizeof c0);
+        std::memcpy(&c1, oc + d0 + 16, sizeof c1);
+        std::memcpy(&e0, oe + d0, sizeof e0);
+        std::memcpy(&e1, oe + d0 + 16, sizeof e1);
+        for (int t = t0; t < t1; ++t) {
+          const float* vt = vg + static_cast<std::size_t>(keys[t]) * s.ldv + d0;
+          std::memcpy(&v0, vt, sizeof v0);
+          std::memcpy(&v1, vt + 16, sizeof v1);
+          a0 += pa[t] * v0;
+          a1 += pa[t] * v1;
+          b0 += pb[t] * v0;
+          b1 += pb[t] * v1;
+          c0 += pc[t] * v0;
+          c1 += pc[t] * v1;
+          e0 += pe[t] * v0;
+          e1 += pe[t] * v1;
+        }
+        std::memcpy(oa + d0, &a0, sizeof a0);
+        std::memcpy(oa + d0 + 16, &a1, sizeof a1);
+        std::memcpy(ob + d0, &b0, sizeof b0);
+        std::memcpy(ob + d0 + 16, &b1, sizeof b1);
+        std::memcpy(oc + d0, &c0, sizeof c0);
+        std::memcpy(oc + d0 + 16, &c1, sizeof c1);
+        std::memcpy(oe + d0, &e0, sizeof e0);
+        std::memcpy(oe + d0 + 16, &e1, sizeof e1);
       }
-      std::memcpy(oi + d0, &o0, sizeof o0);
-      std::memcpy(oi + d0 + 16, &o1, sizeof o1);
-      std::memcpy(oi + d0 + 32, &o2, sizeof o2);
-    }
-    for (; d0 + 16 <= dh; d0 += 16) {
-      Vec16 o = {};
-      for (int t = 0; t < nk; ++t) {
-        Vec16 v;
-        std::memcpy(&v, vg + static_cast<std::size_t>(keys[t]) * s.ldv + d0, sizeof v);
-        o += si[t] * v;
+      for (; d0 < dh; ++d0) {  // columns past the last 32 (head dims that are not multiples of 32)
+        float a = oa[d0], b = ob[d0], c = oc[d0], e = oe[d0];
+        for (int t = t0; t < t1; ++t) {
+          const float v = vg[static_cast<std::size_t>(keys[t]) * s.ldv + d0];
+          a += pa[t] * v;
+          b += pb[t] * v;
+          c += pc[t] * v;
+          e += pe[t] * v;
+        }
+        oa[d0] = a;
+        ob[d0] = b;
+        oc[d0] = c;
+        oe[d0] = e;
       }
-      std::memcpy(oi + d0, &o, sizeof o);
     }
-    for (; d0 < dh; ++d0) {
-      float o = 0;
-      for (int t = 0; t < nk; ++t) o += si[t] * vg[static_cast<std::size_t>(keys[t]) * s.ldv + d0];
-      oi[d0] = o;
+    for (; r + 2 <= r1; r += 2) {
+      const float* __restrict pa = scores + static_cast<std::size_t>(r - r0) * nkp;
+      const float* __restrict pb = pa + nkp;
+      float* __restrict oa = out_row(r);
+      float* __restrict ob = out_row(r + 1);
+      int d0 = 0;
+      for (; d0 + 32 <= dh; d0 += 32) {
+        Vec16 a0, a1, b0, b1, v0, v1;
+        std::memcpy(&a0, oa + d0, sizeof a0);
+        std::memcpy(&a1, oa + d0 + 16, sizeof a1);
+        std::memcpy(&b0, ob + d0, sizeof b0);
+        std::memcpy(&b1, ob + d0 + 16, sizeof b1);
+        for (int t = t0; t < t1; ++t) {
+          const float* vt = vg + static_cast<std::size_t>(keys[t]) * s.ldv + d0;
+          std::memcpy(&v0, vt, sizeof v0);
+          std::memcpy(&v1, vt + 16, sizeof v1);
+          a0 += pa[t] * v0;
+          a1 += pa[t] * v1;
+          b0 += pb[t] * v0;
+          b1 += pb[t] * v1;
+        }
+        std::memcpy(oa + d0, &a0, sizeof a0);
+        std::memcpy(oa + d0 + 16, &a1, sizeof a1);
+        std::memcpy(ob + d0, &b0, sizeof b0);
+        std::memcpy(ob + d0 + 16, &b1, sizeof b1);
+      }
+      for (; d0 + 16 <= dh; d0 += 16) {
+        Vec16 a0, b0, v0;
+        std::memcpy(&a0, oa + d0, sizeof a0);
+        std::memcpy(&b0, ob + d0, sizeof b0);
+        for (int t = t0; t < t1; ++t) {
+          std::memcpy(&v0, vg + static_cast<std::size_t>(keys[t]) * s.ldv + d0, sizeof v0);
+          a0 += pa[t] * v0;
+          b0 += pb[t] * v0;
+        }
+        std::memcpy(oa + d0, &a0, sizeof a0);
+        std::memcpy(ob + d0, &b0, sizeof b0);
+      }
+      for (; d0 < dh; ++d0) {
+        float a = oa[d0], b = ob[d0];
+        for (int t = t0; t < t1; ++t) {
+          const float v = vg[static_cast<std::size_t>(keys[t]) * s.ldv + d0];
+          a += pa[t] * v;
+          b += pb[t] * v;
+        }
+        oa[d0] = a;
+        ob[d0] = b;
+      }
+    }
+    for (; r < r1; ++r) {
+      const float* __restrict pa = scores + static_cast<std::size_t>(r - r0) * nkp;
+      float* __restrict oa = out_row(r);
+      int d0 = 0;
+      for (; d0 + 16 <= dh; d0 += 16) {
+        Vec16 a0, v0;
+        std::memcpy(&a0, oa + d0, sizeof a0);
+        for (int t = t0; t < t1; ++t) {
+          std::memcpy(&v0, vg + static_cast<std::size_t>(keys[t]) * s.ldv + d0, sizeof v0);
+          a0 += pa[t] * v0;
+        }
+        std::memcpy(oa + d0, &a0, sizeof a0);
+      }
+      for (; d0 < dh; ++d0) {
+        float a = oa[d0];
+        for (int t = t0; t < t1; ++t) a += pa[t] * vg[static_cast<std::size_t>(keys[t]) * s.ldv + d0];
+        oa[d0] = a;
+      }
     }
   }
 }

@@ -44,8 +44,10 @@ struct SKernel {
   STileFn tile;
 };
 
-/// Keys per register block of the attention score loop; its scratch pads keys to it.
+/// The attention scratch pads its score rows to this many keys.
 inline constexpr int kAttnKeyBlock = 64;
+/// Keys per block of the transposed K ([head_dim][32] per block, contiguous) and of the score loop.
+inline constexpr int kAttnKtBlock = 32;
 
 /// Element-wise activation in place (the GEMM epilogues' last step).
 using ActivateFn = void (*)(Activation act, float* x, std::size_t n);
@@ -59,6 +61,8 @@ struct AttentionJob {
   std::size_t scratch_stride;  ///< floats per thread
   int group = 1;               ///< query heads per KV head
   int parts = 1;               ///< tasks per KV head (its group's rows split in contiguous parts)
+  const float* kt = nullptr;   ///< K given transposed by the caller (attention_kt), else built per task
+  int kt_blocks = 0;           ///< blocks of 32 keys per KV head in kt
 };
 /// A part of one KV head's attention (a ThreadPool task: ctx is an AttentionJob, task = g · parts + part).
 using AttentionHeadFn = void (*)(void* ctx, int task, int thread);

@@ -37,4 +37,18 @@ bool attention(const AttentionShape& shape, const float* q, const float* k, cons
                const std::uint8_t* key_mask, float scale, float* out, float* scratch, ThreadPool* pool,
                Isa isa = Isa::kScalar);
 
+/// attention() with K given transposed by the caller, for keys reused across calls (π0.5's prefix KV
+/// cache). Per KV head, `kt_blocks` blocks of 32 keys, each block [head_dim][32] contiguous: element c of
+/// key j of KV head g is kt[attention_kt_index(head_dim, kt_blocks, g, j, c)]. kt_blocks ≥
+/// attention_kt_blocks(num_keys); the slots of keys from num_keys to the end of their block must hold
+/// finite values (zeros). The per-call transpose is skipped; masked keys' scores are computed and dropped.
+/// Same bits as attention().
+bool attention_kt(const AttentionShape& shape, const float* q, const float* kt, int kt_blocks, const float* v,
+                  const std::uint8_t* key_mask, float scale, float* out, float* scratch, ThreadPool* pool,
+                  Isa isa = Isa::kScalar);
+/// Blocks of 32 keys that `num_keys` keys fill.
+int attention_kt_blocks(int num_keys);
+/// Where element c of key j of KV head g sits in attention_kt's layout.
+std::size_t attention_kt_index(int head_dim, int kt_blocks, int kv_head, int key, int c);
+
 }  // namespace pointact::kernels
