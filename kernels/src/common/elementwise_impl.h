@@ -239,7 +239,25 @@ static inline void attention_head_impl(const AttentionJob& j, int task, int thre
         std::memcpy(oe + d0, &e0, sizeof e0);
         std::memcpy(oe + d0 + 16, &e1, sizeof e1);
       }
-      for (; d0 < dh; ++d0) {  // columns past the last 32 (head dims that are not multiples of 32)
+      for (; d0 + 16 <= dh; d0 += 16) {  // GR00T's head_dim 48: one block of 16 after the 32
+        Vec16 a0, b0, c0, e0, v0;
+        std::memcpy(&a0, oa + d0, sizeof a0);
+        std::memcpy(&b0, ob + d0, sizeof b0);
+        std::memcpy(&c0, oc + d0, sizeof c0);
+        std::memcpy(&e0, oe + d0, sizeof e0);
+        for (int t = t0; t < t1; ++t) {
+          std::memcpy(&v0, vg + static_cast<std::size_t>(keys[t]) * s.ldv + d0, sizeof v0);
+          a0 += pa[t] * v0;
+          b0 += pb[t] * v0;
+          c0 += pc[t] * v0;
+          e0 += pe[t] * v0;
+        }
+        std::memcpy(oa + d0, &a0, sizeof a0);
+        std::memcpy(ob + d0, &b0, sizeof b0);
+        std::memcpy(oc + d0, &c0, sizeof c0);
+        std::memcpy(oe + d0, &e0, sizeof e0);
+      }
+      for (; d0 < dh; ++d0) {  // columns past the last 16
         float a = oa[d0], b = ob[d0], c = oc[d0], e = oe[d0];
         for (int t = t0; t < t1; ++t) {
           const float v = vg[static_cast<std::size_t>(keys[t]) * s.ldv + d0];
