@@ -20,12 +20,10 @@ inputs) and pointact-hH-PREC.safetensors (pointact's chunk, compared against the
 Needs Debian's python3-torch (bench/compare.sh installs it); never needed by the tests.
 """
 import argparse
-import copy
 import json
 import math
 import os
 import platform
-import struct
 import sys
 import time
 
@@ -33,35 +31,8 @@ import numpy as np
 import torch
 from torch import nn
 
-
-def open_safetensors(path):
-    """name → (dtype, shape, numpy memmap view), without the safetensors package."""
-    with open(path, "rb") as f:
-        n = struct.unpack("<Q", f.read(8))[0]
-        header = json.loads(f.read(n))
-    base = 8 + n
-    out = {}
-    for name, t in header.items():
-        if name == "__metadata__":
-            continue
-        b, e = t["data_offsets"]
-        np_dtype = {"F32": "<f4", "BF16": "<u2", "I8": "i1"}[t["dtype"]]
-        count = (e - b) // np.dtype(np_dtype).itemsize
-        raw = np.memmap(path, dtype=np_dtype, mode="r", offset=base + b, shape=(count,)) if count else np.zeros(0, np_dtype)
-        out[name] = (t["dtype"], t["shape"], raw)
-    return out
-
-
-def as_f32(entry, index=None):
-    """fp32 copy of a tensor (or of its slice `index` along dim 0); BF16 widened exactly."""
-    dtype, shape, raw = entry
-    a = raw.reshape(shape)
-    if index is not None:
-        a = a[index]
-    a = np.array(a)
-    if dtype == "BF16":
-        a = (a.astype(np.uint32) << 16).view(np.float32)
-    return torch.from_numpy(a.astype(np.float32, copy=False))
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from peer_common import as_f32, configurations, open_safetensors, percentile  # noqa: E402
 
 
 def load_checkpoint(ckpt):
@@ -185,55 +156,7 @@ def read_inputs(path):
                 noise=f("noise"), displacement=f("displacement"))
 
 
-def percentile(v, p):  # nearest rank, as pointact-bench
-    v = sorted(v)
-    return v[min(len(v), max(1, math.ceil(p * len(v)))) - 1]
-
-
 ORDER = ("state", "vl", "image_mask", "attention_mask", "noise", "displacement")
-
-
-def jit_frozen(model, inputs):
-    """TorchScript: traced with these inputs, frozen (weights folded in as constants) and optimised for
-    inference, the fastest TorchScript path torch 1.13 offers on the CPU. (model, None) or (None, why)."""
-    try:
-        with torch.no_grad():
-            traced = torch.jit.trace(model, tuple(inputs[k] for k in ORDER), check_trace=False)
-            return torch.jit.optimize_for_inference(torch.jit.freeze(traced.eval())), None
-    except Exception as e:  # a peer setting that does not work here is reported, not fatal
-        return None, "%s: %s" % (type(e).__name__, str(e).splitlines()[0] if str(e) else "")
-
-
-def configurations(model, inputs, precisions, engines, jit, fp32_jit):
-    """Every way this PyTorch build can run the head: (name, engine or None, callable or None, why not)."""
-    # fp32 runs on OpenBLAS, whose kernels follow OPENBLAS_CORETYPE (bench/compare.sh runs the peer with
-    # it as the environment sets it and unset, OpenBLAS's own choice): named so that both can be told apart.
-    blas = "OpenBLAS %s" % os.environ.get("OPENBLAS_CORETYPE", "autodetected core")
-    for prec in precisions:
-        if prec == "fp32":
-            yield "fp32-eager (%s)" % blas, None, model, None
-            if fp32_jit:
-                m, why = jit_frozen(model, inputs)
-                yield "fp32-jit-frozen (%s)" % blas, None, m, why
-                m = None  # freed before the next copy of the model is made
-            continue
-        if not engines:
-            yield "int8-dynamic", None, None, "no quantised engine in this build"
-        for engine in engines:
-            # The engine packs the weights when quantising and runs them: set for both.
-            torch.backends.quantized.engine = engine
-            try:
-                # A copy: the fp32 model stays the reference whatever the order of --precision.
-                q = torch.ao.quantization.quantize_dynamic(copy.deepcopy(model), {nn.Linear}, dtype=torch.qint8)
-                why = None
-            except Exception as e:
-                q, why = None, "%s: %s" % (type(e).__name__, str(e).splitlines()[0] if str(e) else "")
-            yield "int8-dynamic (%s)" % engine, engine, q, why
-            if jit and q is not None:
-                m, why = jit_frozen(q, inputs)
-                yield "int8-dynamic (%s) jit-frozen" % engine, engine, m, why
-                m = None
-            q = None
 
 
 def main():
@@ -284,7 +207,7 @@ def main():
                 t = open_safetensors(p)["action_chunk"]
                 pointact[prec] = torch.from_numpy(np.array(t[2]).reshape(t[1]).astype(np.float32))
         reference = None
-        for name, engine, run, why in configurations(model, inputs, precisions, engines, not args.no_jit, args.fp32_jit):
+        for name, engine, run, why in configurations(model, inputs, ORDER, precisions, engines, not args.no_jit, args.fp32_jit):
             if run is None:
                 print("peer: H %d, %s: not run (%s)" % (H, name, why), file=sys.stderr, flush=True)
                 rows.append(dict(horizon=H, precision=name, skipped=why))
