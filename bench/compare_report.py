@@ -51,7 +51,7 @@ def set_floor(row, machine):
     nan = float("nan")
     compute = ((row["int8_gmac"] * 1e3 / i8 if i8 > 0 else nan) if row["int8_gmac"] > 0 else 0.0) + \
               ((row["fp32_gmac"] * 1e3 / f32 if f32 > 0 else nan) if row["fp32_gmac"] > 0 else 0.0)
-    memory = row["weight_gb_streamed"] * 1e3 / bw
+    memory = (row["weight_gb_streamed"] + row.get("kv_gb_read", 0.0)) * 1e3 / bw  # weights and attention K/V
     floor = max(compute, memory) if compute == compute else None
     row.update(floor_compute_ms=compute if compute == compute else None, floor_memory_ms=memory, floor_ms=floor,
                bound="compute" if floor is not None and compute >= memory else ("memory" if floor else "undefined"),

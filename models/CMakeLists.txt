@@ -14,6 +14,6 @@ pointact_library(models
 
 add_subdirectory(convert)
 
-add_executable(pointact-convert tools/pointact_convert.cpp tools/pi05_commands.cpp)
+add_executable(pointact-convert tools/pointact_convert.cpp tools/pi05_commands.cpp tools/run_inputs.cpp)
 target_link_libraries(pointact-convert PRIVATE pointact::convert pointact::models pointact_warnings)
 install(TARGETS pointact-convert RUNTIME DESTINATION bin COMPONENT tools)

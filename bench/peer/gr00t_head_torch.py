@@ -32,7 +32,7 @@ import torch
 from torch import nn
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from peer_common import as_f32, configurations, open_safetensors, percentile  # noqa: E402
+from peer_common import as_f32, open_safetensors, run_all  # noqa: E402
 
 
 def load_checkpoint(ckpt):
@@ -200,58 +200,8 @@ def main():
         load_s = time.time() - t0
         H = model.horizon
         inputs = read_inputs(os.path.join(args.io, "inputs-h%d.safetensors" % H))
-        pointact = {}
-        for prec in ("fp32", "int8"):
-            p = os.path.join(args.io, "pointact-h%d-%s.safetensors" % (H, prec))
-            if os.path.exists(p):
-                t = open_safetensors(p)["action_chunk"]
-                pointact[prec] = torch.from_numpy(np.array(t[2]).reshape(t[1]).astype(np.float32))
-        reference = None
-        for name, engine, run, why in configurations(model, inputs, ORDER, precisions, engines, not args.no_jit, args.fp32_jit):
-            if run is None:
-                print("peer: H %d, %s: not run (%s)" % (H, name, why), file=sys.stderr, flush=True)
-                rows.append(dict(horizon=H, precision=name, skipped=why))
-                continue
-            if engine is not None:
-                torch.backends.quantized.engine = engine
-            # TorchScript's profiling executor optimises the graph on the second call: one more warm-up.
-            warmup = args.warmup + (1 if "jit" in name else 0)
-            for t in threads:
-                torch.set_num_threads(t)
-                ms, out = [], None
-                try:
-                    with torch.no_grad():
-                        for i in range(warmup + args.chunks):
-                            c0 = time.perf_counter()
-                            out = run(*(inputs[k] for k in ORDER))
-                            if i >= warmup:
-                                ms.append(1e3 * (time.perf_counter() - c0))
-                except Exception as e:  # one configuration failing does not end the comparison
-                    why = "%s: %s" % (type(e).__name__, str(e).splitlines()[0] if str(e) else "")
-                    print("peer: H %d, %s, %d thread(s): failed (%s)" % (H, name, t, why), file=sys.stderr, flush=True)
-                    rows.append(dict(horizon=H, precision=name, threads=t, skipped=why))
-                    continue
-                row = dict(horizon=H, precision=name, engine=engine, threads=t, chunks=len(ms),
-                           p50_ms=percentile(ms, 0.5), p90_ms=percentile(ms, 0.9), p99_ms=percentile(ms, 0.99),
-                           min_ms=min(ms), max_ms=max(ms), load_s=load_s)
-                if name.startswith("fp32-eager") and reference is None:
-                    reference = out
-                # Same weights and inputs: the chunks must agree (pointact int8 vs PyTorch fp32 within int8 error).
-                for pp, chunk in pointact.items():
-                    row["rel_error_pointact_%s_vs_this" % pp] = float(torch.linalg.norm(chunk - out) / torch.linalg.norm(out))
-                    if reference is not None and reference is not out:
-                        row["rel_error_pointact_%s_vs_torch_fp32" % pp] = float(
-                            torch.linalg.norm(chunk - reference) / torch.linalg.norm(reference))
-                if reference is not None and reference is not out:
-                    row["rel_error_vs_torch_fp32_eager"] = float(
-                        torch.linalg.norm(out - reference) / torch.linalg.norm(reference))
-                print("peer: H %d, %s, %d thread(s): p50 %.1f ms (min %.1f, max %.1f; %d chunks)%s" % (
-                    H, name, t, row["p50_ms"], row["min_ms"], row["max_ms"], len(ms),
-                    "".join(", rel. error vs pointact %s %.2e" % (k.split("_")[3], v)
-                            for k, v in row.items() if k.startswith("rel_error_pointact") and k.endswith("vs_this"))),
-                    file=sys.stderr, flush=True)
-                rows.append(row)
-            run = None
+        rows += run_all(model, inputs, ORDER, args.io, precisions, engines, not args.no_jit, args.fp32_jit, threads,
+                        args.warmup, args.chunks, load_s)
         del model
     blas = os.path.realpath("/etc/alternatives/libblas.so.3-%s-linux-gnu" % platform.machine())
     blas += " (OPENBLAS_CORETYPE=%s, OPENBLAS_NUM_THREADS=%s)" % (

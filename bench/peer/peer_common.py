@@ -8,6 +8,8 @@ import json
 import math
 import os
 import struct
+import sys
+import time
 
 import numpy as np
 import torch
@@ -90,3 +92,63 @@ def configurations(model, inputs, order, precisions, engines, jit, fp32_jit):
                 yield "int8-dynamic (%s) jit-frozen" % engine, engine, m, why
                 m = None
             q = None
+
+
+def run_all(model, inputs, order, io, precisions, engines, jit, fp32_jit, threads, warmup, chunks, load_s):
+    """Times `model` in every configuration (configurations()) on every thread count and returns the rows
+    of the peer's report; each chunk is compared with pointact's own chunks in `io` (pointact-hH-PREC)."""
+    H = model.horizon
+    rows = []
+    pointact = {}
+    for prec in ("fp32", "int8"):
+        p = os.path.join(io, "pointact-h%d-%s.safetensors" % (H, prec))
+        if os.path.exists(p):
+            t = open_safetensors(p)["action_chunk"]
+            pointact[prec] = torch.from_numpy(np.array(t[2]).reshape(t[1]).astype(np.float32))
+    reference = None
+    for name, engine, run, why in configurations(model, inputs, order, precisions, engines, jit, fp32_jit):
+        if run is None:
+            print("peer: H %d, %s: not run (%s)" % (H, name, why), file=sys.stderr, flush=True)
+            rows.append(dict(horizon=H, precision=name, skipped=why))
+            continue
+        if engine is not None:
+            torch.backends.quantized.engine = engine
+        # TorchScript's profiling executor optimises the graph on the second call: one more warm-up.
+        extra = 1 if "jit" in name else 0
+        for t in threads:
+            torch.set_num_threads(t)
+            ms, out = [], None
+            try:
+                with torch.no_grad():
+                    for i in range(warmup + extra + chunks):
+                        c0 = time.perf_counter()
+                        out = run(*(inputs[k] for k in order))
+                        if i >= warmup + extra:
+                            ms.append(1e3 * (time.perf_counter() - c0))
+            except Exception as e:  # one configuration failing does not end the comparison
+                why = "%s: %s" % (type(e).__name__, str(e).splitlines()[0] if str(e) else "")
+                print("peer: H %d, %s, %d thread(s): failed (%s)" % (H, name, t, why), file=sys.stderr, flush=True)
+                rows.append(dict(horizon=H, precision=name, threads=t, skipped=why))
+                continue
+            row = dict(horizon=H, precision=name, engine=engine, threads=t, chunks=len(ms),
+                       p50_ms=percentile(ms, 0.5), p90_ms=percentile(ms, 0.9), p99_ms=percentile(ms, 0.99),
+                       min_ms=min(ms), max_ms=max(ms), load_s=load_s)
+            if name.startswith("fp32-eager") and reference is None:
+                reference = out
+            # Same weights and inputs: the chunks must agree (pointact int8 vs PyTorch fp32 within int8 error).
+            for pp, chunk in pointact.items():
+                row["rel_error_pointact_%s_vs_this" % pp] = float(torch.linalg.norm(chunk - out) / torch.linalg.norm(out))
+                if reference is not None and reference is not out:
+                    row["rel_error_pointact_%s_vs_torch_fp32" % pp] = float(
+                        torch.linalg.norm(chunk - reference) / torch.linalg.norm(reference))
+            if reference is not None and reference is not out:
+                row["rel_error_vs_torch_fp32_eager"] = float(
+                    torch.linalg.norm(out - reference) / torch.linalg.norm(reference))
+            print("peer: H %d, %s, %d thread(s): p50 %.1f ms (min %.1f, max %.1f; %d chunks)%s" % (
+                H, name, t, row["p50_ms"], row["min_ms"], row["max_ms"], len(ms),
+                "".join(", rel. error vs pointact %s %.2e" % (k.split("_")[3], v)
+                        for k, v in row.items() if k.startswith("rel_error_pointact") and k.endswith("vs_this"))),
+                file=sys.stderr, flush=True)
+            rows.append(row)
+        run = None
+    return rows

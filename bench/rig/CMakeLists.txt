@@ -27,6 +27,6 @@ pointact_library(rig_vlm_server
                pointact::opencv_imgcodecs)
 
 add_executable(pointact-rig tool/main.cpp tool/demo.cpp tool/rig_session.cpp tool/soak.cpp tool/serve.cpp tool/camera_publisher.h tool/pointactd_process.cpp
-              tool/report.cpp tool/vlm_server_main.cpp)
+              tool/report.cpp tool/vlm_server_main.cpp tool/prefix_transfer.cpp)
 target_link_libraries(pointact-rig PRIVATE pointact::rig pointact::rig_vlm_server pointact::dds pointact::sensors pointact::geometry pointact::pipeline
                       pointact::config ${_rig_opencv} pointact_warnings)

@@ -11,6 +11,7 @@
 #include "pointact/kernels/isa.h"
 #include "pointact/models/pi05_head.h"
 #include "pointact/models/safetensors.h"
+#include "run_inputs.h"
 
 namespace pointact::tools {
 
@@ -94,48 +95,19 @@ int pi05_main(const ConvertArgs& a) {
     return 0;
   }
   const int kvw = d.kv_heads * d.head_dim;
-  bool inputs_ok = true;
-  auto need = [&](const char* name, std::initializer_list<models::DType> dtypes,
-                  const std::vector<std::int64_t>& shape) -> const models::TensorView* {
-    const models::TensorView* t = in->find(name);
-    const bool dtype_ok = t != nullptr && std::find(dtypes.begin(), dtypes.end(), t->dtype) != dtypes.end();
-    if (!dtype_ok || t->shape != shape) {
-      models::TensorView want;
-      want.dtype = *dtypes.begin();
-      want.shape = shape;
-      std::fprintf(stderr, "%s: tensor '%s' must be %s%s, found %s\n", a.inputs.c_str(), name, want.describe().c_str(),
-                   dtypes.size() > 1 ? " (or BF16, F16)" : "", t == nullptr ? "nothing" : t->describe().c_str());
-      inputs_ok = false;
-      return nullptr;
-    }
-    return t;
-  };
+  tools::RunInputs ri{in.get(), a.inputs};
   using models::DType;
-  const auto* pk = need("prefix_k", {DType::kF32, DType::kBF16, DType::kF16}, {d.depth, prefix, kvw});
-  const auto* pv = need("prefix_v", {DType::kF32, DType::kBF16, DType::kF16}, {d.depth, prefix, kvw});
-  const auto* valid = need("prefix_valid", {DType::kI8}, {prefix});
-  const auto* noise = need("noise", {DType::kF32}, {d.horizon, d.action_dim});
+  const auto* pk = ri.need("prefix_k", {DType::kF32, DType::kBF16, DType::kF16}, {d.depth, prefix, kvw});
+  const auto* pv = ri.need("prefix_v", {DType::kF32, DType::kBF16, DType::kF16}, {d.depth, prefix, kvw});
+  const auto* valid = ri.need("prefix_valid", {DType::kI8}, {prefix});
+  const auto* noise = ri.need("noise", {DType::kF32}, {d.horizon, d.action_dim});
   if (pk != nullptr && pv != nullptr && pk->dtype != pv->dtype) {
     std::fprintf(stderr, "%s: prefix_k and prefix_v must have one dtype\n", a.inputs.c_str());
-    inputs_ok = false;
+    ri.ok = false;
   }
   float disp[3];
-  bool has_d = false;
-  if (in->find("displacement") != nullptr) {
-    if (const auto* dv = need("displacement", {DType::kF32}, {3})) {
-      std::memcpy(disp, dv->data, sizeof disp);
-      has_d = true;
-    }
-  } else if (in->find("target_point") != nullptr || in->find("gripper_point") != nullptr) {
-    const auto* pt = need("target_point", {DType::kF32}, {3});
-    const auto* pg = need("gripper_point", {DType::kF32}, {3});
-    if (pt != nullptr && pg != nullptr) {
-      for (int i = 0; i < 3; ++i)
-        disp[i] = static_cast<const float*>(pt->data)[i] - static_cast<const float*>(pg->data)[i];
-      has_d = true;
-    }
-  }
-  if (!inputs_ok || !pk || !pv || !valid || !noise) return 1;
+  const bool has_d = ri.displacement(disp);
+  if (!ri.ok || !pk || !pv || !valid || !noise) return 1;
   std::vector<std::uint8_t> vm(static_cast<std::size_t>(prefix));
   for (int i = 0; i < prefix; ++i) vm[i] = static_cast<const std::int8_t*>(valid->data)[i] != 0;
   models::Pi05HeadInputs hin;

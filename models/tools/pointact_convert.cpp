@@ -17,6 +17,7 @@
 #include "pointact/models/gr00t_head.h"
 #include "pointact/models/pi05_head.h"
 #include "pointact/models/safetensors.h"
+#include "run_inputs.h"
 
 namespace {
 
@@ -201,44 +202,16 @@ int main(int argc, char** argv) {
     return 0;
   }
   // Every input checked against the model before use: a file made for another horizon or width is refused.
-  bool inputs_ok = true;
-  auto need = [&](const char* name, models::DType dtype,
-                  const std::vector<std::int64_t>& shape) -> const models::TensorView* {
-    const models::TensorView* t = in->find(name);
-    if (t == nullptr || t->dtype != dtype || t->shape != shape) {
-      models::TensorView want;
-      want.dtype = dtype;
-      want.shape = shape;
-      std::fprintf(stderr, "%s: tensor '%s' must be %s, found %s\n", a.inputs.c_str(), name, want.describe().c_str(),
-                   t == nullptr ? "nothing" : t->describe().c_str());
-      inputs_ok = false;
-      return nullptr;
-    }
-    return t;
-  };
-  const auto* state = need("state", models::DType::kF32, {d.state_dim});
-  const auto* vl = need("vl_features", models::DType::kF32, {num_vl, d.vl_width});
-  const auto* img = need("image_mask", models::DType::kI8, {num_vl});
-  const auto* att = need("attention_mask", models::DType::kI8, {num_vl});
-  const auto* noise = need("noise", models::DType::kF32, {d.horizon, d.action_dim});
+  tools::RunInputs ri{in.get(), a.inputs};
+  using models::DType;
+  const auto* state = ri.need("state", {DType::kF32}, {d.state_dim});
+  const auto* vl = ri.need("vl_features", {DType::kF32}, {num_vl, d.vl_width});
+  const auto* img = ri.need("image_mask", {DType::kI8}, {num_vl});
+  const auto* att = ri.need("attention_mask", {DType::kI8}, {num_vl});
+  const auto* noise = ri.need("noise", {DType::kF32}, {d.horizon, d.action_dim});
   float disp[3];
-  bool has_d = false;
-  if (in->find("displacement") != nullptr) {
-    if (const auto* dv = need("displacement", models::DType::kF32, {3})) {
-      std::memcpy(disp, dv->data, sizeof disp);
-      has_d = true;
-    }
-  } else if (in->find("target_point") != nullptr || in->find("gripper_point") != nullptr) {
-    const auto* pt = need("target_point", models::DType::kF32, {3});
-    const auto* pg = need("gripper_point", models::DType::kF32, {3});
-    if (pt != nullptr && pg != nullptr) {
-      // d = p_t − p_g, the method's only spatial input (method.md §1.3).
-      for (int i = 0; i < 3; ++i)
-        disp[i] = static_cast<const float*>(pt->data)[i] - static_cast<const float*>(pg->data)[i];
-      has_d = true;
-    }
-  }
-  if (!inputs_ok || !state || !vl || !img || !att || !noise) return 1;
+  const bool has_d = ri.displacement(disp);
+  if (!ri.ok || !state || !vl || !img || !att || !noise) return 1;
   std::vector<std::uint8_t> im(num_vl), am(num_vl);
   for (int i = 0; i < num_vl; ++i) {
     im[i] = static_cast<const std::int8_t*>(img->data)[i] != 0;

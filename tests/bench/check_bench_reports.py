@@ -53,7 +53,8 @@ def main():
                 fail("%s: percentiles out of order" % name)
             m = per[x["threads"]]
             compute = x["int8_gmac"] * 1e3 / m["int8_peak_gmacs"] + x["fp32_gmac"] * 1e3 / m["fp32_peak_gmacs"]
-            memory = x["weight_gb_streamed"] * 1e3 / m["dram_read_gbs"]
+            # The memory floor streams the weights and the K/V the attention reads.
+            memory = (x["weight_gb_streamed"] + x["kv_gb_read"]) * 1e3 / m["dram_read_gbs"]
             if not close(compute, x["floor_compute_ms"], 1e-3) or not close(memory, x["floor_memory_ms"], 1e-3):
                 fail("%s: floors %.4g / %.4g, recomputed %.4g / %.4g" % (name, x["floor_compute_ms"],
                                                                         x["floor_memory_ms"], compute, memory))

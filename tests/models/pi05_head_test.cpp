@@ -210,7 +210,7 @@ std::string broken_copy(const std::string& name,
                         const std::function<bool(const TensorView&, TensorToWrite*, std::vector<float>*)>& edit,
                         const std::string& patch_from = "", const std::string& patch_to = "") {
   const std::string src = fixture("pi05_small");
-  const std::string dst = ::testing::TempDir() + "pointact_pi05_broken_" + name;
+  std::string dst = ::testing::TempDir() + "pointact_pi05_broken_" + name;
   std::filesystem::create_directories(dst);
   for (const char* f : {"config.json", "norm_stats.json"}) {
     std::filesystem::copy_file(src + "/" + f, dst + "/" + f, std::filesystem::copy_options::overwrite_existing);
@@ -302,6 +302,7 @@ TEST(Pi05Head, BrokenCheckpointsAreRefusedWithAPreciseMessage) {
   std::string err;
   EXPECT_EQ(load(dir, &err), nullptr);
   EXPECT_NE(err.find("model.safetensors"), std::string::npos) << err;
+  EXPECT_NE(err.find("truncated file"), std::string::npos) << err;
   EXPECT_FALSE(Pi05Head::is_pi05(fixture("nowhere")));
   EXPECT_TRUE(Pi05Head::is_pi05(fixture("pi05_small")));
   EXPECT_TRUE(Pi05Head::is_pi05(fixture("pi05_openpi_bf16")));

@@ -54,6 +54,10 @@ void usage(std::FILE* out) {
                "      default tabletop scene; --fault queues one fault for the next request (latency, http500,\n"
                "      http429, malformed_body, truncated_body, reset, wrong_size, bad_reply)\n"
                "\n"
+               "  prefix-transfer [--layers L] [--tokens T] [--kv-width W] [--rate HZ] [--seconds S] [--domain N]\n"
+               "      pi0.5's prefix K/V (one PrefixKv sample per layer) between two processes on loopback DDS:\n"
+               "      observations assembled by pointactd's ingest code, latency, MB/s, CPU of each side\n"
+               "\n"
                "  serve [--domain N] [--seconds S] [--hz F] [--security DIR]\n"
                "      publish the camera (realsense-ros topics) and a resting arm's robot state on loopback DDS\n"
                "      (for pointact-calib capture, or pointactd by hand)\n"
@@ -182,6 +186,7 @@ int main(int argc, char** argv) {
   if (cmd == "soak") return pointact::rig::soak_main(args);
   if (cmd == "serve") return pointact::rig::serve_main(args);
   if (cmd == "vlm-server") return pointact::rig::vlm_server_main(args);
+  if (cmd == "prefix-transfer") return pointact::rig::prefix_transfer_main(args);
   std::fprintf(stderr, "pointact-rig: unknown command '%s' (see --help)\n", cmd.c_str());
   return 2;
 }

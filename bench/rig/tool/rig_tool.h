@@ -10,5 +10,6 @@ int demo_main(const std::vector<std::string>& args);
 int serve_main(const std::vector<std::string>& args);
 int soak_main(const std::vector<std::string>& args);
 int vlm_server_main(const std::vector<std::string>& args);
+int prefix_transfer_main(const std::vector<std::string>& args);
 
 }  // namespace pointact::rig

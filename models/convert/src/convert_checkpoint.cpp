@@ -101,6 +101,26 @@ Status source_sha256(const std::string& dir, std::string* hex) {
   return Status::ok();
 }
 
+// Writes the recorded tensors with `info` as the device model's metadata; *report (optional) gets one
+// line per quantised linear and `summary`.
+Status write_device_model(const Recorder& rec, const models::DeviceModelInfo& info, const std::string& path,
+                          const std::string& summary, std::string* report) {
+  std::vector<models::TensorToWrite> out;
+  out.reserve(rec.tensors.size());
+  for (const auto& t : rec.tensors) out.push_back({t.name, t.dtype, t.shape, t.bytes.data()});
+  const std::string err = models::write_safetensors(path, out, {{"pointact", models::device_model_metadata(info)}});
+  if (!err.empty()) return Status::error(StatusCode::kIoError, "%s", err.c_str());
+  if (report != nullptr) {
+    char line[256];
+    for (const auto& [name, e] : rec.quant_error) {
+      std::snprintf(line, sizeof line, "%-70s int8 error %.3f %%\n", name.c_str(), 100 * e);
+      *report += line;
+    }
+    *report += std::to_string(out.size()) + " tensors, " + summary + "\n";
+  }
+  return Status::ok();
+}
+
 }  // namespace
 
 Status convert_checkpoint(const ConvertOptions& o, std::string* report) {
@@ -126,23 +146,10 @@ Status convert_checkpoint(const ConvertOptions& o, std::string* report) {
   info.quantization = o.precision == models::Precision::kInt8
                           ? "int8 per-output-channel symmetric; W8A8 token linears, weight-only AdaLN"
                           : "none (fp32)";
-  std::vector<models::TensorToWrite> out;
-  out.reserve(rec.tensors.size());
-  for (const auto& t : rec.tensors) out.push_back({t.name, t.dtype, t.shape, t.bytes.data()});
-  const std::string err =
-      models::write_safetensors(o.out_path, out, {{"pointact", models::device_model_metadata(info)}});
-  if (!err.empty()) return Status::error(StatusCode::kIoError, "%s", err.c_str());
-  if (report != nullptr) {
-    char line[256];
-    for (const auto& [name, e] : rec.quant_error) {
-      std::snprintf(line, sizeof line, "%-70s int8 error %.3f %%\n", name.c_str(), 100 * e);
-      *report += line;
-    }
-    std::snprintf(line, sizeof line, "%zu tensors, embodiment '%s' (id %d), source sha256 %s\n", out.size(),
-                  info.embodiment_tag.c_str(), info.embodiment_id, info.source_sha256.c_str());
-    *report += line;
-  }
-  return Status::ok();
+  char summary[256];
+  std::snprintf(summary, sizeof summary, "embodiment '%s' (id %d), source sha256 %s", info.embodiment_tag.c_str(),
+                info.embodiment_id, info.source_sha256.c_str());
+  return write_device_model(rec, info, o.out_path, summary, report);
 }
 
 namespace {
@@ -196,23 +203,10 @@ Status convert_pi05_checkpoint(const Pi05ConvertOptions& o, std::string* report)
   info.quantization = o.precision == models::Precision::kInt8
                           ? "int8 per-output-channel symmetric; W8A8 token linears, weight-only adaRMS"
                           : "none (fp32)";
-  std::vector<models::TensorToWrite> out;
-  out.reserve(rec.tensors.size());
-  for (const auto& t : rec.tensors) out.push_back({t.name, t.dtype, t.shape, t.bytes.data()});
-  const std::string err =
-      models::write_safetensors(o.out_path, out, {{"pointact", models::device_model_metadata(info)}});
-  if (!err.empty()) return Status::error(StatusCode::kIoError, "%s", err.c_str());
-  if (report != nullptr) {
-    char line[256];
-    for (const auto& [name, e] : rec.quant_error) {
-      std::snprintf(line, sizeof line, "%-70s int8 error %.3f %%\n", name.c_str(), 100 * e);
-      *report += line;
-    }
-    std::snprintf(line, sizeof line, "%zu tensors, π0.5 expert (%d layers), statistics %s, source sha256 %s\n",
-                  out.size(), info.pi05.depth, stats_path.c_str(), info.source_sha256.c_str());
-    *report += line;
-  }
-  return Status::ok();
+  char summary[512];
+  std::snprintf(summary, sizeof summary, "π0.5 expert (%d layers), statistics %s, source sha256 %s", info.pi05.depth,
+                stats_path.c_str(), info.source_sha256.c_str());
+  return write_device_model(rec, info, o.out_path, summary, report);
 }
 
 }  // namespace pointact::convert
