@@ -263,7 +263,7 @@ Status load_impl(const Source& s, kernels::Isa isa, int max_prefix_tokens, int t
   plan.add(&m.hn, H * w);
   plan.add(&m.q, H * qw);
   plan.add(&m.attn, H * qw);
-  plan.add(&m.tmp, H * w);
+  plan.add(&m.tmp, std::max(H, S) * w);  // the token linears' outputs, and the time MLP's hidden (S rows)
   plan.add(&m.g, H * d.ffn);
   plan.add(&m.u, H * d.ffn);
   plan.add(&m.vel, H * d.action_dim);

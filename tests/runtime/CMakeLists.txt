@@ -11,7 +11,9 @@ if(NOT CMAKE_CROSSCOMPILING)
   set(_fx5 ${CMAKE_CURRENT_BINARY_DIR}/pi05_small_fixture)
   add_test(NAME runtime_pi05_small_model
            COMMAND sh -c "/usr/bin/python3 ${PROJECT_SOURCE_DIR}/models/tools/make_fixture.py --arch pi05 --size small --out ${_fx5} --seed 5 >/dev/null && $<TARGET_FILE:pointact-convert> convert --checkpoint ${_fx5} --precision int8 --out ${POINTACT_PI05_MODEL} >/dev/null")
-  set_tests_properties(runtime_pi05_small_model PROPERTIES FIXTURES_SETUP pi05_small_model)
+  # Also a setup of small_model: the node tests that require small_model use both (gtest_discover_tests
+  # properties cannot carry a list of fixtures).
+  set_tests_properties(runtime_pi05_small_model PROPERTIES FIXTURES_SETUP "small_model;pi05_small_model")
 endif()
 
 add_subdirectory(geometry)

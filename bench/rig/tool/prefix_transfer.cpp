@@ -182,7 +182,6 @@ int prefix_transfer_main(const std::vector<std::string>& args) {
       "prefix-transfer: %d layers x %d tokens x %d (bf16, K and V): %.2f MB per observation, %.1f Hz, %.0f s,"
       " loopback DDS domain %d\n",
       c.layers, c.tokens, c.kv_width, static_cast<double>(layer_bytes) * c.layers / 1e6, rate, seconds, domain);
-  auto sample = std::make_unique<msgs::PrefixKv>();
   std::vector<std::unique_ptr<msgs::PrefixKv>> layers;
   for (int l = 0; l < c.layers; ++l) {  // made once: the timing is the transfer's, not the generator's
     layers.push_back(std::make_unique<msgs::PrefixKv>());

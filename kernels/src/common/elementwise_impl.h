@@ -37,11 +37,11 @@ static inline void activate_impl(Activation act, float* x, std::size_t n) {
 // memcpy in place rather than load/store helpers.
 typedef float Vec16 __attribute__((vector_size(64), aligned(4)));
 
-// One head over the unmasked keys only (in key order; masked keys never enter the arithmetic, so a
-// non-finite padding token cannot leak in through 0 · inf): scores s[t] = (Σ_d q[d]·k[t][d]) · scale, the
-// sum in d order, 64 keys at a time from a transposed, zero-padded copy of those keys (kᵀ[d][j] in
-// scratch), so the accumulators stay in registers with no horizontal sums; then softmax and
-// out = Σ_j p[j]·v[key j] in key order.
+// Attention over the unmasked keys (in key order): scores s[t] = (Σ_d q[d]·k[t][d]) · scale, the sum in d
+// order, 32 keys at a time from a transposed copy of the keys (built here over the attended keys only, or
+// the caller's cached one, whose masked keys' scores are computed and dropped: a non-finite masked key
+// would only spoil its own dropped score), so the accumulators stay in registers with no horizontal sums;
+// then softmax and out = Σ_j p[j]·v[key j] over the attended keys in key order.
 // Task `task` of an attention call: KV head g = task / parts and one contiguous part of the rows of its
 // group (the group's query heads × queries, head-major), so that one KV head shared by many query heads
 // (GQA) is transposed once per part and its rows still spread over the pool.
@@ -51,11 +51,12 @@ typedef float Vec16 __attribute__((vector_size(64), aligned(4)));
 // Σ_d q[d]·k[d] in d order from 0, and every output element Σ_t p[t]·v[t][d] in key order from 0, so
 // every split, blocking and ISA gives the same bits.
 // Four rows per pass where 8 accumulators and 2 loads fit the vector registers (AVX-512: 32 of 512 bits);
-// two elsewhere. The blocking changes no element's operations, only how often K and V are loaded.
+// two elsewhere. Static: each ISA's file has its own value. The blocking changes no element's operations, only how
+// often K and V are loaded.
 #if defined(__AVX512F__)
-inline constexpr bool kQuadRows = true;
+static constexpr bool kQuadRows = true;
 #else
-inline constexpr bool kQuadRows = false;
+static constexpr bool kQuadRows = false;
 #endif
 
 static inline void attention_head_impl(const AttentionJob& j, int task, int thread) {

@@ -111,6 +111,8 @@ pipeline::VlFeaturesView view_of(const msgs::VlFeatures& m) {
 pipeline::PrefixKvLayerView view_of(const msgs::PrefixKv& m) {
   static_assert(static_cast<int>(msgs::PrefixKvDtype::kBf16) == 1 && static_cast<int>(msgs::PrefixKvDtype::kF16) == 2,
                 "pipeline/prefix_kv.cpp reads the wire dtype values 1 (bf16) and 2 (f16)");
+  static_assert(msgs::kPrefixMaxLayers == static_cast<std::size_t>(pipeline::kMaxPrefixLayers),
+                "the assembly keeps one bit per layer of the wire's maximum");
   pipeline::PrefixKvLayerView v;
   v.stamp_ns = m.stamp_ns;
   v.episode_id = m.episode_id;

@@ -136,6 +136,16 @@ Status Node::create(const NodeConfig& cfg, std::unique_ptr<Node>* out, std::stri
     POINTACT_RETURN_IF_ERROR(
         models::Pi05Head::load(model, isa.isa, cfg.max_prefix_tokens, cfg.threads, precision, &head));
     const models::Pi05HeadDims d = head->dims();
+    // One layer's K and V (bf16 or f16) must fit one PrefixKv sample, or every observation is refused.
+    const std::size_t layer_bytes = 2ull * 2 * static_cast<std::size_t>(d.max_prefix_tokens) * d.kv_heads * d.head_dim;
+    if (layer_bytes > sizeof(msgs::PrefixKv::data) ||
+        static_cast<std::size_t>(d.max_prefix_tokens) > msgs::kPrefixMaxTokens) {
+      return Status::error(StatusCode::kInvalidArgument,
+                           "model.max_prefix_tokens %d: K and V of that many tokens (%zu B per layer, KV width %d) "
+                           "exceed one prefix_kv sample (%zu B, at most %zu tokens)",
+                           d.max_prefix_tokens, layer_bytes, d.kv_heads * d.head_dim, sizeof(msgs::PrefixKv::data),
+                           msgs::kPrefixMaxTokens);
+    }
     std::snprintf(buf, sizeof buf,
                   "model: %s, %s on %s, %d threads: pi0.5 expert, %d layers x %d wide, %d heads x %d (%d KV), horizon "
                   "%d, prefix up to %d tokens, spatial MLP hidden %d (%s); weights %.1f MB, arena %.1f MB",

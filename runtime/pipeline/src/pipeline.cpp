@@ -93,6 +93,11 @@ Status Pipeline::create(const PipelineConfig& config, const geometry::Calibratio
                         const core::Clock& clock, std::unique_ptr<Pipeline>* out) {
   if (!head) return Status::error(StatusCode::kInvalidArgument, "pipeline: no head");
   const models::Pi05HeadDims& d = head->dims();
+  if (d.depth > kMaxPrefixLayers) {
+    return Status::error(StatusCode::kInvalidArgument,
+                         "the π0.5 expert has %d layers; the prefix K/V topic carries at most %d per observation",
+                         d.depth, kMaxPrefixLayers);
+  }
   POINTACT_RETURN_IF_ERROR(
       init(config, calibration, norm, d.horizon, d.action_dim, d.spatial_hidden, pool, clock, out));
   (*out)->pi05_ = std::move(head);

@@ -49,8 +49,9 @@ void reserve_prefix_frame(const PrefixKvShape& s, PrefixKvFrame* f) {
 
 bool add_prefix_layer(const PrefixKvLayerView& m, const PrefixKvShape& s, std::uint64_t sample_id, PrefixKvAssembly* a,
                       PrefixKvFrame* f) {
-  if (m.observation_id != a->observation_id || a->layers_seen == 0) {
+  if (!a->started || m.observation_id != a->observation_id) {
     // A new observation: whatever was half-assembled is dropped (its remaining layers were superseded).
+    a->started = true;
     a->observation_id = m.observation_id;
     a->layers_seen = 0;
     a->failed = false;
@@ -66,7 +67,8 @@ bool add_prefix_layer(const PrefixKvLayerView& m, const PrefixKvShape& s, std::u
     f->stamp_ns = 0;  // ages are never computed from it
     return refuse(f, a, sample_id, "prefix_kv stamp %lld ns is not a time", static_cast<long long>(m.stamp_ns));
   }
-  if (static_cast<int>(m.num_layers) != s.num_layers || m.layer >= m.num_layers) {
+  if (s.num_layers < 1 || s.num_layers > kMaxPrefixLayers || m.num_layers != static_cast<std::uint32_t>(s.num_layers) ||
+      m.layer >= m.num_layers) {
     return refuse(f, a, sample_id, "prefix_kv layer %u of %u: the model's expert has %d layers", m.layer, m.num_layers,
                   s.num_layers);
   }
@@ -75,7 +77,7 @@ bool add_prefix_layer(const PrefixKvLayerView& m, const PrefixKvShape& s, std::u
                   m.kv_width, s.kv_width);
   }
   const int cap = static_cast<int>(m.valid_capacity) < s.max_tokens ? static_cast<int>(m.valid_capacity) : s.max_tokens;
-  if (m.num_tokens == 0 || static_cast<int>(m.num_tokens) > cap) {
+  if (m.num_tokens == 0 || cap < 1 || m.num_tokens > static_cast<std::uint32_t>(cap)) {
     return refuse(f, a, sample_id, "prefix_kv has %u tokens, expected 1..%d (pointactd's prefix capacity)",
                   m.num_tokens, cap);
   }

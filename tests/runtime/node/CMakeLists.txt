@@ -9,7 +9,7 @@ if(NOT CMAKE_CROSSCOMPILING)
     target_include_directories(${_t} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/..)
     gtest_discover_tests(${_t} DISCOVERY_MODE PRE_TEST
                          PROPERTIES ENVIRONMENT "POINTACT_SMALL_MODEL=${POINTACT_SMALL_MODEL}"
-                                    FIXTURES_REQUIRED "small_model;pi05_small_model"
+                                    FIXTURES_REQUIRED small_model
                                     LABELS "integration" TIMEOUT 300 RUN_SERIAL TRUE)
   endforeach()
 endif()

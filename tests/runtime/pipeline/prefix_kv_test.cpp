@@ -92,12 +92,14 @@ TEST(PrefixKv, RefusesWhatDoesNotMatchTheModelOrItsFirstLayer) {
       {"data length", [](Layer* l) { l->view.data_length = 10; }, "data_length 10, expected 80"},
       {"mask value", [](Layer* l) { l->valid[2] = 3; }, "valid[2] = 3"},
       {"all masked", [](Layer* l) { std::fill(l->valid.begin(), l->valid.end(), 0); }, "valid is all zero"},
-      {"NaN", [](Layer* l) {
+      {"NaN",
+       [](Layer* l) {
          const std::uint16_t nan = 0x7FC1;
          std::memcpy(l->data.data() + 2 * 6, &nan, 2);
        },
        "token 1 element 2 is not finite"},
-      {"infinity in V", [](Layer* l) {
+      {"infinity in V",
+       [](Layer* l) {
          const std::uint16_t inf = 0xFF80;
          std::memcpy(l->data.data() + 2 * (20 + 3), &inf, 2);
        },
@@ -113,6 +115,13 @@ TEST(PrefixKv, RefusesWhatDoesNotMatchTheModelOrItsFirstLayer) {
     EXPECT_NE(std::string(a.frame.problem).find(c.expect), std::string::npos) << c.name << ": " << a.frame.problem;
     EXPECT_FALSE(a.add(Layer(1, 1))) << c.name << ": the refused observation's other layers are ignored";
     EXPECT_FALSE(a.add(Layer(1, 2))) << c.name;
+    EXPECT_FALSE(a.add(Layer(1, 0))) << c.name << ": even a good copy of the refused layer does not revive it";
+    EXPECT_FALSE(a.frame.valid) << c.name;
+    // The next observation is assembled normally.
+    EXPECT_FALSE(a.add(Layer(2, 0)));
+    EXPECT_FALSE(a.add(Layer(2, 1)));
+    EXPECT_TRUE(a.add(Layer(2, 2))) << c.name;
+    EXPECT_TRUE(a.frame.valid) << c.name << ": " << a.frame.problem;
   }
   // Layers of one observation that disagree with its first (token count, dtype, mask).
   const struct {

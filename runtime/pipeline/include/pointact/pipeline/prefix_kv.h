@@ -11,6 +11,9 @@
 
 namespace pointact::pipeline {
 
+/// Layers one observation can have (the wire's PrefixKv MAX_LAYERS; the assembly keeps one bit per layer).
+inline constexpr int kMaxPrefixLayers = 64;
+
 /// One layer's sample as received (a view: the pointers stay owned by the caller's sample).
 struct PrefixKvLayerView {
   std::int64_t stamp_ns = 0;
@@ -44,12 +47,13 @@ struct PrefixKvFrame {
 
 /// Which layers of which observation the frame being assembled holds.
 struct PrefixKvAssembly {
+  bool started = false;  ///< an observation is being assembled (or was refused: see failed)
   std::uint64_t observation_id = 0;
   std::uint64_t layers_seen = 0;  ///< bit l: layer l arrived
   bool failed = false;            ///< a layer was refused: the frame is published invalid once, then ignored
 };
 
-/// Sizes `frame` for `shape` (start-up only: allocates).
+/// Sizes `frame` for `shape` (start-up only: allocates). shape.num_layers must be 1..kMaxPrefixLayers.
 void reserve_prefix_frame(const PrefixKvShape& shape, PrefixKvFrame* frame);
 /// Adds one layer to the observation being assembled in `frame` (a new observation id restarts it). True
 /// when the frame is ready to publish: every layer arrived (valid), or a layer was refused (invalid, with
