@@ -16,8 +16,8 @@
 #include "pointact/geometry/calibration_file.h"
 #include "pointact/msgs/msgs.h"
 #include "pointact/pipeline/grounding.h"
-#include "pointact/pipeline/state_check.h"
 #include "pointact/pipeline/prefix_kv.h"
+#include "pointact/pipeline/state_check.h"
 #include "pointact/pipeline/vl_features.h"
 
 namespace {

@@ -67,7 +67,7 @@ void forward(Pi05Head::Impl& m, const Pass& p, Exec& x) {
   const int qw = d.heads * d.head_dim, half = d.head_dim / 2;
   const int kt_blocks = m.kt_blocks, hd = d.head_dim;
   const std::size_t layer_k = static_cast<std::size_t>(d.kv_heads) * kt_blocks * 32 * hd;  // one layer's K
-  const std::size_t layer_v = static_cast<std::size_t>(m.max_keys) * kvw;                 // one layer's V
+  const std::size_t layer_v = static_cast<std::size_t>(m.max_keys) * kvw;                  // one layer's V
   // Element c (of kv_width) of key t in a layer's transposed K.
   auto kt_at = [&](int t, int c) { return kernels::attention_kt_index(hd, kt_blocks, c / hd, t, c % hd); };
 
