@@ -7,7 +7,6 @@ import copy
 import json
 import math
 import os
-import struct
 import sys
 import time
 
@@ -15,23 +14,8 @@ import numpy as np
 import torch
 from torch import nn
 
-
-def open_safetensors(path):
-    """name → (dtype, shape, numpy memmap view), without the safetensors package."""
-    with open(path, "rb") as f:
-        n = struct.unpack("<Q", f.read(8))[0]
-        header = json.loads(f.read(n))
-    base = 8 + n
-    out = {}
-    for name, t in header.items():
-        if name == "__metadata__":
-            continue
-        b, e = t["data_offsets"]
-        np_dtype = {"F32": "<f4", "BF16": "<u2", "I8": "i1"}[t["dtype"]]
-        count = (e - b) // np.dtype(np_dtype).itemsize
-        raw = np.memmap(path, dtype=np_dtype, mode="r", offset=base + b, shape=(count,)) if count else np.zeros(0, np_dtype)
-        out[name] = (t["dtype"], t["shape"], raw)
-    return out
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "models", "tools"))
+from safetensors_io import open_safetensors  # noqa: E402,F401  (re-exported for the peers)
 
 
 def as_f32(entry, index=None):

@@ -12,6 +12,8 @@ pointact_library(rig
     src/arm_sim.cpp
     src/backbone_sim.cpp
     src/blend_replay.cpp
+    src/episode_setup.cpp
+    src/expert.cpp
   DEPS pointact::geometry pointact::msgs pointact::arm pointact::vlm_formats pointact::kernels Eigen3::Eigen
   PRIVATE_DEPS ${POINTACT_EGL_LIB} ${POINTACT_GLES_LIB} ${_rig_opencv})
 
@@ -27,6 +29,6 @@ pointact_library(rig_vlm_server
                pointact::opencv_imgcodecs)
 
 add_executable(pointact-rig tool/main.cpp tool/demo.cpp tool/rig_session.cpp tool/soak.cpp tool/serve.cpp tool/camera_publisher.h tool/pointactd_process.cpp
-              tool/report.cpp tool/vlm_server_main.cpp tool/prefix_transfer.cpp)
+              tool/report.cpp tool/vlm_server_main.cpp tool/prefix_transfer.cpp tool/collect.cpp tool/eval.cpp)
 target_link_libraries(pointact-rig PRIVATE pointact::rig pointact::rig_vlm_server pointact::dds pointact::sensors pointact::geometry pointact::pipeline
-                      pointact::config ${_rig_opencv} pointact_warnings)
+                      pointact::config pointact::models ${_rig_opencv} pointact_warnings)

@@ -8,6 +8,8 @@ model:
   threads: 2                   # kernel threads, counting the control thread
   max_vl_tokens: 256           # capacity for VL tokens per sample (1..256, the VlFeatures bound)
   max_prefix_tokens: 816       # pi0.5 models: prefix rows of the backbone's KV cache (1..1024 - horizon)
+  allow_no_spatial_mlp: false  # true: also run a model without the spatial MLP (it ignores d: a baseline to compare
+                               # against, as `pointact-rig eval` does); grounding and sub-goals still gate motion
   noise_seed: 1                # the flow's start noise is deterministic per seed and chunk seq
 
 calibration: calibration.yaml  # camera calibration file (README "Calibration file"); required
@@ -26,6 +28,9 @@ dds:
 
 control:
   mode: fixed_rate             # fixed_rate: tick every 1/rate_hz | back_to_back: tick as soon as the last chunk is out (2 ms apart at least, so DDS threads run under SCHED_FIFO)
+                               # | lockstep: SIMULATION ONLY: one tick per rt/pointact/sim_tick sample, at its simulated
+                               # time (the inputs it names are waited for, 1 s at most); every tick publishes (blocked:
+                               # a hold); refused with dds.security
   rate_hz: 10                  # tick rate (fixed_rate), and the retry rate while blocked (back_to_back)
   on_blocked: no_chunk         # no_chunk: publish nothing when an input is missing/stale/bad (one hold when motion
                                # stops; the arm's watchdog then holds) | hold: a KIND_HOLD heartbeat every tick

@@ -32,6 +32,8 @@ bool parse_dtype(const std::string& s, DType* out) {
     *out = DType::kF16;
   } else if (s == "I8") {
     *out = DType::kI8;
+  } else if (s == "I32") {
+    *out = DType::kI32;
   } else {
     return false;
   }
@@ -63,6 +65,8 @@ const char* dtype_name(DType d) {
       return "F16";
     case DType::kI8:
       return "I8";
+    case DType::kI32:
+      return "I32";
   }
   return "?";
 }
@@ -70,6 +74,7 @@ const char* dtype_name(DType d) {
 std::size_t dtype_bytes(DType d) {
   switch (d) {
     case DType::kF32:
+    case DType::kI32:
       return 4;
     case DType::kBF16:
     case DType::kF16:

@@ -48,7 +48,8 @@ struct Loader {
       error = "tensor '" + name + "': expected shape " + shape_str(shape) + ", found " + t->describe();
       return nullptr;
     }
-    if (int8 != (t->dtype == DType::kI8)) {
+    const bool is_float = t->dtype == DType::kF32 || t->dtype == DType::kBF16 || t->dtype == DType::kF16;
+    if (int8 ? t->dtype != DType::kI8 : !is_float) {
       error = "tensor '" + name + "': expected " + (int8 ? "I8" : "F32, BF16 or F16") + ", found " + t->describe();
       return nullptr;
     }
@@ -70,7 +71,8 @@ struct Loader {
         kernels::f16_to_f32(static_cast<const std::uint16_t*>(t->data) + index, out.data(), count);
         break;
       case DType::kI8:
-        break;
+      case DType::kI32:
+        break;  // refused by the shape/dtype check before any conversion
     }
     for (float v : out) {
       if (!std::isfinite(v)) {

@@ -20,10 +20,12 @@ model.safetensors, config.json (the layout's own fields) and norm_stats.json (op
 import argparse
 import json
 import os
-import struct
 import sys
 
 import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from safetensors_io import write_safetensors  # noqa: E402
 
 SIZES = {
     # hidden, heads, head_dim, ffn, vl, layers, out, S, A, state_hidden, dec_hidden, E, t_in, max_pos, spatial_h
@@ -198,31 +200,6 @@ def write_pi05(args):
         json.dump(stats, f, indent=1)
     total = sum(x.size for _, x in items) * (2 if args.dtype == "bf16" else 4)
     print("wrote %s: pi05 %s (%s layout), %.1f MB" % (args.out, args.size, args.layout, total / 1e6))
-
-
-def to_bf16_bytes(a):
-    """fp32 → bf16, round to nearest even (the weights' on-disk dtype in released checkpoints)."""
-    u = a.astype(np.float32).view(np.uint32)
-    rounded = ((u + 0x7FFF + ((u >> 16) & 1)) >> 16).astype(np.uint16)
-    return rounded.tobytes()
-
-
-def write_safetensors(path, items, dtype):
-    header, blobs, offset = {}, [], 0
-    for name, a in items:
-        raw = to_bf16_bytes(a) if dtype == "bf16" else a.astype("<f4").tobytes()
-        header[name] = {"dtype": "BF16" if dtype == "bf16" else "F32", "shape": list(a.shape),
-                        "data_offsets": [offset, offset + len(raw)]}
-        blobs.append(raw)
-        offset += len(raw)
-    header["__metadata__"] = {"format": "pt"}
-    h = json.dumps(header, separators=(",", ":")).encode()
-    h += b" " * ((8 - (8 + len(h)) % 8) % 8)
-    with open(path, "wb") as f:
-        f.write(struct.pack("<Q", len(h)))
-        f.write(h)
-        for b in blobs:
-            f.write(b)
 
 
 def main():

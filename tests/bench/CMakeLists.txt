@@ -5,7 +5,7 @@ if(POINTACT_BUILD_RIG)
   target_link_libraries(rig_test PRIVATE pointact::rig pointact::geometry GTest::gtest GTest::gtest_main pointact_warnings)
   gtest_discover_tests(rig_test DISCOVERY_MODE PRE_TEST PROPERTIES LABELS "rig")
   add_test(NAME rig_demo_short
-           COMMAND $<TARGET_FILE:pointact-rig> demo --short --check --pointactd $<TARGET_FILE:pointactd>
+           COMMAND $<TARGET_FILE:pointact-rig> demo --short --servo --check --pointactd $<TARGET_FILE:pointactd>
                    --pointact-vlm $<TARGET_FILE:pointact-vlm>
                    --model ${CMAKE_BINARY_DIR}/tests/runtime/small_model.safetensors
                    --out ${CMAKE_CURRENT_BINARY_DIR}/demo_short --domain 91)
@@ -14,7 +14,7 @@ if(POINTACT_BUILD_RIG)
   # The same with a π0.5 device model: the rig's backbone sends per-layer prefix K/V, pointactd runs the
   # expert (tests/runtime/CMakeLists.txt makes the model).
   add_test(NAME rig_demo_short_pi05
-           COMMAND $<TARGET_FILE:pointact-rig> demo --short --check --pointactd $<TARGET_FILE:pointactd>
+           COMMAND $<TARGET_FILE:pointact-rig> demo --short --servo --check --pointactd $<TARGET_FILE:pointactd>
                    --pointact-vlm $<TARGET_FILE:pointact-vlm>
                    --model ${CMAKE_BINARY_DIR}/tests/runtime/pi05_small_model.safetensors
                    --out ${CMAKE_CURRENT_BINARY_DIR}/demo_short_pi05 --domain 88)
@@ -24,7 +24,7 @@ if(POINTACT_BUILD_RIG)
   # peers work end to end (tests/runtime/dds_security writes the files).
   # Its exit status decides (demo --check), and the report must say security was on.
   add_test(NAME rig_demo_short_secure
-           COMMAND sh -c "\"$1\" demo --short --check --pointactd \"$2\" --pointact-vlm \"$3\" --model \"$4\" \
+           COMMAND sh -c "\"$1\" demo --short --servo --check --pointactd \"$2\" --pointact-vlm \"$3\" --model \"$4\" \
 --out \"$5\" --domain 101 --security \"$6\" > \"$5.log\" 2>&1; rc=$?; cat \"$5.log\"; \
 grep -q 'DDS Security on' \"$5.log\" || { echo 'the demo did not run with DDS Security'; exit 1; }; exit $rc"
                    _ $<TARGET_FILE:pointact-rig> $<TARGET_FILE:pointactd> $<TARGET_FILE:pointact-vlm>
@@ -120,4 +120,54 @@ if(NOT CMAKE_CROSSCOMPILING)
                    -P ${PROJECT_SOURCE_DIR}/tests/firmware/run_and_check.cmake)
   set_tests_properties(pointact_bench_rejects_bad_counts pointact_bench_rejects_missing_model
                        pointact_bench_rejects_unknown_precision PROPERTIES LABELS "bench")
+endif()
+
+# The demo policy (issue 13): a few demonstrations collected, a few dozen training steps, the checkpoint
+# converted; the trained PyTorch model and pointact agree on recorded steps, pointactd's pipeline
+# recomputes every recorded d, one closed-loop episode runs end to end through pointactd (lockstep),
+# and the committed +spatial checkpoint succeeds in at least 8 of 10 fixed in-distribution episodes.
+# Lockstep: nothing here depends on the machine's speed. Host only (the trainer is Debian's torch).
+if(POINTACT_BUILD_RIG AND NOT CMAKE_CROSSCOMPILING)
+  set(_dp ${CMAKE_CURRENT_BINARY_DIR}/demo_policy)
+  set(_conv $<TARGET_FILE:pointact-convert>)
+  add_test(NAME demo_policy_collect
+           COMMAND $<TARGET_FILE:pointact-rig> collect --out ${_dp}/data --episodes 3 --save-depth --seed 1)
+  set_tests_properties(demo_policy_collect PROPERTIES FIXTURES_SETUP demo_policy_data LABELS "rig;train")
+  add_test(NAME demo_policy_train
+           COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/models/train/train.py --data ${_dp}/data --out ${_dp}/ckpt
+                   --variant spatial --steps 40 --log-every 10)
+  set_tests_properties(demo_policy_train PROPERTIES FIXTURES_REQUIRED demo_policy_data FIXTURES_SETUP demo_policy_ckpt
+                       LABELS "train" TIMEOUT 300)
+  add_test(NAME demo_policy_convert
+           COMMAND sh -c "\"$1\" convert --checkpoint \"$2\" --embodiment new_embodiment --precision fp32 --out \"$3/model_fp32.safetensors\" && \"$1\" convert --checkpoint \"$2\" --embodiment new_embodiment --precision int8 --out \"$3/model_int8.safetensors\""
+                   _ ${_conv} ${_dp}/ckpt ${_dp})
+  set_tests_properties(demo_policy_convert PROPERTIES FIXTURES_REQUIRED demo_policy_ckpt FIXTURES_SETUP demo_policy_model
+                       LABELS "train")
+  add_test(NAME demo_policy_torch_and_pointact_chunks_agree
+           COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/models/train/check_agreement.py --checkpoint ${_dp}/ckpt
+                   --model ${_dp}/model_fp32.safetensors --data ${_dp}/data --convert ${_conv} --steps 4
+                   --tolerance 1e-4 --work ${_dp})
+  set_tests_properties(demo_policy_torch_and_pointact_chunks_agree PROPERTIES
+                       FIXTURES_REQUIRED "demo_policy_ckpt;demo_policy_model;demo_policy_data" LABELS "train")
+  add_executable(collect_agreement_test collect_agreement_test.cpp)
+  target_link_libraries(collect_agreement_test PRIVATE pointact::rig pointact::pipeline pointact::models pointact::sensors
+                        GTest::gtest GTest::gtest_main pointact_warnings)
+  add_test(NAME demo_policy_pipeline_recomputes_recorded_d COMMAND collect_agreement_test)
+  set_tests_properties(demo_policy_pipeline_recomputes_recorded_d PROPERTIES
+                       FIXTURES_REQUIRED "demo_policy_data;demo_policy_model" LABELS "rig;train"
+                       ENVIRONMENT "POINTACT_DEMO_DATA=${_dp}/data;POINTACT_DEMO_MODEL=${_dp}/model_fp32.safetensors")
+  add_test(NAME demo_policy_closed_loop_smoke
+           COMMAND $<TARGET_FILE:pointact-rig> eval --pointactd $<TARGET_FILE:pointactd>
+                   --pointact-vlm $<TARGET_FILE:pointact-vlm> --model-variant smoke=${_dp}/model_int8.safetensors
+                   --episodes 1 --conditions in_distribution --out ${_dp}/eval --domain 110)
+  set_tests_properties(demo_policy_closed_loop_smoke PROPERTIES FIXTURES_REQUIRED demo_policy_model
+                       LABELS "rig;train;integration" TIMEOUT 300
+                       PASS_REGULAR_EXPRESSION "smoke, in_distribution: 1 / 1 episodes")
+  add_test(NAME demo_policy_committed_spatial_succeeds_8_of_10
+           COMMAND $<TARGET_FILE:pointact-rig> eval --pointactd $<TARGET_FILE:pointactd>
+                   --pointact-vlm $<TARGET_FILE:pointact-vlm> --pointact-convert ${_conv}
+                   --variant spatial=${PROJECT_SOURCE_DIR}/models/train/checkpoints/spatial --episodes 10
+                   --conditions in_distribution --check-min-success 0.8 --out ${_dp}/regression --domain 112)
+  set_tests_properties(demo_policy_committed_spatial_succeeds_8_of_10 PROPERTIES LABELS "rig;train;integration"
+                       TIMEOUT 900)
 endif()

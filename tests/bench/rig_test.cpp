@@ -7,6 +7,9 @@
 #include "pointact/geometry/camera_fixtures.h"
 #include "pointact/geometry/lift.h"
 #include "pointact/rig/arm_sim.h"
+#include "pointact/rig/backbone_sim.h"
+#include "pointact/rig/episode_setup.h"
+#include "pointact/rig/expert.h"
 #include "pointact/rig/oracle.h"
 #include "pointact/rig/renderer.h"
 #include "pointact/rig/scene.h"
@@ -260,6 +263,113 @@ TEST(Rig, ArmCarriesABodyItClosesOn) {
   ex.send(&c, 1.0, 2);
   ex.run(1.0, 1.998);
   EXPECT_NEAR(s.bodies[static_cast<std::size_t>(cube)].T_base_body.translation().z(), c0.z() + 0.1, 1e-3);
+}
+
+// The backbone's VL tokens: deterministic, image tokens from the frame, one fixed embedding per word.
+TEST(Backbone, TokensAreDeterministicAndWordsAreFixedEmbeddings) {
+  auto r = make_renderer();
+  ASSERT_TRUE(r);
+  RgbdFrame f;
+  std::string err;
+  ASSERT_TRUE(r->render(make_tabletop_scene(), &f, &err)) << err;
+  const BackboneConfig c;
+  const int image_tokens = c.grid_cols * c.grid_rows;
+  const std::string a = "put the red cube on the plate", b = "put the plate on the red cube";
+  ASSERT_EQ(vl_token_count(c, a), image_tokens + 7);
+  std::vector<float> ta(static_cast<std::size_t>(vl_token_count(c, a) * c.width)), ta2(ta.size()), tb(ta.size());
+  std::vector<std::uint8_t> im(64), am(64);
+  compute_vl_tokens(c, f.rgb.data(), f.width, f.height, a, ta.data(), im.data(), am.data());
+  EXPECT_EQ(std::count(im.begin(), im.begin() + vl_token_count(c, a), 1), image_tokens);
+  EXPECT_EQ(std::count(am.begin(), am.begin() + vl_token_count(c, a), 1), vl_token_count(c, a));
+  compute_vl_tokens(c, f.rgb.data(), f.width, f.height, a, ta2.data(), im.data(), am.data());
+  EXPECT_EQ(ta, ta2);
+  compute_vl_tokens(c, f.rgb.data(), f.width, f.height, b, tb.data(), im.data(), am.data());
+  const auto token = [&](const std::vector<float>& t, int i) {
+    return std::vector<float>(t.begin() + i * c.width, t.begin() + (i + 1) * c.width);
+  };
+  for (int i = 0; i < image_tokens; ++i) EXPECT_EQ(token(ta, i), token(tb, i)) << "image token " << i;
+  // "put the red cube on the plate" vs "put the plate on the red cube": the same words, moved.
+  EXPECT_EQ(token(ta, image_tokens + 2), token(tb, image_tokens + 5));  // "red"
+  EXPECT_EQ(token(ta, image_tokens + 6), token(tb, image_tokens + 2));  // "plate"
+  EXPECT_NE(token(ta, image_tokens + 2), token(ta, image_tokens + 3));  // "red" is not "cube"
+}
+
+TEST(Backbone, ImageTokensChangeWhereAnObjectMoves) {
+  auto r = make_renderer();
+  ASSERT_TRUE(r);
+  Scene s = make_tabletop_scene();
+  RgbdFrame f0, f1;
+  std::string err;
+  ASSERT_TRUE(r->render(s, &f0, &err)) << err;
+  s.bodies[static_cast<std::size_t>(s.find("red cube"))].T_base_body.translation() += Eigen::Vector3d(0, -0.1, 0);
+  ASSERT_TRUE(r->render(s, &f1, &err)) << err;
+  const BackboneConfig c;
+  const int n = vl_token_count(c, "put it");
+  std::vector<float> t0(static_cast<std::size_t>(n * c.width)), t1(t0.size());
+  std::vector<std::uint8_t> im(64), am(64);
+  compute_vl_tokens(c, f0.rgb.data(), f0.width, f0.height, "put it", t0.data(), im.data(), am.data());
+  compute_vl_tokens(c, f1.rgb.data(), f1.width, f1.height, "put it", t1.data(), im.data(), am.data());
+  int changed = 0;
+  for (int i = 0; i < c.grid_cols * c.grid_rows; ++i) {
+    changed += !std::equal(t0.begin() + i * c.width, t0.begin() + (i + 1) * c.width, t1.begin() + i * c.width);
+  }
+  EXPECT_GE(changed, 1);
+  EXPECT_LE(changed, 6) << "a 5 cm cube moved 10 cm covers a few patches, not the image";
+  msgs::VlFeatures msg{};
+  EXPECT_FALSE(make_vl_features(c, nullptr, 640, 480, "put it", 1, 1, &msg)) << "no frame, no sample";
+  ASSERT_TRUE(make_vl_features(c, f0.rgb.data(), f0.width, f0.height, "put it", 1, 1, &msg));
+  EXPECT_EQ(msg.num_tokens, static_cast<std::uint32_t>(n));
+}
+
+TEST(EpisodeSetup, PerturbationsLeaveTheTrainingDistribution) {
+  for (std::uint64_t seed = 0; seed < 200; ++seed) {
+    const EpisodeSetup in = sample_episode(Condition::kInDistribution, seed);
+    const EpisodeSetup pos = sample_episode(Condition::kPositionPerturbation, seed);
+    const EpisodeSetup task = sample_episode(Condition::kTaskPerturbation, seed);
+    ASSERT_EQ(in.object_offsets_m.size(), 3u);
+    for (std::size_t k = 0; k < 3; ++k) {
+      EXPECT_LE(in.object_offsets_m[k].cwiseAbs().maxCoeff(), kTrainingRegionM + 1e-12);
+      // Every object of a position perturbation lies outside the training region.
+      EXPECT_GT(pos.object_offsets_m[k].cwiseAbs().maxCoeff(), kTrainingRegionM) << "seed " << seed;
+    }
+    const auto in_training = [](const Task& t) {
+      for (const Task& u : training_tasks()) {
+        if (u.object == t.object && u.placement == t.placement) return true;
+      }
+      return false;
+    };
+    EXPECT_TRUE(in_training(in.task));
+    EXPECT_TRUE(in_training(pos.task));
+    EXPECT_FALSE(in_training(task.task)) << task.task.instruction();
+    EXPECT_EQ(sample_episode(Condition::kTaskPerturbation, seed).task.instruction(), task.task.instruction());
+  }
+}
+
+TEST(Expert, MovesWithinItsLimitsAndEndsAtRest) {
+  const ExpertConfig c;
+  ScriptedExpert ex(c, {0.55, 0.12, 0.05}, {0.7, 0.25, 0.012}, {0.45, 0.0, 0.3}, {1.35, 0.12, 0.55});
+  Eigen::Vector3d p = ex.p_cmd_m(), v = Eigen::Vector3d::Zero();
+  const double dt = 0.01;
+  double max_v = 0, max_a = 0, t = 0, min_z = 1;
+  bool closed = false;
+  while (!ex.done() && t < 30) {
+    ex.step(dt);
+    t += dt;
+    const Eigen::Vector3d v1 = (ex.p_cmd_m() - p) / dt;
+    max_v = std::max(max_v, v1.norm());
+    max_a = std::max(max_a, (v1 - v).norm() / dt);
+    min_z = std::min(min_z, ex.p_cmd_m().z());
+    closed = closed || ex.width_cmd_m() == 0;
+    v = v1;
+    p = ex.p_cmd_m();
+  }
+  EXPECT_TRUE(ex.done());
+  EXPECT_TRUE(closed);
+  EXPECT_LE(max_v, c.max_speed_mps + 1e-6);
+  EXPECT_LE(max_a, c.max_accel_mps2 * 1.5) << "the snap onto a waypoint is the only extra";
+  EXPECT_NEAR(min_z, 0.05 - c.grasp_below_m, 1e-9);
+  EXPECT_EQ(ex.width_cmd_m(), c.open_width_m);
+  EXPECT_NEAR(p.z(), 0.012 + c.carry_above_m, 1e-9);
 }
 
 }  // namespace

@@ -27,7 +27,20 @@ namespace {
 struct Options {
   SessionOptions session;
   bool short_run = false, check = false;
+  /// The grasp episodes move the arm with a scripted servo to pointactd's target point instead of the
+  /// policy's chunks: for models without a skill (the tests' random-weight fixtures).
+  bool servo = false;
 };
+
+// The evaluation's success rule (pointact-rig eval): released, resting on the placement's top, its centre
+// within 5 cm (xy) of the placement's centre.
+bool object_placed(const Scene& scene, int obj, int place, int carried) {
+  const Body& o = scene.bodies[static_cast<std::size_t>(obj)];
+  const Body& r = scene.bodies[static_cast<std::size_t>(place)];
+  const Eigen::Vector3d c = o.T_base_body.translation(), top = top_center(r);
+  return carried != obj && std::fabs(c.z() - o.size_m.z() / 2 - top.z()) < 2e-3 &&
+         std::hypot(c.x() - top.x(), c.y() - top.y()) <= 0.05;
+}
 
 class Demo {
  public:
@@ -93,7 +106,7 @@ bool Demo::run_episode(const EpisodeSpec& spec, std::uint64_t id, EpisodeResult*
   const auto t0 = std::chrono::steady_clock::now();
   double last_state = -1, last_render = -1, last_features = -1, last_step = 0;
   bool good_sent = false;
-  double malformed_t = -1;
+  double malformed_t = -1, placed_at_s = -1;
   std::uint64_t last_seq = 0;
   msgs::ActionChunk chunk;
   msgs::Health health;
@@ -102,6 +115,11 @@ bool Demo::run_episode(const EpisodeSpec& spec, std::uint64_t id, EpisodeResult*
   for (;;) {
     const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (t > spec.max_s || (spec.mode == ArmMode::kServoToTarget && arm.servo_done())) break;
+    if (follow && spec.kill_pointactd_at_s < 0 && placed_at_s < 0) {
+      std::lock_guard<std::mutex> lock(shared.mu);
+      if (object_placed(scene, target_idx, place_idx, arm.carried())) placed_at_s = t;
+    }
+    if (placed_at_s >= 0 && t > placed_at_s + 0.5) break;  // placed: the policy's episode is over
     if (r->arm.killed_mono_ns > 0 && t > r->arm.killed_at_s + 1.0) break;
     {
       std::lock_guard<std::mutex> lock(shared.mu);
@@ -120,7 +138,7 @@ bool Demo::run_episode(const EpisodeSpec& spec, std::uint64_t id, EpisodeResult*
       last_state = t;
     }
     if (t - last_features >= 0.1) {
-      s_.publish_backbone(bb, spec.instruction, id, now);
+      s_.publish_backbone(bb, frame, spec.instruction, id, now);
       last_features = t;
     }
     if (t - last_render >= 1.0 / 15) {
@@ -271,6 +289,7 @@ bool Demo::run_episode(const EpisodeSpec& spec, std::uint64_t id, EpisodeResult*
   r->final_object_m = scene.bodies[static_cast<std::size_t>(target_idx)].T_base_body.translation();
   const Eigen::Vector3d pc = top_center(scene.bodies[static_cast<std::size_t>(place_idx)]);
   r->object_to_placement_mm = 1e3 * std::hypot(r->final_object_m.x() - pc.x(), r->final_object_m.y() - pc.y());
+  r->placed = object_placed(scene, target_idx, place_idx, arm.carried());
   for (const TrajectorySample& s : arm.trajectory()) r->tcp_path.push_back(s.p_base_m);
 
   return true;
@@ -280,7 +299,7 @@ void Demo::print(const EpisodeResult& e) const {
   std::printf("\n== episode %llu: %s — \"%s\" (arm: %s)\n", static_cast<unsigned long long>(e.episode_id),
               e.spec.name.c_str(), e.spec.instruction.c_str(),
               e.spec.mode == ArmMode::kServoToTarget ? "servo to pointactd's target point (scripted, not the policy)"
-                                                     : "following the executor's setpoints from pointactd's chunks");
+                                                     : "the policy: the executor's setpoints from pointactd's chunks");
   if (e.malformed_sent > 0) {
     std::printf(
         "   malformed VLM replies: %d sent, motion chunks while only those existed: %d, health said "
@@ -355,6 +374,10 @@ void Demo::print(const EpisodeResult& e) const {
   std::printf(
       "   gripper ended at (%.3f, %.3f, %.3f) m; the object is %.0f mm (xy) from the placement centre after %.1f s\n",
       e.final_tcp_m.x(), e.final_tcp_m.y(), e.final_tcp_m.z(), e.object_to_placement_mm, e.duration_s);
+  if (e.arm.killed_mono_ns == 0) {
+    std::printf("   result: %s%s\n", e.placed ? "SUCCESS (placed)" : "not placed",
+                e.spec.mode == ArmMode::kServoToTarget ? " by the scripted servo" : " by the policy");
+  }
 }
 
 int Demo::run() {
@@ -365,10 +388,15 @@ int Demo::run() {
       opt_.session.domain);
   if (!s_.start(opt_.session, "pointact-rig demo")) return 1;
   std::printf("camera: %s\n", s_.renderer->description().c_str());
-  std::printf(
-      "NOTE: the head's weights are RANDOM (no trained demo policy exists yet). Its action chunks are real\n"
-      "      inference but carry no skill; the grasp episodes move the simulated arm with a scripted servo to\n"
-      "      the 3D target pointactd grounded, so the sub-goal logic runs for real. No task success is claimed.\n");
+  if (opt_.servo) {
+    std::printf(
+        "NOTE: --servo: the grasp episodes move the simulated arm with a scripted servo to the 3D target\n"
+        "      pointactd grounded (for models without a skill); only the last episode executes the chunks.\n");
+  } else {
+    std::printf("policy: %s drives the arm in every episode (its chunks through the arm-side executor)\n",
+                opt_.session.model.c_str());
+  }
+  const ArmMode grasp_mode = opt_.servo ? ArmMode::kServoToTarget : ArmMode::kFollowSetpoints;
   VlmRealism realistic;
   realistic.pixel_noise_px = 2.0;
   realistic.latency_s = 0.35;
@@ -376,15 +404,15 @@ int Demo::run() {
   oracle.latency_s = 0.2;
   std::vector<EpisodeSpec> specs;
   specs.push_back({"grasp (realistic VLM: first reply malformed, 2 px noise)", "put the red cube on the plate",
-                   "red cube", "plate", Eigen::Vector2d::Zero(), ArmMode::kServoToTarget, 15, true, realistic});
+                   "red cube", "plate", Eigen::Vector2d::Zero(), grasp_mode, 20, true, realistic});
   if (!opt_.short_run) {
     specs.push_back({"position perturbation (objects moved 6 cm, 8 cm)", "put the red cube on the plate", "red cube",
-                     "plate", Eigen::Vector2d(-0.06, 0.08), ArmMode::kServoToTarget, 15, false, oracle});
+                     "plate", Eigen::Vector2d(-0.06, 0.08), grasp_mode, 20, false, oracle});
     specs.push_back({"task perturbation (same scene, new instruction)", "put the blue cylinder in the tray",
-                     "blue cylinder", "tray", Eigen::Vector2d::Zero(), ArmMode::kServoToTarget, 15, false, oracle});
+                     "blue cylinder", "tray", Eigen::Vector2d::Zero(), grasp_mode, 20, false, oracle});
   }
-  specs.push_back({"policy chunks executed (random weights), then pointactd killed", "put the green box in the tray",
-                   "green box", "tray", Eigen::Vector2d::Zero(), ArmMode::kFollowSetpoints, 20, false, oracle});
+  specs.push_back({"policy chunks executed, then pointactd killed", "put the green box in the tray", "green box",
+                   "tray", Eigen::Vector2d::Zero(), ArmMode::kFollowSetpoints, 20, false, oracle});
   specs.back().kill_pointactd_at_s = opt_.short_run ? 1.5 : 3.5;  // the last episode: pointactd is not restarted
   std::vector<EpisodeResult> results(specs.size());
   for (std::size_t i = 0; i < specs.size(); ++i) {
@@ -404,7 +432,8 @@ int Demo::run() {
               pointactd_wall_s, 100 * s_.pointactd.cpu_s / pointactd_wall_s,
               opt_.session.security.empty() ? "off" : ("on (" + opt_.session.security + ")").c_str());
   const std::string machine = RigSession::machine_description();
-  if (!write_report_json(opt_.session.out + "/report.json", results, machine, s_.renderer->description(), true, &err) ||
+  if (!write_report_json(opt_.session.out + "/report.json", results, machine, s_.renderer->description(),
+                         opt_.session.model, opt_.servo, &err) ||
       !write_contact_sheet(opt_.session.out + "/contact_sheet.png", results, &err)) {
     std::fprintf(stderr, "pointact-rig demo: %s\n", err.c_str());
     return 1;
@@ -429,7 +458,8 @@ int Demo::run() {
       }
     }
     const EpisodeResult& g = results.front();
-    if (g.switch_time_s < 0) fails.push_back("grasp episode: no sub-goal switch");
+    // The scripted servo always grasps; whether the policy does is the evaluation's question (reported).
+    if (opt_.servo && g.switch_time_s < 0) fails.push_back("grasp episode: no sub-goal switch");
     if (g.malformed_sent == 0 || g.motion_while_malformed != 0 || !g.malformed_reason_seen) {
       fails.push_back("grasp episode: malformed VLM reply not rejected without motion");
     }
@@ -455,6 +485,8 @@ int demo_main(const std::vector<std::string>& args) {
       o.short_run = true;
     } else if (args[i] == "--check") {
       o.check = true;
+    } else if (args[i] == "--servo") {
+      o.servo = true;
     } else if (!parse_session_option(tool, args, &i, &o.session)) {
       return 2;
     }

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "pointact/pipeline/subgoal.h"
 #include "pointact/rig/arm_sim.h"
 #include "pointact/rig/blend_replay.h"
 #include "pointact/rig/oracle.h"
@@ -44,6 +45,9 @@ struct ArmFigures {
 
 /// The executor settings of the rig's arm (the envelope matches the rig's pointactd config).
 arm::ExecutorConfig rig_executor_config();
+/// The sub-goal rule of the rig's pointactd config (the rig's gripper stops at the object's width, so
+/// "closed" is wider than the default); the collector switches sub-goals by it too.
+pipeline::SubgoalConfig rig_subgoal_config();
 
 struct EpisodeResult {
   EpisodeSpec spec;
@@ -63,6 +67,7 @@ struct EpisodeResult {
   bool malformed_reason_seen = false;
   Eigen::Vector3d final_tcp_m = Eigen::Vector3d::Zero(), final_object_m = Eigen::Vector3d::Zero();
   double object_to_placement_mm = -1;
+  bool placed = false;  ///< released, resting on the placement, within 5 cm of its centre (the evaluation's rule)
   double duration_s = 0;
   RgbdFrame snapshot;
   Scene scene_at_grounding;
@@ -73,6 +78,6 @@ struct EpisodeResult {
 double percentile(std::vector<double> v, double p);
 bool write_contact_sheet(const std::string& path, const std::vector<EpisodeResult>& episodes, std::string* error);
 bool write_report_json(const std::string& path, const std::vector<EpisodeResult>& episodes, const std::string& machine,
-                       const std::string& renderer, bool random_weights, std::string* error);
+                       const std::string& renderer, const std::string& model, bool servo, std::string* error);
 
 }  // namespace pointact::rig

@@ -30,12 +30,14 @@ void usage(std::FILE* out) {
                "      calibration.yaml with the true intrinsics and T_base_cam)\n"
                "  bench [--frames N]\n"
                "      640x480 colour + depth + mask renders per second, with the renderer's name\n"
-               "  demo --pointactd BIN --pointact-vlm BIN --model MODEL --out DIR [--short] [--domain N]\n"
+               "  demo --pointactd BIN --pointact-vlm BIN --model MODEL --out DIR [--short] [--servo] [--domain N]\n"
                "       [--vlm-format qwen3vl|molmo|gemini_er] [--check] [--security DIR]\n"
                "      start pointactd and pointact-vlm (against the stand-in VLM server) on loopback DDS and run\n"
-               "      pick-and-place episodes; prints a report, writes DIR/report.json and DIR/contact_sheet.png;\n"
-               "      --check exits 1 unless chunks flowed, the grasp episode switched sub-goal, malformed VLM\n"
-               "      replies gave no motion and the arm held after pointactd's SIGKILL; --security DIR: DDS\n"
+               "      pick-and-place episodes driven by the model's chunks, each reported placed or not; prints a\n"
+               "      report, writes DIR/report.json and DIR/contact_sheet.png; --servo: the grasp episodes servo\n"
+               "      the arm to pointactd's target instead (models without a skill); --check exits 1 unless\n"
+               "      chunks flowed, (--servo) the grasp episode switched sub-goal, malformed VLM replies gave no\n"
+               "      motion and the arm held after pointactd's SIGKILL; --security DIR: DDS\n"
                "      Security with DIR from `pointact-security init --rig` (roles rig, pointactd, vlm-bridge)\n"
                "  soak --pointactd BIN --pointact-vlm BIN --model MODEL --out DIR [--minutes M | --seconds S]\n"
                "       [--fault-every S] [--episode-s S] [--warmup-s S] [--rss-growth-kib K] [--check] [--domain N]\n"
@@ -53,6 +55,23 @@ void usage(std::FILE* out) {
                "      an OpenAI-compatible chat-completions server on 127.0.0.1 answering from the oracle on the\n"
                "      default tabletop scene; --fault queues one fault for the next request (latency, http500,\n"
                "      http429, malformed_body, truncated_body, reset, wrong_size, bad_reply)\n"
+               "\n"
+               "  collect --out DIR [--episodes N] [--condition in_distribution|position|task] [--seed S]\n"
+               "          [--horizon H] [--max-s S] [--vl-width W] [--save-depth]\n"
+               "      demonstrations of the scripted expert for the demo policy (models/train/), in simulated time:\n"
+               "      the oracle's pixels lifted through the rendered depth as pointactd lifts them, pointactd's\n"
+               "      sub-goal rule, the backbone's VL tokens of each frame, action-chunk labels; writes\n"
+               "      DIR/data.safetensors and DIR/meta.json (default 150 episodes, horizon 8, seeds from 1)\n"
+               "\n"
+               "  eval --pointactd BIN --pointact-vlm BIN --pointact-convert BIN --out DIR\n"
+               "       --variant NAME=CHECKPOINT... | --model-variant NAME=MODEL... [--episodes N] [--seed S]\n"
+               "       [--conditions in_distribution,position,task] [--execute-steps K] [--check-min-success F]\n"
+               "       [--domain N] [--verbose] [--trace]\n"
+               "      closed-loop evaluation through pointactd (lockstep: simulated time advanced per tick): each\n"
+               "      checkpoint converted to int8, N episodes (default 50) per condition, the arm executing the\n"
+               "      chunks (a new one every K ticks, default 4); success rates with 95%% Wilson intervals in\n"
+               "      DIR/table.md, table.json, chart.png and\n"
+               "      contact_sheet.png; --check-min-success F exits 1 if an in-distribution rate is below F\n"
                "\n"
                "  prefix-transfer [--layers L] [--tokens T] [--kv-width W] [--rate HZ] [--seconds S] [--domain N]\n"
                "      pi0.5's prefix K/V (one PrefixKv sample per layer) between two processes on loopback DDS:\n"
@@ -187,6 +206,8 @@ int main(int argc, char** argv) {
   if (cmd == "serve") return pointact::rig::serve_main(args);
   if (cmd == "vlm-server") return pointact::rig::vlm_server_main(args);
   if (cmd == "prefix-transfer") return pointact::rig::prefix_transfer_main(args);
+  if (cmd == "collect") return pointact::rig::collect_main(args);
+  if (cmd == "eval") return pointact::rig::eval_main(args);
   std::fprintf(stderr, "pointact-rig: unknown command '%s' (see --help)\n", cmd.c_str());
   return 2;
 }

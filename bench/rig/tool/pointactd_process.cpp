@@ -103,18 +103,31 @@ arm::ExecutorConfig rig_executor_config() {
   return c;
 }
 
+pipeline::SubgoalConfig rig_subgoal_config() {
+  pipeline::SubgoalConfig c;
+  c.closed_width_m = 0.07;
+  c.empty_width_m = 0.004;
+  c.rise_m = 0.01;
+  return c;
+}
+
 bool PointactdProcess::start(const std::string& pointactd, const std::string& model, const std::string& out_dir,
-                             int domain, const std::string& security_dir, std::string* error) {
+                             int domain, const std::string& security_dir, const PointactdMode& mode,
+                             std::string* error) {
   // The calibration pointactd reads is the rig camera's ground truth.
   *error = geometry::save_calibration(out_dir + "/calibration.yaml", ground_truth_calibration(make_tabletop_scene()))
                .message();
   if (!error->empty()) return false;
   std::ofstream cfg(out_dir + "/pointactd.yaml");
+  const pipeline::SubgoalConfig sg = rig_subgoal_config();
   cfg << "# written by pointact-rig\nmodel:\n  path: " << model << "\n  threads: 2\n  max_vl_tokens: 64\n"
+      << "  allow_no_spatial_mlp: " << (mode.allow_no_spatial_mlp ? "true" : "false") << "\n"
       << "calibration: calibration.yaml\n"
-      << dds_section(domain, security_dir, "pointactd") << "control:\n  mode: fixed_rate\n  rate_hz: 10\n  dt_s: 0.1\n"
+      << dds_section(domain, security_dir, "pointactd")
+      << "control:\n  mode: " << (mode.lockstep ? "lockstep" : "fixed_rate") << "\n  rate_hz: 10\n  dt_s: 0.1\n"
       << "limits:\n  state_max_age_ms: 100\n  features_max_age_ms: 1000\n  grounding_frame_tolerance_ms: 20\n"
-      << "subgoal:\n  closed_width_m: 0.07\n  empty_width_m: 0.004\n  rise_m: 0.01\n"
+      << "subgoal:\n  closed_width_m: " << sg.closed_width_m << "\n  empty_width_m: " << sg.empty_width_m
+      << "\n  rise_m: " << sg.rise_m << "\n"
       << "sensor:\n  source: dds_camera\nvlm_image:\n  rate_hz: 5\nhealth:\n  rate_hz: 10\n";
   const safety::Envelope e = rig_envelope();
   cfg << "safety:\n  workspace_min_m: [" << e.workspace_min_m[0] << ", " << e.workspace_min_m[1] << ", "

@@ -12,13 +12,19 @@
 
 namespace pointact::rig {
 
+/// How the rig runs pointactd beyond the defaults.
+struct PointactdMode {
+  bool lockstep = false;              ///< control.mode lockstep: one tick per sim_tick sample, simulated time
+  bool allow_no_spatial_mlp = false;  ///< model.allow_no_spatial_mlp: a baseline model runs too
+};
+
 struct PointactdProcess {
   pid_t pid = -1;
   double cpu_s = 0;  ///< user + system CPU seconds of the last run, once stopped
   /// Writes OUT/calibration.yaml and OUT/pointactd.yaml, then starts `pointactd --config`.
   /// `security_dir`: DDS Security with the files of pointact-security there (role pointactd); "" none.
   bool start(const std::string& pointactd, const std::string& model, const std::string& out_dir, int domain,
-             const std::string& security_dir, std::string* error);
+             const std::string& security_dir, const PointactdMode& mode, std::string* error);
   /// SIGTERM, then waits for it (a no-op when not running).
   void stop();
   /// True (with its wait status) once it has exited; it is then not running (pid −1).

@@ -77,11 +77,11 @@ void p50_p99(core::JsonWriter* w, const char* key, const std::vector<double>& v)
 }  // namespace
 
 bool write_report_json(const std::string& path, const std::vector<EpisodeResult>& eps, const std::string& machine,
-                       const std::string& renderer, bool random_weights, std::string* error) {
+                       const std::string& renderer, const std::string& model, bool servo, std::string* error) {
   core::JsonWriter w;
   w.begin_object();
   w.str("machine", machine).str("renderer", renderer);
-  w.str("head_weights", random_weights ? "random (no trained demo policy): no task success is claimed" : "trained");
+  w.str("model", model).str("grasp_episodes", servo ? "scripted servo (--servo)" : "the policy's chunks");
   w.begin_array("episodes");
   for (const EpisodeResult& e : eps) {
     w.begin_object();
@@ -110,6 +110,7 @@ bool write_report_json(const std::string& path, const std::vector<EpisodeResult>
     vec(&w, "final_tcp_m", e.final_tcp_m);
     vec(&w, "final_object_m", e.final_object_m);
     w.num("object_to_placement_mm", e.object_to_placement_mm).num("duration_s", e.duration_s);
+    w.boolean("placed", e.placed);
     if (e.arm.ran) {
       const ArmFigures& a = e.arm;
       auto accel = [&w](const char* key, const BoundaryAccel& b) {

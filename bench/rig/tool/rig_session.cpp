@@ -228,7 +228,8 @@ bool RigSession::start(const SessionOptions& o, const char* tool) {
   }
   std::printf("VLM: the stand-in server on %s (%s replies), reached through pointact-vlm\n", vlm_server->url().c_str(),
               opt_.vlm_format.c_str());
-  if (!pointactd.start(opt_.pointactd, opt_.model, opt_.out, opt_.domain, opt_.security, &err)) {
+  if (!pointactd.start(opt_.pointactd, opt_.model, opt_.out, opt_.domain, opt_.security,
+                       {opt_.lockstep, opt_.allow_no_spatial_mlp}, &err)) {
     std::fprintf(stderr, "%s: %s\n", tool, err.c_str());
     return false;
   }
@@ -273,11 +274,14 @@ std::string RigSession::machine_description() {
   return machine;
 }
 
-void RigSession::publish_backbone(const BackboneConfig& vl, const std::string& instruction, std::uint64_t episode_id,
-                                  std::int64_t stamp_ns) {
+void RigSession::publish_backbone(const BackboneConfig& vl, const RgbdFrame& frame, const std::string& instruction,
+                                  std::uint64_t episode_id, std::int64_t stamp_ns) {
   if (!pi05) {
-    make_vl_features(vl, instruction, episode_id, stamp_ns, features.get());
-    (void)peer.features.write(*features);
+    // Before the first rendered frame the backbone has seen nothing: no sample, as a real one would not.
+    if (make_vl_features(vl, frame.rgb.empty() ? nullptr : frame.rgb.data(), frame.width, frame.height, instruction,
+                         episode_id, stamp_ns, features.get())) {
+      (void)peer.features.write(*features);
+    }
     return;
   }
   ++prefix_observation;

@@ -34,6 +34,8 @@ struct SessionOptions {
   std::string vlm_format = "qwen3vl";
   int domain = 90;
   int vl_width = 48;
+  bool lockstep = false;              ///< pointactd in control.mode lockstep: the rig sends sim_tick and owns the time
+  bool allow_no_spatial_mlp = false;  ///< pointactd also runs a baseline model without the spatial MLP
 };
 
 /// The value after the option at args[*i], advancing *i; nullptr (after printing why) when there is none.
@@ -103,10 +105,11 @@ class RigSession {
   PrefixConfig prefix_cfg;
   std::unique_ptr<msgs::PrefixKv> prefix = std::make_unique<msgs::PrefixKv>();
   std::uint64_t prefix_observation = 0;
-  /// One backbone output for `instruction`, stamped `stamp_ns`: VL features (GR00T, `vl` sizes them) or
-  /// every layer of one prefix observation (π0.5). Write errors are the next sample's to fix.
-  void publish_backbone(const BackboneConfig& vl, const std::string& instruction, std::uint64_t episode_id,
-                        std::int64_t stamp_ns);
+  /// One backbone output for `instruction`, stamped `stamp_ns`: VL features of `frame` (the newest
+  /// rendered one; none before the first) and the words (GR00T, `vl` sizes them), or every layer of one
+  /// prefix observation (π0.5). Write errors are the next sample's to fix.
+  void publish_backbone(const BackboneConfig& vl, const RgbdFrame& frame, const std::string& instruction,
+                        std::uint64_t episode_id, std::int64_t stamp_ns);
   dds::Reader<msgs::Grounding> grounding_rd;
   std::unique_ptr<msgs::Grounding> grounding = std::make_unique<msgs::Grounding>();
 

@@ -602,7 +602,7 @@ int Soak::run() {
         core::now_ns() + (t < skew_until_s_.load(std::memory_order_acquire) ? skew_ns_.load() : 0);
     if (t - last_features_s >= 0.1) {
       const std::int64_t fs = t < stale_features_until_s_ ? stamp - 2'000'000'000LL : stamp;
-      s_.publish_backbone(bb, spec_.instruction, episode_id_, fs);
+      s_.publish_backbone(bb, frame, spec_.instruction, episode_id_, fs);
       last_features_s = t;
     }
     if (t - last_render_s >= 1.0 / 15 && t >= camera_off_until_s_) {

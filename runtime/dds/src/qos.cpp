@@ -15,6 +15,7 @@ dds_qos_t* make_qos(TopicKind kind, const LivenessQos& liveness, int history_dep
       break;
     case TopicKind::kGrounding:
     case TopicKind::kActionChunk:
+    case TopicKind::kSimTick:
       dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_MSECS(100));
       break;
     case TopicKind::kVlFeatures:

@@ -6,5 +6,5 @@ find_package(ament_cmake REQUIRED)
 find_package(rosidl_default_generators REQUIRED)
 rosidl_generate_interfaces(${PROJECT_NAME}
   msg/GroundingPoint.msg msg/Grounding.msg msg/Instruction.msg msg/VlFeatures.msg msg/PrefixKv.msg msg/RobotState.msg
-  msg/CompressedImage.msg msg/ActionChunk.msg msg/Health.msg msg/VlmHealth.msg)
+  msg/CompressedImage.msg msg/ActionChunk.msg msg/Health.msg msg/VlmHealth.msg msg/SimTick.msg)
 ament_package()

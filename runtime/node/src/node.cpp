@@ -3,6 +3,7 @@
 #include <dds/dds.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <thread>
@@ -39,6 +40,11 @@ struct Node::Impl {
   dds::Writer<msgs::CompressedImage> image_wr;
   dds::WaitSet ingest_ws;
   core::Clock clock = core::system_clock();
+  // control.mode lockstep (simulation): ticks come from sim_tick samples, and so does the time.
+  bool lockstep = false;
+  dds::Reader<msgs::SimTick> sim_tick_rd;
+  msgs::SimTick sim_tick{};
+  std::atomic<std::int64_t> sim_now_ns{0};
   std::unique_ptr<kernels::ThreadPool> pool;
   std::unique_ptr<pipeline::Pipeline> pipe;
   std::unique_ptr<sensors::DepthHistory> depth;
@@ -73,6 +79,8 @@ struct Node::Impl {
   void vlm_image_main();
   void control_loop(const std::atomic<bool>* stop);
   void take_inputs(pipeline::TickInputs* in);
+  bool lockstep_inputs(pipeline::TickInputs* in);
+  bool lockstep_inputs_in() const;
   void record(const pipeline::TickReport& r);
   void publish_health(const pipeline::TickReport& r);
   void signal_publisher() {
@@ -100,6 +108,7 @@ Status Node::Impl::open_dds() {
   POINTACT_RETURN_IF_ERROR(health_wr.create(pp));
   POINTACT_RETURN_IF_ERROR(image_wr.create(pp));
   POINTACT_RETURN_IF_ERROR(ingest_ws.create(pp));
+  if (lockstep) POINTACT_RETURN_IF_ERROR(sim_tick_rd.create(pp));
   return pi05 ? ingest_ws.attach(prefix_rd) : ingest_ws.attach(features_rd);
 }
 
@@ -130,6 +139,13 @@ Status Node::create(const NodeConfig& cfg, std::unique_ptr<Node>* out, std::stri
   POINTACT_RETURN_IF_ERROR(models::open_device_model(cfg.model_path, &model));
   const auto precision = cfg.precision == "fp32" ? models::Precision::kFp32 : models::Precision::kInt8;
   m.pool = std::make_unique<kernels::ThreadPool>(cfg.threads);
+  if (cfg.control_mode == "lockstep") {
+    m.lockstep = true;
+    m.clock.ctx = &m;
+    m.clock.now_fn = [](void* ctx) { return static_cast<Impl*>(ctx)->sim_now_ns.load(std::memory_order_acquire); };
+    m.clock.monotonic_fn = [](void*) { return core::monotonic_ns(); };  // stage timing stays real
+    say("control: LOCKSTEP (simulation): one tick per rt/pointact/sim_tick sample, at its simulated time");
+  }
   m.pi05 = model.info.architecture == models::kArchitecturePi05;
   if (m.pi05) {
     std::unique_ptr<models::Pi05Head> head;
@@ -319,6 +335,47 @@ void Node::Impl::take_inputs(pipeline::TickInputs* in) {
   in->depth = source ? depth.get() : nullptr;
 }
 
+bool Node::Impl::lockstep_inputs_in() const {
+  const msgs::SimTick& t = sim_tick;
+  if (t.state_stamp_ns > 0 && (!have_state || state.stamp_ns < t.state_stamp_ns)) return false;
+  if (t.features_stamp_ns > 0) {
+    const std::int64_t have =
+        pi05 ? (have_prefix ? prefix.front().stamp_ns : 0) : (have_features ? features.front().stamp_ns : 0);
+    if (have < t.features_stamp_ns) return false;
+  }
+  return t.depth_stamp_ns <= 0 || !depth || depth->newest_stamp_ns() >= t.depth_stamp_ns;
+}
+
+// Lockstep: waits (briefly) for the next sim_tick sample, takes its time, then waits for the inputs it
+// names, 1 s at most: a lost best-effort sample makes the tick judge what there is (stale: a hold).
+bool Node::Impl::lockstep_inputs(pipeline::TickInputs* in) {
+  if (!sim_tick_rd.take(&sim_tick)) {
+    std::this_thread::sleep_for(std::chrono::microseconds(200));
+    return false;
+  }
+  if (!core::plausible_stamp(sim_tick.stamp_ns)) {
+    log_line("pointactd: sim_tick %llu refused: implausible stamp %lld", static_cast<unsigned long long>(sim_tick.seq),
+             static_cast<long long>(sim_tick.stamp_ns));
+    return false;
+  }
+  sim_now_ns.store(sim_tick.stamp_ns, std::memory_order_release);
+  const std::int64_t give_up_ns = core::monotonic_ns() + 1'000'000'000;
+  bool grounding_seen = false;
+  for (;;) {
+    take_inputs(in);
+    grounding_seen = grounding_seen || in->new_grounding != nullptr;
+    if (lockstep_inputs_in()) break;
+    if (core::monotonic_ns() > give_up_ns) {
+      log_line("pointactd: sim_tick %llu: not every input it names arrived within 1 s; ticking with what there is",
+               static_cast<unsigned long long>(sim_tick.seq));
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::microseconds(100));
+  }
+  if (grounding_seen) in->new_grounding = &grounding;  // taken by an earlier pass of the wait
+  return true;
+}
+
 void Node::Impl::record(const pipeline::TickReport& r) {
   stats.ticks.fetch_add(1, std::memory_order_relaxed);
   stats.last_reasons.store(r.reasons, std::memory_order_relaxed);
@@ -343,7 +400,7 @@ void Node::Impl::publish_health(const pipeline::TickReport& r) {
   n.tick_p99_us = static_cast<std::uint32_t>(tick_lat.percentile(99) / 1000);
   n.head_p50_us = static_cast<std::uint32_t>(head_lat.percentile(50) / 1000);
   n.head_p99_us = static_cast<std::uint32_t>(head_lat.percentile(99) / 1000);
-  to_msg(r, n, core::now_ns(), &health_out.back());
+  to_msg(r, n, clock.now(), &health_out.back());
   health_out.publish();
   signal_publisher();
 }
@@ -357,7 +414,11 @@ void Node::Impl::control_loop(const std::atomic<bool>* stop) {
   pipeline::TickReport& rep = report;
   while (!stop->load(std::memory_order_acquire)) {
     pipeline::TickInputs in;
-    take_inputs(&in);
+    if (lockstep) {
+      if (!lockstep_inputs(&in)) continue;
+    } else {
+      take_inputs(&in);
+    }
     pipe->tick(in, &rep);
     record(rep);
     if (rep.publish) {
@@ -367,7 +428,7 @@ void Node::Impl::control_loop(const std::atomic<bool>* stop) {
                  static_cast<unsigned long long>(rep.chunk.seq), static_cast<double>(rep.timing.head_ns) / 1e6,
                  static_cast<double>(rep.timing.total_ns) / 1e6, dm[0], dm[1], dm[2]);
       }
-      to_msg(rep.chunk, core::now_ns(), &chunk_out.back());
+      to_msg(rep.chunk, clock.now(), &chunk_out.back());
       chunk_out.publish();
       stats.chunks.fetch_add(1, std::memory_order_relaxed);
       if (rep.motion) stats.motion_chunks.fetch_add(1, std::memory_order_relaxed);
@@ -379,10 +440,10 @@ void Node::Impl::control_loop(const std::atomic<bool>* stop) {
       next_health = mono + health_period;
       publish_health(rep);
     }
-    pacer.wait_next(rep.motion, stop);
+    if (!lockstep) pacer.wait_next(rep.motion, stop);
   }
   // Shutting down: leave a hold as the arm's newest command.
-  to_msg(pipe->shutdown_hold(), core::now_ns(), &chunk_out.back());
+  to_msg(pipe->shutdown_hold(), clock.now(), &chunk_out.back());
   chunk_out.publish();
   stats.chunks.fetch_add(1, std::memory_order_relaxed);
 }

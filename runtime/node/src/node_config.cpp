@@ -29,6 +29,7 @@ Status parse_node_config(const std::string& text, const std::string& file, const
       if (m.has("precision")) c->precision = m.choice("precision", {"int8", "fp32"});
       if (m.has("threads")) c->threads = m.integer("threads", 1, 64);
       if (m.has("max_vl_tokens")) c->max_vl_tokens = m.integer("max_vl_tokens", 1, 256);
+      if (m.has("allow_no_spatial_mlp")) c->pipeline.allow_no_spatial_mlp = m.boolean("allow_no_spatial_mlp");
       if (m.has("max_prefix_tokens")) c->max_prefix_tokens = m.integer("max_prefix_tokens", 1, 1024);
       if (m.has("noise_seed"))
         c->pipeline.noise_seed = static_cast<std::uint64_t>(m.integer("noise_seed", 0, 2147483647));
@@ -44,12 +45,18 @@ Status parse_node_config(const std::string& text, const std::string& file, const
     }
     if (root.has("control")) {
       MapReader m = root.map("control");
-      if (m.has("mode")) c->control_mode = m.choice("mode", {"fixed_rate", "back_to_back"});
+      if (m.has("mode")) c->control_mode = m.choice("mode", {"fixed_rate", "back_to_back", "lockstep"});
+      // Lockstep hands the clock and the tick to whoever publishes sim_tick: a simulator, never a robot.
+      if (c->control_mode == "lockstep" && c->dds.security.enabled()) {
+        m.fail("mode", "lockstep (simulation: ticks and time from rt/pointact/sim_tick) cannot run with dds.security");
+      }
       if (m.has("rate_hz")) c->rate_hz = m.in_range("rate_hz", 0.1, 200);
       if (m.has("on_blocked")) c->pipeline.hold_on_blocked = m.choice("on_blocked", {"no_chunk", "hold"}) == "hold";
       if (m.has("dt_s")) c->pipeline.dt_s = static_cast<float>(m.in_range("dt_s", 0.001, 10));
       if (m.has("action_dim")) c->pipeline.action_dim = m.integer("action_dim", 7, 32);
       if (m.has("log_ticks")) c->log_ticks = m.boolean("log_ticks");
+      // In lockstep every tick answers (the simulator waits for it): blocked ticks publish a hold.
+      if (c->control_mode == "lockstep") c->pipeline.hold_on_blocked = true;
       m.finish();
     }
     if (root.has("limits")) {

@@ -46,10 +46,10 @@ Status Pipeline::init(const PipelineConfig& config, const geometry::Calibration&
     return Status::error(StatusCode::kInvalidArgument,
                          "pipeline: grounding_max_age must be > 0, grounding_before_episode and chunk_validity >= 0");
   }
-  if (spatial_hidden == 0) {
+  if (spatial_hidden == 0 && !config.allow_no_spatial_mlp) {
     return Status::error(StatusCode::kInvalidArgument,
                          "the model has no spatial MLP: pointactd runs the grounded-point method and needs one "
-                         "(convert with --spatial-mlp)");
+                         "(convert with --spatial-mlp; model.allow_no_spatial_mlp: true runs it as a baseline)");
   }
   std::unique_ptr<Pipeline> p(new Pipeline());
   p->config_ = config;

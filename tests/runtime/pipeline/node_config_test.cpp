@@ -52,6 +52,25 @@ TEST(NodeConfig, SafetySectionSetsTheEnvelope) {
   EXPECT_EQ(c.pipeline.grounding_max_age_ns, 5'000'000'000);
 }
 
+// Lockstep hands ticks and time to the sim_tick publisher: every tick answers (blocked: a hold), and a
+// secured (robot) participant refuses it; a baseline model without the spatial MLP is opt-in.
+TEST(NodeConfig, LockstepAnswersEveryTickAndIsRefusedWithSecurity) {
+  const std::string base = "model:\n  path: m.safetensors\ncalibration: c.yaml\n";
+  NodeConfig c;
+  ASSERT_EQ(parse(base + "control:\n  mode: lockstep\n", &c), "");
+  EXPECT_EQ(c.control_mode, "lockstep");
+  EXPECT_TRUE(c.pipeline.hold_on_blocked);
+  EXPECT_FALSE(c.pipeline.allow_no_spatial_mlp);
+  NodeConfig s;
+  const std::string err =
+      parse(base + "dds:\n  security:\n    dir: /sec\n    role: pointactd\ncontrol:\n  mode: lockstep\n", &s);
+  EXPECT_NE(err.find("control.mode"), std::string::npos) << err;
+  EXPECT_NE(err.find("cannot run with dds.security"), std::string::npos) << err;
+  NodeConfig b;
+  ASSERT_EQ(parse("model:\n  path: m.safetensors\n  allow_no_spatial_mlp: true\ncalibration: c.yaml\n", &b), "");
+  EXPECT_TRUE(b.pipeline.allow_no_spatial_mlp);
+}
+
 TEST(NodeConfig, ErrorsNameFileLineAndField) {
   const std::string base = "model:\n  path: m.safetensors\ncalibration: c.yaml\n";
   const struct {

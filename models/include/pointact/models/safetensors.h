@@ -12,9 +12,9 @@
 
 namespace pointact::models {
 
-enum class DType : std::uint8_t { kF32, kBF16, kF16, kI8 };
+enum class DType : std::uint8_t { kF32, kBF16, kF16, kI8, kI32 };
 
-const char* dtype_name(DType dtype);  ///< "F32", "BF16", "F16", "I8" (the safetensors spellings)
+const char* dtype_name(DType dtype);  ///< "F32", "BF16", "F16", "I8", "I32" (the safetensors spellings)
 std::size_t dtype_bytes(DType dtype);
 
 struct TensorView {

@@ -19,6 +19,7 @@ enum class TopicKind {
   kHealth,       ///< best-effort, keep-last 1
   kCamera,       ///< best-effort, keep-last 1 (realsense-ros sensor data QoS)
   kSetpoint,     ///< best-effort, keep-last 1 (a stream at the arm's rate: the newest wins)
+  kSimTick,      ///< reliable, keep-last 1 (simulation: one tick per sample, none lost)
 };
 
 /// Deadline and automatic-liveliness lease for a command stream (action_chunk), 0 = not set. A writer

@@ -31,6 +31,7 @@ POINTACT_TOPIC(CompressedImage, pointact_msgs_msg_dds__CompressedImage__desc, ms
 POINTACT_TOPIC(ActionChunk, pointact_msgs_msg_dds__ActionChunk__desc, msgs::kActionChunkTopic, TopicKind::kActionChunk);
 POINTACT_TOPIC(Health, pointact_msgs_msg_dds__Health__desc, msgs::kHealthTopic, TopicKind::kHealth);
 POINTACT_TOPIC(VlmHealth, pointact_msgs_msg_dds__VlmHealth__desc, msgs::kVlmHealthTopic, TopicKind::kHealth);
+POINTACT_TOPIC(SimTick, pointact_msgs_msg_dds__SimTick__desc, msgs::kSimTickTopic, TopicKind::kSimTick);
 // Camera types have no single topic (depth and colour are both Images): callers name it.
 POINTACT_TOPIC(RosImage, sensor_msgs_msg_dds__Image__desc, nullptr, TopicKind::kCamera);
 POINTACT_TOPIC(RosCameraInfo, sensor_msgs_msg_dds__CameraInfo__desc, msgs::kCameraInfoTopic, TopicKind::kCamera);

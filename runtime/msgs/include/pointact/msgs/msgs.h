@@ -21,6 +21,7 @@ using CompressedImage = pointact_msgs_msg_dds__CompressedImage_;
 using ActionChunk = pointact_msgs_msg_dds__ActionChunk_;
 using Health = pointact_msgs_msg_dds__Health_;
 using VlmHealth = pointact_msgs_msg_dds__VlmHealth_;
+using SimTick = pointact_msgs_msg_dds__SimTick_;
 using RosImage = sensor_msgs_msg_dds__Image_;
 using RosCameraInfo = sensor_msgs_msg_dds__CameraInfo_;
 using RosPoseStamped = geometry_msgs_msg_dds__PoseStamped_;
@@ -33,6 +34,8 @@ inline constexpr const char* kPrefixKvTopic = "rt/pointact/prefix_kv";
 inline constexpr const char* kRobotStateTopic = "rt/pointact/robot_state";
 inline constexpr const char* kVlmImageTopic = "rt/pointact/vlm_image";
 inline constexpr const char* kActionChunkTopic = "rt/pointact/action_chunk";
+/// Simulation only (pointactd control.mode: lockstep): one tick per sample, at its simulated time.
+inline constexpr const char* kSimTickTopic = "rt/pointact/sim_tick";
 inline constexpr const char* kHealthTopic = "rt/pointact/health";
 inline constexpr const char* kVlmHealthTopic = "rt/pointact/vlm_health";
 /// pointact-arm's outputs (ROS 2 names /pointact/arm/target_pose and /pointact/arm/gripper_width).

@@ -25,7 +25,7 @@ struct NodeConfig {
   /// liveliness lease (the arm learns within it that pointactd is gone). Readers request at least these.
   std::int64_t chunk_deadline_ns = 250'000'000;
   std::int64_t liveliness_lease_ns = 250'000'000;
-  std::string control_mode = "fixed_rate";  ///< fixed_rate | back_to_back
+  std::string control_mode = "fixed_rate";  ///< fixed_rate | back_to_back | lockstep (simulation)
   double rate_hz = 10.0;
   pipeline::PipelineConfig pipeline;
   int depth_history_frames = 30;

@@ -46,6 +46,9 @@ struct PipelineConfig {
   bool keep_grounding_on_reject = false;  ///< false: a rejected grounding clears the held targets
   bool hold_on_blocked = false;           ///< on_blocked: hold — publish a hold chunk on every blocked tick
   std::uint64_t noise_seed = 1;           ///< the flow's start noise: deterministic per seed and chunk
+  /// A model without the spatial MLP is refused unless this is set: such a head ignores d (a baseline to
+  /// compare against, as the rig's evaluation runs one), while grounding and sub-goals still gate motion.
+  bool allow_no_spatial_mlp = false;
 };
 
 /// The newest inputs the node hands to one tick. Pointers may be null (never received).

@@ -1,0 +1,105 @@
+#include "pointact/rig/episode_setup.h"
+
+#include <random>
+
+namespace pointact::rig {
+
+std::string Task::instruction() const {
+  return "put the " + object + (placement == "tray" ? " in the " : " on the ") + placement;
+}
+
+const char* to_string(Condition c) {
+  switch (c) {
+    case Condition::kInDistribution:
+      return "in_distribution";
+    case Condition::kPositionPerturbation:
+      return "position";
+    case Condition::kTaskPerturbation:
+      return "task";
+  }
+  return "?";
+}
+
+bool parse_condition(const std::string& s, Condition* out) {
+  for (Condition c : {Condition::kInDistribution, Condition::kPositionPerturbation, Condition::kTaskPerturbation}) {
+    if (s == to_string(c)) {
+      *out = c;
+      return true;
+    }
+  }
+  return false;
+}
+
+const std::vector<Task>& training_tasks() {
+  static const std::vector<Task> kTasks = {{"red cube", "plate"}, {"green box", "tray"}, {"blue cylinder", "plate"}};
+  return kTasks;
+}
+
+const std::vector<Task>& held_out_tasks() {
+  static const std::vector<Task> kTasks = {{"red cube", "tray"}, {"green box", "plate"}, {"blue cylinder", "tray"}};
+  return kTasks;
+}
+
+namespace {
+
+// Objects stand apart (their grasps must not collide) and off the placement regions.
+bool layout_ok(const Scene& nominal, const std::vector<Eigen::Vector2d>& offsets) {
+  std::vector<Eigen::Vector2d> centres;
+  std::size_t k = 0;
+  for (const Body& b : nominal.bodies) {
+    if (b.graspable) centres.push_back(b.T_base_body.translation().head<2>() + offsets[k++]);
+  }
+  for (std::size_t i = 0; i < centres.size(); ++i) {
+    for (std::size_t j = i + 1; j < centres.size(); ++j) {
+      if ((centres[i] - centres[j]).norm() < 0.12) return false;
+    }
+    for (const Body& r : nominal.bodies) {
+      if (!r.region) continue;
+      const double reach = 0.5 * r.size_m.head<2>().norm() + 0.05;
+      if ((centres[i] - r.T_base_body.translation().head<2>()).norm() < reach) return false;
+    }
+  }
+  return true;
+}
+
+}  // namespace
+
+EpisodeSetup sample_episode(Condition condition, std::uint64_t seed) {
+  // One stream per condition and seed: the same seed under two conditions gives unrelated episodes.
+  std::mt19937_64 rng(seed * 0x9E3779B97F4A7C15ull + static_cast<std::uint64_t>(condition) * 0xD1B54A32D192ED03ull + 1);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  EpisodeSetup s;
+  s.condition = condition;
+  s.seed = seed;
+  const std::vector<Task>& tasks = condition == Condition::kTaskPerturbation ? held_out_tasks() : training_tasks();
+  s.task = tasks[static_cast<std::size_t>(rng() % tasks.size())];
+  const Scene nominal = make_tabletop_scene();
+  for (int attempt = 0;; ++attempt) {
+    Eigen::Vector2d shift = Eigen::Vector2d::Zero();
+    double jitter = kTrainingRegionM;
+    if (condition == Condition::kPositionPerturbation) {
+      shift = Eigen::Vector2d(-0.16 + 0.02 * u(rng), 0.06 * u(rng));
+      jitter = 0.02;
+    }
+    s.object_offsets_m.clear();
+    for (const Body& b : nominal.bodies) {
+      if (b.graspable) s.object_offsets_m.push_back(shift + jitter * Eigen::Vector2d(u(rng), u(rng)));
+    }
+    if (layout_ok(nominal, s.object_offsets_m) || attempt == 1000) break;
+  }
+  s.start_p_m = Eigen::Vector3d(0.45 + 0.05 * u(rng), 0.08 * u(rng), 0.30 + 0.04 * u(rng));
+  return s;
+}
+
+Scene make_episode_scene(const EpisodeSetup& setup) {
+  Scene scene = make_tabletop_scene();
+  std::size_t k = 0;
+  for (Body& b : scene.bodies) {
+    if (!b.graspable || k >= setup.object_offsets_m.size()) continue;
+    const Eigen::Vector2d& o = setup.object_offsets_m[k++];
+    b.T_base_body.translation() += Eigen::Vector3d(o.x(), o.y(), 0);
+  }
+  return scene;
+}
+
+}  // namespace pointact::rig
