@@ -71,9 +71,10 @@ cmake --build --preset release --target pointactd pointact-arm pointact-rig poin
   pointact_deb_changelog $([[ $host == asan ]] && echo node_zero_alloc_test)
 if [[ $host == asan ]]; then
   # What the sanitizer build cannot run: the flash tests (static firmware), the allocation counter
-  # (it interposes malloc, which ASan owns) and the soak's memory bound (ASan's quarantine).
+  # (it interposes malloc, which ASan owns) and the soak's memory bound (ASan's quarantine); and the
+  # trained demo policy's closed-loop regression (ten lockstep episodes: seconds here, minutes under ASan).
   ctest --preset release \
-    -R '^(runtime_small_model|rig_soak_2min|NodeZeroAlloc\..*|flash_.*|pointactd_needed_allowlist|pointactd_install_tree)$'
+    -R '^(runtime_small_model|rig_soak_2min|NodeZeroAlloc\..*|flash_.*|pointactd_needed_allowlist|pointactd_install_tree|demo_policy_committed_spatial_succeeds_16_of_20)$'
 fi
 
 step "lint: clang-format and clang-tidy on every source (ran in the background since the $host build)"

@@ -14,7 +14,7 @@ pointact_library(rig
     src/blend_replay.cpp
     src/episode_setup.cpp
     src/expert.cpp
-  DEPS pointact::geometry pointact::msgs pointact::arm pointact::vlm_formats pointact::kernels Eigen3::Eigen
+  DEPS pointact::geometry pointact::msgs pointact::arm pointact::vlm_formats pointact::kernels pointact::pipeline Eigen3::Eigen
   PRIVATE_DEPS ${POINTACT_EGL_LIB} ${POINTACT_GLES_LIB} ${_rig_opencv})
 
 # The stand-in VLM server (OpenAI-compatible, loopback): the demo and the bridge's tests talk to it.

@@ -26,6 +26,7 @@ DEFAULT_DIMS = dict(hidden=64, heads=4, head_dim=16, ffn=256, vl=48, layers=4, o
                     state_hidden=64, decoder_hidden=64, embodiments=1, timestep_in=64, max_pos=32,
                     spatial_hidden=64, horizon=16, steps=4)
 EMBODIMENT = "new_embodiment"
+D_INIT_SCALE = 10.0
 
 
 def sinusoid_timestep(tb, t_in):
@@ -108,6 +109,11 @@ class Gr00tPolicy(nn.Module):
             self.spatial_mlp = nn.Module()
             self.spatial_mlp.fc1 = nn.Linear(3, d["spatial_hidden"])
             self.spatial_mlp.fc2 = nn.Linear(d["spatial_hidden"], hd)
+            # d arrives in metres (|d| ~ 0.01–0.4): a first layer initialised for O(1) inputs would see
+            # pre-activations ~10× too small and learn d slowly. Its init is scaled by D_INIT_SCALE (an
+            # init only: the runtime's MLP(d) is unchanged).
+            with torch.no_grad():
+                self.spatial_mlp.fc1.weight.mul_(D_INIT_SCALE)
             # The paper's zero-initialised second layer: training starts from the baseline's function.
             nn.init.zeros_(self.spatial_mlp.fc2.weight)
             nn.init.zeros_(self.spatial_mlp.fc2.bias)

@@ -22,9 +22,9 @@ scripts/deps.sh --host
 cmake --preset release >/dev/null
 cmake --build --preset release --target pointactd pointact-rig pointact-convert pointact-vlm
 rel=build/release
-echo "== 1/3 collecting 200 expert demonstrations (training region, training tasks)"
+echo "== 1/3 collecting 300 expert demonstrations (training region, training tasks)"
 rm -rf "$out/data"
-$rel/bench/rig/pointact-rig collect --out "$out/data" --episodes 200 --seed 1
+$rel/bench/rig/pointact-rig collect --out "$out/data" --episodes 300 --seed 1
 echo "== 2/3 training baseline and +spatial, $steps steps each, side by side"
 models/train/train_both.sh "$out/data" "$out/ckpt" --steps "$steps"
 echo "== 3/3 closed-loop evaluation through pointactd, $episodes episodes per condition"

@@ -77,6 +77,8 @@ def main():
     ap.add_argument("--lr", type=float, default=3e-4)
     ap.add_argument("--weight-decay", type=float, default=1e-5)
     ap.add_argument("--warmup", type=float, default=0.05, help="fraction of the steps")
+    ap.add_argument("--spatial-lr-scale", type=float, default=10.0,
+                    help="learning rate of the spatial MLP relative to --lr")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--log-every", type=int, default=200)
@@ -104,7 +106,12 @@ def main():
           "%d steps of batch %d, lr %g, seed %d, %d thread(s)" % (
               args.variant, n, meta["total_episodes"], vl.shape[0], vl.shape[1], horizon, params, args.steps,
               args.batch, args.lr, args.seed, args.threads))
-    opt = torch.optim.AdamW(model.parameters(), lr=args.lr, weight_decay=args.weight_decay)
+    spatial = [p for n, p in model.named_parameters() if n.startswith("spatial_mlp.")]
+    rest = [p for n, p in model.named_parameters() if not n.startswith("spatial_mlp.")]
+    groups = [{"params": rest}]
+    if spatial:
+        groups.append({"params": spatial, "lr": args.lr * args.spatial_lr_scale})
+    opt = torch.optim.AdamW(groups, lr=args.lr, weight_decay=args.weight_decay)
     warm = max(1, int(args.warmup * args.steps))
 
     def lr_at(step):

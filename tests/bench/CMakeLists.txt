@@ -163,11 +163,28 @@ if(POINTACT_BUILD_RIG AND NOT CMAKE_CROSSCOMPILING)
   set_tests_properties(demo_policy_closed_loop_smoke PROPERTIES FIXTURES_REQUIRED demo_policy_model
                        LABELS "rig;train;integration" TIMEOUT 300
                        PASS_REGULAR_EXPRESSION "smoke, in_distribution: 1 / 1 episodes")
-  add_test(NAME demo_policy_committed_spatial_succeeds_8_of_10
+  # The regression runs in the optimised build (scripts/test.sh's release step): ten lockstep episodes
+  # take ~20 s there and minutes under ASan, and lockstep makes the outcome the same on either.
+endif()
+if(POINTACT_BUILD_RIG AND NOT CMAKE_CROSSCOMPILING AND NOT POINTACT_SANITIZE)
+  set(_dp ${CMAKE_CURRENT_BINARY_DIR}/demo_policy)
+  add_test(NAME demo_policy_committed_spatial_succeeds_16_of_20
            COMMAND $<TARGET_FILE:pointact-rig> eval --pointactd $<TARGET_FILE:pointactd>
-                   --pointact-vlm $<TARGET_FILE:pointact-vlm> --pointact-convert ${_conv}
-                   --variant spatial=${PROJECT_SOURCE_DIR}/models/train/checkpoints/spatial --episodes 10
+                   --pointact-vlm $<TARGET_FILE:pointact-vlm> --pointact-convert $<TARGET_FILE:pointact-convert>
+                   --variant spatial=${PROJECT_SOURCE_DIR}/models/train/checkpoints/spatial --episodes 20
                    --conditions in_distribution --check-min-success 0.8 --out ${_dp}/regression --domain 112)
-  set_tests_properties(demo_policy_committed_spatial_succeeds_8_of_10 PROPERTIES LABELS "rig;train;integration"
+  set_tests_properties(demo_policy_committed_spatial_succeeds_16_of_20 PROPERTIES LABELS "rig;train;integration"
                        TIMEOUT 900)
+endif()
+
+# The trainer is deterministic for a seed (one thread): the same data, seed and steps give the same bytes.
+if(POINTACT_BUILD_RIG AND NOT CMAKE_CROSSCOMPILING)
+  set(_dp ${CMAKE_CURRENT_BINARY_DIR}/demo_policy)
+  set(_train /usr/bin/python3 ${PROJECT_SOURCE_DIR}/models/train/train.py --data ${_dp}/data --variant spatial
+             --steps 20 --log-every 10 --seed 3)
+  add_test(NAME demo_policy_training_is_deterministic_for_a_seed
+           COMMAND sh -c "$* --out \"$0/det_a\" >/dev/null && $* --out \"$0/det_b\" >/dev/null && cmp \"$0/det_a/model.safetensors\" \"$0/det_b/model.safetensors\""
+                   ${_dp} ${_train})
+  set_tests_properties(demo_policy_training_is_deterministic_for_a_seed PROPERTIES FIXTURES_REQUIRED demo_policy_data
+                       LABELS "train" TIMEOUT 300)
 endif()

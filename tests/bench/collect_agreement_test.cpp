@@ -14,6 +14,7 @@
 #include "pointact/models/device_model.h"
 #include "pointact/models/safetensors.h"
 #include "pointact/pipeline/pipeline.h"
+#include "pointact/rig/episode_setup.h"
 #include "pointact/rig/scene.h"
 #include "pointact/sensors/png_io.h"
 
@@ -23,15 +24,6 @@ namespace {
 std::string env(const char* name) {
   const char* v = std::getenv(name);
   return v != nullptr ? v : "";
-}
-
-// The rig's pointactd sub-goal rule (bench/rig/tool/pointactd_process.cpp writes the same numbers).
-pipeline::SubgoalConfig rig_subgoal() {
-  pipeline::SubgoalConfig c;
-  c.closed_width_m = 0.07;
-  c.empty_width_m = 0.004;
-  c.rise_m = 0.01;
-  return c;
 }
 
 template <class T>
@@ -85,7 +77,7 @@ TEST(CollectAgreement, PipelineRecomputesTheRecordedDisplacementAtEveryStep) {
     clock.now_fn = [](void* p) { return static_cast<Fake*>(p)->now; };
     clock.monotonic_fn = [](void* p) { return static_cast<Fake*>(p)->mono += 1000; };
     pipeline::PipelineConfig cfg;
-    cfg.subgoal = rig_subgoal();
+    cfg.subgoal = rig::rig_subgoal_config();
     cfg.envelope.max_step_translation_m = 1.0;  // d is what is checked, not the (smoke-trained) chunk
     cfg.envelope.max_speed_mps = 10.0;
     for (int k = 0; k < 3; ++k) cfg.envelope.workspace_min_m[k] = -10, cfg.envelope.workspace_max_m[k] = 10;

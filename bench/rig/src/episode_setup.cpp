@@ -91,6 +91,14 @@ EpisodeSetup sample_episode(Condition condition, std::uint64_t seed) {
   return s;
 }
 
+pipeline::SubgoalConfig rig_subgoal_config() {
+  pipeline::SubgoalConfig c;
+  c.closed_width_m = 0.07;
+  c.empty_width_m = 0.004;
+  c.rise_m = 0.01;
+  return c;
+}
+
 Scene make_episode_scene(const EpisodeSetup& setup) {
   Scene scene = make_tabletop_scene();
   std::size_t k = 0;

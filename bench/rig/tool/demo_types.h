@@ -6,7 +6,6 @@
 #include <string>
 #include <vector>
 
-#include "pointact/pipeline/subgoal.h"
 #include "pointact/rig/arm_sim.h"
 #include "pointact/rig/blend_replay.h"
 #include "pointact/rig/oracle.h"
@@ -45,9 +44,6 @@ struct ArmFigures {
 
 /// The executor settings of the rig's arm (the envelope matches the rig's pointactd config).
 arm::ExecutorConfig rig_executor_config();
-/// The sub-goal rule of the rig's pointactd config (the rig's gripper stops at the object's width, so
-/// "closed" is wider than the default); the collector switches sub-goals by it too.
-pipeline::SubgoalConfig rig_subgoal_config();
 
 struct EpisodeResult {
   EpisodeSpec spec;

@@ -16,6 +16,7 @@
 #include "demo_types.h"
 #include "pointact/core/clock.h"
 #include "pointact/geometry/calibration_file.h"
+#include "pointact/rig/episode_setup.h"
 #include "pointact/rig/scene.h"
 #include "pointact/safety/envelope.h"
 
@@ -100,14 +101,6 @@ std::string dds_section(int domain, const std::string& security_dir, const char*
 arm::ExecutorConfig rig_executor_config() {
   arm::ExecutorConfig c;
   c.envelope = rig_envelope();
-  return c;
-}
-
-pipeline::SubgoalConfig rig_subgoal_config() {
-  pipeline::SubgoalConfig c;
-  c.closed_width_m = 0.07;
-  c.empty_width_m = 0.004;
-  c.rise_m = 0.01;
   return c;
 }
 

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "pointact/pipeline/subgoal.h"
 #include "pointact/rig/scene.h"
 
 namespace pointact::rig {
@@ -47,6 +48,10 @@ inline constexpr double kTrainingRegionM = 0.06;
 /// (x), ±8 cm (y), ±4 cm (z) of (0.45, 0, 0.30). The task is drawn from the training tasks
 /// (in-distribution, position) or the held-out ones (task). Deterministic for (condition, seed).
 EpisodeSetup sample_episode(Condition condition, std::uint64_t seed);
+
+/// The sub-goal rule the rig's pointactd runs with, and the collector switches sub-goals by (the rig's
+/// gripper stops at the object's width, so "closed" is wider than pointactd's default).
+pipeline::SubgoalConfig rig_subgoal_config();
 
 /// make_tabletop_scene with the setup's object offsets applied.
 Scene make_episode_scene(const EpisodeSetup& setup);
