@@ -357,7 +357,13 @@ TEST(Expert, MovesWithinItsLimitsAndEndsAtRest) {
     t += dt;
     const Eigen::Vector3d v1 = (ex.p_cmd_m() - p) / dt;
     max_v = std::max(max_v, v1.norm());
-    max_a = std::max(max_a, (v1 - v).norm() / dt);
+    // Past the acceleration limit only on the last millimetre onto a waypoint (the arrival's snap).
+    const double a = (v1 - v).norm() / dt;
+    if (a > c.max_accel_mps2 * 1.01) {
+      EXPECT_LE((ex.p_cmd_m() - p).norm(), 1e-3 + 1e-12) << "at t = " << t;
+    } else {
+      max_a = std::max(max_a, a);
+    }
     min_z = std::min(min_z, ex.p_cmd_m().z());
     closed = closed || ex.width_cmd_m() == 0;
     v = v1;
@@ -366,7 +372,7 @@ TEST(Expert, MovesWithinItsLimitsAndEndsAtRest) {
   EXPECT_TRUE(ex.done());
   EXPECT_TRUE(closed);
   EXPECT_LE(max_v, c.max_speed_mps + 1e-6);
-  EXPECT_LE(max_a, c.max_accel_mps2 * 1.5) << "the snap onto a waypoint is the only extra";
+  EXPECT_LE(max_a, c.max_accel_mps2 * 1.01);
   EXPECT_NEAR(min_z, 0.05 - c.grasp_below_m, 1e-9);
   EXPECT_EQ(ex.width_cmd_m(), c.open_width_m);
   EXPECT_NEAR(p.z(), 0.012 + c.carry_above_m, 1e-9);

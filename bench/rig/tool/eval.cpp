@@ -128,27 +128,36 @@ bool Eval::run_episode(RigSession* s, dds::Writer<msgs::SimTick>* ticks, const E
 
   sim_ns_ += 10'000'000'000LL;  // episodes 10 s apart in simulated time: nothing of the last one is fresh
   const std::int64_t t0 = sim_ns_;
+  s->begin_episode(spec, obj, place);
+  // The scene is in pointactd's camera input before the task is: pointactd's VLM image thread (5 Hz,
+  // real time) sends only the newest frame, so no image of the last episode reaches the bridge after
+  // the instruction (a grounding of it would be refused, and nothing would ask again while the
+  // simulated time stands still).
+  RgbdFrame frame;
+  if (!s->renderer->render(scene, &frame, error)) return false;
+  s->cam.publish(frame, scene.color, t0);
+  s->remember_frame({t0, frame.mask, frame.rgb, scene});
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
   msgs::Instruction ins{};
   ins.stamp_ns = t0;
   ins.episode_id = id;
   ins.text_length = msgs::set_text(ins.text, sizeof ins.text, instruction.c_str());
   (void)s->peer.instruction.write(ins);
-  s->begin_episode(spec, obj, place);
   struct EndOfEpisode {
     RigSession* s;
     ~EndOfEpisode() { s->end_episode(); }
   } end_of_episode{s};
 
-  RgbdFrame frame;
   BackboneConfig bb;
   bb.width = opt_.session.vl_width;
-  Eigen::Vector3d rendered_obj(1e9, 0, 0);
+  Eigen::Vector3d rendered_obj = scene.bodies[static_cast<std::size_t>(obj)].T_base_body.translation();
   msgs::ActionChunk chunk;
   const auto wall0 = std::chrono::steady_clock::now();
   const auto waited_too_long = [&](double limit_s) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count() > limit_s;
   };
   int since_handed = 1 << 20;
+  std::int64_t grounding_stamp = 0;
   for (int k = 0;; ++k, ++since_handed) {
     const std::int64_t t = t0 + k * kTickNs;
     sim_ns_ = t;
@@ -169,7 +178,12 @@ bool Eval::run_episode(RigSession* s, dds::Writer<msgs::SimTick>* ticks, const E
     if (k == 0) {
       while (!out->grounded) {
         while (s->grounding_rd.take(s->grounding.get())) {
-          if (s->grounding->episode_id == id && s->grounding->num_points == 2) out->grounded = true;
+          // Only a grounding of this episode's images: one of the last episode's frame (pointactd's VLM
+          // image thread can still hold it) is refused by pointactd and asked again.
+          if (s->grounding->episode_id == id && s->grounding->num_points == 2 && s->grounding->source_stamp_ns >= t0) {
+            out->grounded = true;
+            grounding_stamp = s->grounding->source_stamp_ns;
+          }
         }
         if (out->grounded) break;
         if (waited_too_long(20)) {
@@ -186,6 +200,9 @@ bool Eval::run_episode(RigSession* s, dds::Writer<msgs::SimTick>* ticks, const E
     tick.state_stamp_ns = t;
     tick.features_stamp_ns = t;
     tick.depth_stamp_ns = t;
+    // The grounding the rig saw must be pointactd's too before the tick: the first motion never depends
+    // on which process DDS delivered it to first (the runs repeat exactly).
+    tick.grounding_source_stamp_ns = grounding_stamp;
     (void)ticks->write(tick);
     // pointactd answers every lockstep tick with a chunk stamped with the tick's time.
     const auto asked = std::chrono::steady_clock::now();

@@ -343,6 +343,7 @@ bool Node::Impl::lockstep_inputs_in() const {
         pi05 ? (have_prefix ? prefix.front().stamp_ns : 0) : (have_features ? features.front().stamp_ns : 0);
     if (have < t.features_stamp_ns) return false;
   }
+  if (t.grounding_source_stamp_ns > 0 && grounding.source_stamp_ns < t.grounding_source_stamp_ns) return false;
   return t.depth_stamp_ns <= 0 || !depth || depth->newest_stamp_ns() >= t.depth_stamp_ns;
 }
 

@@ -5,3 +5,4 @@ uint64 seq
 int64 state_stamp_ns
 int64 features_stamp_ns
 int64 depth_stamp_ns
+int64 grounding_source_stamp_ns
