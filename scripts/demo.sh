@@ -8,7 +8,7 @@
 # chunks (a malformed VLM reply first, a position perturbation, a task perturbation, and one where
 # pointactd is killed mid-stream and the arm-side executor must hold the arm).
 # Prints a per-episode report and writes build/demo/{policy/table.md,report.json,contact_sheet.png,pointactd.log}.
-#   scripts/demo.sh [--short]       (--short: one lockstep episode, two real-time episodes)
+#   scripts/demo.sh [--short]       (--short: one lockstep episode per condition, two real-time episodes)
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 scripts/deps.sh --host

@@ -72,7 +72,7 @@ cmake --build --preset release --target pointactd pointact-arm pointact-rig poin
 if [[ $host == asan ]]; then
   # What the sanitizer build cannot run: the flash tests (static firmware), the allocation counter
   # (it interposes malloc, which ASan owns) and the soak's memory bound (ASan's quarantine); and the
-  # trained demo policy's closed-loop regression (ten lockstep episodes: seconds here, minutes under ASan).
+  # trained demo policy's closed-loop regression (20 lockstep episodes: seconds here, minutes under ASan).
   ctest --preset release \
     -R '^(runtime_small_model|rig_soak_2min|NodeZeroAlloc\..*|flash_.*|pointactd_needed_allowlist|pointactd_install_tree|demo_policy_committed_spatial_succeeds_16_of_20)$'
 fi

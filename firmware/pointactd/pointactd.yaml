@@ -30,7 +30,7 @@ control:
   mode: fixed_rate             # fixed_rate: tick every 1/rate_hz | back_to_back: tick as soon as the last chunk is out (2 ms apart at least, so DDS threads run under SCHED_FIFO)
                                # | lockstep: SIMULATION ONLY: one tick per rt/pointact/sim_tick sample, at its simulated
                                # time (the inputs it names, grounding included, are waited for, 1 s at most); every tick publishes (blocked:
-                               # a hold); refused with dds.security
+                               # a hold); only with dds.profile loopback and no dds.security
   rate_hz: 10                  # tick rate (fixed_rate), and the retry rate while blocked (back_to_back)
   on_blocked: no_chunk         # no_chunk: publish nothing when an input is missing/stale/bad (one hold when motion
                                # stops; the arm's watchdog then holds) | hold: a KIND_HOLD heartbeat every tick

@@ -41,11 +41,15 @@ def write_safetensors(path, items, dtype):
             return "I8", a.tobytes()
         if a.dtype == np.int32:
             return "I32", a.astype("<i4").tobytes()
+        if not np.issubdtype(a.dtype, np.floating):
+            raise ValueError("safetensors_io: %s has dtype %s (write float, int8 or int32)" % (name_of[id(a)], a.dtype))
         if dtype == "bf16":
             return "BF16", to_bf16_bytes(a)
         return "F32", a.astype("<f4").tobytes()
 
-    encoded = [(name, a.shape) + encode(np.asarray(a)) for name, a in items]
+    arrays = [(name, np.asarray(a)) for name, a in items]
+    name_of = {id(a): name for name, a in arrays}
+    encoded = [(name, a.shape) + encode(a) for name, a in arrays]
     width = {"F32": 4, "I32": 4, "BF16": 2, "I8": 1}
     encoded.sort(key=lambda e: -width[e[2]])  # stable: same-width tensors keep their order
     header, blobs, offset = {}, [], 0

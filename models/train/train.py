@@ -3,7 +3,7 @@
 demonstrations (`pointact-rig collect`), and writes a checkpoint folder pointact-convert reads.
 
   /usr/bin/python3 models/train/train.py --data DIR --out CKPT --variant baseline|spatial
-      [--steps 8000] [--batch 64] [--lr 3e-4] [--seed 0] [--threads 1] [--log-every 200]
+      [--steps 10000] [--batch 64] [--lr 3e-4] [--seed 0] [--threads 1] [--log-every 200]
 
 Variants (same data, seed and step count): baseline (no spatial MLP) and spatial (the paper's
 2-layer ReLU MLP on d = p_active − p_gripper, zero-initialised second layer, added to the timestep
@@ -72,7 +72,7 @@ def main():
     ap.add_argument("--data", required=True, help="folder written by `pointact-rig collect`")
     ap.add_argument("--out", required=True, help="checkpoint folder to write")
     ap.add_argument("--variant", choices=["baseline", "spatial"], required=True)
-    ap.add_argument("--steps", type=int, default=8000)
+    ap.add_argument("--steps", type=int, default=10000)
     ap.add_argument("--batch", type=int, default=64)
     ap.add_argument("--lr", type=float, default=3e-4)
     ap.add_argument("--weight-decay", type=float, default=1e-5)

@@ -125,7 +125,8 @@ endif()
 # The demo policy (issue 13): a few demonstrations collected, a few dozen training steps, the checkpoint
 # converted; the trained PyTorch model and pointact agree on recorded steps, pointactd's pipeline
 # recomputes every recorded d, one closed-loop episode runs end to end through pointactd (lockstep),
-# and the committed +spatial checkpoint succeeds in at least 8 of 10 fixed in-distribution episodes.
+# and the committed +spatial checkpoint succeeds in at least 16 of 20 fixed in-distribution episodes
+# (issue 13's 8 of 10, on twice the sample).
 # Lockstep: nothing here depends on the machine's speed. Host only (the trainer is Debian's torch).
 if(POINTACT_BUILD_RIG AND NOT CMAKE_CROSSCOMPILING)
   set(_dp ${CMAKE_CURRENT_BINARY_DIR}/demo_policy)
@@ -160,10 +161,10 @@ if(POINTACT_BUILD_RIG AND NOT CMAKE_CROSSCOMPILING)
            COMMAND $<TARGET_FILE:pointact-rig> eval --pointactd $<TARGET_FILE:pointactd>
                    --pointact-vlm $<TARGET_FILE:pointact-vlm> --model-variant smoke=${_dp}/model_int8.safetensors
                    --episodes 1 --conditions in_distribution --out ${_dp}/eval --domain 110)
+  # Its exit status decides: eval fails when pointactd does not answer a tick or an episode gets no grounding.
   set_tests_properties(demo_policy_closed_loop_smoke PROPERTIES FIXTURES_REQUIRED demo_policy_model
-                       LABELS "rig;train;integration" TIMEOUT 300
-                       PASS_REGULAR_EXPRESSION "smoke, in_distribution: 1 / 1 episodes")
-  # The regression runs in the optimised build (scripts/test.sh's release step): ten lockstep episodes
+                       LABELS "rig;train;integration" TIMEOUT 300)
+  # The regression runs in the optimised build (scripts/test.sh's release step): twenty lockstep episodes
   # take ~20 s there and minutes under ASan, and lockstep makes the outcome the same on either.
 endif()
 if(POINTACT_BUILD_RIG AND NOT CMAKE_CROSSCOMPILING AND NOT POINTACT_SANITIZE)

@@ -350,7 +350,8 @@ TEST(Expert, MovesWithinItsLimitsAndEndsAtRest) {
   ScriptedExpert ex(c, {0.55, 0.12, 0.05}, {0.7, 0.25, 0.012}, {0.45, 0.0, 0.3}, {1.35, 0.12, 0.55});
   Eigen::Vector3d p = ex.p_cmd_m(), v = Eigen::Vector3d::Zero();
   const double dt = 0.01;
-  double max_v = 0, max_a = 0, t = 0, min_z = 1;
+  double max_v = 0, t = 0, min_z = 1;
+  int snaps = 0;
   bool closed = false;
   while (!ex.done() && t < 30) {
     ex.step(dt);
@@ -361,8 +362,7 @@ TEST(Expert, MovesWithinItsLimitsAndEndsAtRest) {
     const double a = (v1 - v).norm() / dt;
     if (a > c.max_accel_mps2 * 1.01) {
       EXPECT_LE((ex.p_cmd_m() - p).norm(), 1e-3 + 1e-12) << "at t = " << t;
-    } else {
-      max_a = std::max(max_a, a);
+      ++snaps;
     }
     min_z = std::min(min_z, ex.p_cmd_m().z());
     closed = closed || ex.width_cmd_m() == 0;
@@ -372,7 +372,7 @@ TEST(Expert, MovesWithinItsLimitsAndEndsAtRest) {
   EXPECT_TRUE(ex.done());
   EXPECT_TRUE(closed);
   EXPECT_LE(max_v, c.max_speed_mps + 1e-6);
-  EXPECT_LE(max_a, c.max_accel_mps2 * 1.01);
+  EXPECT_LE(snaps, 6) << "at most one snap per straight segment";
   EXPECT_NEAR(min_z, 0.05 - c.grasp_below_m, 1e-9);
   EXPECT_EQ(ex.width_cmd_m(), c.open_width_m);
   EXPECT_NEAR(p.z(), 0.012 + c.carry_above_m, 1e-9);

@@ -88,9 +88,10 @@ int compute_vl_tokens(const BackboneConfig& c, const std::uint8_t* rgb, int widt
   const std::vector<std::string> words = words_of(instruction, c.max_text_tokens);
   for (std::size_t i = 0; i < words.size(); ++i) {
     std::mt19937_64 wr(fnv1a(words[i], c.seed));
+    std::normal_distribution<float> gw(0.0f, 1.0f);  // its own: a cached draw of another stream never leaks in
     const int t = image_tokens + static_cast<int>(i);
     float* out = tokens + static_cast<std::size_t>(t) * c.width;
-    for (int j = 0; j < c.width; ++j) out[j] = g(wr);
+    for (int j = 0; j < c.width; ++j) out[j] = gw(wr);
     image_mask[t] = 0;
     attention_mask[t] = 1;
   }

@@ -1,5 +1,6 @@
 #include "pointact/rig/episode_setup.h"
 
+#include <cstdio>
 #include <random>
 
 namespace pointact::rig {
@@ -78,16 +79,27 @@ EpisodeSetup sample_episode(Condition condition, std::uint64_t seed) {
     Eigen::Vector2d shift = Eigen::Vector2d::Zero();
     double jitter = kTrainingRegionM;
     if (condition == Condition::kPositionPerturbation) {
-      shift = Eigen::Vector2d(-0.16 + 0.02 * u(rng), 0.06 * u(rng));
+      // Draws in a fixed order (an argument list's is unspecified; this is the one GCC used when the
+      // committed demonstrations were collected).
+      const double sy = u(rng), sx = u(rng);
+      shift = Eigen::Vector2d(-0.16 + 0.02 * sx, 0.06 * sy);
       jitter = 0.02;
     }
     s.object_offsets_m.clear();
     for (const Body& b : nominal.bodies) {
-      if (b.graspable) s.object_offsets_m.push_back(shift + jitter * Eigen::Vector2d(u(rng), u(rng)));
+      if (!b.graspable) continue;
+      const double oy = u(rng), ox = u(rng);
+      s.object_offsets_m.push_back(shift + jitter * Eigen::Vector2d(ox, oy));
     }
-    if (layout_ok(nominal, s.object_offsets_m) || attempt == 1000) break;
+    if (layout_ok(nominal, s.object_offsets_m)) break;
+    if (attempt == 1000) {
+      std::fprintf(stderr, "sample_episode: no layout with objects apart after 1000 draws (seed %llu)\n",
+                   static_cast<unsigned long long>(seed));
+      break;
+    }
   }
-  s.start_p_m = Eigen::Vector3d(0.45 + 0.05 * u(rng), 0.08 * u(rng), 0.30 + 0.04 * u(rng));
+  const double pz = u(rng), py = u(rng), px = u(rng);
+  s.start_p_m = Eigen::Vector3d(0.45 + 0.05 * px, 0.08 * py, 0.30 + 0.04 * pz);
   return s;
 }
 

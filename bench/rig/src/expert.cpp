@@ -15,8 +15,9 @@ ScriptedExpert::ScriptedExpert(const ExpertConfig& c, const Eigen::Vector3d& tar
 }
 
 const char* ScriptedExpert::phase_name() const {
-  static const char* const kNames[] = {"approach", "descend", "close",   "lift", "carry",
-                                       "lower",    "open",    "retreat", "hold", "done"};
+  static const char* const kNames[] = {"approach", "descend", "settle",  "close", "lift", "carry",
+                                       "lower",    "open",    "retreat", "hold",  "done"};
+  static_assert(sizeof kNames / sizeof kNames[0] == kDone + 1, "a name per phase");
   return kNames[phase_];
 }
 

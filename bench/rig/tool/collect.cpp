@@ -35,7 +35,8 @@ namespace {
 constexpr double kPhysicsDt = 0.01;  // 100 Hz simulation
 constexpr int kPhysicsPerTick = 10;  // 10 Hz control, as the rig's pointactd
 constexpr int kStateDim = 8, kActionDim = 7;
-constexpr double kSuccessRadiusMm = 50;  // the success radius R of the closed-loop evaluation too
+constexpr int kImageW = 640, kImageH = 480;  // the rig camera (D435 colour)
+constexpr double kSuccessRadiusMm = 50;      // the success radius R of the closed-loop evaluation too
 
 struct Options {
   std::string out;
@@ -65,6 +66,7 @@ struct EpisodeOutcome {
   std::string why;  ///< why it was not kept
   int steps = 0;
   double duration_s = 0, object_to_placement_mm = -1;
+  std::vector<std::uint16_t> grounding_depth_mm;  ///< the frame the grounding was lifted through (--save-depth)
 };
 
 /// The outcome the closed loop will judge too: released, resting on the placement region's top, within
@@ -108,15 +110,7 @@ EpisodeOutcome run_episode(const Options& o, int index, Renderer* renderer, Data
       return out;
     }
   }
-  if (o.save_depth) {
-    char name[64];
-    std::snprintf(name, sizeof name, "/depth_%05d.png", index);
-    const Status st = sensors::write_png_z16(o.out + name, w, h, frame.depth_mm.data());
-    if (!st.is_ok()) {
-      *fatal = st.message();
-      return out;
-    }
-  }
+  if (o.save_depth) out.grounding_depth_mm = frame.depth_mm;  // written once kept, by the kept index
   const Eigen::Vector3d target_m(p_target[0], p_target[1], p_target[2]), place_m(p_place[0], p_place[1], p_place[2]);
   ScriptedExpert expert(ExpertConfig{}, target_m, place_m, setup.start_p_m, scene.T_base_cam.translation());
   ArmSim arm(ArmConfig{}, setup.start_p_m);
@@ -292,7 +286,7 @@ int collect_main(const std::vector<std::string>& args) {
     return 1;
   }
   std::string err;
-  std::unique_ptr<Renderer> renderer = Renderer::create(640, 480, &err);
+  std::unique_ptr<Renderer> renderer = Renderer::create(kImageW, kImageH, &err);
   if (!renderer) {
     std::fprintf(stderr, "%s: renderer: %s\n", tool, err.c_str());
     return 1;
@@ -338,6 +332,15 @@ int collect_main(const std::vector<std::string>& args) {
     }
     // Renumber this episode's steps to the kept episodes' index (LeRobot's episode_index).
     for (std::size_t s = steps_before; s < static_cast<std::size_t>(ds.steps); ++s) ds.episode_index[s] = kept;
+    if (o.save_depth) {
+      char name[64];
+      std::snprintf(name, sizeof name, "/depth_%05d.png", kept);  // the dataset's episode_index
+      const Status st = sensors::write_png_z16(o.out + name, kImageW, kImageH, r.grounding_depth_mm.data());
+      if (!st.is_ok()) {
+        std::fprintf(stderr, "%s: %s\n", tool, st.message());
+        return 1;
+      }
+    }
     kept_episodes.push_back({static_cast<long long>(setup.seed), static_cast<long long>(steps_before), instr,
                              task_index[instr], r.steps, r.duration_s, r.object_to_placement_mm});
     ++kept;

@@ -130,9 +130,10 @@ bool Eval::run_episode(RigSession* s, dds::Writer<msgs::SimTick>* ticks, const E
   const std::int64_t t0 = sim_ns_;
   s->begin_episode(spec, obj, place);
   // The scene is in pointactd's camera input before the task is: pointactd's VLM image thread (5 Hz,
-  // real time) sends only the newest frame, so no image of the last episode reaches the bridge after
-  // the instruction (a grounding of it would be refused, and nothing would ask again while the
-  // simulated time stands still).
+  // real time) sends only the newest frame, so an image of the last episode rarely reaches the bridge
+  // after the instruction. Correctness does not rest on this wait: only groundings of this episode's
+  // images count (source stamp >= t0) and pointactd waits for the one the rig saw; the wait saves the
+  // 20 s timeout of a grounding pointactd would refuse.
   RgbdFrame frame;
   if (!s->renderer->render(scene, &frame, error)) return false;
   s->cam.publish(frame, scene.color, t0);
@@ -157,7 +158,7 @@ bool Eval::run_episode(RigSession* s, dds::Writer<msgs::SimTick>* ticks, const E
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count() > limit_s;
   };
   int since_handed = 1 << 20;
-  std::int64_t grounding_stamp = 0;
+  std::int64_t grounding_stamp_ns = 0;
   for (int k = 0;; ++k, ++since_handed) {
     const std::int64_t t = t0 + k * kTickNs;
     sim_ns_ = t;
@@ -182,7 +183,7 @@ bool Eval::run_episode(RigSession* s, dds::Writer<msgs::SimTick>* ticks, const E
           // image thread can still hold it) is refused by pointactd and asked again.
           if (s->grounding->episode_id == id && s->grounding->num_points == 2 && s->grounding->source_stamp_ns >= t0) {
             out->grounded = true;
-            grounding_stamp = s->grounding->source_stamp_ns;
+            grounding_stamp_ns = s->grounding->source_stamp_ns;
           }
         }
         if (out->grounded) break;
@@ -202,7 +203,7 @@ bool Eval::run_episode(RigSession* s, dds::Writer<msgs::SimTick>* ticks, const E
     tick.depth_stamp_ns = t;
     // The grounding the rig saw must be pointactd's too before the tick: the first motion never depends
     // on which process DDS delivered it to first (the runs repeat exactly).
-    tick.grounding_source_stamp_ns = grounding_stamp;
+    tick.grounding_source_stamp_ns = grounding_stamp_ns;
     (void)ticks->write(tick);
     // pointactd answers every lockstep tick with a chunk stamped with the tick's time.
     const auto asked = std::chrono::steady_clock::now();
@@ -220,6 +221,11 @@ bool Eval::run_episode(RigSession* s, dds::Writer<msgs::SimTick>* ticks, const E
           }
         } else {
           ++out->hold_chunks;
+          // A hold stops the arm at once, as pointact-arm does; the next motion chunk is taken as it comes.
+          if (chunk.episode_id == id) {
+            (void)ex.on_chunk(chunk, arm::TimePoint{t, t});
+            since_handed = 1 << 20;
+          }
         }
       }
       if (answered) break;
@@ -293,6 +299,11 @@ bool Eval::run_variant(const Variant& v, int index, std::vector<Cell>* cells) {
   }
   for (int i = 0; i < 200 && ticks.matched_readers() == 0; ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  if (ticks.matched_readers() == 0) {
+    std::fprintf(stderr, "pointact-rig eval: pointactd's sim_tick reader did not match within 4 s (lockstep off?)\n");
+    s->stop();
+    return false;
+  }
   if (opt_.trace) {
     trace_ = std::fopen((so.out + "/trace.csv").c_str(), "w");
     if (trace_ != nullptr) {
@@ -495,6 +506,16 @@ int Eval::run() {
     return 1;
   }
   std::printf("\n%s\nwrote %s/table.md, table.json, chart.png, contact_sheet.png\n", md.c_str(), out.c_str());
+  // An episode without a grounding is the rig's failure (the oracle always answers), not the policy's.
+  int ungrounded = 0;
+  for (const Cell& c : cells) {
+    for (const Outcome& o : c.outcomes) ungrounded += o.grounded ? 0 : 1;
+  }
+  if (ungrounded > 0) {
+    std::fprintf(stderr, "pointact-rig eval: %d episode(s) got no grounding: the VLM path failed, the table is void\n",
+                 ungrounded);
+    return 1;
+  }
   if (opt_.min_success >= 0) {
     for (const Cell& c : cells) {
       if (c.condition != Condition::kInDistribution) continue;

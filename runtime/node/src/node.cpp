@@ -79,7 +79,7 @@ struct Node::Impl {
   void vlm_image_main();
   void control_loop(const std::atomic<bool>* stop);
   void take_inputs(pipeline::TickInputs* in);
-  bool lockstep_inputs(pipeline::TickInputs* in);
+  bool lockstep_inputs(const std::atomic<bool>* stop, pipeline::TickInputs* in);
   bool lockstep_inputs_in() const;
   void record(const pipeline::TickReport& r);
   void publish_health(const pipeline::TickReport& r);
@@ -140,6 +140,11 @@ Status Node::create(const NodeConfig& cfg, std::unique_ptr<Node>* out, std::stri
   const auto precision = cfg.precision == "fp32" ? models::Precision::kFp32 : models::Precision::kInt8;
   m.pool = std::make_unique<kernels::ThreadPool>(cfg.threads);
   if (cfg.control_mode == "lockstep") {
+    // Whoever publishes sim_tick owns the clock and the ticks: never on a robot's network.
+    if (cfg.dds.security.enabled() || cfg.dds.profile != "loopback") {
+      return Status::error(StatusCode::kInvalidArgument,
+                           "control.mode lockstep (simulation) runs only on dds.profile loopback without dds.security");
+    }
     m.lockstep = true;
     m.clock.ctx = &m;
     m.clock.now_fn = [](void* ctx) { return static_cast<Impl*>(ctx)->sim_now_ns.load(std::memory_order_acquire); };
@@ -186,6 +191,9 @@ Status Node::create(const NodeConfig& cfg, std::unique_ptr<Node>* out, std::stri
                   d.hidden, d.horizon, d.vl_width, d.max_vl_tokens, d.spatial_hidden,
                   static_cast<double>(head->weight_bytes()) / 1e6, static_cast<double>(head->activation_bytes()) / 1e6);
     say(buf);
+    if (d.spatial_hidden == 0 && cfg.pipeline.allow_no_spatial_mlp) {
+      say("model: WITHOUT a spatial MLP (model.allow_no_spatial_mlp): the head ignores d, a baseline for comparison");
+    }
     POINTACT_RETURN_IF_ERROR(pipeline::Pipeline::create(cfg.pipeline, m.calib, std::move(head),
                                                         model.info.normalization, m.pool.get(), m.clock, &m.pipe));
     for (int i = 0; i < 3; ++i) pipeline::reserve_vl_frame(cfg.max_vl_tokens, d.vl_width, &m.features.slot(i));
@@ -349,14 +357,15 @@ bool Node::Impl::lockstep_inputs_in() const {
 
 // Lockstep: waits (briefly) for the next sim_tick sample, takes its time, then waits for the inputs it
 // names, 1 s at most: a lost best-effort sample makes the tick judge what there is (stale: a hold).
-bool Node::Impl::lockstep_inputs(pipeline::TickInputs* in) {
+bool Node::Impl::lockstep_inputs(const std::atomic<bool>* stop, pipeline::TickInputs* in) {
   if (!sim_tick_rd.take(&sim_tick)) {
     std::this_thread::sleep_for(std::chrono::microseconds(200));
     return false;
   }
-  if (!core::plausible_stamp(sim_tick.stamp_ns)) {
-    log_line("pointactd: sim_tick %llu refused: implausible stamp %lld", static_cast<unsigned long long>(sim_tick.seq),
-             static_cast<long long>(sim_tick.stamp_ns));
+  // Simulated time never runs backwards: ages and the sub-goal's history depend on it.
+  if (!core::plausible_stamp(sim_tick.stamp_ns) || sim_tick.stamp_ns < sim_now_ns.load(std::memory_order_acquire)) {
+    log_line("pointactd: sim_tick %llu refused: stamp %lld is implausible or before the last one",
+             static_cast<unsigned long long>(sim_tick.seq), static_cast<long long>(sim_tick.stamp_ns));
     return false;
   }
   sim_now_ns.store(sim_tick.stamp_ns, std::memory_order_release);
@@ -365,7 +374,7 @@ bool Node::Impl::lockstep_inputs(pipeline::TickInputs* in) {
   for (;;) {
     take_inputs(in);
     grounding_seen = grounding_seen || in->new_grounding != nullptr;
-    if (lockstep_inputs_in()) break;
+    if (lockstep_inputs_in() || stop->load(std::memory_order_acquire)) break;
     if (core::monotonic_ns() > give_up_ns) {
       log_line("pointactd: sim_tick %llu: not every input it names arrived within 1 s; ticking with what there is",
                static_cast<unsigned long long>(sim_tick.seq));
@@ -416,7 +425,7 @@ void Node::Impl::control_loop(const std::atomic<bool>* stop) {
   while (!stop->load(std::memory_order_acquire)) {
     pipeline::TickInputs in;
     if (lockstep) {
-      if (!lockstep_inputs(&in)) continue;
+      if (!lockstep_inputs(stop, &in)) continue;
     } else {
       take_inputs(&in);
     }

@@ -47,8 +47,10 @@ Status parse_node_config(const std::string& text, const std::string& file, const
       MapReader m = root.map("control");
       if (m.has("mode")) c->control_mode = m.choice("mode", {"fixed_rate", "back_to_back", "lockstep"});
       // Lockstep hands the clock and the tick to whoever publishes sim_tick: a simulator, never a robot.
-      if (c->control_mode == "lockstep" && c->dds.security.enabled()) {
-        m.fail("mode", "lockstep (simulation: ticks and time from rt/pointact/sim_tick) cannot run with dds.security");
+      if (c->control_mode == "lockstep" && (c->dds.security.enabled() || c->dds.profile != "loopback")) {
+        m.fail("mode",
+               "lockstep (simulation: ticks and time from rt/pointact/sim_tick) runs only on dds.profile loopback "
+               "without dds.security");
       }
       if (m.has("rate_hz")) c->rate_hz = m.in_range("rate_hz", 0.1, 200);
       if (m.has("on_blocked")) c->pipeline.hold_on_blocked = m.choice("on_blocked", {"no_chunk", "hold"}) == "hold";

@@ -65,7 +65,10 @@ TEST(NodeConfig, LockstepAnswersEveryTickAndIsRefusedWithSecurity) {
   const std::string err =
       parse(base + "dds:\n  security:\n    dir: /sec\n    role: pointactd\ncontrol:\n  mode: lockstep\n", &s);
   EXPECT_NE(err.find("control.mode"), std::string::npos) << err;
-  EXPECT_NE(err.find("cannot run with dds.security"), std::string::npos) << err;
+  EXPECT_NE(err.find("runs only on dds.profile loopback without dds.security"), std::string::npos) << err;
+  NodeConfig r;
+  const std::string on_robot = parse(base + "dds:\n  profile: robot\ncontrol:\n  mode: lockstep\n", &r);
+  EXPECT_NE(on_robot.find("control.mode"), std::string::npos) << on_robot;
   NodeConfig b;
   ASSERT_EQ(parse("model:\n  path: m.safetensors\n  allow_no_spatial_mlp: true\ncalibration: c.yaml\n", &b), "");
   EXPECT_TRUE(b.pipeline.allow_no_spatial_mlp);
