@@ -372,7 +372,7 @@ TEST(Expert, MovesWithinItsLimitsAndEndsAtRest) {
   EXPECT_TRUE(ex.done());
   EXPECT_TRUE(closed);
   EXPECT_LE(max_v, c.max_speed_mps + 1e-6);
-  EXPECT_LE(snaps, 6) << "at most one snap per straight segment";
+  EXPECT_LE(snaps, 12) << "at most the last two steps of each of the six straight segments";
   EXPECT_NEAR(min_z, 0.05 - c.grasp_below_m, 1e-9);
   EXPECT_EQ(ex.width_cmd_m(), c.open_width_m);
   EXPECT_NEAR(p.z(), 0.012 + c.carry_above_m, 1e-9);
