@@ -469,8 +469,9 @@ int Demo::run() {
     for (const std::string& f : fails) std::printf("CHECK FAILED: %s\n", f.c_str());
     if (!fails.empty()) return 1;
     std::printf(
-        "checks passed: chunks flowed with increasing seq, the grasp episode switched sub-goal, the malformed "
-        "VLM reply gave no motion, the executor followed the chunks and held the arm after pointactd's SIGKILL\n");
+        "checks passed: chunks flowed with increasing seq,%s the malformed VLM reply gave no motion, the "
+        "executor followed the chunks and held the arm after pointactd's SIGKILL\n",
+        opt_.servo ? " the grasp episode switched sub-goal," : "");
   }
   return 0;
 }
