@@ -1,5 +1,6 @@
 #include "pointact/rig/episode_setup.h"
 
+#include <cmath>
 #include <cstdio>
 #include <random>
 
@@ -109,6 +110,17 @@ pipeline::SubgoalConfig rig_subgoal_config() {
   c.empty_width_m = 0.004;
   c.rise_m = 0.01;
   return c;
+}
+
+PlacementCheck check_placement(const Scene& scene, int object_idx, int place_idx, int carried) {
+  const Body& o = scene.bodies[static_cast<std::size_t>(object_idx)];
+  const Body& r = scene.bodies[static_cast<std::size_t>(place_idx)];
+  const Eigen::Vector3d c = o.T_base_body.translation(), top = top_center(r);
+  PlacementCheck p;
+  p.resting = carried != object_idx && std::fabs(c.z() - o.size_m.z() / 2 - top.z()) < 2e-3;
+  p.error_m = std::hypot(c.x() - top.x(), c.y() - top.y());
+  p.placed = p.resting && p.error_m <= kSuccessRadiusM;
+  return p;
 }
 
 Scene make_episode_scene(const EpisodeSetup& setup) {

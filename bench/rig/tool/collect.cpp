@@ -36,7 +36,6 @@ constexpr double kPhysicsDt = 0.01;  // 100 Hz simulation
 constexpr int kPhysicsPerTick = 10;  // 10 Hz control, as the rig's pointactd
 constexpr int kStateDim = 8, kActionDim = 7;
 constexpr int kImageW = 640, kImageH = 480;  // the rig camera (D435 colour)
-constexpr double kSuccessRadiusMm = 50;      // the success radius R of the closed-loop evaluation too
 
 struct Options {
   std::string out;
@@ -68,16 +67,6 @@ struct EpisodeOutcome {
   double duration_s = 0, object_to_placement_mm = -1;
   std::vector<std::uint16_t> grounding_depth_mm;  ///< the frame the grounding was lifted through (--save-depth)
 };
-
-/// The outcome the closed loop will judge too: released, resting on the placement region's top, within
-/// kSuccessRadiusMm (xy) of its centre.
-double placement_error_mm(const Scene& scene, int object_idx, int place_idx, bool* resting) {
-  const Body& o = scene.bodies[static_cast<std::size_t>(object_idx)];
-  const Body& r = scene.bodies[static_cast<std::size_t>(place_idx)];
-  const Eigen::Vector3d c = o.T_base_body.translation(), top = top_center(r);
-  *resting = std::fabs(c.z() - o.size_m.z() / 2 - top.z()) < 2e-3;
-  return 1e3 * std::hypot(c.x() - top.x(), c.y() - top.y());
-}
 
 EpisodeOutcome run_episode(const Options& o, int index, Renderer* renderer, Dataset* ds, std::string* fatal) {
   EpisodeOutcome out;
@@ -121,7 +110,6 @@ EpisodeOutcome run_episode(const Options& o, int index, Renderer* renderer, Data
   // Per tick: the pose and the expert's gripper command (the labels are built from them afterwards).
   std::vector<Eigen::Vector3d> tick_p;
   std::vector<double> tick_width_cmd;
-  const std::size_t first_step = ds->state.size() / kStateDim;
   const std::size_t L = static_cast<std::size_t>(ds->tokens), W = static_cast<std::size_t>(ds->width);
   std::vector<float> tokens(L * W);
   std::vector<std::uint8_t> im(L), am(L);
@@ -202,18 +190,17 @@ EpisodeOutcome run_episode(const Options& o, int index, Renderer* renderer, Data
   }
   for (int k = 0; k < 2; ++k)
     ds->grounding_uv.insert(ds->grounding_uv.end(), {static_cast<float>(uv[k][0]), static_cast<float>(uv[k][1])});
-  bool resting = false;
-  out.object_to_placement_mm = placement_error_mm(scene, obj, place, &resting);
+  const PlacementCheck pc = check_placement(scene, obj, place, arm.carried());
+  out.object_to_placement_mm = 1e3 * pc.error_m;
   out.steps = n;
   out.duration_s = t;
   ds->steps += n;
-  (void)first_step;
   if (!expert.done()) {
     out.why = "the expert did not finish in time";
-  } else if (arm.carried() >= 0 || !resting || out.object_to_placement_mm > kSuccessRadiusMm) {
+  } else if (!pc.placed) {
     char why[160];
     std::snprintf(why, sizeof why, "the expert missed the placement (%s, %.0f mm from its centre)",
-                  arm.carried() >= 0 ? "still held" : (resting ? "resting on it" : "not resting on it"),
+                  arm.carried() >= 0 ? "still held" : (pc.resting ? "resting on it" : "not resting on it"),
                   out.object_to_placement_mm);
     out.why = why;
   } else {

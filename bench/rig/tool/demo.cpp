@@ -17,6 +17,7 @@
 #include "pointact/msgs/msgs.h"
 #include "pointact/rig/backbone_sim.h"
 #include "pointact/rig/blend_replay.h"
+#include "pointact/rig/episode_setup.h"
 #include "rig_session.h"
 #include "rig_tool.h"
 
@@ -31,16 +32,6 @@ struct Options {
   /// policy's chunks: for models without a skill (the tests' random-weight fixtures).
   bool servo = false;
 };
-
-// The evaluation's success rule (pointact-rig eval): released, resting on the placement's top, its centre
-// within 5 cm (xy) of the placement's centre.
-bool object_placed(const Scene& scene, int obj, int place, int carried) {
-  const Body& o = scene.bodies[static_cast<std::size_t>(obj)];
-  const Body& r = scene.bodies[static_cast<std::size_t>(place)];
-  const Eigen::Vector3d c = o.T_base_body.translation(), top = top_center(r);
-  return carried != obj && std::fabs(c.z() - o.size_m.z() / 2 - top.z()) < 2e-3 &&
-         std::hypot(c.x() - top.x(), c.y() - top.y()) <= 0.05;
-}
 
 class Demo {
  public:
@@ -117,7 +108,7 @@ bool Demo::run_episode(const EpisodeSpec& spec, std::uint64_t id, EpisodeResult*
     if (t > spec.max_s || (spec.mode == ArmMode::kServoToTarget && arm.servo_done())) break;
     if (follow && spec.kill_pointactd_at_s < 0 && placed_at_s < 0) {
       std::lock_guard<std::mutex> lock(shared.mu);
-      if (object_placed(scene, target_idx, place_idx, arm.carried())) placed_at_s = t;
+      if (check_placement(scene, target_idx, place_idx, arm.carried()).placed) placed_at_s = t;
     }
     if (placed_at_s >= 0 && t > placed_at_s + 0.5) break;  // placed: the policy's episode is over
     if (r->arm.killed_mono_ns > 0 && t > r->arm.killed_at_s + 1.0) break;
@@ -289,7 +280,7 @@ bool Demo::run_episode(const EpisodeSpec& spec, std::uint64_t id, EpisodeResult*
   r->final_object_m = scene.bodies[static_cast<std::size_t>(target_idx)].T_base_body.translation();
   const Eigen::Vector3d pc = top_center(scene.bodies[static_cast<std::size_t>(place_idx)]);
   r->object_to_placement_mm = 1e3 * std::hypot(r->final_object_m.x() - pc.x(), r->final_object_m.y() - pc.y());
-  r->placed = object_placed(scene, target_idx, place_idx, arm.carried());
+  r->placed = check_placement(scene, target_idx, place_idx, arm.carried()).placed;
   for (const TrajectorySample& s : arm.trajectory()) r->tcp_path.push_back(s.p_base_m);
 
   return true;

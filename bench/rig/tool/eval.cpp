@@ -34,7 +34,6 @@ namespace {
 
 constexpr std::int64_t kTickNs = 100'000'000;   // 10 Hz, the rig's pointactd rate
 constexpr std::int64_t kArmStepNs = 2'000'000;  // the executor at 500 Hz
-constexpr double kSuccessRadiusM = 0.05;        // R: the object's centre within 5 cm (xy) of the placement's
 constexpr double kMaxEpisodeS = 25;             // T
 
 struct Variant {
@@ -259,23 +258,19 @@ bool Eval::run_episode(RigSession* s, dds::Writer<msgs::SimTick>* ticks, const E
                    p.x(), p.y(), p.z(), arm.width(), arm.carried() == obj ? 1 : 0, static_cast<int>(chunk.subgoal),
                    static_cast<int>(chunk.kind), arm::exec_state_name(ex.state()));
     }
-    // Success: released, resting on the placement's top, within R of its centre.
-    const Body& o = scene.bodies[static_cast<std::size_t>(obj)];
-    const Body& r = scene.bodies[static_cast<std::size_t>(place)];
-    const Eigen::Vector3d c = o.T_base_body.translation(), top = top_center(r);
-    const bool resting = arm.carried() != obj && std::fabs(c.z() - o.size_m.z() / 2 - top.z()) < 2e-3;
-    out->error_m = std::hypot(c.x() - top.x(), c.y() - top.y());
-    if (resting && out->error_m <= kSuccessRadiusM) {
+    const PlacementCheck pc = check_placement(scene, obj, place, arm.carried());
+    out->error_m = pc.error_m;
+    if (pc.placed) {
       out->success = true;
       out->time_s = ts;
       break;
     }
     if (ts >= kMaxEpisodeS) {
       out->time_s = ts;
-      out->why = arm.carried() == obj
-                     ? "still holding the object at T"
-                     : (std::fabs(c.z() - o.size_m.z() / 2) < 2e-3 && out->error_m > 0.02 ? "the object is on the table"
-                                                                                          : "not placed");
+      const Body& o = scene.bodies[static_cast<std::size_t>(obj)];
+      const bool on_table = std::fabs(o.T_base_body.translation().z() - o.size_m.z() / 2) < 2e-3;
+      out->why = arm.carried() == obj ? "still holding the object at T"
+                                      : (on_table && out->error_m > 0.02 ? "the object is on the table" : "not placed");
       break;
     }
   }

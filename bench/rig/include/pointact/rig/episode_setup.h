@@ -53,6 +53,18 @@ EpisodeSetup sample_episode(Condition condition, std::uint64_t seed);
 /// gripper stops at the object's width, so "closed" is wider than pointactd's default).
 pipeline::SubgoalConfig rig_subgoal_config();
 
+/// The success radius R: the object's centre within this (xy) of the placement's centre.
+inline constexpr double kSuccessRadiusM = 0.05;
+
+/// Where the episode's object ended up, judged by the one success rule the collector, the evaluation and
+/// the demo share: released (`carried` is not it), resting on the placement's top, within R of its centre.
+struct PlacementCheck {
+  bool placed = false;
+  bool resting = false;  ///< released and resting on the placement's top
+  double error_m = 0;    ///< object centre to placement centre, xy
+};
+PlacementCheck check_placement(const Scene& scene, int object_idx, int place_idx, int carried);
+
 /// make_tabletop_scene with the setup's object offsets applied.
 Scene make_episode_scene(const EpisodeSetup& setup);
 
