@@ -40,6 +40,7 @@ struct Gr00tHead::Impl {
   std::uint8_t* mask_text = nullptr;
   std::uint8_t* mask_image = nullptr;
   void* qws = nullptr;  // W8A8 activation quantisation + int32 scratch
+  WeightStore weights;  // every packed linear's weights
   AlignedBytes arena;
   std::size_t arena_bytes = 0;
   bool final_spatial = true;                 // the final layer's AdaLN takes z_spatial

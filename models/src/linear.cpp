@@ -1,5 +1,7 @@
 #include "linear.h"
 
+#include <sys/mman.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -10,6 +12,27 @@ AlignedBytes aligned_bytes(std::size_t n) {
   auto* p = static_cast<unsigned char*>(std::aligned_alloc(64, (n + 63) / 64 * 64 + 64));
   if (p != nullptr) std::memset(p, 0, (n + 63) / 64 * 64 + 64);
   return AlignedBytes(p);
+}
+
+unsigned char* store_bytes(WeightStore* store, std::size_t n) {
+  constexpr std::size_t kHugePage = std::size_t{2} << 20, kSlab = std::size_t{64} << 20;
+  const std::size_t bytes = (n + 63) / 64 * 64 + 64;
+  if (bytes > store->left) {
+    const std::size_t slab = bytes > kSlab ? (bytes + kHugePage - 1) / kHugePage * kHugePage : kSlab;
+    auto* p = static_cast<unsigned char*>(std::aligned_alloc(kHugePage, slab));
+    if (p == nullptr) return nullptr;
+    // A hint: refused (THP set to never, an old kernel) the slab stays on 4 KiB pages. Untouched, the
+    // slab's unused tail never becomes resident, so nothing is zeroed here but what is handed out.
+    (void)::madvise(p, slab, MADV_HUGEPAGE);
+    store->slabs.emplace_back(p);
+    store->next = p;
+    store->left = slab;
+  }
+  unsigned char* out = store->next;
+  std::memset(out, 0, bytes);
+  store->next += bytes;
+  store->left -= bytes;
+  return out;
 }
 
 void quantize_per_channel(const std::vector<float>& w, int out, int in, std::vector<std::int8_t>* q,

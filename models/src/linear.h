@@ -1,6 +1,6 @@
 // A packed linear layer of the head, y = x · Wᵀ + b with W canonical [out, in], in one of three numeric
-// forms (fp32, W8A8, int8 weight-only), its 64-byte aligned storage, the converter's quantisation scheme
-// and the one call that applies any of them.
+// forms (fp32, W8A8, int8 weight-only), the store its packed weights live in, the converter's quantisation
+// scheme and the one call that applies any of them.
 #pragma once
 
 #include <cstdint>
@@ -23,13 +23,27 @@ using AlignedBytes = std::unique_ptr<unsigned char, FreeDeleter>;
 /// n bytes (rounded up to 64, plus 64 of slack), 64-byte aligned and zeroed; null when out of memory.
 AlignedBytes aligned_bytes(std::size_t n);
 
+/// Where one head's packed weights live: 64 MiB slabs, 2 MiB aligned and advised onto transparent huge
+/// pages, handed out in load order, so a step's weights lie in about the order run() streams them. With
+/// 4 KiB pages the streamed GEMMs lost a quarter of their DRAM bandwidth to page walks and to the hardware
+/// prefetcher stopping at every page (bench/README.md, "the head after the kernel and store changes").
+/// Where the kernel gives no huge pages (THP off, memory fragmented) the store works the same, slower.
+struct WeightStore {
+  std::vector<AlignedBytes> slabs;
+  unsigned char* next = nullptr;
+  std::size_t left = 0;
+};
+
+/// n bytes (rounded up to 64, plus 64 of slack) from `store`, 64-byte aligned and zeroed; null when out of
+/// memory. Lives as long as the store.
+unsigned char* store_bytes(WeightStore* store, std::size_t n);
+
 enum class Kind { kF32, kW8A8, kInt8WeightOnly };
 struct Linear {
   Kind kind = Kind::kF32;
   kernels::PackedSWeights w;
   kernels::PackedQWeights qw;
-  kernels::PackedWWeights ww;
-  AlignedBytes storage;
+  kernels::PackedWWeights ww;  ///< the packed weights point into the head's WeightStore
   int in = 0, out = 0;
   std::size_t packed_bytes = 0;  // what one application streams from memory
 };

@@ -36,6 +36,7 @@ struct Pi05Head::Impl {
   FloatSpan x, z, hn, q, attn, tmp, g, u, vel, th, scratch, rope_cos, rope_sin, spatial_h, zspatial;
   std::uint8_t* key_mask = nullptr;  // [max_keys]: prefix validity, then the action tokens (always 1)
   void* qws = nullptr;
+  WeightStore weights;  // every packed linear's weights
   AlignedBytes arena;
   std::size_t arena_bytes = 0;
   int threads = 1;

@@ -35,6 +35,14 @@ struct Loader {
   bool device = false;
   TensorRecorder* recorder = nullptr;
   std::set<std::string> used;
+  WeightStore* store = nullptr;  ///< where packed linears go (the head's)
+
+  // Packed storage for one linear from the store; records an error (and returns null) when out of memory.
+  unsigned char* packed_storage(const std::string& prefix, std::size_t bytes) {
+    unsigned char* p = store_bytes(store, bytes);
+    if (p == nullptr) error = "out of memory packing '" + prefix + "' (" + std::to_string(bytes) + " bytes)";
+    return p;
+  }
 
   const TensorView* get(const std::string& name, const std::vector<std::int64_t>& shape, bool int8 = false) {
     if (!error.empty()) return nullptr;
@@ -99,8 +107,9 @@ struct Loader {
     l.out = out;
     l.kind = kind;
     if (kind == Kind::kF32) {
-      l.storage = aligned_bytes(kernels::packed_sweights_bytes(isa, out, in));
-      l.w = kernels::pack_sweights(isa, w_out_in.data(), bias.data(), out, in, l.storage.get());
+      unsigned char* buf = packed_storage(prefix, kernels::packed_sweights_bytes(isa, out, in));
+      if (buf == nullptr) return Linear{};
+      l.w = kernels::pack_sweights(isa, w_out_in.data(), bias.data(), out, in, buf);
       record(recorder, prefix + ".weight", DType::kF32, {out, in}, w_out_in);
       if (has_bias) record(recorder, prefix + ".bias", DType::kF32, {out}, bias);
       return l;
@@ -123,21 +132,23 @@ struct Loader {
       record(recorder, prefix + ".scale", DType::kF32, {out}, scale);
       if (has_bias) record(recorder, prefix + ".bias", DType::kF32, {out}, bias);
     }
-    return pack_int8(isa, q, scale, bias, out, in, kind);
+    return pack_int8(isa, prefix, q, scale, bias, out, in, kind);
   }
 
-  static Linear pack_int8(kernels::Isa isa, const std::vector<std::int8_t>& q, const std::vector<float>& scale,
-                          const std::vector<float>& bias, int out, int in, Kind kind) {
+  Linear pack_int8(kernels::Isa isa, const std::string& prefix, const std::vector<std::int8_t>& q,
+                   const std::vector<float>& scale, const std::vector<float>& bias, int out, int in, Kind kind) {
     Linear l;
     l.in = in;
     l.out = out;
     l.kind = kind;
-    if (kind == Kind::kW8A8) {
-      l.storage = aligned_bytes(kernels::packed_qweights_bytes(isa, out, in));
-      l.qw = kernels::pack_qweights(isa, q.data(), scale.data(), bias.data(), out, in, l.storage.get());
+    const bool w8a8 = kind == Kind::kW8A8;
+    unsigned char* buf = packed_storage(
+        prefix, w8a8 ? kernels::packed_qweights_bytes(isa, out, in) : kernels::packed_wweights_bytes(isa, out, in));
+    if (buf == nullptr) return Linear{};
+    if (w8a8) {
+      l.qw = kernels::pack_qweights(isa, q.data(), scale.data(), bias.data(), out, in, buf);
     } else {
-      l.storage = aligned_bytes(kernels::packed_wweights_bytes(isa, out, in));
-      l.ww = kernels::pack_wweights(isa, q.data(), scale.data(), bias.data(), out, in, l.storage.get());
+      l.ww = kernels::pack_wweights(isa, q.data(), scale.data(), bias.data(), out, in, buf);
     }
     return l;
   }
@@ -161,7 +172,7 @@ struct Loader {
     if (qt == nullptr || !error.empty()) return Linear{};
     const auto* qd = static_cast<const std::int8_t*>(qt->data);
     std::vector<std::int8_t> q(qd, qd + static_cast<std::size_t>(out) * in);
-    if (kind != Kind::kF32) return pack_int8(isa, q, scale, bias, out, in, kind);
+    if (kind != Kind::kF32) return pack_int8(isa, prefix, q, scale, bias, out, in, kind);
     std::vector<float> w(q.size());
     for (int o = 0; o < out; ++o) {
       for (int i = 0; i < in; ++i)

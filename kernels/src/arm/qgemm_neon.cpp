@@ -50,7 +50,7 @@ void tile(const std::int8_t* a, int lda, const std::int8_t* w, int k_steps, std:
 }
 
 void qtile_neon(const std::int8_t* a, int lda, int m, const std::int8_t* w, int k_steps, std::int32_t* acc, int ldacc,
-                bool accumulate) {
+                bool accumulate, const std::int8_t* /*pf*/, const std::int8_t* /*pf_end*/) {
   with_rows<kMr>(m, [&](auto rows) { tile<decltype(rows)::value>(a, lda, w, k_steps, acc, ldacc, accumulate); });
 }
 

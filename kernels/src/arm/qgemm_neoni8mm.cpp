@@ -52,7 +52,7 @@ void tile(const std::int8_t* a, int lda, int m, const std::int8_t* w, int k_step
 }
 
 void qtile_neoni8mm(const std::int8_t* a, int lda, int m, const std::int8_t* w, int k_steps, std::int32_t* acc,
-                    int ldacc, bool accumulate) {
+                    int ldacc, bool accumulate, const std::int8_t* /*pf*/, const std::int8_t* /*pf_end*/) {
   with_rows<kMr / 2>((m + 1) / 2,
                      [&](auto pairs) { tile<decltype(pairs)::value>(a, lda, m, w, k_steps, acc, ldacc, accumulate); });
 }

@@ -56,7 +56,8 @@ struct QJob {
 
 void q_panel(const QJob& j, int panel, int thread);
 
-// A task is a run of consecutive panels, so each thread streams one contiguous stretch of weights.
+// A task is a run of consecutive panels, so each thread streams one contiguous stretch of weights (two
+// or four runs side by side, as separate streams, measured no faster).
 void q_chunk_task(void* ctx, int chunk, int thread) {
   const QJob& j = *static_cast<const QJob*>(ctx);
   int begin = 0, end = 0;
@@ -64,22 +65,41 @@ void q_chunk_task(void* ctx, int chunk, int thread) {
   for (int p = begin; p < end; ++p) q_panel(j, p, thread);
 }
 
+void q_epilogue(const QJob& j, int panel, const std::int32_t* acc);
+
 void q_panel(const QJob& j, int panel, int thread) {
   const PackedQWeights& w = *j.w;
   const QActivations& a = *j.a;
   const int nr = w.layout.nr, kr = w.layout.kr;
   std::int32_t* acc = j.scratch + j.scratch_stride * thread;
   const RowTiles tiles = row_tiles(a.m, j.kern->mr);
+  const std::int8_t* const weights_end = w.data + static_cast<std::size_t>(w.n_padded) * w.k_padded;
   const std::int8_t* panel_data = w.data + static_cast<std::size_t>(panel) * w.k_padded * nr;
   for (int k0 = 0; k0 < w.k_padded; k0 += internal::kQKBlock) {
     const int kc = (w.k_padded - k0 < internal::kQKBlock) ? w.k_padded - k0 : internal::kQKBlock;
     const std::int8_t* wp = panel_data + static_cast<std::size_t>(k0) * nr;
+    // The next block's weights (the next panel's after a panel's last block: a thread's panels are
+    // consecutive), shared out over the row tiles and clamped to the end of the weights. Measured with
+    // 384 MB of weights streamed from DRAM at M = 17 on the Xeon of bench/README, against every tile
+    // prefetching a fixed 8 KiB ahead: 7.1 → 9.1 GB/s on one thread, 12.6 → 13.4 on two (4 KiB pages;
+    // 13.3 → 17.5 on huge pages).
+    const std::size_t block_bytes = static_cast<std::size_t>(kc) * nr;
+    const std::size_t left = static_cast<std::size_t>(weights_end - wp);
+    auto at = [&](std::size_t offset) { return wp + (offset < left ? offset : left); };
     for (int t = 0; t < tiles.count; ++t) {
       const int r0 = tiles.start(t);
       j.kern->tile(a.data + static_cast<std::size_t>(r0) * a.k_padded + k0, a.k_padded, tiles.rows(t), wp, kc / kr,
-                   acc + static_cast<std::size_t>(r0) * nr, nr, k0 > 0);
+                   acc + static_cast<std::size_t>(r0) * nr, nr, k0 > 0, at(block_bytes + block_bytes * t / tiles.count),
+                   at(block_bytes + block_bytes * (t + 1) / tiles.count));
     }
   }
+  q_epilogue(j, panel, acc);
+}
+
+void q_epilogue(const QJob& j, int panel, const std::int32_t* acc) {
+  const PackedQWeights& w = *j.w;
+  const QActivations& a = *j.a;
+  const int nr = w.layout.nr;
   // Epilogue: the same operations in the same order on every ISA, so results are bit-identical.
   const int n0 = panel * nr;
   const int ncols = (w.n - n0 < nr) ? w.n - n0 : nr;

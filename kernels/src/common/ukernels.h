@@ -15,8 +15,10 @@ namespace pointact::kernels::internal {
 
 /// int8: acc[r][c] (+)= Σ_{k in block} a[r][k] · w[c][k], a rows `lda` bytes apart (u8 or s8 per ISA),
 /// w = the panel at the block's first k (k_steps steps of kr), acc rows `ldacc` int32 apart.
+/// [pf, pf_end): weight bytes of a later block to prefetch while the tile runs, spread over its k steps
+/// (may be empty; kernels without software prefetch ignore it).
 using QTileFn = void (*)(const std::int8_t* a, int lda, int m, const std::int8_t* w, int k_steps, std::int32_t* acc,
-                         int ldacc, bool accumulate);
+                         int ldacc, bool accumulate, const std::int8_t* pf, const std::int8_t* pf_end);
 /// int8 activations: x[m][ldx] fp32 → data[m][k_padded], scale[m]. Writes q + 128 when offset_u8.
 using QuantizeFn = void (*)(const float* x, int m, int k, int ldx, std::int8_t* data, int k_padded, float* scale);
 /// weight-only: acc[r][c] (+)= Σ x[r][k] · float(w[k][c]) for the panel's k range.
@@ -82,7 +84,7 @@ const SKernel* skernel(Isa isa);
 /// The largest nr and mr of any kernel (scratch sizing).
 inline constexpr int kMaxNr = 64;
 inline constexpr int kMaxMr = 16;
-/// k per cache block: the panel slice (256 × 32 = 8 KiB) and the activation rows' slice (≤ 64 × 256 =
+/// k per cache block: the panel slice (256 × 64 = 16 KiB on AVX-512) and the activation rows' slice (≤ 64 × 256 =
 /// 16 KiB) stay in L1 together across the row tiles (512 measured slower at M = 51).
 inline constexpr int kQKBlock = 256;
 inline constexpr int kSKBlock = 256;

@@ -11,7 +11,7 @@ constexpr int kQNr = 8, kQKr = 4, kQMr = 4;
 constexpr int kFNr = 8, kFMr = 4;
 
 void qtile_scalar(const std::int8_t* a, int lda, int m, const std::int8_t* w, int k_steps, std::int32_t* acc, int ldacc,
-                  bool accumulate) {
+                  bool accumulate, const std::int8_t* /*pf*/, const std::int8_t* /*pf_end*/) {
   for (int r = 0; r < m; ++r) {
     std::int32_t sums[kQNr] = {};
     const std::int8_t* ar = a + static_cast<std::size_t>(r) * lda;
