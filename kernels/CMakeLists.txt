@@ -16,8 +16,8 @@ endif()
 
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   set(_isa_sources
-    src/x86/quantize_avx2.cpp src/x86/qgemm_avx2.cpp src/x86/wgemm_avx2.cpp src/x86/sgemm_avx2.cpp
-    src/x86/qgemm_avxvnni.cpp src/x86/qgemm_avx512vnni.cpp src/x86/wgemm_avx512.cpp src/x86/sgemm_avx512.cpp
+    src/x86/quantize_avx2.cpp src/x86/quantize_avx512.cpp src/x86/qgemm_avx2.cpp src/x86/wgemm_avx2.cpp
+    src/x86/sgemm_avx2.cpp src/x86/qgemm_avxvnni.cpp src/x86/qgemm_avx512vnni.cpp src/x86/wgemm_avx512.cpp src/x86/sgemm_avx512.cpp
     src/x86/elementwise_avx2.cpp src/x86/elementwise_avx512.cpp)
   set_source_files_properties(src/x86/quantize_avx2.cpp src/x86/qgemm_avx2.cpp src/x86/wgemm_avx2.cpp
     src/x86/sgemm_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")
@@ -29,7 +29,7 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   set_source_files_properties(src/x86/elementwise_avx512.cpp PROPERTIES COMPILE_OPTIONS
     "-mavx512f;-mavx512bw;-mavx512vl;${_vec};${_no_maybe}")
   set_source_files_properties(src/x86/qgemm_avx512vnni.cpp src/x86/wgemm_avx512.cpp src/x86/sgemm_avx512.cpp
-    PROPERTIES COMPILE_OPTIONS "-mavx512f;-mavx512bw;-mavx512vl;-mavx512vnni;-mfma;${_no_maybe}")
+    src/x86/quantize_avx512.cpp PROPERTIES COMPILE_OPTIONS "-mavx512f;-mavx512bw;-mavx512vl;-mavx512vnni;-mfma;${_no_maybe}")
   # -Wno-maybe-uninitialized: GCC 12's own AVX-512 headers trip it (_mm512_undefined_* in the masked
   # builtins, GCC bug 105593); our code in these files is still checked by every other warning.
 elseif(CMAKE_SYSTEM_PROCESSOR MATCHES "aarch64|arm64")

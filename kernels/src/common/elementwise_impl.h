@@ -178,14 +178,37 @@ static inline void attention_head_impl(const AttentionJob& j, int task, int thre
     if (given) {
       for (int t = 0; t < nk; ++t) si[t] = si[keys[t]];  // the attended keys' scores, in order (keys[t] >= t)
     }
-    float mx = -std::numeric_limits<float>::infinity();
-    for (int t = 0; t < nk; ++t) {
+    // The maximum and the sum lane-wise over blocks of 16 keys, then across the lanes in a fixed order:
+    // one scalar chain of vmaxss / vaddss per row was a third of GR00T's cross-attention (122 keys).
+    // The maximum is exact in any order; the sum's order is fixed here, the same on every ISA.
+    constexpr float kNegInf = -std::numeric_limits<float>::infinity();
+    const int nk16 = nk / 16 * 16;
+    Vec16 vmx = {kNegInf, kNegInf, kNegInf, kNegInf, kNegInf, kNegInf, kNegInf, kNegInf,
+                 kNegInf, kNegInf, kNegInf, kNegInf, kNegInf, kNegInf, kNegInf, kNegInf};
+    for (int t = 0; t < nk16; t += 16) {
+      Vec16 v;
+      std::memcpy(&v, si + t, sizeof v);
+      v *= j.scale;
+      std::memcpy(si + t, &v, sizeof v);
+      vmx = v > vmx ? v : vmx;
+    }
+    float mx = kNegInf;
+    for (int l = 0; l < 16; ++l) mx = vmx[l] > mx ? vmx[l] : mx;
+    for (int t = nk16; t < nk; ++t) {
       si[t] *= j.scale;
       mx = si[t] > mx ? si[t] : mx;
     }
     for (int t = 0; t < nk; ++t) si[t] = exp_approx(si[t] - mx);
-    float sum = 0;
-    for (int t = 0; t < nk; ++t) sum += si[t];
+    Vec16 vsum = {};
+    for (int t = 0; t < nk16; t += 16) {
+      Vec16 v;
+      std::memcpy(&v, si + t, sizeof v);
+      vsum += v;
+    }
+    float half[8];
+    for (int l = 0; l < 8; ++l) half[l] = vsum[l] + vsum[l + 8];
+    float sum = ((half[0] + half[4]) + (half[2] + half[6])) + ((half[1] + half[5]) + (half[3] + half[7]));
+    for (int t = nk16; t < nk; ++t) sum += si[t];
     const float inv = 1.0f / sum;
     for (int t = 0; t < nk; ++t) si[t] *= inv;
     float* __restrict o = out_row(r0 + r);

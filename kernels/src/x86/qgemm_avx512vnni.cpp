@@ -56,6 +56,6 @@ void qtile_avx512vnni(const std::int8_t* a, int lda, int m, const std::int8_t* w
 
 }  // namespace
 
-extern const QKernel kQKernelAvx512Vnni = {kMr, {kNr, kKr}, true, qtile_avx512vnni, quantize_avx2_u8};
+extern const QKernel kQKernelAvx512Vnni = {kMr, {kNr, kKr}, true, qtile_avx512vnni, quantize_avx512_u8};
 
 }  // namespace pointact::kernels::internal

@@ -16,9 +16,16 @@ void quantize_rows(const float* x, int m, int k, int ldx, std::int8_t* data, int
   for (int r = 0; r < m; ++r) {
     const float* xr = x + static_cast<std::size_t>(r) * ldx;
     std::int8_t* qr = data + static_cast<std::size_t>(r) * k_padded;
-    __m256 vmax = _mm256_setzero_ps();
+    // max(|x|, acc): vmaxps returns its second operand when either is NaN, so a NaN never wins, exactly
+    // as the portable `|x| > amax ? |x| : amax`; two accumulators halve the dependent chain.
+    __m256 vmax = _mm256_setzero_ps(), vmax1 = _mm256_setzero_ps();
     int c = 0;
-    for (; c + 8 <= k; c += 8) vmax = _mm256_max_ps(vmax, _mm256_andnot_ps(sign_mask, _mm256_loadu_ps(xr + c)));
+    for (; c + 16 <= k; c += 16) {
+      vmax = _mm256_max_ps(_mm256_andnot_ps(sign_mask, _mm256_loadu_ps(xr + c)), vmax);
+      vmax1 = _mm256_max_ps(_mm256_andnot_ps(sign_mask, _mm256_loadu_ps(xr + c + 8)), vmax1);
+    }
+    for (; c + 8 <= k; c += 8) vmax = _mm256_max_ps(_mm256_andnot_ps(sign_mask, _mm256_loadu_ps(xr + c)), vmax);
+    vmax = _mm256_max_ps(vmax, vmax1);
     alignas(32) float lanes[8];
     _mm256_store_ps(lanes, vmax);
     float amax = 0;

@@ -8,5 +8,7 @@ namespace pointact::kernels::internal {
 /// AVX2 activation quantiser; writes q + 128 when offset_u8 (VNNI's u8 × s8 operands).
 void quantize_avx2_s8(const float* x, int m, int k, int ldx, std::int8_t* data, int k_padded, float* scale);
 void quantize_avx2_u8(const float* x, int m, int k, int ldx, std::int8_t* data, int k_padded, float* scale);
+/// AVX-512 (F, BW, VL) quantiser, u8 = q + 128 only (the AVX-512 VNNI kernel's operand); same bits.
+void quantize_avx512_u8(const float* x, int m, int k, int ldx, std::int8_t* data, int k_padded, float* scale);
 
 }  // namespace pointact::kernels::internal
