@@ -3,7 +3,8 @@
 # the GR00T N1.6 head's GEMM shapes next to the measured int8 peak, DRAM read bandwidth, oneDNN's int8
 # matmul and Eigen's fp32 GEMM, all in one run. Installs the benchmark-only packages when missing.
 # Output: build/bench/results/kernels.json (Google Benchmark) and kernels.md (the table).
-# Options are passed to the benchmark binary (e.g. --benchmark_filter=M17, --benchmark_min_time=0.5).
+# Options are passed to the benchmark binary (e.g. --benchmark_filter=M17, --benchmark_min_time=0.5,
+# --rounds=N: pointact and oneDNN alternate shape by shape N times, default 3, each figure the best round).
 # POINTACT_MAX_ISA caps the kernels' instruction set as everywhere else.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."

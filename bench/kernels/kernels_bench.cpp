@@ -175,19 +175,38 @@ class CaptureReporter : public benchmark::ConsoleReporter {
   }
 };
 
-std::string key(const char* impl, int m, Shape s, int t) {
+std::string key(const char* impl, int m, Shape s, int t, int round = 0) {
   return std::string(impl) + "/M" + std::to_string(m) + "_K" + std::to_string(s.k) + "_N" + std::to_string(s.n) +
-         "/threads:" + std::to_string(t);
+         "/threads:" + std::to_string(t) + (round > 0 ? "/round:" + std::to_string(round) : "");
+}
+
+// The best of the interleaved rounds: on a shared 2-vCPU machine other tenants only ever slow a run down,
+// so the fastest round is each implementation's own figure, and both get the same number of tries.
+Result best_of(const char* impl, int m, Shape s, int t, int rounds) {
+  Result best;
+  for (int r = 1; r <= rounds; ++r) {
+    const Result x = g_results[key(impl, m, s, t, r)];
+    if (x.gops > best.gops) best.gops = x.gops;
+    if (x.gbps > best.gbps) best.gbps = x.gbps;
+  }
+  return best;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
   std::string markdown_path;
+  int rounds = 3;
   std::vector<char*> args;
   for (int i = 0; i < argc; ++i) {
     if (std::strncmp(argv[i], "--markdown=", 11) == 0) {
       markdown_path = argv[i] + 11;
+    } else if (std::strncmp(argv[i], "--rounds=", 9) == 0) {
+      rounds = std::atoi(argv[i] + 9);
+      if (rounds < 1 || rounds > 20) {
+        std::fprintf(stderr, "kernels_bench: --rounds wants 1 to 20, not '%s'\n", argv[i] + 9);
+        return 2;
+      }
     } else {
       args.push_back(argv[i]);
     }
@@ -222,27 +241,33 @@ int main(int argc, char** argv) {
   benchmark::AddCustomContext("isa", kernels::isa_name(g_isa));
   benchmark::AddCustomContext("int8_peak_instruction", peak_instr);
 
-  for (int t : kThreads) {
-    for (Shape s : kShapes) {
-      for (int m : kMs) {
-        benchmark::RegisterBenchmark(key("pointact_qgemm", m, s, t).c_str(), bm_qgemm, m, s, t, false)
-            ->Unit(benchmark::kMicrosecond)
-            ->UseRealTime();
-        benchmark::RegisterBenchmark(key("pointact_qlinear", m, s, t).c_str(), bm_qgemm, m, s, t, true)
-            ->Unit(benchmark::kMicrosecond)
-            ->UseRealTime();
-        benchmark::RegisterBenchmark(key("onednn_s8", m, s, t).c_str(), bm_onednn, m, s, t)
-            ->Unit(benchmark::kMicrosecond)
-            ->UseRealTime();
-        benchmark::RegisterBenchmark(key("eigen_f32", m, s, t).c_str(), bm_eigen, m, s, t)
-            ->Unit(benchmark::kMicrosecond)
-            ->UseRealTime();
+  // pointact and oneDNN alternate shape by shape, round after round (A B A B …), so a slow stretch of the
+  // shared machine hits both; Eigen (no target, 20–50× slower) runs once.
+  for (int r = 1; r <= rounds; ++r) {
+    for (int t : kThreads) {
+      for (Shape s : kShapes) {
+        for (int m : kMs) {
+          benchmark::RegisterBenchmark(key("pointact_qgemm", m, s, t, r).c_str(), bm_qgemm, m, s, t, false)
+              ->Unit(benchmark::kMicrosecond)
+              ->UseRealTime();
+          benchmark::RegisterBenchmark(key("onednn_s8", m, s, t, r).c_str(), bm_onednn, m, s, t)
+              ->Unit(benchmark::kMicrosecond)
+              ->UseRealTime();
+          benchmark::RegisterBenchmark(key("pointact_qlinear", m, s, t, r).c_str(), bm_qgemm, m, s, t, true)
+              ->Unit(benchmark::kMicrosecond)
+              ->UseRealTime();
+          if (r == 1) {
+            benchmark::RegisterBenchmark(key("eigen_f32", m, s, t, r).c_str(), bm_eigen, m, s, t)
+                ->Unit(benchmark::kMicrosecond)
+                ->UseRealTime();
+          }
+        }
       }
+      benchmark::RegisterBenchmark(key("pointact_wgemv_dram", 1, {6144, 1536}, t, r).c_str(), bm_wgemv_dram,
+                                   Shape{6144, 1536}, t)
+          ->Unit(benchmark::kMicrosecond)
+          ->UseRealTime();
     }
-    benchmark::RegisterBenchmark(key("pointact_wgemv_dram", 1, {6144, 1536}, t).c_str(), bm_wgemv_dram,
-                                 Shape{6144, 1536}, t)
-        ->Unit(benchmark::kMicrosecond)
-        ->UseRealTime();
   }
   CaptureReporter reporter;
   benchmark::RunSpecifiedBenchmarks(&reporter);
@@ -256,7 +281,7 @@ int main(int argc, char** argv) {
     bw_before_gbs[t] = bw_gbs[t];
     bw_after_gbs[t] = after.gbs;
     if (after.gbs > bw_gbs[t]) bw_gbs[t] = after.gbs, bw_method[t] = std::string(after.method) + " (after)";
-    const Result g = g_results[key("pointact_wgemv_dram", 1, {6144, 1536}, t)];
+    const Result g = best_of("pointact_wgemv_dram", 1, {6144, 1536}, t, rounds);
     if (g.gbps > bw_gbs[t]) bw_gbs[t] = g.gbps, bw_method[t] = "the GEMV benchmark itself";
     std::printf("machine: %d thread(s): DRAM read %.1f GB/s before, %.1f after, used %.1f (%s)\n", t, bw_before_gbs[t],
                 bw_after_gbs[t], bw_gbs[t], bw_method[t].c_str());
@@ -271,10 +296,11 @@ int main(int argc, char** argv) {
     std::fprintf(f,
                  "ISA %s. Measured in this run: int8 peak %.0f GOPS (1 thread) / %.0f GOPS (2 threads) with %s; "
                  "DRAM read %.1f / %.1f GB/s (best of four access patterns, probed before (%.1f / %.1f) and after "
-                 "(%.1f / %.1f) the kernels, never below a kernel's own: %s / %s). GOPS = 2 × MAC/s.\n\n",
+                 "(%.1f / %.1f) the kernels, never below a kernel's own: %s / %s). GOPS = 2 × MAC/s. Each "
+                 "figure is the best of %d rounds, pointact and oneDNN alternating shape by shape.\n\n",
                  kernels::isa_name(g_isa), peak_gops[1], peak_gops[2], peak_instr, bw_gbs[1], bw_gbs[2],
                  bw_before_gbs[1], bw_before_gbs[2], bw_after_gbs[1], bw_after_gbs[2], bw_method[1].c_str(),
-                 bw_method[2].c_str());
+                 bw_method[2].c_str(), rounds);
     std::fprintf(
         f,
         "| M | K | N | threads | pointact qgemm GOPS | %% of int8 peak | pointact incl. quantise | "
@@ -282,10 +308,10 @@ int main(int argc, char** argv) {
     for (int t : kThreads) {
       for (Shape s : kShapes) {
         for (int m : kMs) {
-          const Result q = g_results[key("pointact_qgemm", m, s, t)];
-          const Result ql = g_results[key("pointact_qlinear", m, s, t)];
-          const Result o = g_results[key("onednn_s8", m, s, t)];
-          const Result e = g_results[key("eigen_f32", m, s, t)];
+          const Result q = best_of("pointact_qgemm", m, s, t, rounds);
+          const Result ql = best_of("pointact_qlinear", m, s, t, rounds);
+          const Result o = best_of("onednn_s8", m, s, t, rounds);
+          const Result e = best_of("eigen_f32", m, s, t, 1);
           if (q.gops == 0) continue;  // filtered out
           std::fprintf(f, "| %d | %d | %d | %d | %.0f | %.0f %% | %.0f | %.0f | %.2f | %.0f |\n", m, s.k, s.n, t,
                        q.gops, peak_gops[t] > 0 ? 100 * q.gops / peak_gops[t] : 0.0, ql.gops, o.gops,
@@ -297,7 +323,7 @@ int main(int argc, char** argv) {
                  "\n| M = 1 weight-only GEMV, K × N, weights cycled through 75 MB | threads | weight GB/s | "
                  "%% of DRAM read (at most 100 %%: the DRAM figure is never below it) |\n|---|---|---|---|\n");
     for (int t : kThreads) {
-      const Result g = g_results[key("pointact_wgemv_dram", 1, {6144, 1536}, t)];
+      const Result g = best_of("pointact_wgemv_dram", 1, {6144, 1536}, t, rounds);
       if (g.gbps == 0) continue;
       std::fprintf(f, "| 6144 × 1536 | %d | %.1f | %.0f %% |\n", t, g.gbps,
                    bw_gbs[t] > 0 ? 100 * g.gbps / bw_gbs[t] : 0.0);
