@@ -98,7 +98,7 @@ Status Gr00tHead::load_impl(const HeadSource& source, kernels::Isa isa, int max_
     blk.o = L.linear(isa, b + "attn1.to_out.0", hd, hd, w8a8);
     blk.ff0 = L.linear(isa, b + "ff.net.0.proj", d.ffn, hd, w8a8);
     blk.ff2 = L.linear(isa, b + "ff.net.2", hd, d.ffn, w8a8);
-    m.blocks.push_back(std::move(blk));
+    m.blocks.push_back(blk);
     if (ctx->recorder != nullptr) ctx->recorder->block_loaded(i, d.layers);
   }
   m.proj_out_1 = L.linear(isa, P + "model.proj_out_1", 2 * hd, hd, wonly);

@@ -224,7 +224,7 @@ Status load_impl(const Source& s, kernels::Isa isa, int max_prefix_tokens, int t
     layer.gate = L.linear(isa, l + "mlp.gate_proj", d.ffn, w, w8a8, false);
     layer.up = L.linear(isa, l + "mlp.up_proj", d.ffn, w, w8a8, false);
     layer.down = L.linear(isa, l + "mlp.down_proj", w, d.ffn, w8a8, false);
-    m.layers.push_back(std::move(layer));
+    m.layers.push_back(layer);
     if (recorder != nullptr) recorder->block_loaded(i, d.depth);
   }
   m.final_mod = L.linear(isa, E + "norm.dense", 3 * w, w, wonly);
