@@ -61,7 +61,7 @@ Status Gr00tHead::load_impl(const HeadSource& source, kernels::Isa isa, int max_
                            cfg_path.c_str(), e.c_str(), d.layers - 1);
     }
   }
-  Loader L{*ck, {}, device, ctx->recorder, {}, &m.weights};
+  Loader L{*ck, {}, device, ctx->recorder, {}, m.weights};
   const int hd = d.hidden;
   m.vlln_w = L.vec(P + "vlln.weight", d.vl_width);
   m.vlln_b = L.vec(P + "vlln.bias", d.vl_width);
@@ -106,7 +106,7 @@ Status Gr00tHead::load_impl(const HeadSource& source, kernels::Isa isa, int max_
   m.dec1 = L.category(isa, P + "action_decoder.layer1", E, eid, d.out_dim, d.decoder_hidden);
   m.dec2 = L.category(isa, P + "action_decoder.layer2", E, eid, d.decoder_hidden, d.action_dim);
   if (d.spatial_hidden > 0) {
-    Loader Ls{spatial_ck ? *spatial_ck : *ck, {}, device && !spatial_ck, ctx->recorder, {}, &m.weights};
+    Loader Ls{spatial_ck ? *spatial_ck : *ck, {}, device && !spatial_ck, ctx->recorder, {}, m.weights};
     m.sp1 = Ls.linear(isa, P + "spatial_mlp.fc1", d.spatial_hidden, 3);
     m.sp2 = Ls.linear(isa, P + "spatial_mlp.fc2", hd, d.spatial_hidden);
     if (L.error.empty() && !Ls.error.empty()) L.error = (spatial_ck ? ctx->spatial_mlp_path + ": " : "") + Ls.error;
@@ -168,6 +168,7 @@ Status Gr00tHead::load_impl(const HeadSource& source, kernels::Isa isa, int max_
   plan.add_bytes(&m.qws, kernels::qlinear_workspace_bytes(max_rows, max_k, threads < 1 ? 1 : threads));
   plan.add_bytes(reinterpret_cast<void**>(&m.mask_text), static_cast<std::size_t>(V));
   plan.add_bytes(reinterpret_cast<void**>(&m.mask_image), static_cast<std::size_t>(V));
+  store_trim(&m.weights);  // every linear is packed: give back the last slab's unused end
   m.arena_bytes = plan.bytes;
   m.arena = aligned_bytes(plan.bytes);
   if (!m.arena) {

@@ -4,7 +4,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
+#include <utility>
 
 namespace pointact::models {
 
@@ -14,25 +16,70 @@ AlignedBytes aligned_bytes(std::size_t n) {
   return AlignedBytes(p);
 }
 
+void Unmap::operator()(unsigned char* p) const {
+  if (p != nullptr && bytes > 0) ::munmap(p, bytes);
+}
+
+namespace {
+
+constexpr std::size_t kPage = 4096, kHugePage = std::size_t{2} << 20, kSlab = std::size_t{64} << 20;
+
+// Unmaps the slab's pages past `used_end` (rounded up to a page).
+void trim_slab(MappedBytes* slab, const unsigned char* used_end) {
+  unsigned char* base = slab->get();
+  const std::size_t keep = (static_cast<std::size_t>(used_end - base) + kPage - 1) / kPage * kPage;
+  if (base == nullptr || keep >= slab->get_deleter().bytes) return;
+  ::munmap(base + keep, slab->get_deleter().bytes - keep);
+  slab->get_deleter().bytes = keep;
+}
+
+// `bytes` (a multiple of 2 MiB) mapped at a 2 MiB boundary: map 2 MiB more and unmap the ends.
+MappedBytes map_slab(std::size_t bytes) {
+  const std::size_t mapped = bytes + kHugePage;
+  void* raw = ::mmap(nullptr, mapped, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+  if (raw == MAP_FAILED) return MappedBytes();
+  auto* begin = static_cast<unsigned char*>(raw);
+  const std::uintptr_t addr = reinterpret_cast<std::uintptr_t>(begin);
+  unsigned char* aligned = begin + ((kHugePage - addr % kHugePage) % kHugePage);
+  if (aligned > begin) ::munmap(begin, static_cast<std::size_t>(aligned - begin));
+  unsigned char* end = aligned + bytes;
+  if (end < begin + mapped) ::munmap(end, static_cast<std::size_t>(begin + mapped - end));
+  // A hint: refused (THP set to never, an old kernel), the slab stays on 4 KiB pages.
+  (void)::madvise(aligned, bytes, MADV_HUGEPAGE);
+  return MappedBytes(aligned, Unmap{bytes});
+}
+
+}  // namespace
+
 unsigned char* store_bytes(WeightStore* store, std::size_t n) {
-  constexpr std::size_t kHugePage = std::size_t{2} << 20, kSlab = std::size_t{64} << 20;
   const std::size_t bytes = (n + 63) / 64 * 64 + 64;
   if (bytes > store->left) {
+    if (!store->slabs.empty()) trim_slab(&store->slabs.back(), store->next);
     const std::size_t slab = bytes > kSlab ? (bytes + kHugePage - 1) / kHugePage * kHugePage : kSlab;
-    auto* p = static_cast<unsigned char*>(std::aligned_alloc(kHugePage, slab));
-    if (p == nullptr) return nullptr;
-    // A hint: refused (THP set to never, an old kernel) the slab stays on 4 KiB pages. Untouched, the
-    // slab's unused tail never becomes resident, so nothing is zeroed here but what is handed out.
-    (void)::madvise(p, slab, MADV_HUGEPAGE);
-    store->slabs.emplace_back(p);
-    store->next = p;
+    MappedBytes mapped = map_slab(slab);
+    if (!mapped) return nullptr;
+    store->next = mapped.get();
     store->left = slab;
+    store->slabs.push_back(std::move(mapped));
   }
+  // Fresh anonymous pages are zero already; zeroed anyway, as aligned_bytes() promises the same.
   unsigned char* out = store->next;
   std::memset(out, 0, bytes);
   store->next += bytes;
   store->left -= bytes;
   return out;
+}
+
+void store_trim(WeightStore* store) {
+  if (store->slabs.empty()) return;
+  trim_slab(&store->slabs.back(), store->next);
+  store->left = 0;
+}
+
+std::size_t store_mapped_bytes(const WeightStore& store) {
+  std::size_t total = 0;
+  for (const MappedBytes& s : store.slabs) total += s.get_deleter().bytes;
+  return total;
 }
 
 void quantize_per_channel(const std::vector<float>& w, int out, int in, std::vector<std::int8_t>* q,

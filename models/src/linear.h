@@ -23,13 +23,22 @@ using AlignedBytes = std::unique_ptr<unsigned char, FreeDeleter>;
 /// n bytes (rounded up to 64, plus 64 of slack), 64-byte aligned and zeroed; null when out of memory.
 AlignedBytes aligned_bytes(std::size_t n);
 
+/// An anonymous mapping that unmaps its first `bytes` when released.
+struct Unmap {
+  std::size_t bytes = 0;
+  void operator()(unsigned char* p) const;
+};
+using MappedBytes = std::unique_ptr<unsigned char, Unmap>;
+
 /// Where one head's packed weights live: 64 MiB slabs, 2 MiB aligned and advised onto transparent huge
 /// pages, handed out in load order, so a step's weights lie in about the order run() streams them. With
 /// 4 KiB pages the streamed GEMMs lost a quarter of their DRAM bandwidth to page walks and to the hardware
-/// prefetcher stopping at every page (bench/README.md, "the head after the kernel and store changes").
+/// prefetcher stopping at every page (bench/README.md, "The same machine, 2026-12-20, later").
 /// Where the kernel gives no huge pages (THP off, memory fragmented) the store works the same, slower.
+/// A slab's unused end is unmapped when the next slab opens and, for the last, by store_trim(): what
+/// stays mapped (and what mlockall locks) is the packed weights plus under 4 KiB per slab.
 struct WeightStore {
-  std::vector<AlignedBytes> slabs;
+  std::vector<MappedBytes> slabs;
   unsigned char* next = nullptr;
   std::size_t left = 0;
 };
@@ -37,6 +46,12 @@ struct WeightStore {
 /// n bytes (rounded up to 64, plus 64 of slack) from `store`, 64-byte aligned and zeroed; null when out of
 /// memory. Lives as long as the store.
 unsigned char* store_bytes(WeightStore* store, std::size_t n);
+
+/// Unmaps the unused end of the last slab; call once the last linear is packed.
+void store_trim(WeightStore* store);
+
+/// Bytes the store keeps mapped.
+std::size_t store_mapped_bytes(const WeightStore& store);
 
 enum class Kind { kF32, kW8A8, kInt8WeightOnly };
 struct Linear {

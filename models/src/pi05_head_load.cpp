@@ -184,7 +184,7 @@ Status load_impl(const Source& s, kernels::Isa isa, int max_prefix_tokens, int t
   m.max_keys = max_prefix_tokens + d.horizon;
   const Checkpoint& ck = *s.tensors;
   // A checkpoint's names carry its root; the device model stores the canonical names.
-  Loader L{ck, {}, s.device, recorder, {}, &m.weights};
+  Loader L{ck, {}, s.device, recorder, {}, m.weights};
   auto name = [&](const std::string& canonical) { return (s.device ? std::string() : s.root) + canonical; };
   // Converting, the recorder must see canonical names: load under the checkpoint's, record under ours.
   struct Renamer final : TensorRecorder {
@@ -229,7 +229,7 @@ Status load_impl(const Source& s, kernels::Isa isa, int max_prefix_tokens, int t
   }
   m.final_mod = L.linear(isa, E + "norm.dense", 3 * w, w, wonly);
   if (d.spatial_hidden > 0) {
-    Loader Ls{spatial_ck ? *spatial_ck : ck, {}, s.device && !spatial_ck, L.recorder, {}, &m.weights};
+    Loader Ls{spatial_ck ? *spatial_ck : ck, {}, s.device && !spatial_ck, L.recorder, {}, m.weights};
     const std::string sp = spatial_ck ? std::string("spatial_mlp.") : name("spatial_mlp.");
     if (spatial_ck && recorder != nullptr && !s.device) Ls.recorder = recorder;  // its names are canonical already
     m.sp1 = Ls.linear(isa, sp + "fc1", d.spatial_hidden, 3);
@@ -279,6 +279,7 @@ Status load_impl(const Source& s, kernels::Isa isa, int max_prefix_tokens, int t
   const int max_rows = std::max(d.horizon, d.num_steps), max_k = std::max({d.ffn, qw, w});
   plan.add_bytes(&m.qws, kernels::qlinear_workspace_bytes(max_rows, max_k, m.threads));
   plan.add_bytes(reinterpret_cast<void**>(&m.key_mask), static_cast<std::size_t>(m.max_keys));
+  store_trim(&m.weights);  // every linear is packed: give back the last slab's unused end
   m.arena_bytes = plan.bytes;
   m.arena = aligned_bytes(plan.bytes);
   if (!m.arena)

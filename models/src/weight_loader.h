@@ -35,11 +35,11 @@ struct Loader {
   bool device = false;
   TensorRecorder* recorder = nullptr;
   std::set<std::string> used;
-  WeightStore* store = nullptr;  ///< where packed linears go (the head's)
+  WeightStore& store;  ///< where packed linears go (the head's)
 
   // Packed storage for one linear from the store; records an error (and returns null) when out of memory.
   unsigned char* packed_storage(const std::string& prefix, std::size_t bytes) {
-    unsigned char* p = store_bytes(store, bytes);
+    unsigned char* p = store_bytes(&store, bytes);
     if (p == nullptr) error = "out of memory packing '" + prefix + "' (" + std::to_string(bytes) + " bytes)";
     return p;
   }

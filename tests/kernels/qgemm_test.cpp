@@ -13,11 +13,13 @@ namespace {
 
 using testing::AlignedBuffer;
 
-// Awkward shapes: K and N not multiples of any tile (nr ∈ {8, 16, 32}, kr ∈ {4, 8}, k-block 256),
-// plus K = 1 and K = 6144.
-const int kMs[] = {1, 3, 17, 49, 64};
-const std::pair<int, int> kKNs[] = {{1, 1},    {1, 37},   {3, 5},     {13, 29},  {67, 45},
-                                    {130, 33}, {515, 70}, {1031, 19}, {6144, 21}};
+// Awkward shapes: K and N not multiples of any tile (nr ∈ {8, 16, 32, 64}, kr ∈ {4, 8}, k-block 256),
+// plus K = 1 and K = 6144; M = 2 and 7 give the 6-row AVX-512 tile its 2-, 3- and 4-row forms; K = 50 and
+// 1556 leave 18 and 20 after the AVX-512 quantiser's 32-wide loop (its 16-wide step and its masked
+// tail); N = 200 spans four 64-column panels.
+const int kMs[] = {1, 2, 3, 7, 17, 49, 64};
+const std::pair<int, int> kKNs[] = {{1, 1},    {1, 37},   {3, 5},     {13, 29},    {50, 200}, {67, 45},
+                                    {130, 33}, {515, 70}, {1031, 19}, {1556, 130}, {6144, 21}};
 
 struct Problem {
   int m, k, n;
@@ -151,7 +153,14 @@ TEST(Qgemm, Minus128IsStoredAsMinus127OnEveryPath) {
 TEST(Qgemm, NaNInputsQuantiseTheSameOnEveryPath) {
   // Callers reject non-finite inputs first; should one slip through, every path still agrees.
   std::vector<float> x = testing::random_floats(2 * 40, 3);
+  // Row 0: NaNs after larger values in the same vector lanes (AVX2: 8 lanes, AVX-512: two accumulators
+  // of 16, then a masked tail of 8), where a max that let a NaN through would drop that lane's maximum.
+  x[0] = 9.0f;
+  x[8] = 8.0f;
   x[5] = std::nanf("");
+  x[16] = std::nanf("");
+  x[24] = -std::nanf("");
+  x[39] = std::nanf("");
   x[47] = -std::nanf("");
   AlignedBuffer ref_buf(qactivations_bytes(2, 40));
   const std::vector<std::int8_t> ref_q = signed_q(quantize_rows(Isa::kScalar, x.data(), 2, 40, 40, ref_buf.ptr));

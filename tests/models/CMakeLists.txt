@@ -1,4 +1,6 @@
-pointact_test(models_test SOURCES safetensors_test.cpp device_model_test.cpp DEPS pointact::models)
+pointact_test(models_test SOURCES safetensors_test.cpp device_model_test.cpp weight_store_test.cpp DEPS pointact::models)
+# The weight store is internal to models/ (models/src/linear.h): tested white-box.
+target_include_directories(models_test PRIVATE ${PROJECT_SOURCE_DIR}/models/src)
 
 # Parity against the independent float64 NumPy reference (tests/models/reference_head.py), on the scaled-down
 # fixture (4 blocks: both VL masks in use; 2 embodiments). Host only: the reference runs in Debian's Python.

@@ -84,13 +84,14 @@ void q_panel(const QJob& j, int panel, int thread) {
     // prefetching a fixed 8 KiB ahead: 7.1 → 9.1 GB/s on one thread, 12.6 → 13.4 on two (4 KiB pages;
     // 13.3 → 17.5 on huge pages).
     const std::size_t block_bytes = static_cast<std::size_t>(kc) * nr;
+    const std::size_t next_bytes = static_cast<std::size_t>(internal::kQKBlock) * nr;  // at most a full block
     const std::size_t left = static_cast<std::size_t>(weights_end - wp);
     auto at = [&](std::size_t offset) { return wp + (offset < left ? offset : left); };
     for (int t = 0; t < tiles.count; ++t) {
       const int r0 = tiles.start(t);
       j.kern->tile(a.data + static_cast<std::size_t>(r0) * a.k_padded + k0, a.k_padded, tiles.rows(t), wp, kc / kr,
-                   acc + static_cast<std::size_t>(r0) * nr, nr, k0 > 0, at(block_bytes + block_bytes * t / tiles.count),
-                   at(block_bytes + block_bytes * (t + 1) / tiles.count));
+                   acc + static_cast<std::size_t>(r0) * nr, nr, k0 > 0, at(block_bytes + next_bytes * t / tiles.count),
+                   at(block_bytes + next_bytes * (t + 1) / tiles.count));
     }
   }
   q_epilogue(j, panel, acc);

@@ -85,7 +85,9 @@ const SKernel* skernel(Isa isa);
 inline constexpr int kMaxNr = 64;
 inline constexpr int kMaxMr = 16;
 /// k per cache block: the panel slice (256 × 64 = 16 KiB on AVX-512) and the activation rows' slice (≤ 64 × 256 =
-/// 16 KiB) stay in L1 together across the row tiles (512 measured slower at M = 51).
+/// 16 KiB) stay in L1 together across the row tiles, beside the next slice being prefetched (48 KiB in all:
+/// the Xeon of bench/README has 48 KiB of L1d; on 32 KiB cores part of it waits in L2). 512 measured slower
+/// at M = 51 with the earlier 12 × 32 kernel, 128 no faster with the 6 × 64 one.
 inline constexpr int kQKBlock = 256;
 inline constexpr int kSKBlock = 256;
 

@@ -24,19 +24,17 @@ void tile(const std::int8_t* a, int lda, const std::int8_t* w, int k_steps, std:
     unroll<kZ>(
         [&](auto z) { c[r][z] = accumulate ? _mm512_loadu_si512(acc + r * ldacc + z * 16) : _mm512_setzero_si512(); });
   });
+  // Lines per k step so the tile's share is issued evenly over its steps (one tile, M ≤ 6: 4 per step).
+  const std::ptrdiff_t lines = pf < pf_end ? (pf_end - pf + 63) / 64 : 0;
+  const int per_step = k_steps > 0 ? static_cast<int>((lines + k_steps - 1) / k_steps) : 0;
   for (int s = 0; s < k_steps; ++s) {
     __m512i wv[kZ];
     unroll<kZ>([&](auto z) { wv[z] = _mm512_loadu_si512(w + (s * kZ + z) * 64); });
     // Weights stream from DRAM in the head (about 1 GB per Euler step). The driver hands each row tile
     // its share of a later block, so the requests are spread evenly over the work instead of all
     // coming from the first tile (and repeated, already in flight, by the others).
-    if (pf < pf_end) {
+    for (int i = 0; i < per_step && pf < pf_end; ++i, pf += 64) {
       _mm_prefetch(reinterpret_cast<const char*>(pf), _MM_HINT_T0);
-      pf += 64;
-      if (pf_end - pf > static_cast<std::ptrdiff_t>(k_steps - s - 1) * 64) {
-        _mm_prefetch(reinterpret_cast<const char*>(pf), _MM_HINT_T0);
-        pf += 64;
-      }
     }
     unroll<M>([&](auto r) {
       std::int32_t a4;
