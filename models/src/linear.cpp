@@ -55,6 +55,7 @@ unsigned char* store_bytes(WeightStore* store, std::size_t n) {
   const std::size_t bytes = (n + 63) / 64 * 64 + 64;
   if (bytes > store->left) {
     if (!store->slabs.empty()) trim_slab(&store->slabs.back(), store->next);
+    store->left = 0;  // the old slab's end is gone, even if no new slab can be mapped
     const std::size_t slab = bytes > kSlab ? (bytes + kHugePage - 1) / kHugePage * kHugePage : kSlab;
     MappedBytes mapped = map_slab(slab);
     if (!mapped) return nullptr;
