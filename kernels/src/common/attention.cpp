@@ -29,6 +29,19 @@ std::size_t attention_scratch_floats(const AttentionShape& shape) {
 
 namespace {
 
+struct StaticTasks {
+  TaskFn fn;
+  void* ctx;
+  int tasks, threads;
+};
+
+void run_static_tasks(void* ctx, int chunk, int thread) {
+  const StaticTasks& st = *static_cast<const StaticTasks*>(ctx);
+  const int begin = static_cast<int>(static_cast<long>(st.tasks) * chunk / st.threads);
+  const int end = static_cast<int>(static_cast<long>(st.tasks) * (chunk + 1) / st.threads);
+  for (int t = begin; t < end; ++t) st.fn(st.ctx, t, thread);
+}
+
 bool run(const AttentionShape& shape, const float* q, const float* k, const float* kt, int kt_blocks, const float* v,
          const std::uint8_t* key_mask, float scale, float* out, float* scratch, ThreadPool* pool, Isa isa) {
   if (!valid(shape)) return false;
@@ -42,7 +55,11 @@ bool run(const AttentionShape& shape, const float* q, const float* k, const floa
   job.group = shape.num_heads / kv;
   // Fewer KV heads than threads (π0.5: one): split each group's rows so every thread has work.
   job.parts = kv < threads ? std::min((threads + kv - 1) / kv, job.group * shape.num_queries) : 1;
-  parallel_run(pool, kv * job.parts, internal::ekernel(isa)->attention_head, &job);
+  // Each thread takes one contiguous run of tasks, the same on every call: the heads whose q (and, in
+  // self-attention, k and v) columns the column-split GEMM before it wrote on that thread, so they are
+  // read from that core's own cache rather than the other's.
+  StaticTasks st{internal::ekernel(isa)->attention_head, &job, kv * job.parts, threads};
+  parallel_run_on_each(pool, run_static_tasks, &st);
   return true;
 }
 
