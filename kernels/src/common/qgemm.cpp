@@ -1,5 +1,6 @@
 #include "pointact/kernels/qgemm.h"
 
+#include <atomic>
 #include <cmath>
 #include <cstring>
 
@@ -52,14 +53,34 @@ struct QJob {
   std::int32_t* scratch;
   std::size_t scratch_stride;  // int32 per thread
   int chunks;
+  // qlinear on a pool: each thread quantises its share of x's rows into *a, then waits for the others
+  // (x == nullptr: *a is ready).
+  const float* x = nullptr;
+  int ldx = 0;
+  std::atomic<int>* quantised = nullptr;  // threads done quantising
 };
 
 void q_panel(const QJob& j, int panel, int thread);
 
 // A task is a run of consecutive panels, so each thread streams one contiguous stretch of weights (two
 // or four runs side by side, as separate streams, measured no faster).
+void quantise_share(const QJob& j, int chunk) {
+  const QActivations& a = *j.a;
+  const int r0 = static_cast<int>(static_cast<long>(a.m) * chunk / j.chunks);
+  const int r1 = static_cast<int>(static_cast<long>(a.m) * (chunk + 1) / j.chunks);
+  if (r1 > r0) {
+    j.kern->quantize(j.x + static_cast<std::size_t>(r0) * j.ldx, r1 - r0, a.k, j.ldx,
+                     a.data + static_cast<std::size_t>(r0) * a.k_padded, a.k_padded, a.scale + r0);
+  }
+  // Every thread's panels read every row: wait until all shares are written. Only on the one-chunk-per-
+  // thread path (run_on_each), where all chunks run at once on distinct threads.
+  j.quantised->fetch_add(1, std::memory_order_acq_rel);
+  while (j.quantised->load(std::memory_order_acquire) < j.chunks) internal::cpu_relax();
+}
+
 void q_chunk_task(void* ctx, int chunk, int thread) {
   const QJob& j = *static_cast<const QJob*>(ctx);
+  if (j.x != nullptr) quantise_share(j, chunk);
   int begin = 0, end = 0;
   internal::chunk_panels(j.w->n_padded / j.w->layout.nr, chunk, j.chunks, &begin, &end);
   for (int p = begin; p < end; ++p) q_panel(j, p, thread);
@@ -129,11 +150,15 @@ void q_epilogue(const QJob& j, int panel, const std::int32_t* acc) {
   }
 }
 
+// x != nullptr: `a` is only laid out, and the rows of x are quantised into it here (on the threads when
+// each has its own chunk, else first on the calling thread).
 bool run_qgemm(const QActivations& a, const PackedQWeights& w, float* y, std::int32_t* c, int ld_out, Activation act,
-               void* scratch, ThreadPool* pool) {
+               void* scratch, ThreadPool* pool, const float* x = nullptr, int ldx = 0) {
   const internal::QKernel* kern = internal::qkernel(w.isa);
   if (kern == nullptr || a.m <= 0 || a.k != w.k || a.offset_u8 != kern->offset_u8 || w.data == nullptr) return false;
   const int chunks = internal::panel_chunks(pool, w.n_padded / w.layout.nr);
+  const bool split_quantise = x != nullptr && chunks > 1 && chunks == pool->size();
+  if (x != nullptr && !split_quantise) kern->quantize(x, a.m, a.k, ldx, a.data, a.k_padded, a.scale);
   QJob job{&a,
            &w,
            kern,
@@ -145,6 +170,12 @@ bool run_qgemm(const QActivations& a, const PackedQWeights& w, float* y, std::in
            static_cast<std::int32_t*>(scratch),
            align_up(sizeof(std::int32_t) * a.m * internal::kMaxNr) / sizeof(std::int32_t),
            chunks};
+  std::atomic<int> quantised{0};
+  if (split_quantise) {
+    job.x = x;
+    job.ldx = ldx;
+    job.quantised = &quantised;
+  }
   internal::run_chunks(pool, chunks, q_chunk_task, &job);
   return true;
 }
@@ -212,7 +243,10 @@ std::size_t qgemm_scratch_bytes(int m, int num_threads) {
   return align_up(sizeof(std::int32_t) * static_cast<std::size_t>(m) * internal::kMaxNr) * threads;
 }
 
-QActivations quantize_rows(Isa isa, const float* x, int m, int k, int ldx, void* buffer) {
+namespace {
+
+// The activations' layout in `buffer`, not yet written.
+QActivations q_activations_in(Isa isa, int m, int k, void* buffer) {
   const internal::QKernel* kern = internal::qkernel(isa);
   QActivations a;
   a.m = m;
@@ -222,6 +256,14 @@ QActivations quantize_rows(Isa isa, const float* x, int m, int k, int ldx, void*
   auto* bytes = static_cast<unsigned char*>(buffer);
   a.data = reinterpret_cast<std::int8_t*>(bytes);
   a.scale = reinterpret_cast<float*>(bytes + align_up(static_cast<std::size_t>(m) * a.k_padded));
+  return a;
+}
+
+}  // namespace
+
+QActivations quantize_rows(Isa isa, const float* x, int m, int k, int ldx, void* buffer) {
+  const internal::QKernel* kern = internal::qkernel(isa);
+  const QActivations a = q_activations_in(isa, m, k, buffer);
   if (kern != nullptr) kern->quantize(x, m, k, ldx, a.data, a.k_padded, a.scale);
   return a;
 }
@@ -243,8 +285,11 @@ std::size_t qlinear_workspace_bytes(int m, int k, int num_threads) {
 bool qlinear(const float* x, int m, int ldx, const PackedQWeights& w, float* y, int ldy, Activation act,
              void* workspace, ThreadPool* pool) {
   if (internal::qkernel(w.isa) == nullptr) return false;
-  const QActivations a = quantize_rows(w.isa, x, m, w.k, ldx, workspace);
-  return qgemm(a, w, y, ldy, act, static_cast<unsigned char*>(workspace) + qactivations_bytes(m, w.k), pool);
+  // Quantised inside the GEMM's job, each thread its share of the rows: on a pool the quantiser no longer
+  // runs on one thread while the others wait (the same bytes: rows are quantised independently).
+  const QActivations a = q_activations_in(w.isa, m, w.k, workspace);
+  return run_qgemm(a, w, y, nullptr, ldy, act, static_cast<unsigned char*>(workspace) + qactivations_bytes(m, w.k),
+                   pool, x, ldx);
 }
 
 namespace internal {

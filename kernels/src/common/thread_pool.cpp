@@ -1,17 +1,9 @@
 #include "pointact/kernels/thread_pool.h"
 
+#include "ukernels.h"
+
 namespace pointact::kernels {
-namespace {
-
-inline void cpu_relax() {
-#if defined(__x86_64__)
-  __builtin_ia32_pause();
-#elif defined(__aarch64__)
-  __asm__ volatile("yield");
-#endif
-}
-
-}  // namespace
+using internal::cpu_relax;
 
 ThreadPool::ThreadPool(int num_threads) : num_threads_(num_threads < 1 ? 1 : num_threads) {
   if (num_threads_ > 1) {

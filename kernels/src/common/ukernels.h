@@ -91,6 +91,15 @@ inline constexpr int kMaxMr = 16;
 inline constexpr int kQKBlock = 256;
 inline constexpr int kSKBlock = 256;
 
+/// One spin-wait step (the pool's idle workers, a job's barrier).
+static inline void cpu_relax() {
+#if defined(__x86_64__)
+  __builtin_ia32_pause();
+#elif defined(__aarch64__)
+  __asm__ volatile("yield");
+#endif
+}
+
 static inline std::size_t align_up(std::size_t v) { return (v + 63) / 64 * 64; }  ///< packed sections are 64-aligned
 static inline int round_up(int v, int to) { return (v + to - 1) / to * to; }
 

@@ -17,12 +17,12 @@ namespace {
 constexpr int kNr = 64, kKr = 4, kMr = 6, kZ = kNr / 16;
 
 template <int M>
-void tile(const std::int8_t* a, int lda, const std::int8_t* w, int k_steps, std::int32_t* acc, int ldacc,
+void tile(const std::int8_t* a, int lda, const std::int8_t* w, int k_steps, std::int32_t* acc, int /*ldacc*/,
           bool accumulate, const std::int8_t* pf, const std::int8_t* pf_end) {
   __m512i c[M][kZ];
   unroll<M>([&](auto r) {
     unroll<kZ>(
-        [&](auto z) { c[r][z] = accumulate ? _mm512_loadu_si512(acc + r * ldacc + z * 16) : _mm512_setzero_si512(); });
+        [&](auto z) { c[r][z] = accumulate ? _mm512_loadu_si512(acc + r * kNr + z * 16) : _mm512_setzero_si512(); });
   });
   // Lines per k step so the tile's share is issued evenly over its steps (one tile, M ≤ 6: 4 per step).
   const std::ptrdiff_t lines = pf < pf_end ? (pf_end - pf + 63) / 64 : 0;
@@ -43,7 +43,7 @@ void tile(const std::int8_t* a, int lda, const std::int8_t* w, int k_steps, std:
       unroll<kZ>([&](auto z) { c[r][z] = _mm512_dpbusd_epi32(c[r][z], av, wv[z]); });
     });
   }
-  unroll<M>([&](auto r) { unroll<kZ>([&](auto z) { _mm512_storeu_si512(acc + r * ldacc + z * 16, c[r][z]); }); });
+  unroll<M>([&](auto r) { unroll<kZ>([&](auto z) { _mm512_storeu_si512(acc + r * kNr + z * 16, c[r][z]); }); });
 }
 
 void qtile_avx512vnni(const std::int8_t* a, int lda, int m, const std::int8_t* w, int k_steps, std::int32_t* acc,
