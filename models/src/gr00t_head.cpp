@@ -133,15 +133,23 @@ void forward(Gr00tHead::Impl& m, const Pass& p, Exec& x) {
     return apply(m.state2, m.h.data(), 1, d.state_hidden, m.state_feat.data(), hd, Activation::kNone, m.qws, pool);
   });
   if (p.new_vl) {
+    // Every cross block's K and V read the same VL features: W8A8 quantises them once for all of them
+    // (the first call), not once per linear (122 × 2048 each time, 32 times per new sample).
+    kernels::QActivations vlq;
+    bool vl_quantised = false;
+    auto cross_kv = [&](const Linear& l, float* out) {
+      if (l.kind != Kind::kW8A8) return apply(l, m.vl.data(), Lv, d.vl_width, out, hd, Activation::kNone, m.qws, pool);
+      if (!vl_quantised) {
+        vlq = quantise_input(l, m.vl.data(), Lv, d.vl_width, m.vlq);
+        vl_quantised = true;
+      }
+      return apply_quantised(l, vlq, out, hd, Activation::kNone, m.qws, pool);
+    };
     int c = 0;
     for (const auto& blk : m.blocks) {
       if (!blk.cross) continue;
-      x.linear(blk.k, Lv, [&] {
-        return apply(blk.k, m.vl.data(), Lv, d.vl_width, m.cross_k[c].data(), hd, Activation::kNone, m.qws, pool);
-      });
-      x.linear(blk.v, Lv, [&] {
-        return apply(blk.v, m.vl.data(), Lv, d.vl_width, m.cross_v[c].data(), hd, Activation::kNone, m.qws, pool);
-      });
+      x.linear(blk.k, Lv, [&] { return cross_kv(blk.k, m.cross_k[c].data()); });
+      x.linear(blk.v, Lv, [&] { return cross_kv(blk.v, m.cross_v[c].data()); });
       ++c;
     }
     x.compute([&] {

@@ -40,6 +40,7 @@ struct Gr00tHead::Impl {
   std::uint8_t* mask_text = nullptr;
   std::uint8_t* mask_image = nullptr;
   void* qws = nullptr;  // W8A8 activation quantisation + int32 scratch
+  void* vlq = nullptr;  // W8A8: the VL features quantised once for every cross block's K and V
   WeightStore weights;  // every packed linear's weights
   AlignedBytes arena;
   std::size_t arena_bytes = 0;

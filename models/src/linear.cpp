@@ -112,6 +112,15 @@ bool apply(const Linear& l, const float* x, int m, int ldx, float* y, int ldy, k
   return false;
 }
 
+kernels::QActivations quantise_input(const Linear& l, const float* x, int m, int ldx, void* buffer) {
+  return kernels::quantize_rows(l.qw.isa, x, m, l.in, ldx, buffer);
+}
+
+bool apply_quantised(const Linear& l, const kernels::QActivations& xq, float* y, int ldy, kernels::Activation act,
+                     void* scratch, kernels::ThreadPool* pool) {
+  return l.kind == Kind::kW8A8 && kernels::qgemm(xq, l.qw, y, ldy, act, scratch, pool);
+}
+
 std::size_t packed_bytes(kernels::Isa isa, const Linear& l) {
   switch (l.kind) {
     case Kind::kF32:

@@ -71,6 +71,17 @@ void quantize_per_channel(const std::vector<float>& w, int out, int in, std::vec
 bool apply(const Linear& l, const float* x, int m, int ldx, float* y, int ldy, kernels::Activation act, void* qws,
            kernels::ThreadPool* pool);
 
+/// x's rows quantised for the W8A8 linear `l` (its ISA and input width), so that several linears reading
+/// one input quantise it once (every cross block's K and V read the same VL features). `buffer`:
+/// kernels::qactivations_bytes(m, l.in). Only for W8A8 linears (check `l.kind`).
+kernels::QActivations quantise_input(const Linear& l, const float* x, int m, int ldx, void* buffer);
+
+/// apply() of a W8A8 linear to rows quantise_input() prepared for a linear of the same ISA and input
+/// width; `scratch`: kernels::qgemm_scratch_bytes(m, threads). false if `l` is not W8A8 or `xq` does not
+/// fit it.
+bool apply_quantised(const Linear& l, const kernels::QActivations& xq, float* y, int ldy, kernels::Activation act,
+                     void* scratch, kernels::ThreadPool* pool);
+
 /// Bytes one application of `l` streams (its packed weights).
 std::size_t packed_bytes(kernels::Isa isa, const Linear& l);
 
