@@ -71,7 +71,8 @@ bool qgemm(const QActivations& a, const PackedQWeights& w, float* y, int ldy, Ac
 bool qgemm_s32(const QActivations& a, const PackedQWeights& w, std::int32_t* c, int ldc, void* scratch,
                ThreadPool* pool);
 
-/// quantize_rows + qgemm. `workspace`: qactivations_bytes(m, k) + qgemm_scratch_bytes(m, threads).
+/// quantize_rows + qgemm. `workspace`: qactivations_bytes(m, k) + qgemm_scratch_bytes(m, threads). On a
+/// pool each thread quantises its share of the rows inside the GEMM's job (the same bytes).
 bool qlinear(const float* x, int m, int ldx, const PackedQWeights& w, float* y, int ldy, Activation act,
              void* workspace, ThreadPool* pool);
 std::size_t qlinear_workspace_bytes(int m, int k, int num_threads);
