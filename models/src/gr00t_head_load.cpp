@@ -166,7 +166,9 @@ Status Gr00tHead::load_impl(const HeadSource& source, kernels::Isa isa, int max_
   }
   const int max_rows = std::max(T, V), max_k = std::max({d.ffn, d.vl_width, 2 * hd});
   plan.add_bytes(&m.qws, kernels::qlinear_workspace_bytes(max_rows, max_k, threads < 1 ? 1 : threads));
-  plan.add_bytes(&m.vlq, kernels::qactivations_bytes(V, d.vl_width));
+  const bool w8a8_cross = std::any_of(m.blocks.begin(), m.blocks.end(),
+                                      [](const Impl::Block& b) { return b.cross && b.k.kind == Kind::kW8A8; });
+  if (w8a8_cross) plan.add_bytes(&m.vlq, kernels::qactivations_bytes(V, d.vl_width));
   plan.add_bytes(reinterpret_cast<void**>(&m.mask_text), static_cast<std::size_t>(V));
   plan.add_bytes(reinterpret_cast<void**>(&m.mask_image), static_cast<std::size_t>(V));
   store_trim(&m.weights);  // every linear is packed: give back the last slab's unused end

@@ -117,35 +117,39 @@ TEST(Attention, GroupedQueryMatchesRepeatedKvAndIsSplitInvariant) {
 // K given transposed (π0.5's cached prefix): the same bits as attention() for every shape, mask and ISA.
 TEST(Attention, TransposedKeysGiveTheSameBits) {
   ThreadPool pool(2);
-  for (int kv : {1, 2, 4}) {
-    for (int nk : {1, 31, 33, 130}) {
-      const int heads = 4, dh = 24, nq = 7, width = heads * dh, kv_width = kv * dh;
-      const auto q = testing::random_floats(static_cast<std::size_t>(nq) * width, 21);
-      const auto k = testing::random_floats(static_cast<std::size_t>(nk) * kv_width, 22);
-      const auto v = testing::random_floats(static_cast<std::size_t>(nk) * kv_width, 23);
-      std::vector<std::uint8_t> mask(static_cast<std::size_t>(nk));
-      for (int t = 0; t < nk; ++t) mask[t] = t % 5 != 3;
-      const int blocks = attention_kt_blocks(nk) + 1;  // any capacity from the minimum up
-      std::vector<float> kt(static_cast<std::size_t>(kv) * blocks * 32 * dh, 0.0f);
-      for (int t = 0; t < nk; ++t) {
-        for (int c = 0; c < kv_width; ++c) {
-          kt[attention_kt_index(dh, blocks, c / dh, t, c % dh)] = k[static_cast<std::size_t>(t) * kv_width + c];
+  // head_dim 24, 17 and 4: the attention's own transposition goes eight dimensions at a time with a tail,
+  // and below eight dimensions by its tail alone; the caller's layout here is built element by element.
+  for (int dh : {24, 17, 4}) {
+    for (int kv : {1, 2, 4}) {
+      for (int nk : {1, 31, 33, 130}) {
+        const int heads = 4, nq = 7, width = heads * dh, kv_width = kv * dh;
+        const auto q = testing::random_floats(static_cast<std::size_t>(nq) * width, 21);
+        const auto k = testing::random_floats(static_cast<std::size_t>(nk) * kv_width, 22);
+        const auto v = testing::random_floats(static_cast<std::size_t>(nk) * kv_width, 23);
+        std::vector<std::uint8_t> mask(static_cast<std::size_t>(nk));
+        for (int t = 0; t < nk; ++t) mask[t] = t % 5 != 3;
+        const int blocks = attention_kt_blocks(nk) + 1;  // any capacity from the minimum up
+        std::vector<float> kt(static_cast<std::size_t>(kv) * blocks * 32 * dh, 0.0f);
+        for (int t = 0; t < nk; ++t) {
+          for (int c = 0; c < kv_width; ++c) {
+            kt[attention_kt_index(dh, blocks, c / dh, t, c % dh)] = k[static_cast<std::size_t>(t) * kv_width + c];
+          }
         }
+        AttentionShape s{nq, nk, heads, dh, width, kv_width, kv_width, width, kv};
+        for (Isa isa : testing::runnable_isas()) {
+          std::vector<float> a(static_cast<std::size_t>(nq) * width), b(a.size()),
+              scratch(attention_scratch_floats(s) * 2);
+          ASSERT_TRUE(
+              attention(s, q.data(), k.data(), v.data(), mask.data(), 0.3f, a.data(), scratch.data(), &pool, isa));
+          ASSERT_TRUE(attention_kt(s, q.data(), kt.data(), blocks, v.data(), mask.data(), 0.3f, b.data(),
+                                   scratch.data(), &pool, isa));
+          EXPECT_EQ(std::memcmp(a.data(), b.data(), sizeof(float) * a.size()), 0)
+              << testing::name(isa) << " dh=" << dh << " kv=" << kv << " nk=" << nk;
+        }
+        std::vector<float> o(static_cast<std::size_t>(nq) * width), scratch(attention_scratch_floats(s));
+        EXPECT_FALSE(attention_kt(s, q.data(), kt.data(), attention_kt_blocks(nk) - 1, v.data(), nullptr, 0.3f,
+                                  o.data(), scratch.data(), nullptr));
       }
-      AttentionShape s{nq, nk, heads, dh, width, kv_width, kv_width, width, kv};
-      for (Isa isa : testing::runnable_isas()) {
-        std::vector<float> a(static_cast<std::size_t>(nq) * width), b(a.size()),
-            scratch(attention_scratch_floats(s) * 2);
-        ASSERT_TRUE(
-            attention(s, q.data(), k.data(), v.data(), mask.data(), 0.3f, a.data(), scratch.data(), &pool, isa));
-        ASSERT_TRUE(attention_kt(s, q.data(), kt.data(), blocks, v.data(), mask.data(), 0.3f, b.data(), scratch.data(),
-                                 &pool, isa));
-        EXPECT_EQ(std::memcmp(a.data(), b.data(), sizeof(float) * a.size()), 0)
-            << testing::name(isa) << " kv=" << kv << " nk=" << nk;
-      }
-      std::vector<float> o(static_cast<std::size_t>(nq) * width), scratch(attention_scratch_floats(s));
-      EXPECT_FALSE(attention_kt(s, q.data(), kt.data(), attention_kt_blocks(nk) - 1, v.data(), nullptr, 0.3f, o.data(),
-                                scratch.data(), nullptr));
     }
   }
 }

@@ -225,6 +225,41 @@ TEST(Qgemm, Fp32OutputIsBitIdenticalAcrossPathsForEveryActivation) {
   }
 }
 
+TEST(Qgemm, QlinearOnAPoolGivesTheBytesOfQuantizeRowsThenQgemm) {
+  // qlinear on a pool quantises inside the GEMM's job, each thread its share of the rows, when every
+  // thread has a chunk of panels (N = 200: several panels on every path; N = 45: one panel on the wide
+  // paths, so the quantiser runs first on the calling thread). M from 1 (threads with no rows) to 49, on
+  // 2 and 3 threads, with the input rows packed (ldx = k) and strided (ldx = k + 5).
+  for (int threads : {2, 3}) {
+    ThreadPool pool(threads);
+    for (Isa isa : testing::runnable_isas()) {
+      for (auto [k, n] : {std::pair{1556, 200}, std::pair{67, 45}}) {
+        for (int m : {1, 2, 3, 17, 49}) {
+          for (int ldx : {k, k + 5}) {
+            const Problem p = make_problem(m, ldx, n, 29u + static_cast<unsigned>(m));  // x is m × ldx
+            std::vector<std::int8_t> w8(static_cast<std::size_t>(n) * k);
+            for (int j = 0; j < n; ++j) {
+              std::memcpy(&w8[static_cast<std::size_t>(j) * k], &p.w[static_cast<std::size_t>(j) * ldx], k);
+            }
+            AlignedBuffer packed(packed_qweights_bytes(isa, n, k));
+            const PackedQWeights w = pack_qweights(isa, w8.data(), p.w_scale.data(), p.bias.data(), n, k, packed.ptr);
+            AlignedBuffer ws(qlinear_workspace_bytes(m, k, threads));
+            std::vector<float> got(static_cast<std::size_t>(m) * n, -1.0f), want(got.size(), -2.0f);
+            ASSERT_TRUE(qlinear(p.x.data(), m, ldx, w, got.data(), n, Activation::kGeluTanh, ws.ptr, &pool));
+            AlignedBuffer abuf(qactivations_bytes(m, k));
+            const QActivations a = quantize_rows(isa, p.x.data(), m, k, ldx, abuf.ptr);
+            AlignedBuffer scratch(qgemm_scratch_bytes(m, threads));
+            ASSERT_TRUE(qgemm(a, w, want.data(), n, Activation::kGeluTanh, scratch.ptr, &pool));
+            EXPECT_EQ(std::memcmp(got.data(), want.data(), got.size() * sizeof(float)), 0)
+                << testing::name(isa) << " threads=" << threads << " m=" << m << " k=" << k << " ldx=" << ldx
+                << " n=" << n;
+          }
+        }
+      }
+    }
+  }
+}
+
 TEST(Qgemm, W8A8ErrorAgainstFp64IsMeasured) {
   // The quantisation error the head pays: per-channel int8 weights (absmax / 127) and per-row dynamic
   // int8 activations, against the fp64 product of the unquantised operands. Gaussian data, head shapes.

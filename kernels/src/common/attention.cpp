@@ -59,7 +59,11 @@ bool run(const AttentionShape& shape, const float* q, const float* k, const floa
   // self-attention, k and v) columns the column-split GEMM before it wrote on that thread, so they are
   // read from that core's own cache rather than the other's.
   StaticTasks st{internal::ekernel(isa)->attention_head, &job, kv * job.parts, threads};
-  parallel_run_on_each(pool, run_static_tasks, &st);
+  if (st.tasks == 1) {
+    st.fn(st.ctx, 0, 0);  // one task: no worker to wake
+  } else {
+    parallel_run_on_each(pool, run_static_tasks, &st);
+  }
   return true;
 }
 

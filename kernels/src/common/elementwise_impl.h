@@ -39,7 +39,8 @@ typedef float Vec16 __attribute__((vector_size(64), aligned(4)));
 
 // Eight key rows into eight consecutive slots of every dimension's row of the transposed keys
 // (out[d · ld_out + i] = rows[i][d]), eight dimensions at a time through registers. One scalar store per
-// element was a quarter of GR00T's cross-attention (AMD EPYC, 122 keys: 182 → 158 µs per call on 1 thread).
+// element made the transposition a quarter of GR00T's cross-attention; this halves it (AMD EPYC, 122 keys:
+// 182 → 158 µs per call on 1 thread).
 // A copy, so every ISA still gives the same bits.
 typedef float Vec8 __attribute__((vector_size(32), aligned(4)));
 static inline void transpose_keys8(const float* const* rows, int dh, float* __restrict out, int ld_out) {

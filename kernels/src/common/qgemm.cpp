@@ -62,8 +62,6 @@ struct QJob {
 
 void q_panel(const QJob& j, int panel, int thread);
 
-// A task is a run of consecutive panels, so each thread streams one contiguous stretch of weights (two
-// or four runs side by side, as separate streams, measured no faster).
 void quantise_share(const QJob& j, int chunk) {
   const QActivations& a = *j.a;
   const int r0 = static_cast<int>(static_cast<long>(a.m) * chunk / j.chunks);
@@ -78,6 +76,8 @@ void quantise_share(const QJob& j, int chunk) {
   while (j.quantised->load(std::memory_order_acquire) < j.chunks) internal::cpu_relax();
 }
 
+// A task is a run of consecutive panels, so each thread streams one contiguous stretch of weights (two
+// or four runs side by side, as separate streams, measured no faster).
 void q_chunk_task(void* ctx, int chunk, int thread) {
   const QJob& j = *static_cast<const QJob*>(ctx);
   if (j.x != nullptr) quantise_share(j, chunk);

@@ -14,7 +14,8 @@
 namespace pointact::kernels::internal {
 
 /// int8: acc[r][c] (+)= Σ_{k in block} a[r][k] · w[c][k], a rows `lda` bytes apart (u8 or s8 per ISA),
-/// w = the panel at the block's first k (k_steps steps of kr), acc rows `ldacc` int32 apart.
+/// w = the panel at the block's first k (k_steps steps of kr), acc rows `ldacc` int32 apart. The driver
+/// always passes ldacc = nr (its panel scratch), and the AVX-512 VNNI tile relies on it (constant offsets).
 /// [pf, pf_end): weight bytes of a later block to prefetch while the tile runs, spread over its k steps
 /// (may be empty; kernels without software prefetch ignore it).
 using QTileFn = void (*)(const std::int8_t* a, int lda, int m, const std::int8_t* w, int k_steps, std::int32_t* acc,

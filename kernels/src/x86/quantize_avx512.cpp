@@ -1,8 +1,8 @@
 // Row quantisation fp32 → int8 with AVX-512: 16 floats per instruction, masked tails, and the absolute
 // maximum over two accumulators instead of one dependent chain. Bit-identical to quantize_rows_portable
 // (the same multiply, round-half-even, NaN → 0 and clamp per element, the same scalar scale and inverse).
-// It runs on the calling thread before every W8A8 GEMM: at M = 17, K = 1536 the AVX2 quantiser took
-// 9.4 µs (≈ 12 ms of each H16 chunk, the other thread idle).
+// qlinear runs it before every W8A8 GEMM (on a pool, each thread over its share of the rows): at M = 17,
+// K = 1536 the AVX2 quantiser took 9.4 µs on the Xeon of bench/README.
 #include <immintrin.h>
 
 #include "common/ukernels.h"

@@ -72,7 +72,8 @@ bool qgemm_s32(const QActivations& a, const PackedQWeights& w, std::int32_t* c, 
                ThreadPool* pool);
 
 /// quantize_rows + qgemm. `workspace`: qactivations_bytes(m, k) + qgemm_scratch_bytes(m, threads). On a
-/// pool each thread quantises its share of the rows inside the GEMM's job (the same bytes).
+/// pool, when every thread has panels to compute, each quantises its share of the rows inside the GEMM's
+/// job (else the calling thread quantises first); the same bytes either way.
 bool qlinear(const float* x, int m, int ldx, const PackedQWeights& w, float* y, int ldy, Activation act,
              void* workspace, ThreadPool* pool);
 std::size_t qlinear_workspace_bytes(int m, int k, int num_threads);
