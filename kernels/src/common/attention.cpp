@@ -37,8 +37,8 @@ struct StaticTasks {
 
 void run_static_tasks(void* ctx, int chunk, int thread) {
   const StaticTasks& st = *static_cast<const StaticTasks*>(ctx);
-  const int begin = static_cast<int>(static_cast<long>(st.tasks) * chunk / st.threads);
-  const int end = static_cast<int>(static_cast<long>(st.tasks) * (chunk + 1) / st.threads);
+  int begin = 0, end = 0;
+  internal::chunk_range(st.tasks, chunk, st.threads, &begin, &end);
   for (int t = begin; t < end; ++t) st.fn(st.ctx, t, thread);
 }
 

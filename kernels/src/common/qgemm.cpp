@@ -64,8 +64,8 @@ void q_panel(const QJob& j, int panel, int thread);
 
 void quantise_share(const QJob& j, int chunk) {
   const QActivations& a = *j.a;
-  const int r0 = static_cast<int>(static_cast<long>(a.m) * chunk / j.chunks);
-  const int r1 = static_cast<int>(static_cast<long>(a.m) * (chunk + 1) / j.chunks);
+  int r0 = 0, r1 = 0;
+  internal::chunk_range(a.m, chunk, j.chunks, &r0, &r1);
   if (r1 > r0) {
     j.kern->quantize(j.x + static_cast<std::size_t>(r0) * j.ldx, r1 - r0, a.k, j.ldx,
                      a.data + static_cast<std::size_t>(r0) * a.k_padded, a.k_padded, a.scale + r0);
@@ -82,7 +82,7 @@ void q_chunk_task(void* ctx, int chunk, int thread) {
   const QJob& j = *static_cast<const QJob*>(ctx);
   if (j.x != nullptr) quantise_share(j, chunk);
   int begin = 0, end = 0;
-  internal::chunk_panels(j.w->n_padded / j.w->layout.nr, chunk, j.chunks, &begin, &end);
+  internal::chunk_range(j.w->n_padded / j.w->layout.nr, chunk, j.chunks, &begin, &end);
   for (int p = begin; p < end; ++p) q_panel(j, p, thread);
 }
 

@@ -121,10 +121,11 @@ static inline void run_chunks(ThreadPool* pool, int chunks, TaskFn fn, void* ctx
   }
 }
 
-/// Panels [*begin, *end) of chunk `chunk` when `panels` are split into `chunks` contiguous runs.
-static inline void chunk_panels(int panels, int chunk, int chunks, int* begin, int* end) {
-  *begin = static_cast<int>(static_cast<long>(panels) * chunk / chunks);
-  *end = static_cast<int>(static_cast<long>(panels) * (chunk + 1) / chunks);
+/// Items [*begin, *end) of chunk `chunk` when `count` items (a GEMM's panels or rows, attention tasks) are
+/// split into `chunks` contiguous runs, as even as possible.
+static inline void chunk_range(int count, int chunk, int chunks, int* begin, int* end) {
+  *begin = static_cast<int>(static_cast<long>(count) * chunk / chunks);
+  *end = static_cast<int>(static_cast<long>(count) * (chunk + 1) / chunks);
 }
 
 /// Shared scalar quantiser (the reference semantics every ISA reproduces exactly).

@@ -49,7 +49,7 @@ void panel_work(const WJob& j, int panel) {
 void w_panel_task(void* ctx, int chunk, int /*thread*/) {
   const WJob& j = *static_cast<const WJob*>(ctx);
   int begin = 0, end = 0;
-  internal::chunk_panels(j.w->n_padded / j.w->layout.nr, chunk, j.chunks, &begin, &end);
+  internal::chunk_range(j.w->n_padded / j.w->layout.nr, chunk, j.chunks, &begin, &end);
   for (int p = begin; p < end; ++p) panel_work(j, p);
 }
 
