@@ -31,6 +31,30 @@ static inline void activate_impl(Activation act, float* x, std::size_t n) {
   }
 }
 
+// In the ISA's compilation rather than the driver's baseline one: with SSE2's 4-wide loops the epilogue was
+// a tenth of an M = 17 GEMM whose weights stream from DRAM (no prefetch is issued while it runs), measured
+// on the AMD EPYC of bench/README. One pass per row, in the order of the scalar reference.
+static inline void q_epilogue_impl(const QPanelOut& o) {
+  const float* __restrict sw = o.col_scale;
+  for (int r = 0; r < o.rows; ++r) {
+    const std::int32_t* __restrict ar = o.acc + static_cast<std::size_t>(r) * o.acc_stride;
+    float* __restrict yr = o.y + static_cast<std::size_t>(r) * o.ld_y;
+    const float sa = o.row_scale[r];
+    // Branch-free loops (the offset and the bias outside them) so each vectorises.
+    if (o.col_sum != nullptr) {
+      const std::int32_t* __restrict cs = o.col_sum;
+      for (int c = 0; c < o.cols; ++c) yr[c] = static_cast<float>(ar[c] - 128 * cs[c]) * sa * sw[c];
+    } else {
+      for (int c = 0; c < o.cols; ++c) yr[c] = static_cast<float>(ar[c]) * sa * sw[c];
+    }
+    if (o.bias != nullptr) {
+      const float* __restrict b = o.bias;
+      for (int c = 0; c < o.cols; ++c) yr[c] = yr[c] + b[c];
+    }
+    activate_impl(o.act, yr, static_cast<std::size_t>(o.cols));
+  }
+}
+
 // 16 floats as one GCC vector value: element-wise IEEE ×/+ (no contraction), so the bits equal the scalar
 // loop's on every ISA; it compiles to one zmm, two ymm, four xmm or four NEON registers.
 // Never passed by value across a function boundary (the argument ABI would differ per ISA), hence

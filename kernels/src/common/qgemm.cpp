@@ -49,7 +49,7 @@ struct QJob {
   std::int32_t* c;  // raw int32 output instead of y
   int ld_out;
   Activation act;
-  internal::ActivateFn activate;  // the ISA's compilation of the activation loops
+  internal::QEpilogueFn epilogue;  // the ISA's compilation of the float epilogue
   std::int32_t* scratch;
   std::size_t scratch_stride;  // int32 per thread
   int chunks;
@@ -122,32 +122,20 @@ void q_epilogue(const QJob& j, int panel, const std::int32_t* acc) {
   const PackedQWeights& w = *j.w;
   const QActivations& a = *j.a;
   const int nr = w.layout.nr;
-  // Epilogue: the same operations in the same order on every ISA, so results are bit-identical.
+  // The same operations in the same order on every ISA, so results are bit-identical.
   const int n0 = panel * nr;
   const int ncols = (w.n - n0 < nr) ? w.n - n0 : nr;
   const std::int32_t* col_sum = w.col_sum + n0;
-  for (int r = 0; r < a.m; ++r) {
-    const std::int32_t* ar = acc + static_cast<std::size_t>(r) * nr;
-    if (j.c != nullptr) {
+  if (j.c != nullptr) {
+    for (int r = 0; r < a.m; ++r) {
+      const std::int32_t* ar = acc + static_cast<std::size_t>(r) * nr;
       std::int32_t* cr = j.c + static_cast<std::size_t>(r) * j.ld_out + n0;
       for (int c = 0; c < ncols; ++c) cr[c] = ar[c] - (a.offset_u8 ? 128 * col_sum[c] : 0);
-      continue;
     }
-    float* yr = j.y + static_cast<std::size_t>(r) * j.ld_out + n0;
-    const float sa = a.scale[r];
-    const float* sw = w.scale + n0;
-    // Two branch-free loops (rather than one with the offset test inside) so both vectorise.
-    if (a.offset_u8) {
-      for (int c = 0; c < ncols; ++c) yr[c] = static_cast<float>(ar[c] - 128 * col_sum[c]) * sa * sw[c];
-    } else {
-      for (int c = 0; c < ncols; ++c) yr[c] = static_cast<float>(ar[c]) * sa * sw[c];
-    }
-    if (w.bias != nullptr) {
-      const float* b = w.bias + n0;
-      for (int c = 0; c < ncols; ++c) yr[c] = yr[c] + b[c];
-    }
-    j.activate(j.act, yr, static_cast<std::size_t>(ncols));
+    return;
   }
+  j.epilogue({acc, nr, a.m, ncols, a.offset_u8 ? col_sum : nullptr, a.scale, w.scale + n0,
+              w.bias != nullptr ? w.bias + n0 : nullptr, j.act, j.y + n0, j.ld_out});
 }
 
 // x != nullptr: `a` is only laid out, and the rows of x are quantised into it here (on the threads when
@@ -166,7 +154,7 @@ bool run_qgemm(const QActivations& a, const PackedQWeights& w, float* y, std::in
            c,
            ld_out,
            act,
-           internal::ekernel(w.isa)->activate,
+           internal::ekernel(w.isa)->q_epilogue,
            static_cast<std::int32_t*>(scratch),
            align_up(sizeof(std::int32_t) * a.m * internal::kMaxNr) / sizeof(std::int32_t),
            chunks};

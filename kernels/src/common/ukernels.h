@@ -69,9 +69,25 @@ struct AttentionJob {
 };
 /// A part of one KV head's attention (a ThreadPool task: ctx is an AttentionJob, task = g · parts + part).
 using AttentionHeadFn = void (*)(void* ctx, int task, int thread);
+/// One panel of qgemm's int32 accumulators to floats, row by row: y[r][c] = float(acc[r][c] − 128 · col_sum[c])
+/// · row_scale[r] · col_scale[c] (+ bias[c]), then the activation.
+struct QPanelOut {
+  const std::int32_t* acc;
+  int acc_stride;  ///< int32 between accumulator rows
+  int rows, cols;
+  const std::int32_t* col_sum;  ///< the columns' Σw, or nullptr for activations without the +128 offset
+  const float* row_scale;
+  const float* col_scale;
+  const float* bias;  ///< or nullptr
+  Activation act;
+  float* y;
+  int ld_y;
+};
+using QEpilogueFn = void (*)(const QPanelOut& out);
 struct ElementwiseKernel {
   ActivateFn activate;
   AttentionHeadFn attention_head;
+  QEpilogueFn q_epilogue;
 };
 /// Never nullptr: ISA levels without their own build (and kScalar) use the portable compilation, which
 /// gives the same bits.

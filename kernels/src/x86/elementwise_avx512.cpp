@@ -4,9 +4,10 @@
 namespace pointact::kernels::internal {
 namespace {
 void activate_avx512(Activation act, float* x, std::size_t n) { activate_impl(act, x, n); }
+void q_epilogue_avx512(const QPanelOut& out) { q_epilogue_impl(out); }
 void attention_head_avx512(void* ctx, int h, int thread) {
   attention_head_impl(*static_cast<const AttentionJob*>(ctx), h, thread);
 }
 }  // namespace
-extern const ElementwiseKernel kElementwiseAvx512 = {activate_avx512, attention_head_avx512};
+extern const ElementwiseKernel kElementwiseAvx512 = {activate_avx512, attention_head_avx512, q_epilogue_avx512};
 }  // namespace pointact::kernels::internal
