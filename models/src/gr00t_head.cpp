@@ -112,20 +112,36 @@ void forward(Gr00tHead::Impl& m, const Pass& p, Exec& x) {
   const int hd = d.hidden, H = d.horizon, T = 1 + H, Lv = p.num_vl;
 
   // Once per VL sample: vlln and the cross-attention K/V (constant across the Euler steps and across ticks
-  // until the backbone sends a new sample). Once per call: masks, state token, the spatial embedding.
+  // until the backbone sends a new sample, with the same masks). Once per call: the state token, the
+  // spatial embedding.
+  // A text block attends only the text tokens (¬image ∧ attended), an image block only the image tokens,
+  // so each computes K and V for those rows alone (the others never reach its softmax): m.vl holds the
+  // normalised text rows, then the image rows, each in token order. The run takes the counts from the
+  // masks (or the cached sample's); the counting pass from p.
+  int text_keys = p.text_keys >= 0 ? p.text_keys : Lv, image_keys = p.image_keys >= 0 ? p.image_keys : Lv;
+  if (in != nullptr) {
+    text_keys = m.cached_text_keys;
+    image_keys = m.cached_image_keys;
+  }
   if (p.new_vl) {
     x.compute([&] {
-      kernels::layer_norm(in->vl, Lv, d.vl_width, d.vl_width, m.vlln_w.data(), m.vlln_b.data(), 1e-5f, m.vl.data(),
-                          d.vl_width);
+      int r = 0;
+      for (const bool image : {false, true}) {
+        for (int t = 0; t < Lv; ++t) {
+          if (in->attention_mask[t] == 0 || (in->image_mask[t] != 0) != image) continue;
+          kernels::layer_norm(in->vl + static_cast<std::size_t>(t) * d.vl_width, 1, d.vl_width, d.vl_width,
+                              m.vlln_w.data(), m.vlln_b.data(), 1e-5f,
+                              m.vl.data() + static_cast<std::size_t>(r) * d.vl_width, d.vl_width);
+          ++r;
+        }
+        if (image) {
+          image_keys = r - text_keys;
+        } else {
+          text_keys = r;
+        }
+      }
     });
   }
-  x.compute([&] {
-    for (int t = 0; t < Lv; ++t) {
-      const bool att = in->attention_mask[t] != 0, img = in->image_mask[t] != 0;
-      m.mask_text[t] = (!img && att) ? 1 : 0;
-      m.mask_image[t] = (img && att) ? 1 : 0;
-    }
-  });
   x.linear(m.state1, 1, [&] {
     return apply(m.state1, in->state, 1, d.state_dim, m.h.data(), d.state_hidden, Activation::kRelu, m.qws, pool);
   });
@@ -133,28 +149,46 @@ void forward(Gr00tHead::Impl& m, const Pass& p, Exec& x) {
     return apply(m.state2, m.h.data(), 1, d.state_hidden, m.state_feat.data(), hd, Activation::kNone, m.qws, pool);
   });
   if (p.new_vl) {
-    // Every cross block's K and V read the same VL features: W8A8 quantises them once for all of them
-    // (the first call), not once per linear (122 × 2048 each time, 32 times per new sample).
+    // Every cross block's K and V read rows of the same VL features: W8A8 quantises them once for all of
+    // them (the first call), not once per linear (32 times per new sample).
     kernels::QActivations vlq;
     bool vl_quantised = false;
-    auto cross_kv = [&](const Linear& l, float* out) {
-      if (l.kind != Kind::kW8A8) return apply(l, m.vl.data(), Lv, d.vl_width, out, hd, Activation::kNone, m.qws, pool);
+    auto cross_kv = [&](const Linear& l, int row0, int rows, float* out) {
+      const float* xr = m.vl.data() + static_cast<std::size_t>(row0) * d.vl_width;
+      if (l.kind != Kind::kW8A8) return apply(l, xr, rows, d.vl_width, out, hd, Activation::kNone, m.qws, pool);
       if (!vl_quantised) {
-        vlq = quantise_input(l, m.vl.data(), Lv, d.vl_width, m.vlq);
+        vlq = quantise_input(l, m.vl.data(), text_keys + image_keys, d.vl_width, m.vlq);
         vl_quantised = true;
       }
-      return apply_quantised(l, vlq, out, hd, Activation::kNone, m.qws, pool);
+      kernels::QActivations part = vlq;  // rows are quantised independently: a range of them is theirs
+      part.data += static_cast<std::size_t>(row0) * vlq.k_padded;
+      part.scale += row0;
+      part.m = rows;
+      return apply_quantised(l, part, out, hd, Activation::kNone, m.qws, pool);
     };
     int c = 0;
     for (const auto& blk : m.blocks) {
       if (!blk.cross) continue;
-      x.linear(blk.k, Lv, [&] { return cross_kv(blk.k, m.cross_k[c].data()); });
-      x.linear(blk.v, Lv, [&] { return cross_kv(blk.v, m.cross_v[c].data()); });
+      const bool text = blk.mask == KeyMask::kText;
+      const int row0 = text ? 0 : text_keys, rows = text ? text_keys : image_keys;
+      if (rows > 0) {
+        x.linear(blk.k, rows, [&] { return cross_kv(blk.k, row0, rows, m.cross_k_rows.data()); });
+        x.linear(blk.v, rows, [&] { return cross_kv(blk.v, row0, rows, m.cross_v[c].data()); });
+        x.compute([&] {
+          // K transposed once here rather than by every step's attention.
+          const kernels::AttentionShape keys{T, rows, d.heads, d.head_dim, hd, hd, hd, hd};
+          kernels::attention_pack_kt(keys, m.cross_k_rows.data(), m.cross_kt[c].data(), m.kt_blocks, pool);
+        });
+      }
       ++c;
     }
     x.compute([&] {
       m.cached_vl_sample = in->vl_sample_id;
       m.cached_num_vl = Lv;
+      m.cached_text_keys = text_keys;
+      m.cached_image_keys = image_keys;
+      std::copy(in->image_mask, in->image_mask + Lv, m.cached_image_mask);
+      std::copy(in->attention_mask, in->attention_mask + Lv, m.cached_attention_mask);
     });
   }
   x.compute([&] { std::fill(m.zspatial.begin(), m.zspatial.end(), 0.0f); });
@@ -242,27 +276,29 @@ void forward(Gr00tHead::Impl& m, const Pass& p, Exec& x) {
       x.linear(blk.q, T,
                [&] { return apply(blk.q, m.hn.data(), T, hd, m.q.data(), hd, Activation::kNone, m.qws, pool); });
       kernels::AttentionShape shape{T, T, d.heads, d.head_dim, hd, hd, hd, hd};
-      const float* kk = m.kv_k.data();
-      const float* vv = m.kv_v.data();
-      const std::uint8_t* mask = nullptr;
-      double keys = T;
       if (blk.cross) {
-        shape.num_keys = Lv;
-        kk = m.cross_k[cross_index].data();
-        vv = m.cross_v[cross_index].data();
-        mask = blk.mask == KeyMask::kText ? m.mask_text : m.mask_image;
-        const int attended = blk.mask == KeyMask::kText ? p.text_keys : p.image_keys;
-        keys = attended >= 0 ? attended : Lv;
-        ++cross_index;
+        // The block's own keys, compacted (no mask), K already transposed: attention()'s bits.
+        const int ci = cross_index++;
+        const int keys = blk.mask == KeyMask::kText ? text_keys : image_keys;
+        shape.num_keys = keys;
+        x.attention(T, keys, [&] {
+          if (keys == 0) {  // every key masked: zeros, as attention() defines it
+            std::fill(m.attn.begin(), m.attn.begin() + static_cast<std::ptrdiff_t>(T) * hd, 0.0f);
+            return true;
+          }
+          return kernels::attention_kt(shape, m.q.data(), m.cross_kt[ci].data(), m.kt_blocks, m.cross_v[ci].data(),
+                                       nullptr, scale, m.attn.data(), m.scratch.data(), pool, m.isa);
+        });
       } else {
         x.linear(blk.k, T,
                  [&] { return apply(blk.k, m.hn.data(), T, hd, m.kv_k.data(), hd, Activation::kNone, m.qws, pool); });
         x.linear(blk.v, T,
                  [&] { return apply(blk.v, m.hn.data(), T, hd, m.kv_v.data(), hd, Activation::kNone, m.qws, pool); });
+        x.attention(T, T, [&] {
+          return kernels::attention(shape, m.q.data(), m.kv_k.data(), m.kv_v.data(), nullptr, scale, m.attn.data(),
+                                    m.scratch.data(), pool, m.isa);
+        });
       }
-      x.attention(T, keys, [&] {
-        return kernels::attention(shape, m.q.data(), kk, vv, mask, scale, m.attn.data(), m.scratch.data(), pool, m.isa);
-      });
       x.linear(blk.o, T,
                [&] { return apply(blk.o, m.attn.data(), T, hd, m.tmp.data(), hd, Activation::kNone, m.qws, pool); });
       x.compute([&] {
@@ -361,7 +397,10 @@ Status Gr00tHead::run_profiled(const Gr00tHeadInputs& in, float* chunk, kernels:
   p.in = &in;
   p.pool = pool;
   p.num_vl = in.num_vl;
-  p.new_vl = in.vl_sample_id == 0 || in.vl_sample_id != m.cached_vl_sample || in.num_vl != m.cached_num_vl;
+  // The cached K/V hold only the rows the sample's masks attend: other masks are a new sample.
+  p.new_vl = in.vl_sample_id == 0 || in.vl_sample_id != m.cached_vl_sample || in.num_vl != m.cached_num_vl ||
+             !std::equal(in.image_mask, in.image_mask + in.num_vl, m.cached_image_mask) ||
+             !std::equal(in.attention_mask, in.attention_mask + in.num_vl, m.cached_attention_mask);
   p.spatial = in.displacement_m != nullptr;
   RunExec x;
   if (profile == nullptr) {

@@ -36,9 +36,13 @@ struct Gr00tHead::Impl {
   // every step, [blocks + final][num_steps][2 hidden], computed in one pass per chunk (see forward()).
   FloatSpan vl, state_feat, silu_cond, mod, x, a, catbuf, h, z, hn, q, kv_k, kv_v, attn, tmp, ff, y, dec_h, vel,
       scratch, proj, spatial_h, zspatial;
-  std::vector<FloatSpan> cross_k, cross_v;  // per cross block, [max_vl][hidden]
-  std::uint8_t* mask_text = nullptr;
-  std::uint8_t* mask_image = nullptr;
+  // Per cross block, its attended keys only: K in attention_kt's layout ([heads][kt_blocks][head_dim][32]),
+  // V [keys][hidden]; cross_k_rows: one block's K rows before the transposition.
+  std::vector<FloatSpan> cross_kt, cross_v;
+  FloatSpan cross_k_rows;
+  int kt_blocks = 0;
+  std::uint8_t* cached_image_mask = nullptr;  // [max_vl]: the cached sample's masks
+  std::uint8_t* cached_attention_mask = nullptr;
   void* qws = nullptr;  // W8A8 activation quantisation + int32 scratch
   void* vlq = nullptr;  // W8A8: the VL features quantised once for every cross block's K and V
   WeightStore weights;  // every packed linear's weights
@@ -51,6 +55,7 @@ struct Gr00tHead::Impl {
   FloatSpan temb_steps, tau_steps;     // per Euler step, computed at load
   std::uint64_t cached_vl_sample = 0;  // 0: nothing cached
   int cached_num_vl = 0;
+  int cached_text_keys = 0, cached_image_keys = 0;
   std::int64_t dit_params = 0;
   std::size_t weight_bytes = 0;
 };

@@ -158,19 +158,21 @@ Status Gr00tHead::load_impl(const HeadSource& source, kernels::Isa isa, int max_
   buf(m.tau_steps, static_cast<std::size_t>(d.num_steps) * hd);
   int num_cross = 0;
   for (const auto& blk : m.blocks) num_cross += blk.cross ? 1 : 0;
-  m.cross_k.resize(num_cross);
+  m.kt_blocks = kernels::attention_kt_blocks(V);
+  m.cross_kt.resize(num_cross);
   m.cross_v.resize(num_cross);
   for (int c = 0; c < num_cross; ++c) {
-    buf(m.cross_k[c], static_cast<std::size_t>(V) * hd);
+    buf(m.cross_kt[c], kernels::attention_kt_index(d.head_dim, m.kt_blocks, d.heads, 0, 0));  // every head's blocks
     buf(m.cross_v[c], static_cast<std::size_t>(V) * hd);
   }
+  if (num_cross > 0) buf(m.cross_k_rows, static_cast<std::size_t>(V) * hd);
   const int max_rows = std::max(T, V), max_k = std::max({d.ffn, d.vl_width, 2 * hd});
   plan.add_bytes(&m.qws, kernels::qlinear_workspace_bytes(max_rows, max_k, threads < 1 ? 1 : threads));
   const bool w8a8_cross = std::any_of(m.blocks.begin(), m.blocks.end(),
                                       [](const Impl::Block& b) { return b.cross && b.k.kind == Kind::kW8A8; });
   if (w8a8_cross) plan.add_bytes(&m.vlq, kernels::qactivations_bytes(V, d.vl_width));
-  plan.add_bytes(reinterpret_cast<void**>(&m.mask_text), static_cast<std::size_t>(V));
-  plan.add_bytes(reinterpret_cast<void**>(&m.mask_image), static_cast<std::size_t>(V));
+  plan.add_bytes(reinterpret_cast<void**>(&m.cached_image_mask), static_cast<std::size_t>(V));
+  plan.add_bytes(reinterpret_cast<void**>(&m.cached_attention_mask), static_cast<std::size_t>(V));
   store_trim(&m.weights);  // every linear is packed: give back the last slab's unused end
   m.arena_bytes = plan.bytes;
   m.arena = aligned_bytes(plan.bytes);

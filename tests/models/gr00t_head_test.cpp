@@ -10,6 +10,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <random>
 
 #include "pointact/convert/convert_checkpoint.h"
@@ -227,6 +228,39 @@ TEST(Gr00tHead, CrossAttentionCacheFollowsTheVlSampleId) {
   EXPECT_EQ(run_id(0), fresh) << "id 0 always recomputes, from the current features";
 }
 
+TEST(Gr00tHead, CachedCrossAttentionFollowsTheMasksUnderOneSampleId) {
+  // The cached K/V hold only the rows a sample's masks attend, so a call with other masks under the same
+  // id must compute them again: its chunk is the one a head with nothing cached gives for those masks.
+  std::string err;
+  auto head = load(fixture("fixture_small"), &err);
+  auto fresh = load(fixture("fixture_small"), &err);
+  ASSERT_NE(head, nullptr) << err;
+  ASSERT_NE(fresh, nullptr) << err;
+  Inputs in = make_inputs(head->dims(), 20);
+  const float d[3] = {0.1f, 0.0f, 0.2f};
+  auto run_on = [&](Gr00tHead& h, std::uint64_t id) {
+    Gr00tHeadInputs v = in.view(d);
+    v.vl_sample_id = id;
+    std::vector<float> out(static_cast<std::size_t>(h.dims().horizon) * h.dims().action_dim);
+    const Status st = h.run(v, out.data(), nullptr);
+    EXPECT_TRUE(st.is_ok()) << st.message();
+    return out;
+  };
+  const auto first = run_on(*head, 5);
+  const std::vector<std::pair<const char*, std::function<void()>>> changes = {
+      {"an image token turned text", [&] { in.img[3] = 0; }},
+      {"a text token masked out", [&] { in.att[15] = 0; }},
+      {"every image token masked out", [&] { std::fill(in.att.begin() + 2, in.att.begin() + 10, 0); }},
+      {"every token masked out", [&] { std::fill(in.att.begin(), in.att.end(), 0); }},
+  };
+  for (const auto& [what, change] : changes) {
+    change();
+    const auto cached = run_on(*head, 5);
+    EXPECT_EQ(cached, run_on(*fresh, 0)) << what;
+    EXPECT_NE(cached, first) << what << ": the masks should change the chunk";
+  }
+}
+
 TEST(Gr00tHead, CountsItsDitParameters) {
   std::string err;
   auto head = load(fixture("fixture_small"), &err);
@@ -271,6 +305,15 @@ TEST(Gr00tHead, CostCountsTheWorkOfEveryCallFromTheDims) {
     const Gr00tHeadCost warm = head->cost(20, true), cold = head->cost(20, false);
     EXPECT_DOUBLE_EQ(warm.int8_macs + warm.fp32_macs, d.num_steps * per_step + once);
     EXPECT_DOUBLE_EQ(cold.int8_macs + cold.fp32_macs, d.num_steps * per_step + once + cross_kv);
+    // Text blocks (every fourth, from the first) attend 12 keys and image blocks 8: their attention and
+    // their K/V rows count those alone.
+    double masked = 0;
+    for (int i = 0; i < d.layers; i += 2) {
+      const double keys = i % 4 == 0 ? 12 : 8;
+      masked += d.num_steps * 2 * T * (L - keys) * h + 2 * (L - keys) * d.vl_width * h;
+    }
+    const Gr00tHeadCost split = head->cost(20, false, 12, 8);
+    EXPECT_DOUBLE_EQ(split.int8_macs + split.fp32_macs, d.num_steps * per_step + once + cross_kv - masked);
     if (prec == Precision::kFp32) {
       EXPECT_EQ(cold.int8_macs, 0.0);
     } else {
@@ -541,7 +584,10 @@ TEST(Gr00tHead, ProfiledRunsAreTheRunAndCountWhatCostCounts) {
     ASSERT_TRUE(head->run_profiled(in.view(d), profiled.data(), &pool2, &prof).is_ok());
     EXPECT_EQ(std::memcmp(profiled.data(), want.data(), sizeof(float) * want.size()), 0) << "the profiled run differs";
     EXPECT_EQ(prof.runs, 1);
-    const Gr00tHeadCost cost = head->cost(20, false);  // sample id 0: the K/V are computed on every call
+    int image_keys = 0;  // every token attended: the rest are the text keys
+    for (const std::uint8_t i : in.img) image_keys += i != 0 ? 1 : 0;
+    // Sample id 0: the K/V are computed on every call, each cross block's for its own keys alone.
+    const Gr00tHeadCost cost = head->cost(20, false, 20 - image_keys, image_keys);
     double macs = 0, bytes = 0, part_ns = 0;
     for (const Gr00tHeadProfile::Part& p : prof.parts) {
       macs += p.macs;
