@@ -148,6 +148,7 @@ void forward(Gr00tHead::Impl& m, const Pass& p, Exec& x) {
   x.linear(m.state2, 1, [&] {
     return apply(m.state2, m.h.data(), 1, d.state_hidden, m.state_feat.data(), hd, Activation::kNone, m.qws, pool);
   });
+  bool packed = true;  // a refused K packing fails this call's attention (and so the call)
   if (p.new_vl) {
     // Every cross block's K and V read rows of the same VL features: W8A8 quantises them once for all of
     // them (the first call), not once per linear (32 times per new sample).
@@ -177,7 +178,7 @@ void forward(Gr00tHead::Impl& m, const Pass& p, Exec& x) {
         x.compute([&] {
           // K transposed once here rather than by every step's attention.
           const kernels::AttentionShape keys{T, rows, d.heads, d.head_dim, hd, hd, hd, hd};
-          kernels::attention_pack_kt(keys, m.cross_k_rows.data(), m.cross_kt[c].data(), m.kt_blocks, pool);
+          packed &= kernels::attention_pack_kt(keys, m.cross_k_rows.data(), m.cross_kt[c].data(), m.kt_blocks, pool);
         });
       }
       ++c;
@@ -282,6 +283,7 @@ void forward(Gr00tHead::Impl& m, const Pass& p, Exec& x) {
         const int keys = blk.mask == KeyMask::kText ? text_keys : image_keys;
         shape.num_keys = keys;
         x.attention(T, keys, [&] {
+          if (!packed) return false;
           if (keys == 0) {  // every key masked: zeros, as attention() defines it
             std::fill(m.attn.begin(), m.attn.begin() + static_cast<std::ptrdiff_t>(T) * hd, 0.0f);
             return true;

@@ -34,6 +34,7 @@ struct Gr00tHead::Impl {
   // Buffers, sized at load.
   // silu(cond) and silu(temb) per Euler step [num_steps][hidden]; mod: every AdaLN regression's output for
   // every step, [blocks + final][num_steps][2 hidden], computed in one pass per chunk (see forward()).
+  // vl: the sample's normalised text rows, then its image rows (the rows the cross blocks attend).
   FloatSpan vl, state_feat, silu_cond, mod, x, a, catbuf, h, z, hn, q, kv_k, kv_v, attn, tmp, ff, y, dec_h, vel,
       scratch, proj, spatial_h, zspatial;
   // Per cross block, its attended keys only: K in attention_kt's layout ([heads][kt_blocks][head_dim][32]),

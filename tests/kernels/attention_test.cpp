@@ -166,8 +166,15 @@ TEST(Attention, PackedKeysAreTheKtLayoutAndCompactedKeysGiveTheMaskedBits) {
       for (int nk : {1, 7, 8, 31, 33, 122}) {
         const int heads = 4, nq = 17, width = heads * dh, kv_width = kv * dh, ldk = kv_width + 3;
         const auto k = testing::random_floats(static_cast<std::size_t>(nk) * ldk, 31);
+        // A block more than the keys need: packing leaves it as it was (NaN here), zeroes the rest of
+        // the keys' last block.
         const int blocks = attention_kt_blocks(nk) + 1;
-        std::vector<float> want(static_cast<std::size_t>(kv) * blocks * 32 * dh, 0.0f);
+        std::vector<float> want(static_cast<std::size_t>(kv) * blocks * 32 * dh, nan);
+        for (int g = 0; g < kv; ++g) {
+          for (int t = nk; t < attention_kt_blocks(nk) * 32; ++t) {
+            for (int c = 0; c < dh; ++c) want[attention_kt_index(dh, blocks, g, t, c)] = 0.0f;
+          }
+        }
         for (int t = 0; t < nk; ++t) {
           for (int c = 0; c < kv_width; ++c) {
             want[attention_kt_index(dh, blocks, c / dh, t, c % dh)] = k[static_cast<std::size_t>(t) * ldk + c];
@@ -197,14 +204,15 @@ TEST(Attention, PackedKeysAreTheKtLayoutAndCompactedKeysGiveTheMaskedBits) {
         }
         const int na = static_cast<int>(kc.size()) / kv_width;
         const AttentionShape sc{nq, na, heads, dh, width, kv_width, kv_width, width, kv};
-        std::vector<float> kt(static_cast<std::size_t>(kv) * attention_kt_blocks(na) * 32 * dh);
-        ASSERT_TRUE(attention_pack_kt(sc, kc.data(), kt.data(), attention_kt_blocks(na), &pool));
+        const int na_blocks = attention_kt_blocks(na) + 1;  // the head's capacity exceeds the keys too
+        std::vector<float> kt(static_cast<std::size_t>(kv) * na_blocks * 32 * dh, nan);
+        ASSERT_TRUE(attention_pack_kt(sc, kc.data(), kt.data(), na_blocks, &pool));
         for (Isa isa : testing::runnable_isas()) {
           std::vector<float> a(static_cast<std::size_t>(nq) * width), b(a.size()),
               scratch(attention_scratch_floats(s) * 2);
           ASSERT_TRUE(
               attention(s, q.data(), k.data(), v.data(), mask.data(), 0.3f, a.data(), scratch.data(), &pool, isa));
-          ASSERT_TRUE(attention_kt(sc, q.data(), kt.data(), attention_kt_blocks(na), vc.data(), nullptr, 0.3f, b.data(),
+          ASSERT_TRUE(attention_kt(sc, q.data(), kt.data(), na_blocks, vc.data(), nullptr, 0.3f, b.data(),
                                    scratch.data(), &pool, isa));
           EXPECT_EQ(std::memcmp(a.data(), b.data(), sizeof(float) * a.size()), 0)
               << testing::name(isa) << " dh=" << dh << " kv=" << kv << " nk=" << nk << " attended=" << na;

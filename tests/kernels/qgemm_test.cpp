@@ -191,33 +191,38 @@ TEST(Qgemm, Fp32OutputIsBitIdenticalAcrossPathsForEveryActivation) {
   for (Activation act : {Activation::kNone, Activation::kRelu, Activation::kGeluTanh, Activation::kSilu}) {
     for (auto [k, n] : {std::pair{67, 45}, std::pair{1536, 70}}) {
       for (int m : {1, 17, 51}) {
-        const Problem p = make_problem(m, k, n, 11u + static_cast<unsigned>(act));
-        std::vector<float> ref_y;
-        for (Isa isa : isas) {
-          AlignedBuffer packed(packed_qweights_bytes(isa, n, k));
-          const PackedQWeights w = pack_qweights(isa, p.w.data(), p.w_scale.data(), p.bias.data(), n, k, packed.ptr);
-          AlignedBuffer ws(qlinear_workspace_bytes(m, k, 2));
-          std::vector<float> y(static_cast<std::size_t>(m) * n);
-          qlinear(p.x.data(), m, k, w, y.data(), n, act, ws.ptr, &pool);
-          if (isa == Isa::kScalar) {
-            ref_y = y;
-            // And the scalar path equals the definition in fp64 up to fp32 rounding.
-            AlignedBuffer abuf(qactivations_bytes(m, k));
-            const QActivations a = quantize_rows(Isa::kScalar, p.x.data(), m, k, k, abuf.ptr);
-            const std::vector<std::int8_t> q = signed_q(a);
-            std::vector<std::int64_t> c(static_cast<std::size_t>(m) * n);
-            ref::gemm_s8s8s32(q.data(), p.w.data(), m, n, k, c.data());
-            std::vector<double> want(c.size());
-            for (int r = 0; r < m; ++r) {
-              for (int j = 0; j < n; ++j) {
-                want[r * n + j] = static_cast<double>(c[r * n + j]) * a.scale[r] * p.w_scale[j] + p.bias[j];
+        for (const bool with_bias : {true, false}) {  // the epilogue's two branches
+          const Problem p = make_problem(m, k, n, 11u + static_cast<unsigned>(act));
+          std::vector<float> ref_y;
+          for (Isa isa : isas) {
+            AlignedBuffer packed(packed_qweights_bytes(isa, n, k));
+            const PackedQWeights w =
+                pack_qweights(isa, p.w.data(), p.w_scale.data(), with_bias ? p.bias.data() : nullptr, n, k, packed.ptr);
+            AlignedBuffer ws(qlinear_workspace_bytes(m, k, 2));
+            std::vector<float> y(static_cast<std::size_t>(m) * n);
+            qlinear(p.x.data(), m, k, w, y.data(), n, act, ws.ptr, &pool);
+            if (isa == Isa::kScalar) {
+              ref_y = y;
+              // And the scalar path equals the definition in fp64 up to fp32 rounding.
+              AlignedBuffer abuf(qactivations_bytes(m, k));
+              const QActivations a = quantize_rows(Isa::kScalar, p.x.data(), m, k, k, abuf.ptr);
+              const std::vector<std::int8_t> q = signed_q(a);
+              std::vector<std::int64_t> c(static_cast<std::size_t>(m) * n);
+              ref::gemm_s8s8s32(q.data(), p.w.data(), m, n, k, c.data());
+              std::vector<double> want(c.size());
+              for (int r = 0; r < m; ++r) {
+                for (int j = 0; j < n; ++j) {
+                  want[r * n + j] =
+                      static_cast<double>(c[r * n + j]) * a.scale[r] * p.w_scale[j] + (with_bias ? p.bias[j] : 0.0);
+                }
               }
+              ref::activation(act, want.data(), want.size());
+              EXPECT_LE(testing::rel_frobenius(y, want), 2e-6) << "activation " << static_cast<int>(act);
+            } else {
+              ASSERT_EQ(std::memcmp(y.data(), ref_y.data(), sizeof(float) * y.size()), 0)
+                  << testing::name(isa) << " act " << static_cast<int>(act) << " m=" << m << " k=" << k
+                  << (with_bias ? "" : " without bias");
             }
-            ref::activation(act, want.data(), want.size());
-            EXPECT_LE(testing::rel_frobenius(y, want), 2e-6) << "activation " << static_cast<int>(act);
-          } else {
-            ASSERT_EQ(std::memcmp(y.data(), ref_y.data(), sizeof(float) * y.size()), 0)
-                << testing::name(isa) << " act " << static_cast<int>(act) << " m=" << m << " k=" << k;
           }
         }
       }

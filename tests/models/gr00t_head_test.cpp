@@ -232,32 +232,35 @@ TEST(Gr00tHead, CachedCrossAttentionFollowsTheMasksUnderOneSampleId) {
   // The cached K/V hold only the rows a sample's masks attend, so a call with other masks under the same
   // id must compute them again: its chunk is the one a head with nothing cached gives for those masks.
   std::string err;
-  auto head = load(fixture("fixture_small"), &err);
-  auto fresh = load(fixture("fixture_small"), &err);
-  ASSERT_NE(head, nullptr) << err;
-  ASSERT_NE(fresh, nullptr) << err;
-  Inputs in = make_inputs(head->dims(), 20);
-  const float d[3] = {0.1f, 0.0f, 0.2f};
-  auto run_on = [&](Gr00tHead& h, std::uint64_t id) {
-    Gr00tHeadInputs v = in.view(d);
-    v.vl_sample_id = id;
-    std::vector<float> out(static_cast<std::size_t>(h.dims().horizon) * h.dims().action_dim);
-    const Status st = h.run(v, out.data(), nullptr);
-    EXPECT_TRUE(st.is_ok()) << st.message();
-    return out;
-  };
-  const auto first = run_on(*head, 5);
-  const std::vector<std::pair<const char*, std::function<void()>>> changes = {
-      {"an image token turned text", [&] { in.img[3] = 0; }},
-      {"a text token masked out", [&] { in.att[15] = 0; }},
-      {"every image token masked out", [&] { std::fill(in.att.begin() + 2, in.att.begin() + 10, 0); }},
-      {"every token masked out", [&] { std::fill(in.att.begin(), in.att.end(), 0); }},
-  };
-  for (const auto& [what, change] : changes) {
-    change();
-    const auto cached = run_on(*head, 5);
-    EXPECT_EQ(cached, run_on(*fresh, 0)) << what;
-    EXPECT_NE(cached, first) << what << ": the masks should change the chunk";
+  for (const Precision prec : {Precision::kFp32, Precision::kInt8}) {  // int8: the quantised rows' ranges
+    const Isa isa = kernels::detect_isa_support().best();
+    auto head = Gr00tHead::load(fixture("fixture_small"), 1, isa, 20, 1, &err, prec);
+    auto fresh = Gr00tHead::load(fixture("fixture_small"), 1, isa, 20, 1, &err, prec);
+    ASSERT_NE(head, nullptr) << err;
+    ASSERT_NE(fresh, nullptr) << err;
+    Inputs in = make_inputs(head->dims(), 20);
+    const float d[3] = {0.1f, 0.0f, 0.2f};
+    auto run_on = [&](Gr00tHead& h, std::uint64_t id) {
+      Gr00tHeadInputs v = in.view(d);
+      v.vl_sample_id = id;
+      std::vector<float> out(static_cast<std::size_t>(h.dims().horizon) * h.dims().action_dim);
+      const Status st = h.run(v, out.data(), nullptr);
+      EXPECT_TRUE(st.is_ok()) << st.message();
+      return out;
+    };
+    const auto first = run_on(*head, 5);
+    const std::vector<std::pair<const char*, std::function<void()>>> changes = {
+        {"an image token turned text", [&] { in.img[3] = 0; }},
+        {"a text token masked out", [&] { in.att[15] = 0; }},
+        {"every image token masked out", [&] { std::fill(in.att.begin() + 2, in.att.begin() + 10, 0); }},
+        {"every token masked out", [&] { std::fill(in.att.begin(), in.att.end(), 0); }},
+    };
+    for (const auto& [what, change] : changes) {
+      change();
+      const auto cached = run_on(*head, 5);
+      EXPECT_EQ(cached, run_on(*fresh, 0)) << what;
+      EXPECT_NE(cached, first) << what << ": the masks should change the chunk";
+    }
   }
 }
 

@@ -113,7 +113,7 @@ void pack_kt_head(void* ctx, int g, int /*thread*/) {
     for (int i = 0; i < 8; ++i) rows[i] = key(t8 + i);
     internal::transpose_keys8(rows, dh, kt + (t8 / kB) * block + t8 % kB, kB);
   }
-  for (int t = t8; t < j.kt_blocks * kB; ++t) {
+  for (int t = t8; t < attention_kt_blocks(nk) * kB; ++t) {  // attention_kt reads no further block
     float* col = kt + (t / kB) * block + t % kB;
     const float* row = t < nk ? key(t) : nullptr;
     for (int d = 0; d < dh; ++d) col[static_cast<std::size_t>(d) * kB] = row != nullptr ? row[d] : 0.0f;

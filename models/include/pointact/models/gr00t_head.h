@@ -36,7 +36,8 @@ struct Gr00tHeadInputs {
   const float* noise = nullptr;                  ///< [horizon][action_dim], the flow's start
   const float* displacement_m = nullptr;         ///< d = p_t − p_g [3] in the base frame; nullptr = no spatial term
   /// Identifies the VL sample (backbone output): vlln and the cross-attention K/V are recomputed only when
-  /// it changes (or is 0), since the backbone runs at ~10 Hz and the head every tick.
+  /// it changes (or is 0), or num_vl or a mask does, since the backbone runs at ~10 Hz and the head every
+  /// tick.
   std::uint64_t vl_sample_id = 0;
 };
 
@@ -93,8 +94,9 @@ class Gr00tHead {
 
   const Gr00tHeadDims& dims() const { return dims_; }
   /// The work run() does for `num_vl` tokens, with a displacement (the spatial MLP runs); vl_cached: the
-  /// VL sample is the one already cached. Attention only visits unmasked keys: text_keys / image_keys are
-  /// the attended text and image tokens (−1: all num_vl).
+  /// VL sample is the one already cached. A cross block's attention and its K/V rows only cover its own
+  /// keys: text_keys / image_keys are the attended text and image tokens (−1: all num_vl for every block,
+  /// more than any real call does).
   Gr00tHeadCost cost(int num_vl, bool vl_cached, int text_keys = -1, int image_keys = -1) const;
   /// The spatial MLP alone: z = fc2(relu(fc1(d))) into z[hidden], as run() computes it. Returns the
   /// number of floats written (0 without a spatial MLP). Uses the head's buffers: not concurrent with run().
