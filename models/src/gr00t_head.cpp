@@ -148,7 +148,6 @@ void forward(Gr00tHead::Impl& m, const Pass& p, Exec& x) {
   x.linear(m.state2, 1, [&] {
     return apply(m.state2, m.h.data(), 1, d.state_hidden, m.state_feat.data(), hd, Activation::kNone, m.qws, pool);
   });
-  bool packed = true;  // a refused K packing fails this call's attention (and so the call)
   if (p.new_vl) {
     // Every cross block's K and V read rows of the same VL features: W8A8 quantises them once for all of
     // them (the first call), not once per linear (32 times per new sample).
@@ -173,13 +172,8 @@ void forward(Gr00tHead::Impl& m, const Pass& p, Exec& x) {
       const bool text = blk.mask == KeyMask::kText;
       const int row0 = text ? 0 : text_keys, rows = text ? text_keys : image_keys;
       if (rows > 0) {
-        x.linear(blk.k, rows, [&] { return cross_kv(blk.k, row0, rows, m.cross_k_rows.data()); });
+        x.linear(blk.k, rows, [&] { return cross_kv(blk.k, row0, rows, m.cross_k[c].data()); });
         x.linear(blk.v, rows, [&] { return cross_kv(blk.v, row0, rows, m.cross_v[c].data()); });
-        x.compute([&] {
-          // K transposed once here rather than by every step's attention.
-          const kernels::AttentionShape keys{T, rows, d.heads, d.head_dim, hd, hd, hd, hd};
-          packed &= kernels::attention_pack_kt(keys, m.cross_k_rows.data(), m.cross_kt[c].data(), m.kt_blocks, pool);
-        });
       }
       ++c;
     }
@@ -278,18 +272,17 @@ void forward(Gr00tHead::Impl& m, const Pass& p, Exec& x) {
                [&] { return apply(blk.q, m.hn.data(), T, hd, m.q.data(), hd, Activation::kNone, m.qws, pool); });
       kernels::AttentionShape shape{T, T, d.heads, d.head_dim, hd, hd, hd, hd};
       if (blk.cross) {
-        // The block's own keys, compacted (no mask), K already transposed: attention()'s bits.
+        // The block's own keys, compacted (no mask): the bits of attention() over all of them with the mask.
         const int ci = cross_index++;
         const int keys = blk.mask == KeyMask::kText ? text_keys : image_keys;
         shape.num_keys = keys;
         x.attention(T, keys, [&] {
-          if (!packed) return false;
           if (keys == 0) {  // every key masked: zeros, as attention() defines it
             std::fill(m.attn.begin(), m.attn.begin() + static_cast<std::ptrdiff_t>(T) * hd, 0.0f);
             return true;
           }
-          return kernels::attention_kt(shape, m.q.data(), m.cross_kt[ci].data(), m.kt_blocks, m.cross_v[ci].data(),
-                                       nullptr, scale, m.attn.data(), m.scratch.data(), pool, m.isa);
+          return kernels::attention(shape, m.q.data(), m.cross_k[ci].data(), m.cross_v[ci].data(), nullptr, scale,
+                                    m.attn.data(), m.scratch.data(), pool, m.isa);
         });
       } else {
         x.linear(blk.k, T,

@@ -37,11 +37,7 @@ struct Gr00tHead::Impl {
   // vl: the sample's normalised text rows, then its image rows (the rows the cross blocks attend).
   FloatSpan vl, state_feat, silu_cond, mod, x, a, catbuf, h, z, hn, q, kv_k, kv_v, attn, tmp, ff, y, dec_h, vel,
       scratch, proj, spatial_h, zspatial;
-  // Per cross block, its attended keys only: K in attention_kt's layout ([heads][kt_blocks][head_dim][32]),
-  // V [keys][hidden]; cross_k_rows: one block's K rows before the transposition.
-  std::vector<FloatSpan> cross_kt, cross_v;
-  FloatSpan cross_k_rows;
-  int kt_blocks = 0;
+  std::vector<FloatSpan> cross_k, cross_v;    // per cross block, its attended keys only: [keys][hidden]
   std::uint8_t* cached_image_mask = nullptr;  // [max_vl]: the cached sample's masks
   std::uint8_t* cached_attention_mask = nullptr;
   void* qws = nullptr;  // W8A8 activation quantisation + int32 scratch

@@ -158,14 +158,12 @@ Status Gr00tHead::load_impl(const HeadSource& source, kernels::Isa isa, int max_
   buf(m.tau_steps, static_cast<std::size_t>(d.num_steps) * hd);
   int num_cross = 0;
   for (const auto& blk : m.blocks) num_cross += blk.cross ? 1 : 0;
-  m.kt_blocks = kernels::attention_kt_blocks(V);
-  m.cross_kt.resize(num_cross);
+  m.cross_k.resize(num_cross);
   m.cross_v.resize(num_cross);
   for (int c = 0; c < num_cross; ++c) {
-    buf(m.cross_kt[c], kernels::attention_kt_index(d.head_dim, m.kt_blocks, d.heads, 0, 0));  // every head's blocks
+    buf(m.cross_k[c], static_cast<std::size_t>(V) * hd);
     buf(m.cross_v[c], static_cast<std::size_t>(V) * hd);
   }
-  if (num_cross > 0) buf(m.cross_k_rows, static_cast<std::size_t>(V) * hd);
   const int max_rows = std::max(T, V), max_k = std::max({d.ffn, d.vl_width, 2 * hd});
   plan.add_bytes(&m.qws, kernels::qlinear_workspace_bytes(max_rows, max_k, threads < 1 ? 1 : threads));
   const bool w8a8_cross = std::any_of(m.blocks.begin(), m.blocks.end(),

@@ -3,7 +3,6 @@
 #include <gtest/gtest.h>
 
 #include <cstring>
-#include <limits>
 
 #include "kernel_test_util.h"
 #include "pointact/kernels/ops_ref.h"
@@ -155,65 +154,38 @@ TEST(Attention, TransposedKeysGiveTheSameBits) {
   }
 }
 
-TEST(Attention, PackedKeysAreTheKtLayoutAndCompactedKeysGiveTheMaskedBits) {
-  // attention_pack_kt writes every slot of attention_kt's layout (the keys, zeros after them), from rows
-  // with a stride; and the GR00T head's use of it: the attended keys alone, compacted and packed, with no
-  // mask, give attention()'s bits over all the keys with the mask.
+TEST(Attention, CompactedKeysWithoutAMaskGiveTheMaskedBits) {
+  // The GR00T head's cross blocks: the attended keys alone, compacted in order, with no mask, give
+  // attention()'s bits over all the keys with the mask, on every ISA.
   ThreadPool pool(2);
-  const float nan = std::numeric_limits<float>::quiet_NaN();
   for (int dh : {48, 17, 4}) {
     for (int kv : {1, 4}) {
       for (int nk : {1, 7, 8, 31, 33, 122}) {
-        const int heads = 4, nq = 17, width = heads * dh, kv_width = kv * dh, ldk = kv_width + 3;
-        const auto k = testing::random_floats(static_cast<std::size_t>(nk) * ldk, 31);
-        // A block more than the keys need: packing leaves it as it was (NaN here), zeroes the rest of
-        // the keys' last block.
-        const int blocks = attention_kt_blocks(nk) + 1;
-        std::vector<float> want(static_cast<std::size_t>(kv) * blocks * 32 * dh, nan);
-        for (int g = 0; g < kv; ++g) {
-          for (int t = nk; t < attention_kt_blocks(nk) * 32; ++t) {
-            for (int c = 0; c < dh; ++c) want[attention_kt_index(dh, blocks, g, t, c)] = 0.0f;
-          }
-        }
-        for (int t = 0; t < nk; ++t) {
-          for (int c = 0; c < kv_width; ++c) {
-            want[attention_kt_index(dh, blocks, c / dh, t, c % dh)] = k[static_cast<std::size_t>(t) * ldk + c];
-          }
-        }
-        const AttentionShape s{nq, nk, heads, dh, width, ldk, kv_width, width, kv};
-        for (ThreadPool* p : {static_cast<ThreadPool*>(nullptr), &pool}) {
-          std::vector<float> kt(want.size(), nan);
-          ASSERT_TRUE(attention_pack_kt(s, k.data(), kt.data(), blocks, p));
-          EXPECT_EQ(std::memcmp(kt.data(), want.data(), sizeof(float) * kt.size()), 0)
-              << "dh=" << dh << " kv=" << kv << " nk=" << nk << (p ? " on 2 threads" : "");
-        }
-        EXPECT_FALSE(attention_pack_kt(s, k.data(), want.data(), attention_kt_blocks(nk) - 1, nullptr));
-
-        // Masked over all the keys against the attended ones compacted.
-        const auto q = testing::random_floats(static_cast<std::size_t>(nq) * width, 32);
+        const int heads = 4, nq = 17, width = heads * dh, kv_width = kv * dh;
+        const auto q = testing::random_floats(static_cast<std::size_t>(nq) * width, 31);
+        const auto k = testing::random_floats(static_cast<std::size_t>(nk) * kv_width, 32);
         const auto v = testing::random_floats(static_cast<std::size_t>(nk) * kv_width, 33);
         std::vector<std::uint8_t> mask(static_cast<std::size_t>(nk));
         std::vector<float> kc, vc;
         for (int t = 0; t < nk; ++t) {
           mask[t] = nk == 1 || t % 3 != 1;
           if (mask[t] == 0) continue;
-          kc.insert(kc.end(), k.begin() + static_cast<std::ptrdiff_t>(t) * ldk,
-                    k.begin() + static_cast<std::ptrdiff_t>(t) * ldk + kv_width);
+          kc.insert(kc.end(), k.begin() + static_cast<std::ptrdiff_t>(t) * kv_width,
+                    k.begin() + static_cast<std::ptrdiff_t>(t + 1) * kv_width);
           vc.insert(vc.end(), v.begin() + static_cast<std::ptrdiff_t>(t) * kv_width,
                     v.begin() + static_cast<std::ptrdiff_t>(t + 1) * kv_width);
         }
         const int na = static_cast<int>(kc.size()) / kv_width;
+        ASSERT_LT(na, nk > 1 ? nk : 2) << "the mask should drop keys";
+        const AttentionShape s{nq, nk, heads, dh, width, kv_width, kv_width, width, kv};
         const AttentionShape sc{nq, na, heads, dh, width, kv_width, kv_width, width, kv};
-        const int na_blocks = attention_kt_blocks(na) + 1;  // the head's capacity exceeds the keys too
-        std::vector<float> kt(static_cast<std::size_t>(kv) * na_blocks * 32 * dh, nan);
-        ASSERT_TRUE(attention_pack_kt(sc, kc.data(), kt.data(), na_blocks, &pool));
         for (Isa isa : testing::runnable_isas()) {
           std::vector<float> a(static_cast<std::size_t>(nq) * width), b(a.size()),
               scratch(attention_scratch_floats(s) * 2);
           ASSERT_TRUE(
               attention(s, q.data(), k.data(), v.data(), mask.data(), 0.3f, a.data(), scratch.data(), &pool, isa));
-          ASSERT_TRUE(attention_kt(sc, q.data(), kt.data(), na_blocks, vc.data(), nullptr, 0.3f, b.data(),
-                                   scratch.data(), &pool, isa));
+          ASSERT_TRUE(
+              attention(sc, q.data(), kc.data(), vc.data(), nullptr, 0.3f, b.data(), scratch.data(), &pool, isa));
           EXPECT_EQ(std::memcmp(a.data(), b.data(), sizeof(float) * a.size()), 0)
               << testing::name(isa) << " dh=" << dh << " kv=" << kv << " nk=" << nk << " attended=" << na;
         }

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 
-#include "elementwise_impl.h"
 #include "ukernels.h"
 
 namespace pointact::kernels {
@@ -87,46 +86,6 @@ std::size_t attention_kt_index(int head_dim, int kt_blocks, int kv_head, int key
   const std::size_t block = static_cast<std::size_t>(head_dim) * internal::kAttnKtBlock;
   return (static_cast<std::size_t>(kv_head) * kt_blocks + key / internal::kAttnKtBlock) * block +
          static_cast<std::size_t>(c) * internal::kAttnKtBlock + key % internal::kAttnKtBlock;
-}
-
-namespace {
-
-struct PackKtJob {
-  const AttentionShape* shape;
-  const float* k;
-  float* kt;
-  int kt_blocks;
-};
-
-// One KV head's keys, eight at a time through registers (the per-call transposition's routine).
-void pack_kt_head(void* ctx, int g, int /*thread*/) {
-  const PackKtJob& j = *static_cast<const PackKtJob*>(ctx);
-  const AttentionShape& s = *j.shape;
-  const int dh = s.head_dim, nk = s.num_keys;
-  constexpr int kB = internal::kAttnKtBlock;
-  const std::size_t block = static_cast<std::size_t>(dh) * kB;
-  float* kt = j.kt + static_cast<std::size_t>(g) * j.kt_blocks * block;
-  auto key = [&](int t) { return j.k + static_cast<std::size_t>(t) * s.ldk + static_cast<std::size_t>(g) * dh; };
-  int t8 = 0;
-  for (; t8 + 8 <= nk; t8 += 8) {  // groups of 8 never straddle a block of 32
-    const float* rows[8];
-    for (int i = 0; i < 8; ++i) rows[i] = key(t8 + i);
-    internal::transpose_keys8(rows, dh, kt + (t8 / kB) * block + t8 % kB, kB);
-  }
-  for (int t = t8; t < attention_kt_blocks(nk) * kB; ++t) {  // attention_kt reads no further block
-    float* col = kt + (t / kB) * block + t % kB;
-    const float* row = t < nk ? key(t) : nullptr;
-    for (int d = 0; d < dh; ++d) col[static_cast<std::size_t>(d) * kB] = row != nullptr ? row[d] : 0.0f;
-  }
-}
-
-}  // namespace
-
-bool attention_pack_kt(const AttentionShape& shape, const float* k, float* kt, int kt_blocks, ThreadPool* pool) {
-  if (!valid(shape) || k == nullptr || kt == nullptr || kt_blocks < attention_kt_blocks(shape.num_keys)) return false;
-  PackKtJob job{&shape, k, kt, kt_blocks};
-  parallel_run(pool, kv_heads(shape), pack_kt_head, &job);
-  return true;
 }
 
 }  // namespace pointact::kernels

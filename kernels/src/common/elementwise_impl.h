@@ -1,9 +1,8 @@
 // Internal: the activation loops, qgemm's float epilogue, the per-head attention routine and its key
-// transposition as inline code that every ISA file compiles with its own flags (attention.cpp's key packer
-// uses the transposition with the baseline flags) (GCC only vectorises the exp-based loops well with the target's full
-// vector width: measured 6.5 ns per GELU element with SSE2, 3.0 with AVX2, 0.44 with AVX-512). The source is the same
-// on every path and uses only +, ×, / and exact bit operations in a fixed order, with contraction off, so every ISA
-// produces bit-identical results.
+// transposition as inline code that every ISA file compiles with its own flags (GCC only vectorises the exp-based loops
+// well with the target's full vector width: measured 6.5 ns per GELU element with SSE2, 3.0 with AVX2, 0.44 with
+// AVX-512). The source is the same on every path and uses only +, ×, / and exact bit operations in a fixed order, with
+// contraction off, so every ISA produces bit-identical results.
 #pragma once
 
 #include <cstddef>

@@ -50,12 +50,5 @@ bool attention_kt(const AttentionShape& shape, const float* q, const float* kt, 
 int attention_kt_blocks(int num_keys);
 /// Where element c of key j of KV head g sits in attention_kt's layout.
 std::size_t attention_kt_index(int head_dim, int kt_blocks, int kv_head, int key, int c);
-/// K (shape.num_keys rows, shape.ldk floats apart, KV head g at column g · head_dim) written in
-/// attention_kt's layout, the slots from num_keys to the end of their block zeroed (later blocks are not
-/// touched): built once for
-/// keys that several calls reuse (GR00T's cross-attention keys across the Euler steps). A copy, so
-/// attention_kt over it gives attention()'s bits. false (nothing written) on an invalid shape or too few
-/// kt_blocks.
-bool attention_pack_kt(const AttentionShape& shape, const float* k, float* kt, int kt_blocks, ThreadPool* pool);
 
 }  // namespace pointact::kernels
