@@ -131,7 +131,7 @@ void forward(Gr00tHead::Impl& m, const Pass& p, Exec& x) {
           if (in->attention_mask[t] == 0 || (in->image_mask[t] != 0) != image) continue;
           kernels::layer_norm(in->vl + static_cast<std::size_t>(t) * d.vl_width, 1, d.vl_width, d.vl_width,
                               m.vlln_w.data(), m.vlln_b.data(), 1e-5f,
-                              m.vl.data() + static_cast<std::size_t>(r) * d.vl_width, d.vl_width);
+                              m.vl.data() + static_cast<std::size_t>(r) * d.vl_width, d.vl_width, m.isa);
           ++r;
         }
         if (image) {
@@ -264,7 +264,7 @@ void forward(Gr00tHead::Impl& m, const Pass& p, Exec& x) {
         for_rows(pool, T, [&](int r0, int r1) {
           float* hn = m.hn.data() + static_cast<std::size_t>(r0) * hd;
           kernels::layer_norm(m.z.data() + static_cast<std::size_t>(r0) * hd, r1 - r0, hd, hd, nullptr, nullptr, 1e-5f,
-                              hn, hd);
+                              hn, hd, m.isa);
           kernels::adaln_modulate(hn, r1 - r0, hd, hd, mod, mod + hd);
         });
       });
@@ -302,7 +302,7 @@ void forward(Gr00tHead::Impl& m, const Pass& p, Exec& x) {
           kernels::add_inplace(z, m.tmp.data() + static_cast<std::size_t>(r0) * hd,
                                static_cast<std::size_t>(r1 - r0) * hd);
           kernels::layer_norm(z, r1 - r0, hd, hd, nullptr, nullptr, 1e-5f,
-                              m.hn.data() + static_cast<std::size_t>(r0) * hd, hd);
+                              m.hn.data() + static_cast<std::size_t>(r0) * hd, hd, m.isa);
         });
       });
       x.linear(blk.ff0, T, [&] {
@@ -324,7 +324,7 @@ void forward(Gr00tHead::Impl& m, const Pass& p, Exec& x) {
       for_rows(pool, T, [&](int r0, int r1) {
         float* hn = m.hn.data() + static_cast<std::size_t>(r0) * hd;
         kernels::layer_norm(m.z.data() + static_cast<std::size_t>(r0) * hd, r1 - r0, hd, hd, nullptr, nullptr, 1e-6f,
-                            hn, hd);
+                            hn, hd, m.isa);
         kernels::adaln_modulate(hn, r1 - r0, hd, hd, mod + hd, mod);
       });
     });

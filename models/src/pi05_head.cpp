@@ -166,7 +166,7 @@ void forward(Pi05Head::Impl& m, const Pass& p, Exec& x) {
   auto ada_rms = [&](const float* mod) {
     for_rows(pool, H, [&](int r0, int r1) {
       float* hn = m.hn.data() + static_cast<std::size_t>(r0) * w;
-      kernels::rms_norm(m.z.data() + static_cast<std::size_t>(r0) * w, r1 - r0, w, w, 1e-6f, hn, w);
+      kernels::rms_norm(m.z.data() + static_cast<std::size_t>(r0) * w, r1 - r0, w, w, 1e-6f, hn, w, m.isa);
       kernels::adaln_modulate(hn, r1 - r0, w, w, mod, mod + w);
     });
   };

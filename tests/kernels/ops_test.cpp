@@ -55,6 +55,34 @@ TEST(Ops, RmsNormMatchesFp64Reference) {
   }
 }
 
+TEST(Ops, NormsAreBitIdenticalOnEveryIsaAndOverStridedRows) {
+  // Each ISA's compilation of layer_norm / rms_norm gives the portable one's bits: lengths below, at
+  // and past the 16 lanes, a tail, strided rows, a constant row (zero variance), with and without affine.
+  for (int n : {1, 7, 16, 17, 1536, 2053}) {
+    const int m = 4, ld = n + 3;
+    std::vector<float> x = testing::random_floats(static_cast<std::size_t>(m) * ld, n + 7, 3.0f);
+    for (int c = 0; c < n; ++c) x[static_cast<std::size_t>(2) * ld + c] = -0.0f;  // a constant row
+    const std::vector<float> g = testing::random_floats(n, 1), b = testing::random_floats(n, 2);
+    for (int affine = 0; affine < 3; ++affine) {  // none, gamma alone, gamma and beta
+      const float* gp = affine > 0 ? g.data() : nullptr;
+      const float* bp = affine > 1 ? b.data() : nullptr;
+      std::vector<float> want_ln(static_cast<std::size_t>(m) * ld, 7.0f), want_rms(want_ln);
+      layer_norm(x.data(), m, n, ld, gp, bp, 1e-5f, want_ln.data(), ld, Isa::kScalar);
+      rms_norm(x.data(), m, n, ld, 1e-6f, want_rms.data(), ld, Isa::kScalar);
+      for (Isa isa : testing::runnable_isas()) {
+        std::vector<float> ln(want_ln.size(), 7.0f), rms(ln);
+        layer_norm(x.data(), m, n, ld, gp, bp, 1e-5f, ln.data(), ld, isa);
+        rms_norm(x.data(), m, n, ld, 1e-6f, rms.data(), ld, isa);
+        EXPECT_EQ(std::memcmp(ln.data(), want_ln.data(), sizeof(float) * ln.size()), 0)
+            << "layer_norm " << testing::name(isa) << " n=" << n << " affine " << affine;
+        EXPECT_EQ(std::memcmp(rms.data(), want_rms.data(), sizeof(float) * rms.size()), 0)
+            << "rms_norm " << testing::name(isa) << " n=" << n;
+      }
+      for (int c = n; c < ld; ++c) EXPECT_EQ(want_ln[c], 7.0f) << "wrote past the row";
+    }
+  }
+}
+
 TEST(Ops, AdaLnModulate) {
   const int m = 4, n = 33;
   std::vector<float> x = testing::random_floats(m * n, 1);

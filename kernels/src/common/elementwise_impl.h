@@ -5,6 +5,7 @@
 // contraction off, so every ISA produces bit-identical results.
 #pragma once
 
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
@@ -60,6 +61,78 @@ static inline void q_epilogue_impl(const QPanelOut& o) {
 // Never passed by value across a function boundary (the argument ABI would differ per ISA), hence
 // memcpy in place rather than load/store helpers.
 typedef float Vec16 __attribute__((vector_size(64), aligned(4)));
+
+// Row reductions over 16 lane-wise partial sums, the tail into lanes 0, 1, … and the lanes folded pairwise
+// (8, 4, 2, 1): a fixed order, so every ISA gets the same bits. Plain arrays: GCC's lowering of a 64-byte
+// vector type for AVX2 spilled it through the stack (twice the baseline's time).
+// A strict-order scalar sum is one dependent add per element; the same 16 lanes compiled for the
+// baseline (SSE2) still took 21 µs per 17 × 1536 layer norm, 3 % of the head's chunk on the AMD EPYC of
+// bench/README.
+static inline float fold16(float* acc) {
+  for (int w = 8; w > 0; w /= 2) {
+    for (int l = 0; l < w; ++l) acc[l] += acc[l + w];
+  }
+  return acc[0];
+}
+
+static inline float row_sum16(const float* __restrict x, int n) {
+  float acc[16] = {};
+  int c = 0;
+  for (; c + 16 <= n; c += 16) {
+    for (int l = 0; l < 16; ++l) acc[l] += x[c + l];
+  }
+  for (int l = 0; c < n; ++c, ++l) acc[l] += x[c];
+  return fold16(acc);
+}
+
+static inline float row_sq_dev16(const float* __restrict x, int n, float mean) {
+  float acc[16] = {};
+  int c = 0;
+  for (; c + 16 <= n; c += 16) {
+    for (int l = 0; l < 16; ++l) {
+      const float dv = x[c + l] - mean;
+      acc[l] += dv * dv;
+    }
+  }
+  for (int l = 0; c < n; ++c, ++l) {
+    const float dv = x[c] - mean;
+    acc[l] += dv * dv;
+  }
+  return fold16(acc);
+}
+
+static inline void layer_norm_impl(const float* x, int m, int n, int ldx, const float* gamma, const float* beta,
+                                   float eps, float* y, int ldy) {
+  for (int r = 0; r < m; ++r) {
+    const float* xr = x + static_cast<std::size_t>(r) * ldx;
+    float* __restrict yr = y + static_cast<std::size_t>(r) * ldy;
+    const float mean = row_sum16(xr, n) / static_cast<float>(n);
+    const float sq = row_sq_dev16(xr, n, mean);
+    const float inv = 1.0f / std::sqrt(sq / static_cast<float>(n) + eps);
+    // (x − mean) · inv (· gamma) + (beta or +0: the +0 turns −0 into +0, as the order always has), one
+    // branch-free loop per case: GCC if-converted a beta test inside the loop into per-element masks.
+    const float* __restrict g = gamma;
+    const float* __restrict b = beta;
+    if (g != nullptr && b != nullptr) {
+      for (int c = 0; c < n; ++c) yr[c] = (xr[c] - mean) * inv * g[c] + b[c];
+    } else if (g != nullptr) {
+      for (int c = 0; c < n; ++c) yr[c] = (xr[c] - mean) * inv * g[c] + 0.0f;
+    } else if (b != nullptr) {
+      for (int c = 0; c < n; ++c) yr[c] = (xr[c] - mean) * inv + b[c];
+    } else {
+      for (int c = 0; c < n; ++c) yr[c] = (xr[c] - mean) * inv + 0.0f;
+    }
+  }
+}
+
+static inline void rms_norm_impl(const float* x, int m, int n, int ldx, float eps, float* y, int ldy) {
+  for (int r = 0; r < m; ++r) {
+    const float* xr = x + static_cast<std::size_t>(r) * ldx;
+    float* __restrict yr = y + static_cast<std::size_t>(r) * ldy;
+    const float inv = 1.0f / std::sqrt(row_sq_dev16(xr, n, 0.0f) / static_cast<float>(n) + eps);
+    for (int c = 0; c < n; ++c) yr[c] = xr[c] * inv;
+  }
+}
 
 // Eight key rows into eight consecutive slots of every dimension's row of the transposed keys
 // (out[d · ld_out + i] = rows[i][d]), eight dimensions at a time through registers. One scalar store per

@@ -4,73 +4,26 @@
 #include <cstring>
 
 #include "math_approx.h"
+#include "ukernels.h"
 
 namespace pointact::kernels {
+namespace {}  // namespace
+
 namespace {
-
-// Row reductions over kLanes partial sums, folded pairwise: the compiler keeps them in vector registers.
-// A strict-order scalar sum is one dependent add per element (a 17 × 1536 layer norm took 75 µs, 9 % of
-// the head's time on 2 threads); this order is fixed, so every ISA path still gets the same bits.
-constexpr int kLanes = 16;
-
-float fold(float* acc) {
-  for (int w = kLanes / 2; w > 0; w /= 2) {
-    for (int l = 0; l < w; ++l) acc[l] += acc[l + w];
-  }
-  return acc[0];
+// The norms in the ISA's own compilation; an ISA this CPU lacks gets the portable one (the same bits).
+const internal::ElementwiseKernel* norm_kernel(Isa isa) {
+  static const IsaSupport support = detect_isa_support();
+  return internal::ekernel(support.has(isa) ? isa : Isa::kScalar);
 }
-
-float row_sum(const float* x, int n) {
-  float acc[kLanes] = {};
-  int c = 0;
-  for (; c + kLanes <= n; c += kLanes) {
-    for (int l = 0; l < kLanes; ++l) acc[l] += x[c + l];
-  }
-  for (int l = 0; c < n; ++c, ++l) acc[l] += x[c];
-  return fold(acc);
-}
-
-float row_sq_dev(const float* x, int n, float mean) {
-  float acc[kLanes] = {};
-  int c = 0;
-  for (; c + kLanes <= n; c += kLanes) {
-    for (int l = 0; l < kLanes; ++l) {
-      const float d = x[c + l] - mean;
-      acc[l] += d * d;
-    }
-  }
-  for (int l = 0; c < n; ++c, ++l) {
-    const float d = x[c] - mean;
-    acc[l] += d * d;
-  }
-  return fold(acc);
-}
-
 }  // namespace
 
 void layer_norm(const float* x, int m, int n, int ldx, const float* gamma, const float* beta, float eps, float* y,
-                int ldy) {
-  for (int r = 0; r < m; ++r) {
-    const float* xr = x + static_cast<std::size_t>(r) * ldx;
-    float* yr = y + static_cast<std::size_t>(r) * ldy;
-    const float mean = row_sum(xr, n) / static_cast<float>(n);
-    const float sq = row_sq_dev(xr, n, mean);
-    const float inv = 1.0f / std::sqrt(sq / static_cast<float>(n) + eps);
-    if (gamma != nullptr) {
-      for (int c = 0; c < n; ++c) yr[c] = (xr[c] - mean) * inv * gamma[c] + (beta != nullptr ? beta[c] : 0.0f);
-    } else {
-      for (int c = 0; c < n; ++c) yr[c] = (xr[c] - mean) * inv + (beta != nullptr ? beta[c] : 0.0f);
-    }
-  }
+                int ldy, Isa isa) {
+  norm_kernel(isa)->layer_norm(x, m, n, ldx, gamma, beta, eps, y, ldy);
 }
 
-void rms_norm(const float* x, int m, int n, int ldx, float eps, float* y, int ldy) {
-  for (int r = 0; r < m; ++r) {
-    const float* xr = x + static_cast<std::size_t>(r) * ldx;
-    float* yr = y + static_cast<std::size_t>(r) * ldy;
-    const float inv = 1.0f / std::sqrt(row_sq_dev(xr, n, 0.0f) / static_cast<float>(n) + eps);
-    for (int c = 0; c < n; ++c) yr[c] = xr[c] * inv;
-  }
+void rms_norm(const float* x, int m, int n, int ldx, float eps, float* y, int ldy, Isa isa) {
+  norm_kernel(isa)->rms_norm(x, m, n, ldx, eps, y, ldy);
 }
 
 void adaln_modulate(float* x, int m, int n, int ldx, const float* scale, const float* shift) {

@@ -84,10 +84,16 @@ struct QPanelOut {
   int ld_y;
 };
 using QEpilogueFn = void (*)(const QPanelOut& out);
+/// kernels::layer_norm and kernels::rms_norm (ops.h).
+using LayerNormFn = void (*)(const float* x, int m, int n, int ldx, const float* gamma, const float* beta, float eps,
+                             float* y, int ldy);
+using RmsNormFn = void (*)(const float* x, int m, int n, int ldx, float eps, float* y, int ldy);
 struct ElementwiseKernel {
   ActivateFn activate;
   AttentionHeadFn attention_head;
   QEpilogueFn q_epilogue;
+  LayerNormFn layer_norm;
+  RmsNormFn rms_norm;
 };
 /// Never nullptr: ISA levels without their own build (and kScalar) use the portable compilation, which
 /// gives the same bits.

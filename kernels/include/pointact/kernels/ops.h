@@ -5,15 +5,17 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "pointact/kernels/isa.h"
 #include "pointact/kernels/qgemm.h"
 
 namespace pointact::kernels {
 
 /// y = (x − mean) / sqrt(var + eps) · gamma + beta per row of n; gamma/beta nullptr = no affine.
+/// `isa` picks the compilation (every ISA gives the same bits; an ISA this CPU lacks runs the portable one).
 void layer_norm(const float* x, int m, int n, int ldx, const float* gamma, const float* beta, float eps, float* y,
-                int ldy);
+                int ldy, Isa isa = Isa::kScalar);
 /// y = x / sqrt(mean(x²) + eps) per row of n (Gemma's RMSNorm before its scale; π0.5's adaRMS modulates it).
-void rms_norm(const float* x, int m, int n, int ldx, float eps, float* y, int ldy);
+void rms_norm(const float* x, int m, int n, int ldx, float eps, float* y, int ldy, Isa isa = Isa::kScalar);
 /// x[r][c] = x[r][c] · (1 + scale[c]) + shift[c], in place (AdaLN modulate; one cond per sample).
 void adaln_modulate(float* x, int m, int n, int ldx, const float* scale, const float* shift);
 void gelu_tanh(float* x, std::size_t n);  ///< 0.5x(1 + tanh(√(2/π)(x + 0.044715x³))), in place
