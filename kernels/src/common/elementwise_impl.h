@@ -134,6 +134,28 @@ static inline void rms_norm_impl(const float* x, int m, int n, int ldx, float ep
   }
 }
 
+typedef std::int32_t Vec16i __attribute__((vector_size(64), aligned(4)));
+
+// The largest lane (exact in any order), by halving: 4 steps instead of a chain of 16.
+static inline float max16(Vec16 v) {
+  const Vec16 a = __builtin_shufflevector(v, v, 8, 9, 10, 11, 12, 13, 14, 15, 0, 1, 2, 3, 4, 5, 6, 7);
+  v = a > v ? a : v;
+  const Vec16 b = __builtin_shufflevector(v, v, 4, 5, 6, 7, 0, 1, 2, 3, 4, 5, 6, 7, 0, 1, 2, 3);
+  v = b > v ? b : v;
+  const Vec16 c = __builtin_shufflevector(v, v, 2, 3, 0, 1, 2, 3, 0, 1, 2, 3, 0, 1, 2, 3, 0, 1);
+  v = c > v ? c : v;
+  return v[1] > v[0] ? v[1] : v[0];
+}
+
+// ((l0 + l8) + (l4 + l12)) … folded pairwise: lane l + lane l + 8, then + 4, + 2, + 1 (the order the
+// scalar fold had: every ISA gets the same bits).
+static inline float sum16_pairwise(Vec16 v) {
+  v = v + __builtin_shufflevector(v, v, 8, 9, 10, 11, 12, 13, 14, 15, 0, 1, 2, 3, 4, 5, 6, 7);
+  v = v + __builtin_shufflevector(v, v, 4, 5, 6, 7, 0, 1, 2, 3, 4, 5, 6, 7, 0, 1, 2, 3);
+  v = v + __builtin_shufflevector(v, v, 2, 3, 0, 1, 2, 3, 0, 1, 2, 3, 0, 1, 2, 3, 0, 1);
+  return v[0] + v[1];
+}
+
 // Eight key rows into eight consecutive slots of every dimension's row of the transposed keys
 // (out[d · ld_out + i] = rows[i][d]), eight dimensions at a time through registers. One scalar store per
 // element made the transposition a quarter of GR00T's cross-attention; this halves it (AMD EPYC, 122 keys:
@@ -333,37 +355,34 @@ static inline void attention_head_impl(const AttentionJob& j, int task, int thre
     }
     // The maximum and the sum lane-wise over blocks of 16 keys, then across the lanes in a fixed order:
     // one scalar chain of vmaxss / vaddss per row was a third of GR00T's cross-attention (122 keys).
-    // The maximum is exact in any order; the sum's order is fixed here, the same on every ISA.
+    // The maximum is exact in any order; the sum's order is fixed here, the same on every ISA. The scale,
+    // the exponentials and the normalisation run over whole vectors up to the next 16 keys: the score
+    // loop wrote every slot of its 32-key blocks, and the slots past nk are never read (their scalar tails
+    // were a third of the softmax at GR00T's 46 and 76 keys).
     constexpr float kNegInf = -std::numeric_limits<float>::infinity();
-    const int nk16 = nk / 16 * 16;
+    const int nk16 = nk / 16 * 16, nk16up = (nk + 15) / 16 * 16;
     Vec16 vmx = {kNegInf, kNegInf, kNegInf, kNegInf, kNegInf, kNegInf, kNegInf, kNegInf,
                  kNegInf, kNegInf, kNegInf, kNegInf, kNegInf, kNegInf, kNegInf, kNegInf};
-    for (int t = 0; t < nk16; t += 16) {
+    const Vec16i lane = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15};
+    for (int t = 0; t < nk16up; t += 16) {
       Vec16 v;
       std::memcpy(&v, si + t, sizeof v);
       v *= j.scale;
       std::memcpy(si + t, &v, sizeof v);
-      vmx = v > vmx ? v : vmx;
+      vmx = ((lane + t < nk) & (v > vmx)) ? v : vmx;
     }
-    float mx = kNegInf;
-    for (int l = 0; l < 16; ++l) mx = vmx[l] > mx ? vmx[l] : mx;
-    for (int t = nk16; t < nk; ++t) {
-      si[t] *= j.scale;
-      mx = si[t] > mx ? si[t] : mx;
-    }
-    for (int t = 0; t < nk; ++t) si[t] = exp_approx(si[t] - mx);
+    const float mx = max16(vmx);
+    for (int t = 0; t < nk16up; ++t) si[t] = exp_approx(si[t] - mx);
     Vec16 vsum = {};
     for (int t = 0; t < nk16; t += 16) {
       Vec16 v;
       std::memcpy(&v, si + t, sizeof v);
       vsum += v;
     }
-    float half[8];
-    for (int l = 0; l < 8; ++l) half[l] = vsum[l] + vsum[l + 8];
-    float sum = ((half[0] + half[4]) + (half[2] + half[6])) + ((half[1] + half[5]) + (half[3] + half[7]));
+    float sum = sum16_pairwise(vsum);
     for (int t = nk16; t < nk; ++t) sum += si[t];
     const float inv = 1.0f / sum;
-    for (int t = 0; t < nk; ++t) si[t] *= inv;
+    for (int t = 0; t < nk16up; ++t) si[t] *= inv;
     float* __restrict o = out_row(r0 + r);
     for (int d = 0; d < dh; ++d) o[d] = 0;  // the outputs accumulate in place, block by block of keys
   }
