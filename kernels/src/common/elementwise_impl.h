@@ -13,6 +13,7 @@
 
 #include "math_approx.h"
 #include "ukernels.h"
+#include "unroll.h"
 
 namespace pointact::kernels::internal {
 
@@ -56,11 +57,64 @@ static inline void q_epilogue_impl(const QPanelOut& o) {
   }
 }
 
-// 16 floats as one GCC vector value: element-wise IEEE ×/+ (no contraction), so the bits equal the scalar
-// loop's on every ISA; it compiles to one zmm, two ymm, four xmm or four NEON registers.
-// Never passed by value across a function boundary (the argument ABI would differ per ISA), hence
-// memcpy in place rather than load/store helpers.
+// 16 floats as one value: element-wise IEEE ×/+ (no contraction), so the bits equal the scalar loop's on
+// every ISA. With AVX-512 one GCC vector (a zmm); elsewhere a struct of the ISA's own vectors (two ymm,
+// four xmm or four NEON registers) with the same operators: GCC lowered a 64-byte vector type for
+// narrower ISAs through the stack, one scalar store per lane of every broadcast, which made the
+// attention 20-25× slower with AVX2, SSE2 or NEON than with AVX-512 (17 queries × 76 keys × 32 heads
+// on the AMD EPYC of bench/README: 3.0 ms against 0.12). Never passed by value across a function
+// boundary (the argument ABI would differ per ISA), hence memcpy in place rather than load/store helpers.
+#if defined(__AVX512F__)
 typedef float Vec16 __attribute__((vector_size(64), aligned(4)));
+static inline Vec16 splat16(float x) { return Vec16{} + x; }
+static inline Vec16 load16(const float* p) {
+  Vec16 v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+static inline void store16(float* p, const Vec16& v) { std::memcpy(p, &v, sizeof v); }
+#else
+#if defined(__AVX__)
+typedef float VecPart __attribute__((vector_size(32)));
+typedef std::int32_t VecPartI __attribute__((vector_size(32)));
+#else
+typedef float VecPart __attribute__((vector_size(16)));
+typedef std::int32_t VecPartI __attribute__((vector_size(16)));
+#endif
+inline constexpr int kVecParts = 64 / static_cast<int>(sizeof(VecPart));
+inline constexpr int kPartLanes = 16 / kVecParts;
+struct Vec16 {
+  VecPart p[kVecParts];
+  Vec16& operator+=(const Vec16& o) {
+    unroll<kVecParts>([&](auto i) { p[i] += o.p[i]; });
+    return *this;
+  }
+  Vec16& operator*=(float s) {
+    unroll<kVecParts>([&](auto i) { p[i] *= s; });
+    return *this;
+  }
+};
+static inline Vec16 operator*(float s, const Vec16& v) {
+  Vec16 r;
+  unroll<kVecParts>([&](auto i) { r.p[i] = s * v.p[i]; });
+  return r;
+}
+static inline Vec16 splat16(float x) {
+  Vec16 r;
+  unroll<kVecParts>([&](auto i) { r.p[i] = VecPart{} + x; });
+  return r;
+}
+// Part by part, unrolled (unroll.h): a memcpy of the whole struct, or a loop over the parts, went through
+// the stack.
+static inline Vec16 load16(const float* p) {
+  Vec16 v;
+  unroll<kVecParts>([&](auto i) { std::memcpy(&v.p[i], p + i * kPartLanes, sizeof v.p[i]); });
+  return v;
+}
+static inline void store16(float* p, const Vec16& v) {
+  unroll<kVecParts>([&](auto i) { std::memcpy(p + i * kPartLanes, &v.p[i], sizeof v.p[i]); });
+}
+#endif
 
 // Row reductions over 16 lane-wise partial sums, the tail into lanes 0, 1, … and the lanes folded pairwise
 // (8, 4, 2, 1): a fixed order, so every ISA gets the same bits. Plain arrays: GCC's lowering of a 64-byte
@@ -134,10 +188,17 @@ static inline void rms_norm_impl(const float* x, int m, int n, int ldx, float ep
   }
 }
 
+// vmx = max(vmx, v) lane-wise over the first `valid` lanes (the rest keep vmx): the softmax's row maximum.
+// The largest lane of v, and v's lanes summed by halving (lane l + lane l + 8, then + 4, + 2, + 1): the
+// same order on every ISA. The maximum is exact in any order.
+#if defined(__AVX512F__)
 typedef std::int32_t Vec16i __attribute__((vector_size(64), aligned(4)));
-
-// The largest lane (exact in any order), by halving: 4 steps instead of a chain of 16.
-static inline float max16(Vec16 v) {
+static inline void max_valid16(Vec16& vmx, const Vec16& v, int valid) {
+  const Vec16i lane = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15};
+  vmx = ((lane < valid) & (v > vmx)) ? v : vmx;
+}
+static inline float max16(const Vec16& x) {
+  Vec16 v = x;
   const Vec16 a = __builtin_shufflevector(v, v, 8, 9, 10, 11, 12, 13, 14, 15, 0, 1, 2, 3, 4, 5, 6, 7);
   v = a > v ? a : v;
   const Vec16 b = __builtin_shufflevector(v, v, 4, 5, 6, 7, 0, 1, 2, 3, 4, 5, 6, 7, 0, 1, 2, 3);
@@ -146,15 +207,37 @@ static inline float max16(Vec16 v) {
   v = c > v ? c : v;
   return v[1] > v[0] ? v[1] : v[0];
 }
-
-// ((l0 + l8) + (l4 + l12)) … folded pairwise: lane l + lane l + 8, then + 4, + 2, + 1 (the order the
-// scalar fold had: every ISA gets the same bits).
-static inline float sum16_pairwise(Vec16 v) {
+static inline float sum16_pairwise(const Vec16& x) {
+  Vec16 v = x;
   v = v + __builtin_shufflevector(v, v, 8, 9, 10, 11, 12, 13, 14, 15, 0, 1, 2, 3, 4, 5, 6, 7);
   v = v + __builtin_shufflevector(v, v, 4, 5, 6, 7, 0, 1, 2, 3, 4, 5, 6, 7, 0, 1, 2, 3);
   v = v + __builtin_shufflevector(v, v, 2, 3, 0, 1, 2, 3, 0, 1, 2, 3, 0, 1, 2, 3, 0, 1);
   return v[0] + v[1];
 }
+#else
+static inline void max_valid16(Vec16& vmx, const Vec16& v, int valid) {
+  unroll<kVecParts>([&](auto i) {
+    VecPartI lane;
+    for (int l = 0; l < kPartLanes; ++l) lane[l] = i * kPartLanes + l;
+    vmx.p[i] = ((lane < valid) & (v.p[i] > vmx.p[i])) ? v.p[i] : vmx.p[i];
+  });
+}
+static inline float max16(const Vec16& v) {
+  float a[16];
+  std::memcpy(a, &v, sizeof a);
+  float m = a[0];
+  for (int l = 1; l < 16; ++l) m = a[l] > m ? a[l] : m;
+  return m;
+}
+static inline float sum16_pairwise(const Vec16& v) {
+  float a[16];
+  std::memcpy(a, &v, sizeof a);
+  for (int w = 8; w > 0; w /= 2) {
+    for (int l = 0; l < w; ++l) a[l] += a[l + w];
+  }
+  return a[0];
+}
+#endif
 
 // Eight key rows into eight consecutive slots of every dimension's row of the transposed keys
 // (out[d · ld_out + i] = rows[i][d]), eight dimensions at a time through registers. One scalar store per
@@ -296,8 +379,8 @@ static inline void attention_head_impl(const AttentionJob& j, int task, int thre
       const float* kb = kt + (t0 / kB) * block;
       for (int d = 0; d < dh; ++d) {
         const float* kd = kb + static_cast<std::size_t>(d) * kB;
-        std::memcpy(&k0, kd, sizeof k0);
-        std::memcpy(&k1, kd + 16, sizeof k1);
+        k0 = load16(kd);
+        k1 = load16(kd + 16);
         a0 += qa[d] * k0;
         a1 += qa[d] * k1;
         b0 += qb[d] * k0;
@@ -308,8 +391,14 @@ static inline void attention_head_impl(const AttentionJob& j, int task, int thre
         e1 += qe[d] * k1;
       }
       float* sa = scores + static_cast<std::size_t>(r - r0) * nkp + t0;
-      const Vec16* acc[8] = {&a0, &a1, &b0, &b1, &c0, &c1, &e0, &e1};
-      for (int i = 0; i < 8; ++i) std::memcpy(sa + (i / 2) * nkp + (i % 2) * 16, acc[i], sizeof a0);
+      store16(sa, a0);
+      store16(sa + 16, a1);
+      store16(sa + nkp, b0);
+      store16(sa + nkp + 16, b1);
+      store16(sa + 2 * nkp, c0);
+      store16(sa + 2 * nkp + 16, c1);
+      store16(sa + 3 * nkp, e0);
+      store16(sa + 3 * nkp + 16, e1);
     }
     for (; r + 2 <= r1; r += 2) {
       const float* __restrict qa = q_row(r);
@@ -318,8 +407,8 @@ static inline void attention_head_impl(const AttentionJob& j, int task, int thre
       const float* kb = kt + (t0 / kB) * block;
       for (int d = 0; d < dh; ++d) {
         const float* kd = kb + static_cast<std::size_t>(d) * kB;
-        std::memcpy(&k0, kd, sizeof k0);
-        std::memcpy(&k1, kd + 16, sizeof k1);
+        k0 = load16(kd);
+        k1 = load16(kd + 16);
         a0 += qa[d] * k0;
         a1 += qa[d] * k1;
         b0 += qb[d] * k0;
@@ -327,10 +416,10 @@ static inline void attention_head_impl(const AttentionJob& j, int task, int thre
       }
       float* sa = scores + static_cast<std::size_t>(r - r0) * nkp + t0;
       float* sb = sa + nkp;
-      std::memcpy(sa, &a0, sizeof a0);
-      std::memcpy(sa + 16, &a1, sizeof a1);
-      std::memcpy(sb, &b0, sizeof b0);
-      std::memcpy(sb + 16, &b1, sizeof b1);
+      store16(sa, a0);
+      store16(sa + 16, a1);
+      store16(sb, b0);
+      store16(sb + 16, b1);
     }
     for (; r < r1; ++r) {
       const float* __restrict qa = q_row(r);
@@ -338,14 +427,14 @@ static inline void attention_head_impl(const AttentionJob& j, int task, int thre
       const float* kb = kt + (t0 / kB) * block;
       for (int d = 0; d < dh; ++d) {
         const float* kd = kb + static_cast<std::size_t>(d) * kB;
-        std::memcpy(&k0, kd, sizeof k0);
-        std::memcpy(&k1, kd + 16, sizeof k1);
+        k0 = load16(kd);
+        k1 = load16(kd + 16);
         a0 += qa[d] * k0;
         a1 += qa[d] * k1;
       }
       float* sa = scores + static_cast<std::size_t>(r - r0) * nkp + t0;
-      std::memcpy(sa, &a0, sizeof a0);
-      std::memcpy(sa + 16, &a1, sizeof a1);
+      store16(sa, a0);
+      store16(sa + 16, a1);
     }
   }
   for (int r = 0; r < nr; ++r) {
@@ -361,22 +450,20 @@ static inline void attention_head_impl(const AttentionJob& j, int task, int thre
     // were a third of the softmax at GR00T's 46 and 76 keys).
     constexpr float kNegInf = -std::numeric_limits<float>::infinity();
     const int nk16 = nk / 16 * 16, nk16up = (nk + 15) / 16 * 16;
-    Vec16 vmx = {kNegInf, kNegInf, kNegInf, kNegInf, kNegInf, kNegInf, kNegInf, kNegInf,
-                 kNegInf, kNegInf, kNegInf, kNegInf, kNegInf, kNegInf, kNegInf, kNegInf};
-    const Vec16i lane = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15};
+    Vec16 vmx = splat16(kNegInf);
     for (int t = 0; t < nk16up; t += 16) {
       Vec16 v;
-      std::memcpy(&v, si + t, sizeof v);
+      v = load16(si + t);
       v *= j.scale;
-      std::memcpy(si + t, &v, sizeof v);
-      vmx = ((lane + t < nk) & (v > vmx)) ? v : vmx;
+      store16(si + t, v);
+      max_valid16(vmx, v, nk - t);
     }
     const float mx = max16(vmx);
     for (int t = 0; t < nk16up; ++t) si[t] = exp_approx(si[t] - mx);
     Vec16 vsum = {};
     for (int t = 0; t < nk16; t += 16) {
       Vec16 v;
-      std::memcpy(&v, si + t, sizeof v);
+      v = load16(si + t);
       vsum += v;
     }
     float sum = sum16_pairwise(vsum);
@@ -405,18 +492,18 @@ static inline void attention_head_impl(const AttentionJob& j, int task, int thre
       int d0 = 0;
       for (; d0 + 32 <= dh; d0 += 32) {
         Vec16 a0, a1, b0, b1, c0, c1, e0, e1, v0, v1;
-        std::memcpy(&a0, oa + d0, sizeof a0);
-        std::memcpy(&a1, oa + d0 + 16, sizeof a1);
-        std::memcpy(&b0, ob + d0, sizeof b0);
-        std::memcpy(&b1, ob + d0 + 16, sizeof b1);
-        std::memcpy(&c0, oc + d0, sizeof c0);
-        std::memcpy(&c1, oc + d0 + 16, sizeof c1);
-        std::memcpy(&e0, oe + d0, sizeof e0);
-        std::memcpy(&e1, oe + d0 + 16, sizeof e1);
+        a0 = load16(oa + d0);
+        a1 = load16(oa + d0 + 16);
+        b0 = load16(ob + d0);
+        b1 = load16(ob + d0 + 16);
+        c0 = load16(oc + d0);
+        c1 = load16(oc + d0 + 16);
+        e0 = load16(oe + d0);
+        e1 = load16(oe + d0 + 16);
         for (int t = t0; t < t1; ++t) {
           const float* vt = vg + static_cast<std::size_t>(keys[t]) * s.ldv + d0;
-          std::memcpy(&v0, vt, sizeof v0);
-          std::memcpy(&v1, vt + 16, sizeof v1);
+          v0 = load16(vt);
+          v1 = load16(vt + 16);
           a0 += pa[t] * v0;
           a1 += pa[t] * v1;
           b0 += pb[t] * v0;
@@ -426,32 +513,32 @@ static inline void attention_head_impl(const AttentionJob& j, int task, int thre
           e0 += pe[t] * v0;
           e1 += pe[t] * v1;
         }
-        std::memcpy(oa + d0, &a0, sizeof a0);
-        std::memcpy(oa + d0 + 16, &a1, sizeof a1);
-        std::memcpy(ob + d0, &b0, sizeof b0);
-        std::memcpy(ob + d0 + 16, &b1, sizeof b1);
-        std::memcpy(oc + d0, &c0, sizeof c0);
-        std::memcpy(oc + d0 + 16, &c1, sizeof c1);
-        std::memcpy(oe + d0, &e0, sizeof e0);
-        std::memcpy(oe + d0 + 16, &e1, sizeof e1);
+        store16(oa + d0, a0);
+        store16(oa + d0 + 16, a1);
+        store16(ob + d0, b0);
+        store16(ob + d0 + 16, b1);
+        store16(oc + d0, c0);
+        store16(oc + d0 + 16, c1);
+        store16(oe + d0, e0);
+        store16(oe + d0 + 16, e1);
       }
       for (; d0 + 16 <= dh; d0 += 16) {  // GR00T's head_dim 48: one block of 16 after the 32
         Vec16 a0, b0, c0, e0, v0;
-        std::memcpy(&a0, oa + d0, sizeof a0);
-        std::memcpy(&b0, ob + d0, sizeof b0);
-        std::memcpy(&c0, oc + d0, sizeof c0);
-        std::memcpy(&e0, oe + d0, sizeof e0);
+        a0 = load16(oa + d0);
+        b0 = load16(ob + d0);
+        c0 = load16(oc + d0);
+        e0 = load16(oe + d0);
         for (int t = t0; t < t1; ++t) {
-          std::memcpy(&v0, vg + static_cast<std::size_t>(keys[t]) * s.ldv + d0, sizeof v0);
+          v0 = load16(vg + static_cast<std::size_t>(keys[t]) * s.ldv + d0);
           a0 += pa[t] * v0;
           b0 += pb[t] * v0;
           c0 += pc[t] * v0;
           e0 += pe[t] * v0;
         }
-        std::memcpy(oa + d0, &a0, sizeof a0);
-        std::memcpy(ob + d0, &b0, sizeof b0);
-        std::memcpy(oc + d0, &c0, sizeof c0);
-        std::memcpy(oe + d0, &e0, sizeof e0);
+        store16(oa + d0, a0);
+        store16(ob + d0, b0);
+        store16(oc + d0, c0);
+        store16(oe + d0, e0);
       }
       for (; d0 < dh; ++d0) {  // columns past the last 16
         float a = oa[d0], b = ob[d0], c = oc[d0], e = oe[d0];
@@ -476,35 +563,35 @@ static inline void attention_head_impl(const AttentionJob& j, int task, int thre
       int d0 = 0;
       for (; d0 + 32 <= dh; d0 += 32) {
         Vec16 a0, a1, b0, b1, v0, v1;
-        std::memcpy(&a0, oa + d0, sizeof a0);
-        std::memcpy(&a1, oa + d0 + 16, sizeof a1);
-        std::memcpy(&b0, ob + d0, sizeof b0);
-        std::memcpy(&b1, ob + d0 + 16, sizeof b1);
+        a0 = load16(oa + d0);
+        a1 = load16(oa + d0 + 16);
+        b0 = load16(ob + d0);
+        b1 = load16(ob + d0 + 16);
         for (int t = t0; t < t1; ++t) {
           const float* vt = vg + static_cast<std::size_t>(keys[t]) * s.ldv + d0;
-          std::memcpy(&v0, vt, sizeof v0);
-          std::memcpy(&v1, vt + 16, sizeof v1);
+          v0 = load16(vt);
+          v1 = load16(vt + 16);
           a0 += pa[t] * v0;
           a1 += pa[t] * v1;
           b0 += pb[t] * v0;
           b1 += pb[t] * v1;
         }
-        std::memcpy(oa + d0, &a0, sizeof a0);
-        std::memcpy(oa + d0 + 16, &a1, sizeof a1);
-        std::memcpy(ob + d0, &b0, sizeof b0);
-        std::memcpy(ob + d0 + 16, &b1, sizeof b1);
+        store16(oa + d0, a0);
+        store16(oa + d0 + 16, a1);
+        store16(ob + d0, b0);
+        store16(ob + d0 + 16, b1);
       }
       for (; d0 + 16 <= dh; d0 += 16) {
         Vec16 a0, b0, v0;
-        std::memcpy(&a0, oa + d0, sizeof a0);
-        std::memcpy(&b0, ob + d0, sizeof b0);
+        a0 = load16(oa + d0);
+        b0 = load16(ob + d0);
         for (int t = t0; t < t1; ++t) {
-          std::memcpy(&v0, vg + static_cast<std::size_t>(keys[t]) * s.ldv + d0, sizeof v0);
+          v0 = load16(vg + static_cast<std::size_t>(keys[t]) * s.ldv + d0);
           a0 += pa[t] * v0;
           b0 += pb[t] * v0;
         }
-        std::memcpy(oa + d0, &a0, sizeof a0);
-        std::memcpy(ob + d0, &b0, sizeof b0);
+        store16(oa + d0, a0);
+        store16(ob + d0, b0);
       }
       for (; d0 < dh; ++d0) {
         float a = oa[d0], b = ob[d0];
@@ -523,12 +610,12 @@ static inline void attention_head_impl(const AttentionJob& j, int task, int thre
       int d0 = 0;
       for (; d0 + 16 <= dh; d0 += 16) {
         Vec16 a0, v0;
-        std::memcpy(&a0, oa + d0, sizeof a0);
+        a0 = load16(oa + d0);
         for (int t = t0; t < t1; ++t) {
-          std::memcpy(&v0, vg + static_cast<std::size_t>(keys[t]) * s.ldv + d0, sizeof v0);
+          v0 = load16(vg + static_cast<std::size_t>(keys[t]) * s.ldv + d0);
           a0 += pa[t] * v0;
         }
-        std::memcpy(oa + d0, &a0, sizeof a0);
+        store16(oa + d0, a0);
       }
       for (; d0 < dh; ++d0) {
         float a = oa[d0];
