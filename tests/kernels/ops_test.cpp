@@ -63,9 +63,9 @@ TEST(Ops, NormsAreBitIdenticalOnEveryIsaAndOverStridedRows) {
     std::vector<float> x = testing::random_floats(static_cast<std::size_t>(m) * ld, n + 7, 3.0f);
     for (int c = 0; c < n; ++c) x[static_cast<std::size_t>(2) * ld + c] = -0.0f;  // a constant row
     const std::vector<float> g = testing::random_floats(n, 1), b = testing::random_floats(n, 2);
-    for (int affine = 0; affine < 3; ++affine) {  // none, gamma alone, gamma and beta
-      const float* gp = affine > 0 ? g.data() : nullptr;
-      const float* bp = affine > 1 ? b.data() : nullptr;
+    for (int affine = 0; affine < 4; ++affine) {  // none, gamma alone, gamma and beta, beta alone
+      const float* gp = affine == 1 || affine == 2 ? g.data() : nullptr;
+      const float* bp = affine >= 2 ? b.data() : nullptr;
       std::vector<float> want_ln(static_cast<std::size_t>(m) * ld, 7.0f), want_rms(want_ln);
       layer_norm(x.data(), m, n, ld, gp, bp, 1e-5f, want_ln.data(), ld, Isa::kScalar);
       rms_norm(x.data(), m, n, ld, 1e-6f, want_rms.data(), ld, Isa::kScalar);

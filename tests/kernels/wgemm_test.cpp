@@ -15,7 +15,7 @@ TEST(Wgemm, MatchesFp64ReferenceOnEveryPath) {
   const std::pair<int, int> kns[] = {{1, 1}, {1, 37}, {3, 5}, {13, 29}, {67, 45}, {515, 70}, {1536, 33}, {6144, 21}};
   for (Isa isa : testing::runnable_isas()) {
     for (auto [k, n] : kns) {
-      for (int m : {1, 3, 17, 49, 64}) {
+      for (int m : {1, 2, 3, 6, 17, 49, 64}) {  // every row tile size, and several tiles
         const std::vector<float> x = testing::random_floats(static_cast<std::size_t>(m) * k, m + k);
         const std::vector<std::int8_t> wq = testing::random_s8(static_cast<std::size_t>(n) * k, n);
         std::vector<float> scale = testing::random_floats(n, 3, 0.01f), bias = testing::random_floats(n, 4);

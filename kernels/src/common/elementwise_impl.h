@@ -1,8 +1,8 @@
-// Internal: the activation loops, qgemm's float epilogue, the per-head attention routine and its key
-// transposition as inline code that every ISA file compiles with its own flags (GCC only vectorises the exp-based loops
-// well with the target's full vector width: measured 6.5 ns per GELU element with SSE2, 3.0 with AVX2, 0.44 with
-// AVX-512). The source is the same on every path and uses only +, ×, / and exact bit operations in a fixed order, with
-// contraction off, so every ISA produces bit-identical results.
+// Internal: the activation loops, qgemm's float epilogue, the row norms, the per-head attention routine and
+// its key transposition as inline code that every ISA file compiles with its own flags (GCC only vectorises the
+// exp-based loops well with the target's full vector width: measured 6.5 ns per GELU element with SSE2, 3.0 with AVX2,
+// 0.44 with AVX-512). The source is the same on every path and uses only +, ×, / and exact bit operations in a fixed
+// order, with contraction off, so every ISA produces bit-identical results.
 #pragma once
 
 #include <cmath>
@@ -62,8 +62,9 @@ static inline void q_epilogue_impl(const QPanelOut& o) {
 // four xmm or four NEON registers) with the same operators: GCC lowered a 64-byte vector type for
 // narrower ISAs through the stack, one scalar store per lane of every broadcast, which made the
 // attention 20-25× slower with AVX2, SSE2 or NEON than with AVX-512 (17 queries × 76 keys × 32 heads
-// on the AMD EPYC of bench/README: 3.0 ms against 0.12). Never passed by value across a function
-// boundary (the argument ABI would differ per ISA), hence memcpy in place rather than load/store helpers.
+// on the AMD EPYC of bench/README: 3.0 ms against 0.12). Only ever passed to and returned from static
+// inline helpers (an out-of-line call's argument ABI would differ per ISA). The struct and its constants
+// live in an anonymous namespace: each ISA file defines them differently (one definition per file).
 #if defined(__AVX512F__)
 typedef float Vec16 __attribute__((vector_size(64), aligned(4)));
 static inline Vec16 splat16(float x) { return Vec16{} + x; }
@@ -74,6 +75,7 @@ static inline Vec16 load16(const float* p) {
 }
 static inline void store16(float* p, const Vec16& v) { std::memcpy(p, &v, sizeof v); }
 #else
+namespace {
 #if defined(__AVX__)
 typedef float VecPart __attribute__((vector_size(32)));
 typedef std::int32_t VecPartI __attribute__((vector_size(32)));
@@ -114,6 +116,7 @@ static inline Vec16 load16(const float* p) {
 static inline void store16(float* p, const Vec16& v) {
   unroll<kVecParts>([&](auto i) { std::memcpy(p + i * kPartLanes, &v.p[i], sizeof v.p[i]); });
 }
+}  // namespace
 #endif
 
 // Row reductions over 16 lane-wise partial sums, the tail into lanes 0, 1, … and the lanes folded pairwise
@@ -129,7 +132,7 @@ static inline float fold16(float* acc) {
   return acc[0];
 }
 
-static inline float row_sum16(const float* __restrict x, int n) {
+static inline float row_sum16(const float* x, int n) {
   float acc[16] = {};
   int c = 0;
   for (; c + 16 <= n; c += 16) {
@@ -139,7 +142,7 @@ static inline float row_sum16(const float* __restrict x, int n) {
   return fold16(acc);
 }
 
-static inline float row_sq_dev16(const float* __restrict x, int n, float mean) {
+static inline float row_sq_dev16(const float* x, int n, float mean) {
   float acc[16] = {};
   int c = 0;
   for (; c + 16 <= n; c += 16) {
@@ -159,14 +162,14 @@ static inline void layer_norm_impl(const float* x, int m, int n, int ldx, const 
                                    float eps, float* y, int ldy) {
   for (int r = 0; r < m; ++r) {
     const float* xr = x + static_cast<std::size_t>(r) * ldx;
-    float* __restrict yr = y + static_cast<std::size_t>(r) * ldy;
+    float* yr = y + static_cast<std::size_t>(r) * ldy;  // may be x (in place)
     const float mean = row_sum16(xr, n) / static_cast<float>(n);
     const float sq = row_sq_dev16(xr, n, mean);
     const float inv = 1.0f / std::sqrt(sq / static_cast<float>(n) + eps);
     // (x − mean) · inv (· gamma) + (beta or +0: the +0 turns −0 into +0, as the order always has), one
     // branch-free loop per case: GCC if-converted a beta test inside the loop into per-element masks.
-    const float* __restrict g = gamma;
-    const float* __restrict b = beta;
+    const float* g = gamma;
+    const float* b = beta;
     if (g != nullptr && b != nullptr) {
       for (int c = 0; c < n; ++c) yr[c] = (xr[c] - mean) * inv * g[c] + b[c];
     } else if (g != nullptr) {
@@ -182,7 +185,7 @@ static inline void layer_norm_impl(const float* x, int m, int n, int ldx, const 
 static inline void rms_norm_impl(const float* x, int m, int n, int ldx, float eps, float* y, int ldy) {
   for (int r = 0; r < m; ++r) {
     const float* xr = x + static_cast<std::size_t>(r) * ldx;
-    float* __restrict yr = y + static_cast<std::size_t>(r) * ldy;
+    float* yr = y + static_cast<std::size_t>(r) * ldy;  // may be x (in place)
     const float inv = 1.0f / std::sqrt(row_sq_dev16(xr, n, 0.0f) / static_cast<float>(n) + eps);
     for (int c = 0; c < n; ++c) yr[c] = xr[c] * inv;
   }
@@ -446,8 +449,8 @@ static inline void attention_head_impl(const AttentionJob& j, int task, int thre
     // one scalar chain of vmaxss / vaddss per row was a third of GR00T's cross-attention (122 keys).
     // The maximum is exact in any order; the sum's order is fixed here, the same on every ISA. The scale,
     // the exponentials and the normalisation run over whole vectors up to the next 16 keys: the score
-    // loop wrote every slot of its 32-key blocks, and the slots past nk are never read (their scalar tails
-    // were a third of the softmax at GR00T's 46 and 76 keys).
+    // loop wrote every slot of its 32-key blocks, and what the slots past nk hold is never used (their
+    // scalar tails were a third of the softmax at GR00T's 46 and 76 keys).
     constexpr float kNegInf = -std::numeric_limits<float>::infinity();
     const int nk16 = nk / 16 * 16, nk16up = (nk + 15) / 16 * 16;
     Vec16 vmx = splat16(kNegInf);

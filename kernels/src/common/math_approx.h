@@ -27,10 +27,12 @@ static inline float exp_approx(float x) {
   p = p * r + 0.5f;
   p = p * r + 1.0f;
   p = p * r + 1.0f;
-  std::int32_t ni;
+  // Unsigned (the same bits): a NaN input must not make the integer steps overflow, which would be
+  // undefined (the softmax also exponentiates slots it never uses).
+  std::uint32_t ni;
   std::memcpy(&ni, &t, sizeof ni);
-  ni = (ni - 0x4B400000) << 23;  // n as an integer, moved into the exponent field
-  std::int32_t pi;
+  ni = (ni - 0x4B400000u) << 23;  // n as an integer, moved into the exponent field
+  std::uint32_t pi;
   std::memcpy(&pi, &p, sizeof pi);
   pi += ni;
   float out;

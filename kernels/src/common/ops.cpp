@@ -7,7 +7,6 @@
 #include "ukernels.h"
 
 namespace pointact::kernels {
-namespace {}  // namespace
 
 namespace {
 // The norms in the ISA's own compilation; an ISA this CPU lacks gets the portable one (the same bits).
