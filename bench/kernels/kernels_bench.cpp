@@ -127,10 +127,11 @@ void bm_eigen(benchmark::State& st, int m, Shape s, int threads) {
   set_ops_counter(st, static_cast<double>(m) * s.n * s.k);
 }
 
-// M = 1 weight-only GEMV cycling through copies whose total exceeds any last-level cache, so every
-// call streams its weights from DRAM.
+// M = 1 weight-only GEMV cycling through copies whose total is many times any last-level cache, so every
+// call streams its weights from DRAM. 75 MB was not enough for the AMD EPYC of bench/README (32 MiB L3):
+// with the 4 × 64 weight-only tile it read 112 GB/s on 2 threads, part of it from the L3.
 void bm_wgemv_dram(benchmark::State& st, Shape s, int threads) {
-  constexpr int kCopies = 8;  // 8 × 9.4 MB (6144 × 1536) = 75 MB
+  constexpr int kCopies = 32;  // 32 × 9.4 MB (6144 × 1536) = 302 MB
   kernels::ThreadPool pool(threads);
   const auto w = random_s8(static_cast<std::size_t>(s.n) * s.k, 1);
   const std::vector<float> scale(s.n, 0.01f);
@@ -320,7 +321,7 @@ int main(int argc, char** argv) {
       }
     }
     std::fprintf(f,
-                 "\n| M = 1 weight-only GEMV, K × N, weights cycled through 75 MB | threads | weight GB/s | "
+                 "\n| M = 1 weight-only GEMV, K × N, weights cycled through 302 MB | threads | weight GB/s | "
                  "%% of DRAM read (at most 100 %%: the DRAM figure is never below it) |\n|---|---|---|---|\n");
     for (int t : kThreads) {
       const Result g = best_of("pointact_wgemv_dram", 1, {6144, 1536}, t, rounds);
