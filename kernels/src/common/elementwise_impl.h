@@ -629,4 +629,14 @@ static inline void attention_head_impl(const AttentionJob& j, int task, int thre
   }
 }
 
+// A task of an attention call, as the pool runs it.
+static inline void attention_head_task(void* ctx, int task, int thread) {
+  attention_head_impl(*static_cast<const AttentionJob*>(ctx), task, thread);
+}
+
+// The including file's compilation of every routine above: they are static inline, so each ISA file's
+// table points at its own copies, built with its flags.
+static constexpr ElementwiseKernel kElementwiseThisFile = {activate_impl, attention_head_task, q_epilogue_impl,
+                                                           layer_norm_impl, rms_norm_impl};
+
 }  // namespace pointact::kernels::internal
