@@ -61,7 +61,7 @@ static inline void q_epilogue_impl(const QPanelOut& o) {
 // every ISA. With AVX-512 one GCC vector (a zmm); elsewhere a struct of the ISA's own vectors (two ymm,
 // four xmm or four NEON registers) with the same operators: GCC lowered a 64-byte vector type for
 // narrower ISAs through the stack, one scalar store per lane of every broadcast, which made the
-// attention 20-25× slower with AVX2, SSE2 or NEON than with AVX-512 (17 queries × 76 keys × 32 heads
+// attention 20-26× slower with AVX2, SSE2 or NEON than with AVX-512 (17 queries × 76 keys × 32 heads
 // on the AMD EPYC of bench/README: 3.0 ms against 0.12). Only ever passed to and returned from static
 // inline helpers (an out-of-line call's argument ABI would differ per ISA). The struct and its constants
 // live in an anonymous namespace: each ISA file defines them differently (one definition per file).
@@ -235,10 +235,7 @@ static inline float max16(const Vec16& v) {
 static inline float sum16_pairwise(const Vec16& v) {
   float a[16];
   std::memcpy(a, &v, sizeof a);
-  for (int w = 8; w > 0; w /= 2) {
-    for (int l = 0; l < w; ++l) a[l] += a[l + w];
-  }
-  return a[0];
+  return fold16(a);
 }
 #endif
 
@@ -455,8 +452,7 @@ static inline void attention_head_impl(const AttentionJob& j, int task, int thre
     const int nk16 = nk / 16 * 16, nk16up = (nk + 15) / 16 * 16;
     Vec16 vmx = splat16(kNegInf);
     for (int t = 0; t < nk16up; t += 16) {
-      Vec16 v;
-      v = load16(si + t);
+      Vec16 v = load16(si + t);
       v *= j.scale;
       store16(si + t, v);
       max_valid16(vmx, v, nk - t);
@@ -465,8 +461,7 @@ static inline void attention_head_impl(const AttentionJob& j, int task, int thre
     for (int t = 0; t < nk16up; ++t) si[t] = exp_approx(si[t] - mx);
     Vec16 vsum = {};
     for (int t = 0; t < nk16; t += 16) {
-      Vec16 v;
-      v = load16(si + t);
+      Vec16 v = load16(si + t);
       vsum += v;
     }
     float sum = sum16_pairwise(vsum);
