@@ -9,9 +9,17 @@ set(_common
 # -Wmaybe-uninitialized in its own AVX-512 headers.
 set(_vec "-fno-trapping-math")
 set(_no_maybe "")
+set(_ew "${_vec}")
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   set(_vec "-fvect-cost-model=dynamic;-fno-trapping-math")
   set(_no_maybe "-Wno-maybe-uninitialized")
+  # The portable and AVX2 element-wise builds also without GCC 12's partial-redundancy elimination: it
+  # moves the division of x / (1 + e^…) into exp_approx's clamped arms, where e^… folds to a constant, so
+  # the vectorised GELU and SiLU divide twice or more per vector where the source divides once. Measured
+  # on the AMD EPYC of bench/README, GELU over 17 × 64: 5.8 → 1.9 ns per element portable (SSE2), 2.7 →
+  # 0.79 with AVX2; NEON's loop has half the fdiv. Not for AVX-512, where it measured 0.39 → 0.42. The
+  # same operations, so the same bits.
+  set(_ew "${_vec};-fno-tree-pre")
 endif()
 
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
@@ -25,7 +33,7 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   # No -mfma for the element-wise files: their loops are plain C, and fused multiply-adds would change the
   # bits (contraction is off anyway; this keeps it so even if a flag changes).
   set_source_files_properties(src/x86/elementwise_avx2.cpp PROPERTIES COMPILE_OPTIONS
-    "-mavx2;${_vec}")
+    "-mavx2;${_ew}")
   set_source_files_properties(src/x86/elementwise_avx512.cpp PROPERTIES COMPILE_OPTIONS
     "-mavx512f;-mavx512bw;-mavx512vl;${_vec};${_no_maybe}")
   set_source_files_properties(src/x86/qgemm_avx512vnni.cpp src/x86/wgemm_avx512.cpp src/x86/sgemm_avx512.cpp
@@ -52,6 +60,7 @@ target_compile_options(kernels PRIVATE -O2 -ffp-contract=off)
 # model: GCC 12's -O2 only vectorises loops without a remainder. -fno-trapping-math lets it if-convert the
 # clamps and selects; no result changes (FP exception flags are never read).
 set_source_files_properties(src/common/qgemm.cpp src/common/wgemm.cpp src/common/sgemm.cpp src/common/ops.cpp
-  src/common/elementwise_portable.cpp PROPERTIES COMPILE_OPTIONS "${_vec}")
+  PROPERTIES COMPILE_OPTIONS "${_vec}")
+set_source_files_properties(src/common/elementwise_portable.cpp PROPERTIES COMPILE_OPTIONS "${_ew}")
 find_package(Threads REQUIRED)
 target_link_libraries(kernels PUBLIC Threads::Threads)
