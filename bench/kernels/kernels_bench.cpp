@@ -224,6 +224,7 @@ int main(int argc, char** argv) {
 
   // Machine figures, measured now, in this process.
   double peak_gops[3] = {}, bw_gbs[3] = {}, bw_before_gbs[3] = {}, bw_after_gbs[3] = {};
+  double handoff_before_ns = 0, handoff_after_ns = 0;  // 2 threads: where the vCPUs sit (machine_probe.h)
   std::string bw_method[3];
   const char* peak_instr = "";
   for (int t : kThreads) {
@@ -238,6 +239,11 @@ int main(int argc, char** argv) {
                 p.instruction, bw_gbs[t], bw.method);
     benchmark::AddCustomContext("int8_peak_gops_" + std::to_string(t) + "t", std::to_string(peak_gops[t]));
     benchmark::AddCustomContext("dram_read_gbs_probe_before_" + std::to_string(t) + "t", std::to_string(bw_gbs[t]));
+    if (t == 2) {
+      handoff_before_ns = bench::measure_core_to_core_ns(pool);
+      std::printf("machine: 2 threads: core-to-core handoff %.0f ns\n", handoff_before_ns);
+      benchmark::AddCustomContext("core_to_core_ns_before", std::to_string(handoff_before_ns));
+    }
   }
   benchmark::AddCustomContext("isa", kernels::isa_name(g_isa));
   benchmark::AddCustomContext("int8_peak_instruction", peak_instr);
@@ -286,6 +292,11 @@ int main(int argc, char** argv) {
     if (g.gbps > bw_gbs[t]) bw_gbs[t] = g.gbps, bw_method[t] = "the GEMV benchmark itself";
     std::printf("machine: %d thread(s): DRAM read %.1f GB/s before, %.1f after, used %.1f (%s)\n", t, bw_before_gbs[t],
                 bw_after_gbs[t], bw_gbs[t], bw_method[t].c_str());
+    if (t == 2) {
+      handoff_after_ns = bench::measure_core_to_core_ns(pool);
+      std::printf("machine: 2 threads: core-to-core handoff %.0f ns before, %.0f after\n", handoff_before_ns,
+                  handoff_after_ns);
+    }
   }
 
   if (!markdown_path.empty()) {
@@ -298,10 +309,12 @@ int main(int argc, char** argv) {
                  "ISA %s. Measured in this run: int8 peak %.0f GOPS (1 thread) / %.0f GOPS (2 threads) with %s; "
                  "DRAM read %.1f / %.1f GB/s (best of four access patterns, probed before (%.1f / %.1f) and after "
                  "(%.1f / %.1f) the kernels, never below a kernel's own: %s / %s). GOPS = 2 × MAC/s. Each "
-                 "figure is the best of %d rounds, pointact and oneDNN alternating shape by shape.\n\n",
+                 "figure is the best of %d rounds, pointact and oneDNN alternating shape by shape. A cache line's "
+                 "handoff between the two threads: %.0f ns before, %.0f after (25–50 where the cores share a cache "
+                 "cluster, 150–200 across chiplets).\n\n",
                  kernels::isa_name(g_isa), peak_gops[1], peak_gops[2], peak_instr, bw_gbs[1], bw_gbs[2],
                  bw_before_gbs[1], bw_before_gbs[2], bw_after_gbs[1], bw_after_gbs[2], bw_method[1].c_str(),
-                 bw_method[2].c_str(), rounds);
+                 bw_method[2].c_str(), rounds, handoff_before_ns, handoff_after_ns);
     std::fprintf(
         f,
         "| M | K | N | threads | pointact qgemm GOPS | %% of int8 peak | pointact incl. quantise | "

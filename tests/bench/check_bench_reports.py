@@ -30,6 +30,13 @@ def check_machine(m):
         for k in ("int8_peak_gmacs", "fp32_peak_gmacs", "dram_read_gbs"):
             if p[k] is None or not p[k] > 0:
                 fail("machine figure %s for %d threads is %r" % (k, t, p[k]))
+        # The core-to-core handoff: probed before and after the timed work on 2+ threads, never on one.
+        probes = p.get("core_to_core_ns_probes")
+        if t >= 2 and not (probes and len(probes) == len(p["dram_read_gbs_probes"]) and
+                           all(v is not None and math.isfinite(v) and v > 0 for v in probes)):
+            fail("core-to-core handoff for %d threads is %r" % (t, probes))
+        if t == 1 and probes is not None:
+            fail("a core-to-core handoff on 1 thread: %r" % probes)
     return per
 
 
@@ -51,6 +58,15 @@ def main():
                 fail("%s: %d chunks" % (name, x["chunks"]))
             if not (0 < x["min_ms"] <= x["p50_ms"] <= x["p90_ms"] <= x["p99_ms"] <= x["max_ms"]):
                 fail("%s: percentiles out of order" % name)
+            ms = x["chunk_ms"]
+            # Nearest rank, as the report computes it.
+            if len(ms) != x["chunks"] or not close(sorted(ms)[math.ceil(0.5 * len(ms)) - 1], x["p50_ms"]):
+                fail("%s: chunk_ms %r do not give p50 %.4g" % (name, ms, x["p50_ms"]))
+            handoff = x.get("core_to_core_ns_before_each_chunk")
+            if x["threads"] >= 2 and not (handoff and len(handoff) == len(ms) and all(v > 0 for v in handoff)):
+                fail("%s: handoff before each chunk %r" % (name, handoff))
+            if x["threads"] == 1 and handoff is not None:
+                fail("%s: a handoff probe on 1 thread" % name)
             m = per[x["threads"]]
             compute = x["int8_gmac"] * 1e3 / m["int8_peak_gmacs"] + x["fp32_gmac"] * 1e3 / m["fp32_peak_gmacs"]
             # The memory floor streams the weights and the K/V the attention reads.

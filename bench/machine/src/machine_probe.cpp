@@ -2,6 +2,8 @@
 
 #include <sched.h>
 
+#include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <cstdlib>
@@ -147,6 +149,55 @@ ReadBandwidth measure_read_bandwidth(kernels::Isa isa, kernels::ThreadPool& pool
     if (r.by_method_gbs[m] > r.gbs) r.gbs = r.by_method_gbs[m], r.method = ReadBandwidth::kMethodNames[m];
   }
   return r;
+}
+
+namespace {
+
+inline void spin_pause() {
+#if defined(__x86_64__)
+  __builtin_ia32_pause();
+#elif defined(__aarch64__)
+  __asm__ volatile("yield");
+#endif
+}
+
+struct HandoffJob {
+  alignas(64) std::atomic<std::int64_t> token{0};
+  std::int64_t round_trips = 0;
+};
+
+// Thread 0 writes odd tokens and waits for the next even one; thread 1 answers each odd token with the
+// next even one. Other threads of the pool return at once.
+void handoff_task(void* ctx, int task, int /*thread*/) {
+  auto* j = static_cast<HandoffJob*>(ctx);
+  if (task > 1) return;
+  for (std::int64_t i = 0; i < j->round_trips; ++i) {
+    const std::int64_t mine = 2 * i + (task == 0 ? 1 : 2);
+    if (task == 0) {
+      j->token.store(mine, std::memory_order_release);
+      while (j->token.load(std::memory_order_acquire) != mine + 1) spin_pause();
+    } else {
+      while (j->token.load(std::memory_order_acquire) != mine - 1) spin_pause();
+      j->token.store(mine, std::memory_order_release);
+    }
+  }
+}
+
+}  // namespace
+
+double measure_core_to_core_ns(kernels::ThreadPool& pool, int round_trips, int repeats) {
+  if (pool.size() < 2 || round_trips < 1 || repeats < 1) return 0;
+  std::vector<double> one_way_ns;
+  for (int rep = 0; rep <= repeats; ++rep) {
+    HandoffJob job;
+    job.round_trips = rep == 0 ? 200 : round_trips;  // the first run warms up (both threads awake, the line mapped)
+    const double t0 = now_s();
+    pool.run_on_each(handoff_task, &job);
+    const double s = now_s() - t0;
+    if (rep > 0) one_way_ns.push_back(s / static_cast<double>(2 * job.round_trips) * 1e9);
+  }
+  std::sort(one_way_ns.begin(), one_way_ns.end());
+  return one_way_ns[one_way_ns.size() / 2];
 }
 
 }  // namespace pointact::bench

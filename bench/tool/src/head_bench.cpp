@@ -11,10 +11,12 @@
 #include <limits>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "commands.h"
 #include "head_inputs.h"
 #include "machine_report.h"
+#include "pointact/bench/machine_probe.h"
 #include "pointact/core/json_writer.h"
 #include "pointact/kernels/thread_pool.h"
 #include "pointact/models/gr00t_head.h"
@@ -42,7 +44,27 @@ struct Row {
   models::Gr00tHeadProfile profile;  // runs == 0: not profiled
   models::Gr00tHeadCost cost;
   double floor_compute_ms = 0, floor_memory_ms = 0, load_s = 0;
+  std::vector<double> chunk_ms, handoff_ns;  // 2+ threads: each timed chunk and the handoff probed just before it
 };
+
+// A VM's vCPUs can move between chiplets during a run (the AMD EPYC of bench/README: a line's handoff
+// 25–35 ns on one, 150–200 on two, and the 2-thread DRAM read 50 or 85 GB/s with them): the chunks
+// split by the handoff probed before each, when the probes differ by more than 2×.
+std::string placement_split(const Row& r) {
+  if (r.handoff_ns.size() < 2 || r.handoff_ns.size() != r.chunk_ms.size()) return "";
+  const auto [lo, hi] = std::minmax_element(r.handoff_ns.begin(), r.handoff_ns.end());
+  if (*hi < 2 * *lo) return "";
+  const double cut = std::sqrt(*lo * *hi);  // geometric middle of the two clusters
+  std::vector<double> near, far;
+  for (std::size_t i = 0; i < r.chunk_ms.size(); ++i) (r.handoff_ns[i] < cut ? near : far).push_back(r.chunk_ms[i]);
+  const Summary a = summarize(near), b = summarize(far);
+  char line[256];
+  std::snprintf(
+      line, sizeof line,
+      "%d chunks with a handoff under %.0f ns: p50 %.1f ms; %d with a longer one (up to %.0f ns): p50 %.1f ms", a.n,
+      cut, a.p50, b.n, *hi, b.p50);
+  return line;
+}
 
 // The floor of a row from the machine's figures for its thread count. A peak the probe could not
 // measure (scalar path) leaves the floor undefined, not smaller.
@@ -191,17 +213,24 @@ int run_head(const Options& o) {
         for (const std::string& kv : o.kv) {
           const bool warm = kv == "warm";
           const std::uint64_t fixed = ++sample;
-          std::vector<double> ms;
+          std::vector<double> ms, handoff;
           for (int i = 0; i < o.warmup + o.chunks; ++i) {
             const std::uint64_t id = warm ? fixed : ++sample;  // cold: a new VL sample every chunk
+            // Under 1 ms, outside the timing; it also leaves the workers awake, as a pipeline's ticks do.
+            const double handoff_ns = t > 1 ? bench::measure_core_to_core_ns(pool, 1000, 1) : 0;
             const double t0 = now_ms();
             if (const Status st = head.run(id, chunk.data(), &pool, nullptr); !st.is_ok()) {
               std::fprintf(stderr, "pointact-bench head: %s\n", st.message());
               return 1;
             }
-            if (i >= o.warmup) ms.push_back(now_ms() - t0);
+            if (i >= o.warmup) {
+              ms.push_back(now_ms() - t0);
+              if (t > 1) handoff.push_back(handoff_ns);
+            }
           }
           Row r;
+          r.chunk_ms = ms;
+          r.handoff_ns = handoff;
           for (int i = 0; i < (head.can_profile ? o.profile_chunks : 0); ++i) {
             const std::uint64_t id = warm ? fixed : ++sample;
             if (const Status st = head.run(id, chunk.data(), &pool, &r.profile); !st.is_ok()) {
@@ -227,6 +256,9 @@ int run_head(const Options& o) {
               "(%s-bound, first probe), ratio %.2f\n",
               head.architecture.c_str(), d.horizon, prec.c_str(), t, kv.c_str(), r.ms.p50, r.ms.p90, r.ms.p99, r.ms.n,
               floor, r.floor_compute_ms >= r.floor_memory_ms ? "compute" : "memory", r.ms.p50 / floor);
+          if (const std::string split = placement_split(r); !split.empty()) {
+            std::fprintf(stderr, "head: %d threads: %s\n", t, split.c_str());
+          }
           if (r.profile.runs > 0) std::fputs(profile_table(r.profile).c_str(), stderr);
           rows.push_back(r);
           if (!o.save_dir.empty() && t == o.threads.front() && kv == o.kv.front()) {
@@ -275,6 +307,14 @@ int run_head(const Options& o) {
                    : r.floor_compute_ms >= r.floor_memory_ms ? "compute"
                                                              : "memory");
     w.num("ratio_to_floor", r.ms.p50 / floor).num("load_s", r.load_s);
+    w.begin_array("chunk_ms");
+    for (const double v : r.chunk_ms) w.num(nullptr, v);
+    w.end_array();
+    if (!r.handoff_ns.empty()) {
+      w.begin_array("core_to_core_ns_before_each_chunk");
+      for (const double v : r.handoff_ns) w.num(nullptr, v);
+      w.end_array();
+    }
     if (r.profile.runs > 0) {
       w.begin_object("profile")
           .integer("chunks", r.profile.runs)

@@ -27,11 +27,14 @@ MachineFigures measure_machine(const kernels::IsaChoice& isa, const std::vector<
     m.read_gbs[t] = bw.gbs;
     m.read_method[t] = bw.method;
     m.read_gbs_probes[t].push_back(bw.gbs);
+    if (t >= 2) m.core_to_core_ns[t].push_back(measure_core_to_core_ns(pool));
     std::fprintf(stderr,
                  "machine: %d thread(s): int8 %.0f GMAC/s (%s), fp32 %.0f GMAC/s (%s), DRAM read %.1f GB/s (best of: "
-                 "streaming %.1f, 4 prefetched streams %.1f, non-temporal %.1f, GEMV %.1f)\n",
+                 "streaming %.1f, 4 prefetched streams %.1f, non-temporal %.1f, GEMV %.1f)",
                  t, i8.gmacs, i8.instruction, f32.gmacs, f32.instruction, bw.gbs, bw.by_method_gbs[0],
                  bw.by_method_gbs[1], bw.by_method_gbs[2], bw.by_method_gbs[3]);
+    if (t >= 2) std::fprintf(stderr, ", core-to-core handoff %.0f ns", m.core_to_core_ns[t].back());
+    std::fprintf(stderr, "\n");
   }
   return m;
 }
@@ -45,6 +48,7 @@ void remeasure_machine(const kernels::IsaChoice& isa, MachineFigures* m) {
     m->int8_gmacs[t] = std::max(m->int8_gmacs[t], again.int8_gmacs.at(t));
     m->fp32_gmacs[t] = std::max(m->fp32_gmacs[t], again.fp32_gmacs.at(t));
     m->read_gbs_probes[t].push_back(again.read_gbs.at(t));
+    if (again.core_to_core_ns.count(t) != 0) m->core_to_core_ns[t].push_back(again.core_to_core_ns.at(t).back());
     if (again.read_gbs.at(t) > m->read_gbs[t])
       m->read_gbs[t] = again.read_gbs.at(t), m->read_method[t] = again.read_method.at(t);
   }
@@ -66,6 +70,11 @@ void write_machine(const MachineFigures& m, core::JsonWriter* w) {
       for (const double probe : m.read_gbs_probes.at(t)) w->num(nullptr, probe);
     }
     w->end_array();
+    if (m.core_to_core_ns.count(t) != 0) {
+      w->begin_array("core_to_core_ns_probes");
+      for (const double probe : m.core_to_core_ns.at(t)) w->num(nullptr, probe);
+      w->end_array();
+    }
     w->end_object();
   }
   w->end_array();
@@ -76,9 +85,20 @@ std::string machine_line(const MachineFigures& m) {
   std::string s = m.cpu + ", " + std::to_string(m.cpus) + " CPUs, ISA " + kernels::isa_name(m.isa) + ";";
   char b[160];
   for (const auto& [t, g] : m.int8_gmacs) {
-    std::snprintf(b, sizeof b, " %d thread(s): int8 peak %.0f GMAC/s, fp32 peak %.0f GMAC/s, DRAM read %.1f GB/s;", t,
-                  g, m.fp32_gmacs.at(t), m.read_gbs.at(t));
+    std::snprintf(b, sizeof b, " %d thread(s): int8 peak %.0f GMAC/s, fp32 peak %.0f GMAC/s, DRAM read %.1f GB/s", t, g,
+                  m.fp32_gmacs.at(t), m.read_gbs.at(t));
     s += b;
+    if (m.core_to_core_ns.count(t) != 0) {
+      s += ", core-to-core handoff";
+      const char* sep = " ";
+      for (const double probe : m.core_to_core_ns.at(t)) {
+        std::snprintf(b, sizeof b, "%s%.0f", sep, probe);
+        s += b;
+        sep = " / ";
+      }
+      s += " ns";
+    }
+    s += ";";
   }
   s.pop_back();
   return s;

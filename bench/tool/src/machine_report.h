@@ -20,6 +20,7 @@ struct MachineFigures {
   std::map<int, double> int8_gmacs, fp32_gmacs, read_gbs;  ///< per thread count: the best of every probe
   std::map<int, std::string> read_method;                  ///< the access pattern that gave read_gbs
   std::map<int, std::vector<double>> read_gbs_probes;      ///< each probe's figure, in order (before, after …)
+  std::map<int, std::vector<double>> core_to_core_ns;  ///< thread counts ≥ 2: one line's one-way handoff, per probe
 };
 
 /// Measures the figures for each of `threads` (a few seconds per thread count).
