@@ -64,12 +64,16 @@ def merge_machines(machines):
     per = {}
     for mm in machines:
         for p in mm["per_threads"]:
-            q = per.setdefault(p["threads"], dict(p, dram_read_gbs_probes=[]))
+            q = per.setdefault(p["threads"], dict(p, dram_read_gbs_probes=[], core_to_core_ns_probes=[]))
             for k in ("int8_peak_gmacs", "fp32_peak_gmacs"):
                 q[k] = max(q[k], p[k])
             if p["dram_read_gbs"] >= q["dram_read_gbs"]:
                 q["dram_read_gbs"], q["dram_read_method"] = p["dram_read_gbs"], p.get("dram_read_method", "")
             q["dram_read_gbs_probes"] += p.get("dram_read_gbs_probes", [p["dram_read_gbs"]])
+            q["core_to_core_ns_probes"] += p.get("core_to_core_ns_probes", [])
+    for q in per.values():
+        if not q["core_to_core_ns_probes"]:
+            del q["core_to_core_ns_probes"]
     m["per_threads"] = [per[t] for t in sorted(per)]
     return m
 
@@ -175,9 +179,12 @@ def main():
 
     per = {p["threads"]: p for p in m["per_threads"]}
     md = ["Machine: %s, %d CPUs, ISA %s; %s." % (m["cpu"], m["cpus"], m["isa"], "; ".join(
-        "%d thread(s): int8 peak %.0f GMAC/s, fp32 peak %.0f GMAC/s, DRAM read %.1f GB/s (%s; every probe: %s)" % (
+        "%d thread(s): int8 peak %.0f GMAC/s, fp32 peak %.0f GMAC/s, DRAM read %.1f GB/s (%s; every probe: %s)%s" % (
             t, p["int8_peak_gmacs"], p["fp32_peak_gmacs"], p["dram_read_gbs"], p.get("dram_read_method") or "?",
-            ", ".join("%.1f" % g for g in p.get("dram_read_gbs_probes", []))) for t, p in sorted(per.items()))), ""]
+            ", ".join("%.1f" % g for g in p.get("dram_read_gbs_probes", [])),
+            ", core-to-core handoff %s ns (bench/README: where the threads sit)" % ", ".join(
+                "%.0f" % g for g in p["core_to_core_ns_probes"]) if p.get("core_to_core_ns_probes") else "")
+        for t, p in sorted(per.items()))), ""]
     if peer:
         md.append("PyTorch %s, BLAS %s, quantised engines tried: %s, K/V %s. The PyTorch columns are its fastest "
                   "configuration for that row (named under the table; every configuration in the next table)." % (
