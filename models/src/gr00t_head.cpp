@@ -285,10 +285,13 @@ void forward(Gr00tHead::Impl& m, const Pass& p, Exec& x) {
                                     m.attn.data(), m.scratch.data(), pool, m.isa);
         });
       } else {
-        x.linear(blk.k, T,
-                 [&] { return apply(blk.k, m.hn.data(), T, hd, m.kv_k.data(), hd, Activation::kNone, m.qws, pool); });
-        x.linear(blk.v, T,
-                 [&] { return apply(blk.v, m.hn.data(), T, hd, m.kv_v.data(), hd, Activation::kNone, m.qws, pool); });
+        // q, k and v read the same normed rows: quantised once, by q's qlinear.
+        x.linear(blk.k, T, [&] {
+          return apply_same_input(blk.k, blk.q, m.hn.data(), T, hd, m.kv_k.data(), hd, Activation::kNone, m.qws, pool);
+        });
+        x.linear(blk.v, T, [&] {
+          return apply_same_input(blk.v, blk.q, m.hn.data(), T, hd, m.kv_v.data(), hd, Activation::kNone, m.qws, pool);
+        });
         x.attention(T, T, [&] {
           return kernels::attention(shape, m.q.data(), m.kv_k.data(), m.kv_v.data(), nullptr, scale, m.attn.data(),
                                     m.scratch.data(), pool, m.isa);

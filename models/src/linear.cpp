@@ -121,6 +121,16 @@ bool apply_quantised(const Linear& l, const kernels::QActivations& xq, float* y,
   return l.kind == Kind::kW8A8 && kernels::qgemm(xq, l.qw, y, ldy, act, scratch, pool);
 }
 
+bool apply_same_input(const Linear& l, const Linear& previous, const float* x, int m, int ldx, float* y, int ldy,
+                      kernels::Activation act, void* qws, kernels::ThreadPool* pool) {
+  if (l.kind != Kind::kW8A8 || previous.kind != Kind::kW8A8 || l.qw.isa != previous.qw.isa || l.in != previous.in) {
+    return apply(l, x, m, ldx, y, ldy, act, qws, pool);
+  }
+  const kernels::QActivations xq = kernels::qlinear_input(l.qw.isa, m, l.in, qws);
+  return kernels::qgemm(xq, l.qw, y, ldy, act, static_cast<unsigned char*>(qws) + kernels::qactivations_bytes(m, l.in),
+                        pool);
+}
+
 std::size_t packed_bytes(kernels::Isa isa, const Linear& l) {
   switch (l.kind) {
     case Kind::kF32:

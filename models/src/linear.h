@@ -82,6 +82,13 @@ kernels::QActivations quantise_input(const Linear& l, const float* x, int m, int
 bool apply_quantised(const Linear& l, const kernels::QActivations& xq, float* y, int ldy, kernels::Activation act,
                      void* scratch, kernels::ThreadPool* pool);
 
+/// apply() of `l` to the x that apply(`previous`, x, m, …) has just run on with the same `qws`: when both are
+/// W8A8 for one ISA and input width, on the rows that call quantised (still at the start of `qws`), so x is
+/// quantised once for both (the same bytes; on a pool, one exchange of the rows between the threads instead
+/// of two); otherwise apply() as usual.
+bool apply_same_input(const Linear& l, const Linear& previous, const float* x, int m, int ldx, float* y, int ldy,
+                      kernels::Activation act, void* qws, kernels::ThreadPool* pool);
+
 /// Bytes one application of `l` streams (its packed weights).
 std::size_t packed_bytes(kernels::Isa isa, const Linear& l);
 

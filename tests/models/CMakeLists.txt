@@ -1,4 +1,5 @@
-pointact_test(models_test SOURCES safetensors_test.cpp device_model_test.cpp weight_store_test.cpp DEPS pointact::models)
+pointact_test(models_test SOURCES safetensors_test.cpp device_model_test.cpp weight_store_test.cpp linear_test.cpp
+              DEPS pointact::models)
 # The weight store is internal to models/ (models/src/linear.h): tested white-box.
 target_include_directories(models_test PRIVATE ${PROJECT_SOURCE_DIR}/models/src)
 

@@ -270,6 +270,8 @@ std::size_t qlinear_workspace_bytes(int m, int k, int num_threads) {
   return qactivations_bytes(m, k) + qgemm_scratch_bytes(m, num_threads);
 }
 
+QActivations qlinear_input(Isa isa, int m, int k, void* workspace) { return q_activations_in(isa, m, k, workspace); }
+
 bool qlinear(const float* x, int m, int ldx, const PackedQWeights& w, float* y, int ldy, Activation act,
              void* workspace, ThreadPool* pool) {
   if (internal::qkernel(w.isa) == nullptr) return false;

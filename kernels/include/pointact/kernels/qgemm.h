@@ -78,4 +78,9 @@ bool qlinear(const float* x, int m, int ldx, const PackedQWeights& w, float* y, 
              void* workspace, ThreadPool* pool);
 std::size_t qlinear_workspace_bytes(int m, int k, int num_threads);
 
+/// The rows the last successful qlinear() on `workspace` quantised (m rows of width k, for `isa`): they stay
+/// at the workspace's start, so further linears of the same input can run qgemm() on them with the
+/// scratch after them (workspace + qactivations_bytes(m, k)) instead of quantising again.
+QActivations qlinear_input(Isa isa, int m, int k, void* workspace);
+
 }  // namespace pointact::kernels
