@@ -5,8 +5,8 @@ set(_common
   src/common/wgemm.cpp src/common/sgemm.cpp src/common/ops.cpp src/common/attention.cpp
   src/common/elementwise_portable.cpp src/ref/kernels_scalar.cpp src/ref/ops_ref.cpp)
 
-# GCC-only flags (clang builds the fuzz preset): the vectoriser's cost model, and GCC 12's false
-# -Wmaybe-uninitialized in its own AVX-512 headers.
+# GCC-only flags (clang builds the fuzz preset; scripts/lint.sh drops them for clang-tidy): the vectoriser's
+# cost model, GCC 12's false -Wmaybe-uninitialized in its own AVX-512 headers, and -fno-tree-pre below.
 set(_vec "-fno-trapping-math")
 set(_no_maybe "")
 set(_ew "${_vec}")
@@ -17,8 +17,10 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   # moves the division of x / (1 + e^…) into exp_approx's clamped arms, where e^… folds to a constant, so
   # the vectorised GELU and SiLU divide twice or more per vector where the source divides once. Measured
   # on the AMD EPYC of bench/README, GELU over 17 × 64: 5.8 → 1.9 ns per element portable (SSE2), 2.7 →
-  # 0.79 with AVX2; NEON's loop has half the fdiv. Not for AVX-512, where it measured 0.39 → 0.42. The
-  # same operations, so the same bits.
+  # 0.79 with AVX2; NEON's loop has half the fdiv (counted, not timed). The files' other loops with AVX2,
+  # in the head's profile (1 thread, warm): attention 19.4–19.6 → 19.5–19.9 ms, norms 2.5–2.6 → 2.6–2.7,
+  # the GEMM epilogues inside q/k/v/o 261 → 259 and the feed-forward 683 → 671. Not for AVX-512, where
+  # GELU measured 0.39 → 0.42. The same operations, so the same bits.
   set(_ew "${_vec};-fno-tree-pre")
 endif()
 

@@ -31,7 +31,8 @@ echo "clang-tidy: ${#units[@]} translation units (progress: one dot per file)"
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 # clang-tidy parses with clang: drop the GCC-only flags of the GCC build's compile database.
-sed -e 's/ -fvect-cost-model=dynamic//g' -e 's/ -Wno-maybe-uninitialized//g' -e 's/ -fno-tree-pre//g' "$build/compile_commands.json" \
+sed -e 's/ -fvect-cost-model=dynamic//g' -e 's/ -Wno-maybe-uninitialized//g' -e 's/ -fno-tree-pre//g' \
+  "$build/compile_commands.json" \
   > "$tmp/compile_commands.json"
 # Our headers only: generated code (build/, the IDL's C) and system headers are not ours to lint.
 filter="^$PWD/(runtime|kernels|models|firmware|calibration|bench|tests|vlm)/"

@@ -310,8 +310,8 @@ int main(int argc, char** argv) {
                  "DRAM read %.1f / %.1f GB/s (best of four access patterns, probed before (%.1f / %.1f) and after "
                  "(%.1f / %.1f) the kernels, never below a kernel's own: %s / %s). GOPS = 2 × MAC/s. Each "
                  "figure is the best of %d rounds, pointact and oneDNN alternating shape by shape. A cache line's "
-                 "handoff between the two threads: %.0f ns before, %.0f after (25–50 where the cores share a cache "
-                 "cluster, 150–200 across chiplets).\n\n",
+                 "handoff between the two threads: %.0f ns before, %.0f after (bench/README.md: where the threads "
+                 "sit).\n\n",
                  kernels::isa_name(g_isa), peak_gops[1], peak_gops[2], peak_instr, bw_gbs[1], bw_gbs[2],
                  bw_before_gbs[1], bw_before_gbs[2], bw_after_gbs[1], bw_after_gbs[2], bw_method[1].c_str(),
                  bw_method[2].c_str(), rounds, handoff_before_ns, handoff_after_ns);

@@ -60,10 +60,12 @@ def main():
                 fail("%s: percentiles out of order" % name)
             ms = x["chunk_ms"]
             # Nearest rank, as the report computes it.
-            if len(ms) != x["chunks"] or not close(sorted(ms)[math.ceil(0.5 * len(ms)) - 1], x["p50_ms"]):
+            if len(ms) != x["chunks"] or None in ms or not close(sorted(ms)[math.ceil(0.5 * len(ms)) - 1],
+                                                                  x["p50_ms"]):
                 fail("%s: chunk_ms %r do not give p50 %.4g" % (name, ms, x["p50_ms"]))
             handoff = x.get("core_to_core_ns_before_each_chunk")
-            if x["threads"] >= 2 and not (handoff and len(handoff) == len(ms) and all(v > 0 for v in handoff)):
+            if x["threads"] >= 2 and not (handoff and len(handoff) == len(ms) and
+                                          all(v is not None and math.isfinite(v) and v > 0 for v in handoff)):
                 fail("%s: handoff before each chunk %r" % (name, handoff))
             if x["threads"] == 1 and handoff is not None:
                 fail("%s: a handoff probe on 1 thread" % name)

@@ -83,6 +83,14 @@ TEST(Linear, ApplySameInputFallsBackToApplyWhenThePairIsNotTwoW8A8LinearsOfOneWi
   ASSERT_TRUE(
       apply_same_input(a.l, wide.l, x.data(), kM, kIn, y.data(), kOut, kernels::Activation::kNone, qws.get(), nullptr));
   EXPECT_EQ(std::memcmp(y.data(), expect.data(), y.size() * sizeof(float)), 0);
+  // After a W8A8 linear packed for another ISA (its rows are in another activation format): the same.
+  if (isa != kernels::Isa::kScalar) {
+    const Packed other = w8a8(kernels::Isa::kScalar, kOut, kIn, 5);
+    std::memset(qws.get(), 0x55, kernels::qlinear_workspace_bytes(kM, 2 * kIn, 1));
+    ASSERT_TRUE(apply_same_input(a.l, other.l, x.data(), kM, kIn, y.data(), kOut, kernels::Activation::kNone, qws.get(),
+                                 nullptr));
+    EXPECT_EQ(std::memcmp(y.data(), expect.data(), y.size() * sizeof(float)), 0);
+  }
   // An fp32 linear after a W8A8 one: apply() too.
   std::vector<float> yf(y.size()), expect_f(y.size());
   ASSERT_TRUE(apply(f.l, x.data(), kM, kIn, expect_f.data(), kOut, kernels::Activation::kNone, qws.get(), nullptr));

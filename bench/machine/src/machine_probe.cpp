@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "peak_loops.h"
+#include "pointact/core/percentile.h"
 #include "pointact/kernels/wgemm.h"
 
 namespace pointact::bench {
@@ -166,6 +167,18 @@ struct HandoffJob {
   std::int64_t round_trips = 0;
 };
 
+// Waits until `token` holds `want`. After many spins it yields, so two threads that cannot run at once (one
+// CPU, a quota, a loaded machine) still make progress: the probe then reads slow, as such a handoff is.
+void wait_for(const std::atomic<std::int64_t>& token, std::int64_t want) {
+  for (int spins = 0; token.load(std::memory_order_acquire) != want; ++spins) {
+    if (spins < (1 << 14)) {
+      spin_pause();
+    } else {
+      sched_yield();
+    }
+  }
+}
+
 // Thread 0 writes odd tokens and waits for the next even one; thread 1 answers each odd token with the
 // next even one. Other threads of the pool return at once.
 void handoff_task(void* ctx, int task, int /*thread*/) {
@@ -175,9 +188,9 @@ void handoff_task(void* ctx, int task, int /*thread*/) {
     const std::int64_t mine = 2 * i + (task == 0 ? 1 : 2);
     if (task == 0) {
       j->token.store(mine, std::memory_order_release);
-      while (j->token.load(std::memory_order_acquire) != mine + 1) spin_pause();
+      wait_for(j->token, mine + 1);
     } else {
-      while (j->token.load(std::memory_order_acquire) != mine - 1) spin_pause();
+      wait_for(j->token, mine - 1);
       j->token.store(mine, std::memory_order_release);
     }
   }
@@ -196,8 +209,7 @@ double measure_core_to_core_ns(kernels::ThreadPool& pool, int round_trips, int r
     const double s = now_s() - t0;
     if (rep > 0) one_way_ns.push_back(s / static_cast<double>(2 * job.round_trips) * 1e9);
   }
-  std::sort(one_way_ns.begin(), one_way_ns.end());
-  return one_way_ns[one_way_ns.size() / 2];
+  return core::percentile_in_place(one_way_ns.data(), one_way_ns.size(), 50);
 }
 
 }  // namespace pointact::bench

@@ -44,12 +44,12 @@ struct Row {
   models::Gr00tHeadProfile profile;  // runs == 0: not profiled
   models::Gr00tHeadCost cost;
   double floor_compute_ms = 0, floor_memory_ms = 0, load_s = 0;
-  std::vector<double> chunk_ms, handoff_ns;  // 2+ threads: each timed chunk and the handoff probed just before it
+  std::vector<double> chunk_ms;    // every timed chunk
+  std::vector<double> handoff_ns;  // 2+ threads: the core-to-core handoff probed just before each timed chunk
 };
 
-// A VM's vCPUs can move between chiplets during a run (the AMD EPYC of bench/README: a line's handoff
-// 25–35 ns on one, 150–200 on two, and the 2-thread DRAM read 50 or 85 GB/s with them): the chunks
-// split by the handoff probed before each, when the probes differ by more than 2×.
+// A VM's vCPUs can move between chiplets during a run (bench/README.md, "Where the threads sit"): the
+// chunks split by the handoff probed before each, when the probes differ by more than 2×.
 std::string placement_split(const Row& r) {
   if (r.handoff_ns.size() < 2 || r.handoff_ns.size() != r.chunk_ms.size()) return "";
   const auto [lo, hi] = std::minmax_element(r.handoff_ns.begin(), r.handoff_ns.end());

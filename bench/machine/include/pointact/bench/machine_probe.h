@@ -39,12 +39,11 @@ struct ReadBandwidth {
 };
 ReadBandwidth measure_read_bandwidth(kernels::Isa isa, kernels::ThreadPool& pool, std::size_t bytes, int repeats);
 
-/// One cache line handed between the pool's threads 0 and 1 and back `round_trips` times, after a short
-/// warm-up, `repeats` times: the one-way latency in ns (the median of the repeats), or 0 on a pool of one
-/// thread. Every multi-threaded GEMM moves its
-/// input rows between the threads' caches at this cost per line: 20–50 ns where the cores share a cache
-/// cluster, about 150–200 ns where a VM's vCPUs sit on different chiplets (each with its own L3), which
-/// measured as the same machine's two kinds of 2-thread runs (bench/README, the AMD EPYC).
+/// One cache line handed between the pool's threads 0 and 1 and back `round_trips` times (after a short
+/// warm-up), `repeats` times: the one-way latency in ns, the median (nearest rank) of the repeats; 0 on a
+/// pool of one thread. Every 2-thread GEMM that quantises its input moves the rows between the threads'
+/// caches at this cost per line; what it reads where the threads share a cache cluster and where they sit on
+/// different chiplets is in bench/README.md ("Where the threads sit").
 double measure_core_to_core_ns(kernels::ThreadPool& pool, int round_trips = 20000, int repeats = 4);
 
 }  // namespace pointact::bench
