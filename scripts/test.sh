@@ -2,7 +2,7 @@
 # Installs what is missing, builds, and runs every test:
 #   1. x86-64 ASan + UBSan Debug build (preset asan) and its ctest suite (unit, integration, the rig, the
 #      2-minute soak under faults, DDS Security; all but what step 3 runs); scripts/lint.sh (clang-format,
-#      clang-tidy) runs in the background from here at nice 19 and is waited for before the install trees;
+#      clang-tidy) runs in the background from here at nice 19 and is waited for before the rig's tests;
 #      every libFuzzer target for a bounded time (bench/fuzz.sh --all; POINTACT_FUZZ_SECONDS, 15);
 #   2. aarch64 cross build (preset aarch64) and its ctest suite under qemu-aarch64-static;
 #   3. the optimised host build (preset release: demo.sh's targets and pointact-arm), the tests a sanitizer
@@ -51,7 +51,15 @@ lint_log="build/$host/lint.log"
 setsid nice -n 19 scripts/lint.sh "build/$host" > "$lint_log" 2>&1 &  # its own process group, for the trap
 lint_pid=$!
 trap 'if [[ -n ${lint_pid:-} ]]; then kill -- "-$lint_pid" 2>/dev/null || true; fi' EXIT
-ctest --preset "$host"
+ctest --preset "$host" -LE '^rig$'
+# The rig's end-to-end runs judge latency (pointactd refuses a robot state older than 100 ms, and the
+# episodes have a time budget): they run once clang-tidy is done. On a slow evening its last minutes
+# overlapped them twice and rig_demo_short_pi05 failed, a 2.7 s head stall, where it passed alone (26 s
+# against 10.8 s). ctest runs the fixtures they need again.
+lint_rc=0
+wait "$lint_pid" || lint_rc=$?
+lint_pid=""
+ctest --preset "$host" -L '^rig$'
 
 step "fuzz: every libFuzzer target for ${POINTACT_FUZZ_SECONDS:-15} s (preset fuzz; bench/fuzz.sh runs one long)"
 bench/fuzz.sh --all --seconds "${POINTACT_FUZZ_SECONDS:-15}"
@@ -78,9 +86,6 @@ if [[ $host == asan ]]; then
 fi
 
 step "lint: clang-format and clang-tidy on every source (ran in the background since the $host build)"
-lint_rc=0
-wait "$lint_pid" || lint_rc=$?
-lint_pid=""
 cat "$lint_log"
 [[ $lint_rc == 0 ]] || { echo "test.sh: lint failed (above)" >&2; exit 1; }
 
