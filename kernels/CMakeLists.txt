@@ -1,7 +1,7 @@
 # kernels/: quantised SIMD compute for the action head. One file per micro-kernel and ISA, each compiled
 # with its own flags, behind one dispatch table (src/common/dispatch.cpp). Depends on libc only.
 set(_common
-  src/common/isa.cpp src/common/thread_pool.cpp src/common/dispatch.cpp src/common/qgemm.cpp
+  src/common/isa.cpp src/common/thread_pool.cpp src/common/dispatch.cpp src/common/qgemm.cpp src/common/qffn.cpp
   src/common/wgemm.cpp src/common/sgemm.cpp src/common/ops.cpp src/common/attention.cpp
   src/common/elementwise_portable.cpp src/ref/kernels_scalar.cpp src/ref/ops_ref.cpp)
 

@@ -308,11 +308,12 @@ void forward(Gr00tHead::Impl& m, const Pass& p, Exec& x) {
                               m.hn.data() + static_cast<std::size_t>(r0) * hd, hd, m.isa);
         });
       });
+      // Both feed-forward linears in one call (one job on a pool); ff2's entry only counts its cost.
       x.linear(blk.ff0, T, [&] {
-        return apply(blk.ff0, m.hn.data(), T, hd, m.ff.data(), d.ffn, Activation::kGeluTanh, m.qws, pool);
+        return apply_ffn(blk.ff0, blk.ff2, m.hn.data(), T, hd, m.ff.data(), d.ffn, m.tmp.data(), hd,
+                         Activation::kGeluTanh, m.qws, pool);
       });
-      x.linear(blk.ff2, T,
-               [&] { return apply(blk.ff2, m.ff.data(), T, d.ffn, m.tmp.data(), hd, Activation::kNone, m.qws, pool); });
+      x.linear(blk.ff2, T, [] { return true; });
       x.compute([&] {
         for_rows(pool, T, [&](int r0, int r1) {
           kernels::add_inplace(m.z.data() + static_cast<std::size_t>(r0) * hd,

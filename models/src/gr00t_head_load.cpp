@@ -165,7 +165,11 @@ Status Gr00tHead::load_impl(const HeadSource& source, kernels::Isa isa, int max_
     buf(m.cross_v[c], static_cast<std::size_t>(V) * hd);
   }
   const int max_rows = std::max(T, V), max_k = std::max({d.ffn, d.vl_width, 2 * hd});
-  plan.add_bytes(&m.qws, kernels::qlinear_workspace_bytes(max_rows, max_k, threads < 1 ? 1 : threads));
+  const int pool_threads = threads < 1 ? 1 : threads;
+  std::size_t qws_bytes = kernels::qlinear_workspace_bytes(max_rows, max_k, pool_threads);
+  for (const auto& blk : m.blocks)
+    qws_bytes = std::max(qws_bytes, ffn_workspace_bytes(blk.ff0, blk.ff2, T, pool_threads));
+  plan.add_bytes(&m.qws, qws_bytes);
   const bool w8a8_cross = std::any_of(m.blocks.begin(), m.blocks.end(),
                                       [](const Impl::Block& b) { return b.cross && b.k.kind == Kind::kW8A8; });
   if (w8a8_cross) plan.add_bytes(&m.vlq, kernels::qactivations_bytes(V, d.vl_width));

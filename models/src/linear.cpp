@@ -127,8 +127,28 @@ bool apply_same_input(const Linear& l, const Linear& previous, const float* x, i
     return apply(l, x, m, ldx, y, ldy, act, qws, pool);
   }
   const kernels::QActivations xq = kernels::qlinear_input(l.qw.isa, m, l.in, qws);
-  return kernels::qgemm(xq, l.qw, y, ldy, act, static_cast<unsigned char*>(qws) + kernels::qactivations_bytes(m, l.in),
-                        pool);
+  return apply_quantised(l, xq, y, ldy, act, static_cast<unsigned char*>(qws) + kernels::qactivations_bytes(m, l.in),
+                         pool);
+}
+
+namespace {
+bool fusable(const Linear& l1, const Linear& l2) {
+  return l1.kind == Kind::kW8A8 && l2.kind == Kind::kW8A8 && l1.qw.isa == l2.qw.isa && l2.in == l1.out;
+}
+}  // namespace
+
+bool apply_ffn(const Linear& l1, const Linear& l2, const float* x, int m, int ldx, float* h, int ldh, float* y, int ldy,
+               kernels::Activation act, void* qws, kernels::ThreadPool* pool) {
+  if (!fusable(l1, l2)) {
+    return apply(l1, x, m, ldx, h, ldh, act, qws, pool) &&
+           apply(l2, h, m, ldh, y, ldy, kernels::Activation::kNone, qws, pool);
+  }
+  return kernels::qffn(x, m, ldx, l1.qw, act, l2.qw, h, ldh, y, ldy, qws, pool);
+}
+
+std::size_t ffn_workspace_bytes(const Linear& l1, const Linear& l2, int m, int threads) {
+  if (!fusable(l1, l2)) return 0;
+  return kernels::qffn_workspace_bytes(l1.qw.isa, m, l1.in, l1.out, l2.out, threads);
 }
 
 std::size_t packed_bytes(kernels::Isa isa, const Linear& l) {

@@ -89,6 +89,14 @@ bool apply_quantised(const Linear& l, const kernels::QActivations& xq, float* y,
 bool apply_same_input(const Linear& l, const Linear& previous, const float* x, int m, int ldx, float* y, int ldy,
                       kernels::Activation act, void* qws, kernels::ThreadPool* pool);
 
+/// The feed-forward pair h = act(l1(x)), y = l2(h): with both W8A8 for one ISA, kernels::qffn (the same bytes
+/// as two apply() calls; on a pool one job in which h never crosses between the cores), else apply() twice.
+/// `qws`: at least ffn_workspace_bytes() and what apply() needs for either linear.
+bool apply_ffn(const Linear& l1, const Linear& l2, const float* x, int m, int ldx, float* h, int ldh, float* y, int ldy,
+               kernels::Activation act, void* qws, kernels::ThreadPool* pool);
+/// The workspace apply_ffn() needs for `m` rows on `threads` threads (0 when it runs as two apply() calls).
+std::size_t ffn_workspace_bytes(const Linear& l1, const Linear& l2, int m, int threads);
+
 /// Bytes one application of `l` streams (its packed weights).
 std::size_t packed_bytes(kernels::Isa isa, const Linear& l);
 

@@ -1,6 +1,6 @@
 pointact_test(kernels_test
   SOURCES isa_test.cpp thread_pool_test.cpp qgemm_test.cpp wgemm_test.cpp sgemm_test.cpp ops_test.cpp
-          attention_test.cpp
+          attention_test.cpp qffn_test.cpp
   DEPS pointact::kernels)
 
 # The dispatcher must honour POINTACT_MAX_ISA: the same binary, capped at each level, must report

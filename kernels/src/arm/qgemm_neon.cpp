@@ -56,6 +56,7 @@ void qtile_neon(const std::int8_t* a, int lda, int m, const std::int8_t* w, int 
 
 }  // namespace
 
-extern const QKernel kQKernelNeon = {kMr, {kNr, kKr}, false, qtile_neon, quantize_neon};
+extern const QKernel kQKernelNeon = {
+    kMr, {kNr, kKr}, false, qtile_neon, quantize_neon, row_abs_max_portable, quantize_slice_portable_s8};
 
 }  // namespace pointact::kernels::internal

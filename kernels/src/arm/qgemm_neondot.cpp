@@ -72,6 +72,7 @@ void qtile_neondot(const std::int8_t* a, int lda, int m, const std::int8_t* w, i
 
 }  // namespace
 
-extern const QKernel kQKernelNeonDot = {kMr, {kNr, kKr}, false, qtile_neondot, quantize_neondot};
+extern const QKernel kQKernelNeonDot = {
+    kMr, {kNr, kKr}, false, qtile_neondot, quantize_neondot, row_abs_max_portable, quantize_slice_portable_s8};
 
 }  // namespace pointact::kernels::internal

@@ -59,6 +59,7 @@ void qtile_neoni8mm(const std::int8_t* a, int lda, int m, const std::int8_t* w, 
 
 }  // namespace
 
-extern const QKernel kQKernelNeonI8mm = {kMr, {kNr, kKr}, false, qtile_neoni8mm, quantize_neoni8mm};
+extern const QKernel kQKernelNeonI8mm = {
+    kMr, {kNr, kKr}, false, qtile_neoni8mm, quantize_neoni8mm, row_abs_max_portable, quantize_slice_portable_s8};
 
 }  // namespace pointact::kernels::internal

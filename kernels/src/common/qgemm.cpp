@@ -90,31 +90,10 @@ void q_epilogue(const QJob& j, int panel, const std::int32_t* acc);
 
 void q_panel(const QJob& j, int panel, int thread) {
   const PackedQWeights& w = *j.w;
-  const QActivations& a = *j.a;
-  const int nr = w.layout.nr, kr = w.layout.kr;
   std::int32_t* acc = j.scratch + j.scratch_stride * thread;
-  const RowTiles tiles = row_tiles(a.m, j.kern->mr);
-  const std::int8_t* const weights_end = w.data + static_cast<std::size_t>(w.n_padded) * w.k_padded;
-  const std::int8_t* panel_data = w.data + static_cast<std::size_t>(panel) * w.k_padded * nr;
-  for (int k0 = 0; k0 < w.k_padded; k0 += internal::kQKBlock) {
-    const int kc = (w.k_padded - k0 < internal::kQKBlock) ? w.k_padded - k0 : internal::kQKBlock;
-    const std::int8_t* wp = panel_data + static_cast<std::size_t>(k0) * nr;
-    // The next block's weights (the next panel's after a panel's last block: a thread's panels are
-    // consecutive), shared out over the row tiles and clamped to the end of the weights. Measured with
-    // 384 MB of weights streamed from DRAM at M = 17 on the Xeon of bench/README, against every tile
-    // prefetching a fixed 8 KiB ahead: 7.1 → 9.1 GB/s on one thread, 12.6 → 13.4 on two (4 KiB pages;
-    // 13.3 → 17.5 on huge pages).
-    const std::size_t block_bytes = static_cast<std::size_t>(kc) * nr;
-    const std::size_t next_bytes = static_cast<std::size_t>(internal::kQKBlock) * nr;  // at most a full block
-    const std::size_t left = static_cast<std::size_t>(weights_end - wp);
-    auto at = [&](std::size_t offset) { return wp + (offset < left ? offset : left); };
-    for (int t = 0; t < tiles.count; ++t) {
-      const int r0 = tiles.start(t);
-      j.kern->tile(a.data + static_cast<std::size_t>(r0) * a.k_padded + k0, a.k_padded, tiles.rows(t), wp, kc / kr,
-                   acc + static_cast<std::size_t>(r0) * nr, nr, k0 > 0, at(block_bytes + next_bytes * t / tiles.count),
-                   at(block_bytes + next_bytes * (t + 1) / tiles.count));
-    }
-  }
+  const std::int8_t* next = w.data + static_cast<std::size_t>(panel + 1) * w.k_padded * w.layout.nr;
+  internal::q_panel_accumulate(*j.kern, *j.a, w, panel, 0, w.k_padded, next,
+                               w.data + static_cast<std::size_t>(w.n_padded) * w.k_padded, acc);
   q_epilogue(j, panel, acc);
 }
 
@@ -231,6 +210,37 @@ std::size_t qgemm_scratch_bytes(int m, int num_threads) {
   return align_up(sizeof(std::int32_t) * static_cast<std::size_t>(m) * internal::kMaxNr) * threads;
 }
 
+namespace internal {
+
+void q_panel_accumulate(const QKernel& kern, const QActivations& a, const PackedQWeights& w, int panel, int k_lo,
+                        int k_hi, const std::int8_t* next, const std::int8_t* next_end, std::int32_t* acc) {
+  const int nr = w.layout.nr, kr = w.layout.kr;
+  const RowTiles tiles = row_tiles(a.m, kern.mr);
+  const std::int8_t* panel_data = w.data + static_cast<std::size_t>(panel) * w.k_padded * nr;
+  for (int k0 = k_lo; k0 < k_hi; k0 += kQKBlock) {
+    const int kc = (k_hi - k0 < kQKBlock) ? k_hi - k0 : kQKBlock;
+    const std::int8_t* wp = panel_data + static_cast<std::size_t>(k0) * nr;
+    // The next block's weights (after the range's last block, `next`: what this thread reads next), shared
+    // out over the row tiles and clamped to the end of those weights. Measured with 384 MB of weights
+    // streamed from DRAM at M = 17 on the Xeon of bench/README, against every tile prefetching a fixed
+    // 8 KiB ahead: 7.1 → 9.1 GB/s on one thread, 12.6 → 13.4 on two (4 KiB pages; 13.3 → 17.5 on huge pages).
+    const bool last = k0 + kc >= k_hi;
+    const std::int8_t* pf = last ? next : wp + static_cast<std::size_t>(kc) * nr;
+    const std::int8_t* pf_end = last ? next_end : w.data + static_cast<std::size_t>(w.n_padded) * w.k_padded;
+    const std::size_t next_bytes = static_cast<std::size_t>(kQKBlock) * nr;  // at most a full block
+    const std::size_t left = pf < pf_end ? static_cast<std::size_t>(pf_end - pf) : 0;
+    auto at = [&](std::size_t offset) { return pf + (offset < left ? offset : left); };
+    for (int t = 0; t < tiles.count; ++t) {
+      const int r0 = tiles.start(t);
+      kern.tile(a.data + static_cast<std::size_t>(r0) * a.k_padded + k0, a.k_padded, tiles.rows(t), wp, kc / kr,
+                acc + static_cast<std::size_t>(r0) * nr, nr, k0 > k_lo, at(next_bytes * t / tiles.count),
+                at(next_bytes * (t + 1) / tiles.count));
+    }
+  }
+}
+
+}  // namespace internal
+
 namespace {
 
 // The activations' layout in `buffer`, not yet written.
@@ -284,24 +294,52 @@ bool qlinear(const float* x, int m, int ldx, const PackedQWeights& w, float* y, 
 
 namespace internal {
 
+namespace {
+
+float row_abs_max_one(const float* xr, int k) {
+  float amax = 0;
+  for (int c = 0; c < k; ++c) amax = std::fabs(xr[c]) > amax ? std::fabs(xr[c]) : amax;
+  return amax;
+}
+
+void quantize_row_portable(const float* xr, int k, float inv, std::int8_t* qr, bool offset_u8) {
+  for (int c = 0; c < k; ++c) {
+    float q = std::nearbyint(xr[c] * inv);
+    q = q > 127.0f ? 127.0f : (q < -127.0f ? -127.0f : q);
+    if (q != q) q = 0.0f;  // NaN: callers validate inputs; this only avoids undefined conversion
+    const int qi = static_cast<int>(q);
+    qr[c] = offset_u8 ? static_cast<std::int8_t>(static_cast<std::uint8_t>(qi + 128)) : static_cast<std::int8_t>(qi);
+  }
+}
+
+}  // namespace
+
 void quantize_rows_portable(const float* x, int m, int k, int ldx, std::int8_t* data, int k_padded, float* scale,
                             bool offset_u8) {
   for (int r = 0; r < m; ++r) {
     const float* xr = x + static_cast<std::size_t>(r) * ldx;
     std::int8_t* qr = data + static_cast<std::size_t>(r) * k_padded;
-    float amax = 0;
-    for (int c = 0; c < k; ++c) amax = std::fabs(xr[c]) > amax ? std::fabs(xr[c]) : amax;
-    const float inv = amax > 0 ? 127.0f / amax : 0.0f;
+    const float amax = row_abs_max_one(xr, k);
     scale[r] = amax / 127.0f;
-    for (int c = 0; c < k; ++c) {
-      float q = std::nearbyint(xr[c] * inv);
-      q = q > 127.0f ? 127.0f : (q < -127.0f ? -127.0f : q);
-      if (q != q) q = 0.0f;  // NaN: callers validate inputs; this only avoids undefined conversion
-      const int qi = static_cast<int>(q);
-      qr[c] = offset_u8 ? static_cast<std::int8_t>(static_cast<std::uint8_t>(qi + 128)) : static_cast<std::int8_t>(qi);
-    }
+    quantize_row_portable(xr, k, quant_inverse(amax), qr, offset_u8);
     for (int c = k; c < k_padded; ++c) qr[c] = offset_u8 ? static_cast<std::int8_t>(0x80) : 0;
   }
+}
+
+void row_abs_max_portable(const float* x, int m, int k, int ldx, float* amax) {
+  for (int r = 0; r < m; ++r) amax[r] = row_abs_max_one(x + static_cast<std::size_t>(r) * ldx, k);
+}
+
+void quantize_slice_portable(const float* x, int m, int k, int ldx, const float* amax, std::int8_t* data, int ldq,
+                             bool offset_u8) {
+  for (int r = 0; r < m; ++r) {
+    quantize_row_portable(x + static_cast<std::size_t>(r) * ldx, k, quant_inverse(amax[r]),
+                          data + static_cast<std::size_t>(r) * ldq, offset_u8);
+  }
+}
+
+void quantize_slice_portable_s8(const float* x, int m, int k, int ldx, const float* amax, std::int8_t* data, int ldq) {
+  quantize_slice_portable(x, m, k, ldx, amax, data, ldq, false);
 }
 
 }  // namespace internal

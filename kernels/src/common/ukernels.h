@@ -22,6 +22,11 @@ using QTileFn = void (*)(const std::int8_t* a, int lda, int m, const std::int8_t
                          int ldacc, bool accumulate, const std::int8_t* pf, const std::int8_t* pf_end);
 /// int8 activations: x[m][ldx] fp32 → data[m][k_padded], scale[m]. Writes q + 128 when offset_u8.
 using QuantizeFn = void (*)(const float* x, int m, int k, int ldx, std::int8_t* data, int k_padded, float* scale);
+/// The quantiser's two steps apart, for rows quantised by column ranges on several threads (the same
+/// bytes: a max is exact in any order). amax[r] = max |x[r][0..k)| (a NaN never wins; 0 if none).
+using RowAbsMaxFn = void (*)(const float* x, int m, int k, int ldx, float* amax);
+/// data[r][0..k) (rows ldq bytes apart) from x[r][0..k) with the whole row's amax[r]; no padding, no scale.
+using QuantizeSliceFn = void (*)(const float* x, int m, int k, int ldx, const float* amax, std::int8_t* data, int ldq);
 /// weight-only: acc[r][c] (+)= Σ x[r][k] · float(w[k][c]) for the panel's k range.
 using WTileFn = void (*)(const float* x, int ldx, int m, const std::int8_t* w, int k_count, float* acc, int ldacc,
                          bool accumulate);
@@ -35,6 +40,8 @@ struct QKernel {
   bool offset_u8;
   QTileFn tile;
   QuantizeFn quantize;
+  RowAbsMaxFn row_abs_max;
+  QuantizeSliceFn quantize_slice;
 };
 struct WKernel {
   int mr;
@@ -123,6 +130,13 @@ static inline void cpu_relax() {
 #endif
 }
 
+/// Requests [begin, end) into this core's L2 (read, kept), one line per 64 bytes, without waiting for any.
+static inline void prefetch_l2(const void* begin, const void* end) {
+  for (const char* p = static_cast<const char*>(begin); p < static_cast<const char*>(end); p += 64) {
+    __builtin_prefetch(p, 0, 2);
+  }
+}
+
 static inline std::size_t align_up(std::size_t v) { return (v + 63) / 64 * 64; }  ///< packed sections are 64-aligned
 static inline int round_up(int v, int to) { return (v + to - 1) / to * to; }
 
@@ -150,8 +164,22 @@ static inline void chunk_range(int count, int chunk, int chunks, int* begin, int
   *end = static_cast<int>(static_cast<long>(count) * (chunk + 1) / chunks);
 }
 
-/// Shared scalar quantiser (the reference semantics every ISA reproduces exactly).
+/// acc[m][nr] = Σ a[r][k] · w[c][k] over k in [k_lo, k_hi) (multiples of kr, or k_hi = k_padded) of one packed
+/// panel, in kQKBlock blocks, each prefetching the next; after the range's last block it prefetches from
+/// `next` (the weights the thread reads next), clamped to next_end. The qgemm drivers' inner loop.
+void q_panel_accumulate(const QKernel& kern, const QActivations& a, const PackedQWeights& w, int panel, int k_lo,
+                        int k_hi, const std::int8_t* next, const std::int8_t* next_end, std::int32_t* acc);
+
+/// The quantiser's inverse scale of a row whose max |x| is amax (every path uses this one).
+static inline float quant_inverse(float amax) { return amax > 0 ? 127.0f / amax : 0.0f; }
+
+/// Shared scalar quantiser (the reference semantics every ISA reproduces exactly), and its two steps.
 void quantize_rows_portable(const float* x, int m, int k, int ldx, std::int8_t* data, int k_padded, float* scale,
                             bool offset_u8);
+void row_abs_max_portable(const float* x, int m, int k, int ldx, float* amax);
+void quantize_slice_portable(const float* x, int m, int k, int ldx, const float* amax, std::int8_t* data, int ldq,
+                             bool offset_u8);
+/// The signed (no +128) slice quantiser of the kernels without VNNI's u8 operand.
+void quantize_slice_portable_s8(const float* x, int m, int k, int ldx, const float* amax, std::int8_t* data, int ldq);
 
 }  // namespace pointact::kernels::internal

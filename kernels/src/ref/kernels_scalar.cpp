@@ -57,7 +57,8 @@ void stile_scalar(const float* x, int ldx, int m, const float* w, int k_count, f
 
 }  // namespace
 
-extern const QKernel kQKernelScalar = {kQMr, {kQNr, kQKr}, false, qtile_scalar, quantize_scalar};
+extern const QKernel kQKernelScalar = {
+    kQMr, {kQNr, kQKr}, false, qtile_scalar, quantize_scalar, row_abs_max_portable, quantize_slice_portable_s8};
 extern const WKernel kWKernelScalar = {kFMr, {kFNr, 1}, wtile_scalar};
 extern const SKernel kSKernelScalar = {kFMr, {kFNr, 1}, stile_scalar};
 

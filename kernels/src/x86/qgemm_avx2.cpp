@@ -54,6 +54,7 @@ void qtile_avx2(const std::int8_t* a, int lda, int m, const std::int8_t* w, int 
 
 }  // namespace
 
-extern const QKernel kQKernelAvx2 = {kMr, {kNr, kKr}, false, qtile_avx2, quantize_avx2_s8};
+extern const QKernel kQKernelAvx2 = {
+    kMr, {kNr, kKr}, false, qtile_avx2, quantize_avx2_s8, row_abs_max_avx2, quantize_slice_avx2_s8};
 
 }  // namespace pointact::kernels::internal

@@ -54,6 +54,7 @@ void qtile_avx512vnni(const std::int8_t* a, int lda, int m, const std::int8_t* w
 
 }  // namespace
 
-extern const QKernel kQKernelAvx512Vnni = {kMr, {kNr, kKr}, true, qtile_avx512vnni, quantize_avx512_u8};
+extern const QKernel kQKernelAvx512Vnni = {
+    kMr, {kNr, kKr}, true, qtile_avx512vnni, quantize_avx512_u8, row_abs_max_avx512, quantize_slice_avx512_u8};
 
 }  // namespace pointact::kernels::internal

@@ -50,6 +50,7 @@ void qtile_avxvnni(const std::int8_t* a, int lda, int m, const std::int8_t* w, i
 
 }  // namespace
 
-extern const QKernel kQKernelAvxVnni = {kMr, {kNr, kKr}, true, qtile_avxvnni, quantize_avx2_u8};
+extern const QKernel kQKernelAvxVnni = {
+    kMr, {kNr, kKr}, true, qtile_avxvnni, quantize_avx2_u8, row_abs_max_avx2, quantize_slice_avx2_u8};
 
 }  // namespace pointact::kernels::internal

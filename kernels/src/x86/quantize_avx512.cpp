@@ -25,35 +25,47 @@ inline __m512i quantize16(__m512 x, __m512 inv) {
   return qi;
 }
 
-template <bool kOffset>
-void quantize_rows(const float* x, int m, int k, int ldx, std::int8_t* data, int k_padded, float* scale) {
+// The row's max |x| over k floats; 0 for an all-NaN or empty row.
+inline float row_abs_max(const float* xr, int k) {
   const int tail = k % 16;
   const __mmask16 tail_mask = static_cast<__mmask16>((1u << tail) - 1u);
+  __m512 m0 = _mm512_setzero_ps(), m1 = _mm512_setzero_ps();
+  int c = 0;
+  for (; c + 32 <= k; c += 32) {
+    m0 = abs_max(_mm512_loadu_ps(xr + c), m0);
+    m1 = abs_max(_mm512_loadu_ps(xr + c + 16), m1);
+  }
+  for (; c + 16 <= k; c += 16) m0 = abs_max(_mm512_loadu_ps(xr + c), m0);
+  if (tail != 0) m0 = abs_max(_mm512_maskz_loadu_ps(tail_mask, xr + c), m0);  // masked lanes read as 0
+  return _mm512_reduce_max_ps(_mm512_max_ps(m0, m1));
+}
+
+// k floats of one row → bytes, with the row's inverse scale.
+template <bool kOffset>
+inline void quantize_row(const float* xr, int k, float inv, std::int8_t* qr) {
+  const int tail = k % 16;
+  const __mmask16 tail_mask = static_cast<__mmask16>((1u << tail) - 1u);
+  const __m512 vinv = _mm512_set1_ps(inv);
+  int c = 0;
+  for (; c + 16 <= k; c += 16) {
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(qr + c),
+                     _mm512_cvtepi32_epi8(quantize16<kOffset>(_mm512_loadu_ps(xr + c), vinv)));
+  }
+  if (tail != 0) {
+    _mm512_mask_cvtepi32_storeu_epi8(qr + c, tail_mask,
+                                     quantize16<kOffset>(_mm512_maskz_loadu_ps(tail_mask, xr + c), vinv));
+  }
+}
+
+template <bool kOffset>
+void quantize_rows(const float* x, int m, int k, int ldx, std::int8_t* data, int k_padded, float* scale) {
   for (int r = 0; r < m; ++r) {
     const float* xr = x + static_cast<std::size_t>(r) * ldx;
     std::int8_t* qr = data + static_cast<std::size_t>(r) * k_padded;
-    __m512 m0 = _mm512_setzero_ps(), m1 = _mm512_setzero_ps();
-    int c = 0;
-    for (; c + 32 <= k; c += 32) {
-      m0 = abs_max(_mm512_loadu_ps(xr + c), m0);
-      m1 = abs_max(_mm512_loadu_ps(xr + c + 16), m1);
-    }
-    for (; c + 16 <= k; c += 16) m0 = abs_max(_mm512_loadu_ps(xr + c), m0);
-    if (tail != 0) m0 = abs_max(_mm512_maskz_loadu_ps(tail_mask, xr + c), m0);  // masked lanes read as 0
-    const float amax = _mm512_reduce_max_ps(_mm512_max_ps(m0, m1));
-    const float inv = amax > 0 ? 127.0f / amax : 0.0f;
+    const float amax = row_abs_max(xr, k);
     scale[r] = amax / 127.0f;
-    const __m512 vinv = _mm512_set1_ps(inv);
-    c = 0;
-    for (; c + 16 <= k; c += 16) {
-      _mm_storeu_si128(reinterpret_cast<__m128i*>(qr + c),
-                       _mm512_cvtepi32_epi8(quantize16<kOffset>(_mm512_loadu_ps(xr + c), vinv)));
-    }
-    if (tail != 0) {
-      _mm512_mask_cvtepi32_storeu_epi8(qr + c, tail_mask,
-                                       quantize16<kOffset>(_mm512_maskz_loadu_ps(tail_mask, xr + c), vinv));
-    }
-    for (c = k; c < k_padded; ++c) qr[c] = kOffset ? static_cast<std::int8_t>(0x80) : 0;
+    quantize_row<kOffset>(xr, k, quant_inverse(amax), qr);
+    for (int c = k; c < k_padded; ++c) qr[c] = kOffset ? static_cast<std::int8_t>(0x80) : 0;
   }
 }
 
@@ -61,6 +73,15 @@ void quantize_rows(const float* x, int m, int k, int ldx, std::int8_t* data, int
 
 void quantize_avx512_u8(const float* x, int m, int k, int ldx, std::int8_t* data, int k_padded, float* scale) {
   quantize_rows<true>(x, m, k, ldx, data, k_padded, scale);
+}
+void row_abs_max_avx512(const float* x, int m, int k, int ldx, float* amax) {
+  for (int r = 0; r < m; ++r) amax[r] = row_abs_max(x + static_cast<std::size_t>(r) * ldx, k);
+}
+void quantize_slice_avx512_u8(const float* x, int m, int k, int ldx, const float* amax, std::int8_t* data, int ldq) {
+  for (int r = 0; r < m; ++r) {
+    quantize_row<true>(x + static_cast<std::size_t>(r) * ldx, k, quant_inverse(amax[r]),
+                       data + static_cast<std::size_t>(r) * ldq);
+  }
 }
 
 }  // namespace pointact::kernels::internal

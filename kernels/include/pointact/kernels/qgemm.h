@@ -83,4 +83,13 @@ std::size_t qlinear_workspace_bytes(int m, int k, int num_threads);
 /// scratch after them (workspace + qactivations_bytes(m, k)) instead of quantising again.
 QActivations qlinear_input(Isa isa, int m, int k, void* workspace);
 
+/// The feed-forward pair y = w2 · act(w1 · x) (h = act(w1 · x) is written too): the bytes of qlinear(w1) then
+/// qlinear(w2). On a pool where both GEMMs give every thread panels, it runs as one job in which each thread
+/// quantises and multiplies by w2 only the hidden units its w1 panels wrote (w2 split along k, exact int32
+/// partial sums), so h never crosses between cores. `workspace`: qffn_workspace_bytes(). False, writing
+/// nothing, when the weights do not chain (w2.k ≠ w1.n, other ISAs).
+bool qffn(const float* x, int m, int ldx, const PackedQWeights& w1, Activation act, const PackedQWeights& w2, float* h,
+          int ldh, float* y, int ldy, void* workspace, ThreadPool* pool);
+std::size_t qffn_workspace_bytes(Isa isa, int m, int k, int hidden, int n, int num_threads);
+
 }  // namespace pointact::kernels

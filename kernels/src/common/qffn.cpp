@@ -1,0 +1,205 @@
+// The W8A8 feed-forward pair in one job: y = w2 · act(w1 · x), the bytes of qlinear(w1) then qlinear(w2).
+// qlinear splits each GEMM by output panels, so the second one's input rows (every hidden unit of every
+// row) cross between the cores twice per pair: read as floats to quantise a thread's rows, then as int8 by
+// every thread. Here each thread quantises and multiplies only the hidden units its own w1 panels wrote
+// (w2 split along k, exact int32 partial sums), so only the rows' max |h| and w2's partial sums cross.
+#include <atomic>
+
+#include "pointact/kernels/qgemm.h"
+#include "ukernels.h"
+
+namespace pointact::kernels {
+namespace {
+
+using internal::align_up;
+
+struct FfnJob {
+  const internal::QKernel* kern;
+  internal::QEpilogueFn epilogue;
+  const float* x;
+  int ldx;
+  const PackedQWeights *w1, *w2;
+  Activation act;
+  float* h;
+  int ldh;
+  float* y;
+  int ldy;
+  QActivations a1, a2;    // a2.scale unused: each thread keeps its own copy of the rows' scales
+  std::int32_t* partial;  // [threads][w2 panels][m][nr2]
+  float* rows;            // [threads][rows_stride]: the thread's max |h| per row, then the whole rows'
+  std::size_t rows_stride;
+  std::int32_t* scratch;  // [threads][scratch_stride]
+  std::size_t scratch_stride;
+  int threads;
+  std::atomic<int>* arrived;
+};
+
+// Every thread's step `step` is done (steps count from 1; only with one chunk per distinct thread at once).
+void barrier(const FfnJob& j, int step) {
+  j.arrived->fetch_add(1, std::memory_order_acq_rel);
+  while (j.arrived->load(std::memory_order_acquire) < step * j.threads) internal::cpu_relax();
+}
+
+void ffn_out(const FfnJob& j, const PackedQWeights& w, const QActivations& a, const float* row_scale, int panel,
+             const std::int32_t* acc, Activation act, float* y, int ldy) {
+  const int nr = w.layout.nr, n0 = panel * nr;
+  const int cols = (w.n - n0 < nr) ? w.n - n0 : nr;
+  j.epilogue({acc, nr, a.m, cols, a.offset_u8 ? w.col_sum + n0 : nullptr, row_scale, w.scale + n0,
+              w.bias != nullptr ? w.bias + n0 : nullptr, act, y + n0, ldy});
+}
+
+void ffn_task(void* ctx, int t, int /*thread*/) {
+  const FfnJob& j = *static_cast<const FfnJob*>(ctx);
+  const PackedQWeights &w1 = *j.w1, &w2 = *j.w2;
+  const int m = j.a1.m, nr1 = w1.layout.nr, nr2 = w2.layout.nr;
+  std::int32_t* acc = j.scratch + j.scratch_stride * t;
+
+  // 1. This thread's rows of x, then every thread reads all of them.
+  int r0 = 0, r1 = 0;
+  internal::chunk_range(m, t, j.threads, &r0, &r1);
+  if (r1 > r0) {
+    j.kern->quantize(j.x + static_cast<std::size_t>(r0) * j.ldx, r1 - r0, j.a1.k, j.ldx,
+                     j.a1.data + static_cast<std::size_t>(r0) * j.a1.k_padded, j.a1.k_padded, j.a1.scale + r0);
+  }
+  barrier(j, 1);
+  // The other threads' rows, requested all at once: the first panel's tiles would pull them in one line at
+  // a time from the other core's cache. On the AMD EPYC of bench/README, its two vCPUs on two chiplets, the
+  // head's 2-thread warm chunk was 1.9–4.6 % faster with these prefetches than without (three runs of 40
+  // chunks alternating between the two).
+  internal::prefetch_l2(j.a1.data, j.a1.data + static_cast<std::size_t>(r0) * j.a1.k_padded);
+  internal::prefetch_l2(j.a1.data + static_cast<std::size_t>(r1) * j.a1.k_padded,
+                        j.a1.data + static_cast<std::size_t>(m) * j.a1.k_padded);
+
+  // 2. w1's panels of this thread → its hidden units h[:, c0..c1). After its last panel it prefetches the
+  // start of its k range of w2, which it reads next.
+  int p0 = 0, p1 = 0;
+  internal::chunk_range(w1.n_padded / nr1, t, j.threads, &p0, &p1);
+  const int c0 = p0 * nr1 < w1.n ? p0 * nr1 : w1.n, c1 = p1 * nr1 < w1.n ? p1 * nr1 : w1.n;
+  // This thread's k range of w2: its own hidden units (the last range also takes the zero padding).
+  const int k_hi = t == j.threads - 1 ? j.a2.k_padded : c1;
+  const std::int8_t* w2_end = w2.data + static_cast<std::size_t>(w2.n_padded) * w2.k_padded;
+  const std::int8_t* w1_end = w1.data + static_cast<std::size_t>(w1.n_padded) * w1.k_padded;
+  for (int p = p0; p < p1; ++p) {
+    const bool last = p + 1 == p1;
+    const std::int8_t* next = last ? w2.data + static_cast<std::size_t>(c0) * nr2
+                                   : w1.data + static_cast<std::size_t>(p + 1) * w1.k_padded * nr1;
+    internal::q_panel_accumulate(*j.kern, j.a1, w1, p, 0, w1.k_padded, next, last ? w2_end : w1_end, acc);
+    ffn_out(j, w1, j.a1, j.a1.scale, p, acc, j.act, j.h, j.ldh);
+  }
+
+  // 3. The rows' max |h| over all threads (a max is exact in any order: the bytes of one quantiser pass),
+  // then this thread's columns of h quantised with it.
+  float* own = j.rows + j.rows_stride * t;
+  float* whole = own + m;
+  if (c1 > c0) {
+    j.kern->row_abs_max(j.h + c0, m, c1 - c0, j.ldh, own);
+  } else {
+    for (int r = 0; r < m; ++r) own[r] = 0.0f;
+  }
+  barrier(j, 2);
+  float* row_scale = whole + m;
+  for (int r = 0; r < m; ++r) {
+    float v = 0.0f;
+    for (int u = 0; u < j.threads; ++u) {
+      const float p = j.rows[j.rows_stride * u + r];
+      v = p > v ? p : v;
+    }
+    whole[r] = v;
+    row_scale[r] = v / 127.0f;
+  }
+  if (c1 > c0) j.kern->quantize_slice(j.h + c0, m, c1 - c0, j.ldh, whole, j.a2.data + c0, j.a2.k_padded);
+  if (t == j.threads - 1) {
+    for (int r = 0; r < m; ++r) {
+      std::int8_t* qr = j.a2.data + static_cast<std::size_t>(r) * j.a2.k_padded;
+      for (int c = j.a2.k; c < j.a2.k_padded; ++c) qr[c] = j.a2.offset_u8 ? static_cast<std::int8_t>(0x80) : 0;
+    }
+  }
+
+  // 4. Every w2 panel over this thread's k range: int32 partial sums.
+  const int panels2 = w2.n_padded / nr2;
+  const std::size_t panel_acc = static_cast<std::size_t>(m) * nr2;
+  std::int32_t* mine = j.partial + static_cast<std::size_t>(t) * panels2 * panel_acc;
+  for (int q = 0; q < panels2; ++q) {
+    std::int32_t* out = mine + static_cast<std::size_t>(q) * panel_acc;
+    if (k_hi <= c0) {
+      for (std::size_t i = 0; i < panel_acc; ++i) out[i] = 0;
+      continue;
+    }
+    const std::int8_t* next = w2.data + (static_cast<std::size_t>(q + 1) * w2.k_padded + c0) * nr2;
+    internal::q_panel_accumulate(*j.kern, j.a2, w2, q, c0, k_hi, next, w2_end, out);
+  }
+  barrier(j, 3);
+
+  // 5. This thread's w2 panels: the partial sums added (exact), then the one epilogue.
+  int q0 = 0, q1 = 0;
+  internal::chunk_range(panels2, t, j.threads, &q0, &q1);
+  for (int q = q0; q < q1; ++q) {
+    const std::int32_t* first = j.partial + static_cast<std::size_t>(q) * panel_acc;
+    for (std::size_t i = 0; i < panel_acc; ++i) acc[i] = first[i];
+    for (int u = 1; u < j.threads; ++u) {
+      const std::int32_t* p = j.partial + (static_cast<std::size_t>(u) * panels2 + q) * panel_acc;
+      for (std::size_t i = 0; i < panel_acc; ++i) acc[i] += p[i];
+    }
+    ffn_out(j, w2, j.a2, row_scale, q, acc, Activation::kNone, j.y, j.ldy);
+  }
+}
+
+std::size_t rows_stride(int m) { return align_up(sizeof(float) * 3 * static_cast<std::size_t>(m)) / sizeof(float); }
+
+}  // namespace
+
+std::size_t qffn_workspace_bytes(Isa isa, int m, int k, int hidden, int n, int num_threads) {
+  const int threads = num_threads < 1 ? 1 : num_threads;
+  const std::size_t n_padded = static_cast<std::size_t>(internal::round_up(n, qgemm_layout(isa).nr));
+  // Covers the fallback too: qlinear's workspace for either GEMM is one activation buffer plus the scratch.
+  return qactivations_bytes(m, k) + qactivations_bytes(m, hidden) +
+         align_up(sizeof(std::int32_t) * threads * n_padded * m) + sizeof(float) * rows_stride(m) * threads +
+         qgemm_scratch_bytes(m, threads);
+}
+
+bool qffn(const float* x, int m, int ldx, const PackedQWeights& w1, Activation act, const PackedQWeights& w2, float* h,
+          int ldh, float* y, int ldy, void* workspace, ThreadPool* pool) {
+  const internal::QKernel* kern = internal::qkernel(w1.isa);
+  if (kern == nullptr || w2.isa != w1.isa || w2.k != w1.n || m <= 0 || w1.data == nullptr || w2.data == nullptr) {
+    return false;
+  }
+  const int threads = pool != nullptr ? pool->size() : 1;
+  const bool fused = threads > 1 && internal::panel_chunks(pool, w1.n_padded / w1.layout.nr) == threads &&
+                     internal::panel_chunks(pool, w2.n_padded / w2.layout.nr) == threads &&
+                     w1.layout.nr % w2.layout.kr == 0;
+  if (!fused) {
+    return qlinear(x, m, ldx, w1, h, ldh, act, workspace, pool) &&
+           qlinear(h, m, ldh, w2, y, ldy, Activation::kNone, workspace, pool);
+  }
+  auto* bytes = static_cast<unsigned char*>(workspace);
+  FfnJob j{};
+  j.kern = kern;
+  j.epilogue = internal::ekernel(w1.isa)->q_epilogue;
+  j.x = x;
+  j.ldx = ldx;
+  j.w1 = &w1;
+  j.w2 = &w2;
+  j.act = act;
+  j.h = h;
+  j.ldh = ldh;
+  j.y = y;
+  j.ldy = ldy;
+  j.a1 = qlinear_input(w1.isa, m, w1.k, bytes);
+  bytes += qactivations_bytes(m, w1.k);
+  j.a2 = qlinear_input(w2.isa, m, w2.k, bytes);
+  bytes += qactivations_bytes(m, w2.k);
+  j.partial = reinterpret_cast<std::int32_t*>(bytes);
+  bytes += align_up(sizeof(std::int32_t) * static_cast<std::size_t>(threads) * w2.n_padded * m);
+  j.rows_stride = rows_stride(m);
+  j.rows = reinterpret_cast<float*>(bytes);
+  bytes += sizeof(float) * j.rows_stride * threads;
+  j.scratch = reinterpret_cast<std::int32_t*>(bytes);
+  j.scratch_stride = qgemm_scratch_bytes(m, 1) / sizeof(std::int32_t);
+  j.threads = threads;
+  std::atomic<int> arrived{0};
+  j.arrived = &arrived;
+  parallel_run_on_each(pool, ffn_task, &j);
+  return true;
+}
+
+}  // namespace pointact::kernels
