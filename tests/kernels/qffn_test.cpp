@@ -19,7 +19,9 @@ struct Ffn {
   PackedQWeights w1, w2;
 };
 
-Ffn make_ffn(Isa isa, int m, int k, int hidden, int n, unsigned seed) {
+// peak_last: the last hidden unit's bias dwarfs every other h, so every row's max |h| lies in the last
+// thread's columns and the others quantise with a maximum they did not compute.
+Ffn make_ffn(Isa isa, int m, int k, int hidden, int n, unsigned seed, bool peak_last = false) {
   Ffn f{m,
         k,
         hidden,
@@ -37,7 +39,8 @@ Ffn make_ffn(Isa isa, int m, int k, int hidden, int n, unsigned seed) {
   std::vector<float> s2 = testing::random_floats(static_cast<std::size_t>(n), seed + 4, 0.01f);
   for (auto& s : s1) s = std::fabs(s) + 1e-3f;
   for (auto& s : s2) s = std::fabs(s) + 1e-3f;
-  const std::vector<float> b1 = testing::random_floats(static_cast<std::size_t>(hidden), seed + 5);
+  std::vector<float> b1 = testing::random_floats(static_cast<std::size_t>(hidden), seed + 5);
+  if (peak_last) b1[static_cast<std::size_t>(hidden) - 1] = 500.0f;
   const std::vector<float> b2 = testing::random_floats(static_cast<std::size_t>(n), seed + 6);
   f.x[0] = 40.0f;  // one row whose scale a single value sets
   f.w1 = pack_qweights(isa, w1.data(), s1.data(), b1.data(), hidden, k, f.p1->ptr);
@@ -47,20 +50,29 @@ Ffn make_ffn(Isa isa, int m, int k, int hidden, int n, unsigned seed) {
 
 TEST(Qffn, GivesTheBytesOfTwoQlinearsOnEveryPathAndPool) {
   // The fused job splits w2 along k at w1's panel boundaries, so the shapes cover: hidden not a multiple of
-  // any panel width (the last thread's range ends in the zero padding), hidden of one panel per thread, N of
-  // one panel per thread (fused) and fewer panels than threads (two qlinears), M = 1 (threads without rows),
-  // M = 17 and 49 (several row tiles), hidden = 1100 (each thread's k range spans several k blocks and ends
-  // in a partial one). Inputs and h strided.
+  // the wide panels (515, 1031, 1100: the last thread's range ends in w2's zero padding of k), N of fewer
+  // panels than threads on the wide paths (70 on 3 threads, 45: two qlinears there, fused on the narrow
+  // ones), M = 1 (threads without rows), M = 17 and 49 (several row tiles), hidden = 1100 (each thread's k
+  // range spans several k blocks and ends in a partial one), and every row's max |h| in the last thread's
+  // columns. Inputs and h strided.
   struct Shape {
     int m, k, hidden, n;
+    bool peak_last;
   };
-  const Shape shapes[] = {{1, 67, 200, 130},  {17, 130, 515, 200},  {7, 50, 1031, 70},
-                          {49, 64, 384, 200}, {17, 300, 1100, 130}, {3, 13, 128, 45}};
+  const Shape shapes[] = {{1, 67, 200, 130, false},  {17, 130, 515, 200, true},   {7, 50, 1031, 70, false},
+                          {49, 64, 384, 200, false}, {17, 300, 1100, 130, false}, {3, 13, 128, 45, true}};
   for (int threads : {1, 2, 3}) {
     ThreadPool pool(threads);
     for (Isa isa : testing::runnable_isas()) {
       for (const Shape& s : shapes) {
-        Ffn f = make_ffn(isa, s.m, s.k, s.hidden, s.n, 71u + static_cast<unsigned>(s.hidden));
+        Ffn f = make_ffn(isa, s.m, s.k, s.hidden, s.n, 71u + static_cast<unsigned>(s.hidden), s.peak_last);
+        // Any panel width is at most 64: above that, both GEMMs have a panel per thread on 2 threads.
+        if (threads == 2 && s.hidden > 64 && s.n > 64) {
+          EXPECT_TRUE(qffn_fuses(f.w1, f.w2, threads));
+        }
+        if (threads == 1) {
+          EXPECT_FALSE(qffn_fuses(f.w1, f.w2, threads));
+        }
         std::vector<float> h_got(static_cast<std::size_t>(s.m) * f.ldh, -1.0f), h_want(h_got.size(), -1.0f);
         std::vector<float> y_got(static_cast<std::size_t>(s.m) * s.n, -1.0f), y_want(y_got.size(), -2.0f);
         AlignedBuffer ws(qffn_workspace_bytes(isa, s.m, s.k, s.hidden, s.n, threads));

@@ -2,7 +2,8 @@
 // qlinear splits each GEMM by output panels, so the second one's input rows (every hidden unit of every
 // row) cross between the cores twice per pair: read as floats to quantise a thread's rows, then as int8 by
 // every thread. Here each thread quantises and multiplies only the hidden units its own w1 panels wrote
-// (w2 split along k, exact int32 partial sums), so only the rows' max |h| and w2's partial sums cross.
+// (w2 split along k, exact int32 partial sums): of h only the rows' max |h| crosses, and w2's partial sums
+// instead of its input (x's quantised rows cross as in qlinear).
 #include <atomic>
 
 #include "pointact/kernels/qgemm.h"
@@ -26,7 +27,7 @@ struct FfnJob {
   int ldy;
   QActivations a1, a2;    // a2.scale unused: each thread keeps its own copy of the rows' scales
   std::int32_t* partial;  // [threads][w2 panels][m][nr2]
-  float* rows;            // [threads][rows_stride]: the thread's max |h| per row, then the whole rows'
+  float* rows;            // [threads][rows_stride] per thread: its max |h| per row, the whole rows' max, their scales
   std::size_t rows_stride;
   std::int32_t* scratch;  // [threads][scratch_stride]
   std::size_t scratch_stride;
@@ -79,23 +80,22 @@ void ffn_task(void* ctx, int t, int /*thread*/) {
   const int k_hi = t == j.threads - 1 ? j.a2.k_padded : c1;
   const std::int8_t* w2_end = w2.data + static_cast<std::size_t>(w2.n_padded) * w2.k_padded;
   const std::int8_t* w1_end = w1.data + static_cast<std::size_t>(w1.n_padded) * w1.k_padded;
+  // This thread's k range of w2 panel q, and its bytes.
+  auto w2_range = [&](int q) { return w2.data + (static_cast<std::size_t>(q) * w2.k_padded + c0) * nr2; };
+  const std::size_t k_bytes = static_cast<std::size_t>(k_hi - c0) * nr2;
   for (int p = p0; p < p1; ++p) {
     const bool last = p + 1 == p1;
-    const std::int8_t* next = last ? w2.data + static_cast<std::size_t>(c0) * nr2
-                                   : w1.data + static_cast<std::size_t>(p + 1) * w1.k_padded * nr1;
-    internal::q_panel_accumulate(*j.kern, j.a1, w1, p, 0, w1.k_padded, next, last ? w2_end : w1_end, acc);
+    const std::int8_t* next = last ? w2_range(0) : w1.data + static_cast<std::size_t>(p + 1) * w1.k_padded * nr1;
+    internal::q_panel_accumulate(*j.kern, j.a1, w1, p, 0, w1.k_padded, next, last ? next + k_bytes : w1_end, acc);
     ffn_out(j, w1, j.a1, j.a1.scale, p, acc, j.act, j.h, j.ldh);
   }
 
   // 3. The rows' max |h| over all threads (a max is exact in any order: the bytes of one quantiser pass),
   // then this thread's columns of h quantised with it.
+  // Every thread has at least one w1 panel (qffn fuses only then), so c0 < c1 ≤ w1.n: p0 < the panel count.
   float* own = j.rows + j.rows_stride * t;
   float* whole = own + m;
-  if (c1 > c0) {
-    j.kern->row_abs_max(j.h + c0, m, c1 - c0, j.ldh, own);
-  } else {
-    for (int r = 0; r < m; ++r) own[r] = 0.0f;
-  }
+  j.kern->row_abs_max(j.h + c0, m, c1 - c0, j.ldh, own);
   barrier(j, 2);
   float* row_scale = whole + m;
   for (int r = 0; r < m; ++r) {
@@ -107,7 +107,7 @@ void ffn_task(void* ctx, int t, int /*thread*/) {
     whole[r] = v;
     row_scale[r] = v / 127.0f;
   }
-  if (c1 > c0) j.kern->quantize_slice(j.h + c0, m, c1 - c0, j.ldh, whole, j.a2.data + c0, j.a2.k_padded);
+  j.kern->quantize_slice(j.h + c0, m, c1 - c0, j.ldh, whole, j.a2.data + c0, j.a2.k_padded);
   if (t == j.threads - 1) {
     for (int r = 0; r < m; ++r) {
       std::int8_t* qr = j.a2.data + static_cast<std::size_t>(r) * j.a2.k_padded;
@@ -121,12 +121,10 @@ void ffn_task(void* ctx, int t, int /*thread*/) {
   std::int32_t* mine = j.partial + static_cast<std::size_t>(t) * panels2 * panel_acc;
   for (int q = 0; q < panels2; ++q) {
     std::int32_t* out = mine + static_cast<std::size_t>(q) * panel_acc;
-    if (k_hi <= c0) {
-      for (std::size_t i = 0; i < panel_acc; ++i) out[i] = 0;
-      continue;
-    }
-    const std::int8_t* next = w2.data + (static_cast<std::size_t>(q + 1) * w2.k_padded + c0) * nr2;
-    internal::q_panel_accumulate(*j.kern, j.a2, w2, q, c0, k_hi, next, w2_end, out);
+    // After the range: the same range of the next panel (no further: the rest is another thread's).
+    const bool last = q + 1 == panels2;
+    const std::int8_t* next = last ? w2_end : w2_range(q + 1);
+    internal::q_panel_accumulate(*j.kern, j.a2, w2, q, c0, k_hi, next, last ? w2_end : next + k_bytes, out);
   }
   barrier(j, 3);
 
@@ -144,16 +142,21 @@ void ffn_task(void* ctx, int t, int /*thread*/) {
   }
 }
 
-std::size_t rows_stride(int m) { return align_up(sizeof(float) * 3 * static_cast<std::size_t>(m)) / sizeof(float); }
+std::size_t row_floats(int m) { return align_up(sizeof(float) * 3 * static_cast<std::size_t>(m)) / sizeof(float); }
 
 }  // namespace
+
+bool qffn_fuses(const PackedQWeights& w1, const PackedQWeights& w2, int threads) {
+  // Every layout's nr is a multiple of its kr, so the k ranges (w1's panel boundaries) fit w2's k steps.
+  return threads > 1 && w1.n_padded / w1.layout.nr >= threads && w2.n_padded / w2.layout.nr >= threads;
+}
 
 std::size_t qffn_workspace_bytes(Isa isa, int m, int k, int hidden, int n, int num_threads) {
   const int threads = num_threads < 1 ? 1 : num_threads;
   const std::size_t n_padded = static_cast<std::size_t>(internal::round_up(n, qgemm_layout(isa).nr));
   // Covers the fallback too: qlinear's workspace for either GEMM is one activation buffer plus the scratch.
   return qactivations_bytes(m, k) + qactivations_bytes(m, hidden) +
-         align_up(sizeof(std::int32_t) * threads * n_padded * m) + sizeof(float) * rows_stride(m) * threads +
+         align_up(sizeof(std::int32_t) * threads * n_padded * m) + sizeof(float) * row_floats(m) * threads +
          qgemm_scratch_bytes(m, threads);
 }
 
@@ -164,10 +167,7 @@ bool qffn(const float* x, int m, int ldx, const PackedQWeights& w1, Activation a
     return false;
   }
   const int threads = pool != nullptr ? pool->size() : 1;
-  const bool fused = threads > 1 && internal::panel_chunks(pool, w1.n_padded / w1.layout.nr) == threads &&
-                     internal::panel_chunks(pool, w2.n_padded / w2.layout.nr) == threads &&
-                     w1.layout.nr % w2.layout.kr == 0;
-  if (!fused) {
+  if (!qffn_fuses(w1, w2, threads)) {
     return qlinear(x, m, ldx, w1, h, ldh, act, workspace, pool) &&
            qlinear(h, m, ldh, w2, y, ldy, Activation::kNone, workspace, pool);
   }
@@ -190,7 +190,7 @@ bool qffn(const float* x, int m, int ldx, const PackedQWeights& w1, Activation a
   bytes += qactivations_bytes(m, w2.k);
   j.partial = reinterpret_cast<std::int32_t*>(bytes);
   bytes += align_up(sizeof(std::int32_t) * static_cast<std::size_t>(threads) * w2.n_padded * m);
-  j.rows_stride = rows_stride(m);
+  j.rows_stride = row_floats(m);
   j.rows = reinterpret_cast<float*>(bytes);
   bytes += sizeof(float) * j.rows_stride * threads;
   j.scratch = reinterpret_cast<std::int32_t*>(bytes);

@@ -226,7 +226,10 @@ void q_panel_accumulate(const QKernel& kern, const QActivations& a, const Packed
     // 8 KiB ahead: 7.1 → 9.1 GB/s on one thread, 12.6 → 13.4 on two (4 KiB pages; 13.3 → 17.5 on huge pages).
     const bool last = k0 + kc >= k_hi;
     const std::int8_t* pf = last ? next : wp + static_cast<std::size_t>(kc) * nr;
-    const std::int8_t* pf_end = last ? next_end : w.data + static_cast<std::size_t>(w.n_padded) * w.k_padded;
+    // Within the range: up to the weights' end on the whole k (the next panel follows), else the range's end.
+    const std::int8_t* range_end = k_hi == w.k_padded ? w.data + static_cast<std::size_t>(w.n_padded) * w.k_padded
+                                                      : panel_data + static_cast<std::size_t>(k_hi) * nr;
+    const std::int8_t* pf_end = last ? next_end : range_end;
     const std::size_t next_bytes = static_cast<std::size_t>(kQKBlock) * nr;  // at most a full block
     const std::size_t left = pf < pf_end ? static_cast<std::size_t>(pf_end - pf) : 0;
     auto at = [&](std::size_t offset) { return pf + (offset < left ? offset : left); };

@@ -91,5 +91,8 @@ QActivations qlinear_input(Isa isa, int m, int k, void* workspace);
 bool qffn(const float* x, int m, int ldx, const PackedQWeights& w1, Activation act, const PackedQWeights& w2, float* h,
           int ldh, float* y, int ldy, void* workspace, ThreadPool* pool);
 std::size_t qffn_workspace_bytes(Isa isa, int m, int k, int hidden, int n, int num_threads);
+/// Whether qffn() runs as one job on `threads` threads (both GEMMs give every thread panels), else as two
+/// qlinear() calls.
+bool qffn_fuses(const PackedQWeights& w1, const PackedQWeights& w2, int threads);
 
 }  // namespace pointact::kernels
