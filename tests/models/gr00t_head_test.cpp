@@ -608,25 +608,23 @@ TEST(Gr00tHead, ProfiledRunsAreTheRunAndCountWhatCostCounts) {
   }
 }
 
-TEST(Gr00tHead, Int8OnTwoAndThreeThreadsGivesTheBitsOfOneOnEveryIsa) {
+TEST(Gr00tHead, Int8OnTwoThreadsGivesTheBitsOfOneOnEveryIsa) {
   // On a pool the feed-forward pair runs as one job with ff2 split along k (kernels::qffn) wherever both of
   // its GEMMs give every thread panels: with this fixture's hidden width of 64, on every ISA whose int8
-  // panels are narrower than 64 columns (on 2 threads; on 3 where ff2 has 3 panels or more).
+  // panels are narrower than 64 columns. (3 threads and uneven splits: tests/kernels/qffn_test.cpp.)
   const kernels::IsaSupport isas = kernels::detect_isa_support();
   for (int i = 0; i < isas.count; ++i) {
     std::string err;
-    auto head = Gr00tHead::load(fixture("fixture_small"), 1, isas.levels[i], 20, 3, &err, Precision::kInt8);
+    auto head = Gr00tHead::load(fixture("fixture_small"), 1, isas.levels[i], 20, 2, &err, Precision::kInt8);
     ASSERT_NE(head, nullptr) << err;
     const Inputs in = make_inputs(head->dims(), 20);
     const float d[3] = {0.2f, -0.1f, 0.15f};
     const std::vector<float> want = run(*head, in, d);
-    for (int threads : {2, 3}) {
-      kernels::ThreadPool pool(threads);
-      std::vector<float> got(want.size());
-      ASSERT_TRUE(head->run(in.view(d), got.data(), &pool).is_ok());
-      EXPECT_EQ(std::memcmp(got.data(), want.data(), sizeof(float) * want.size()), 0)
-          << kernels::isa_name(isas.levels[i]) << ": " << threads << " threads differ from 1";
-    }
+    kernels::ThreadPool pool(2);
+    std::vector<float> got(want.size());
+    ASSERT_TRUE(head->run(in.view(d), got.data(), &pool).is_ok());
+    EXPECT_EQ(std::memcmp(got.data(), want.data(), sizeof(float) * want.size()), 0)
+        << kernels::isa_name(isas.levels[i]) << ": 2 threads differ from 1";
   }
 }
 
