@@ -26,8 +26,9 @@ struct FfnJob {
   float* y;
   int ldy;
   QActivations a1, a2;    // a2.scale unused: each thread keeps its own copy of the rows' scales
-  std::int32_t* partial;  // [threads][w2 panels][m][nr2]
-  float* rows;            // [threads][rows_stride] per thread: its max |h| per row, the whole rows' max, their scales
+  std::int32_t* partial;  // [threads][partial_stride]: each thread's [w2 panels][m][nr2]
+  std::size_t partial_stride;
+  float* rows;  // [threads][rows_stride] per thread: its max |h| per row, the whole rows' max, their scales
   std::size_t rows_stride;
   std::int32_t* scratch;  // [threads][scratch_stride]
   std::size_t scratch_stride;
@@ -118,7 +119,7 @@ void ffn_task(void* ctx, int t, int /*thread*/) {
   // 4. Every w2 panel over this thread's k range: int32 partial sums.
   const int panels2 = w2.n_padded / nr2;
   const std::size_t panel_acc = static_cast<std::size_t>(m) * nr2;
-  std::int32_t* mine = j.partial + static_cast<std::size_t>(t) * panels2 * panel_acc;
+  std::int32_t* mine = j.partial + j.partial_stride * t;
   for (int q = 0; q < panels2; ++q) {
     std::int32_t* out = mine + static_cast<std::size_t>(q) * panel_acc;
     // After the range: the same range of the next panel (no further: the rest is another thread's).
@@ -132,17 +133,25 @@ void ffn_task(void* ctx, int t, int /*thread*/) {
   int q0 = 0, q1 = 0;
   internal::chunk_range(panels2, t, j.threads, &q0, &q1);
   for (int q = q0; q < q1; ++q) {
-    const std::int32_t* first = j.partial + static_cast<std::size_t>(q) * panel_acc;
+    const std::int32_t* first = j.partial + static_cast<std::size_t>(q) * panel_acc;  // thread 0's
     for (std::size_t i = 0; i < panel_acc; ++i) acc[i] = first[i];
     for (int u = 1; u < j.threads; ++u) {
-      const std::int32_t* p = j.partial + (static_cast<std::size_t>(u) * panels2 + q) * panel_acc;
+      const std::int32_t* p = j.partial + j.partial_stride * u + static_cast<std::size_t>(q) * panel_acc;
       for (std::size_t i = 0; i < panel_acc; ++i) acc[i] += p[i];
     }
     ffn_out(j, w2, j.a2, row_scale, q, acc, Activation::kNone, j.y, j.ldy);
   }
 }
 
-std::size_t row_floats(int m) { return align_up(sizeof(float) * 3 * static_cast<std::size_t>(m)) / sizeof(float); }
+// Per thread, each region on its own pages (internal::thread_stride_bytes): its rows' max |h|, the whole rows'
+// max and their scales; its partial sums of every w2 panel.
+std::size_t rows_stride_bytes(int m) {
+  return internal::thread_stride_bytes(align_up(sizeof(float) * 3 * static_cast<std::size_t>(m)));
+}
+std::size_t partial_stride_bytes(Isa isa, int m, int n) {
+  const std::size_t n_padded = static_cast<std::size_t>(internal::round_up(n, qgemm_layout(isa).nr));
+  return internal::thread_stride_bytes(sizeof(std::int32_t) * n_padded * m);
+}
 
 }  // namespace
 
@@ -153,11 +162,9 @@ bool qffn_fuses(const PackedQWeights& w1, const PackedQWeights& w2, int threads)
 
 std::size_t qffn_workspace_bytes(Isa isa, int m, int k, int hidden, int n, int num_threads) {
   const int threads = num_threads < 1 ? 1 : num_threads;
-  const std::size_t n_padded = static_cast<std::size_t>(internal::round_up(n, qgemm_layout(isa).nr));
   // Covers the fallback too: qlinear's workspace for either GEMM is one activation buffer plus the scratch.
-  return qactivations_bytes(m, k) + qactivations_bytes(m, hidden) +
-         align_up(sizeof(std::int32_t) * threads * n_padded * m) + sizeof(float) * row_floats(m) * threads +
-         qgemm_scratch_bytes(m, threads);
+  const std::size_t fused = threads > 1 ? (partial_stride_bytes(isa, m, n) + rows_stride_bytes(m)) * threads : 0;
+  return qactivations_bytes(m, k) + qactivations_bytes(m, hidden) + fused + qgemm_scratch_bytes(m, threads);
 }
 
 bool qffn(const float* x, int m, int ldx, const PackedQWeights& w1, Activation act, const PackedQWeights& w2, float* h,
@@ -189,12 +196,13 @@ bool qffn(const float* x, int m, int ldx, const PackedQWeights& w1, Activation a
   j.a2 = qlinear_input(w2.isa, m, w2.k, bytes);
   bytes += qactivations_bytes(m, w2.k);
   j.partial = reinterpret_cast<std::int32_t*>(bytes);
-  bytes += align_up(sizeof(std::int32_t) * static_cast<std::size_t>(threads) * w2.n_padded * m);
-  j.rows_stride = row_floats(m);
+  j.partial_stride = partial_stride_bytes(w2.isa, m, w2.n) / sizeof(std::int32_t);
+  bytes += partial_stride_bytes(w2.isa, m, w2.n) * threads;
   j.rows = reinterpret_cast<float*>(bytes);
-  bytes += sizeof(float) * j.rows_stride * threads;
+  j.rows_stride = rows_stride_bytes(m) / sizeof(float);
+  bytes += rows_stride_bytes(m) * threads;
   j.scratch = reinterpret_cast<std::int32_t*>(bytes);
-  j.scratch_stride = qgemm_scratch_bytes(m, 1) / sizeof(std::int32_t);
+  j.scratch_stride = internal::q_thread_scratch_bytes(m, threads) / sizeof(std::int32_t);
   j.threads = threads;
   std::atomic<int> arrived{0};
   j.arrived = &arrived;

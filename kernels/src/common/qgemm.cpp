@@ -135,7 +135,7 @@ bool run_qgemm(const QActivations& a, const PackedQWeights& w, float* y, std::in
            act,
            internal::ekernel(w.isa)->q_epilogue,
            static_cast<std::int32_t*>(scratch),
-           align_up(sizeof(std::int32_t) * a.m * internal::kMaxNr) / sizeof(std::int32_t),
+           internal::q_thread_scratch_bytes(a.m, pool != nullptr ? pool->size() : 1) / sizeof(std::int32_t),
            chunks};
   std::atomic<int> quantised{0};
   if (split_quantise) {
@@ -207,10 +207,15 @@ std::size_t qactivations_bytes(int m, int k) {
 
 std::size_t qgemm_scratch_bytes(int m, int num_threads) {
   const int threads = num_threads < 1 ? 1 : num_threads;
-  return align_up(sizeof(std::int32_t) * static_cast<std::size_t>(m) * internal::kMaxNr) * threads;
+  return internal::q_thread_scratch_bytes(m, threads) * threads;
 }
 
 namespace internal {
+
+std::size_t q_thread_scratch_bytes(int m, int threads) {
+  const std::size_t tile = align_up(sizeof(std::int32_t) * static_cast<std::size_t>(m) * kMaxNr);
+  return threads > 1 ? thread_stride_bytes(tile) : tile;
+}
 
 void q_panel_accumulate(const QKernel& kern, const QActivations& a, const PackedQWeights& w, int panel, int k_lo,
                         int k_hi, const std::int8_t* next, const std::int8_t* next_end, std::int32_t* acc) {

@@ -138,6 +138,17 @@ static inline void prefetch_l2(const void* begin, const void* end) {
 }
 
 static inline std::size_t align_up(std::size_t v) { return (v + 63) / 64 * 64; }  ///< packed sections are 64-aligned
+
+/// Bytes from one thread's scratch region to the next, for regions of `bytes`: whole 4 KiB pages and a page
+/// between them, so two threads' regions never share a page wherever the buffer starts. Side by side, each
+/// core's hardware prefetchers pulled in lines of the other's region, which then crossed between the cores
+/// on every write. On the AMD EPYC of bench/README (two vCPUs on two chiplets) qgemm on 2 threads took
+/// 163 → 148 µs at M = 51, K = N = 1536 and 54 → 51 µs at M = 17; a gap of 256 bytes did nothing, 2 KiB
+/// half of it, 4 KiB or separate pages all of it.
+static inline std::size_t thread_stride_bytes(std::size_t bytes) {
+  constexpr std::size_t kPage = 4096;
+  return (bytes + 2 * kPage - 1) / kPage * kPage;
+}
 static inline int round_up(int v, int to) { return (v + to - 1) / to * to; }
 
 /// How the GEMM drivers split `panels` over the pool: one contiguous run per thread, the same on every
@@ -169,6 +180,9 @@ static inline void chunk_range(int count, int chunk, int chunks, int* begin, int
 /// `next` (the weights the thread reads next), clamped to next_end. The qgemm drivers' inner loop.
 void q_panel_accumulate(const QKernel& kern, const QActivations& a, const PackedQWeights& w, int panel, int k_lo,
                         int k_hi, const std::int8_t* next, const std::int8_t* next_end, std::int32_t* acc);
+
+/// One thread's share of qgemm's scratch (its accumulator tile), as laid out on a pool of `threads`.
+std::size_t q_thread_scratch_bytes(int m, int threads);
 
 /// The quantiser's inverse scale of a row whose max |x| is amax (every path uses this one).
 static inline float quant_inverse(float amax) { return amax > 0 ? 127.0f / amax : 0.0f; }
