@@ -42,14 +42,6 @@ void barrier(const FfnJob& j, int step) {
   while (j.arrived->load(std::memory_order_acquire) < step * j.threads) internal::cpu_relax();
 }
 
-void ffn_out(const FfnJob& j, const PackedQWeights& w, const QActivations& a, const float* row_scale, int panel,
-             const std::int32_t* acc, Activation act, float* y, int ldy) {
-  const int nr = w.layout.nr, n0 = panel * nr;
-  const int cols = (w.n - n0 < nr) ? w.n - n0 : nr;
-  j.epilogue({acc, nr, a.m, cols, a.offset_u8 ? w.col_sum + n0 : nullptr, row_scale, w.scale + n0,
-              w.bias != nullptr ? w.bias + n0 : nullptr, act, y + n0, ldy});
-}
-
 void ffn_task(void* ctx, int t, int /*thread*/) {
   const FfnJob& j = *static_cast<const FfnJob*>(ctx);
   const PackedQWeights &w1 = *j.w1, &w2 = *j.w2;
@@ -66,8 +58,9 @@ void ffn_task(void* ctx, int t, int /*thread*/) {
   barrier(j, 1);
   // The other threads' rows, requested all at once: the first panel's tiles would pull them in one line at
   // a time from the other core's cache. On the AMD EPYC of bench/README, its two vCPUs on two chiplets, the
-  // head's 2-thread warm chunk was 1.9–4.6 % faster with these prefetches than without (three runs of 40
-  // chunks alternating between the two).
+  // head's 2-thread warm chunk was 1.9–4.6 % faster with this prefetch and one of the partial sums before
+  // step 5 than without either (three runs of 40 chunks alternating between the two); the second, measured
+  // alone, was 1 % slower and was dropped.
   internal::prefetch_l2(j.a1.data, j.a1.data + static_cast<std::size_t>(r0) * j.a1.k_padded);
   internal::prefetch_l2(j.a1.data + static_cast<std::size_t>(r1) * j.a1.k_padded,
                         j.a1.data + static_cast<std::size_t>(m) * j.a1.k_padded);
@@ -88,7 +81,7 @@ void ffn_task(void* ctx, int t, int /*thread*/) {
     const bool last = p + 1 == p1;
     const std::int8_t* next = last ? w2_range(0) : w1.data + static_cast<std::size_t>(p + 1) * w1.k_padded * nr1;
     internal::q_panel_accumulate(*j.kern, j.a1, w1, p, 0, w1.k_padded, next, last ? next + k_bytes : w1_end, acc);
-    ffn_out(j, w1, j.a1, j.a1.scale, p, acc, j.act, j.h, j.ldh);
+    internal::q_panel_out(j.epilogue, w1, j.a1, j.a1.scale, p, acc, j.act, j.h, j.ldh);
   }
 
   // 3. The rows' max |h| over all threads (a max is exact in any order: the bytes of one quantiser pass),
@@ -139,7 +132,7 @@ void ffn_task(void* ctx, int t, int /*thread*/) {
       const std::int32_t* p = j.partial + j.partial_stride * u + static_cast<std::size_t>(q) * panel_acc;
       for (std::size_t i = 0; i < panel_acc; ++i) acc[i] += p[i];
     }
-    ffn_out(j, w2, j.a2, row_scale, q, acc, Activation::kNone, j.y, j.ldy);
+    internal::q_panel_out(j.epilogue, w2, j.a2, row_scale, q, acc, Activation::kNone, j.y, j.ldy);
   }
 }
 

@@ -113,8 +113,7 @@ void q_epilogue(const QJob& j, int panel, const std::int32_t* acc) {
     }
     return;
   }
-  j.epilogue({acc, nr, a.m, ncols, a.offset_u8 ? col_sum : nullptr, a.scale, w.scale + n0,
-              w.bias != nullptr ? w.bias + n0 : nullptr, j.act, j.y + n0, j.ld_out});
+  internal::q_panel_out(j.epilogue, w, a, a.scale, panel, acc, j.act, j.y, j.ld_out);
 }
 
 // x != nullptr: `a` is only laid out, and the rows of x are quantised into it here (on the threads when
@@ -211,6 +210,14 @@ std::size_t qgemm_scratch_bytes(int m, int num_threads) {
 }
 
 namespace internal {
+
+void q_panel_out(QEpilogueFn epilogue, const PackedQWeights& w, const QActivations& a, const float* row_scale,
+                 int panel, const std::int32_t* acc, Activation act, float* y, int ldy) {
+  const int nr = w.layout.nr, n0 = panel * nr;
+  const int cols = (w.n - n0 < nr) ? w.n - n0 : nr;
+  epilogue({acc, nr, a.m, cols, a.offset_u8 ? w.col_sum + n0 : nullptr, row_scale, w.scale + n0,
+            w.bias != nullptr ? w.bias + n0 : nullptr, act, y + n0, ldy});
+}
 
 std::size_t q_thread_scratch_bytes(int m, int threads) {
   const std::size_t tile = align_up(sizeof(std::int32_t) * static_cast<std::size_t>(m) * kMaxNr);

@@ -181,6 +181,11 @@ static inline void chunk_range(int count, int chunk, int chunks, int* begin, int
 void q_panel_accumulate(const QKernel& kern, const QActivations& a, const PackedQWeights& w, int panel, int k_lo,
                         int k_hi, const std::int8_t* next, const std::int8_t* next_end, std::int32_t* acc);
 
+/// One panel's accumulators (acc[m][nr]) through the ISA's float epilogue into y's columns of that panel, the
+/// rows scaled by row_scale (the activations' own scales, or a copy of them).
+void q_panel_out(QEpilogueFn epilogue, const PackedQWeights& w, const QActivations& a, const float* row_scale,
+                 int panel, const std::int32_t* acc, Activation act, float* y, int ldy);
+
 /// One thread's share of qgemm's scratch (its accumulator tile), as laid out on a pool of `threads`.
 std::size_t q_thread_scratch_bytes(int m, int threads);
 
