@@ -139,12 +139,13 @@ static inline void prefetch_l2(const void* begin, const void* end) {
 
 static inline std::size_t align_up(std::size_t v) { return (v + 63) / 64 * 64; }  ///< packed sections are 64-aligned
 
-/// Bytes from one thread's scratch region to the next, for regions of `bytes`: whole 4 KiB pages and a page
-/// between them, so two threads' regions never share a page wherever the buffer starts. Side by side, each
-/// core's hardware prefetchers pulled in lines of the other's region, which then crossed between the cores
-/// on every write. On the AMD EPYC of bench/README (two vCPUs on two chiplets) qgemm on 2 threads took
-/// 163 → 148 µs at M = 51, K = N = 1536 and 54 → 51 µs at M = 17; a gap of 256 bytes did nothing, 2 KiB
-/// half of it, 4 KiB or separate pages all of it.
+/// Bytes from one thread's scratch region to the next, for regions of `bytes`: whole 4 KiB pages plus one,
+/// so at least 4 KiB lie between two threads' regions and they never share a page, wherever the buffer
+/// starts. Side by side, each core's hardware prefetchers pulled in lines the other core was writing, which
+/// then crossed between the cores on every write. On the AMD EPYC of bench/README (two vCPUs on two
+/// chiplets) qgemm on 2 threads took 163 → 148 µs at M = 51, K = N = 1536 and 54 → 51 µs at M = 17. In a
+/// harness moving only the second thread's region, at M = 51 a gap of 256 bytes did nothing, 2 KiB half of
+/// it and 8 KiB or separate pages all of it; at M = 17, 512 bytes nearly all of it.
 static inline std::size_t thread_stride_bytes(std::size_t bytes) {
   constexpr std::size_t kPage = 4096;
   return (bytes + 2 * kPage - 1) / kPage * kPage;
