@@ -13,11 +13,13 @@ struct Pi05Fixture {
   std::unique_ptr<RunningNode> running;
   std::string summary;
 
-  Pi05Fixture(const std::string& name, int domain) {
+  // features_max_age_ns > 0 replaces the loopback tests' 2 s.
+  Pi05Fixture(const std::string& name, int domain, std::int64_t features_max_age_ns = 0) {
     dir = make_world(name);
     node::NodeConfig cfg = make_config(dir, domain);
     cfg.model_path = pi05_model_path();
     cfg.max_prefix_tokens = 64;
+    if (features_max_age_ns > 0) cfg.pipeline.features_max_age_ns = features_max_age_ns;
     std::unique_ptr<node::Node> n;
     const Status st = node::Node::create(cfg, &n, &summary);
     EXPECT_TRUE(st.is_ok()) << st.message();
@@ -68,7 +70,10 @@ std::string detail_of(const msgs::Health& h) {
 
 TEST(NodePi05Loopback, TheModelPicksTheExpertAndChunksFlowFromPrefixKv) {
   if (!pi05_model_available()) return;
-  Pi05Fixture fx("pi05_flow", 86);
+  // It sends each observation's prefix once and then waits for several chunks from it: under the
+  // sanitizers with other tests beside it, a fresh-clone CI run took longer than the loopback tests' 2 s
+  // (the prefix was 2.5 s old), and the chunks after that were holds. This test is not about the age.
+  Pi05Fixture fx("pi05_flow", 86, std::int64_t{30'000'000'000});
   ASSERT_TRUE(fx.running);
   EXPECT_NE(fx.summary.find("pi0.5 expert, 3 layers x 64 wide"), std::string::npos) << fx.summary;
   fx.peer->instruction(1, "put the red cube on the plate");
@@ -78,14 +83,20 @@ TEST(NodePi05Loopback, TheModelPicksTheExpertAndChunksFlowFromPrefixKv) {
   EXPECT_NE(detail_of(h).find("no prefix K/V received yet"), std::string::npos) << detail_of(h);
   EXPECT_EQ(fx.motion_chunks(), 0u);
   fx.peer->prefix(1, 1);
-  ASSERT_TRUE(eventually([&] { return fx.motion_chunks() >= 3; })) << "no chunks from a whole prefix";
+  // The chunk reader keeps only the latest sample: take the chunks as they arrive and keep a motion one.
   msgs::ActionChunk c{};
+  bool motion_received = false;
   ASSERT_TRUE(eventually([&] {
-    while (fx.peer->take_chunk(&c)) {
-      if (c.kind == static_cast<std::uint8_t>(msgs::ChunkKind::kMotion)) return true;
+    msgs::ActionChunk x{};
+    while (fx.peer->take_chunk(&x)) {
+      if (x.kind == static_cast<std::uint8_t>(msgs::ChunkKind::kMotion)) {
+        c = x;
+        motion_received = true;
+      }
     }
-    return false;
-  }));
+    return motion_received && fx.motion_chunks() >= 3;
+  })) << "no motion chunks from a whole prefix (published: "
+      << fx.motion_chunks() << ")";
   EXPECT_EQ(c.horizon, 5);  // the fixture expert's horizon
   EXPECT_EQ(c.action_dim, 7);
   for (int i = 0; i < 3; ++i) EXPECT_NEAR(c.displacement_m[i], c.target_point_m[i] - c.reference_position_m[i], 1e-9);
