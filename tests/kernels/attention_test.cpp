@@ -12,7 +12,7 @@ namespace {
 
 TEST(Attention, MatchesFp64ReferenceWithAndWithoutMask) {
   ThreadPool pool(2);
-  for (int head_dim : {48, 64, 17}) {
+  for (int head_dim : {48, 64, 17, 112}) {
     for (int nq : {1, 17, 51, 64}) {
       for (int nk : {1, 17, 122, 1024}) {
         const int heads = 3, width = heads * head_dim;
@@ -41,9 +41,10 @@ TEST(Attention, MatchesFp64ReferenceWithAndWithoutMask) {
 
 TEST(Attention, OutputIsBitIdenticalOnEveryIsaBuild) {
   // The per-head routine is compiled once per ISA (wider vectors, same operations in the same order):
-  // every build must give the same bits, including head_dim tails and key counts off the 64-key block.
+  // every build must give the same bits, including head_dim tails (112: 64 columns, then 48) and key
+  // counts off the 64-key block.
   ThreadPool pool(2);
-  for (int head_dim : {48, 64, 17}) {
+  for (int head_dim : {48, 64, 17, 112}) {
     for (int nk : {1, 17, 65, 122}) {
       const int nq = 17, heads = 2, width = heads * head_dim;
       const auto q = testing::random_floats(static_cast<std::size_t>(nq) * width, 3);

@@ -311,70 +311,72 @@ static constexpr bool kQuadRows = true;
 static constexpr bool kQuadRows = false;
 #endif
 
-static inline void attention_head_impl(const AttentionJob& j, int task, int thread) {
+// One task's share of an attention call, as its phases see it. Each phase is a function of its own
+// (noinline): as one inlined function the register allocation of every loop shifted with any edit
+// elsewhere in it, and unchanged loops ran 3–5 % slower or faster (the softmax's exponentials when
+// only the transposition changed).
+struct AttentionPart {
+  const AttentionJob* j;
+  int g;       ///< KV head
+  int r0, r1;  ///< the part's rows of the group (query heads × queries, head-major)
+  int nk;      ///< attended keys, their indices in keys[0..nk)
+  const int* keys;
+  int nkp;  ///< the score rows' stride
+  int nkb;  ///< keys the score blocks cover (a multiple of kAttnKtBlock)
+  const float* kt;
+  float* scores;
+  const float* q_row(int r) const {
+    const int h = g * j->group + r / j->shape->num_queries, i = r % j->shape->num_queries;
+    return j->q + static_cast<std::size_t>(i) * j->shape->ldq + h * j->shape->head_dim;
+  }
+  float* out_row(int r) const {
+    const int h = g * j->group + r / j->shape->num_queries, i = r % j->shape->num_queries;
+    return j->out + static_cast<std::size_t>(i) * j->shape->ldo + h * j->shape->head_dim;
+  }
+};
+
+// K of the attended keys transposed into blocks of 32 keys ([nkb / 32][dh][32]); the last block's
+// slots past nk hold zeros (the score loop reads them, so they must be finite). The last block is
+// zeroed whole with vector stores before its keys are written: one scalar store per slot, 128 bytes
+// apart, was a fifth of GR00T's 17-key self-attention.
+__attribute__((noinline)) static void attention_build_kt(const AttentionJob& j, int g, const int* keys, int nk, int nkb,
+                                                         float* __restrict built) {
   const AttentionShape& s = *j.shape;
-  const int dh = s.head_dim, nq = s.num_queries;
-  const int g = task / j.parts, part = task % j.parts;
-  const int rows = j.group * nq;
-  const int r0 = rows * part / j.parts, r1 = rows * (part + 1) / j.parts, nr = r1 - r0;
-  int keys[kMaxAttentionKeys];
-  int nk = 0;
-  for (int t = 0; t < s.num_keys; ++t) {
-    if (j.mask == nullptr || j.mask[t] != 0) keys[nk++] = t;
+  const int dh = s.head_dim;
+  constexpr int kB = kAttnKtBlock;
+  const std::size_t block = static_cast<std::size_t>(dh) * kB;
+  if (nk < nkb) {
+    float* __restrict last = built + static_cast<std::size_t>(nkb / kB - 1) * block;
+    for (std::size_t i = 0; i < block; i += 16) store16(last + i, splat16(0.0f));
   }
-  const int nkp = (s.num_keys + kAttnKeyBlock - 1) / kAttnKeyBlock * kAttnKeyBlock;  // the scratch's stride
-  constexpr int kB = kAttnKtBlock;                                                   // keys per score block
-  // K transposed in blocks of 32 keys, each block [dh][32] contiguous (the score loop reads it in order):
-  // the caller's (every key, masked ones too: their scores are computed and dropped), or built here over
-  // the attended keys only.
-  const bool given = j.kt != nullptr;
-  const int nkb = ((given ? s.num_keys : nk) + kB - 1) / kB * kB;  // keys the score blocks cover
-  // __restrict: scores, the transposed keys and the inputs never overlap.
-  float* __restrict scores = j.scratch + j.scratch_stride * static_cast<std::size_t>(thread);
-  const std::size_t block = static_cast<std::size_t>(dh) * kB;  // floats per block of keys
-  const float* __restrict kt = given ? j.kt + static_cast<std::size_t>(g) * j.kt_blocks * block : nullptr;
-  if (!given) {
-    float* __restrict built = scores + static_cast<std::size_t>(nr) * nkp;  // [nkb / 32][dh][32]
-    for (int t = nk; t < nkb; ++t) {
-      for (int d = 0; d < dh; ++d) built[(t / kB) * block + static_cast<std::size_t>(d) * kB + t % kB] = 0.0f;
-    }
-    int t8 = 0;
-    for (; t8 + 8 <= nk; t8 += 8) {
-      const float* kr[8];
-      for (int i = 0; i < 8; ++i) kr[i] = j.k + static_cast<std::size_t>(keys[t8 + i]) * s.ldk + g * dh;
-      transpose_keys8(kr, dh, built + (t8 / kB) * block + t8 % kB, kB);
-    }
-    for (int t = t8; t < nk; ++t) {
-      const float* __restrict kr = j.k + static_cast<std::size_t>(keys[t]) * s.ldk + g * dh;
-      float* __restrict col = built + (t / kB) * block + t % kB;
-      for (int d = 0; d < dh; ++d) col[static_cast<std::size_t>(d) * kB] = kr[d];
-    }
-    kt = built;
+  int t8 = 0;
+  for (; t8 + 8 <= nk; t8 += 8) {
+    const float* kr[8];
+    for (int i = 0; i < 8; ++i) kr[i] = j.k + static_cast<std::size_t>(keys[t8 + i]) * s.ldk + g * dh;
+    transpose_keys8(kr, dh, built + (t8 / kB) * block + t8 % kB, kB);
   }
-  auto q_row = [&](int r) {
-    const int h = g * j.group + r / nq, i = r % nq;
-    return j.q + static_cast<std::size_t>(i) * s.ldq + h * dh;
-  };
-  auto out_row = [&](int r) {
-    const int h = g * j.group + r / nq, i = r % nq;
-    return j.out + static_cast<std::size_t>(i) * s.ldo + h * dh;
-  };
-  if (nk == 0) {  // every key masked: defined as zeros
-    for (int r = r0; r < r1; ++r) {
-      float* __restrict o = out_row(r);
-      for (int d = 0; d < dh; ++d) o[d] = 0;
-    }
-    return;
+  for (int t = t8; t < nk; ++t) {
+    const float* __restrict kr = j.k + static_cast<std::size_t>(keys[t]) * s.ldk + g * dh;
+    float* __restrict col = built + (t / kB) * block + t % kB;
+    for (int d = 0; d < dh; ++d) col[static_cast<std::size_t>(d) * kB] = kr[d];
   }
-  // Scores: per block of 32 keys, rows four at a time where the registers hold them (AVX-512: 8
-  // accumulators), then in pairs (named accumulators: GCC keeps arrays of vectors in memory).
-  for (int t0 = 0; t0 < nkb; t0 += kB) {
+}
+
+// Scores: per block of 32 keys, rows four at a time where the registers hold them (AVX-512: 8
+// accumulators), then in pairs (named accumulators: GCC keeps arrays of vectors in memory).
+__attribute__((noinline)) static void attention_scores(const AttentionPart& a) {
+  const int dh = a.j->shape->head_dim, nkp = a.nkp, r0 = a.r0, r1 = a.r1;
+  constexpr int kB = kAttnKtBlock;
+  const std::size_t block = static_cast<std::size_t>(dh) * kB;
+  float* __restrict scores = a.scores;
+  const float* __restrict kt = a.kt;
+  for (int t0 = 0; t0 < a.nkb; t0 += kB) {
     int r = r0;
     for (; kQuadRows && r + 4 <= r1; r += 4) {
-      const float* __restrict qa = q_row(r);
-      const float* __restrict qb = q_row(r + 1);
-      const float* __restrict qc = q_row(r + 2);
-      const float* __restrict qe = q_row(r + 3);
+      const float* __restrict qa = a.q_row(r);
+      const float* __restrict qb = a.q_row(r + 1);
+      const float* __restrict qc = a.q_row(r + 2);
+      const float* __restrict qe = a.q_row(r + 3);
       Vec16 a0 = {}, a1 = {}, b0 = {}, b1 = {}, c0 = {}, c1 = {}, e0 = {}, e1 = {}, k0, k1;
       const float* kb = kt + (t0 / kB) * block;
       for (int d = 0; d < dh; ++d) {
@@ -401,8 +403,8 @@ static inline void attention_head_impl(const AttentionJob& j, int task, int thre
       store16(sa + 3 * nkp + 16, e1);
     }
     for (; r + 2 <= r1; r += 2) {
-      const float* __restrict qa = q_row(r);
-      const float* __restrict qb = q_row(r + 1);
+      const float* __restrict qa = a.q_row(r);
+      const float* __restrict qb = a.q_row(r + 1);
       Vec16 a0 = {}, a1 = {}, b0 = {}, b1 = {}, k0, k1;
       const float* kb = kt + (t0 / kB) * block;
       for (int d = 0; d < dh; ++d) {
@@ -422,7 +424,7 @@ static inline void attention_head_impl(const AttentionJob& j, int task, int thre
       store16(sb + 16, b1);
     }
     for (; r < r1; ++r) {
-      const float* __restrict qa = q_row(r);
+      const float* __restrict qa = a.q_row(r);
       Vec16 a0 = {}, a1 = {}, k0, k1;
       const float* kb = kt + (t0 / kB) * block;
       for (int d = 0; d < dh; ++d) {
@@ -437,10 +439,17 @@ static inline void attention_head_impl(const AttentionJob& j, int task, int thre
       store16(sa + 16, a1);
     }
   }
-  for (int r = 0; r < nr; ++r) {
-    float* __restrict si = scores + static_cast<std::size_t>(r) * nkp;
+}
+
+// Each row's scores → probabilities in place.
+__attribute__((noinline)) static void attention_softmax(const AttentionPart& a) {
+  const int nk = a.nk, nkp = a.nkp;
+  const bool given = a.j->kt != nullptr;
+  const float scale = a.j->scale;
+  for (int r = 0; r < a.r1 - a.r0; ++r) {
+    float* __restrict si = a.scores + static_cast<std::size_t>(r) * nkp;
     if (given) {
-      for (int t = 0; t < nk; ++t) si[t] = si[keys[t]];  // the attended keys' scores, in order (keys[t] >= t)
+      for (int t = 0; t < nk; ++t) si[t] = si[a.keys[t]];  // the attended keys' scores, in order (keys[t] >= t)
     }
     // The maximum and the sum lane-wise over blocks of 16 keys, then across the lanes in a fixed order:
     // one scalar chain of vmaxss / vaddss per row was a third of GR00T's cross-attention (122 keys).
@@ -453,7 +462,7 @@ static inline void attention_head_impl(const AttentionJob& j, int task, int thre
     Vec16 vmx = splat16(kNegInf);
     for (int t = 0; t < nk16up; t += 16) {
       Vec16 v = load16(si + t);
-      v *= j.scale;
+      v *= scale;
       store16(si + t, v);
       max_valid16(vmx, v, nk - t);
     }
@@ -468,107 +477,117 @@ static inline void attention_head_impl(const AttentionJob& j, int task, int thre
     for (int t = nk16; t < nk; ++t) sum += si[t];
     const float inv = 1.0f / sum;
     for (int t = 0; t < nk16up; ++t) si[t] *= inv;
-    float* __restrict o = out_row(r0 + r);
-    for (int d = 0; d < dh; ++d) o[d] = 0;  // the outputs accumulate in place, block by block of keys
   }
-  // out[d] += p[t]·v[key t][d] per block of 64 keys (its V stays in cache for every row), rows in pairs,
-  // 32 columns per register pair, then 16, then single columns.
-  const float* __restrict vg = j.v + g * dh;  // the group's values: column g · dh of every key row
+}
+
+// An output accumulator at the first block of keys starts from zero (the same bits as zeroing the
+// output first and loading it: +0 + x = x), later ones from what the block before stored.
+static inline Vec16 attention_acc(const float* o, bool first) { return first ? splat16(0.0f) : load16(o); }
+
+// One row's outputs over keys [t0, t1), `blocks` (1–4) columns of 16 at once: as many independent
+// add chains, where one at a time made the odd row (GR00T's 17 queries) a quarter of the whole
+// weighting at 122 keys, bound by one add's latency per key.
+template <int kBlocks>
+static inline void attention_pv_row(const float* __restrict p, const float* __restrict vg, const int* keys,
+                                    std::size_t ldv, int t0, int t1, float* __restrict o) {
+  const bool first = t0 == 0;
+  Vec16 a0 = attention_acc(o, first), a1 = {}, a2 = {}, a3 = {};
+  if constexpr (kBlocks > 1) a1 = attention_acc(o + 16, first);
+  if constexpr (kBlocks > 2) a2 = attention_acc(o + 32, first);
+  if constexpr (kBlocks > 3) a3 = attention_acc(o + 48, first);
+  for (int t = t0; t < t1; ++t) {
+    const float* vt = vg + static_cast<std::size_t>(keys[t]) * ldv;
+    const float pt = p[t];
+    a0 += pt * load16(vt);
+    if constexpr (kBlocks > 1) a1 += pt * load16(vt + 16);
+    if constexpr (kBlocks > 2) a2 += pt * load16(vt + 32);
+    if constexpr (kBlocks > 3) a3 += pt * load16(vt + 48);
+  }
+  store16(o, a0);
+  if constexpr (kBlocks > 1) store16(o + 16, a1);
+  if constexpr (kBlocks > 2) store16(o + 32, a2);
+  if constexpr (kBlocks > 3) store16(o + 48, a3);
+}
+
+// Four rows' outputs over keys [t0, t1), columns d0 to d0 + 16·kBlocks (1–4 blocks of 16): 4·kBlocks
+// accumulators, each V vector loaded once for the four rows. GR00T's head_dim 48 in one pass of 12,
+// where 32 columns and then 16 left the last pass four add chains, bound by the add's latency.
+template <int kBlocks>
+static inline void attention_pv_quad(const float* const* p, float* const* o, int d0, const float* __restrict vg,
+                                     const int* keys, std::size_t ldv, int t0, int t1) {
+  const bool first = t0 == 0;
+  Vec16 acc[4][kBlocks];
+  unroll<4>([&](auto i) { unroll<kBlocks>([&](auto b) { acc[i][b] = attention_acc(o[i] + d0 + 16 * b, first); }); });
+  for (int t = t0; t < t1; ++t) {
+    const float* vt = vg + static_cast<std::size_t>(keys[t]) * ldv + d0;
+    Vec16 v[kBlocks];
+    unroll<kBlocks>([&](auto b) { v[b] = load16(vt + 16 * b); });
+    unroll<4>([&](auto i) {
+      const float pt = p[i][t];
+      unroll<kBlocks>([&](auto b) { acc[i][b] += pt * v[b]; });
+    });
+  }
+  unroll<4>([&](auto i) { unroll<kBlocks>([&](auto b) { store16(o[i] + d0 + 16 * b, acc[i][b]); }); });
+}
+
+// out[d] = Σ_t p[t]·v[key t][d] per block of 64 keys (its V stays in cache for every row), rows four or
+// two at a time, 32 columns per register pair, then 16, then single columns.
+__attribute__((noinline)) static void attention_pv(const AttentionPart& a) {
+  const AttentionShape& s = *a.j->shape;
+  const int dh = s.head_dim, nk = a.nk, nkp = a.nkp, r0 = a.r0, r1 = a.r1;
+  const int* keys = a.keys;
+  const float* __restrict scores = a.scores;
+  const float* __restrict vg = a.j->v + a.g * dh;  // the group's values: column g · dh of every key row
+  const std::size_t ldv = static_cast<std::size_t>(s.ldv);
   constexpr int kVB = 64;
   for (int t0 = 0; t0 < nk; t0 += kVB) {
     const int t1 = t0 + kVB < nk ? t0 + kVB : nk;
+    const bool first = t0 == 0;
     int r = r0;
     for (; kQuadRows && r + 4 <= r1; r += 4) {
-      const float* __restrict pa = scores + static_cast<std::size_t>(r - r0) * nkp;
-      const float* __restrict pb = pa + nkp;
-      const float* __restrict pc = pb + nkp;
-      const float* __restrict pe = pc + nkp;
-      float* __restrict oa = out_row(r);
-      float* __restrict ob = out_row(r + 1);
-      float* __restrict oc = out_row(r + 2);
-      float* __restrict oe = out_row(r + 3);
+      const float* p[4];
+      float* o[4];
+      for (int i = 0; i < 4; ++i) {
+        p[i] = scores + static_cast<std::size_t>(r + i - r0) * nkp;
+        o[i] = a.out_row(r + i);
+      }
       int d0 = 0;
-      for (; d0 + 32 <= dh; d0 += 32) {
-        Vec16 a0, a1, b0, b1, c0, c1, e0, e1, v0, v1;
-        a0 = load16(oa + d0);
-        a1 = load16(oa + d0 + 16);
-        b0 = load16(ob + d0);
-        b1 = load16(ob + d0 + 16);
-        c0 = load16(oc + d0);
-        c1 = load16(oc + d0 + 16);
-        e0 = load16(oe + d0);
-        e1 = load16(oe + d0 + 16);
-        for (int t = t0; t < t1; ++t) {
-          const float* vt = vg + static_cast<std::size_t>(keys[t]) * s.ldv + d0;
-          v0 = load16(vt);
-          v1 = load16(vt + 16);
-          a0 += pa[t] * v0;
-          a1 += pa[t] * v1;
-          b0 += pb[t] * v0;
-          b1 += pb[t] * v1;
-          c0 += pc[t] * v0;
-          c1 += pc[t] * v1;
-          e0 += pe[t] * v0;
-          e1 += pe[t] * v1;
-        }
-        store16(oa + d0, a0);
-        store16(oa + d0 + 16, a1);
-        store16(ob + d0, b0);
-        store16(ob + d0 + 16, b1);
-        store16(oc + d0, c0);
-        store16(oc + d0 + 16, c1);
-        store16(oe + d0, e0);
-        store16(oe + d0 + 16, e1);
+      for (; d0 + 64 <= dh; d0 += 64) attention_pv_quad<4>(p, o, d0, vg, keys, ldv, t0, t1);
+      switch ((dh - d0) / 16) {
+        case 3:
+          attention_pv_quad<3>(p, o, d0, vg, keys, ldv, t0, t1);
+          break;
+        case 2:
+          attention_pv_quad<2>(p, o, d0, vg, keys, ldv, t0, t1);
+          break;
+        case 1:
+          attention_pv_quad<1>(p, o, d0, vg, keys, ldv, t0, t1);
+          break;
+        default:
+          break;
       }
-      for (; d0 + 16 <= dh; d0 += 16) {  // GR00T's head_dim 48: one block of 16 after the 32
-        Vec16 a0, b0, c0, e0, v0;
-        a0 = load16(oa + d0);
-        b0 = load16(ob + d0);
-        c0 = load16(oc + d0);
-        e0 = load16(oe + d0);
-        for (int t = t0; t < t1; ++t) {
-          v0 = load16(vg + static_cast<std::size_t>(keys[t]) * s.ldv + d0);
-          a0 += pa[t] * v0;
-          b0 += pb[t] * v0;
-          c0 += pc[t] * v0;
-          e0 += pe[t] * v0;
-        }
-        store16(oa + d0, a0);
-        store16(ob + d0, b0);
-        store16(oc + d0, c0);
-        store16(oe + d0, e0);
-      }
+      d0 += (dh - d0) / 16 * 16;
       for (; d0 < dh; ++d0) {  // columns past the last 16
-        float a = oa[d0], b = ob[d0], c = oc[d0], e = oe[d0];
-        for (int t = t0; t < t1; ++t) {
-          const float v = vg[static_cast<std::size_t>(keys[t]) * s.ldv + d0];
-          a += pa[t] * v;
-          b += pb[t] * v;
-          c += pc[t] * v;
-          e += pe[t] * v;
+        for (int i = 0; i < 4; ++i) {
+          float acc = first ? 0.0f : o[i][d0];
+          for (int t = t0; t < t1; ++t) acc += p[i][t] * vg[static_cast<std::size_t>(keys[t]) * ldv + d0];
+          o[i][d0] = acc;
         }
-        oa[d0] = a;
-        ob[d0] = b;
-        oc[d0] = c;
-        oe[d0] = e;
       }
     }
     for (; r + 2 <= r1; r += 2) {
       const float* __restrict pa = scores + static_cast<std::size_t>(r - r0) * nkp;
       const float* __restrict pb = pa + nkp;
-      float* __restrict oa = out_row(r);
-      float* __restrict ob = out_row(r + 1);
+      float* __restrict oa = a.out_row(r);
+      float* __restrict ob = a.out_row(r + 1);
       int d0 = 0;
       for (; d0 + 32 <= dh; d0 += 32) {
-        Vec16 a0, a1, b0, b1, v0, v1;
-        a0 = load16(oa + d0);
-        a1 = load16(oa + d0 + 16);
-        b0 = load16(ob + d0);
-        b1 = load16(ob + d0 + 16);
+        Vec16 a0 = attention_acc(oa + d0, first), a1 = attention_acc(oa + d0 + 16, first);
+        Vec16 b0 = attention_acc(ob + d0, first), b1 = attention_acc(ob + d0 + 16, first);
         for (int t = t0; t < t1; ++t) {
           const float* vt = vg + static_cast<std::size_t>(keys[t]) * s.ldv + d0;
-          v0 = load16(vt);
-          v1 = load16(vt + 16);
+          const Vec16 v0 = load16(vt);
+          const Vec16 v1 = load16(vt + 16);
           a0 += pa[t] * v0;
           a1 += pa[t] * v1;
           b0 += pb[t] * v0;
@@ -580,11 +599,9 @@ static inline void attention_head_impl(const AttentionJob& j, int task, int thre
         store16(ob + d0 + 16, b1);
       }
       for (; d0 + 16 <= dh; d0 += 16) {
-        Vec16 a0, b0, v0;
-        a0 = load16(oa + d0);
-        b0 = load16(ob + d0);
+        Vec16 a0 = attention_acc(oa + d0, first), b0 = attention_acc(ob + d0, first);
         for (int t = t0; t < t1; ++t) {
-          v0 = load16(vg + static_cast<std::size_t>(keys[t]) * s.ldv + d0);
+          const Vec16 v0 = load16(vg + static_cast<std::size_t>(keys[t]) * s.ldv + d0);
           a0 += pa[t] * v0;
           b0 += pb[t] * v0;
         }
@@ -592,36 +609,85 @@ static inline void attention_head_impl(const AttentionJob& j, int task, int thre
         store16(ob + d0, b0);
       }
       for (; d0 < dh; ++d0) {
-        float a = oa[d0], b = ob[d0];
+        float a0 = first ? 0.0f : oa[d0], b0 = first ? 0.0f : ob[d0];
         for (int t = t0; t < t1; ++t) {
           const float v = vg[static_cast<std::size_t>(keys[t]) * s.ldv + d0];
-          a += pa[t] * v;
-          b += pb[t] * v;
+          a0 += pa[t] * v;
+          b0 += pb[t] * v;
         }
-        oa[d0] = a;
-        ob[d0] = b;
+        oa[d0] = a0;
+        ob[d0] = b0;
       }
     }
     for (; r < r1; ++r) {
       const float* __restrict pa = scores + static_cast<std::size_t>(r - r0) * nkp;
-      float* __restrict oa = out_row(r);
+      float* __restrict oa = a.out_row(r);
       int d0 = 0;
-      for (; d0 + 16 <= dh; d0 += 16) {
-        Vec16 a0, v0;
-        a0 = load16(oa + d0);
-        for (int t = t0; t < t1; ++t) {
-          v0 = load16(vg + static_cast<std::size_t>(keys[t]) * s.ldv + d0);
-          a0 += pa[t] * v0;
-        }
-        store16(oa + d0, a0);
+      for (; d0 + 64 <= dh; d0 += 64) attention_pv_row<4>(pa, vg + d0, keys, ldv, t0, t1, oa + d0);
+      switch ((dh - d0) / 16) {
+        case 3:
+          attention_pv_row<3>(pa, vg + d0, keys, ldv, t0, t1, oa + d0);
+          break;
+        case 2:
+          attention_pv_row<2>(pa, vg + d0, keys, ldv, t0, t1, oa + d0);
+          break;
+        case 1:
+          attention_pv_row<1>(pa, vg + d0, keys, ldv, t0, t1, oa + d0);
+          break;
+        default:
+          break;
       }
+      d0 += (dh - d0) / 16 * 16;
       for (; d0 < dh; ++d0) {
-        float a = oa[d0];
-        for (int t = t0; t < t1; ++t) a += pa[t] * vg[static_cast<std::size_t>(keys[t]) * s.ldv + d0];
-        oa[d0] = a;
+        float a0 = first ? 0.0f : oa[d0];
+        for (int t = t0; t < t1; ++t) a0 += pa[t] * vg[static_cast<std::size_t>(keys[t]) * s.ldv + d0];
+        oa[d0] = a0;
       }
     }
   }
+}
+
+static inline void attention_head_impl(const AttentionJob& j, int task, int thread) {
+  const AttentionShape& s = *j.shape;
+  AttentionPart a{};
+  a.j = &j;
+  a.g = task / j.parts;
+  const int part = task % j.parts, rows = j.group * s.num_queries;
+  a.r0 = rows * part / j.parts;
+  a.r1 = rows * (part + 1) / j.parts;
+  int keys[kMaxAttentionKeys];
+  int nk = 0;
+  for (int t = 0; t < s.num_keys; ++t) {
+    if (j.mask == nullptr || j.mask[t] != 0) keys[nk++] = t;
+  }
+  a.nk = nk;
+  a.keys = keys;
+  a.nkp = (s.num_keys + kAttnKeyBlock - 1) / kAttnKeyBlock * kAttnKeyBlock;  // the scratch's stride
+  constexpr int kB = kAttnKtBlock;
+  // K transposed in blocks of 32 keys, each block [dh][32] contiguous (the score loop reads it in order):
+  // the caller's (every key, masked ones too: their scores are computed and dropped), or built here over
+  // the attended keys only.
+  const bool given = j.kt != nullptr;
+  a.nkb = ((given ? s.num_keys : nk) + kB - 1) / kB * kB;
+  a.scores = j.scratch + j.scratch_stride * static_cast<std::size_t>(thread);
+  if (nk == 0) {  // every key masked: defined as zeros
+    for (int r = a.r0; r < a.r1; ++r) {
+      float* __restrict o = a.out_row(r);
+      for (int d = 0; d < s.head_dim; ++d) o[d] = 0;
+    }
+    return;
+  }
+  const std::size_t block = static_cast<std::size_t>(s.head_dim) * kB;  // floats per block of keys
+  if (given) {
+    a.kt = j.kt + static_cast<std::size_t>(a.g) * j.kt_blocks * block;
+  } else {
+    float* built = a.scores + static_cast<std::size_t>(a.r1 - a.r0) * a.nkp;  // [nkb / 32][dh][32]
+    attention_build_kt(j, a.g, keys, nk, a.nkb, built);
+    a.kt = built;
+  }
+  attention_scores(a);
+  attention_softmax(a);
+  attention_pv(a);
 }
 
 // A task of an attention call, as the pool runs it.
