@@ -24,16 +24,21 @@ void tile(const std::int8_t* a, int lda, const std::int8_t* w, int k_steps, std:
     unroll<kZ>(
         [&](auto z) { c[r][z] = accumulate ? _mm512_loadu_si512(acc + r * kNr + z * 16) : _mm512_setzero_si512(); });
   });
-  // Lines per k step so the tile's share is issued evenly over its steps (one tile, M ≤ 6: 4 per step).
-  const std::ptrdiff_t lines = pf < pf_end ? (pf_end - pf + 63) / 64 : 0;
-  const int per_step = k_steps > 0 ? static_cast<int>((lines + k_steps - 1) / k_steps) : 0;
+  // The tile's share of lines, issued evenly over its k steps: a step issues one whenever its running
+  // credit (lines per step, in units of 1 / k_steps) reaches a whole line. At M = 17 a share is 85 or 86
+  // lines over 64 steps; rounding up to 2 per step issued them all in the first two thirds of the tile.
+  // The head's chunk, that against this alternating chunk by chunk: 1.008 and 1.015 faster on 1 thread,
+  // 1.006 and 1.010 on 2 (AMD EPYC of bench/README). Issuing the next block's lines all in the first
+  // row tile measured 17–20 % slower, and every second line (the other left to the hardware) 16–20 %.
+  const int lines = pf < pf_end ? static_cast<int>((pf_end - pf + 63) / 64) : 0;
+  int credit = 0;
   for (int s = 0; s < k_steps; ++s) {
     __m512i wv[kZ];
     unroll<kZ>([&](auto z) { wv[z] = _mm512_loadu_si512(w + (s * kZ + z) * 64); });
     // Weights stream from DRAM in the head (about 1 GB per Euler step). The driver hands each row tile
     // its share of a later block, so the requests are spread evenly over the work instead of all
     // coming from the first tile (and repeated, already in flight, by the others).
-    for (int i = 0; i < per_step && pf < pf_end; ++i, pf += 64) {
+    for (credit += lines; credit >= k_steps && pf < pf_end; credit -= k_steps, pf += 64) {
       _mm_prefetch(reinterpret_cast<const char*>(pf), _MM_HINT_T0);
     }
     unroll<M>([&](auto r) {
