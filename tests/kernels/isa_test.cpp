@@ -4,6 +4,8 @@
 
 #include <cstdlib>
 #include <cstring>
+#include <fstream>
+#include <string>
 
 #include "kernel_test_util.h"
 
@@ -18,6 +20,32 @@ TEST(Isa, DetectionListsScalarFirstAndLevelsInOrder) {
 #if defined(__x86_64__) || defined(__aarch64__)
   EXPECT_GE(s.count, 2) << "every x86-64 CPU we target has AVX2, every aarch64 CPU has NEON";
 #endif
+}
+
+// The vendor picks the int8 GEMM's prefetch hint: it must agree with what the kernel reports to /proc
+// (read here only, to cross-check cpuid), and be kOther off x86-64.
+TEST(CpuVendor, MatchesTheKernelsVendorId) {
+  const CpuVendor v = detect_cpu_vendor();
+#if defined(__x86_64__)
+  std::ifstream cpuinfo("/proc/cpuinfo");
+  std::string line, id;
+  while (std::getline(cpuinfo, line)) {
+    if (line.rfind("vendor_id", 0) == 0) {
+      id = line.substr(line.find(':') + 2);
+      break;
+    }
+  }
+  ASSERT_FALSE(id.empty()) << "no vendor_id in /proc/cpuinfo";
+  const CpuVendor want = id == "GenuineIntel"                           ? CpuVendor::kIntel
+                         : id == "AuthenticAMD" || id == "HygonGenuine" ? CpuVendor::kAmd
+                                                                        : CpuVendor::kOther;
+  EXPECT_EQ(v, want) << id;
+#else
+  EXPECT_EQ(v, CpuVendor::kOther);
+#endif
+  EXPECT_STREQ(cpu_vendor_name(CpuVendor::kIntel), "intel");
+  EXPECT_STREQ(cpu_vendor_name(CpuVendor::kAmd), "amd");
+  EXPECT_STREQ(cpu_vendor_name(CpuVendor::kOther), "other");
 }
 
 TEST(Isa, NamesRoundTrip) {

@@ -8,7 +8,7 @@ extern const ElementwiseKernel kElementwisePortable;
 extern const WKernel kWKernelScalar;
 extern const SKernel kSKernelScalar;
 #if defined(__x86_64__)
-extern const QKernel kQKernelAvx2, kQKernelAvxVnni, kQKernelAvx512Vnni;
+extern const QKernel kQKernelAvx2, kQKernelAvxVnni, kQKernelAvx512Vnni, kQKernelAvx512VnniNta;
 extern const WKernel kWKernelAvx2, kWKernelAvx512;
 extern const SKernel kSKernelAvx2, kSKernelAvx512;
 extern const ElementwiseKernel kElementwiseAvx2, kElementwiseAvx512;
@@ -27,8 +27,12 @@ const QKernel* qkernel(Isa isa) {
       return &kQKernelAvx2;
     case Isa::kAvxVnni:
       return &kQKernelAvxVnni;
-    case Isa::kAvx512Vnni:
-      return &kQKernelAvx512Vnni;
+    case Isa::kAvx512Vnni: {
+      // The same tile with the weights' prefetch non-temporal where that measured faster (AMD; the
+      // reasons and figures in qgemm_avx512vnni.cpp). The hint changes no result.
+      static const bool nta = detect_cpu_vendor() == CpuVendor::kAmd;
+      return nta ? &kQKernelAvx512VnniNta : &kQKernelAvx512Vnni;
+    }
 #elif defined(__aarch64__)
     case Isa::kNeon:
       return &kQKernelNeon;

@@ -140,4 +140,32 @@ IsaChoice choose_isa(const char* max_isa_name) {
 
 IsaChoice choose_isa_from_env() { return choose_isa(std::getenv("POINTACT_MAX_ISA")); }
 
+CpuVendor detect_cpu_vendor() {
+#if defined(__x86_64__)
+  unsigned eax = 0, ebx = 0, ecx = 0, edx = 0;
+  if (!__get_cpuid(0, &eax, &ebx, &ecx, &edx)) return CpuVendor::kOther;
+  char vendor[13];
+  std::memcpy(vendor, &ebx, 4);
+  std::memcpy(vendor + 4, &edx, 4);
+  std::memcpy(vendor + 8, &ecx, 4);
+  vendor[12] = '\0';
+  if (std::strcmp(vendor, "GenuineIntel") == 0) return CpuVendor::kIntel;
+  // Hygon's Dhyana is AMD's Zen core.
+  if (std::strcmp(vendor, "AuthenticAMD") == 0 || std::strcmp(vendor, "HygonGenuine") == 0) return CpuVendor::kAmd;
+#endif
+  return CpuVendor::kOther;
+}
+
+const char* cpu_vendor_name(CpuVendor vendor) {
+  switch (vendor) {
+    case CpuVendor::kIntel:
+      return "intel";
+    case CpuVendor::kAmd:
+      return "amd";
+    case CpuVendor::kOther:
+      break;
+  }
+  return "other";
+}
+
 }  // namespace pointact::kernels

@@ -3,6 +3,12 @@
 // feeds 4 of them: 10 loads per 24 vpdpbusd, where 12 × 32 needed 14 per 24 (measured on the Xeon of
 // bench/README, weights in L2, M = 17: 75 % of the int8 peak against 59 %; M = 51: 74 % against 51 %).
 // Activations are u8 (q + 128); the driver subtracts 128 · Σw per column.
+// Two tables, one tile: the streamed weights prefetched with T0 (into every cache level) or NTA
+// (non-temporal), picked by CPU vendor in dispatch.cpp; the hint changes no result. On the AMD EPYC
+// (Zen 5) of bench/README, 32 FFN-shaped GEMM pairs streaming 600 MB from DRAM ran with NTA at 401
+// against 377 GMAC/s (M = 17) and 397 against 302 (M = 51) on 1 thread, 797 against 767 (M = 17) on 2,
+// and the head's chunk 3.5–8.5 % faster (chunk-by-chunk A/B). On the Xeon of bench/README NTA had
+// measured much slower, so every other vendor keeps T0.
 #include <immintrin.h>
 
 #include <cstring>
@@ -16,7 +22,7 @@ namespace {
 
 constexpr int kNr = 64, kKr = 4, kMr = 6, kZ = kNr / 16;
 
-template <int M>
+template <int M, int kHint>
 void tile(const std::int8_t* a, int lda, const std::int8_t* w, int k_steps, std::int32_t* acc, int /*ldacc*/,
           bool accumulate, const std::int8_t* pf, const std::int8_t* pf_end) {
   __m512i c[M][kZ];
@@ -39,7 +45,7 @@ void tile(const std::int8_t* a, int lda, const std::int8_t* w, int k_steps, std:
     // its share of a later block, so the requests are spread evenly over the work instead of all
     // coming from the first tile (and repeated, already in flight, by the others).
     for (credit += lines; credit >= k_steps && pf < pf_end; credit -= k_steps, pf += 64) {
-      _mm_prefetch(reinterpret_cast<const char*>(pf), _MM_HINT_T0);
+      _mm_prefetch(reinterpret_cast<const char*>(pf), static_cast<_mm_hint>(kHint));
     }
     unroll<M>([&](auto r) {
       std::int32_t a4;
@@ -51,15 +57,29 @@ void tile(const std::int8_t* a, int lda, const std::int8_t* w, int k_steps, std:
   unroll<M>([&](auto r) { unroll<kZ>([&](auto z) { _mm512_storeu_si512(acc + r * kNr + z * 16, c[r][z]); }); });
 }
 
+template <int kHint>
 void qtile_avx512vnni(const std::int8_t* a, int lda, int m, const std::int8_t* w, int k_steps, std::int32_t* acc,
                       int ldacc, bool accumulate, const std::int8_t* pf, const std::int8_t* pf_end) {
-  with_rows<kMr>(
-      m, [&](auto rows) { tile<decltype(rows)::value>(a, lda, w, k_steps, acc, ldacc, accumulate, pf, pf_end); });
+  with_rows<kMr>(m, [&](auto rows) {
+    tile<decltype(rows)::value, kHint>(a, lda, w, k_steps, acc, ldacc, accumulate, pf, pf_end);
+  });
 }
 
 }  // namespace
 
-extern const QKernel kQKernelAvx512Vnni = {
-    kMr, {kNr, kKr}, true, qtile_avx512vnni, quantize_avx512_u8, row_abs_max_avx512, quantize_slice_avx512_u8};
+extern const QKernel kQKernelAvx512Vnni = {kMr,
+                                           {kNr, kKr},
+                                           true,
+                                           qtile_avx512vnni<_MM_HINT_T0>,
+                                           quantize_avx512_u8,
+                                           row_abs_max_avx512,
+                                           quantize_slice_avx512_u8};
+extern const QKernel kQKernelAvx512VnniNta = {kMr,
+                                              {kNr, kKr},
+                                              true,
+                                              qtile_avx512vnni<_MM_HINT_NTA>,
+                                              quantize_avx512_u8,
+                                              row_abs_max_avx512,
+                                              quantize_slice_avx512_u8};
 
 }  // namespace pointact::kernels::internal

@@ -48,4 +48,11 @@ IsaChoice choose_isa(const char* max_isa_name);
 /// choose_isa(getenv("POINTACT_MAX_ISA")).
 IsaChoice choose_isa_from_env();
 
+/// The CPU's maker (cpuid's vendor string; kOther on aarch64), for tuning that differs between them and
+/// never for results: the int8 GEMM's weight prefetch hint (kernels/README.md).
+enum class CpuVendor : std::uint8_t { kOther = 0, kIntel, kAmd };
+CpuVendor detect_cpu_vendor();
+/// "intel", "amd", "other".
+const char* cpu_vendor_name(CpuVendor vendor);
+
 }  // namespace pointact::kernels
