@@ -3,12 +3,17 @@
 #include <gtest/gtest.h>
 
 #include <cstring>
+#include <limits>
 
 #include "kernel_test_util.h"
 #include "pointact/kernels/ops_ref.h"
 
 namespace pointact::kernels {
 namespace {
+
+// Outputs start as NaN, so a path that read an output before writing it (the first key block must
+// start from zero) cannot pass.
+constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 
 TEST(Attention, MatchesFp64ReferenceWithAndWithoutMask) {
   ThreadPool pool(2);
@@ -25,7 +30,7 @@ TEST(Attention, MatchesFp64ReferenceWithAndWithoutMask) {
         for (const std::uint8_t* m :
              {static_cast<const std::uint8_t*>(nullptr), static_cast<const std::uint8_t*>(mask.data())}) {
           AttentionShape s{nq, nk, heads, head_dim, width, width, width, width};
-          std::vector<float> out(static_cast<std::size_t>(nq) * width), scratch(attention_scratch_floats(s) * 2);
+          std::vector<float> out(static_cast<std::size_t>(nq) * width, kNaN), scratch(attention_scratch_floats(s) * 2);
           const float scale = 1.0f / std::sqrt(static_cast<float>(head_dim));
           ASSERT_TRUE(attention(s, q.data(), k.data(), v.data(), m, scale, out.data(), scratch.data(), &pool));
           std::vector<double> want(out.size());
@@ -55,7 +60,7 @@ TEST(Attention, OutputIsBitIdenticalOnEveryIsaBuild) {
       AttentionShape s{nq, nk, heads, head_dim, width, width, width, width};
       std::vector<float> ref_out;
       for (Isa isa : testing::runnable_isas()) {
-        std::vector<float> out(static_cast<std::size_t>(nq) * width), scratch(attention_scratch_floats(s) * 2);
+        std::vector<float> out(static_cast<std::size_t>(nq) * width, kNaN), scratch(attention_scratch_floats(s) * 2);
         ASSERT_TRUE(
             attention(s, q.data(), k.data(), v.data(), mask.data(), 0.2f, out.data(), scratch.data(), &pool, isa));
         if (ref_out.empty()) {
@@ -99,7 +104,8 @@ TEST(Attention, GroupedQueryMatchesRepeatedKvAndIsSplitInvariant) {
       for (int threads : {1, 2, 3}) {
         ThreadPool pool(threads);
         for (Isa isa : testing::runnable_isas()) {
-          std::vector<float> out(static_cast<std::size_t>(nq) * width), scratch(attention_scratch_floats(s) * threads);
+          std::vector<float> out(static_cast<std::size_t>(nq) * width, kNaN),
+              scratch(attention_scratch_floats(s) * threads);
           ASSERT_TRUE(
               attention(s, q.data(), k.data(), v.data(), mask.data(), 0.25f, out.data(), scratch.data(), &pool, isa));
           EXPECT_LE(testing::rel_frobenius(out, want), 2e-6) << "kv=" << kv << " nk=" << nk;

@@ -315,6 +315,7 @@ static constexpr bool kQuadRows = false;
 // (noinline): as one inlined function the register allocation of every loop shifted with any edit
 // elsewhere in it, and unchanged loops ran 3–5 % slower or faster (the softmax's exponentials when
 // only the transposition changed).
+namespace {  // compiled once per ISA file, with its flags: one definition per file
 struct AttentionPart {
   const AttentionJob* j;
   int g;       ///< KV head
@@ -334,6 +335,7 @@ struct AttentionPart {
     return j->out + static_cast<std::size_t>(i) * j->shape->ldo + h * j->shape->head_dim;
   }
 };
+}  // namespace
 
 // K of the attended keys transposed into blocks of 32 keys ([nkb / 32][dh][32]); the last block's
 // slots past nk hold zeros (the score loop reads them, so they must be finite). The last block is
@@ -480,11 +482,11 @@ __attribute__((noinline)) static void attention_softmax(const AttentionPart& a) 
   }
 }
 
-// An output accumulator at the first block of keys starts from zero (the same bits as zeroing the
-// output first and loading it: +0 + x = x), later ones from what the block before stored.
+// An output accumulator at the first block of keys starts from +0 (the same bits as zeroing the output
+// first and loading it: the same first add), later ones from what the block before stored.
 static inline Vec16 attention_acc(const float* o, bool first) { return first ? splat16(0.0f) : load16(o); }
 
-// One row's outputs over keys [t0, t1), `blocks` (1–4) columns of 16 at once: as many independent
+// One row's outputs over keys [t0, t1), kBlocks (1–4) columns of 16 at once: as many independent
 // add chains, where one at a time made the odd row (GR00T's 17 queries) a quarter of the whole
 // weighting at 122 keys, bound by one add's latency per key.
 template <int kBlocks>
@@ -530,8 +532,9 @@ static inline void attention_pv_quad(const float* const* p, float* const* o, int
   unroll<4>([&](auto i) { unroll<kBlocks>([&](auto b) { store16(o[i] + d0 + 16 * b, acc[i][b]); }); });
 }
 
-// out[d] = Σ_t p[t]·v[key t][d] per block of 64 keys (its V stays in cache for every row), rows four or
-// two at a time, 32 columns per register pair, then 16, then single columns.
+// out[d] = Σ_t p[t]·v[key t][d] per block of 64 keys (its V stays in cache for every row): rows four at a
+// time in passes of up to 64 columns (AVX-512), else two at a time in 32 then 16; the odd row in passes
+// of up to 64; then single columns.
 __attribute__((noinline)) static void attention_pv(const AttentionPart& a) {
   const AttentionShape& s = *a.j->shape;
   const int dh = s.head_dim, nk = a.nk, nkp = a.nkp, r0 = a.r0, r1 = a.r1;

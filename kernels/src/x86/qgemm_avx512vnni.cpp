@@ -22,7 +22,7 @@ namespace {
 
 constexpr int kNr = 64, kKr = 4, kMr = 6, kZ = kNr / 16;
 
-template <int M, int kHint>
+template <int M, bool kNta>
 void tile(const std::int8_t* a, int lda, const std::int8_t* w, int k_steps, std::int32_t* acc, int /*ldacc*/,
           bool accumulate, const std::int8_t* pf, const std::int8_t* pf_end) {
   __m512i c[M][kZ];
@@ -45,7 +45,8 @@ void tile(const std::int8_t* a, int lda, const std::int8_t* w, int k_steps, std:
     // its share of a later block, so the requests are spread evenly over the work instead of all
     // coming from the first tile (and repeated, already in flight, by the others).
     for (credit += lines; credit >= k_steps && pf < pf_end; credit -= k_steps, pf += 64) {
-      _mm_prefetch(reinterpret_cast<const char*>(pf), static_cast<_mm_hint>(kHint));
+      // Both spelled as _mm_prefetch: __builtin_prefetch here put GCC 12's accumulators on the stack.
+      _mm_prefetch(reinterpret_cast<const char*>(pf), kNta ? _MM_HINT_NTA : _MM_HINT_T0);
     }
     unroll<M>([&](auto r) {
       std::int32_t a4;
@@ -57,29 +58,18 @@ void tile(const std::int8_t* a, int lda, const std::int8_t* w, int k_steps, std:
   unroll<M>([&](auto r) { unroll<kZ>([&](auto z) { _mm512_storeu_si512(acc + r * kNr + z * 16, c[r][z]); }); });
 }
 
-template <int kHint>
+template <bool kNta>
 void qtile_avx512vnni(const std::int8_t* a, int lda, int m, const std::int8_t* w, int k_steps, std::int32_t* acc,
                       int ldacc, bool accumulate, const std::int8_t* pf, const std::int8_t* pf_end) {
-  with_rows<kMr>(m, [&](auto rows) {
-    tile<decltype(rows)::value, kHint>(a, lda, w, k_steps, acc, ldacc, accumulate, pf, pf_end);
-  });
+  with_rows<kMr>(
+      m, [&](auto rows) { tile<decltype(rows)::value, kNta>(a, lda, w, k_steps, acc, ldacc, accumulate, pf, pf_end); });
 }
 
 }  // namespace
 
-extern const QKernel kQKernelAvx512Vnni = {kMr,
-                                           {kNr, kKr},
-                                           true,
-                                           qtile_avx512vnni<_MM_HINT_T0>,
-                                           quantize_avx512_u8,
-                                           row_abs_max_avx512,
-                                           quantize_slice_avx512_u8};
-extern const QKernel kQKernelAvx512VnniNta = {kMr,
-                                              {kNr, kKr},
-                                              true,
-                                              qtile_avx512vnni<_MM_HINT_NTA>,
-                                              quantize_avx512_u8,
-                                              row_abs_max_avx512,
-                                              quantize_slice_avx512_u8};
+extern const QKernel kQKernelAvx512Vnni = {
+    kMr, {kNr, kKr}, true, qtile_avx512vnni<false>, quantize_avx512_u8, row_abs_max_avx512, quantize_slice_avx512_u8};
+extern const QKernel kQKernelAvx512VnniNta = {
+    kMr, {kNr, kKr}, true, qtile_avx512vnni<true>, quantize_avx512_u8, row_abs_max_avx512, quantize_slice_avx512_u8};
 
 }  // namespace pointact::kernels::internal
