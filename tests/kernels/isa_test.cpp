@@ -43,9 +43,6 @@ TEST(CpuVendor, MatchesTheKernelsVendorId) {
 #else
   EXPECT_EQ(v, CpuVendor::kOther);
 #endif
-  EXPECT_STREQ(cpu_vendor_name(CpuVendor::kIntel), "intel");
-  EXPECT_STREQ(cpu_vendor_name(CpuVendor::kAmd), "amd");
-  EXPECT_STREQ(cpu_vendor_name(CpuVendor::kOther), "other");
 }
 
 TEST(Isa, NamesRoundTrip) {

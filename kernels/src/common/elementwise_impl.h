@@ -486,50 +486,57 @@ __attribute__((noinline)) static void attention_softmax(const AttentionPart& a) 
 // first and loading it: the same first add), later ones from what the block before stored.
 static inline Vec16 attention_acc(const float* o, bool first) { return first ? splat16(0.0f) : load16(o); }
 
-// One row's outputs over keys [t0, t1), kBlocks (1–4) columns of 16 at once: as many independent
-// add chains, where one at a time made the odd row (GR00T's 17 queries) a quarter of the whole
-// weighting at 122 keys, bound by one add's latency per key.
-template <int kBlocks>
-static inline void attention_pv_row(const float* __restrict p, const float* __restrict vg, const int* keys,
-                                    std::size_t ldv, int t0, int t1, float* __restrict o) {
-  const bool first = t0 == 0;
-  Vec16 a0 = attention_acc(o, first), a1 = {}, a2 = {}, a3 = {};
-  if constexpr (kBlocks > 1) a1 = attention_acc(o + 16, first);
-  if constexpr (kBlocks > 2) a2 = attention_acc(o + 32, first);
-  if constexpr (kBlocks > 3) a3 = attention_acc(o + 48, first);
-  for (int t = t0; t < t1; ++t) {
-    const float* vt = vg + static_cast<std::size_t>(keys[t]) * ldv;
-    const float pt = p[t];
-    a0 += pt * load16(vt);
-    if constexpr (kBlocks > 1) a1 += pt * load16(vt + 16);
-    if constexpr (kBlocks > 2) a2 += pt * load16(vt + 32);
-    if constexpr (kBlocks > 3) a3 += pt * load16(vt + 48);
-  }
-  store16(o, a0);
-  if constexpr (kBlocks > 1) store16(o + 16, a1);
-  if constexpr (kBlocks > 2) store16(o + 32, a2);
-  if constexpr (kBlocks > 3) store16(o + 48, a3);
-}
-
-// Four rows' outputs over keys [t0, t1), columns d0 to d0 + 16·kBlocks (1–4 blocks of 16): 4·kBlocks
-// accumulators, each V vector loaded once for the four rows. GR00T's head_dim 48 in one pass of 12,
-// where 32 columns and then 16 left the last pass four add chains, bound by the add's latency.
-template <int kBlocks>
-static inline void attention_pv_quad(const float* const* p, float* const* o, int d0, const float* __restrict vg,
+// kRows rows' outputs over keys [t0, t1), columns d0 to d0 + 16·kBlocks (1–4 blocks of 16):
+// kRows·kBlocks independent accumulators, each V vector loaded once for the rows. GR00T's head_dim 48
+// in one pass: 32 columns and then 16 left the last pass of four rows four add chains, and the odd row
+// (GR00T's 17 queries) one chain per pass, a quarter of the weighting at 122 keys, bound by the add's
+// latency.
+template <int kRows, int kBlocks>
+static inline void attention_pv_rows(const float* const* p, float* const* o, int d0, const float* __restrict vg,
                                      const int* keys, std::size_t ldv, int t0, int t1) {
   const bool first = t0 == 0;
-  Vec16 acc[4][kBlocks];
-  unroll<4>([&](auto i) { unroll<kBlocks>([&](auto b) { acc[i][b] = attention_acc(o[i] + d0 + 16 * b, first); }); });
+  Vec16 acc[kRows][kBlocks];
+  unroll<kRows>(
+      [&](auto i) { unroll<kBlocks>([&](auto b) { acc[i][b] = attention_acc(o[i] + d0 + 16 * b, first); }); });
   for (int t = t0; t < t1; ++t) {
     const float* vt = vg + static_cast<std::size_t>(keys[t]) * ldv + d0;
     Vec16 v[kBlocks];
     unroll<kBlocks>([&](auto b) { v[b] = load16(vt + 16 * b); });
-    unroll<4>([&](auto i) {
+    unroll<kRows>([&](auto i) {
       const float pt = p[i][t];
       unroll<kBlocks>([&](auto b) { acc[i][b] += pt * v[b]; });
     });
   }
-  unroll<4>([&](auto i) { unroll<kBlocks>([&](auto b) { store16(o[i] + d0 + 16 * b, acc[i][b]); }); });
+  unroll<kRows>([&](auto i) { unroll<kBlocks>([&](auto b) { store16(o[i] + d0 + 16 * b, acc[i][b]); }); });
+}
+
+// Every column of kRows rows over keys [t0, t1): passes of 64 columns, one of the 16-column blocks left,
+// then single columns.
+template <int kRows>
+static inline void attention_pv_all_columns(const float* const* p, float* const* o, int dh, const float* __restrict vg,
+                                            const int* keys, std::size_t ldv, int t0, int t1) {
+  int d0 = 0;
+  for (; d0 + 64 <= dh; d0 += 64) attention_pv_rows<kRows, 4>(p, o, d0, vg, keys, ldv, t0, t1);
+  switch ((dh - d0) / 16) {
+    case 3:
+      attention_pv_rows<kRows, 3>(p, o, d0, vg, keys, ldv, t0, t1);
+      break;
+    case 2:
+      attention_pv_rows<kRows, 2>(p, o, d0, vg, keys, ldv, t0, t1);
+      break;
+    case 1:
+      attention_pv_rows<kRows, 1>(p, o, d0, vg, keys, ldv, t0, t1);
+      break;
+    default:
+      break;
+  }
+  for (d0 += (dh - d0) / 16 * 16; d0 < dh; ++d0) {
+    for (int i = 0; i < kRows; ++i) {
+      float acc = t0 == 0 ? 0.0f : o[i][d0];
+      for (int t = t0; t < t1; ++t) acc += p[i][t] * vg[static_cast<std::size_t>(keys[t]) * ldv + d0];
+      o[i][d0] = acc;
+    }
+  }
 }
 
 // out[d] = Σ_t p[t]·v[key t][d] per block of 64 keys (its V stays in cache for every row): rows four at a
@@ -554,29 +561,7 @@ __attribute__((noinline)) static void attention_pv(const AttentionPart& a) {
         p[i] = scores + static_cast<std::size_t>(r + i - r0) * nkp;
         o[i] = a.out_row(r + i);
       }
-      int d0 = 0;
-      for (; d0 + 64 <= dh; d0 += 64) attention_pv_quad<4>(p, o, d0, vg, keys, ldv, t0, t1);
-      switch ((dh - d0) / 16) {
-        case 3:
-          attention_pv_quad<3>(p, o, d0, vg, keys, ldv, t0, t1);
-          break;
-        case 2:
-          attention_pv_quad<2>(p, o, d0, vg, keys, ldv, t0, t1);
-          break;
-        case 1:
-          attention_pv_quad<1>(p, o, d0, vg, keys, ldv, t0, t1);
-          break;
-        default:
-          break;
-      }
-      d0 += (dh - d0) / 16 * 16;
-      for (; d0 < dh; ++d0) {  // columns past the last 16
-        for (int i = 0; i < 4; ++i) {
-          float acc = first ? 0.0f : o[i][d0];
-          for (int t = t0; t < t1; ++t) acc += p[i][t] * vg[static_cast<std::size_t>(keys[t]) * ldv + d0];
-          o[i][d0] = acc;
-        }
-      }
+      attention_pv_all_columns<4>(p, o, dh, vg, keys, ldv, t0, t1);
     }
     for (; r + 2 <= r1; r += 2) {
       const float* __restrict pa = scores + static_cast<std::size_t>(r - r0) * nkp;
@@ -623,29 +608,9 @@ __attribute__((noinline)) static void attention_pv(const AttentionPart& a) {
       }
     }
     for (; r < r1; ++r) {
-      const float* __restrict pa = scores + static_cast<std::size_t>(r - r0) * nkp;
-      float* __restrict oa = a.out_row(r);
-      int d0 = 0;
-      for (; d0 + 64 <= dh; d0 += 64) attention_pv_row<4>(pa, vg + d0, keys, ldv, t0, t1, oa + d0);
-      switch ((dh - d0) / 16) {
-        case 3:
-          attention_pv_row<3>(pa, vg + d0, keys, ldv, t0, t1, oa + d0);
-          break;
-        case 2:
-          attention_pv_row<2>(pa, vg + d0, keys, ldv, t0, t1, oa + d0);
-          break;
-        case 1:
-          attention_pv_row<1>(pa, vg + d0, keys, ldv, t0, t1, oa + d0);
-          break;
-        default:
-          break;
-      }
-      d0 += (dh - d0) / 16 * 16;
-      for (; d0 < dh; ++d0) {
-        float a0 = first ? 0.0f : oa[d0];
-        for (int t = t0; t < t1; ++t) a0 += pa[t] * vg[static_cast<std::size_t>(keys[t]) * s.ldv + d0];
-        oa[d0] = a0;
-      }
+      const float* p[1] = {scores + static_cast<std::size_t>(r - r0) * nkp};
+      float* o[1] = {a.out_row(r)};
+      attention_pv_all_columns<1>(p, o, dh, vg, keys, ldv, t0, t1);
     }
   }
 }

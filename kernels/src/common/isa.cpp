@@ -156,16 +156,4 @@ CpuVendor detect_cpu_vendor() {
   return CpuVendor::kOther;
 }
 
-const char* cpu_vendor_name(CpuVendor vendor) {
-  switch (vendor) {
-    case CpuVendor::kIntel:
-      return "intel";
-    case CpuVendor::kAmd:
-      return "amd";
-    case CpuVendor::kOther:
-      break;
-  }
-  return "other";
-}
-
 }  // namespace pointact::kernels

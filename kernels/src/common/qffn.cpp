@@ -189,8 +189,9 @@ bool qffn(const float* x, int m, int ldx, const PackedQWeights& w1, Activation a
   j.a2 = qlinear_input(w2.isa, m, w2.k, bytes);
   bytes += qactivations_bytes(m, w2.k);
   j.partial = reinterpret_cast<std::int32_t*>(bytes);
-  j.partial_stride = partial_stride_bytes(w2.isa, m, w2.n) / sizeof(std::int32_t);
-  bytes += partial_stride_bytes(w2.isa, m, w2.n) * threads;
+  const std::size_t partial_bytes = partial_stride_bytes(w2.isa, m, w2.n);
+  j.partial_stride = partial_bytes / sizeof(std::int32_t);
+  bytes += partial_bytes * threads;
   j.rows = reinterpret_cast<float*>(bytes);
   j.rows_stride = rows_stride_bytes(m) / sizeof(float);
   bytes += rows_stride_bytes(m) * threads;

@@ -52,7 +52,5 @@ IsaChoice choose_isa_from_env();
 /// never for results: the int8 GEMM's weight prefetch hint (kernels/README.md).
 enum class CpuVendor : std::uint8_t { kOther = 0, kIntel, kAmd };
 CpuVendor detect_cpu_vendor();
-/// "intel", "amd", "other".
-const char* cpu_vendor_name(CpuVendor vendor);
 
 }  // namespace pointact::kernels
