@@ -33,28 +33,82 @@ static inline void activate_impl(Activation act, float* x, std::size_t n) {
   }
 }
 
+template <Activation kAct>
+static inline float activate_one(float x) {
+  if constexpr (kAct == Activation::kRelu) return x > 0.0f ? x : 0.0f;
+  if constexpr (kAct == Activation::kGeluTanh) return gelu_tanh_approx(x);
+  if constexpr (kAct == Activation::kSilu) return silu_approx(x);
+  return x;
+}
+
+// The activation of 16 values. GELU and SiLU are x / (1 + e^t): the exponentials in one loop and the
+// division in another, the same operations as gelu_tanh_approx / silu_approx. In one loop GCC 12 gave the
+// exponential's clamped cases their own division, two vdivps per vector (an M = 17 GELU panel of 64 columns
+// in 0.61 µs against 0.55, on the AMD EPYC of bench/README).
+template <Activation kAct>
+static inline void activate16(float* v) {
+  if constexpr (kAct == Activation::kGeluTanh || kAct == Activation::kSilu) {
+    float e[16];
+    for (int l = 0; l < 16; ++l) e[l] = exp_approx(kAct == Activation::kSilu ? -v[l] : gelu_tanh_exponent(v[l]));
+    for (int l = 0; l < 16; ++l) v[l] = v[l] / (1.0f + e[l]);
+  } else {
+    for (int l = 0; l < 16; ++l) v[l] = activate_one<kAct>(v[l]);
+  }
+}
+
+// One row: (acc − 128 · Σw) · row scale · column scale, + bias, then the activation, each element in the
+// scalar reference's order. One pass of fixed 16-column blocks (a vector each with AVX-512): as three passes
+// of run-time length (64 columns a row) the loops' set-up and the stores and reloads between the passes
+// cost more than the arithmetic. On the AMD EPYC of bench/README, an M = 17 panel without activation took
+// 0.26 → 0.18 µs, and the head's chunk was 2.5–4.5 % faster on 2 threads (chunk-by-chunk A/B).
+template <bool kOffset, bool kBias, Activation kAct>
+static inline void q_epilogue_row(const std::int32_t* __restrict ar, const std::int32_t* __restrict cs, float sa,
+                                  const float* __restrict sw, const float* __restrict b, float* __restrict yr,
+                                  int cols) {
+  auto scaled = [&](int c) {
+    const float v = static_cast<float>(kOffset ? ar[c] - 128 * cs[c] : ar[c]) * sa * sw[c];
+    return kBias ? v + b[c] : v;
+  };
+  int c = 0;
+  for (; c + 16 <= cols; c += 16) {
+    float v[16];
+    for (int l = 0; l < 16; ++l) v[l] = scaled(c + l);
+    activate16<kAct>(v);
+    std::memcpy(yr + c, v, sizeof v);
+  }
+  for (; c < cols; ++c) yr[c] = activate_one<kAct>(scaled(c));
+}
+
+template <bool kOffset, bool kBias, Activation kAct>
+static inline void q_epilogue_rows(const QPanelOut& o) {
+  for (int r = 0; r < o.rows; ++r) {
+    q_epilogue_row<kOffset, kBias, kAct>(o.acc + static_cast<std::size_t>(r) * o.acc_stride, o.col_sum, o.row_scale[r],
+                                         o.col_scale, o.bias, o.y + static_cast<std::size_t>(r) * o.ld_y, o.cols);
+  }
+}
+
+template <bool kOffset, bool kBias>
+static inline void q_epilogue_act(const QPanelOut& o) {
+  switch (o.act) {
+    case Activation::kNone:
+      return q_epilogue_rows<kOffset, kBias, Activation::kNone>(o);
+    case Activation::kRelu:
+      return q_epilogue_rows<kOffset, kBias, Activation::kRelu>(o);
+    case Activation::kGeluTanh:
+      return q_epilogue_rows<kOffset, kBias, Activation::kGeluTanh>(o);
+    case Activation::kSilu:
+      return q_epilogue_rows<kOffset, kBias, Activation::kSilu>(o);
+  }
+}
+
 // In the ISA's compilation rather than the driver's baseline one: with SSE2's 4-wide loops the epilogue was
 // a tenth of an M = 17 GEMM whose weights stream from DRAM (no prefetch is issued while it runs), measured
-// on the AMD EPYC of bench/README. One pass per row, in the order of the scalar reference.
+// on the AMD EPYC of bench/README.
 static inline void q_epilogue_impl(const QPanelOut& o) {
-  const float* __restrict sw = o.col_scale;
-  for (int r = 0; r < o.rows; ++r) {
-    const std::int32_t* __restrict ar = o.acc + static_cast<std::size_t>(r) * o.acc_stride;
-    float* __restrict yr = o.y + static_cast<std::size_t>(r) * o.ld_y;
-    const float sa = o.row_scale[r];
-    // Branch-free loops (the offset and the bias outside them) so each vectorises.
-    if (o.col_sum != nullptr) {
-      const std::int32_t* __restrict cs = o.col_sum;
-      for (int c = 0; c < o.cols; ++c) yr[c] = static_cast<float>(ar[c] - 128 * cs[c]) * sa * sw[c];
-    } else {
-      for (int c = 0; c < o.cols; ++c) yr[c] = static_cast<float>(ar[c]) * sa * sw[c];
-    }
-    if (o.bias != nullptr) {
-      const float* __restrict b = o.bias;
-      for (int c = 0; c < o.cols; ++c) yr[c] = yr[c] + b[c];
-    }
-    activate_impl(o.act, yr, static_cast<std::size_t>(o.cols));
+  if (o.col_sum != nullptr) {
+    return o.bias != nullptr ? q_epilogue_act<true, true>(o) : q_epilogue_act<true, false>(o);
   }
+  return o.bias != nullptr ? q_epilogue_act<false, true>(o) : q_epilogue_act<false, false>(o);
 }
 
 // 16 floats as one value: element-wise IEEE ×/+ (no contraction), so the bits equal the scalar loop's on

@@ -40,11 +40,13 @@ static inline float exp_approx(float x) {
   return out;
 }
 
-/// GELU, tanh form: 0.5·x·(1 + tanh(u)) = x / (1 + e^(−2u)), u = √(2/π)·(x + 0.044715·x³).
-static inline float gelu_tanh_approx(float x) {
+/// GELU, tanh form: 0.5·x·(1 + tanh(u)) = x / (1 + e^(−2u)), u = √(2/π)·(x + 0.044715·x³). The
+/// exponent −2u on its own, for loops that take the exponentials in one pass and divide in another.
+static inline float gelu_tanh_exponent(float x) {
   const float u = 0.7978845608028654f * (x + 0.044715f * x * x * x);
-  return x / (1.0f + exp_approx(-2.0f * u));
+  return -2.0f * u;
 }
+static inline float gelu_tanh_approx(float x) { return x / (1.0f + exp_approx(gelu_tanh_exponent(x))); }
 
 static inline float silu_approx(float x) { return x / (1.0f + exp_approx(-x)); }
 
