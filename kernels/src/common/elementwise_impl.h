@@ -35,45 +35,64 @@ static inline void activate_impl(Activation act, float* x, std::size_t n) {
 
 template <Activation kAct>
 static inline float activate_one(float x) {
-  if constexpr (kAct == Activation::kRelu) return x > 0.0f ? x : 0.0f;
-  if constexpr (kAct == Activation::kGeluTanh) return gelu_tanh_approx(x);
-  if constexpr (kAct == Activation::kSilu) return silu_approx(x);
-  return x;
-}
-
-// The activation of 16 values. GELU and SiLU are x / (1 + e^t): the exponentials in one loop and the
-// division in another, the same operations as gelu_tanh_approx / silu_approx. In one loop GCC 12 gave the
-// exponential's clamped cases their own division, two vdivps per vector (an M = 17 GELU panel of 64 columns
-// in 0.61 µs against 0.55, on the AMD EPYC of bench/README).
-template <Activation kAct>
-static inline void activate16(float* v) {
-  if constexpr (kAct == Activation::kGeluTanh || kAct == Activation::kSilu) {
-    float e[16];
-    for (int l = 0; l < 16; ++l) e[l] = exp_approx(kAct == Activation::kSilu ? -v[l] : gelu_tanh_exponent(v[l]));
-    for (int l = 0; l < 16; ++l) v[l] = v[l] / (1.0f + e[l]);
+  if constexpr (kAct == Activation::kRelu) {
+    return x > 0.0f ? x : 0.0f;
+  } else if constexpr (kAct == Activation::kGeluTanh) {
+    return gelu_tanh_approx(x);
+  } else if constexpr (kAct == Activation::kSilu) {
+    return silu_approx(x);
   } else {
-    for (int l = 0; l < 16; ++l) v[l] = activate_one<kAct>(v[l]);
+    return x;
   }
 }
 
-// One row: (acc − 128 · Σw) · row scale · column scale, + bias, then the activation, each element in the
-// scalar reference's order. One pass of fixed 16-column blocks (a vector each with AVX-512): as three passes
-// of run-time length (64 columns a row) the loops' set-up and the stores and reloads between the passes
-// cost more than the arithmetic. On the AMD EPYC of bench/README, an M = 17 panel without activation took
-// 0.26 → 0.18 µs, and the head's chunk was 2.5–4.5 % faster on 2 threads (chunk-by-chunk A/B).
+/// Columns per block of the epilogue: one vector with AVX-512, two with AVX2.
+inline constexpr int kEpilogueBlock = 16;
+
+template <Activation kAct>
+static inline float exponent_of(float x) {
+  if constexpr (kAct == Activation::kSilu) {
+    return silu_exponent(x);
+  } else {
+    return gelu_tanh_exponent(x);
+  }
+}
+
+// The activation of a block. GELU and SiLU take the exponentials in one loop and divide in another (the
+// operations of gelu_tanh_approx / silu_approx). In one loop GCC 12 gave the exponential's clamped cases
+// their own division, two vdivps per vector; -fno-tree-pre, which avoids the like in the portable and AVX2
+// builds (kernels/CMakeLists.txt), is not set for AVX-512. An M = 17 GELU panel of 64 columns took 0.61 µs
+// against 0.55 on the AMD EPYC of bench/README.
+template <Activation kAct>
+static inline void activate_block(float* v) {
+  if constexpr (kAct == Activation::kGeluTanh || kAct == Activation::kSilu) {
+    float e[kEpilogueBlock];
+    for (int l = 0; l < kEpilogueBlock; ++l) e[l] = exp_approx(exponent_of<kAct>(v[l]));
+    for (int l = 0; l < kEpilogueBlock; ++l) v[l] = over_one_plus(v[l], e[l]);
+  } else {
+    for (int l = 0; l < kEpilogueBlock; ++l) v[l] = activate_one<kAct>(v[l]);
+  }
+}
+
+// One row: (acc − 128 · Σw) · row scale · column scale, + bias, then the activation, in that order on
+// every ISA. Blocks of kEpilogueBlock columns computed in registers and stored once, then the last
+// cols % kEpilogueBlock one by one. As three passes of run-time length per row (64 columns with AVX-512)
+// the loops' set-up and the stores and reloads between the passes cost more than the arithmetic: on the
+// AMD EPYC of bench/README an M = 17 panel without activation took 0.26 → 0.18 µs, and the head's chunk
+// was 2.9–4.5 % faster on 2 threads (chunk-by-chunk A/B).
 template <bool kOffset, bool kBias, Activation kAct>
 static inline void q_epilogue_row(const std::int32_t* __restrict ar, const std::int32_t* __restrict cs, float sa,
                                   const float* __restrict sw, const float* __restrict b, float* __restrict yr,
                                   int cols) {
-  auto scaled = [&](int c) {
-    const float v = static_cast<float>(kOffset ? ar[c] - 128 * cs[c] : ar[c]) * sa * sw[c];
-    return kBias ? v + b[c] : v;
+  auto scaled = [&](int col) {
+    const float val = static_cast<float>(kOffset ? ar[col] - 128 * cs[col] : ar[col]) * sa * sw[col];
+    return kBias ? val + b[col] : val;
   };
   int c = 0;
-  for (; c + 16 <= cols; c += 16) {
-    float v[16];
-    for (int l = 0; l < 16; ++l) v[l] = scaled(c + l);
-    activate16<kAct>(v);
+  for (; c + kEpilogueBlock <= cols; c += kEpilogueBlock) {
+    float v[kEpilogueBlock];
+    for (int l = 0; l < kEpilogueBlock; ++l) v[l] = scaled(c + l);
+    activate_block<kAct>(v);
     std::memcpy(yr + c, v, sizeof v);
   }
   for (; c < cols; ++c) yr[c] = activate_one<kAct>(scaled(c));
@@ -99,6 +118,7 @@ static inline void q_epilogue_act(const QPanelOut& o) {
     case Activation::kSilu:
       return q_epilogue_rows<kOffset, kBias, Activation::kSilu>(o);
   }
+  q_epilogue_rows<kOffset, kBias, Activation::kNone>(o);  // no other value: as before, no activation
 }
 
 // In the ISA's compilation rather than the driver's baseline one: with SSE2's 4-wide loops the epilogue was

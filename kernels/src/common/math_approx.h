@@ -40,14 +40,21 @@ static inline float exp_approx(float x) {
   return out;
 }
 
-/// GELU, tanh form: 0.5·x·(1 + tanh(u)) = x / (1 + e^(−2u)), u = √(2/π)·(x + 0.044715·x³). The
-/// exponent −2u on its own, for loops that take the exponentials in one pass and divide in another.
+// GELU and SiLU are both x / (1 + e^t). Their exponents t and the quotient as functions of their own, for
+// loops that take the exponentials in one pass and divide in another (the same operations either way).
+
+/// −2u, u = √(2/π)·(x + 0.044715·x³).
 static inline float gelu_tanh_exponent(float x) {
   const float u = 0.7978845608028654f * (x + 0.044715f * x * x * x);
   return -2.0f * u;
 }
-static inline float gelu_tanh_approx(float x) { return x / (1.0f + exp_approx(gelu_tanh_exponent(x))); }
+static inline float silu_exponent(float x) { return -x; }
+/// x / (1 + e), e = e^t.
+static inline float over_one_plus(float x, float e) { return x / (1.0f + e); }
 
-static inline float silu_approx(float x) { return x / (1.0f + exp_approx(-x)); }
+/// GELU, tanh form: 0.5·x·(1 + tanh(u)) = x / (1 + e^(−2u)), u = √(2/π)·(x + 0.044715·x³).
+static inline float gelu_tanh_approx(float x) { return over_one_plus(x, exp_approx(gelu_tanh_exponent(x))); }
+
+static inline float silu_approx(float x) { return over_one_plus(x, exp_approx(silu_exponent(x))); }
 
 }  // namespace pointact::kernels::internal
