@@ -58,9 +58,11 @@ struct QJob {
   const float* x = nullptr;
   int ldx = 0;
   std::atomic<int>* quantised = nullptr;  // threads done quantising
+  std::atomic<int>* taken = nullptr;      // two threads: panels done or claimed (q_pair_task)
 };
 
-void q_panel(const QJob& j, int panel, int thread);
+// One panel; `next` is the panel this thread reads after it (its weights are prefetched), or -1.
+void q_panel(const QJob& j, int panel, int next, int thread);
 
 void quantise_share(const QJob& j, int chunk) {
   const QActivations& a = *j.a;
@@ -83,17 +85,44 @@ void q_chunk_task(void* ctx, int chunk, int thread) {
   if (j.x != nullptr) quantise_share(j, chunk);
   int begin = 0, end = 0;
   internal::chunk_range(j.w->n_padded / j.w->layout.nr, chunk, j.chunks, &begin, &end);
-  for (int p = begin; p < end; ++p) q_panel(j, p, thread);
+  for (int p = begin; p < end; ++p) q_panel(j, p, p + 1 < j.w->n_padded / j.w->layout.nr ? p + 1 : -1, thread);
+}
+
+// Two threads meet in the middle: each first runs the outer three quarters of its half without claiming
+// them, thread 0 from the start and thread 1 from the end, then both claim the middle quarter one panel at
+// a time (thread 0 upwards, thread 1 downwards) until every panel is taken; a claim is one atomic add on a
+// line the two share. A panel's result does not depend on which thread computes it. On the shared host of
+// bench/README one vCPU was often slower for a while (per-thread rdtsc in an M = 17 GEMM: 124 against
+// 150–470 kcycles for the same number of panels), and with fixed halves the other waited for it at the
+// end of every GEMM. M = 17, 1536 × 1536 qlinear streamed from DRAM, alternating pass by pass: 1.047–1.077
+// faster; the head's 2-thread chunk with the feed-forward's w1 split the same way (qffn.cpp): 1.070–1.137.
+void q_pair_task(void* ctx, int chunk, int thread) {
+  const QJob& j = *static_cast<const QJob*>(ctx);
+  if (j.x != nullptr) quantise_share(j, chunk);
+  const int panels = j.w->n_padded / j.w->layout.nr;
+  const int fixed = panels / 2 - panels / 8;  // each thread's unclaimed panels
+  if (chunk == 0) {
+    int p = 0;
+    for (; p < fixed; ++p) q_panel(j, p, p + 1, thread);
+    for (; j.taken->fetch_add(1, std::memory_order_relaxed) < panels; ++p) q_panel(j, p, p + 1, thread);
+  } else {
+    int p = panels - fixed;
+    for (; p < panels; ++p) q_panel(j, p, p + 1 < panels ? p + 1 : panels - fixed - 1, thread);
+    for (p = panels - fixed - 1; j.taken->fetch_add(1, std::memory_order_relaxed) < panels; --p) {
+      q_panel(j, p, p - 1, thread);
+    }
+  }
 }
 
 void q_epilogue(const QJob& j, int panel, const std::int32_t* acc);
 
-void q_panel(const QJob& j, int panel, int thread) {
+void q_panel(const QJob& j, int panel, int next, int thread) {
   const PackedQWeights& w = *j.w;
   std::int32_t* acc = j.scratch + j.scratch_stride * thread;
-  const std::int8_t* next = w.data + static_cast<std::size_t>(panel + 1) * w.k_padded * w.layout.nr;
-  internal::q_panel_accumulate(*j.kern, *j.a, w, panel, 0, w.k_padded, next,
-                               w.data + static_cast<std::size_t>(w.n_padded) * w.k_padded, acc);
+  const std::size_t panel_bytes = static_cast<std::size_t>(w.k_padded) * w.layout.nr;
+  const std::int8_t* next_w = next >= 0 ? w.data + static_cast<std::size_t>(next) * panel_bytes : nullptr;
+  internal::q_panel_accumulate(*j.kern, *j.a, w, panel, 0, w.k_padded, next_w,
+                               next_w != nullptr ? next_w + panel_bytes : nullptr, acc);
   q_epilogue(j, panel, acc);
 }
 
@@ -141,6 +170,13 @@ bool run_qgemm(const QActivations& a, const PackedQWeights& w, float* y, std::in
     job.x = x;
     job.ldx = ldx;
     job.quantised = &quantised;
+  }
+  if (chunks == 2 && pool->size() == 2) {
+    const int panels = w.n_padded / w.layout.nr;
+    alignas(64) std::atomic<int> taken{2 * (panels / 2 - panels / 8)};
+    job.taken = &taken;
+    parallel_run_on_each(pool, q_pair_task, &job);
+    return true;
   }
   internal::run_chunks(pool, chunks, q_chunk_task, &job);
   return true;
