@@ -53,10 +53,11 @@ void w1_panel(const FfnJob& j, int p, int next, std::int32_t* acc) {
   internal::q_panel_out(j.epilogue, w1, j.a1, j.a1.scale, p, acc, j.act, j.h, j.ldh);
 }
 
-// Step 2 on two threads, as qgemm's pairs (q_pair_task): thread 0 from the first panel up, thread 1 from
-// the last down, the middle quarter claimed one panel at a time, so a thread the host slows for a while
-// does less of it. Each thread's panels, and so its hidden units and its k range of w2, stay one
-// contiguous range; [*p0, *p1) is it. The sums are exact, so the bytes do not depend on the split.
+// Step 2 on two threads, as qgemm's pairs (q_pair_task): thread 0 runs its unclaimed panels from the first
+// one up, thread 1 the top ones of its half (upwards), then thread 0 claims upwards and thread 1 downwards
+// until the middle quarter is taken, so a thread the host slows for a while does less of it. Each thread's panels, and
+// so its hidden units and its k range of w2, stay one contiguous range; [*p0, *p1) is it. The sums are exact, so the
+// bytes do not depend on the split.
 void w1_pair_panels(const FfnJob& j, int t, std::int32_t* acc, int* p0, int* p1) {
   const int panels = j.w1->n_padded / j.w1->layout.nr;
   const int fixed = panels / 2 - panels / 8;
@@ -244,8 +245,8 @@ bool qffn(const float* x, int m, int ldx, const PackedQWeights& w1, Activation a
   std::atomic<int> arrived{0};
   j.arrived = &arrived;
   const int panels1 = w1.n_padded / w1.layout.nr;
-  alignas(64) std::atomic<int> taken{2 * (panels1 / 2 - panels1 / 8)};
-  j.taken = threads == 2 ? &taken : nullptr;
+  internal::PairClaims claims{{2 * (panels1 / 2 - panels1 / 8)}};
+  j.taken = threads == 2 ? &claims.taken : nullptr;
   parallel_run_on_each(pool, ffn_task, &j);
   return true;
 }

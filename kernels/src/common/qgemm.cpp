@@ -85,17 +85,19 @@ void q_chunk_task(void* ctx, int chunk, int thread) {
   if (j.x != nullptr) quantise_share(j, chunk);
   int begin = 0, end = 0;
   internal::chunk_range(j.w->n_padded / j.w->layout.nr, chunk, j.chunks, &begin, &end);
-  for (int p = begin; p < end; ++p) q_panel(j, p, p + 1 < j.w->n_padded / j.w->layout.nr ? p + 1 : -1, thread);
+  const int panels = j.w->n_padded / j.w->layout.nr;
+  for (int p = begin; p < end; ++p) q_panel(j, p, p + 1 < panels ? p + 1 : -1, thread);
 }
 
 // Two threads meet in the middle: each first runs the outer three quarters of its half without claiming
-// them, thread 0 from the start and thread 1 from the end, then both claim the middle quarter one panel at
-// a time (thread 0 upwards, thread 1 downwards) until every panel is taken; a claim is one atomic add on a
-// line the two share. A panel's result does not depend on which thread computes it. On the shared host of
-// bench/README one vCPU was often slower for a while (per-thread rdtsc in an M = 17 GEMM: 124 against
-// 150–470 kcycles for the same number of panels), and with fixed halves the other waited for it at the
-// end of every GEMM. M = 17, 1536 × 1536 qlinear streamed from DRAM, alternating pass by pass: 1.047–1.077
-// faster; the head's 2-thread chunk with the feed-forward's w1 split the same way (qffn.cpp): 1.070–1.137.
+// them (thread 0 from the first panel, thread 1 from the start of its top part), then both claim the middle
+// quarter (none or one panel below 8 panels) one at a time, thread 0 upwards and thread 1 downwards, until
+// every panel is taken; a claim is one atomic add on a line the two share. A panel's result does not
+// depend on which thread computes it. On the shared host of bench/README one vCPU was often slower for a
+// while (per-thread rdtsc in an M = 17 GEMM: 124 against 150–470 kcycles for the same number of panels),
+// and with fixed halves the other waited for it at the end of every GEMM. M = 17, 1536 × 1536 qlinear
+// streamed from DRAM, alternating pass by pass: 1.047–1.077 faster; the head's 2-thread chunk with the
+// feed-forward's w1 split the same way (qffn.cpp): 1.070–1.137.
 void q_pair_task(void* ctx, int chunk, int thread) {
   const QJob& j = *static_cast<const QJob*>(ctx);
   if (j.x != nullptr) quantise_share(j, chunk);
@@ -173,8 +175,8 @@ bool run_qgemm(const QActivations& a, const PackedQWeights& w, float* y, std::in
   }
   if (chunks == 2 && pool->size() == 2) {
     const int panels = w.n_padded / w.layout.nr;
-    alignas(64) std::atomic<int> taken{2 * (panels / 2 - panels / 8)};
-    job.taken = &taken;
+    internal::PairClaims claims{{2 * (panels / 2 - panels / 8)}};
+    job.taken = &claims.taken;
     parallel_run_on_each(pool, q_pair_task, &job);
     return true;
   }

@@ -3,6 +3,7 @@
 // range of k and adds (or stores) it into an accumulator tile; drivers own blocking, threads, epilogue.
 #pragma once
 
+#include <atomic>
 #include <cstddef>
 #include <cstdint>
 
@@ -152,9 +153,16 @@ static inline std::size_t thread_stride_bytes(std::size_t bytes) {
 }
 static inline int round_up(int v, int to) { return (v + to - 1) / to * to; }
 
-/// How the GEMM drivers split `panels` over the pool: one contiguous run per thread, the same on every
-/// call, so each thread streams one stretch of weights and finds it in its own L2 next time where a layer
-/// fits (measured 1.1 → 1.35 TOPS at M = 17, K = N = 1536 on 2 threads against dynamic per-panel tasks).
+/// Two threads' count of panels done or claimed (q_pair_task, qffn's w1), on a line of its own.
+struct alignas(64) PairClaims {
+  std::atomic<int> taken;
+};
+
+/// How the GEMM drivers split `panels` over the pool: one contiguous run per thread, so each thread streams
+/// one stretch of weights and finds most of it in its own cache next time where a layer fits (measured
+/// 1.1 → 1.35 TOPS at M = 17, K = N = 1536 on 2 threads against dynamic per-panel tasks). The runs are the
+/// same on every call, except that on two threads the middle quarter goes to whichever thread gets there
+/// first (qgemm.cpp, q_pair_task).
 static inline int panel_chunks(const ThreadPool* pool, int panels) {
   const int threads = pool != nullptr ? pool->size() : 1;
   return panels < threads ? panels : threads;
