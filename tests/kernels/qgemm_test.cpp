@@ -89,6 +89,22 @@ TEST(Qgemm, Int32AccumulatorsEqualTheScalarReferenceExactlyOnEveryPath) {
   }
 }
 
+TEST(Qgemm, TwoThreadsComputeEveryPanelOnceForEveryPanelCount) {
+  // On two threads the middle quarter of the panels is claimed at run time (PanelPair): every output must
+  // still be written exactly once with the reference's value (outputs start at −1), for panel counts with
+  // no, one and several claimed panels.
+  ThreadPool pool(2);
+  for (Isa isa : testing::runnable_isas()) {
+    const int nr = qgemm_layout(isa).nr;
+    for (int panels = 2; panels <= 24; ++panels) {
+      for (int m : {1, 17}) {
+        expect_exact_s32(isa, m, 67, panels * nr - (panels % 3), 101u + static_cast<unsigned>(panels), &pool);
+        if (::testing::Test::HasFatalFailure()) return;
+      }
+    }
+  }
+}
+
 TEST(Qgemm, QuantisationIsIdenticalOnEveryPath) {
   for (auto [k, n] : kKNs) {
     (void)n;

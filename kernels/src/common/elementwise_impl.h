@@ -17,22 +17,6 @@
 
 namespace pointact::kernels::internal {
 
-static inline void activate_impl(Activation act, float* x, std::size_t n) {
-  switch (act) {
-    case Activation::kNone:
-      return;
-    case Activation::kRelu:
-      for (std::size_t i = 0; i < n; ++i) x[i] = x[i] > 0.0f ? x[i] : 0.0f;
-      return;
-    case Activation::kGeluTanh:
-      for (std::size_t i = 0; i < n; ++i) x[i] = gelu_tanh_approx(x[i]);
-      return;
-    case Activation::kSilu:
-      for (std::size_t i = 0; i < n; ++i) x[i] = silu_approx(x[i]);
-      return;
-  }
-}
-
 template <Activation kAct>
 static inline float activate_one(float x) {
   if constexpr (kAct == Activation::kRelu) {
@@ -43,6 +27,22 @@ static inline float activate_one(float x) {
     return silu_approx(x);
   } else {
     return x;
+  }
+}
+
+static inline void activate_impl(Activation act, float* x, std::size_t n) {
+  switch (act) {
+    case Activation::kNone:
+      return;
+    case Activation::kRelu:
+      for (std::size_t i = 0; i < n; ++i) x[i] = activate_one<Activation::kRelu>(x[i]);
+      return;
+    case Activation::kGeluTanh:
+      for (std::size_t i = 0; i < n; ++i) x[i] = activate_one<Activation::kGeluTanh>(x[i]);
+      return;
+    case Activation::kSilu:
+      for (std::size_t i = 0; i < n; ++i) x[i] = activate_one<Activation::kSilu>(x[i]);
+      return;
   }
 }
 

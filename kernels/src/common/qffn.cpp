@@ -34,7 +34,7 @@ struct FfnJob {
   std::size_t scratch_stride;
   int threads;
   std::atomic<int>* arrived;
-  std::atomic<int>* taken;  // two threads: w1 panels done or claimed (w1_pair_panels), else nullptr
+  internal::PanelPair* pair;  // two threads: their shares of w1's panels (step 2), else nullptr
 };
 
 // Every thread's step `step` is done (steps count from 1; only with one chunk per distinct thread at once).
@@ -51,29 +51,6 @@ void w1_panel(const FfnJob& j, int p, int next, std::int32_t* acc) {
   internal::q_panel_accumulate(*j.kern, j.a1, w1, p, 0, w1.k_padded, next_w,
                                next_w != nullptr ? next_w + panel_bytes : nullptr, acc);
   internal::q_panel_out(j.epilogue, w1, j.a1, j.a1.scale, p, acc, j.act, j.h, j.ldh);
-}
-
-// Step 2 on two threads, as qgemm's pairs (q_pair_task): thread 0 runs its unclaimed panels from the first
-// one up, thread 1 the top ones of its half (upwards), then thread 0 claims upwards and thread 1 downwards
-// until the middle quarter is taken, so a thread the host slows for a while does less of it. Each thread's panels, and
-// so its hidden units and its k range of w2, stay one contiguous range; [*p0, *p1) is it. The sums are exact, so the
-// bytes do not depend on the split.
-void w1_pair_panels(const FfnJob& j, int t, std::int32_t* acc, int* p0, int* p1) {
-  const int panels = j.w1->n_padded / j.w1->layout.nr;
-  const int fixed = panels / 2 - panels / 8;
-  if (t == 0) {
-    int p = 0;
-    for (; p < fixed; ++p) w1_panel(j, p, p + 1, acc);
-    for (; j.taken->fetch_add(1, std::memory_order_relaxed) < panels; ++p) w1_panel(j, p, p + 1, acc);
-    *p0 = 0;
-    *p1 = p;
-  } else {
-    for (int p = panels - fixed; p < panels; ++p) w1_panel(j, p, p + 1 < panels ? p + 1 : panels - fixed - 1, acc);
-    int p = panels - fixed - 1;
-    for (; j.taken->fetch_add(1, std::memory_order_relaxed) < panels; --p) w1_panel(j, p, p - 1, acc);
-    *p0 = p + 1;
-    *p1 = panels;
-  }
 }
 
 void ffn_task(void* ctx, int t, int /*thread*/) {
@@ -99,26 +76,29 @@ void ffn_task(void* ctx, int t, int /*thread*/) {
   internal::prefetch_l2(j.a1.data + static_cast<std::size_t>(r1) * j.a1.k_padded,
                         j.a1.data + static_cast<std::size_t>(m) * j.a1.k_padded);
 
-  // 2. w1's panels of this thread → its hidden units h[:, c0..c1). With fixed ranges, after its last panel
-  // it prefetches the start of its k range of w2, which it reads next.
-  int p0 = 0, p1 = 0;
-  if (j.taken == nullptr) internal::chunk_range(w1.n_padded / nr1, t, j.threads, &p0, &p1);
-  auto k_range = [&](int* c0, int* c1, int* k_hi) {
-    *c0 = p0 * nr1 < w1.n ? p0 * nr1 : w1.n;
-    *c1 = p1 * nr1 < w1.n ? p1 * nr1 : w1.n;
-    *k_hi = t == j.threads - 1 ? j.a2.k_padded : *c1;  // the last range also takes the zero padding
+  // 2. w1's panels of this thread → its hidden units h[:, c0..c1). On two threads the threads meet in the
+  // middle (PanelPair): each one's panels stay contiguous, so its hidden units and k range of w2 are one
+  // range, known once its share is done (the sums are exact, so the bytes do not depend on the split).
+  // With fixed ranges, after its last panel it prefetches the start of its k range of w2, read next.
+  int p0 = 0, p1 = 0, c0 = 0, c1 = 0, k_hi = 0;
+  std::size_t k_bytes = 0;  // of that k range, per w2 panel
+  auto set_k_range = [&] {
+    c0 = p0 * nr1 < w1.n ? p0 * nr1 : w1.n;
+    c1 = p1 * nr1 < w1.n ? p1 * nr1 : w1.n;
+    k_hi = t == j.threads - 1 ? j.a2.k_padded : c1;  // the last range also takes the zero padding
+    k_bytes = static_cast<std::size_t>(k_hi - c0) * nr2;
   };
-  int c0 = 0, c1 = 0, k_hi = 0;
-  k_range(&c0, &c1, &k_hi);
   const std::int8_t* w2_end = w2.data + static_cast<std::size_t>(w2.n_padded) * w2.k_padded;
   const std::int8_t* w1_end = w1.data + static_cast<std::size_t>(w1.n_padded) * w1.k_padded;
   // This thread's k range of w2 panel q.
   auto w2_range = [&](int q) { return w2.data + (static_cast<std::size_t>(q) * w2.k_padded + c0) * nr2; };
-  if (j.taken != nullptr) {
-    w1_pair_panels(j, t, acc, &p0, &p1);
-    k_range(&c0, &c1, &k_hi);
+  if (j.pair != nullptr) {
+    internal::run_pair_share(
+        *j.pair, t, [&](int p, int next) { w1_panel(j, p, next, acc); }, &p0, &p1);
+    set_k_range();
   } else {
-    const std::size_t k_bytes = static_cast<std::size_t>(k_hi - c0) * nr2;
+    internal::chunk_range(w1.n_padded / nr1, t, j.threads, &p0, &p1);
+    set_k_range();
     for (int p = p0; p < p1; ++p) {
       const bool last = p + 1 == p1;
       const std::int8_t* next = last ? w2_range(0) : w1.data + static_cast<std::size_t>(p + 1) * w1.k_padded * nr1;
@@ -126,7 +106,6 @@ void ffn_task(void* ctx, int t, int /*thread*/) {
       internal::q_panel_out(j.epilogue, w1, j.a1, j.a1.scale, p, acc, j.act, j.h, j.ldh);
     }
   }
-  const std::size_t k_bytes = static_cast<std::size_t>(k_hi - c0) * nr2;
 
   // 3. The rows' max |h| over all threads (a max is exact in any order: the bytes of one quantiser pass),
   // then this thread's columns of h quantised with it.
@@ -244,9 +223,8 @@ bool qffn(const float* x, int m, int ldx, const PackedQWeights& w1, Activation a
   j.threads = threads;
   std::atomic<int> arrived{0};
   j.arrived = &arrived;
-  const int panels1 = w1.n_padded / w1.layout.nr;
-  internal::PairClaims claims{{2 * (panels1 / 2 - panels1 / 8)}};
-  j.taken = threads == 2 ? &claims.taken : nullptr;
+  internal::PanelPair pair(w1.n_padded / w1.layout.nr);
+  j.pair = threads == 2 ? &pair : nullptr;
   parallel_run_on_each(pool, ffn_task, &j);
   return true;
 }

@@ -58,7 +58,7 @@ struct QJob {
   const float* x = nullptr;
   int ldx = 0;
   std::atomic<int>* quantised = nullptr;  // threads done quantising
-  std::atomic<int>* taken = nullptr;      // two threads: panels done or claimed (q_pair_task)
+  internal::PanelPair* pair = nullptr;    // two threads: their shares (q_pair_task)
 };
 
 // One panel; `next` is the panel this thread reads after it (its weights are prefetched), or -1.
@@ -89,31 +89,17 @@ void q_chunk_task(void* ctx, int chunk, int thread) {
   for (int p = begin; p < end; ++p) q_panel(j, p, p + 1 < panels ? p + 1 : -1, thread);
 }
 
-// Two threads meet in the middle: each first runs the outer three quarters of its half without claiming
-// them (thread 0 from the first panel, thread 1 from the start of its top part), then both claim the middle
-// quarter (none or one panel below 8 panels) one at a time, thread 0 upwards and thread 1 downwards, until
-// every panel is taken; a claim is one atomic add on a line the two share. A panel's result does not
-// depend on which thread computes it. On the shared host of bench/README one vCPU was often slower for a
-// while (per-thread rdtsc in an M = 17 GEMM: 124 against 150–470 kcycles for the same number of panels),
-// and with fixed halves the other waited for it at the end of every GEMM. M = 17, 1536 × 1536 qlinear
-// streamed from DRAM, alternating pass by pass: 1.047–1.077 faster; the head's 2-thread chunk with the
-// feed-forward's w1 split the same way (qffn.cpp): 1.070–1.137.
+// Two threads meet in the middle (PanelPair). A panel's result does not depend on which thread computes
+// it. On the shared host of bench/README, per-thread rdtsc in an M = 17 GEMM gave 124 against 150–470
+// kcycles for the same number of panels. M = 17, 1536 × 1536 qlinear streamed from DRAM, alternating pass
+// by pass with fixed halves: 1.047–1.077 faster; the head's 2-thread chunk with the feed-forward's w1
+// split the same way (qffn.cpp): 1.070–1.137, in a loaded hour, and level (0.995–1.009) in a calm one.
 void q_pair_task(void* ctx, int chunk, int thread) {
   const QJob& j = *static_cast<const QJob*>(ctx);
   if (j.x != nullptr) quantise_share(j, chunk);
-  const int panels = j.w->n_padded / j.w->layout.nr;
-  const int fixed = panels / 2 - panels / 8;  // each thread's unclaimed panels
-  if (chunk == 0) {
-    int p = 0;
-    for (; p < fixed; ++p) q_panel(j, p, p + 1, thread);
-    for (; j.taken->fetch_add(1, std::memory_order_relaxed) < panels; ++p) q_panel(j, p, p + 1, thread);
-  } else {
-    int p = panels - fixed;
-    for (; p < panels; ++p) q_panel(j, p, p + 1 < panels ? p + 1 : panels - fixed - 1, thread);
-    for (p = panels - fixed - 1; j.taken->fetch_add(1, std::memory_order_relaxed) < panels; --p) {
-      q_panel(j, p, p - 1, thread);
-    }
-  }
+  int p0 = 0, p1 = 0;
+  internal::run_pair_share(
+      *j.pair, chunk, [&](int p, int next) { q_panel(j, p, next, thread); }, &p0, &p1);
 }
 
 void q_epilogue(const QJob& j, int panel, const std::int32_t* acc);
@@ -174,9 +160,8 @@ bool run_qgemm(const QActivations& a, const PackedQWeights& w, float* y, std::in
     job.quantised = &quantised;
   }
   if (chunks == 2 && pool->size() == 2) {
-    const int panels = w.n_padded / w.layout.nr;
-    internal::PairClaims claims{{2 * (panels / 2 - panels / 8)}};
-    job.taken = &claims.taken;
+    internal::PanelPair pair(w.n_padded / w.layout.nr);
+    job.pair = &pair;
     parallel_run_on_each(pool, q_pair_task, &job);
     return true;
   }

@@ -153,16 +153,43 @@ static inline std::size_t thread_stride_bytes(std::size_t bytes) {
 }
 static inline int round_up(int v, int to) { return (v + to - 1) / to * to; }
 
-/// Two threads' count of panels done or claimed (q_pair_task, qffn's w1), on a line of its own.
-struct alignas(64) PairClaims {
-  std::atomic<int> taken;
+/// Two threads meeting in the middle of `panels` (qgemm's q_pair_task, qffn's w1): each first runs the outer
+/// three quarters of its half unclaimed (thread 0 from panel 0 upwards, thread 1 from the start of its top
+/// part upwards), then both claim the middle quarter one panel at a time with one atomic add, thread 0
+/// upwards and thread 1 downwards, until every panel is taken. Each thread's panels stay one contiguous
+/// range. On a shared host one vCPU is often slower for a while; with fixed halves the other waited for it
+/// at the end of every GEMM (measurements in qgemm.cpp). The count sits on a line of its own.
+struct alignas(64) PanelPair {
+  explicit PanelPair(int n) : panels(n), fixed(n / 2 - n / 8), taken(2 * fixed) {}
+  int panels, fixed;       // fixed: each thread's unclaimed panels
+  std::atomic<int> taken;  // panels done or claimed
 };
+
+/// Thread t's (0 or 1) share of `pair`: run(panel, next) for each of its panels, `next` being the panel it
+/// runs after that one (to prefetch; it may be the other thread's). [*p0, *p1) is the range it ran.
+template <class Run>
+static inline void run_pair_share(PanelPair& pair, int t, Run&& run, int* p0, int* p1) {
+  const int panels = pair.panels, fixed = pair.fixed;
+  if (t == 0) {
+    int p = 0;
+    for (; p < fixed; ++p) run(p, p + 1);
+    for (; pair.taken.fetch_add(1, std::memory_order_relaxed) < panels; ++p) run(p, p + 1);
+    *p0 = 0;
+    *p1 = p;
+  } else {
+    for (int p = panels - fixed; p < panels; ++p) run(p, p + 1 < panels ? p + 1 : panels - fixed - 1);
+    int p = panels - fixed - 1;
+    for (; pair.taken.fetch_add(1, std::memory_order_relaxed) < panels; --p) run(p, p - 1);
+    *p0 = p + 1;
+    *p1 = panels;
+  }
+}
 
 /// How the GEMM drivers split `panels` over the pool: one contiguous run per thread, so each thread streams
 /// one stretch of weights and finds most of it in its own cache next time where a layer fits (measured
 /// 1.1 → 1.35 TOPS at M = 17, K = N = 1536 on 2 threads against dynamic per-panel tasks). The runs are the
 /// same on every call, except that on two threads the middle quarter goes to whichever thread gets there
-/// first (qgemm.cpp, q_pair_task).
+/// first (PanelPair).
 static inline int panel_chunks(const ThreadPool* pool, int panels) {
   const int threads = pool != nullptr ? pool->size() : 1;
   return panels < threads ? panels : threads;
