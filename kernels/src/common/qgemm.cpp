@@ -256,8 +256,8 @@ void q_panel_accumulate(const QKernel& kern, const QActivations& a, const Packed
   // hardware's stream prefetcher alone reads them faster than with these requests beside it. On the AMD
   // EPYC of bench/README, M = 1 with the weights in L3 (bench/kernels.sh's qgemm rows), the two alternating
   // pass by pass, K × N: 1536 × 6144 1.32×, 2048 × 1536 1.46×, 1536 × 1536 1.09×, 1536 × 3072 1.04× faster,
-  // 6144 × 1536 level on 1 thread; on 2, 6144 × 1536 1.18× and 2048 × 1536 1.13×. Streamed from DRAM
-  // 1.04–1.07×. At M = 2 and 3 level; at M = 17 from DRAM, without them 1.5× slower. Unmeasured elsewhere.
+  // 6144 × 1536 level on 1 thread; on 2, 1.02–1.18×. Streamed from DRAM 1.04–1.07× on 1 thread, level on 2.
+  // At M = 2 and 3 level; at M = 17 from DRAM, without them 1.5× slower. Unmeasured on other machines.
   const bool prefetch = a.m > 1;
   for (int k0 = k_lo; k0 < k_hi; k0 += kQKBlock) {
     const int kc = (k_hi - k0 < kQKBlock) ? k_hi - k0 : kQKBlock;
