@@ -254,11 +254,12 @@ void q_panel_accumulate(const QKernel& kern, const QActivations& a, const Packed
   const std::int8_t* panel_data = w.data + static_cast<std::size_t>(panel) * w.k_padded * nr;
   // One row reads its weights at one load per vpdpbusd: the tile is bound by their bandwidth, and the
   // hardware's stream prefetcher alone reads them faster than with these requests beside it. On the AMD
-  // EPYC of bench/README, M = 1 with the weights in L3 (bench/kernels.sh's qgemm rows), the two alternating
-  // pass by pass, K × N: 1536 × 6144 1.32×, 2048 × 1536 1.46×, 1536 × 1536 1.09×, 1536 × 3072 1.04× faster,
-  // 6144 × 1536 level on 1 thread; on 2, 1.02–1.18×. Streamed from DRAM 1.04–1.07× on 1 thread, level on 2.
-  // At M = 2 and 3 level; at M = 17 from DRAM, without them 1.5× slower. Unmeasured on other machines.
-  const bool prefetch = a.m > 1;
+  // EPYC of bench/README, M = 1 with the weights in L3 (bench/kernels.sh's qgemm rows), with and without
+  // them alternating pass by pass, K × N: 1536 × 6144 1.32×, 2048 × 1536 1.46×, 1536 × 1536 1.09×, 1536 ×
+  // 3072 1.04× faster, 6144 × 1536 level on 1 thread; on 2, 1.02–1.18×. Streamed from DRAM 1.04–1.07× on 1
+  // thread, level on 2. At M = 2 and 3 level; at M = 17 from DRAM, without them 1.5× slower. Unmeasured on
+  // other machines, and for qffn's k ranges of w2 at M = 1 (the head never runs one).
+  const bool prefetch_weights = a.m > 1;
   for (int k0 = k_lo; k0 < k_hi; k0 += kQKBlock) {
     const int kc = (k_hi - k0 < kQKBlock) ? k_hi - k0 : kQKBlock;
     const std::int8_t* wp = panel_data + static_cast<std::size_t>(k0) * nr;
@@ -273,7 +274,7 @@ void q_panel_accumulate(const QKernel& kern, const QActivations& a, const Packed
                                                       : panel_data + static_cast<std::size_t>(k_hi) * nr;
     const std::int8_t* pf_end = last ? next_end : range_end;
     const std::size_t next_bytes = static_cast<std::size_t>(kQKBlock) * nr;  // at most a full block
-    const std::size_t left = prefetch && pf < pf_end ? static_cast<std::size_t>(pf_end - pf) : 0;
+    const std::size_t left = prefetch_weights && pf < pf_end ? static_cast<std::size_t>(pf_end - pf) : 0;
     auto at = [&](std::size_t offset) { return pf + (offset < left ? offset : left); };
     for (int t = 0; t < tiles.count; ++t) {
       const int r0 = tiles.start(t);

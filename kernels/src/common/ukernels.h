@@ -213,7 +213,8 @@ static inline void chunk_range(int count, int chunk, int chunks, int* begin, int
 
 /// acc[m][nr] = Σ a[r][k] · w[c][k] over k in [k_lo, k_hi) (multiples of kr, or k_hi = k_padded) of one packed
 /// panel, in kQKBlock blocks, each prefetching the next; after the range's last block it prefetches from
-/// `next` (the weights the thread reads next), clamped to next_end. The qgemm drivers' inner loop.
+/// `next` (the weights the thread reads next), clamped to next_end. No prefetch for one row (m = 1: see
+/// qgemm.cpp). The qgemm drivers' inner loop.
 void q_panel_accumulate(const QKernel& kern, const QActivations& a, const PackedQWeights& w, int panel, int k_lo,
                         int k_hi, const std::int8_t* next, const std::int8_t* next_end, std::int32_t* acc);
 
