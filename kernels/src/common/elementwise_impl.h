@@ -517,42 +517,79 @@ __attribute__((noinline)) static void attention_scores(const AttentionPart& a) {
   }
 }
 
-// Each row's scores → probabilities in place.
+// kRows rows' scores → probabilities in place, their steps interleaved. Each row ends in latency chains
+// (the maximum's and the sum's reductions, the division) and the rows are independent: one row at a time,
+// the softmax was 22–35 % of GR00T's attention calls on the AMD EPYC of bench/README. Four at a time, a
+// whole call (17 queries, 32 heads, 1 thread) took 41 → 36 µs at 17 keys, 83 → 75 at 46, 130 → 121 at 76
+// and 188 → 177 at 122. Each row gets the same operations in the same order as alone.
+// The maximum and the sum lane-wise over blocks of 16 keys, then across the lanes in a fixed order: one
+// scalar chain of vmaxss / vaddss per row was a third of GR00T's cross-attention (122 keys). The maximum
+// is exact in any order; the sum's order is fixed here, the same on every ISA. The scale, the
+// exponentials and the normalisation run over whole vectors up to the next 16 keys: the score loop wrote
+// every slot of its 32-key blocks, and what the slots past nk hold is never used (their scalar tails were
+// a third of the softmax at GR00T's 46 and 76 keys).
+template <int kRows>
+static inline void attention_softmax_rows(float* const* s, int nk, float scale) {
+  constexpr float kNegInf = -std::numeric_limits<float>::infinity();
+  const int nk16 = nk / 16 * 16, nk16up = (nk + 15) / 16 * 16;
+  Vec16 vmx[kRows];
+  unroll<kRows>([&](auto i) { vmx[i] = splat16(kNegInf); });
+  for (int t = 0; t < nk16up; t += 16) {
+    unroll<kRows>([&](auto i) {
+      Vec16 v = load16(s[i] + t);
+      v *= scale;
+      store16(s[i] + t, v);
+      max_valid16(vmx[i], v, nk - t);
+    });
+  }
+  float mx[kRows];
+  unroll<kRows>([&](auto i) { mx[i] = max16(vmx[i]); });
+  for (int t = 0; t < nk16up; t += 16) {
+    unroll<kRows>([&](auto i) {
+      float* __restrict p = s[i] + t;
+      for (int l = 0; l < 16; ++l) p[l] = exp_approx(p[l] - mx[i]);
+    });
+  }
+  Vec16 vsum[kRows];
+  unroll<kRows>([&](auto i) { vsum[i] = Vec16{}; });
+  for (int t = 0; t < nk16; t += 16) {
+    unroll<kRows>([&](auto i) { vsum[i] += load16(s[i] + t); });
+  }
+  float sum[kRows];
+  unroll<kRows>([&](auto i) { sum[i] = sum16_pairwise(vsum[i]); });
+  for (int t = nk16; t < nk; ++t) {
+    unroll<kRows>([&](auto i) { sum[i] += s[i][t]; });
+  }
+  float inv[kRows];
+  unroll<kRows>([&](auto i) { inv[i] = 1.0f / sum[i]; });
+  for (int t = 0; t < nk16up; t += 16) {
+    unroll<kRows>([&](auto i) {
+      float* __restrict p = s[i] + t;
+      for (int l = 0; l < 16; ++l) p[l] *= inv[i];
+    });
+  }
+}
+
+// Each row's scores → probabilities in place: four rows at a time where the registers hold them (AVX-512;
+// with AVX2, four or two at a time measured 2–5 % slower than one), then one.
 __attribute__((noinline)) static void attention_softmax(const AttentionPart& a) {
-  const int nk = a.nk, nkp = a.nkp;
-  const bool given = a.j->kt != nullptr;
-  const float scale = a.j->scale;
-  for (int r = 0; r < a.r1 - a.r0; ++r) {
-    float* __restrict si = a.scores + static_cast<std::size_t>(r) * nkp;
-    if (given) {
+  const int nk = a.nk, nkp = a.nkp, rows = a.r1 - a.r0;
+  auto row = [&](int r) { return a.scores + static_cast<std::size_t>(r) * nkp; };
+  if (a.j->kt != nullptr) {
+    for (int r = 0; r < rows; ++r) {
+      float* __restrict si = row(r);
       for (int t = 0; t < nk; ++t) si[t] = si[a.keys[t]];  // the attended keys' scores, in order (keys[t] >= t)
     }
-    // The maximum and the sum lane-wise over blocks of 16 keys, then across the lanes in a fixed order:
-    // one scalar chain of vmaxss / vaddss per row was a third of GR00T's cross-attention (122 keys).
-    // The maximum is exact in any order; the sum's order is fixed here, the same on every ISA. The scale,
-    // the exponentials and the normalisation run over whole vectors up to the next 16 keys: the score
-    // loop wrote every slot of its 32-key blocks, and what the slots past nk hold is never used (their
-    // scalar tails were a third of the softmax at GR00T's 46 and 76 keys).
-    constexpr float kNegInf = -std::numeric_limits<float>::infinity();
-    const int nk16 = nk / 16 * 16, nk16up = (nk + 15) / 16 * 16;
-    Vec16 vmx = splat16(kNegInf);
-    for (int t = 0; t < nk16up; t += 16) {
-      Vec16 v = load16(si + t);
-      v *= scale;
-      store16(si + t, v);
-      max_valid16(vmx, v, nk - t);
-    }
-    const float mx = max16(vmx);
-    for (int t = 0; t < nk16up; ++t) si[t] = exp_approx(si[t] - mx);
-    Vec16 vsum = {};
-    for (int t = 0; t < nk16; t += 16) {
-      Vec16 v = load16(si + t);
-      vsum += v;
-    }
-    float sum = sum16_pairwise(vsum);
-    for (int t = nk16; t < nk; ++t) sum += si[t];
-    const float inv = 1.0f / sum;
-    for (int t = 0; t < nk16up; ++t) si[t] *= inv;
+  }
+  const float scale = a.j->scale;
+  int r = 0;
+  for (; kQuadRows && r + 4 <= rows; r += 4) {
+    float* const s[4] = {row(r), row(r + 1), row(r + 2), row(r + 3)};
+    attention_softmax_rows<4>(s, nk, scale);
+  }
+  for (; r < rows; ++r) {
+    float* const s[1] = {row(r)};
+    attention_softmax_rows<1>(s, nk, scale);
   }
 }
 
