@@ -570,17 +570,20 @@ static inline void attention_softmax_rows(float* const* s, int nk, float scale) 
   }
 }
 
-// Each row's scores → probabilities in place: four rows at a time where the registers hold them (AVX-512;
-// with AVX2, four or two at a time measured 2–5 % slower than one), then one.
+// Each row's scores → probabilities in place: four rows at a time on AVX-512, then one (with AVX2, four or
+// two at a time measured 2–5 % slower than one; NEON is untimed and takes one).
 __attribute__((noinline)) static void attention_softmax(const AttentionPart& a) {
   const int nk = a.nk, nkp = a.nkp, rows = a.r1 - a.r0;
-  auto row = [&](int r) { return a.scores + static_cast<std::size_t>(r) * nkp; };
-  if (a.j->kt != nullptr) {
-    for (int r = 0; r < rows; ++r) {
-      float* __restrict si = row(r);
-      for (int t = 0; t < nk; ++t) si[t] = si[a.keys[t]];  // the attended keys' scores, in order (keys[t] >= t)
+  const bool given = a.j->kt != nullptr;
+  // A row, with the caller's K: its attended keys' scores gathered in order (keys[t] >= t) just before its
+  // softmax, while it is in L1.
+  auto row = [&](int r) {
+    float* __restrict si = a.scores + static_cast<std::size_t>(r) * nkp;
+    if (given) {
+      for (int t = 0; t < nk; ++t) si[t] = si[a.keys[t]];
     }
-  }
+    return si;
+  };
   const float scale = a.j->scale;
   int r = 0;
   for (; kQuadRows && r + 4 <= rows; r += 4) {
