@@ -89,10 +89,11 @@ TEST(Qgemm, Int32AccumulatorsEqualTheScalarReferenceExactlyOnEveryPath) {
   }
 }
 
-TEST(Qgemm, TwoThreadsComputeEveryPanelOnceForEveryPanelCount) {
+TEST(Qgemm, TwoThreadsWriteEveryPanelForEveryPanelCount) {
   // On two threads the middle quarter of the panels is claimed at run time (PanelPair): every output must
-  // still be written exactly once with the reference's value (outputs start at −1), for panel counts with
-  // no, one and several claimed panels.
+  // still be written, with the reference's value (outputs start at −1, so a panel no thread took fails),
+  // for panel counts with no, one and several claimed panels. A panel computed twice would give the same
+  // bytes; this test cannot see that.
   ThreadPool pool(2);
   for (Isa isa : testing::runnable_isas()) {
     const int nr = qgemm_layout(isa).nr;
