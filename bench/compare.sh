@@ -7,7 +7,8 @@
 #   head-rR.json peer-rR-t1.json peer-rR-t2.json   the raw reports of round R (peer-rR-tT-blas-auto.json:
 #                                                   fp32 again with OPENBLAS_CORETYPE unset, where it is set)
 #   pipeline.json memory.json                       the raw reports (once)
-#   compare.json compare.md                         side by side, with the targets checked
+#   compare.json compare.md                         side by side, with the targets checked, and each missed
+#                                                   floor target explained part by part (round 1's profile)
 #   compare.png                                     the chart
 # pointact and the peer run interleaved, A B A B … (--rounds, default 3): on a noisy 2-vCPU machine a
 # slow minute then hits both, and the report gives each figure's median over the rounds with min and
@@ -24,7 +25,7 @@ while (($#)); do
     --chunks) chunks="$2"; shift ;;
     --rounds) rounds="$2"; rounds_set=1; shift ;;
     --no-peer) peer=0 ;;
-    -h|--help) sed -n '2,17p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,18p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "compare.sh: unknown option '$1' (see --help)" >&2; exit 2 ;;
   esac
   shift
@@ -80,7 +81,9 @@ for ((i = 1; i < ${#ckpts[@]}; i += 2)); do peer_ckpts+=(--checkpoint "${ckpts[i
 for ((r = 1; r <= rounds; r++)); do
   echo "compare: round $r of $rounds: pointact"
   io=()
-  ((r == 1)) && io=(--save-io "$out/io")
+  # Round 1 also saves its chunks for the peer's agreement check, and times every op of 3 more chunks per
+  # configuration (after its timed ones): compare.md explains a missed floor target part by part from it.
+  ((r == 1)) && io=(--save-io "$out/io" --profile 3)
   "$bin/tool/pointact-bench" head "${ckpts[@]}" --embodiment 10 --chunks "$chunks" --json "$out/head-r$r.json" \
     --markdown "$out/head-r$r.md" "${io[@]}"
   if ((peer)); then

@@ -37,6 +37,10 @@ def merge_rounds(reports, key, list_name):
             rows.append(dict(rs[0]))
             continue
         row = {n: v for n, v in ok[0].items() if n not in ("p90_ms", "p99_ms", "min_ms", "max_ms", "mean_ms")}
+        # A profile (pointact-bench head --profile) from whichever round took one.
+        prof = next((r["profile"] for r in ok if "profile" in r), None)
+        if prof is not None:
+            row["profile"] = prof
         p50s = [r["p50_ms"] for r in ok]
         row.update(p50_ms=median(p50s), p50_ms_rounds=p50s, p50_ms_min=min(p50s), p50_ms_max=max(p50s),
                    rounds=len(ok))
@@ -44,18 +48,64 @@ def merge_rounds(reports, key, list_name):
     return rows
 
 
+def floor_parts(work, m):
+    """(compute, memory) floors in ms of work given in GMAC and GB per chunk, from one thread count's
+    figures, as pointact-bench computes them (None: a peak the probe could not measure)."""
+    i8, f32, bw = m["int8_peak_gmacs"], m["fp32_peak_gmacs"], m["dram_read_gbs"]
+    compute = 0.0
+    for gmac, peak in ((work[0], i8), (work[1], f32)):
+        if gmac > 0:
+            if not peak > 0:
+                return None, (work[2] + work[3]) * 1e3 / bw
+            compute += gmac * 1e3 / peak
+    return compute, (work[2] + work[3]) * 1e3 / bw
+
+
 def set_floor(row, machine):
     """The floor of a merged pointact row from the merged machine figures, as pointact-bench computes it."""
     m = next(p for p in machine["per_threads"] if p["threads"] == row["threads"])
-    i8, f32, bw = m["int8_peak_gmacs"], m["fp32_peak_gmacs"], m["dram_read_gbs"]
-    nan = float("nan")
-    compute = ((row["int8_gmac"] * 1e3 / i8 if i8 > 0 else nan) if row["int8_gmac"] > 0 else 0.0) + \
-              ((row["fp32_gmac"] * 1e3 / f32 if f32 > 0 else nan) if row["fp32_gmac"] > 0 else 0.0)
-    memory = (row["weight_gb_streamed"] + row.get("kv_gb_read", 0.0)) * 1e3 / bw  # weights and attention K/V
-    floor = max(compute, memory) if compute == compute else None
-    row.update(floor_compute_ms=compute if compute == compute else None, floor_memory_ms=memory, floor_ms=floor,
+    # The weights and the K/V the attention reads.
+    compute, memory = floor_parts((row["int8_gmac"], row["fp32_gmac"], row["weight_gb_streamed"],
+                                   row.get("kv_gb_read", 0.0)), m)
+    floor = max(compute, memory) if compute is not None else None
+    row.update(floor_compute_ms=compute, floor_memory_ms=memory, floor_ms=floor,
                bound="compute" if floor is not None and compute >= memory else ("memory" if floor else "undefined"),
                ratio_to_floor=row["p50_ms"] / floor if floor else None)
+
+
+def explain_miss(row, machine):
+    """Where a row's distance from its floor goes, part by part, from its profile (every op timed): each
+    part against its own floor. The parts' floors add up to at least the chunk's, which lets one part's
+    compute overlap another's weight streaming; that difference is listed as its own line, so the lines'
+    excess adds up to the profiled chunk's distance from the floor. None without a profile."""
+    prof = row.get("profile")
+    if not prof or row.get("floor_ms") is None:
+        return None
+    m = next(p for p in machine["per_threads"] if p["threads"] == row["threads"])
+    parts, floors, timed = [], 0.0, 0.0
+    for p in prof["parts"]:
+        if p["calls_per_chunk"] == 0:
+            continue
+        compute, memory = floor_parts((p["int8_gmac_per_chunk"], p["fp32_gmac_per_chunk"], p["weight_gb_per_chunk"],
+                                       p["kv_gb_per_chunk"]), m)
+        if compute is None:
+            return None
+        floor = max(compute, memory)
+        floors += floor
+        timed += p["ms_per_chunk"]
+        parts.append(dict(work=p["work"], ms=p["ms_per_chunk"], floor_ms=floor,
+                          bound=("compute" if compute >= memory else "memory") if floor > 0 else None,
+                          above_floor_ms=p["ms_per_chunk"] - floor))
+    parts.append(dict(work="between ops (loop, clock reads)", ms=prof["ms_per_chunk"] - timed, floor_ms=0.0, bound=None,
+                      above_floor_ms=prof["ms_per_chunk"] - timed))
+    parts.append(dict(work="phases that cannot overlap (the parts' floors above the chunk's)", ms=None, floor_ms=None,
+                      bound=None, above_floor_ms=floors - row["floor_ms"]))
+    distance = prof["ms_per_chunk"] - row["floor_ms"]
+    for p in parts:
+        p["share_of_distance"] = p["above_floor_ms"] / distance if distance > 0 else None
+    parts.sort(key=lambda p: -p["above_floor_ms"])
+    return dict(profiled_chunks=prof["chunks"], profiled_ms_per_chunk=prof["ms_per_chunk"], floor_ms=row["floor_ms"],
+                distance_ms=distance, parts=parts)
 
 
 def merge_machines(machines):
@@ -147,17 +197,23 @@ def main():
         rows.append(row)
 
     targets = []
-    def target(name, value, ok, detail):
-        targets.append(dict(target=name, value=value, met=bool(ok) if value is not None else None, detail=detail))
+    def target(name, value, ok, detail, row=None):
+        t = dict(target=name, value=value, met=bool(ok) if value is not None else None, detail=detail)
+        if row is not None and t["met"] is False:
+            t["why"] = explain_miss(row, m)  # None: no profile
+        targets.append(t)
 
     # Issue 17's floor targets: H16 int8 at <= 1.5x its floor on 2 threads, <= 1.4x on 1.
     for threads, bound in ((2, 1.5), (1, 1.4)):
         r16 = next((r for r in rows if r["horizon"] == 16 and r["threads"] == threads), None)
         for kv in ("cold", "warm") if r16 else ():
             v = r16.get("ratio_to_floor_int8_%s" % kv)
+            hr = next((r for r in head["head"] if (r["horizon"], r["precision"], r["threads"], r["kv_cache"]) ==
+                       (16, "int8", threads, kv)), None)
             target("H16 int8 %d thread%s, K/V %s: latency <= %.1fx floor" % (threads, "s" if threads > 1 else "", kv,
                                                                               bound),
-                   v, v is not None and v <= bound, "measured / floor = %.2f" % v if v is not None else "not measured")
+                   v, v is not None and v <= bound, "measured / floor = %.2f" % v if v is not None else "not measured",
+                   hr)
     t16 = next((r for r in rows if r["horizon"] == 16 and r["threads"] == 2), None)
     if t16:
         v = t16.get("speedup_pointact_int8_vs_torch_fp32_best")
@@ -260,6 +316,26 @@ def main():
     md.append("|---|---|---|")
     for t in targets:
         md.append("| %s | %s | %s |" % (t["target"], {True: "yes", False: "**no**", None: "–"}[t["met"]], t["detail"]))
+    for t in (t for t in targets if "why" in t):
+        why = t["why"]
+        md.append("")
+        if why is None:
+            md.append("**%s**: missed (%s); no profile to explain it (compare.sh profiles round 1)." % (
+                t["target"], t["detail"]))
+            continue
+        md.append("**%s**: missed (%s). Where the distance goes: %d profiled chunks (every op timed) took %.1f ms "
+                  "against the floor's %.1f, %.1f ms above it; each part against its own floor, largest first." % (
+                      t["target"], t["detail"], why["profiled_chunks"], why["profiled_ms_per_chunk"], why["floor_ms"],
+                      why["distance_ms"]))
+        md.append("")
+        md.append("| work | ms / chunk | its floor ms (bound) | measured / floor | above floor ms | share of the distance |")
+        md.append("|---|---|---|---|---|---|")
+        for p in why["parts"]:
+            md.append("| %s | %s | %s | %s | %.2f | %s |" % (
+                p["work"], "%.2f" % p["ms"] if p["ms"] is not None else "",
+                "%.2f (%s)" % (p["floor_ms"], p["bound"]) if p["bound"] else ("" if p["floor_ms"] is None else "–"),
+                "%.2f" % (p["ms"] / p["floor_ms"]) if p["floor_ms"] else "", p["above_floor_ms"],
+                "%.0f %%" % (100 * p["share_of_distance"]) if p["share_of_distance"] is not None else ""))
     with open(os.path.join(d, "compare.md"), "w") as fh:
         fh.write("\n".join(md) + "\n")
     print("\n".join(md))

@@ -81,8 +81,7 @@ struct ProfileExec : RunExec {
     ok &= call();
     Gr00tHeadProfile::Part& p = prof->parts[static_cast<int>(part_of(*m, &l))];
     p.ns += static_cast<double>(core::monotonic_ns() - t0);
-    p.weight_bytes += static_cast<double>(l.packed_bytes);
-    p.macs += rows * l.in * l.out;
+    add_linear_cost(l, rows, &p.work);
     ++p.calls;
   }
   template <class F>
@@ -99,7 +98,7 @@ struct ProfileExec : RunExec {
     attention_ok &= call();
     Gr00tHeadProfile::Part& p = prof->parts[static_cast<int>(HeadPart::kAttention)];
     p.ns += static_cast<double>(core::monotonic_ns() - t0);
-    p.macs += 2.0 * queries * keys * m->d.hidden;
+    add_attention_cost(queries, keys, m->d.hidden, m->d.hidden, &p.work);  // as cost()'s
     ++p.calls;
   }
 };

@@ -28,23 +28,33 @@ struct RunExec {
   }
 };
 
+// The work of one linear applied to `rows` rows, and of one attention, added to *c: how cost() and the
+// profile count it (one definition, so a profile's parts add up to cost()).
+inline void add_linear_cost(const Linear& l, double rows, HeadCost* c) {
+  if (l.out <= 0) return;
+  (l.kind == Kind::kW8A8 ? c->int8_macs : c->fp32_macs) += rows * l.in * l.out;
+  // Each application streams the packed weights (far larger than the caches).
+  c->weight_bytes += static_cast<double>(l.packed_bytes);
+}
+// width: query heads × head_dim, the MACs per query and key for Q·Kᵀ and for P·V; kv_width: KV heads ×
+// head_dim, the floats of K (and of V) per key read.
+inline void add_attention_cost(double queries, double keys, double width, double kv_width, HeadCost* c) {
+  c->fp32_macs += 2.0 * queries * keys * width;
+  c->kv_bytes += 2.0 * keys * kv_width * sizeof(float);  // far larger than L2 across the layers: streamed
+}
+
 struct CostExec {
   HeadCost c;
-  double width = 0;     // query heads × head_dim: the attention's MACs per query and key, for Q·Kᵀ and for P·V
-  double kv_width = 0;  // KV heads × head_dim: floats of K (and of V) per key the attention reads
+  double width = 0, kv_width = 0;  // as add_attention_cost's
   template <class F>
   void linear(const Linear& l, double rows, F&&) {
-    if (l.out <= 0) return;
-    (l.kind == Kind::kW8A8 ? c.int8_macs : c.fp32_macs) += rows * l.in * l.out;
-    // Each application streams the packed weights (far larger than the caches).
-    c.weight_bytes += static_cast<double>(l.packed_bytes);
+    add_linear_cost(l, rows, &c);
   }
   template <class F>
   void compute(F&&) {}
   template <class F>
   void attention(double queries, double keys, F&&) {
-    c.fp32_macs += 2.0 * queries * keys * width;
-    c.kv_bytes += 2.0 * keys * kv_width * sizeof(float);  // far larger than L2 across the layers: streamed
+    add_attention_cost(queries, keys, width, kv_width, &c);
   }
 };
 

@@ -79,7 +79,7 @@ if(NOT CMAKE_CROSSCOMPILING)
   file(MAKE_DIRECTORY ${_b}/io)
   add_test(NAME pointact_bench_head
            COMMAND $<TARGET_FILE:pointact-bench> head --checkpoint ${_fx} --embodiment 1 --vl-tokens 20 --chunks 3
-                   --threads 1,2 --json ${_b}/head.json --markdown ${_b}/head.md --save-io ${_b}/io)
+                   --threads 1,2 --profile 1 --json ${_b}/head.json --markdown ${_b}/head.md --save-io ${_b}/io)
   add_test(NAME pointact_bench_pipeline
            COMMAND $<TARGET_FILE:pointact-bench> pipeline --checkpoint ${_fx} --embodiment 1 --vl-tokens 20
                    --precision int8 --threads 1,2 --ticks 20 --json ${_b}/pipeline.json)
@@ -89,7 +89,7 @@ if(NOT CMAKE_CROSSCOMPILING)
   set_tests_properties(pointact_bench_head pointact_bench_pipeline pointact_bench_memory PROPERTIES
                        FIXTURES_REQUIRED head_fixture FIXTURES_SETUP bench_reports LABELS "bench" RUN_SERIAL TRUE)
   add_test(NAME pointact_bench_head_report
-           COMMAND ${_chk} head ${_b}/head.json --threads 1,2 --precisions int8,fp32 --chunks 3)
+           COMMAND ${_chk} head ${_b}/head.json --threads 1,2 --precisions int8,fp32 --chunks 3 --profile 1)
   add_test(NAME pointact_bench_pipeline_report COMMAND ${_chk} pipeline ${_b}/pipeline.json --threads 1,2)
   add_test(NAME pointact_bench_memory_report COMMAND ${_chk} memory ${_b}/memory.json)
   set_tests_properties(pointact_bench_head_report pointact_bench_pipeline_report pointact_bench_memory_report

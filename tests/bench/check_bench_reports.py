@@ -82,6 +82,28 @@ def main():
                 fail("%s: bound says %s" % (name, x["bound"]))
             if not close(x["ratio_to_floor"], x["p50_ms"] / x["floor_ms"], 1e-3):
                 fail("%s: ratio is not p50 / floor" % name)
+            prof = x.get("profile")
+            if "--profile" in args:
+                # Every profiled chunk's work, part by part, adds up to the row's counts (the same call), and
+                # each part's floors are its work against the same figures.
+                if not prof or prof["chunks"] != int(args["--profile"]):
+                    fail("%s: no profile of %s chunks" % (name, args["--profile"]))
+                sums = [sum(p[k] for p in prof["parts"]) for k in ("int8_gmac_per_chunk", "fp32_gmac_per_chunk",
+                                                                   "weight_gb_per_chunk", "kv_gb_per_chunk")]
+                for got, k in zip(sums, ("int8_gmac", "fp32_gmac", "weight_gb_streamed", "kv_gb_read")):
+                    if not close(got, x[k], 1e-4):  # the report prints 6 digits
+                        fail("%s: the profile's parts add up to %.6g %s, the row counts %.6g" % (name, got, k, x[k]))
+                for p in prof["parts"]:
+                    pc = p["int8_gmac_per_chunk"] * 1e3 / m["int8_peak_gmacs"] + \
+                        p["fp32_gmac_per_chunk"] * 1e3 / m["fp32_peak_gmacs"]
+                    pm = (p["weight_gb_per_chunk"] + p["kv_gb_per_chunk"]) * 1e3 / m["dram_read_gbs"]
+                    if not close(pc, p["floor_compute_ms"], 1e-3) or not close(pm, p["floor_memory_ms"], 1e-3):
+                        fail("%s / %s: floors %.4g / %.4g, recomputed %.4g / %.4g" % (
+                            name, p["work"], p["floor_compute_ms"], p["floor_memory_ms"], pc, pm))
+                if not sum(p["ms_per_chunk"] for p in prof["parts"]) <= prof["ms_per_chunk"] * (1 + 1e-9):
+                    fail("%s: the parts take longer than the chunk" % name)
+            elif prof is not None:
+                fail("%s: a profile nobody asked for" % name)
             if (x["precision"] == "fp32") != (x["int8_gmac"] == 0):
                 fail("%s: int8 MACs %.3g" % (name, x["int8_gmac"]))
         for p in precisions:

@@ -591,15 +591,25 @@ TEST(Gr00tHead, ProfiledRunsAreTheRunAndCountWhatCostCounts) {
     for (const std::uint8_t i : in.img) image_keys += i != 0 ? 1 : 0;
     // Sample id 0: the K/V are computed on every call, each cross block's for its own keys alone.
     const Gr00tHeadCost cost = head->cost(20, false, 20 - image_keys, image_keys);
-    double macs = 0, bytes = 0, part_ns = 0;
+    Gr00tHeadCost sum;
+    double part_ns = 0;
     for (const Gr00tHeadProfile::Part& p : prof.parts) {
-      macs += p.macs;
-      bytes += p.weight_bytes;
+      sum.int8_macs += p.work.int8_macs;
+      sum.fp32_macs += p.work.fp32_macs;
+      sum.weight_bytes += p.work.weight_bytes;
+      sum.kv_bytes += p.work.kv_bytes;
       part_ns += p.ns;
       EXPECT_GE(p.ns, 0.0);
     }
-    EXPECT_DOUBLE_EQ(macs, cost.int8_macs + cost.fp32_macs);
-    EXPECT_DOUBLE_EQ(bytes, cost.weight_bytes);
+    // Field by field: each part's floor (pointact-bench head --profile) takes its work as cost() counts it.
+    EXPECT_DOUBLE_EQ(sum.int8_macs, cost.int8_macs);
+    EXPECT_DOUBLE_EQ(sum.fp32_macs, cost.fp32_macs);
+    EXPECT_DOUBLE_EQ(sum.weight_bytes, cost.weight_bytes);
+    EXPECT_DOUBLE_EQ(sum.kv_bytes, cost.kv_bytes);
+    if (prec == Precision::kInt8) {
+      EXPECT_GT(prof.parts[static_cast<int>(HeadPart::kFfn)].work.int8_macs, 0.0) << "the feed-forward is W8A8";
+      EXPECT_GT(prof.parts[static_cast<int>(HeadPart::kAttention)].work.kv_bytes, 0.0);
+    }
     EXPECT_LE(part_ns, prof.total_ns);
     const auto& dims = head->dims();
     EXPECT_EQ(prof.parts[static_cast<int>(HeadPart::kAdaLn)].calls, dims.layers + 1) << "one pass per regression";

@@ -66,41 +66,91 @@ std::string placement_split(const Row& r) {
   return line;
 }
 
-// The floor of a row from the machine's figures for its thread count. A peak the probe could not
-// measure (scalar path) leaves the floor undefined, not smaller.
-void set_floor(const MachineFigures& machine, Row* r) {
-  const int t = r->threads;
-  const double i8 = machine.int8_gmacs.at(t), f32 = machine.fp32_gmacs.at(t), bw = machine.read_gbs.at(t);
+// The floor of some work (a chunk, or one part of its profile) from the machine's figures for its thread
+// count: compute and memory apart, the floor the larger. A peak the probe could not measure (scalar path)
+// leaves the compute floor undefined (NaN), not smaller.
+struct Floor {
+  double compute_ms = 0, memory_ms = 0;
+  double ms() const { return floor_of(compute_ms, memory_ms); }
+  const char* bound() const { return compute_ms >= memory_ms ? "compute" : "memory"; }
+};
+Floor floor_for(const MachineFigures& machine, int threads, const models::HeadCost& work) {
+  const double i8 = machine.int8_gmacs.at(threads), f32 = machine.fp32_gmacs.at(threads);
+  const double bw = machine.read_gbs.at(threads);
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  r->floor_compute_ms = (r->cost.int8_macs > 0 ? (i8 > 0 ? r->cost.int8_macs / (i8 * 1e6) : nan) : 0.0) +
-                        (r->cost.fp32_macs > 0 ? (f32 > 0 ? r->cost.fp32_macs / (f32 * 1e6) : nan) : 0.0);
+  Floor f;
+  f.compute_ms = (work.int8_macs > 0 ? (i8 > 0 ? work.int8_macs / (i8 * 1e6) : nan) : 0.0) +
+                 (work.fp32_macs > 0 ? (f32 > 0 ? work.fp32_macs / (f32 * 1e6) : nan) : 0.0);
   // Memory: the weights and the K/V the attention reads (both stream from DRAM at these sizes).
-  r->floor_memory_ms = (r->cost.weight_bytes + r->cost.kv_bytes) / (bw * 1e6);
+  f.memory_ms = (work.weight_bytes + work.kv_bytes) / (bw * 1e6);
+  return f;
 }
 
-// Where the profiled chunks' time went, per kind of work: ms per chunk, share, and the rates it reached
-// (weights streamed, MACs), to set beside the machine's DRAM bandwidth and peaks.
-std::string profile_table(const models::Gr00tHeadProfile& p) {
+void set_floor(const MachineFigures& machine, Row* r) {
+  const Floor f = floor_for(machine, r->threads, r->cost);
+  r->floor_compute_ms = f.compute_ms;
+  r->floor_memory_ms = f.memory_ms;
+}
+
+// A part's work per chunk (its profile sums every profiled chunk).
+models::HeadCost per_chunk(const models::HeadCost& c, double runs) {
+  return {c.int8_macs / runs, c.fp32_macs / runs, c.weight_bytes / runs, c.kv_bytes / runs};
+}
+
+// Where the profiled chunks' time went, per kind of work: ms per chunk, share, each part's own floor (its
+// work alone against the machine's figures) and the time above it, and the rates it reached. Explains a
+// chunk's distance from its floor part by part. The parts' floors add up to more than the chunk's: that
+// one lets the compute of one part overlap the weight streaming of another, which separate phases cannot.
+std::string profile_table(const models::Gr00tHeadProfile& p, const MachineFigures& machine, int threads) {
   const double runs = p.runs;
-  std::string t = "| work | calls / chunk | ms / chunk | share | weight GB/s | GMAC/s |\n|---|---|---|---|---|---|\n";
-  double parts_ns = 0;
-  char b[256];
+  std::string t =
+      "| work | calls / chunk | ms / chunk | share | floor ms (bound) | measured / floor | above floor ms | weight "
+      "GB/s | GMAC/s |\n|---|---|---|---|---|---|---|---|---|\n";
+  double parts_ns = 0, floors_ms = 0, above_ms = 0;
+  char b[320];
   for (int i = 0; i < static_cast<int>(models::HeadPart::kCount); ++i) {
     const models::Gr00tHeadProfile::Part& q = p.parts[i];
     if (q.calls == 0) continue;
     parts_ns += q.ns;
-    const double s = q.ns / 1e9;
-    char gbs[32] = "", gmacs[32] = "";
-    if (q.weight_bytes > 0 && s > 0) std::snprintf(gbs, sizeof gbs, "%.1f", q.weight_bytes / 1e9 / s);
-    if (q.macs > 0 && s > 0) std::snprintf(gmacs, sizeof gmacs, "%.0f", q.macs / 1e9 / s);
-    std::snprintf(b, sizeof b, "| %s | %.0f | %.2f | %.1f %% | %s | %s |\n",
-                  models::head_part_name(static_cast<models::HeadPart>(i)), static_cast<double>(q.calls) / runs,
-                  q.ns / 1e6 / runs, 100.0 * q.ns / p.total_ns, gbs, gmacs);
+    const double s = q.ns / 1e9, ms = q.ns / 1e6 / runs;
+    const Floor f = floor_for(machine, threads, per_chunk(q.work, runs));
+    const double macs = q.work.int8_macs + q.work.fp32_macs;
+    char gbs[32] = "", gmacs[32] = "", fl[48] = "no work counted", ratio[32] = "";
+    if (q.work.weight_bytes > 0 && s > 0) std::snprintf(gbs, sizeof gbs, "%.1f", q.work.weight_bytes / 1e9 / s);
+    if (macs > 0 && s > 0) std::snprintf(gmacs, sizeof gmacs, "%.0f", macs / 1e9 / s);
+    if (f.ms() > 0) {
+      std::snprintf(fl, sizeof fl, "%.2f (%s)", f.ms(), f.bound());
+      std::snprintf(ratio, sizeof ratio, "%.2f", ms / f.ms());
+    }
+    if (f.ms() == f.ms()) {
+      floors_ms += f.ms();
+      above_ms += ms - f.ms();
+    }
+    std::snprintf(b, sizeof b, "| %s | %.0f | %.2f | %.1f %% | %s | %s | %.2f | %s | %s |\n",
+                  models::head_part_name(static_cast<models::HeadPart>(i)), static_cast<double>(q.calls) / runs, ms,
+                  100.0 * q.ns / p.total_ns, fl, ratio, f.ms() == f.ms() ? ms - f.ms() : ms, gbs, gmacs);
     t += b;
   }
-  std::snprintf(
-      b, sizeof b, "| (between ops: loop, clock reads) | | %.2f | %.1f %% | | |\n| whole chunk | | %.2f | | | |\n",
-      (p.total_ns - parts_ns) / 1e6 / runs, 100.0 * (p.total_ns - parts_ns) / p.total_ns, p.total_ns / 1e6 / runs);
+  const double between_ms = (p.total_ns - parts_ns) / 1e6 / runs;
+  models::HeadCost all;
+  for (const models::Gr00tHeadProfile::Part& q : p.parts) {
+    all.int8_macs += q.work.int8_macs;
+    all.fp32_macs += q.work.fp32_macs;
+    all.weight_bytes += q.work.weight_bytes;
+    all.kv_bytes += q.work.kv_bytes;
+  }
+  const Floor chunk = floor_for(machine, threads, per_chunk(all, runs));
+  std::snprintf(b, sizeof b,
+                "| (between ops: loop, clock reads) | | %.2f | %.1f %% | | | %.2f | | |\n| whole chunk | | %.2f | | "
+                "%.2f (%s) | %.2f | %.2f | | |\n",
+                between_ms, 100.0 * (p.total_ns - parts_ns) / p.total_ns, between_ms, p.total_ns / 1e6 / runs,
+                chunk.ms(), chunk.bound(), p.total_ns / 1e6 / runs / chunk.ms(), p.total_ns / 1e6 / runs - chunk.ms());
+  t += b;
+  std::snprintf(b, sizeof b,
+                "\nThe parts' own floors add up to %.2f ms, %.2f above the chunk's (which overlaps one part's compute "
+                "with another's weight streaming); the parts run %.2f ms above their floors, and %.2f ms go between "
+                "ops.\n",
+                floors_ms, floors_ms - chunk.ms(), above_ms, between_ms);
   t += b;
   return t;
 }
@@ -259,7 +309,7 @@ int run_head(const Options& o) {
           if (const std::string split = placement_split(r); !split.empty()) {
             std::fprintf(stderr, "head: %d threads: %s\n", t, split.c_str());
           }
-          if (r.profile.runs > 0) std::fputs(profile_table(r.profile).c_str(), stderr);
+          if (r.profile.runs > 0) std::fputs(profile_table(r.profile, machine, t).c_str(), stderr);
           rows.push_back(r);
           if (!o.save_dir.empty() && t == o.threads.front() && kv == o.kv.front()) {
             const std::string opath =
@@ -325,8 +375,11 @@ int run_head(const Options& o) {
         w.begin_object().str("work", models::head_part_name(static_cast<models::HeadPart>(i)));
         w.num("ms_per_chunk", q.ns / 1e6 / r.profile.runs)
             .num("calls_per_chunk", static_cast<double>(q.calls) / r.profile.runs);
-        w.num("weight_gb_per_chunk", q.weight_bytes / 1e9 / r.profile.runs)
-            .num("gmac_per_chunk", q.macs / 1e9 / r.profile.runs);
+        const models::HeadCost work = per_chunk(q.work, r.profile.runs);
+        const Floor f = floor_for(machine, r.threads, work);
+        w.num("int8_gmac_per_chunk", work.int8_macs / 1e9).num("fp32_gmac_per_chunk", work.fp32_macs / 1e9);
+        w.num("weight_gb_per_chunk", work.weight_bytes / 1e9).num("kv_gb_per_chunk", work.kv_bytes / 1e9);
+        w.num("floor_compute_ms", f.compute_ms).num("floor_memory_ms", f.memory_ms);
         w.end_object();
       }
       w.end_array().end_object();
@@ -357,7 +410,7 @@ int run_head(const Options& o) {
     char b[200];
     std::snprintf(b, sizeof b, "\nProfile: H %d, %s, %d thread(s), K/V %s, %d chunks with every op timed\n\n",
                   r.horizon, r.precision.c_str(), r.threads, r.kv.c_str(), r.profile.runs);
-    md += b + profile_table(r.profile);
+    md += b + profile_table(r.profile, machine, r.threads);
   }
   return write_reports("head", o, json, md) ? 0 : 1;
 }

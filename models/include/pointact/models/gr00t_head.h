@@ -57,10 +57,12 @@ enum class HeadPart : int {
 };
 const char* head_part_name(HeadPart part);
 
-/// Time, calls and the work counted the way cost() counts it, per kind, summed over profiled runs.
+/// Time, calls and the work counted the way cost() counts it, per kind, summed over profiled runs: the
+/// parts' work adds up to cost()'s, field by field, so each part has a floor of its own.
 struct Gr00tHeadProfile {
   struct Part {
-    double ns = 0, weight_bytes = 0, macs = 0;
+    double ns = 0;
+    HeadCost work;
     long long calls = 0;
   };
   Part parts[static_cast<int>(HeadPart::kCount)];
