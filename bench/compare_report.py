@@ -323,8 +323,9 @@ def main():
             md.append("**%s**: missed (%s); no profile to explain it (compare.sh profiles round 1)." % (
                 t["target"], t["detail"]))
             continue
-        md.append("**%s**: missed (%s). Where the distance goes: %d profiled chunks (every op timed) took %.1f ms "
-                  "against the floor's %.1f, %.1f ms above it; each part against its own floor, largest first." % (
+        md.append("**%s**: missed (%s, from the p50). Where the distance goes: %d profiled chunks (every op timed, "
+                  "after the timed ones) took %.1f ms per chunk against the floor's %.1f, %.1f ms above it; each part "
+                  "against its own floor, largest first, its share a share of that profiled distance." % (
                       t["target"], t["detail"], why["profiled_chunks"], why["profiled_ms_per_chunk"], why["floor_ms"],
                       why["distance_ms"]))
         md.append("")

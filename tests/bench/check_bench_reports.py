@@ -100,7 +100,7 @@ def main():
                     if not close(pc, p["floor_compute_ms"], 1e-3) or not close(pm, p["floor_memory_ms"], 1e-3):
                         fail("%s / %s: floors %.4g / %.4g, recomputed %.4g / %.4g" % (
                             name, p["work"], p["floor_compute_ms"], p["floor_memory_ms"], pc, pm))
-                if not sum(p["ms_per_chunk"] for p in prof["parts"]) <= prof["ms_per_chunk"] * (1 + 1e-9):
+                if not sum(p["ms_per_chunk"] for p in prof["parts"]) <= prof["ms_per_chunk"] * (1 + 1e-4):  # 6 digits
                     fail("%s: the parts take longer than the chunk" % name)
             elif prof is not None:
                 fail("%s: a profile nobody asked for" % name)

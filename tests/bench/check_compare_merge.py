@@ -29,7 +29,8 @@ def head_row(p50):
 def profile():
     # Round 2 only: 130 ms per profiled chunk. With the best figures (100 int8, 50 fp32 GMAC/s, 60 GB/s):
     # the feed-forward's floor 40 ms (compute), measured 70; the attention's 10 ms (fp32 compute),
-    # measured 25; the weight-only part's 2.4 GB stream in 40 ms (memory), measured 30; the norms no
+    # measured 25; the weight-only part's 2.4 GB stream in 40 ms (memory), measured 30 (faster than its
+    # floor on purpose, as after a probe that under-read: a negative line, sorted last); the norms no
     # floor, measured 4; 1 ms between ops. The parts' floors add to 90 against the chunk's 50, so 40 ms
     # of the 80 ms distance are phases that cannot overlap.
     part = lambda work, ms, i8, f32, gb, kv: dict(work=work, ms_per_chunk=ms, calls_per_chunk=1, int8_gmac_per_chunk=i8,

@@ -99,8 +99,9 @@ models::HeadCost per_chunk(const models::HeadCost& c, double runs) {
 
 // Where the profiled chunks' time went, per kind of work: ms per chunk, share, each part's own floor (its
 // work alone against the machine's figures) and the time above it, and the rates it reached. Explains a
-// chunk's distance from its floor part by part. The parts' floors add up to more than the chunk's: that
+// chunk's distance from its floor part by part. The parts' floors add up to at least the chunk's: that
 // one lets the compute of one part overlap the weight streaming of another, which separate phases cannot.
+// Where a peak could not be measured (scalar path) the floors are undefined and said so.
 std::string profile_table(const models::Gr00tHeadProfile& p, const MachineFigures& machine, int threads) {
   const double runs = p.runs;
   std::string t =
@@ -115,20 +116,24 @@ std::string profile_table(const models::Gr00tHeadProfile& p, const MachineFigure
     const double s = q.ns / 1e9, ms = q.ns / 1e6 / runs;
     const Floor f = floor_for(machine, threads, per_chunk(q.work, runs));
     const double macs = q.work.int8_macs + q.work.fp32_macs;
-    char gbs[32] = "", gmacs[32] = "", fl[48] = "no work counted", ratio[32] = "";
+    const bool defined = f.ms() == f.ms();  // NaN: a peak the probe could not measure
+    char gbs[32] = "", gmacs[32] = "", fl[48] = "no work counted", ratio[32] = "", above[32] = "";
     if (q.work.weight_bytes > 0 && s > 0) std::snprintf(gbs, sizeof gbs, "%.1f", q.work.weight_bytes / 1e9 / s);
     if (macs > 0 && s > 0) std::snprintf(gmacs, sizeof gmacs, "%.0f", macs / 1e9 / s);
-    if (f.ms() > 0) {
-      std::snprintf(fl, sizeof fl, "%.2f (%s)", f.ms(), f.bound());
-      std::snprintf(ratio, sizeof ratio, "%.2f", ms / f.ms());
-    }
-    if (f.ms() == f.ms()) {
+    if (!defined) {
+      std::snprintf(fl, sizeof fl, "undefined (a peak not measured)");
+    } else {
+      if (f.ms() > 0) {
+        std::snprintf(fl, sizeof fl, "%.2f (%s)", f.ms(), f.bound());
+        std::snprintf(ratio, sizeof ratio, "%.2f", ms / f.ms());
+      }
+      std::snprintf(above, sizeof above, "%.2f", ms - f.ms());
       floors_ms += f.ms();
       above_ms += ms - f.ms();
     }
-    std::snprintf(b, sizeof b, "| %s | %.0f | %.2f | %.1f %% | %s | %s | %.2f | %s | %s |\n",
+    std::snprintf(b, sizeof b, "| %s | %.0f | %.2f | %.1f %% | %s | %s | %s | %s | %s |\n",
                   models::head_part_name(static_cast<models::HeadPart>(i)), static_cast<double>(q.calls) / runs, ms,
-                  100.0 * q.ns / p.total_ns, fl, ratio, f.ms() == f.ms() ? ms - f.ms() : ms, gbs, gmacs);
+                  100.0 * q.ns / p.total_ns, fl, ratio, above, gbs, gmacs);
     t += b;
   }
   const double between_ms = (p.total_ns - parts_ns) / 1e6 / runs;
@@ -140,11 +145,19 @@ std::string profile_table(const models::Gr00tHeadProfile& p, const MachineFigure
     all.kv_bytes += q.work.kv_bytes;
   }
   const Floor chunk = floor_for(machine, threads, per_chunk(all, runs));
-  std::snprintf(b, sizeof b,
-                "| (between ops: loop, clock reads) | | %.2f | %.1f %% | | | %.2f | | |\n| whole chunk | | %.2f | | "
-                "%.2f (%s) | %.2f | %.2f | | |\n",
-                between_ms, 100.0 * (p.total_ns - parts_ns) / p.total_ns, between_ms, p.total_ns / 1e6 / runs,
-                chunk.ms(), chunk.bound(), p.total_ns / 1e6 / runs / chunk.ms(), p.total_ns / 1e6 / runs - chunk.ms());
+  const double chunk_ms = p.total_ns / 1e6 / runs;
+  std::snprintf(b, sizeof b, "| (between ops: loop, clock reads) | | %.2f | %.1f %% | | | %.2f | | |\n", between_ms,
+                100.0 * (p.total_ns - parts_ns) / p.total_ns, between_ms);
+  t += b;
+  if (chunk.ms() != chunk.ms()) {
+    std::snprintf(b, sizeof b,
+                  "| whole chunk | | %.2f | | undefined (a peak not measured) | | | | |\n\nNo floors: the probe "
+                  "could not measure a peak this work needs.\n",
+                  chunk_ms);
+    return t + b;
+  }
+  std::snprintf(b, sizeof b, "| whole chunk | | %.2f | | %.2f (%s) | %.2f | %.2f | | |\n", chunk_ms, chunk.ms(),
+                chunk.bound(), chunk_ms / chunk.ms(), chunk_ms - chunk.ms());
   t += b;
   std::snprintf(b, sizeof b,
                 "\nThe parts' own floors add up to %.2f ms, %.2f above the chunk's (which overlaps one part's compute "

@@ -57,8 +57,8 @@ enum class HeadPart : int {
 };
 const char* head_part_name(HeadPart part);
 
-/// Time, calls and the work counted the way cost() counts it, per kind, summed over profiled runs: the
-/// parts' work adds up to cost()'s, field by field, so each part has a floor of its own.
+/// Time, calls and the work counted the way cost() counts it, per kind, summed over profiled runs: per
+/// run, the parts' work adds up to cost()'s field by field, so each part has a floor of its own.
 struct Gr00tHeadProfile {
   struct Part {
     double ns = 0;
