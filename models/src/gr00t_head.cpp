@@ -375,6 +375,17 @@ const char* head_part_name(HeadPart part) {
   return "?";
 }
 
+HeadCost profile_work(const Gr00tHeadProfile& profile) {
+  HeadCost sum;
+  for (const Gr00tHeadProfile::Part& p : profile.parts) {
+    sum.int8_macs += p.work.int8_macs;
+    sum.fp32_macs += p.work.fp32_macs;
+    sum.weight_bytes += p.work.weight_bytes;
+    sum.kv_bytes += p.work.kv_bytes;
+  }
+  return sum;
+}
+
 Status Gr00tHead::run(const Gr00tHeadInputs& in, float* chunk, kernels::ThreadPool* pool) {
   return run_profiled(in, chunk, pool, nullptr);
 }

@@ -591,13 +591,9 @@ TEST(Gr00tHead, ProfiledRunsAreTheRunAndCountWhatCostCounts) {
     for (const std::uint8_t i : in.img) image_keys += i != 0 ? 1 : 0;
     // Sample id 0: the K/V are computed on every call, each cross block's for its own keys alone.
     const Gr00tHeadCost cost = head->cost(20, false, 20 - image_keys, image_keys);
-    Gr00tHeadCost sum;
+    const Gr00tHeadCost sum = profile_work(prof);
     double part_ns = 0;
     for (const Gr00tHeadProfile::Part& p : prof.parts) {
-      sum.int8_macs += p.work.int8_macs;
-      sum.fp32_macs += p.work.fp32_macs;
-      sum.weight_bytes += p.work.weight_bytes;
-      sum.kv_bytes += p.work.kv_bytes;
       part_ns += p.ns;
       EXPECT_GE(p.ns, 0.0);
     }

@@ -137,14 +137,7 @@ std::string profile_table(const models::Gr00tHeadProfile& p, const MachineFigure
     t += b;
   }
   const double between_ms = (p.total_ns - parts_ns) / 1e6 / runs;
-  models::HeadCost all;
-  for (const models::Gr00tHeadProfile::Part& q : p.parts) {
-    all.int8_macs += q.work.int8_macs;
-    all.fp32_macs += q.work.fp32_macs;
-    all.weight_bytes += q.work.weight_bytes;
-    all.kv_bytes += q.work.kv_bytes;
-  }
-  const Floor chunk = floor_for(machine, threads, per_chunk(all, runs));
+  const Floor chunk = floor_for(machine, threads, per_chunk(models::profile_work(p), runs));
   const double chunk_ms = p.total_ns / 1e6 / runs;
   std::snprintf(b, sizeof b, "| (between ops: loop, clock reads) | | %.2f | %.1f %% | | | %.2f | | |\n", between_ms,
                 100.0 * (p.total_ns - parts_ns) / p.total_ns, between_ms);

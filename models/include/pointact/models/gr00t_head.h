@@ -69,6 +69,8 @@ struct Gr00tHeadProfile {
   double total_ns = 0;  ///< whole run() calls
   int runs = 0;
 };
+/// Every part's work together: runs × cost() of the profiled call.
+HeadCost profile_work(const Gr00tHeadProfile& profile);
 
 class Gr00tHead {
  public:
